@@ -1,0 +1,111 @@
+//! `prrcal ik` and `prrcal fk`.
+
+use super::{BadInput, Format};
+use crate::export::params_file::load_params;
+use crate::files::exact;
+use crate::model::{Joints, Params, Pose, forward, forward_robust, home, inverse};
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    /// x of the platform centre P (mm)
+    pub x_mm: f64,
+    /// y of P (mm)
+    pub y_mm: f64,
+    /// platform orientation (deg)
+    pub theta_deg: f64,
+    /// Parameter file (.ron stage file or .csv parameter table); default: the paper's stage
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+}
+
+#[derive(Debug, Args)]
+pub struct FkArgs {
+    /// joint reading 1 (mm)
+    pub q1: f64,
+    /// joint reading 2 (mm)
+    pub q2: f64,
+    /// joint reading 3 (mm)
+    pub q3: f64,
+    /// Parameter file (.ron or .csv); default: the paper's stage
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Seed pose X,Y,THETA_DEG for Newton; default: home (0,0,60), with continuation
+    #[arg(long, value_parser = parse_seed, allow_hyphen_values = true)]
+    pub seed: Option<Pose>,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+}
+
+fn parse_seed(s: &str) -> Result<Pose, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(crate::files::parse_finite)
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{e}; expected X_MM,Y_MM,THETA_DEG"))?;
+    match v[..] {
+        [x, y, t] => Ok(Pose::from_deg(x, y, t)),
+        _ => Err(format!("{} numbers given; expected X_MM,Y_MM,THETA_DEG", v.len())),
+    }
+}
+
+/// The parameters named on the command line, or the paper's stage.
+pub fn params_arg(path: &Option<PathBuf>) -> Result<Params> {
+    match path {
+        Some(p) => load_params(p).with_context(|| format!("reading parameters from {}", p.display())),
+        None => Ok(Params::nominal()),
+    }
+}
+
+fn check_finite(vals: &[(&str, f64)]) -> Result<()> {
+    for (name, v) in vals {
+        if !v.is_finite() {
+            return Err(BadInput(format!("{name} is {v}; expected a finite number")).into());
+        }
+    }
+    Ok(())
+}
+
+fn print_row(format: Format, header: [&str; 3], vals: [f64; 3], decimals: [usize; 3]) {
+    match format {
+        Format::Csv => {
+            println!("{}", header.join(","));
+            println!("{},{},{}", exact(vals[0]), exact(vals[1]), exact(vals[2]));
+        }
+        Format::Table => {
+            println!("{:>12} {:>12} {:>12}", header[0], header[1], header[2]);
+            let cells: Vec<String> = (0..3).map(|k| fixed(vals[k], decimals[k])).collect();
+            println!("{:>12} {:>12} {:>12}", cells[0], cells[1], cells[2]);
+        }
+    }
+}
+
+/// Fixed decimals without a "-0.000" for values that round to zero.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
+}
+
+pub fn ik(a: &IkArgs) -> Result<()> {
+    check_finite(&[("X_MM", a.x_mm), ("Y_MM", a.y_mm), ("THETA_DEG", a.theta_deg)])?;
+    let p = params_arg(&a.params)?;
+    let q = inverse(&p, &Pose::from_deg(a.x_mm, a.y_mm, a.theta_deg))?;
+    print_row(a.format, ["q1_mm", "q2_mm", "q3_mm"], q.0, [3, 3, 3]);
+    Ok(())
+}
+
+pub fn fk(a: &FkArgs) -> Result<()> {
+    check_finite(&[("Q1", a.q1), ("Q2", a.q2), ("Q3", a.q3)])?;
+    let p = params_arg(&a.params)?;
+    let q = Joints([a.q1, a.q2, a.q3]);
+    let x = match a.seed {
+        Some(seed) => forward(&p, &q, &seed)?,
+        None => forward_robust(&p, &q, &home())?,
+    };
+    print_row(a.format, ["x_mm", "y_mm", "theta_deg"], [x.x, x.y, x.theta_deg()], [3, 3, 4]);
+    Ok(())
+}

@@ -1,0 +1,73 @@
+//! The headless command line: one module per subcommand, `anyhow` at this edge.
+//! Exit codes: 0 success, 2 bad input (a message names what is wrong), 1 otherwise.
+
+mod kin;
+
+use crate::files::FileError;
+use crate::model::KinError;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::process::ExitCode;
+
+/// prrcal: calibration workbench for a 3PRR planar parallel stage.
+#[derive(Debug, Parser)]
+#[command(name = "prrcal", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Inverse kinematics: joint readings q1 q2 q3 (mm) for a pose.
+    #[command(allow_negative_numbers = true)]
+    Ik(kin::IkArgs),
+    /// Forward kinematics: the pose (x_mm y_mm theta_deg) reached with joints q1 q2 q3 (mm).
+    #[command(allow_negative_numbers = true)]
+    Fk(kin::FkArgs),
+}
+
+/// Output format of tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum Format {
+    /// Aligned columns for people (micrometre resolution).
+    #[default]
+    Table,
+    /// CSV with full round-trip precision.
+    Csv,
+}
+
+/// An error caused by what the user gave us (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// Is this failure the input's fault?
+fn is_bad_input(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.is::<BadInput>()
+            || c.is::<FileError>()
+            || matches!(c.downcast_ref::<KinError>(), Some(KinError::Unreachable { .. } | KinError::NonFinite { .. }))
+    })
+}
+
+/// Run the CLI with the process arguments.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Ik(a)) => kin::ik(&a),
+        Some(Command::Fk(a)) => kin::fk(&a),
+        None => {
+            use clap::CommandFactory;
+            Cli::command().print_help().ok();
+            println!();
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if is_bad_input(&e) { ExitCode::from(2) } else { ExitCode::from(1) }
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! Files prrcal writes for people and controllers (and reads back).
+
+pub mod params_file;

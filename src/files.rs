@@ -1,0 +1,224 @@
+//! Reading files a person or a tracker wrote: one error type that names the file,
+//! the line and the field, and CSV helpers every reader shares.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Where in a file something went wrong.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Location {
+    pub path: PathBuf,
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+    /// Column or field name, when known.
+    pub field: Option<String>,
+}
+
+impl std::fmt::Display for Location {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some(l) = self.line {
+            write!(f, ", line {l}")?;
+        }
+        if let Some(field) = &self.field {
+            write!(f, ", field `{field}`")?;
+        }
+        Ok(())
+    }
+}
+
+/// A bad input file. Every variant says where and what was expected.
+#[derive(Debug, Error)]
+pub enum FileError {
+    #[error("{path}: cannot read: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{at}: {msg}")]
+    Bad { at: Location, msg: String },
+    #[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
+    Many(Vec<FileError>),
+}
+
+impl FileError {
+    pub fn bad(path: &Path, line: Option<usize>, field: Option<&str>, msg: impl Into<String>) -> FileError {
+        FileError::Bad {
+            at: Location { path: path.to_path_buf(), line, field: field.map(str::to_string) },
+            msg: msg.into(),
+        }
+    }
+
+    pub fn io(path: &Path, source: std::io::Error) -> FileError {
+        FileError::Io { path: path.to_path_buf(), source }
+    }
+}
+
+/// Read a whole text file.
+pub fn read_text(path: &Path) -> Result<String, FileError> {
+    std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))
+}
+
+/// One CSV data record with its 1-based line number and header lookup.
+pub struct CsvRow<'a> {
+    pub path: &'a Path,
+    pub line: usize,
+    record: csv::StringRecord,
+    header: &'a HashMap<String, usize>,
+}
+
+impl CsvRow<'_> {
+    /// Raw text of a column, `None` if the column is absent or the cell empty.
+    pub fn text(&self, name: &str) -> Option<&str> {
+        let i = *self.header.get(name)?;
+        self.record.get(i).map(str::trim).filter(|s| !s.is_empty())
+    }
+
+    /// A required text cell.
+    pub fn required_text(&self, name: &str) -> Result<&str, FileError> {
+        self.text(name).ok_or_else(|| FileError::bad(self.path, Some(self.line), Some(name), "empty; expected a value"))
+    }
+
+    /// A required finite number.
+    pub fn number(&self, name: &str) -> Result<f64, FileError> {
+        let t = self.required_text(name)?;
+        parse_finite(t).map_err(|msg| FileError::bad(self.path, Some(self.line), Some(name), msg))
+    }
+
+    /// An optional finite number (absent column or empty cell: `None`).
+    pub fn optional_number(&self, name: &str) -> Result<Option<f64>, FileError> {
+        match self.text(name) {
+            None => Ok(None),
+            Some(t) => {
+                parse_finite(t).map(Some).map_err(|msg| FileError::bad(self.path, Some(self.line), Some(name), msg))
+            }
+        }
+    }
+
+    pub fn error(&self, field: Option<&str>, msg: impl Into<String>) -> FileError {
+        FileError::bad(self.path, Some(self.line), field, msg)
+    }
+}
+
+/// Parse a finite decimal number; the message says what was found.
+pub fn parse_finite(t: &str) -> Result<f64, String> {
+    match t.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("`{t}` is {v}; expected a finite number")),
+        Err(_) => Err(format!("`{t}` is not a number")),
+    }
+}
+
+/// A parsed CSV table: header index and records, with line numbers.
+pub struct CsvTable {
+    pub path: PathBuf,
+    header: HashMap<String, usize>,
+    records: Vec<(usize, csv::StringRecord)>,
+}
+
+impl CsvTable {
+    /// Parse CSV text (header required). `required` columns must be present.
+    pub fn parse(path: &Path, text: &str, required: &[&str]) -> Result<CsvTable, FileError> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes());
+        let head =
+            rdr.headers().map_err(|e| FileError::bad(path, Some(1), None, format!("unreadable header: {e}")))?.clone();
+        let header: HashMap<String, usize> = head.iter().enumerate().map(|(i, h)| (h.trim().to_string(), i)).collect();
+        if header.is_empty() || head.iter().all(|h| h.trim().is_empty()) {
+            return Err(FileError::bad(
+                path,
+                Some(1),
+                None,
+                format!("no header; expected columns {}", required.join(",")),
+            ));
+        }
+        let missing: Vec<&str> = required.iter().copied().filter(|c| !header.contains_key(*c)).collect();
+        if !missing.is_empty() {
+            return Err(FileError::bad(
+                path,
+                Some(1),
+                Some(missing[0]),
+                format!("missing column(s) {}; the header must name {}", missing.join(", "), required.join(",")),
+            ));
+        }
+        let mut records = Vec::new();
+        for rec in rdr.records() {
+            let rec = rec.map_err(|e| {
+                let line = e.position().map(|p| p.line() as usize);
+                FileError::bad(path, line, None, format!("malformed CSV: {e}"))
+            })?;
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            if rec.iter().all(|c| c.trim().is_empty()) {
+                continue;
+            }
+            records.push((line, rec));
+        }
+        Ok(CsvTable { path: path.to_path_buf(), header, records })
+    }
+
+    /// Read and parse a CSV file.
+    pub fn read(path: &Path, required: &[&str]) -> Result<CsvTable, FileError> {
+        CsvTable::parse(path, &read_text(path)?, required)
+    }
+
+    pub fn has_column(&self, name: &str) -> bool {
+        self.header.contains_key(name)
+    }
+
+    pub fn rows(&self) -> impl Iterator<Item = CsvRow<'_>> {
+        self.records.iter().map(|(line, rec)| CsvRow {
+            path: &self.path,
+            line: *line,
+            record: rec.clone(),
+            header: &self.header,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+}
+
+/// Format a float so that reading it back gives the same bits (Rust's shortest repr).
+pub fn exact(v: f64) -> String {
+    format!("{v:?}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_line_and_field() {
+        let p = Path::new("t.csv");
+        let t = CsvTable::parse(p, "a,b\n1,2\n3,x\n", &["a", "b"]).unwrap();
+        let rows: Vec<_> = t.rows().collect();
+        assert_eq!(rows[0].number("b").unwrap(), 2.0);
+        let e = rows[1].number("b").unwrap_err().to_string();
+        assert!(e.contains("t.csv, line 3, field `b`") && e.contains("not a number"), "{e}");
+    }
+
+    #[test]
+    fn rejects_nan_and_missing_columns() {
+        let p = Path::new("t.csv");
+        let t = CsvTable::parse(p, "a,b\nNaN,inf\n", &["a"]).unwrap();
+        let r = t.rows().next().unwrap();
+        assert!(r.number("a").unwrap_err().to_string().contains("finite"));
+        assert!(r.number("b").unwrap_err().to_string().contains("finite"));
+        let e = CsvTable::parse(p, "a\n1\n", &["a", "b"]).err().unwrap().to_string();
+        assert!(e.contains("missing column(s) b"), "{e}");
+    }
+
+    #[test]
+    fn exact_round_trips() {
+        for v in [0.1, 1.0 / 3.0, -181.86533479473212, 1e-300] {
+            assert_eq!(exact(v).parse::<f64>().unwrap(), v);
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! # prrcal
+//!
+//! Calibration workbench for a directly driven 3PRR planar parallel positioning stage.
+//! The library is the pure core (no terminal code): the model, measurement, identification,
+//! sessions and exports. The `prrcal` binary's TUI and headless CLI both drive it.
+//!
+//! Conventions (units, parameter order, working mode, gauges) are those of
+//! `shared/docs/model.md`: millimetres and radians inside, degrees in files and on screen.
+
+#![forbid(unsafe_code)]
+
+pub mod cli;
+pub mod export;
+pub mod files;
+pub mod model;
+pub mod rng;

@@ -1,0 +1,181 @@
+//! First-order error model (paper Eqs. 6 and 7, as fixed by model.md):
+//! `J1 dX = J2 dq`, so `dX = J dq` with the error transfer matrix `J = J1^-1 J2`.
+
+use super::kinematics::{ChainState, KinError, chain_states, cond3, inverse, j1_from_states};
+use super::params::{N_CHAINS, N_PARAMS, PER_CHAIN, Params};
+use super::pose::Pose;
+use nalgebra::{Matrix3, SMatrix, SVector};
+
+/// One chain's row `A_ii` of J2 (Eq. 7): its seven coefficients.
+pub type ChainRow = SVector<f64, PER_CHAIN>;
+/// J2 (3 x 21, block diagonal).
+pub type J2 = SMatrix<f64, 3, N_PARAMS>;
+/// The error transfer matrix J = J1^-1 J2 (3 x 21).
+pub type ErrorJacobian = SMatrix<f64, 3, N_PARAMS>;
+
+/// Everything the error model needs at one pose.
+#[derive(Debug, Clone, Copy)]
+pub struct PoseModel {
+    pub pose: Pose,
+    pub states: [ChainState; N_CHAINS],
+    pub j1: Matrix3<f64>,
+    /// The three `A_ii` rows of J2.
+    pub rows: [ChainRow; N_CHAINS],
+}
+
+/// `A_ii = [-s sin(alpha - theta_i), cos(alpha - theta_i), -l3 sin(gamma - theta_i),
+///          cos(gamma - theta_i), cos theta_i, sin theta_i, 1]` (Eq. 7).
+pub fn chain_row(alpha: f64, l3: f64, st: &ChainState) -> ChainRow {
+    let (sa, ca) = (alpha - st.theta_i).sin_cos();
+    let (sg, cg) = (st.gamma - st.theta_i).sin_cos();
+    let (st_, ct) = st.theta_i.sin_cos();
+    ChainRow::from([-st.s * sa, ca, -l3 * sg, cg, ct, st_, 1.0])
+}
+
+impl PoseModel {
+    /// The error model at a pose commanded with parameters `p` (joints by IK with `p`).
+    pub fn at(p: &Params, pose: &Pose) -> Result<PoseModel, KinError> {
+        let q = inverse(p, pose)?;
+        let states = chain_states(p, pose, &q);
+        let j1 = j1_from_states(p, &states);
+        let rows = std::array::from_fn(|i| chain_row(p.chains[i].alpha, p.chains[i].l3, &states[i]));
+        Ok(PoseModel { pose: *pose, states, j1, rows })
+    }
+
+    /// J2, 3 x 21 block diagonal.
+    pub fn j2(&self) -> J2 {
+        let mut m = J2::zeros();
+        for i in 0..N_CHAINS {
+            for k in 0..PER_CHAIN {
+                m[(i, i * PER_CHAIN + k)] = self.rows[i][k];
+            }
+        }
+        m
+    }
+
+    /// J = J1^-1 J2. `None` at a singular pose.
+    pub fn error_jacobian(&self) -> Option<ErrorJacobian> {
+        self.j1.try_inverse().map(|inv| inv * self.j2())
+    }
+
+    /// Condition number of J1.
+    pub fn cond(&self) -> f64 {
+        cond3(&self.j1)
+    }
+
+    /// det J1 (its sign names the assembly mode).
+    pub fn det_j1(&self) -> f64 {
+        self.j1.determinant()
+    }
+
+    /// First-order pose error `dX = J dq` (dx mm, dy mm, dtheta rad).
+    pub fn predict(&self, dq: &SVector<f64, N_PARAMS>) -> Option<[f64; 3]> {
+        let d = self.error_jacobian()? * dq;
+        Some([d[0], d[1], d[2]])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::kinematics::forward;
+    use crate::model::params::{ParamKind, param_index};
+    use crate::model::pose::home;
+    use crate::rng::{seeded, uniform};
+
+    /// Central finite differences of the exact kinematics: joints by IK with `p`,
+    /// pose by FK with `p + h e_j`.
+    fn numeric_jacobian(p: &Params, pose: &Pose) -> ErrorJacobian {
+        let q = inverse(p, pose).unwrap();
+        let v = p.to_vector();
+        let mut j = ErrorJacobian::zeros();
+        for k in 0..N_PARAMS {
+            let h = 1e-6;
+            let mut vp = v;
+            vp[k] += h;
+            let mut vm = v;
+            vm[k] -= h;
+            let xp = forward(&p.with_vector(&vp), &q, pose).unwrap();
+            let xm = forward(&p.with_vector(&vm), &q, pose).unwrap();
+            let d = xp.minus(&xm);
+            for r in 0..3 {
+                j[(r, k)] = d[r] / (2.0 * h);
+            }
+        }
+        j
+    }
+
+    fn assert_close(a: &ErrorJacobian, b: &ErrorJacobian, what: &str) {
+        let scale = b.amax();
+        for r in 0..3 {
+            for c in 0..N_PARAMS {
+                let err = (a[(r, c)] - b[(r, c)]).abs();
+                assert!(
+                    err <= 1e-6 * scale.max(1e-12) + 1e-6 * b[(r, c)].abs(),
+                    "{what}: J[{r},{c}] {} vs {}",
+                    a[(r, c)],
+                    b[(r, c)]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn error_jacobian_matches_finite_differences_at_nominal() {
+        let p = Params::nominal();
+        for pose in [home(), Pose::from_deg(6.0, -4.0, 62.0), Pose::from_deg(-8.0, 7.0, 57.0)] {
+            let m = PoseModel::at(&p, &pose).unwrap();
+            assert_close(&m.error_jacobian().unwrap(), &numeric_jacobian(&p, &pose), &format!("{pose}"));
+        }
+    }
+
+    #[test]
+    fn error_jacobian_matches_finite_differences_perturbed() {
+        let mut rng = seeded(7);
+        let nominal = Params::nominal();
+        for _ in 0..5 {
+            let dq = SVector::<f64, N_PARAMS>::from_fn(|j, _| {
+                let scale = if ParamKind::ALL[j % PER_CHAIN].is_angle() { 0.1f64.to_radians() } else { 0.1 };
+                scale * uniform(&mut rng, -1.0, 1.0)
+            });
+            let p = nominal.perturbed(&dq);
+            let pose = Pose::from_deg(
+                uniform(&mut rng, -8.0, 8.0),
+                uniform(&mut rng, -8.0, 8.0),
+                uniform(&mut rng, 57.0, 63.0),
+            );
+            let m = PoseModel::at(&p, &pose).unwrap();
+            assert_close(&m.error_jacobian().unwrap(), &numeric_jacobian(&p, &pose), &format!("{pose}"));
+        }
+    }
+
+    #[test]
+    fn d0_column_is_alpha_projection_of_a_columns() {
+        // model.md: column dd0_i = cos(alpha_i) column dxa_i + sin(alpha_i) column dya_i, exactly.
+        let p = Params::nominal();
+        let m = PoseModel::at(&p, &Pose::from_deg(3.0, 5.0, 61.0)).unwrap();
+        let j = m.error_jacobian().unwrap();
+        for i in 0..N_CHAINS {
+            let a = p.chains[i].alpha;
+            for r in 0..3 {
+                let d0 = j[(r, param_index(i, ParamKind::D0))];
+                let comb =
+                    a.cos() * j[(r, param_index(i, ParamKind::Xa))] + a.sin() * j[(r, param_index(i, ParamKind::Ya))];
+                assert!((d0 - comb).abs() < 1e-12 * (1.0 + d0.abs()), "chain {i} row {r}: {d0} vs {comb}");
+            }
+        }
+    }
+
+    #[test]
+    fn det_j1_changes_sign_near_28_6_deg_at_origin() {
+        let p = Params::nominal();
+        let det = |t: f64| PoseModel::at(&p, &Pose::from_deg(0.0, 0.0, t)).unwrap().det_j1();
+        let (mut lo, mut hi) = (20.0, 40.0);
+        assert!(det(lo).signum() != det(hi).signum());
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if det(mid).signum() == det(lo).signum() { lo = mid } else { hi = mid }
+        }
+        assert!((lo - 28.6).abs() < 0.05, "det J1 = 0 at theta = {lo} deg");
+    }
+}

@@ -1,0 +1,142 @@
+//! Reach and conditioning of poses: what may be commanded.
+
+use super::jacobian::PoseModel;
+use super::kinematics::{KinError, cond3, vertex};
+use super::params::Params;
+use super::pose::{Pose, home};
+
+/// Default largest J1 condition number a plan accepts.
+pub const DEFAULT_MAX_COND: f64 = 50.0;
+
+/// How one pose stands with the stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseCheck {
+    /// Condition number of J1.
+    pub cond: f64,
+    /// Smallest over the chains of `l2_i - (distance of C_i from guide i's line)` (mm):
+    /// how far the pose is from the reach limit.
+    pub reach_margin_mm: f64,
+    /// Same sign of det J1 as at home: the working assembly mode.
+    pub same_mode_as_home: bool,
+}
+
+impl PoseCheck {
+    /// Commandable under a condition-number limit.
+    pub fn ok(&self, max_cond: f64) -> bool {
+        self.same_mode_as_home && self.cond <= max_cond && self.reach_margin_mm > 0.0
+    }
+}
+
+/// Distance to the reach limit: `min_i (l2_i - |(C_i - A_i) x u(alpha_i)|)` (mm).
+pub fn reach_margin_mm(p: &Params, pose: &Pose) -> f64 {
+    p.chains
+        .iter()
+        .map(|ch| {
+            let c = vertex(ch, pose);
+            let (w0, w1) = (c[0] - ch.xa, c[1] - ch.ya);
+            let (s, co) = ch.alpha.sin_cos();
+            ch.l2 - (w0 * s - w1 * co).abs()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Check a pose: reach (an error if out of reach), conditioning, assembly mode.
+pub fn check_pose(p: &Params, pose: &Pose) -> Result<PoseCheck, KinError> {
+    let m = PoseModel::at(p, pose)?;
+    let home_det = PoseModel::at(p, &home())?.det_j1();
+    Ok(PoseCheck {
+        cond: cond3(&m.j1),
+        reach_margin_mm: reach_margin_mm(p, pose),
+        same_mode_as_home: m.det_j1().signum() == home_det.signum(),
+    })
+}
+
+/// Is the pose commandable (reachable, home's assembly mode, J1 condition within `max_cond`)?
+pub fn commandable(p: &Params, pose: &Pose, max_cond: f64) -> bool {
+    check_pose(p, pose).map(|c| c.ok(max_cond)).unwrap_or(false)
+}
+
+/// Largest radius r (to `tol_mm`) such that every sampled point of the disc of radius r
+/// centred on the origin is reachable at orientation `theta` (IK only, sampled on a
+/// polar lattice fine enough for a 0.1 mm answer).
+pub fn reachable_radius(p: &Params, theta: f64, tol_mm: f64) -> f64 {
+    let disc_ok = |r: f64| {
+        let rings = 24;
+        (0..=rings).all(|k| {
+            let rr = r * k as f64 / rings as f64;
+            let n = (8.0 * rr).ceil().max(1.0) as usize * 8;
+            (0..n).all(|j| {
+                let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+                reach_margin_mm(p, &Pose::new(rr * a.cos(), rr * a.sin(), theta)) > 0.0
+            })
+        })
+    };
+    if !disc_ok(0.0) {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (0.0, 100.0);
+    while hi - lo > tol_mm {
+        let mid = 0.5 * (lo + hi);
+        if disc_ok(mid) { lo = mid } else { hi = mid }
+    }
+    lo
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::kinematics::inverse;
+
+    #[test]
+    fn reach_margin_agrees_with_ik() {
+        let p = Params::nominal();
+        for (x, y, t) in [(0.0, 0.0, 60.0), (17.0, 0.0, 60.0), (0.0, 10.0, 0.0), (19.0, 5.0, 60.0)] {
+            let pose = Pose::from_deg(x, y, t);
+            assert_eq!(reach_margin_mm(&p, &pose) > 0.0, inverse(&p, &pose).is_ok(), "{pose}");
+        }
+    }
+
+    #[test]
+    fn home_is_commandable() {
+        let c = check_pose(&Params::nominal(), &home()).unwrap();
+        assert!(c.ok(DEFAULT_MAX_COND), "{c:?}");
+    }
+}
+
+#[cfg(test)]
+mod model_md_claims {
+    use super::*;
+
+    fn radius_deg(theta_deg: f64) -> f64 {
+        reachable_radius(&Params::nominal(), theta_deg.to_radians(), 0.01)
+    }
+
+    #[test]
+    fn largest_circle_is_18_mm_at_theta0_and_4_mm_at_zero() {
+        assert!((radius_deg(60.0) - 18.0).abs() < 0.05, "{}", radius_deg(60.0));
+        assert!((radius_deg(0.0) - 4.0).abs() < 0.05, "{}", radius_deg(0.0));
+        // No orientation reaches a 20 mm circle.
+        assert!((0..360).all(|t| radius_deg(t as f64) < 20.0));
+    }
+
+    #[test]
+    fn ten_mm_circle_needs_theta_between_15_6_and_104_4() {
+        assert!(radius_deg(15.7) >= 10.0 && radius_deg(104.3) >= 10.0);
+        assert!(radius_deg(15.5) < 10.0 && radius_deg(104.5) < 10.0);
+    }
+
+    #[test]
+    fn only_13_of_49_grid_points_reachable_at_theta_zero() {
+        let p = Params::nominal();
+        let mut n = 0;
+        for i in -4..=4 {
+            for j in -4..=4 {
+                let (x, y) = (i as f64 * 2.5, j as f64 * 2.5);
+                if x * x + y * y <= 100.0 + 1e-9 && reach_margin_mm(&p, &Pose::from_deg(x, y, 0.0)) > 0.0 {
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 13);
+    }
+}
