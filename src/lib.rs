@@ -12,5 +12,6 @@
 pub mod cli;
 pub mod export;
 pub mod files;
+pub mod measure;
 pub mod model;
 pub mod rng;
