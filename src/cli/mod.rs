@@ -1,6 +1,7 @@
 //! The headless command line: one module per subcommand, `anyhow` at this edge.
 //! Exit codes: 0 success, 2 bad input (a message names what is wrong), 1 otherwise.
 
+mod bench;
 mod kin;
 
 use crate::files::FileError;
@@ -24,6 +25,8 @@ pub enum Command {
     /// Forward kinematics: the pose (x_mm y_mm theta_deg) reached with joints q1 q2 q3 (mm).
     #[command(allow_negative_numbers = true)]
     Fk(kin::FkArgs),
+    /// Benchmarks: median and spread of the work people wait for.
+    Bench(bench::BenchArgs),
 }
 
 /// Output format of tables.
@@ -56,6 +59,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Ik(a)) => kin::ik(&a),
         Some(Command::Fk(a)) => kin::fk(&a),
+        Some(Command::Bench(a)) => bench::run(&a),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help().ok();

@@ -72,37 +72,233 @@ pub fn vertex(ch: &Chain, pose: &Pose) -> [f64; 2] {
 /// `Err(short_mm)` when the linkage cannot reach.
 #[inline]
 pub fn slider_coordinate(ch: &Chain, pose: &Pose) -> Result<f64, f64> {
-    let c = vertex(ch, pose);
-    let w = sub(c, ch.a());
-    let along = dot(w, u(ch.alpha));
-    let disc = along * along - dot(w, w) + ch.l2 * ch.l2;
-    if disc.is_nan() || disc < 0.0 {
-        // |w x u| - l2: how much longer the linkage would have to be.
-        let perp = (dot(w, w) - along * along).max(0.0).sqrt();
-        return Err(perp - ch.l2);
-    }
-    Ok(along + ch.mode.root_sign() * disc.sqrt())
+    let k = Prepared::new(&Params { chains: [*ch; N_CHAINS] });
+    let (st, ct) = pose.theta.sin_cos();
+    k.slider(0, pose, ct, st)
 }
 
 /// Inverse kinematics: joint readings that put the platform at `pose`.
 pub fn inverse(p: &Params, pose: &Pose) -> Result<Joints, KinError> {
-    if !pose.is_finite() {
-        return Err(KinError::NonFinite { what: format!("pose {pose}") });
-    }
-    let mut q = [0.0; 3];
-    for (i, ch) in p.chains.iter().enumerate() {
-        let s = slider_coordinate(ch, pose).map_err(|short_mm| KinError::Unreachable {
-            chain: i + 1,
-            pose: *pose,
-            l2: ch.l2,
-            short_mm,
-        })?;
-        q[i] = s - ch.d0;
-    }
-    Ok(Joints(q))
+    Prepared::new(p).inverse(pose)
 }
 
-/// Loop geometry of every chain with the platform at `pose` and sliders at `q`.
+/// Parameters with the trigonometry of the fixed angles done once: the fast path for
+/// many poses of one stage (IK and FK in loops, maps, Monte Carlo).
+#[derive(Debug, Clone, Copy)]
+pub struct Prepared {
+    /// u(alpha_i)
+    ua: [[f64; 2]; N_CHAINS],
+    /// u(beta_i): rotated by theta it gives u(gamma_i) without another sin_cos.
+    ub: [[f64; 2]; N_CHAINS],
+    a: [[f64; 2]; N_CHAINS],
+    l2: [f64; N_CHAINS],
+    l3: [f64; N_CHAINS],
+    d0: [f64; N_CHAINS],
+    root: [f64; N_CHAINS],
+    modes: [SliderMode; N_CHAINS],
+}
+
+/// `u(gamma) = R(theta) u(beta)` with (cos theta, sin theta) given.
+#[inline]
+fn rotate(v: [f64; 2], ct: f64, st: f64) -> [f64; 2] {
+    [v[0] * ct - v[1] * st, v[0] * st + v[1] * ct]
+}
+
+impl Prepared {
+    pub fn new(p: &Params) -> Prepared {
+        Prepared {
+            ua: p.chains.map(|c| u(c.alpha)),
+            ub: p.chains.map(|c| u(c.beta)),
+            a: p.chains.map(|c| c.a()),
+            l2: p.chains.map(|c| c.l2),
+            l3: p.chains.map(|c| c.l3),
+            d0: p.chains.map(|c| c.d0),
+            root: p.chains.map(|c| c.mode.root_sign()),
+            modes: p.chains.map(|c| c.mode),
+        }
+    }
+
+    #[inline]
+    fn vertex(&self, i: usize, pose: &Pose, ct: f64, st: f64) -> [f64; 2] {
+        let g = rotate(self.ub[i], ct, st);
+        [pose.x - self.l3[i] * g[0], pose.y - self.l3[i] * g[1]]
+    }
+
+    /// s_i = c - sqrt(c^2 - |w|^2 + l2^2), w = C_i - A_i, c = w . u(alpha_i) (model.md).
+    #[inline]
+    fn slider(&self, i: usize, pose: &Pose, ct: f64, st: f64) -> Result<f64, f64> {
+        let w = sub(self.vertex(i, pose, ct, st), self.a[i]);
+        let along = dot(w, self.ua[i]);
+        let ww = dot(w, w);
+        let disc = along * along - ww + self.l2[i] * self.l2[i];
+        if disc.is_nan() || disc < 0.0 {
+            // |w x u| - l2: how much longer the linkage would have to be.
+            return Err((ww - along * along).max(0.0).sqrt() - self.l2[i]);
+        }
+        Ok(along + self.root[i] * disc.sqrt())
+    }
+
+    /// Inverse kinematics (closed form).
+    #[inline]
+    pub fn inverse(&self, pose: &Pose) -> Result<Joints, KinError> {
+        if !pose.is_finite() {
+            return Err(KinError::NonFinite { what: format!("pose {pose}") });
+        }
+        let (st, ct) = pose.theta.sin_cos();
+        let mut q = [0.0; 3];
+        for (i, qi) in q.iter_mut().enumerate() {
+            let s = self.slider(i, pose, ct, st).map_err(|short_mm| KinError::Unreachable {
+                chain: i + 1,
+                pose: *pose,
+                l2: self.l2[i],
+                short_mm,
+            })?;
+            *qi = s - self.d0[i];
+        }
+        Ok(Joints(q))
+    }
+
+    /// Loop residuals `|C_i - B_i| - l2_i` (mm), J1 (their derivative wrt the pose: the unit
+    /// linkage vector and `l3 sin(gamma_i - theta_i)`, Eq. 7) and `(C_i - B_i) . u(alpha_i)`.
+    #[inline]
+    fn loop_eval(&self, x: &Pose, q: &Joints) -> (Vector3<f64>, Matrix3<f64>, [f64; N_CHAINS]) {
+        let (st, ct) = x.theta.sin_cos();
+        let row = |i: usize| {
+            let g = rotate(self.ub[i], ct, st);
+            let s = q.0[i] + self.d0[i];
+            let d0 = x.x - self.l3[i] * g[0] - self.a[i][0] - s * self.ua[i][0];
+            let d1 = x.y - self.l3[i] * g[1] - self.a[i][1] - s * self.ua[i][1];
+            let n = (d0 * d0 + d1 * d1).sqrt();
+            let (e0, e1) = (d0 / n, d1 / n);
+            // sin(gamma - theta_i) = cos(theta_i) sin(gamma) - sin(theta_i) cos(gamma)
+            let lever = self.l3[i] * (e0 * g[1] - e1 * g[0]);
+            (n - self.l2[i], [e0, e1, lever], d0 * self.ua[i][0] + d1 * self.ua[i][1])
+        };
+        let (r0, j0, a0) = row(0);
+        let (r1, j1, a1) = row(1);
+        let (r2, j2, a2) = row(2);
+        let j = Matrix3::new(j0[0], j0[1], j0[2], j1[0], j1[1], j1[2], j2[0], j2[1], j2[2]);
+        (Vector3::new(r0, r1, r2), j, [a0, a1, a2])
+    }
+
+    /// Forward kinematics by damped Newton from `seed` (model.md). The result keeps the
+    /// working modes and the seed's sign of det J1; J1 must stay well conditioned.
+    pub fn forward(&self, q: &Joints, seed: &Pose) -> Result<Pose, KinError> {
+        if !q.is_finite() || !seed.is_finite() {
+            return Err(KinError::NonFinite { what: format!("joints {q} / seed {seed}") });
+        }
+        let (mut r, mut j1, mut along) = self.loop_eval(seed, q);
+        let seed_det = j1.determinant();
+        let mut x = *seed;
+        let mut norm = r.amax();
+        for _ in 0..FK_MAX_ITER {
+            // 3x3: the closed-form inverse is cheaper than a pivoted LU and as accurate here.
+            let Some((_, inv)) = inv3(&j1) else {
+                return Err(KinError::NearSingular { pose: x, cond: f64::INFINITY });
+            };
+            let step = -(inv * r);
+            // Quadratic convergence: after a step this small the residual is below
+            // (step^2 / l2) ~ 1e-14 mm, so take it without another evaluation; J1 (for the
+            // mode and conditioning checks) moves by a relative 1e-7 at most.
+            if step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < 1e-7 {
+                x = Pose::new(x.x + step[0], x.y + step[1], x.theta + step[2]);
+                return self.accept(q, x, &j1, &along, seed_det);
+            }
+            // Damping: halve the step until the residual decreases (or the step is tiny).
+            let mut lambda = 1.0;
+            loop {
+                let xn = Pose::new(x.x + lambda * step[0], x.y + lambda * step[1], x.theta + lambda * step[2]);
+                let (rn, jn, an) = self.loop_eval(&xn, q);
+                if rn.amax() < norm || lambda < 1e-4 || !rn.amax().is_finite() {
+                    (x, r, j1, along) = (xn, rn, jn, an);
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            norm = r.amax();
+            if !norm.is_finite() {
+                break;
+            }
+            // Quadratic convergence: a residual this small pins the pose to cond(J1) times it.
+            if norm <= FK_TOL_MM {
+                return self.accept(q, x, &j1, &along, seed_det);
+            }
+        }
+        Err(KinError::NoConvergence { joints: *q, seed: *seed, iterations: FK_MAX_ITER, residual: norm })
+    }
+
+    /// The assembly-mode and conditioning checks on a converged pose.
+    fn accept(
+        &self,
+        q: &Joints,
+        x: Pose,
+        j1: &Matrix3<f64>,
+        along: &[f64; 3],
+        seed_det: f64,
+    ) -> Result<Pose, KinError> {
+        let Some((det, inv)) = inv3(j1) else {
+            return Err(KinError::NearSingular { pose: x, cond: f64::INFINITY });
+        };
+        if det.signum() != seed_det.signum() {
+            return Err(KinError::ModeChange {
+                joints: *q,
+                pose: x,
+                why: format!("det J1 changed sign ({seed_det:.3e} at the seed, {det:.3e} here)"),
+            });
+        }
+        for (i, (mode, along)) in self.modes.iter().zip(along).enumerate() {
+            let ok = match mode {
+                SliderMode::Trailing => *along > 0.0,
+                SliderMode::Leading => *along < 0.0,
+            };
+            if !ok {
+                let why = format!("chain {} left its {mode:?} working mode", i + 1);
+                return Err(KinError::ModeChange { joints: *q, pose: x, why });
+            }
+        }
+        // Frobenius condition estimate (within a factor 3 of the 2-norm one): cheap, and only
+        // compared with a far threshold here.
+        let cond = j1.norm() * inv.norm();
+        if cond > SINGULAR_COND {
+            return Err(KinError::NearSingular { pose: x, cond });
+        }
+        Ok(x)
+    }
+
+    /// Sign of det J1 at a pose with joints q.
+    fn det_sign(&self, x: &Pose, q: &Joints) -> f64 {
+        self.loop_eval(x, q).1.determinant().signum()
+    }
+}
+
+/// Determinant and inverse of a 3x3 matrix by cofactors; `None` when singular.
+#[inline]
+fn inv3(m: &Matrix3<f64>) -> Option<(f64, Matrix3<f64>)> {
+    let c00 = m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)];
+    let c01 = m[(1, 2)] * m[(2, 0)] - m[(1, 0)] * m[(2, 2)];
+    let c02 = m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)];
+    let det = m[(0, 0)] * c00 + m[(0, 1)] * c01 + m[(0, 2)] * c02;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let id = 1.0 / det;
+    Some((
+        det,
+        Matrix3::new(
+            c00 * id,
+            (m[(0, 2)] * m[(2, 1)] - m[(0, 1)] * m[(2, 2)]) * id,
+            (m[(0, 1)] * m[(1, 2)] - m[(0, 2)] * m[(1, 1)]) * id,
+            c01 * id,
+            (m[(0, 0)] * m[(2, 2)] - m[(0, 2)] * m[(2, 0)]) * id,
+            (m[(0, 2)] * m[(1, 0)] - m[(0, 0)] * m[(1, 2)]) * id,
+            c02 * id,
+            (m[(0, 1)] * m[(2, 0)] - m[(0, 0)] * m[(2, 1)]) * id,
+            (m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]) * id,
+        ),
+    ))
+}
+
+/// Per-chain loop geometry of every chain with the platform at `pose` and sliders at `q`.
 pub fn chain_states(p: &Params, pose: &Pose, q: &Joints) -> [ChainState; N_CHAINS] {
     std::array::from_fn(|i| {
         let ch = &p.chains[i];
@@ -127,16 +323,6 @@ pub fn j1_from_states(p: &Params, st: &[ChainState; N_CHAINS]) -> Matrix3<f64> {
     })
 }
 
-/// Residuals of the three loop equations, `|C_i - B_i| - l2_i` (mm), at pose X with joints q.
-fn loop_residuals(p: &Params, pose: &Pose, q: &Joints) -> (Vector3<f64>, [ChainState; N_CHAINS]) {
-    let st = chain_states(p, pose, q);
-    let r = Vector3::from_fn(|i, _| {
-        let d = sub(st[i].c, st[i].b);
-        dot(d, d).sqrt() - p.chains[i].l2
-    });
-    (r, st)
-}
-
 /// Condition number (2-norm) of a 3x3 matrix.
 pub fn cond3(m: &Matrix3<f64>) -> f64 {
     let sv = m.singular_values();
@@ -146,6 +332,7 @@ pub fn cond3(m: &Matrix3<f64>) -> f64 {
 
 /// Does the configuration satisfy each chain's working mode?
 /// Trailing: `(C_i - B_i) . u(alpha_i) > 0`.
+#[cfg(test)]
 fn mode_violation(p: &Params, st: &[ChainState; N_CHAINS]) -> Option<String> {
     for (i, (ch, s)) in p.chains.iter().zip(st).enumerate() {
         let along = dot(sub(s.c, s.b), u(ch.alpha));
@@ -160,118 +347,83 @@ fn mode_violation(p: &Params, st: &[ChainState; N_CHAINS]) -> Option<String> {
     None
 }
 
-/// Tolerance of FK on the loop residual and on the last Newton step (mm; rad times l3).
+/// Tolerance of FK on the loop residual (mm).
 pub const FK_TOL_MM: f64 = 1e-12;
 const FK_MAX_ITER: usize = 60;
 
 /// Forward kinematics: the pose reached with joints `q`, by damped Newton from `seed`
 /// (model.md). The result must keep the working modes and the sign of det J1 of the seed.
 pub fn forward(p: &Params, q: &Joints, seed: &Pose) -> Result<Pose, KinError> {
-    if !q.is_finite() || !seed.is_finite() {
-        return Err(KinError::NonFinite { what: format!("joints {q} / seed {seed}") });
-    }
-    let (mut r, st0) = loop_residuals(p, seed, q);
-    let seed_det = j1_from_states(p, &st0).determinant();
-    let mut x = *seed;
-    let mut st = st0;
-    let mut norm = r.amax();
-    for it in 0..FK_MAX_ITER {
-        let j1 = j1_from_states(p, &st);
-        // d|C-B|/dX = J1 row (unit vector along the linkage, and the lever for theta).
-        let Some(step) = j1.lu().solve(&(-r)) else {
-            return Err(KinError::NearSingular { pose: x, cond: f64::INFINITY });
-        };
-        // Damping: halve the step until the residual decreases (or the step is tiny).
-        let mut lambda = 1.0;
-        let (mut xn, mut rn, mut stn);
-        loop {
-            xn = Pose::new(x.x + lambda * step[0], x.y + lambda * step[1], x.theta + lambda * step[2]);
-            (rn, stn) = loop_residuals(p, &xn, q);
-            if rn.amax() < norm || lambda < 1e-4 || !rn.amax().is_finite() {
-                break;
-            }
-            lambda *= 0.5;
-        }
-        let step_mm = lambda * step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0);
-        x = xn;
-        r = rn;
-        st = stn;
-        norm = r.amax();
-        if !norm.is_finite() {
-            break;
-        }
-        if norm <= FK_TOL_MM && step_mm <= 1e-9 || norm == 0.0 {
-            let j1 = j1_from_states(p, &st);
-            let det = j1.determinant();
-            if det.signum() != seed_det.signum() {
-                return Err(KinError::ModeChange {
-                    joints: *q,
-                    pose: x,
-                    why: format!("det J1 changed sign ({seed_det:.3e} at the seed, {det:.3e} here)"),
-                });
-            }
-            if let Some(why) = mode_violation(p, &st) {
-                return Err(KinError::ModeChange { joints: *q, pose: x, why });
-            }
-            let cond = cond3(&j1);
-            if cond > SINGULAR_COND {
-                return Err(KinError::NearSingular { pose: x, cond });
-            }
-            return Ok(x);
-        }
-        if it + 1 == FK_MAX_ITER {
-            break;
-        }
-    }
-    Err(KinError::NoConvergence { joints: *q, seed: *seed, iterations: FK_MAX_ITER, residual: norm })
+    Prepared::new(p).forward(q, seed)
 }
 
 /// Forward kinematics by continuation: walk the joints from `start_q` (where the platform
 /// is at `start`) to `q` in steps, solving each from the previous pose. Reaches far targets
 /// without jumping assembly modes.
 pub fn forward_continuation(p: &Params, q: &Joints, start: &Pose, start_q: &Joints) -> Result<Pose, KinError> {
-    let dist = (0..3).map(|i| (q.0[i] - start_q.0[i]).abs()).fold(0.0, f64::max);
-    let steps = ((dist / 2.0).ceil() as usize).clamp(1, 10_000);
-    let mut x = *start;
-    for k in 1..=steps {
-        let t = k as f64 / steps as f64;
-        let qk = Joints(std::array::from_fn(|i| start_q.0[i] + t * (q.0[i] - start_q.0[i])));
-        x = forward(p, &qk, &x)?;
+    Prepared::new(p).forward_continuation(q, start, start_q)
+}
+
+impl Prepared {
+    /// See [`forward_continuation`].
+    pub fn forward_continuation(&self, q: &Joints, start: &Pose, start_q: &Joints) -> Result<Pose, KinError> {
+        let dist = (0..3).map(|i| (q.0[i] - start_q.0[i]).abs()).fold(0.0, f64::max);
+        let steps = ((dist / 2.0).ceil() as usize).clamp(1, 10_000);
+        let mut x = *start;
+        for k in 1..=steps {
+            let t = k as f64 / steps as f64;
+            let qk = Joints(std::array::from_fn(|i| start_q.0[i] + t * (q.0[i] - start_q.0[i])));
+            x = self.forward(&qk, &x)?;
+        }
+        Ok(x)
     }
-    Ok(x)
+
+    /// Sign of det J1 at home: the working assembly mode.
+    pub fn working_mode_sign(&self) -> Option<f64> {
+        let h = home();
+        let q = self.inverse(&h).ok()?;
+        Some(self.det_sign(&h, &q))
+    }
+
+    /// See [`forward_robust`].
+    pub fn forward_robust(&self, q: &Joints, seed: &Pose) -> Result<Pose, KinError> {
+        match self.forward(q, seed) {
+            Ok(x) if Some(self.det_sign(&x, q)) == self.working_mode_sign() => Ok(x),
+            Err(KinError::NonFinite { what }) => Err(KinError::NonFinite { what }),
+            first => {
+                let h = home();
+                let hq = self.inverse(&h).map_err(|e| first.clone().err().unwrap_or(e))?;
+                self.forward_continuation(q, &h, &hq).map_err(|e| first.err().unwrap_or(e))
+            }
+        }
+    }
 }
 
 /// Sign of det J1 at home: the working assembly mode of these parameters.
 pub fn working_mode_sign(p: &Params) -> Option<f64> {
-    let h = home();
-    let q = inverse(p, &h).ok()?;
-    Some(j1_from_states(p, &chain_states(p, &h, &q)).determinant().signum())
+    Prepared::new(p).working_mode_sign()
 }
 
 /// Forward kinematics in the working assembly mode (home's sign of det J1), from `seed`,
 /// falling back to continuation from home when Newton from the seed fails or lands in
 /// another assembly mode (a seed on the far side of the singularity, say).
 pub fn forward_robust(p: &Params, q: &Joints, seed: &Pose) -> Result<Pose, KinError> {
-    let mode = working_mode_sign(p);
-    let in_mode = |x: &Pose| {
-        let st = chain_states(p, x, q);
-        Some(j1_from_states(p, &st).determinant().signum()) == mode
-    };
-    match forward(p, q, seed) {
-        Ok(x) if in_mode(&x) => Ok(x),
-        Err(KinError::NonFinite { what }) => Err(KinError::NonFinite { what }),
-        first => {
-            let h = home();
-            let hq = inverse(p, &h).map_err(|e| first.clone().err().unwrap_or(e))?;
-            forward_continuation(p, q, &h, &hq).map_err(|e| first.err().unwrap_or(e))
-        }
-    }
+    Prepared::new(p).forward_robust(q, seed)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::pose::THETA0_DEG;
+
+    #[test]
+    fn inv3_matches_nalgebra() {
+        let m = Matrix3::new(0.3, -1.2, 4.0, 2.0, 0.5, -0.7, 1.1, 0.9, 3.3);
+        let (det, inv) = inv3(&m).unwrap();
+        assert!((det - m.determinant()).abs() < 1e-12);
+        assert!((inv - m.try_inverse().unwrap()).amax() < 1e-12);
+        assert!(inv3(&Matrix3::zeros()).is_none());
+    }
 
     fn nominal() -> Params {
         Params::nominal()

@@ -1,0 +1,135 @@
+//! The benchmark cases of issue 8, each a function returning a [`BenchResult`].
+
+use super::{BenchResult, time_runs};
+use crate::model::kinematics::Prepared;
+use crate::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG};
+use crate::rng::{normal, seeded, uniform};
+use rayon::prelude::*;
+
+/// How hard to run.
+#[derive(Debug, Clone, Copy)]
+pub struct Effort {
+    pub warmup: usize,
+    pub repeats: usize,
+    /// Fraction of the full problem sizes (1.0 for the issue's sizes).
+    pub scale: f64,
+}
+
+impl Effort {
+    pub const FULL: Effort = Effort { warmup: 2, repeats: 9, scale: 1.0 };
+    pub const QUICK: Effort = Effort { warmup: 1, repeats: 3, scale: 0.1 };
+
+    pub fn size(&self, n: usize) -> usize {
+        ((n as f64 * self.scale).round() as usize).max(1)
+    }
+}
+
+/// `n` poses spread uniformly over the 15 mm circle at theta0 +- 3 deg (seeded).
+pub fn workspace_poses(n: usize, seed: u64) -> Vec<Pose> {
+    let mut rng = seeded(seed);
+    (0..n)
+        .map(|_| {
+            let r = 15.0 * uniform(&mut rng, 0.0, 1.0).sqrt();
+            let a = uniform(&mut rng, 0.0, std::f64::consts::TAU);
+            Pose::from_deg(r * a.cos(), r * a.sin(), THETA0_DEG + uniform(&mut rng, -3.0, 3.0))
+        })
+        .collect()
+}
+
+/// A stage with manufacturing errors of the paper's Fig. 3 size (0.1 deg, 0.01 mm sd).
+pub fn perturbed_stage(seed: u64) -> Params {
+    let mut rng = seeded(seed);
+    let dq = ParamVector::from_fn(|j, _| {
+        let sd = if ParamKind::ALL[j % 7].is_angle() { 0.1f64.to_radians() } else { 0.01 };
+        sd * normal(&mut rng)
+    });
+    Params::nominal().perturbed(&dq)
+}
+
+/// Sum of all joints (a checksum that depends on every result, order-independent in value
+/// because each chunk's sum is reduced in index order).
+fn sum_joints(q: &[Joints]) -> f64 {
+    q.iter().map(|j| j.0[0] + j.0[1] + j.0[2]).sum()
+}
+
+/// Case 1: IK for 1,000,000 poses over the 15 mm circle at theta0 +- 3 deg, both cores.
+pub fn ik(effort: Effort) -> BenchResult {
+    let n = effort.size(1_000_000);
+    let poses = workspace_poses(n, 1);
+    let k = Prepared::new(&Params::nominal());
+    let mut out = vec![Joints::default(); n];
+    let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
+        out.par_chunks_mut(4096).zip(poses.par_chunks(4096)).for_each(|(o, p)| {
+            for (oi, pi) in o.iter_mut().zip(p) {
+                // Every pose of the 15 mm circle is reachable; a failure shows as NaN in the checksum.
+                *oi = k.inverse(pi).unwrap_or(Joints([f64::NAN; 3]));
+            }
+        });
+        sum_joints(&out)
+    });
+    BenchResult {
+        name: "ik",
+        what: format!("inverse kinematics, {n} poses in the 15 mm circle at theta0 +- 3 deg"),
+        items: n,
+        times_s: times,
+        reference_s: Some(0.30 * n as f64 / 1e6),
+        target_speedup: Some(10.0),
+        checksum,
+    }
+}
+
+/// Case 2: FK for 100,000 joint vectors, seeded at the target: joints by nominal IK, pose
+/// by the perturbed stage (the work `evaluate` does), both cores.
+pub fn fk(effort: Effort) -> BenchResult {
+    let n = effort.size(100_000);
+    let targets = workspace_poses(n, 2);
+    let nominal = Prepared::new(&Params::nominal());
+    let truth = Prepared::new(&perturbed_stage(3));
+    let q: Vec<Joints> = targets.iter().map(|t| nominal.inverse(t).expect("15 mm circle is reachable")).collect();
+    let mut out = vec![Pose::default(); n];
+    let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
+        out.par_chunks_mut(1024).zip(q.par_chunks(1024).zip(targets.par_chunks(1024))).for_each(|(o, (qs, ts))| {
+            for ((oi, qi), ti) in o.iter_mut().zip(qs).zip(ts) {
+                *oi = truth.forward(qi, ti).unwrap_or(Pose::new(f64::NAN, f64::NAN, f64::NAN));
+            }
+        });
+        out.iter().map(|p| p.x + p.y + p.theta).sum()
+    });
+    BenchResult {
+        name: "fk",
+        what: format!("forward kinematics (Newton, seeded at the target), {n} joint vectors"),
+        items: n,
+        times_s: times,
+        reference_s: Some(0.38 * n as f64 / 1e5),
+        target_speedup: Some(50.0),
+        checksum,
+    }
+}
+
+/// All cases, in the issue's order.
+pub fn all(effort: Effort) -> Vec<BenchResult> {
+    vec![ik(effort), fk(effort)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiny_runs_produce_finite_checksums() {
+        let e = Effort { warmup: 0, repeats: 1, scale: 1e-4 };
+        for r in [ik(e), fk(e)] {
+            assert!(r.checksum.is_finite(), "{}: {}", r.name, r.checksum);
+            assert_eq!(r.times_s.len(), 1);
+        }
+    }
+
+    #[test]
+    fn parallel_ik_is_bit_identical_to_serial() {
+        let poses = workspace_poses(5000, 9);
+        let k = Prepared::new(&Params::nominal());
+        let serial: Vec<Joints> = poses.iter().map(|p| k.inverse(p).unwrap()).collect();
+        let par: Vec<Joints> = poses.par_iter().map(|p| k.inverse(p).unwrap()).collect();
+        assert_eq!(serial, par);
+    }
+}

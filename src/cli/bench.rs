@@ -1,0 +1,34 @@
+//! `prrcal bench`: timings of the work people wait for (issue 8).
+
+use crate::bench::{self, cases};
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum BenchFormat {
+    #[default]
+    Table,
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Smaller problems and fewer repeats (a smoke run, not the figures to quote)
+    #[arg(long)]
+    pub quick: bool,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: BenchFormat,
+}
+
+pub fn run(a: &BenchArgs) -> Result<()> {
+    let effort = if a.quick { cases::Effort::QUICK } else { cases::Effort::FULL };
+    if cfg!(debug_assertions) {
+        eprintln!("note: this is a debug build; quote figures from `cargo run --release -- bench`");
+    }
+    let results = cases::all(effort);
+    match a.format {
+        BenchFormat::Table => print!("{}", bench::table(&results)),
+        BenchFormat::Json => print!("{}", bench::json(&results)),
+    }
+    Ok(())
+}
