@@ -16,3 +16,4 @@ pub mod files;
 pub mod measure;
 pub mod model;
 pub mod rng;
+pub mod sim;

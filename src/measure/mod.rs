@@ -2,6 +2,10 @@
 //! identification stands on. Raw inputs are plain data types defined here so that the
 //! readers, the simulated stage, the sessions and the identification share them.
 
+pub mod grid_plan;
+pub mod platform_fit;
+pub mod world_frame;
+
 use crate::model::{Joints, ParamVector, Params, Pose};
 use serde::{Deserialize, Serialize};
 

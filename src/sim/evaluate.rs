@@ -1,0 +1,222 @@
+//! The true residual error of a calibrated stage: command each target of dense lattices
+//! by IK with the calibrated parameters, find where the true stage goes (FK with the
+//! truth, seeded at the target), and summarise |dp| (um) and dtheta (arcsec).
+//!
+//! Parallel over lattice points with rayon; results are collected in index order and
+//! reduced serially, so the numbers are bit-identical to a serial run.
+
+use crate::model::params::wrap_pi;
+use crate::model::{Params, Pose, THETA0_DEG, forward_robust, inverse};
+use rayon::prelude::*;
+
+/// Lattice step of the standard evaluation regions (mm).
+pub const EVAL_STEP_MM: f64 = 0.5;
+
+/// Radians to arcseconds.
+pub fn arcsec(rad: f64) -> f64 {
+    rad.to_degrees() * 3600.0
+}
+
+/// A named set of targets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalRegion {
+    pub name: String,
+    pub targets: Vec<Pose>,
+}
+
+impl EvalRegion {
+    /// Square lattice of step `step_mm` centred on the origin, inside the circle of
+    /// radius `radius_mm`, at orientation `theta_deg`.
+    pub fn disc(name: &str, radius_mm: f64, step_mm: f64, theta_deg: f64) -> EvalRegion {
+        let n = (radius_mm / step_mm).floor() as i64;
+        let r2 = radius_mm * radius_mm * (1.0 + 1e-12);
+        let mut targets = Vec::new();
+        for j in -n..=n {
+            for i in -n..=n {
+                let (x, y) = (i as f64 * step_mm, j as f64 * step_mm);
+                if x * x + y * y <= r2 {
+                    targets.push(Pose::from_deg(x, y, theta_deg));
+                }
+            }
+        }
+        EvalRegion { name: name.to_string(), targets }
+    }
+}
+
+/// The regions an evaluation covers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalSet {
+    pub regions: Vec<EvalRegion>,
+}
+
+impl EvalSet {
+    /// The regions at 0.5 mm: the 10 mm circle at theta0, the 15 mm circle at
+    /// theta0 and at theta0 -/+ 3 deg.
+    pub fn standard() -> EvalSet {
+        EvalSet::with_step(EVAL_STEP_MM)
+    }
+
+    /// The same regions at another lattice step (coarser ones for quick loops and tests).
+    pub fn with_step(step_mm: f64) -> EvalSet {
+        let t0 = THETA0_DEG;
+        EvalSet {
+            regions: vec![
+                EvalRegion::disc("r10 theta0", 10.0, step_mm, t0),
+                EvalRegion::disc("r15 theta0", 15.0, step_mm, t0),
+                EvalRegion::disc("r15 theta0-3", 15.0, step_mm, t0 - 3.0),
+                EvalRegion::disc("r15 theta0+3", 15.0, step_mm, t0 + 3.0),
+            ],
+        }
+    }
+
+    pub fn n_targets(&self) -> usize {
+        self.regions.iter().map(|r| r.targets.len()).sum()
+    }
+}
+
+/// Error statistics over one region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionError {
+    pub name: String,
+    /// Targets evaluated.
+    pub n: usize,
+    /// Targets the calibrated parameters cannot command (IK out of reach) or the true
+    /// stage cannot reach in its working mode; excluded from the statistics.
+    pub failed: usize,
+    pub rms_um: Option<f64>,
+    pub max_um: Option<f64>,
+    pub rms_arcsec: Option<f64>,
+    pub max_arcsec: Option<f64>,
+}
+
+/// Error statistics over every region of a set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    pub regions: Vec<RegionError>,
+}
+
+impl Evaluation {
+    /// The region of that name.
+    pub fn region(&self, name: &str) -> Option<&RegionError> {
+        self.regions.iter().find(|r| r.name == name)
+    }
+}
+
+/// The calibrated parameters beside the nominal ones, on the same targets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    pub calibrated: Evaluation,
+    pub nominal: Evaluation,
+}
+
+/// True pose error at one target: (|dp| mm, dtheta rad), or `None` if it cannot be run.
+pub fn target_error(truth: &Params, params: &Params, target: &Pose) -> Option<(f64, f64)> {
+    let q = inverse(params, target).ok()?;
+    let x = forward_robust(truth, &q, target).ok()?;
+    let d = x.minus(target);
+    Some((d[0].hypot(d[1]), wrap_pi(d[2])))
+}
+
+fn summarise(name: &str, errs: &[Option<(f64, f64)>]) -> RegionError {
+    let (mut s2p, mut mp, mut s2t, mut mt, mut n_ok) = (0.0, 0.0f64, 0.0, 0.0f64, 0usize);
+    for (dp, dt) in errs.iter().flatten() {
+        s2p += dp * dp;
+        mp = mp.max(*dp);
+        s2t += dt * dt;
+        mt = mt.max(dt.abs());
+        n_ok += 1;
+    }
+    let ok = n_ok > 0;
+    let nf = n_ok as f64;
+    RegionError {
+        name: name.to_string(),
+        n: errs.len(),
+        failed: errs.len() - n_ok,
+        rms_um: ok.then(|| (s2p / nf).sqrt() * 1e3),
+        max_um: ok.then_some(mp * 1e3),
+        rms_arcsec: ok.then(|| arcsec((s2t / nf).sqrt())),
+        max_arcsec: ok.then_some(arcsec(mt)),
+    }
+}
+
+/// The true residual error of a stage whose true parameters are `truth`, commanded with
+/// `params`, over every region of `set`.
+pub fn evaluate(truth: &Params, params: &Params, set: &EvalSet) -> Evaluation {
+    let regions = set
+        .regions
+        .iter()
+        .map(|r| {
+            let errs: Vec<Option<(f64, f64)>> = r.targets.par_iter().map(|t| target_error(truth, params, t)).collect();
+            summarise(&r.name, &errs)
+        })
+        .collect();
+    Evaluation { regions }
+}
+
+/// [`evaluate`] for `params` and for the nominal parameters beside it.
+pub fn evaluate_against_nominal(truth: &Params, params: &Params, set: &EvalSet) -> Comparison {
+    Comparison { calibrated: evaluate(truth, params, set), nominal: evaluate(truth, &Params::nominal(), set) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Scenario;
+
+    #[test]
+    fn standard_lattices_have_the_expected_sizes() {
+        let s = EvalSet::standard();
+        // pi r^2 / step^2 to within the boundary ring.
+        let n10 = s.regions[0].targets.len() as f64;
+        let n15 = s.regions[1].targets.len() as f64;
+        assert!((n10 / (std::f64::consts::PI * 400.0) - 1.0).abs() < 0.02, "{n10}");
+        assert!((n15 / (std::f64::consts::PI * 900.0) - 1.0).abs() < 0.02, "{n15}");
+    }
+
+    #[test]
+    fn truth_commanded_with_truth_has_zero_error() {
+        let truth = Scenario::Fig3.truth(2);
+        let e = evaluate(&truth, &truth, &EvalSet::with_step(2.5));
+        for r in &e.regions {
+            assert_eq!(r.failed, 0, "{r:?}");
+            assert!(r.max_um.unwrap() < 1e-6 && r.max_arcsec.unwrap() < 1e-6, "{r:?}");
+        }
+    }
+
+    #[test]
+    fn nominal_error_grows_with_the_scenario_and_matches_first_order_model() {
+        use crate::model::PoseModel;
+        let set = EvalSet::with_step(2.5);
+        let mut rms = Vec::new();
+        for s in [Scenario::Fig4, Scenario::Fig3] {
+            let truth = s.truth(9);
+            let c = evaluate_against_nominal(&truth, &truth, &set);
+            rms.push(c.nominal.regions[0].rms_um.unwrap());
+        }
+        assert!(rms[1] > 3.0 * rms[0], "{rms:?}");
+        // At one target the exact error agrees with J dq to first order (fig4 is small).
+        let truth = Scenario::Fig4.truth(9);
+        let dq = truth.to_vector() - Params::nominal().to_vector();
+        let t = Pose::from_deg(5.0, -2.5, 60.0);
+        let pred = PoseModel::at(&Params::nominal(), &t).unwrap().predict(&dq).unwrap();
+        let (dp, dth) = target_error(&truth, &Params::nominal(), &t).unwrap();
+        assert!((dp - pred[0].hypot(pred[1])).abs() < 1e-3 * dp.max(1e-3) + 1e-6, "{dp} vs {pred:?}");
+        assert!((dth - pred[2]).abs() < 1e-2 * dth.abs() + 1e-9, "{dth} vs {}", pred[2]);
+    }
+
+    #[test]
+    fn parallel_equals_serial_bit_for_bit() {
+        let truth = Scenario::Fig5.truth(4);
+        let set = EvalSet::with_step(2.0);
+        let par = evaluate(&truth, &Params::nominal(), &set);
+        let serial: Vec<RegionError> = set
+            .regions
+            .iter()
+            .map(|r| {
+                let errs: Vec<_> = r.targets.iter().map(|t| target_error(&truth, &Params::nominal(), t)).collect();
+                summarise(&r.name, &errs)
+            })
+            .collect();
+        assert_eq!(par.regions, serial);
+    }
+}

@@ -1,0 +1,182 @@
+//! The simulated stage: hidden true parameters, a tracker with its own frame and noise.
+//! The world frame is the model frame: W_cso at the origin, W_csx and W_csy 20 mm along
+//! its axes on the static platform (z = 0).
+
+use super::{Bench, BenchError, stream_seed};
+use crate::measure::TrackerPoint;
+use crate::model::kinematics::{u, vertex};
+use crate::model::{Joints, Params, Pose, forward_robust, home, inverse};
+use crate::rng::{Rng, normal, seeded, uniform};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// Default tracker noise: the AT901's 10 um per coordinate (paper section 4.1).
+pub const TRACKER_SD_UM: f64 = 10.0;
+
+/// Distance of W_csx and W_csy from W_cso (paper Table 4).
+pub const W_AXIS_MM: f64 = 20.0;
+
+/// Stations (distance from A_i along guide i, mm) of the simulated guide points: suffix
+/// `L` near A_i, `R` near the far corner, numbered ones between (each is one more
+/// point on that guide, model.md).
+pub const GUIDE_STATIONS: [(&str, f64); 5] = [("L", 20.0), ("2", 100.0), ("3", 180.0), ("4", 260.0), ("R", 340.0)];
+
+/// Guide prefixes of chains 1, 2, 3 (the paper's joints X, Y, Z).
+pub const GUIDE_PREFIX: [&str; 3] = ["X", "Y", "Z"];
+
+/// Every label the simulated stage can measure, in the order an operator would.
+pub fn assistant_labels() -> Vec<String> {
+    let mut v: Vec<String> = ["W_cso", "W_csx", "W_csy"].iter().map(|s| s.to_string()).collect();
+    for g in GUIDE_PREFIX {
+        v.extend(GUIDE_STATIONS.iter().map(|(s, _)| format!("{g}_{s}")));
+    }
+    v.extend(["B1", "B2", "B3", "C1", "C2", "C3", "P"].iter().map(|s| s.to_string()));
+    v
+}
+
+/// The simulated bench.
+#[derive(Debug)]
+pub struct SimStage {
+    truth: Params,
+    /// Tracker frame: `tracker = rot * world + shift`.
+    rot: UnitQuaternion<f64>,
+    shift: Vector3<f64>,
+    sd_mm: f64,
+    noise: Rng,
+    q: Joints,
+    pose: Pose,
+}
+
+impl SimStage {
+    /// A stage with true parameters `truth`, a tracker frame and noise stream drawn from
+    /// `seed`, tracker noise `tracker_sd_um` per coordinate. The platform starts at home.
+    pub fn new(truth: Params, seed: u64, tracker_sd_um: f64) -> Result<SimStage, BenchError> {
+        let mut frame = seeded(stream_seed(seed, 0));
+        // A uniformly random rotation (normalised Gaussian quaternion) and a shift of a
+        // few metres: the tracker stands anywhere.
+        let qv: Vec<f64> = (0..4).map(|_| normal(&mut frame)).collect();
+        let rot = UnitQuaternion::from_quaternion(Quaternion::new(qv[0], qv[1], qv[2], qv[3]));
+        let shift = Vector3::new(
+            uniform(&mut frame, -3000.0, 3000.0),
+            uniform(&mut frame, -3000.0, 3000.0),
+            uniform(&mut frame, -500.0, 500.0),
+        );
+        let q = inverse(&truth, &home())?;
+        Ok(SimStage {
+            truth,
+            rot,
+            shift,
+            sd_mm: tracker_sd_um * 1e-3,
+            noise: seeded(stream_seed(seed, 1)),
+            q,
+            pose: home(),
+        })
+    }
+
+    /// The hidden truth (for scoring only).
+    pub fn truth(&self) -> &Params {
+        &self.truth
+    }
+
+    /// The platform's true pose now.
+    pub fn true_pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// Where a labelled point truly is, in the world frame.
+    pub fn world_point(&self, label: &str) -> Option<[f64; 3]> {
+        let p = &self.truth;
+        let pt2 = |v: [f64; 2]| Some([v[0], v[1], 0.0]);
+        match label {
+            "W_cso" => Some([0.0, 0.0, 0.0]),
+            "W_csx" => Some([W_AXIS_MM, 0.0, 0.0]),
+            "W_csy" => Some([0.0, W_AXIS_MM, 0.0]),
+            "P" => pt2([self.pose.x, self.pose.y]),
+            "B1" | "B2" | "B3" | "C1" | "C2" | "C3" => {
+                let i = (label.as_bytes()[1] - b'1') as usize;
+                let ch = &p.chains[i];
+                if label.starts_with('B') {
+                    let d = u(ch.alpha);
+                    let s = self.q.0[i] + ch.d0;
+                    pt2([ch.xa + s * d[0], ch.ya + s * d[1]])
+                } else {
+                    pt2(vertex(ch, &self.pose))
+                }
+            }
+            _ => {
+                let (prefix, suffix) = label.split_once('_')?;
+                let i = GUIDE_PREFIX.iter().position(|g| *g == prefix)?;
+                let t = GUIDE_STATIONS.iter().find(|(s, _)| *s == suffix)?.1;
+                let ch = &p.chains[i];
+                let d = u(ch.alpha);
+                pt2([ch.xa + t * d[0], ch.ya + t * d[1]])
+            }
+        }
+    }
+
+    /// A world point in the tracker frame (noise-free).
+    pub fn to_tracker(&self, w: [f64; 3]) -> [f64; 3] {
+        let t = self.rot * Vector3::from(w) + self.shift;
+        [t[0], t[1], t[2]]
+    }
+}
+
+impl Bench for SimStage {
+    fn move_to(&mut self, q: &Joints, expected: &Pose) -> Result<Joints, BenchError> {
+        let pose = forward_robust(&self.truth, q, expected)?;
+        self.q = *q;
+        self.pose = pose;
+        Ok(*q)
+    }
+
+    fn measure(&mut self, label: &str) -> Result<TrackerPoint, BenchError> {
+        let w = self.world_point(label).ok_or_else(|| BenchError::UnknownLabel(label.to_string()))?;
+        let t = self.to_tracker(w);
+        let mut n = [0.0; 3];
+        for v in &mut n {
+            *v = self.sd_mm * normal(&mut self.noise);
+        }
+        Ok(TrackerPoint { label: label.to_string(), x_mm: t[0] + n[0], y_mm: t[1] + n[1], z_mm: t[2] + n[2] })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Pose;
+    use crate::sim::Scenario;
+
+    #[test]
+    fn measures_the_truth_in_a_turned_frame_reproducibly() {
+        let truth = Scenario::Fig4.truth(3);
+        let mut a = SimStage::new(truth, 5, TRACKER_SD_UM).unwrap();
+        let mut b = SimStage::new(truth, 5, TRACKER_SD_UM).unwrap();
+        for l in assistant_labels() {
+            assert_eq!(a.measure(&l).unwrap(), b.measure(&l).unwrap(), "{l}");
+        }
+        // Noise-free: distances are those of the world (the frame is rigid).
+        let mut quiet = SimStage::new(truth, 5, 0.0).unwrap();
+        let o = quiet.measure("W_cso").unwrap();
+        let x = quiet.measure("W_csx").unwrap();
+        let d = ((x.x_mm - o.x_mm).powi(2) + (x.y_mm - o.y_mm).powi(2) + (x.z_mm - o.z_mm).powi(2)).sqrt();
+        assert!((d - 20.0).abs() < 1e-9, "{d}");
+        assert!(o.x_mm.abs() > 1.0 || o.y_mm.abs() > 1.0, "the tracker frame is shifted");
+        assert!(matches!(quiet.measure("Q7"), Err(BenchError::UnknownLabel(_))));
+    }
+
+    #[test]
+    fn linkage_and_platform_follow_the_true_kinematics() {
+        let truth = Scenario::Fig5.truth(8);
+        let mut s = SimStage::new(truth, 1, 0.0).unwrap();
+        let target = Pose::from_deg(3.0, -4.0, 61.0);
+        let q = inverse(&Params::nominal(), &target).unwrap();
+        s.move_to(&q, &target).unwrap();
+        let pose = s.true_pose();
+        assert!((pose.x - 3.0).abs() < 0.5 && (pose.theta_deg() - 61.0).abs() < 0.5, "{pose}");
+        for i in 0..3 {
+            let b = s.world_point(&format!("B{}", i + 1)).unwrap();
+            let c = s.world_point(&format!("C{}", i + 1)).unwrap();
+            let l2 = ((b[0] - c[0]).powi(2) + (b[1] - c[1]).powi(2)).sqrt();
+            assert!((l2 - truth.chains[i].l2).abs() < 1e-9, "chain {i}: {l2}");
+        }
+    }
+}
