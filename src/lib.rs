@@ -17,3 +17,4 @@ pub mod measure;
 pub mod model;
 pub mod rng;
 pub mod sim;
+pub mod session;

@@ -2,6 +2,7 @@
 //! Exit codes: 0 success, 2 bad input (a message names what is wrong), 1 otherwise.
 
 mod bench;
+mod capture_run;
 mod kin;
 
 use crate::files::FileError;
@@ -27,6 +28,9 @@ pub enum Command {
     Fk(kin::FkArgs),
     /// Benchmarks: median and spread of the work people wait for.
     Bench(bench::BenchArgs),
+    /// A long synthetic capture run saving after every capture (for the kill test).
+    #[command(hide = true)]
+    CaptureRun(capture_run::CaptureRunArgs),
 }
 
 /// Output format of tables.
@@ -49,6 +53,7 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<BadInput>()
             || c.is::<FileError>()
+            || c.is::<crate::session::SessionError>()
             || matches!(c.downcast_ref::<KinError>(), Some(KinError::Unreachable { .. } | KinError::NonFinite { .. }))
     })
 }
@@ -60,6 +65,7 @@ pub fn main() -> ExitCode {
         Some(Command::Ik(a)) => kin::ik(&a),
         Some(Command::Fk(a)) => kin::fk(&a),
         Some(Command::Bench(a)) => bench::run(&a),
+        Some(Command::CaptureRun(a)) => capture_run::run(&a),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help().ok();

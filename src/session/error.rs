@@ -1,0 +1,44 @@
+//! Why a session could not be loaded or saved. Every variant names the file, and where
+//! the content is at fault, the line, column and field.
+
+use std::path::PathBuf;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum SessionError {
+    #[error("{}: {source}", path.display())]
+    Io { path: PathBuf, source: std::io::Error },
+    /// RON that does not parse, or a field missing or of the wrong type.
+    #[error("{}, line {line}, column {col}{}: {msg}", path.display(), field_suffix(field))]
+    Malformed { path: PathBuf, line: usize, col: usize, field: Option<String>, msg: String },
+    /// Parsed, but a value is not acceptable (a NaN, a repeated sequence number, ...).
+    #[error("{}, field `{field}`: {msg}", path.display())]
+    Invalid { path: PathBuf, field: String, msg: String },
+    #[error(
+        "{}: session schema version {found} is newer than this build of prrcal, which reads versions up to \
+         {supported}; the file was left untouched (use a newer prrcal)",
+        path.display()
+    )]
+    TooNew { path: PathBuf, found: u32, supported: u32 },
+    #[error("{}: already exists; refusing to overwrite it (open it to resume, or choose another name)", path.display())]
+    Exists { path: PathBuf },
+    #[error(
+        "{}: changed on disk since this session loaded or saved it; not overwriting (the other version is kept \
+         as it is)",
+        path.display()
+    )]
+    ChangedOnDisk { path: PathBuf },
+}
+
+fn field_suffix(field: &Option<String>) -> String {
+    match field {
+        Some(f) if !f.is_empty() && f != "." => format!(", field `{f}`"),
+        _ => String::new(),
+    }
+}
+
+impl SessionError {
+    pub fn io(path: &std::path::Path, source: std::io::Error) -> SessionError {
+        SessionError::Io { path: path.to_path_buf(), source }
+    }
+}

@@ -1,0 +1,26 @@
+//! Calibration sessions: the record of a calibration, saved after every capture so that
+//! nothing is lost, and replayable by a machine.
+//!
+//! - [`schema`]: what a session holds (documented for people in `docs/session.md`)
+//! - [`store`]: atomic saves, the previous version kept, broken files never overwritten
+//! - [`codec`]: RON text in and out, version check and migration ([`migrate`])
+//!
+//! The capture API for the TUI: open or create a [`Store`], call `Session::record_*` for each
+//! capture and `Store::save` right after it.
+
+pub mod codec;
+pub mod error;
+pub mod migrate;
+pub mod schema;
+pub mod soak;
+pub mod store;
+pub mod timestamp;
+
+pub use codec::{parse_session, read_session, session_ron};
+pub use error::SessionError;
+pub use schema::{
+    AssistPointCapture, Bench, Capture, Captures, Choices, Measured, PoseCapture, PoseDeg, Results, Seq, Session,
+    VERSION,
+};
+pub use store::Store;
+pub use timestamp::Timestamp;

@@ -1,0 +1,494 @@
+//! The session schema (version [`VERSION`]): everything a calibration produced, as RON a person
+//! can read. Raw captures are the source of truth; `results` are derived summaries that
+//! `prrcal replay` recomputes from the captures. `docs/session.md` documents every field.
+//!
+//! Numbers are stored in the units a person reads (mm, degrees, um), exactly as captured:
+//! RON writes floats in their shortest round-trip form, so nothing is lost on save and load.
+
+use super::timestamp::Timestamp;
+use crate::export::params_file::{ChainFile, StageFile};
+use crate::measure::TrackerPoint;
+use crate::model::{Joints, ParamKind, Params, Pose};
+use serde::{Deserialize, Serialize};
+
+/// The schema version this build writes. Older versions are migrated on load
+/// (see `migrate.rs`); newer ones are refused.
+pub const VERSION: u32 = 2;
+
+/// One calibration session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Session {
+    /// Schema version ([`VERSION`] when written by this build).
+    pub version: u32,
+    /// When the session was started.
+    pub created: Timestamp,
+    /// The stage as designed: the nominal parameters everything is measured against.
+    pub stage: StageFile,
+    /// Where the captures come from.
+    pub bench: Bench,
+    /// Tracker precision: standard deviation per coordinate (um).
+    pub tracker_sigma_um: f64,
+    #[serde(default)]
+    pub operator: String,
+    #[serde(default)]
+    pub notes: String,
+    /// Raw captures, the source of truth.
+    #[serde(default)]
+    pub captures: Captures,
+    /// The operator's choices.
+    #[serde(default)]
+    pub choices: Choices,
+    /// Derived results (recomputable from `captures`, `stage` and `choices`).
+    #[serde(default)]
+    pub results: Results,
+}
+
+/// Where the captures come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Bench {
+    /// The built-in simulated stage: a paper scenario (`fig3`, `fig4`, `fig5`) and its seed.
+    Simulated { scenario: String, seed: u64 },
+    /// Numbers typed in by the operator.
+    Manual,
+    /// A tracker export file the tracker software appends to, watched for new rows.
+    TrackerFile { path: String },
+    /// Files imported with `prrcal import` (paths as given on the command line).
+    Imported { files: Vec<String> },
+}
+
+/// A pose as a person reads it (mm, degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseDeg {
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub theta_deg: f64,
+}
+
+impl From<Pose> for PoseDeg {
+    fn from(p: Pose) -> PoseDeg {
+        PoseDeg { x_mm: p.x, y_mm: p.y, theta_deg: exact_degrees(p.theta) }
+    }
+}
+
+/// The degree value a person would write for `rad` (60.0, not 59.99999999999999) when one
+/// converts back to exactly the same radians, else a degree value within a few ulps that
+/// does; else plain conversion (degrees are coarser than radians: not every radian value
+/// has an exact twin, and then the stored value is off by at most an ulp). Replay reads the
+/// stored degrees, so its results never depend on the lost ulp.
+pub fn exact_degrees(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    if !d.is_finite() {
+        return d;
+    }
+    let rounded = (0..=12).map(|k| {
+        let f = 10f64.powi(k);
+        (d * f).round() / f
+    });
+    let near = (1..=4u64).flat_map(|k| [f64::from_bits(d.to_bits() + k), f64::from_bits(d.to_bits().wrapping_sub(k))]);
+    rounded.chain(std::iter::once(d)).chain(near).find(|c| c.to_radians().to_bits() == rad.to_bits()).unwrap_or(d)
+}
+
+impl From<PoseDeg> for Pose {
+    fn from(p: PoseDeg) -> Pose {
+        Pose::from_deg(p.x_mm, p.y_mm, p.theta_deg)
+    }
+}
+
+/// Every raw capture, by kind, each with its sequence number and time.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Captures {
+    /// The sequence number the next capture gets (captures are numbered 1, 2, ... across kinds).
+    pub next_seq: u64,
+    /// Assistant points (paper Tables 3-5): tracker readings by label and round.
+    #[serde(default)]
+    pub assist_points: Vec<AssistPointCapture>,
+    /// Joint readings at the assistant pose, per round (for d0).
+    #[serde(default)]
+    pub assist_joints: Vec<AssistJointsCapture>,
+    /// Grid moves: target, joints commanded, what was measured.
+    #[serde(default)]
+    pub grid: Vec<PoseCapture>,
+    /// Validation moves (with the calibrated parameters), same shape as grid moves.
+    #[serde(default)]
+    pub validation: Vec<PoseCapture>,
+    /// Captures the operator undid: kept, never deleted.
+    #[serde(default)]
+    pub withdrawn: Vec<Withdrawn>,
+}
+
+/// One tracker reading of an assistant point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssistPointCapture {
+    pub seq: u64,
+    /// When it was captured (`None` only for captures migrated from a file without times).
+    pub at: Option<Timestamp>,
+    /// Measurement round, 1-based.
+    pub round: u32,
+    pub point: TrackerPoint,
+}
+
+/// The joint readings (mm) when the assistant points of a round were measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssistJointsCapture {
+    pub seq: u64,
+    pub at: Option<Timestamp>,
+    pub round: u32,
+    pub q_mm: [f64; 3],
+}
+
+/// One move of the grid or validation set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseCapture {
+    pub seq: u64,
+    pub at: Option<Timestamp>,
+    /// The pose asked for.
+    pub target: PoseDeg,
+    /// The joints actually commanded (mm).
+    pub q_mm: [f64; 3],
+    pub measured: Measured,
+}
+
+/// What the tracker gave at a move.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Measured {
+    /// A pose, already fitted by the tracker software (world frame).
+    Pose(PoseDeg),
+    /// Platform points (`P`, `C1`..`C3`, at least two) in the tracker's frame; the pose is
+    /// their rigid fit to the as-built platform (model.md, "Measured poses").
+    Points(Vec<TrackerPoint>),
+}
+
+/// A capture the operator undid, with when.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Withdrawn {
+    pub at: Option<Timestamp>,
+    pub capture: Capture,
+}
+
+/// Any one capture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Capture {
+    AssistPoint(AssistPointCapture),
+    AssistJoints(AssistJointsCapture),
+    Grid(PoseCapture),
+    Validation(PoseCapture),
+}
+
+impl Capture {
+    pub fn seq(&self) -> u64 {
+        match self {
+            Capture::AssistPoint(c) => c.seq,
+            Capture::AssistJoints(c) => c.seq,
+            Capture::Grid(c) | Capture::Validation(c) => c.seq,
+        }
+    }
+}
+
+/// The operator's choices.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Choices {
+    /// Identification method by name (`None`: the default method).
+    #[serde(default)]
+    pub method: Option<String>,
+    /// Parameters that take their assistant-measured value, by label (`alpha_1`, `beta_3`, ...).
+    #[serde(default)]
+    pub assist_params: Vec<String>,
+}
+
+/// One chain's standard uncertainties; `None` where not determined.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainSigma {
+    pub alpha_deg: Option<f64>,
+    pub d0_mm: Option<f64>,
+    pub beta_deg: Option<f64>,
+    pub l3_mm: Option<f64>,
+    pub xa_mm: Option<f64>,
+    pub ya_mm: Option<f64>,
+    pub l2_mm: Option<f64>,
+}
+
+impl ChainSigma {
+    /// From internal units (rad, mm); non-finite values mean "not determined".
+    pub fn from_internal(values: [f64; 7]) -> ChainSigma {
+        let v = |k: ParamKind| {
+            let s = k.to_display(values[k.offset()]);
+            s.is_finite().then_some(s)
+        };
+        ChainSigma {
+            alpha_deg: v(ParamKind::Alpha),
+            d0_mm: v(ParamKind::D0),
+            beta_deg: v(ParamKind::Beta),
+            l3_mm: v(ParamKind::L3),
+            xa_mm: v(ParamKind::Xa),
+            ya_mm: v(ParamKind::Ya),
+            l2_mm: v(ParamKind::L2),
+        }
+    }
+
+    /// In the paper's order, display units.
+    pub fn values(&self) -> [Option<f64>; 7] {
+        [self.alpha_deg, self.d0_mm, self.beta_deg, self.l3_mm, self.xa_mm, self.ya_mm, self.l2_mm]
+    }
+}
+
+/// 21 parameters with their uncertainty, as a person reads them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamTable {
+    pub chains: [ChainFile; 3],
+    pub sigma: [ChainSigma; 3],
+}
+
+impl ParamTable {
+    /// From parameters and standard uncertainties in internal units (rad, mm; non-finite:
+    /// not determined).
+    pub fn new(p: &Params, sigma: &crate::model::ParamVector) -> ParamTable {
+        ParamTable {
+            chains: std::array::from_fn(|i| ChainFile::from(&p.chains[i])),
+            sigma: std::array::from_fn(|i| ChainSigma::from_internal(std::array::from_fn(|k| sigma[i * 7 + k]))),
+        }
+    }
+
+    pub fn params(&self) -> Params {
+        Params { chains: std::array::from_fn(|i| crate::model::Chain::from(&self.chains[i])) }
+    }
+}
+
+/// Derived results, stored as summaries. Each is `None` until it can be computed.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Results {
+    /// Parameters derived from the assistant points.
+    #[serde(default)]
+    pub assist: Option<AssistSummary>,
+    /// The identification with the chosen method.
+    #[serde(default)]
+    pub identification: Option<IdentificationSummary>,
+    /// Rank, conditioning and weak directions of the identification.
+    #[serde(default)]
+    pub identifiability: Option<IdentifiabilitySummary>,
+    /// Before/after statistics on the validation captures.
+    #[serde(default)]
+    pub validation: Option<ValidationSummary>,
+}
+
+/// What the assistant points say of the parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssistSummary {
+    pub params: ParamTable,
+    /// Consistency warnings, in words.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+/// An identification's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdentificationSummary {
+    pub method: String,
+    /// Number of grid poses used.
+    pub poses: usize,
+    pub params: ParamTable,
+    /// RMS of the position residuals after the fit (um) and of the orientation (arcsec).
+    pub residual_rms_um: f64,
+    pub residual_rms_arcsec: f64,
+}
+
+/// Identifiability in numbers and words.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdentifiabilitySummary {
+    pub rank: usize,
+    pub unknowns: usize,
+    pub condition: f64,
+    pub singular_values: Vec<f64>,
+    /// Each unobservable or weak direction, in words.
+    #[serde(default)]
+    pub weak: Vec<String>,
+}
+
+/// Error statistics of a set of moves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErrorStats {
+    pub mean_dx_um: f64,
+    pub mean_dy_um: f64,
+    pub rms_dx_um: f64,
+    pub rms_dy_um: f64,
+    pub rms_dp_um: f64,
+    pub max_dp_um: f64,
+    pub rms_dtheta_arcsec: f64,
+    pub max_dtheta_arcsec: f64,
+}
+
+/// Validation before (nominal parameters) and after (calibrated).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidationSummary {
+    pub moves: usize,
+    pub before: ErrorStats,
+    pub after: ErrorStats,
+}
+
+/// Where a capture landed: its sequence number.
+pub type Seq = u64;
+
+impl Session {
+    /// A new session with no captures.
+    pub fn new(stage: StageFile, bench: Bench, tracker_sigma_um: f64, operator: &str, created: Timestamp) -> Session {
+        Session {
+            version: VERSION,
+            created,
+            stage,
+            bench,
+            tracker_sigma_um,
+            operator: operator.to_string(),
+            notes: String::new(),
+            captures: Captures { next_seq: 1, ..Captures::default() },
+            choices: Choices::default(),
+            results: Results::default(),
+        }
+    }
+
+    fn take_seq(&mut self) -> Seq {
+        let s = self.captures.next_seq.max(1);
+        self.captures.next_seq = s + 1;
+        s
+    }
+
+    /// Record one tracker reading of an assistant point (label per model.md) in a round.
+    pub fn record_assist_point(&mut self, round: u32, point: TrackerPoint, at: Timestamp) -> Seq {
+        let seq = self.take_seq();
+        self.captures.assist_points.push(AssistPointCapture { seq, at: Some(at), round, point });
+        seq
+    }
+
+    /// Record the joint readings of the assistant pose in a round.
+    pub fn record_assist_joints(&mut self, round: u32, q: Joints, at: Timestamp) -> Seq {
+        let seq = self.take_seq();
+        self.captures.assist_joints.push(AssistJointsCapture { seq, at: Some(at), round, q_mm: q.0 });
+        seq
+    }
+
+    /// Record a grid move: the target, the joints actually commanded, what was measured.
+    pub fn record_grid(&mut self, target: Pose, q: Joints, measured: Measured, at: Timestamp) -> Seq {
+        let seq = self.take_seq();
+        self.captures.grid.push(PoseCapture { seq, at: Some(at), target: target.into(), q_mm: q.0, measured });
+        seq
+    }
+
+    /// Record a validation move.
+    pub fn record_validation(&mut self, target: Pose, q: Joints, measured: Measured, at: Timestamp) -> Seq {
+        let seq = self.take_seq();
+        self.captures.validation.push(PoseCapture { seq, at: Some(at), target: target.into(), q_mm: q.0, measured });
+        seq
+    }
+
+    /// Undo the most recent capture (of any kind): it moves to `captures.withdrawn`, never
+    /// deleted. Returns it, or `None` when there is nothing to undo.
+    pub fn withdraw_last(&mut self, at: Timestamp) -> Option<Capture> {
+        let c = &self.captures;
+        let last = [
+            c.assist_points.last().map(|x| x.seq),
+            c.assist_joints.last().map(|x| x.seq),
+            c.grid.last().map(|x| x.seq),
+            c.validation.last().map(|x| x.seq),
+        ];
+        let (kind, _) = last.iter().enumerate().filter_map(|(k, s)| s.map(|s| (k, s))).max_by_key(|&(_, s)| s)?;
+        let c = &mut self.captures;
+        let capture = match kind {
+            0 => Capture::AssistPoint(c.assist_points.pop()?),
+            1 => Capture::AssistJoints(c.assist_joints.pop()?),
+            2 => Capture::Grid(c.grid.pop()?),
+            _ => Capture::Validation(c.validation.pop()?),
+        };
+        c.withdrawn.push(Withdrawn { at: Some(at), capture: capture.clone() });
+        Some(capture)
+    }
+
+    /// Number of live captures (withdrawn ones not counted).
+    pub fn capture_count(&self) -> usize {
+        let c = &self.captures;
+        c.assist_points.len() + c.assist_joints.len() + c.grid.len() + c.validation.len()
+    }
+
+    /// Every live capture, in sequence order.
+    pub fn all_captures(&self) -> Vec<Capture> {
+        let c = &self.captures;
+        let mut v: Vec<Capture> = c
+            .assist_points
+            .iter()
+            .cloned()
+            .map(Capture::AssistPoint)
+            .chain(c.assist_joints.iter().cloned().map(Capture::AssistJoints))
+            .chain(c.grid.iter().cloned().map(Capture::Grid))
+            .chain(c.validation.iter().cloned().map(Capture::Validation))
+            .collect();
+        v.sort_by_key(Capture::seq);
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::home;
+
+    fn t(ms: i64) -> Timestamp {
+        Timestamp::from_unix_ms(ms)
+    }
+
+    #[test]
+    fn captures_are_numbered_across_kinds_and_undo_keeps_them() {
+        let mut s = Session::new(StageFile::paper(), Bench::Manual, 10.0, "op", t(0));
+        let p = TrackerPoint { label: "P".into(), x_mm: 1.0, y_mm: 2.0, z_mm: 0.0 };
+        assert_eq!(s.record_assist_point(1, p, t(1)), 1);
+        assert_eq!(s.record_assist_joints(1, Joints([126.0; 3]), t(2)), 2);
+        assert_eq!(s.record_grid(home(), Joints([126.2; 3]), Measured::Pose(home().into()), t(3)), 3);
+        assert_eq!(s.record_assist_joints(2, Joints([127.0; 3]), t(4)), 4);
+        let undone = s.withdraw_last(t(5)).unwrap();
+        assert_eq!(undone.seq(), 4);
+        assert_eq!(s.withdraw_last(t(6)).unwrap().seq(), 3);
+        assert_eq!(s.capture_count(), 2);
+        assert_eq!(s.captures.withdrawn.len(), 2);
+        assert_eq!(s.all_captures().iter().map(Capture::seq).collect::<Vec<_>>(), [1, 2]);
+        // Numbers are never reused after an undo.
+        assert_eq!(s.record_assist_joints(2, Joints([127.0; 3]), t(7)), 5);
+    }
+
+    #[test]
+    fn poses_in_degrees_keep_their_radians() {
+        for deg in [60.0, 57.0, 63.0, 60.000_1, 0.1, -33.3, 359.97] {
+            let rad = f64::to_radians(deg);
+            assert_eq!(exact_degrees(rad), deg);
+        }
+        let mut r = crate::rng::seeded(3);
+        for _ in 0..2000 {
+            let rad = crate::rng::uniform(&mut r, -7.0, 7.0);
+            // Degrees are coarser than radians near the same value: not every radian value
+            // has an exact degree twin, but the nearest is within an ulp.
+            let back: Pose = PoseDeg::from(Pose::new(1.0, 2.0, rad)).into();
+            assert!((back.theta - rad).abs() <= 2.0 * f64::EPSILON * rad.abs(), "{rad}");
+        }
+    }
+
+    #[test]
+    fn param_table_keeps_values_and_marks_undetermined_sigma() {
+        let p = Params::nominal();
+        let mut sigma = crate::model::ParamVector::from_element(f64::INFINITY);
+        sigma[0] = 1e-4;
+        let t = ParamTable::new(&p, &sigma);
+        assert!((t.sigma[0].alpha_deg.unwrap() - 1e-4f64.to_degrees()).abs() < 1e-18);
+        assert_eq!(t.sigma[0].d0_mm, None);
+        assert!((t.params().to_vector() - p.to_vector()).amax() < 1e-12);
+    }
+}

@@ -1,0 +1,283 @@
+//! Saving sessions so that nothing is lost: after every capture, atomically.
+//!
+//! A save writes a temporary file in the session's own folder, `sync_all`s it, keeps the
+//! previous version as `NAME.ron.bak` (a hard link, so the session file itself is never
+//! missing), renames the temporary file over the session file and fsyncs the folder. A kill
+//! at any moment leaves either the previous or the new version on disk, both complete.
+//!
+//! A file that does not load is never overwritten: [`Store::open`] refuses it (the error says
+//! where it is broken) and no store exists for it. A store also refuses to save over a file
+//! that changed on disk since it last read or wrote it.
+
+use super::codec::{parse_session, session_ron};
+use super::error::SessionError;
+use super::schema::{Session, VERSION};
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The session file a session is saved to.
+#[derive(Debug)]
+pub struct Store {
+    path: PathBuf,
+    /// The bytes this store last read from or wrote to `path` (`None`: not written yet).
+    on_disk: Option<Vec<u8>>,
+    /// The file was written by an older schema version: keep that text once, beside it.
+    migrated_from: Option<u32>,
+}
+
+static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+fn tmp_prefix(path: &Path) -> String {
+    format!(".{}.tmp-", path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
+}
+
+impl Store {
+    /// Start a new session file at `path` and save `session` to it. Refuses an existing file.
+    pub fn create(path: &Path, session: &Session) -> Result<Store, SessionError> {
+        if path.exists() {
+            return Err(SessionError::Exists { path: path.to_path_buf() });
+        }
+        let mut store = Store { path: path.to_path_buf(), on_disk: None, migrated_from: None };
+        store.save(session)?;
+        Ok(store)
+    }
+
+    /// Open an existing session file (migrating an older version in memory; the file is
+    /// rewritten in the current version at the next save, the old text kept as
+    /// `NAME.ron.vN`). Leftover temporary files of an interrupted save are removed.
+    pub fn open(path: &Path) -> Result<(Store, Session), SessionError> {
+        let bytes = fs::read(path).map_err(|e| SessionError::io(path, e))?;
+        let text = String::from_utf8(bytes.clone()).map_err(|e| SessionError::Malformed {
+            path: path.to_path_buf(),
+            line: 1 + bytes[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count(),
+            col: 1,
+            field: None,
+            msg: "not UTF-8 text".into(),
+        })?;
+        let session = parse_session(path, &text)?;
+        let migrated_from = (!text_declares_current_version(&text)).then(|| detected_version(&text)).flatten();
+        remove_stale_temporaries(path);
+        Ok((Store { path: path.to_path_buf(), on_disk: Some(bytes), migrated_from }, session))
+    }
+
+    /// Open `path` if it exists, otherwise create it with `new()`.
+    pub fn open_or_create(path: &Path, new: impl FnOnce() -> Session) -> Result<(Store, Session), SessionError> {
+        if path.exists() {
+            Store::open(path)
+        } else {
+            let s = new();
+            Ok((Store::create(path, &s)?, s))
+        }
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Where the previous version is kept.
+    pub fn backup_path(&self) -> PathBuf {
+        sibling(&self.path, ".bak")
+    }
+
+    /// Save `session` atomically; the previous version becomes `NAME.ron.bak`.
+    pub fn save(&mut self, session: &Session) -> Result<(), SessionError> {
+        let text = session_ron(session);
+        let current = match fs::read(&self.path) {
+            Ok(b) => Some(b),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(SessionError::io(&self.path, e)),
+        };
+        if current != self.on_disk {
+            return Err(match self.on_disk {
+                None => SessionError::Exists { path: self.path.clone() },
+                Some(_) => SessionError::ChangedOnDisk { path: self.path.clone() },
+            });
+        }
+        let dir = match self.path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let tmp = dir.join(format!(
+            "{}{}-{}",
+            tmp_prefix(&self.path),
+            std::process::id(),
+            TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let result = (|| {
+            write_synced(&tmp, text.as_bytes())?;
+            if current.is_some() {
+                if let Some(v) = self.migrated_from {
+                    let old = sibling(&self.path, &format!(".v{v}"));
+                    if !old.exists() {
+                        keep_copy(&self.path, &old, &dir)?;
+                    }
+                }
+                keep_copy(&self.path, &self.backup_path(), &dir)?;
+            }
+            fs::rename(&tmp, &self.path).map_err(|e| SessionError::io(&self.path, e))?;
+            sync_dir(&dir)
+        })();
+        if result.is_err() {
+            let _ = fs::remove_file(&tmp);
+        }
+        result?;
+        self.on_disk = Some(text.into_bytes());
+        self.migrated_from = None;
+        Ok(())
+    }
+}
+
+/// `NAME.ron` + suffix, e.g. `NAME.ron.bak`.
+fn sibling(path: &Path, suffix: &str) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(suffix);
+    PathBuf::from(s)
+}
+
+fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), SessionError> {
+    let mut f = OpenOptions::new().write(true).create_new(true).open(path).map_err(|e| SessionError::io(path, e))?;
+    f.write_all(bytes).map_err(|e| SessionError::io(path, e))?;
+    f.sync_all().map_err(|e| SessionError::io(path, e))
+}
+
+/// Make `to` a complete copy of `from`, replacing `to` atomically: a hard link under a
+/// temporary name renamed over `to` (a byte copy where the file system has no hard links).
+fn keep_copy(from: &Path, to: &Path, dir: &Path) -> Result<(), SessionError> {
+    let tmp =
+        dir.join(format!("{}{}-{}", tmp_prefix(to), std::process::id(), TMP_COUNTER.fetch_add(1, Ordering::Relaxed)));
+    if fs::hard_link(from, &tmp).is_err() {
+        let bytes = fs::read(from).map_err(|e| SessionError::io(from, e))?;
+        write_synced(&tmp, &bytes)?;
+    }
+    fs::rename(&tmp, to).map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        SessionError::io(to, e)
+    })
+}
+
+/// Make the renames durable (POSIX: fsync the folder). Elsewhere a folder cannot be opened
+/// for syncing, and the rename is as durable as the platform makes it.
+fn sync_dir(dir: &Path) -> Result<(), SessionError> {
+    #[cfg(unix)]
+    File::open(dir).and_then(|d| d.sync_all()).map_err(|e| SessionError::io(dir, e))?;
+    #[cfg(not(unix))]
+    let _ = (dir, File::open);
+    Ok(())
+}
+
+/// Temporary files of saves that were interrupted: never the source of truth.
+fn remove_stale_temporaries(path: &Path) {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let prefixes = [tmp_prefix(path), tmp_prefix(&sibling(path, ".bak"))];
+    if let Ok(entries) = fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if prefixes.iter().any(|p| name.starts_with(p.as_str())) {
+                let _ = fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+fn text_declares_current_version(text: &str) -> bool {
+    detected_version(text) == Some(VERSION)
+}
+
+/// The `version: N` a file declares (it parsed, so the field is there).
+fn detected_version(text: &str) -> Option<u32> {
+    let i = text.find("version:")?;
+    text[i + 8..].trim_start().split(|c: char| !c.is_ascii_digit()).next()?.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::export::params_file::StageFile;
+    use crate::model::Joints;
+    use crate::session::schema::Bench;
+    use crate::session::timestamp::Timestamp;
+
+    fn new_session() -> Session {
+        Session::new(StageFile::paper(), Bench::Manual, 10.0, "t", Timestamp::from_unix_ms(0))
+    }
+
+    #[test]
+    fn save_keeps_previous_version_as_bak() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.ron");
+        let mut s = new_session();
+        let mut store = Store::create(&path, &s).unwrap();
+        assert!(!store.backup_path().exists());
+        s.record_assist_joints(1, Joints([1.0, 2.0, 3.0]), Timestamp::from_unix_ms(5));
+        store.save(&s).unwrap();
+        let bak = crate::session::codec::read_session(&store.backup_path()).unwrap();
+        assert_eq!(bak.capture_count(), 0);
+        let (_, loaded) = Store::open(&path).unwrap();
+        assert_eq!(loaded, s);
+        let names: Vec<String> =
+            fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        assert_eq!(names.len(), 2, "no temporaries left: {names:?}");
+    }
+
+    #[test]
+    fn create_refuses_an_existing_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.ron");
+        fs::write(&path, "precious").unwrap();
+        assert!(matches!(Store::create(&path, &new_session()), Err(SessionError::Exists { .. })));
+        assert_eq!(fs::read_to_string(&path).unwrap(), "precious");
+    }
+
+    #[test]
+    fn a_broken_file_is_refused_and_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.ron");
+        fs::write(&path, "(version: 2, created: ").unwrap();
+        let e = Store::open_or_create(&path, new_session).unwrap_err().to_string();
+        assert!(e.contains("line 1, column"), "{e}");
+        assert_eq!(fs::read_to_string(&path).unwrap(), "(version: 2, created: ");
+        fs::write(&path, [0x28, 0xff, 0xfe]).unwrap();
+        assert!(Store::open(&path).unwrap_err().to_string().contains("not UTF-8"));
+    }
+
+    #[test]
+    fn refuses_to_overwrite_a_file_changed_on_disk() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.ron");
+        let s = new_session();
+        let mut store = Store::create(&path, &s).unwrap();
+        fs::write(&path, "edited by hand").unwrap();
+        assert!(matches!(store.save(&s), Err(SessionError::ChangedOnDisk { .. })));
+        assert_eq!(fs::read_to_string(&path).unwrap(), "edited by hand");
+    }
+
+    #[test]
+    fn migrated_file_keeps_its_old_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("old.ron");
+        let v1 = include_str!("fixtures/v1.ron");
+        fs::write(&path, v1).unwrap();
+        let (mut store, s) = Store::open(&path).unwrap();
+        store.save(&s).unwrap();
+        store.save(&s).unwrap();
+        assert_eq!(fs::read_to_string(dir.path().join("old.ron.v1")).unwrap(), v1);
+        assert_eq!(Store::open(&path).unwrap().1, s);
+        assert!(fs::read_to_string(&path).unwrap().contains(&format!("version: {VERSION}")));
+    }
+
+    #[test]
+    fn stale_temporaries_are_cleared_on_open() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.ron");
+        Store::create(&path, &new_session()).unwrap();
+        let stale = dir.path().join(".s.ron.tmp-1-1");
+        fs::write(&stale, "half a sess").unwrap();
+        Store::open(&path).unwrap();
+        assert!(!stale.exists());
+    }
+}
