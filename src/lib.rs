@@ -16,5 +16,5 @@ pub mod files;
 pub mod measure;
 pub mod model;
 pub mod rng;
-pub mod sim;
 pub mod session;
+pub mod sim;
