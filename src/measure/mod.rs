@@ -2,8 +2,11 @@
 //! identification stands on. Raw inputs are plain data types defined here so that the
 //! readers, the simulated stage, the sessions and the identification share them.
 
+pub mod assist;
 pub mod grid_plan;
 pub mod platform_fit;
+pub mod rounds;
+pub mod tracker_csv;
 pub mod world_frame;
 
 use crate::model::{Joints, ParamVector, Params, Pose};
