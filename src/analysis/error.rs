@@ -1,0 +1,21 @@
+//! Errors of the analysis: empty regions and data that cannot be mapped.
+
+use crate::model::KinError;
+use thiserror::Error;
+
+/// Why an analysis could not be made. Each variant says what was expected.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum AnalysisError {
+    #[error("the region {what} holds no commandable pose; expected at least one reachable, well-conditioned point")]
+    EmptyRegion { what: String },
+    #[error("invalid region: {0}")]
+    BadRegion(String),
+    #[error("no grid observations{0}; expected at least one measured pose")]
+    NoObservations(String),
+    #[error("grid observation {index} is not finite ({what}); expected finite targets and measured poses")]
+    NonFiniteObservation { index: usize, what: String },
+    #[error("the parameter error {what} is not finite")]
+    NonFiniteScenario { what: String },
+    #[error(transparent)]
+    Kin(#[from] KinError),
+}

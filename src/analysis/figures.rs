@@ -1,0 +1,453 @@
+//! Pictures as files: heatmaps with a colour bar, GESI bar charts and error curves, drawn
+//! by plotters into PNG (RGB, encoded by `png`) or SVG (text as `<text>` elements).
+//!
+//! Bitmap text needs a font and we want none from the system (no fontconfig): the DejaVu
+//! Sans face embedded by the `dejavu` crate is registered with plotters' ab_glyph renderer
+//! the first time a figure is drawn.
+
+use super::colormap::{self, legend_ticks, tick_labels};
+use super::gesi::{Gesi, Output};
+use super::maps::{ErrorCurves, ErrorMap, MapQuantity, ScalarField};
+use crate::model::{N_PARAMS, PER_CHAIN, ParamKind};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::sync::OnceLock;
+use thiserror::Error;
+
+/// A figure could not be drawn or encoded.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FigureError {
+    #[error("nothing to draw: {0}")]
+    Empty(String),
+    #[error("drawing failed: {0}")]
+    Draw(String),
+    #[error("PNG encoding failed: {0}")]
+    Encode(String),
+    #[error("the embedded font could not be loaded")]
+    Font,
+}
+
+/// A polyline drawn over a heatmap (a reach limit, a conditioning contour), with its legend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Overlay {
+    pub label: String,
+    /// (r, g, b)
+    pub colour: (u8, u8, u8),
+    /// Polylines in mm.
+    pub lines: Vec<Vec<(f64, f64)>>,
+}
+
+/// What to draw.
+#[derive(Debug, Clone)]
+pub enum Figure<'a> {
+    /// One quantity of a map as a heatmap with its colour bar.
+    Heatmap { field: ScalarField, title: String, overlays: Vec<Overlay> },
+    /// The paper's four panels (a dx, b dy, c |dp|, d dtheta), each with its colour bar.
+    MapPanels { map: &'a ErrorMap, title: String },
+    /// GESI of the 21 sources on dx, dy, dtheta (robust share, or the paper's signed ratio).
+    GesiBars { gesi: &'a Gesi, signed: bool, title: String },
+    /// Errors along the grid order (Figs. 16, 18): four panels.
+    Curves { curves: &'a ErrorCurves, title: String },
+}
+
+/// Default size of a figure (pixels).
+pub const DEFAULT_SIZE: (u32, u32) = (1000, 800);
+
+const FONT: &str = "sans-serif";
+
+fn ensure_font() -> Result<(), FigureError> {
+    static OK: OnceLock<bool> = OnceLock::new();
+    let ok =
+        *OK.get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok());
+    if ok { Ok(()) } else { Err(FigureError::Font) }
+}
+
+fn draw_err<E: std::fmt::Debug>(e: E) -> FigureError {
+    FigureError::Draw(format!("{e:?}"))
+}
+
+/// The figure as an SVG document.
+pub fn render_svg(fig: &Figure, size: (u32, u32)) -> Result<String, FigureError> {
+    ensure_font()?;
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        draw(&root, fig)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(s)
+}
+
+/// The figure as PNG bytes.
+pub fn render_png(fig: &Figure, size: (u32, u32)) -> Result<Vec<u8>, FigureError> {
+    Ok(encode_png(&render_rgb(fig, size)?, size)?)
+}
+
+/// The figure as a raw RGB buffer (3 bytes a pixel, row-major).
+pub fn render_rgb(fig: &Figure, size: (u32, u32)) -> Result<Vec<u8>, FigureError> {
+    ensure_font()?;
+    let mut buf = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        draw(&root, fig)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}
+
+fn encode_png(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, FigureError> {
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, size.0, size.1);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header().map_err(|e| FigureError::Encode(e.to_string()))?;
+    w.write_image_data(rgb).map_err(|e| FigureError::Encode(e.to_string()))?;
+    w.finish().map_err(|e| FigureError::Encode(e.to_string()))?;
+    Ok(out)
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), FigureError> {
+    match fig {
+        Figure::Heatmap { field, title, overlays } => {
+            let area = titled(root, title)?;
+            heatmap(&area, field, None, overlays)
+        }
+        Figure::MapPanels { map, title } => {
+            let area = titled(root, title)?;
+            let panels = area.split_evenly((2, 2));
+            for (k, (panel, q)) in panels.iter().zip(MapQuantity::ALL).enumerate() {
+                let letter = ["a", "b", "c", "d"][k];
+                heatmap(panel, &map.field(q), Some(&format!("{letter}  {}", q.label())), &[])?;
+            }
+            Ok(())
+        }
+        Figure::GesiBars { gesi, signed, title } => {
+            let area = titled(root, title)?;
+            let panels = area.split_evenly((3, 1));
+            for (panel, out) in panels.iter().zip(Output::ALL) {
+                gesi_panel(panel, gesi, out, *signed)?;
+            }
+            Ok(())
+        }
+        Figure::Curves { curves, title } => {
+            let area = titled(root, title)?;
+            let panels = area.split_evenly((2, 2));
+            for (k, (panel, q)) in panels.iter().zip(MapQuantity::ALL).enumerate() {
+                let letter = ["a", "b", "c", "d"][k];
+                curve_panel(panel, curves, q, &format!("{letter}  {}", q.label()))?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Draw the title at the top and return the area below it.
+fn titled<'a, DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>, FigureError> {
+    root.titled(title, (FONT, 22).into_font()).map_err(draw_err)
+}
+
+/// A range that plotters can draw: widened when empty or degenerate.
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    if hi > lo {
+        (lo, hi)
+    } else {
+        let e = (lo.abs() * 0.05).max(1e-6);
+        (lo - e, hi + e)
+    }
+}
+
+/// Cell edges of a rectilinear lattice: midpoints between nodes, half a step beyond the ends.
+fn edges(v: &[f64]) -> Vec<f64> {
+    match v.len() {
+        0 => vec![],
+        1 => vec![v[0] - 0.5, v[0] + 0.5],
+        n => {
+            let mut e = Vec::with_capacity(n + 1);
+            e.push(v[0] - 0.5 * (v[1] - v[0]));
+            for i in 0..n - 1 {
+                e.push(0.5 * (v[i] + v[i + 1]));
+            }
+            e.push(v[n - 1] + 0.5 * (v[n - 1] - v[n - 2]));
+            e
+        }
+    }
+}
+
+fn rgb(c: (u8, u8, u8)) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// A heatmap of a field with a colour bar on its right; empty cells are left blank.
+fn heatmap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    field: &ScalarField,
+    caption: Option<&str>,
+    overlays: &[Overlay],
+) -> Result<(), FigureError> {
+    let (lo, hi) = field.range().ok_or_else(|| FigureError::Empty(format!("{} has no value", field.label)))?;
+    let (lo, hi) = padded(lo, hi);
+    let (w, _) = area.dim_in_pixel();
+    let bar_w = (w as f64 * 0.16).clamp(70.0, 130.0) as u32;
+    let (plot_area, bar_area) = area.split_horizontally(w.saturating_sub(bar_w));
+    let (ex, ey) = (edges(&field.xs), edges(&field.ys));
+    let (x0, x1) = (ex[0], ex[ex.len() - 1]);
+    let (y0, y1) = (ey[0], ey[ey.len() - 1]);
+    let mut b = ChartBuilder::on(&plot_area);
+    b.margin(8).x_label_area_size(40).y_label_area_size(55);
+    if let Some(c) = caption {
+        b.caption(c, (FONT, 16));
+    }
+    let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (mm)")
+        .y_desc("y (mm)")
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .draw()
+        .map_err(draw_err)?;
+    let nx = field.xs.len();
+    let cells = field.values.iter().enumerate().filter_map(|(i, v)| {
+        let v = (*v)?;
+        let (ix, iy) = (i % nx, i / nx);
+        Some(Rectangle::new([(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])], rgb(colormap::colour(v, lo, hi)).filled()))
+    });
+    chart.draw_series(cells).map_err(draw_err)?;
+    for o in overlays {
+        let colour = rgb(o.colour);
+        for (k, line) in o.lines.iter().enumerate() {
+            let s = chart
+                .draw_series(std::iter::once(PathElement::new(line.clone(), colour.stroke_width(2))))
+                .map_err(draw_err)?;
+            if k == 0 {
+                s.label(o.label.as_str()).legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour));
+            }
+        }
+    }
+    if !overlays.is_empty() {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(draw_err)?;
+    }
+    colour_bar(&bar_area, lo, hi, &field.label, caption.is_some())
+}
+
+/// A vertical colour bar from `lo` (bottom) to `hi` (top) with the legend's round ticks
+/// ([`legend_ticks`]), drawn in pixels so the ticks are exactly the TUI's.
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    lo: f64,
+    hi: f64,
+    label: &str,
+    has_caption: bool,
+) -> Result<(), FigureError> {
+    let (w, h) = area.dim_in_pixel();
+    let (w, h) = (w as i32, h as i32);
+    let top = if has_caption { 40 } else { 16 };
+    let bottom = h - 56;
+    if bottom - top < 20 {
+        return Err(FigureError::Draw(format!("{w} x {h} pixels is too small for a colour bar")));
+    }
+    let (x0, x1) = (8, 8 + (w / 4).clamp(12, 26));
+    let steps = (bottom - top).max(1);
+    for k in 0..steps {
+        // Row k from the bottom.
+        let v = lo + (hi - lo) * (k as f64 + 0.5) / steps as f64;
+        let y = bottom - k;
+        area.draw(&Rectangle::new([(x0, y - 1), (x1, y)], rgb(colormap::colour(v, lo, hi)).filled()))
+            .map_err(draw_err)?;
+    }
+    area.draw(&Rectangle::new([(x0, top), (x1, bottom)], BLACK.stroke_width(1))).map_err(draw_err)?;
+    let ticks = legend_ticks(lo, hi, 6);
+    let font = (FONT, 12).into_font();
+    for (t, s) in ticks.iter().zip(tick_labels(&ticks)) {
+        let y = bottom - ((t - lo) / (hi - lo) * (bottom - top) as f64).round() as i32;
+        area.draw(&PathElement::new([(x1, y), (x1 + 5, y)], BLACK)).map_err(draw_err)?;
+        area.draw(&Text::new(s, (x1 + 8, y - 6), font.clone())).map_err(draw_err)?;
+    }
+    // The unit under the bar.
+    let unit = label.rsplit_once('(').map(|(_, u)| format!("({u}")).unwrap_or_default();
+    area.draw(&Text::new(unit, (x0, bottom + 14), (FONT, 13).into_font())).map_err(draw_err)?;
+    Ok(())
+}
+
+/// Short label of a parameter for a bar chart: `α1`, `d1`, `β1`, `L3-1`, `xA1`, `yA1`, `L2-1`.
+pub fn short_label(j: usize) -> String {
+    let chain = j / PER_CHAIN + 1;
+    match ParamKind::ALL[j % PER_CHAIN] {
+        ParamKind::Alpha => format!("α{chain}"),
+        ParamKind::D0 => format!("d{chain}"),
+        ParamKind::Beta => format!("β{chain}"),
+        ParamKind::L3 => format!("L3-{chain}"),
+        ParamKind::Xa => format!("xA{chain}"),
+        ParamKind::Ya => format!("yA{chain}"),
+        ParamKind::L2 => format!("L2-{chain}"),
+    }
+}
+
+fn gesi_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    g: &Gesi,
+    out: Output,
+    signed: bool,
+) -> Result<(), FigureError> {
+    let row = if signed { &g.signed[out.row()] } else { &g.share[out.row()] };
+    let lo = row.iter().fold(0.0f64, |m, v| m.min(*v));
+    let hi = row.iter().fold(0.0f64, |m, v| m.max(*v));
+    let (lo, hi) = padded(lo, hi * 1.08);
+    let caption = if signed {
+        format!(
+            "{}: paper's signed ratio (Eq. 8), {} of {} points ({} skipped: |{}| tiny)",
+            out.name(),
+            g.signed_points[out.row()],
+            g.n_points,
+            g.signed_skipped[out.row()],
+            out.name()
+        )
+    } else {
+        format!("{}: robust share mean |J_ij dq_j| / Σ_k |J_ik dq_k|", out.name())
+    };
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .caption(caption, (FONT, 15))
+        .x_label_area_size(30)
+        .y_label_area_size(55)
+        .build_cartesian_2d((0..N_PARAMS - 1).into_segmented(), lo..hi)
+        .map_err(draw_err)?;
+    let fmt = |v: &SegmentValue<usize>| match v {
+        SegmentValue::CenterOf(j) if *j < N_PARAMS => short_label(*j),
+        _ => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .max_light_lines(1)
+        .x_labels(N_PARAMS)
+        .x_label_formatter(&fmt)
+        .y_desc("GESI")
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .draw()
+        .map_err(draw_err)?;
+    let kind_colour = |j: usize| {
+        let t = (j % PER_CHAIN) as f64 / (PER_CHAIN - 1) as f64;
+        rgb(colormap::colour_at(0.1 + 0.8 * t))
+    };
+    chart
+        .draw_series(row.iter().enumerate().map(|(j, v)| {
+            let mut r = Rectangle::new(
+                [(SegmentValue::Exact(j), 0.0), (SegmentValue::Exact(j + 1), *v)],
+                kind_colour(j).filled(),
+            );
+            r.set_margin(0, 0, 4, 4);
+            r
+        }))
+        .map_err(draw_err)?;
+    Ok(())
+}
+
+fn curve_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: &ErrorCurves,
+    q: MapQuantity,
+    caption: &str,
+) -> Result<(), FigureError> {
+    let v = c.values(q);
+    if v.is_empty() {
+        return Err(FigureError::Empty("no points on the curve".into()));
+    }
+    let lo = v.iter().fold(f64::INFINITY, |m, a| m.min(*a)).min(0.0);
+    let hi = v.iter().fold(f64::NEG_INFINITY, |m, a| m.max(*a)).max(0.0);
+    let pad = 0.05 * (hi - lo);
+    let (lo, hi) = padded(lo - pad, hi + pad);
+    let n = v.len();
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .caption(caption, (FONT, 15))
+        .x_label_area_size(36)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.5..(n as f64 + 0.5), lo..hi)
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("point (grid order)")
+        .y_desc(q.label())
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .draw()
+        .map_err(draw_err)?;
+    let colour = rgb(colormap::colour_at(0.3));
+    let pts: Vec<(f64, f64)> = v.iter().enumerate().map(|(i, a)| ((i + 1) as f64, *a)).collect();
+    chart.draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2))).map_err(draw_err)?;
+    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled()))).map_err(draw_err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::region::Region;
+    use crate::analysis::scenario::PaperScenario;
+    use crate::model::Params;
+
+    fn map() -> ErrorMap {
+        ErrorMap::predicted(&Params::nominal(), &Region::paper_grid(), &PaperScenario::Fig8.scenario().dq).unwrap()
+    }
+
+    #[test]
+    fn png_is_a_png_of_the_asked_size() {
+        let m = map();
+        let fig = Figure::Heatmap { field: m.field(MapQuantity::Dp), title: "t".into(), overlays: vec![] };
+        let png = render_png(&fig, (400, 300)).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        // IHDR width and height, big-endian.
+        assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 400);
+        assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), 300);
+    }
+
+    #[test]
+    fn bitmap_text_is_rendered() {
+        // The same figure with and without a long title differs in the title band: glyphs
+        // were rasterized (no system fonts needed).
+        let m = map();
+        let f = |t: &str| Figure::Heatmap { field: m.field(MapQuantity::Dx), title: t.into(), overlays: vec![] };
+        let a = render_rgb(&f(""), (400, 300)).unwrap();
+        let b = render_rgb(&f("Distribution of dx over the workspace"), (400, 300)).unwrap();
+        let band = 400 * 3 * 30;
+        let dark = b[..band].iter().filter(|&&v| v < 128).count();
+        assert!(dark > 100, "only {dark} dark bytes in the title band");
+        assert!(a[..band] != b[..band]);
+    }
+
+    #[test]
+    fn svg_has_title_axes_and_legend_ticks() {
+        let m = map();
+        let fig = Figure::Heatmap { field: m.field(MapQuantity::Dx), title: "Fig. 8 a".into(), overlays: vec![] };
+        let svg = render_svg(&fig, DEFAULT_SIZE).unwrap();
+        for text in ["Fig. 8 a", "x (mm)", "y (mm)", "(mm)"] {
+            assert!(svg.contains(&format!(">\n{text}\n<")), "{text} missing");
+        }
+        let (lo, hi) = m.range(MapQuantity::Dx).unwrap();
+        for t in tick_labels(&legend_ticks(lo, hi, 6)) {
+            assert!(svg.contains(&format!(">\n{t}\n<")), "tick {t} missing");
+        }
+    }
+
+    #[test]
+    fn empty_field_is_an_error_not_a_blank_picture() {
+        let mut m = map();
+        m.cells.iter_mut().for_each(|c| *c = None);
+        let fig = Figure::MapPanels { map: &m, title: "t".into() };
+        assert!(matches!(render_svg(&fig, (400, 300)), Err(FigureError::Empty(_))));
+    }
+}

@@ -1,0 +1,390 @@
+//! Error distribution maps (paper Figs. 6, 8, 15, 17) and error curves along the grid
+//! order (Figs. 16, 18): dx, dy, |dp| and dtheta at the nodes of a lattice.
+//! A node the stage cannot be commanded to, or that was not measured, holds `None`.
+
+use super::error::AnalysisError;
+use super::region::Region;
+use crate::measure::GridObservation;
+use crate::model::{KinError, ParamVector, Params, Pose, PoseModel, forward_robust, inverse};
+
+/// A pose error: measured (or predicted) minus target.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PoseError {
+    pub dx_mm: f64,
+    pub dy_mm: f64,
+    /// Orientation error (rad).
+    pub dtheta: f64,
+}
+
+impl PoseError {
+    pub fn from_array(d: [f64; 3]) -> PoseError {
+        PoseError { dx_mm: d[0], dy_mm: d[1], dtheta: d[2] }
+    }
+
+    /// Position error `|dp| = sqrt(dx^2 + dy^2)` (mm).
+    pub fn dp_mm(&self) -> f64 {
+        self.dx_mm.hypot(self.dy_mm)
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.dx_mm.is_finite() && self.dy_mm.is_finite() && self.dtheta.is_finite()
+    }
+}
+
+/// What a map shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MapQuantity {
+    Dx,
+    Dy,
+    Dp,
+    Dtheta,
+}
+
+impl MapQuantity {
+    pub const ALL: [MapQuantity; 4] = [MapQuantity::Dx, MapQuantity::Dy, MapQuantity::Dp, MapQuantity::Dtheta];
+
+    /// File-name stem (`dx`, `dy`, `dp`, `dtheta`).
+    pub fn name(self) -> &'static str {
+        match self {
+            MapQuantity::Dx => "dx",
+            MapQuantity::Dy => "dy",
+            MapQuantity::Dp => "dp",
+            MapQuantity::Dtheta => "dtheta",
+        }
+    }
+
+    /// Label for a person, with the unit.
+    pub fn label(self) -> &'static str {
+        match self {
+            MapQuantity::Dx => "dx (mm)",
+            MapQuantity::Dy => "dy (mm)",
+            MapQuantity::Dp => "|dp| = sqrt(dx² + dy²) (mm)",
+            MapQuantity::Dtheta => "dθ (deg)",
+        }
+    }
+
+    /// Unit of [`MapQuantity::value`].
+    pub fn unit(self) -> &'static str {
+        match self {
+            MapQuantity::Dtheta => "deg",
+            _ => "mm",
+        }
+    }
+
+    /// The value a person reads: mm, or degrees for dtheta.
+    pub fn value(self, e: &PoseError) -> f64 {
+        match self {
+            MapQuantity::Dx => e.dx_mm,
+            MapQuantity::Dy => e.dy_mm,
+            MapQuantity::Dp => e.dp_mm(),
+            MapQuantity::Dtheta => e.dtheta.to_degrees(),
+        }
+    }
+}
+
+/// Pose errors at the nodes of a rectilinear lattice at one orientation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorMap {
+    /// Column x values (mm), increasing.
+    pub xs: Vec<f64>,
+    /// Row y values (mm), increasing.
+    pub ys: Vec<f64>,
+    /// Orientation of every node (rad).
+    pub theta: f64,
+    /// Row-major (`iy * xs.len() + ix`); `None` outside the region or not measured.
+    pub cells: Vec<Option<PoseError>>,
+}
+
+impl ErrorMap {
+    /// The error at column `ix`, row `iy`.
+    pub fn get(&self, ix: usize, iy: usize) -> Option<PoseError> {
+        self.cells.get(iy * self.xs.len() + ix).copied().flatten()
+    }
+
+    /// Nodes holding a value: `(x_mm, y_mm, error)`.
+    pub fn points(&self) -> Vec<(f64, f64, PoseError)> {
+        let nx = self.xs.len();
+        self.cells.iter().enumerate().filter_map(|(i, c)| c.map(|e| (self.xs[i % nx], self.ys[i / nx], e))).collect()
+    }
+
+    /// Number of nodes holding a value.
+    pub fn len(&self) -> usize {
+        self.cells.iter().filter(|c| c.is_some()).count()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Smallest and largest value of a quantity, `None` for an empty map.
+    pub fn range(&self, q: MapQuantity) -> Option<(f64, f64)> {
+        self.cells.iter().flatten().map(|e| q.value(e)).fold(None, |acc, v| match acc {
+            None => Some((v, v)),
+            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+        })
+    }
+
+    /// The node where a quantity is smallest: `(x_mm, y_mm, value)`.
+    pub fn argmin(&self, q: MapQuantity) -> Option<(f64, f64, f64)> {
+        self.points().into_iter().map(|(x, y, e)| (x, y, q.value(&e))).min_by(|a, b| a.2.total_cmp(&b.2))
+    }
+
+    /// The value at the node nearest to `(x, y)` if that node is within half a cell.
+    pub fn at(&self, x_mm: f64, y_mm: f64) -> Option<PoseError> {
+        let near = |v: &[f64], t: f64| {
+            let (i, d) = v.iter().enumerate().map(|(i, a)| (i, (a - t).abs())).min_by(|a, b| a.1.total_cmp(&b.1))?;
+            let half = if v.len() > 1 { 0.5 * (v[1] - v[0]).abs() } else { 0.5 };
+            (d <= half + 1e-9).then_some(i)
+        };
+        self.get(near(&self.xs, x_mm)?, near(&self.ys, y_mm)?)
+    }
+
+    /// One quantity as a scalar field (for heatmaps).
+    pub fn field(&self, q: MapQuantity) -> ScalarField {
+        ScalarField {
+            xs: self.xs.clone(),
+            ys: self.ys.clone(),
+            values: self.cells.iter().map(|c| c.map(|e| q.value(&e))).collect(),
+            label: q.label().to_string(),
+        }
+    }
+
+    /// Empty lattice of a region (every cell `None`).
+    fn empty(region: &Region) -> ErrorMap {
+        let l = &region.lattice;
+        ErrorMap { xs: l.xs(), ys: l.ys(), theta: l.theta, cells: vec![None; l.nx * l.ny] }
+    }
+
+    /// Predicted by the first-order model (paper Eq. 12): `dX = J(p) dq` at every node of
+    /// the region (Figs. 6, 8).
+    pub fn predicted(p: &Params, region: &Region, dq: &ParamVector) -> Result<ErrorMap, AnalysisError> {
+        let mut m = ErrorMap::empty(region);
+        let nx = m.xs.len();
+        for (ix, iy, pose) in region.nodes(p) {
+            let model = PoseModel::at(p, &pose)?;
+            if let Some(d) = model.predict(dq) {
+                let e = PoseError::from_array(d);
+                if e.is_finite() {
+                    m.cells[iy * nx + ix] = Some(e);
+                }
+            }
+        }
+        if m.is_empty() {
+            return Err(AnalysisError::EmptyRegion { what: region.describe() });
+        }
+        Ok(m)
+    }
+
+    /// The exact errors of a stage whose true parameters are `truth` when it is driven by
+    /// joints the inverse kinematics of `commanded` gives: `FK_truth(IK_commanded(X)) - X`.
+    /// A node the true stage cannot reach with those joints is left `None`.
+    pub fn exact(commanded: &Params, truth: &Params, region: &Region) -> Result<ErrorMap, AnalysisError> {
+        let mut m = ErrorMap::empty(region);
+        let nx = m.xs.len();
+        for (ix, iy, pose) in region.nodes(commanded) {
+            let q = inverse(commanded, &pose)?;
+            match forward_robust(truth, &q, &pose) {
+                Ok(x) => {
+                    let e = PoseError::from_array(x.minus(&pose));
+                    if e.is_finite() {
+                        m.cells[iy * nx + ix] = Some(e);
+                    }
+                }
+                Err(KinError::NonFinite { what }) => return Err(KinError::NonFinite { what }.into()),
+                Err(_) => {}
+            }
+        }
+        if m.is_empty() {
+            return Err(AnalysisError::EmptyRegion { what: region.describe() });
+        }
+        Ok(m)
+    }
+
+    /// A map of measured errors (Figs. 15, 17): the observations at orientation `theta`
+    /// (within 1e-6 rad) placed on the rectilinear lattice their targets span.
+    pub fn measured(obs: &[GridObservation], theta: f64) -> Result<ErrorMap, AnalysisError> {
+        check_observations(obs)?;
+        let sel: Vec<&GridObservation> = obs.iter().filter(|o| (o.target.theta - theta).abs() < 1e-6).collect();
+        if sel.is_empty() {
+            return Err(AnalysisError::NoObservations(format!(" at theta {:.4} deg", theta.to_degrees())));
+        }
+        let xs = distinct(sel.iter().map(|o| o.target.x));
+        let ys = distinct(sel.iter().map(|o| o.target.y));
+        let mut cells = vec![None; xs.len() * ys.len()];
+        for o in sel {
+            let ix = position(&xs, o.target.x);
+            let iy = position(&ys, o.target.y);
+            // A target measured twice: the later observation is shown (curves show both).
+            cells[iy * xs.len() + ix] = Some(PoseError::from_array(o.error()));
+        }
+        Ok(ErrorMap { xs, ys, theta, cells })
+    }
+}
+
+/// Values on a rectilinear lattice (row-major, `None` where there is no value): what a
+/// heatmap draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalarField {
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub values: Vec<Option<f64>>,
+    /// What the values are, with the unit: `dx (mm)`.
+    pub label: String,
+}
+
+impl ScalarField {
+    /// Smallest and largest value, `None` when empty.
+    pub fn range(&self) -> Option<(f64, f64)> {
+        self.values.iter().flatten().fold(None, |acc, &v| match acc {
+            None => Some((v, v)),
+            Some((lo, hi)) => Some((f64::min(lo, v), f64::max(hi, v))),
+        })
+    }
+
+    /// Value at column `ix`, row `iy`.
+    pub fn get(&self, ix: usize, iy: usize) -> Option<f64> {
+        self.values.get(iy * self.xs.len() + ix).copied().flatten()
+    }
+}
+
+/// The distinct orientations of a set of observations (rad, within 1e-6), in first-seen order.
+pub fn orientations(obs: &[GridObservation]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for o in obs {
+        if !out.iter().any(|t| (t - o.target.theta).abs() < 1e-6) {
+            out.push(o.target.theta);
+        }
+    }
+    out
+}
+
+fn check_observations(obs: &[GridObservation]) -> Result<(), AnalysisError> {
+    if obs.is_empty() {
+        return Err(AnalysisError::NoObservations(String::new()));
+    }
+    for (i, o) in obs.iter().enumerate() {
+        for (what, p) in [("target", &o.target), ("measured pose", &o.measured)] {
+            if !p.is_finite() {
+                return Err(AnalysisError::NonFiniteObservation { index: i + 1, what: format!("{what} {p}") });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Distinct values within 1e-6 mm, sorted.
+fn distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut all: Vec<f64> = v.collect();
+    all.sort_by(f64::total_cmp);
+    let mut out: Vec<f64> = Vec::new();
+    for a in all {
+        if out.last().is_none_or(|l| (a - l).abs() > 1e-6) {
+            out.push(a);
+        }
+    }
+    out
+}
+
+fn position(v: &[f64], t: f64) -> usize {
+    v.iter().position(|a| (a - t).abs() <= 1e-6).unwrap_or(0)
+}
+
+/// Errors along the grid order (Figs. 16, 18): one entry per observation, as measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorCurves {
+    /// Target of each point, in the order they were measured.
+    pub targets: Vec<Pose>,
+    pub errors: Vec<PoseError>,
+}
+
+impl ErrorCurves {
+    pub fn from_observations(obs: &[GridObservation]) -> Result<ErrorCurves, AnalysisError> {
+        check_observations(obs)?;
+        Ok(ErrorCurves {
+            targets: obs.iter().map(|o| o.target).collect(),
+            errors: obs.iter().map(|o| PoseError::from_array(o.error())).collect(),
+        })
+    }
+
+    /// Values of one quantity along the order.
+    pub fn values(&self, q: MapQuantity) -> Vec<f64> {
+        self.errors.iter().map(|e| q.value(e)).collect()
+    }
+
+    /// Largest absolute value of a quantity.
+    pub fn max_abs(&self, q: MapQuantity) -> f64 {
+        self.values(q).iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::scenario::PaperScenario;
+    use crate::model::THETA0_DEG;
+
+    fn predicted(s: PaperScenario, region: &Region) -> ErrorMap {
+        ErrorMap::predicted(&Params::nominal(), region, &s.scenario().dq).unwrap()
+    }
+
+    fn fine_circle() -> Region {
+        Region::circle(10.0, 1.0, THETA0_DEG.to_radians()).unwrap()
+    }
+
+    #[test]
+    fn outside_the_region_is_none_not_nan() {
+        let r = Region::workspace_with_step(THETA0_DEG.to_radians(), 3.0).unwrap();
+        let m = predicted(PaperScenario::Fig8, &r);
+        assert!(m.get(0, 0).is_none());
+        assert!(m.len() < m.cells.len());
+        assert!(m.cells.iter().flatten().all(|e| e.is_finite()));
+    }
+
+    #[test]
+    fn exact_map_agrees_with_first_order_for_small_errors() {
+        let p = Params::nominal();
+        let s = PaperScenario::Fig8.scenario();
+        let truth = p.perturbed(&s.dq);
+        let r = Region::paper_grid();
+        let lin = ErrorMap::predicted(&p, &r, &s.dq).unwrap();
+        let ex = ErrorMap::exact(&p, &truth, &r).unwrap();
+        assert_eq!(lin.len(), ex.len());
+        for (a, b) in lin.cells.iter().zip(&ex.cells) {
+            if let (Some(a), Some(b)) = (a, b) {
+                // Second-order terms of 1e-4 rad and 1e-2 mm errors: well below a micrometre.
+                assert!((a.dx_mm - b.dx_mm).abs() < 2e-4 && (a.dy_mm - b.dy_mm).abs() < 2e-4, "{a:?} {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn measured_map_and_curves_from_observations() {
+        let p = Params::nominal();
+        let t = THETA0_DEG.to_radians();
+        let obs: Vec<GridObservation> = [(0.0, 0.0), (2.5, 0.0), (0.0, 2.5)]
+            .iter()
+            .map(|&(x, y)| {
+                let target = Pose::new(x, y, t);
+                GridObservation {
+                    target,
+                    q: inverse(&p, &target).unwrap(),
+                    measured: Pose::new(x + 0.01, y - 0.02, t + 1e-4),
+                }
+            })
+            .collect();
+        let m = ErrorMap::measured(&obs, t).unwrap();
+        assert_eq!((m.xs.len(), m.ys.len(), m.len()), (2, 2, 3));
+        assert!(m.at(2.5, 2.5).is_none());
+        let e = m.at(2.5, 0.0).unwrap();
+        assert!((e.dx_mm - 0.01).abs() < 1e-12 && (e.dy_mm + 0.02).abs() < 1e-12);
+        let c = ErrorCurves::from_observations(&obs).unwrap();
+        assert_eq!(c.errors.len(), 3);
+        assert!((c.max_abs(MapQuantity::Dtheta) - 1e-4f64.to_degrees()).abs() < 1e-9);
+        assert!(ErrorMap::measured(&obs, 0.0).is_err());
+        let mut bad = obs.clone();
+        bad[1].measured.x = f64::NAN;
+        let err = ErrorMap::measured(&bad, t).unwrap_err().to_string();
+        assert!(err.contains("observation 2"), "{err}");
+        assert!(ErrorCurves::from_observations(&[]).is_err());
+    }
+}

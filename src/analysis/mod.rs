@@ -1,0 +1,19 @@
+//! Analysis: which parameter errors matter (GESI, paper Eq. 8), what they do over the
+//! workspace (error maps, paper Figs. 6, 8, 15-18), and pictures of both.
+//!
+//! Everything here is pure: results are plain data, figures are returned as bytes or text
+//! and written by the caller. The colour scale ([`colormap`]) is shared with the TUI.
+
+pub mod colormap;
+pub mod error;
+pub mod figures;
+pub mod gesi;
+pub mod maps;
+pub mod region;
+pub mod scenario;
+
+pub use error::AnalysisError;
+pub use gesi::{Gesi, Output, gesi};
+pub use maps::{ErrorCurves, ErrorMap, MapQuantity, PoseError, ScalarField};
+pub use region::{Lattice, Region};
+pub use scenario::{ErrorScenario, PaperScenario};
