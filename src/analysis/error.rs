@@ -19,3 +19,13 @@ pub enum AnalysisError {
     #[error(transparent)]
     Kin(#[from] KinError),
 }
+
+impl AnalysisError {
+    /// Caused by what the user gave (a region, a scenario, a file), not by the numerics.
+    pub fn is_input_fault(&self) -> bool {
+        match self {
+            AnalysisError::Kin(k) => matches!(k, KinError::Unreachable { .. } | KinError::NonFinite { .. }),
+            _ => true,
+        }
+    }
+}

@@ -81,7 +81,7 @@ pub fn render_svg(fig: &Figure, size: (u32, u32)) -> Result<String, FigureError>
 
 /// The figure as PNG bytes.
 pub fn render_png(fig: &Figure, size: (u32, u32)) -> Result<Vec<u8>, FigureError> {
-    Ok(encode_png(&render_rgb(fig, size)?, size)?)
+    encode_png(&render_rgb(fig, size)?, size)
 }
 
 /// The figure as a raw RGB buffer (3 bytes a pixel, row-major).
@@ -144,11 +144,14 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Resu
 }
 
 /// Draw the title at the top and return the area below it.
-fn titled<'a, DB: DrawingBackend>(
+fn titled<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
 ) -> Result<DrawingArea<DB, Shift>, FigureError> {
-    root.titled(title, (FONT, 22).into_font()).map_err(draw_err)
+    // DejaVu Sans averages about 0.55 em a character: shrink long titles to fit the width.
+    let (w, _) = root.dim_in_pixel();
+    let fit = 0.95 * w as f64 / (0.55 * title.chars().count().max(1) as f64);
+    root.titled(title, (FONT, fit.clamp(10.0, 22.0)).into_font()).map_err(draw_err)
 }
 
 /// A range that plotters can draw: widened when empty or degenerate.
@@ -378,8 +381,10 @@ fn curve_panel<DB: DrawingBackend>(
         .y_label_area_size(60)
         .build_cartesian_2d(0.5..(n as f64 + 0.5), lo..hi)
         .map_err(draw_err)?;
+    let int = |v: &f64| format!("{v:.0}");
     chart
         .configure_mesh()
+        .x_label_formatter(&int)
         .x_desc("point (grid order)")
         .y_desc(q.label())
         .label_style((FONT, 12))

@@ -327,10 +327,6 @@ mod tests {
         ErrorMap::predicted(&Params::nominal(), region, &s.scenario().dq).unwrap()
     }
 
-    fn fine_circle() -> Region {
-        Region::circle(10.0, 1.0, THETA0_DEG.to_radians()).unwrap()
-    }
-
     #[test]
     fn outside_the_region_is_none_not_nan() {
         let r = Region::workspace_with_step(THETA0_DEG.to_radians(), 3.0).unwrap();
@@ -386,5 +382,127 @@ mod tests {
         let err = ErrorMap::measured(&bad, t).unwrap_err().to_string();
         assert!(err.contains("observation 2"), "{err}");
         assert!(ErrorCurves::from_observations(&[]).is_err());
+    }
+}
+
+/// What the paper says of its Figs. 6 and 8 (Sec. 3.2), checked on the Fig. 7 grid and on
+/// a finer lattice of the same circle.
+#[cfg(test)]
+mod paper_figures {
+    use super::*;
+    use crate::analysis::scenario::PaperScenario;
+    use crate::model::THETA0_DEG;
+
+    fn map(s: PaperScenario, region: &Region) -> ErrorMap {
+        ErrorMap::predicted(&Params::nominal(), region, &s.scenario().dq).unwrap()
+    }
+
+    fn regions() -> [Region; 2] {
+        [Region::paper_grid(), Region::circle(10.0, 1.0, THETA0_DEG.to_radians()).unwrap()]
+    }
+
+    /// Rotating the pose by 120 deg about the origin maps the stage onto itself (chain i
+    /// onto i+1); with equal errors on every chain the error field turns with it.
+    fn rotated_error(s: PaperScenario, x: f64, y: f64) -> (PoseError, PoseError) {
+        let p = Params::nominal();
+        let dq = s.scenario().dq;
+        let t = THETA0_DEG.to_radians();
+        let (sn, cs) = (120f64).to_radians().sin_cos();
+        let at = |pose: Pose| PoseError::from_array(PoseModel::at(&p, &pose).unwrap().predict(&dq).unwrap());
+        (at(Pose::new(x, y, t)), at(Pose::new(cs * x - sn * y, sn * x + cs * y, t)))
+    }
+
+    #[test]
+    fn fig6_dp_is_a_pyramid_with_its_minimum_at_the_origin() {
+        for r in regions() {
+            let m = map(PaperScenario::Fig6, &r);
+            let (x, y, v) = m.argmin(MapQuantity::Dp).unwrap();
+            assert_eq!((x, y), (0.0, 0.0));
+            // Equal alpha errors on three chains related by a 120 deg turn cancel at the
+            // centre: the position error there is zero to rounding.
+            assert!(v < 1e-12, "{v}");
+            // Pyramid: the mean |dp| over rings of growing radius grows.
+            let ring_mean = |lo: f64, hi: f64| {
+                let v: Vec<f64> = m
+                    .points()
+                    .into_iter()
+                    .filter(|(x, y, _)| (lo..hi).contains(&x.hypot(*y)))
+                    .map(|(_, _, e)| e.dp_mm())
+                    .collect();
+                v.iter().sum::<f64>() / v.len() as f64
+            };
+            let rings: Vec<f64> =
+                [(0.1, 3.0), (3.0, 5.5), (5.5, 8.0), (8.0, 10.01)].iter().map(|&(a, b)| ring_mean(a, b)).collect();
+            assert!(rings.windows(2).all(|w| w[1] > w[0]), "{rings:?}");
+        }
+    }
+
+    #[test]
+    fn fig6_dtheta_is_symmetric_with_its_minimum_at_the_origin() {
+        for r in regions() {
+            let m = map(PaperScenario::Fig6, &r);
+            let (x, y, _) = m.argmin(MapQuantity::Dtheta).unwrap();
+            assert_eq!((x, y), (0.0, 0.0));
+        }
+        for (x, y) in [(3.0, 1.0), (-7.0, 4.5), (0.0, 9.0)] {
+            let (a, b) = rotated_error(PaperScenario::Fig6, x, y);
+            assert!((a.dtheta - b.dtheta).abs() < 1e-12 * (1.0 + a.dtheta.abs()));
+            assert!((a.dp_mm() - b.dp_mm()).abs() < 1e-12);
+        }
+    }
+
+    /// "the range of dx and dy in Fig. 6 becomes -0.01 mm to 0.01 mm": we find dx from
+    /// -0.0096 to 0.0079 mm and dy from -0.0093 to 0.0085 mm on the Fig. 7 grid; each end
+    /// within 0.0025 mm (a quarter of the paper's 0.01) of the paper's, none beyond it.
+    #[test]
+    fn fig6_dx_dy_range_is_about_plus_minus_0_01_mm() {
+        let m = map(PaperScenario::Fig6, &Region::paper_grid());
+        for q in [MapQuantity::Dx, MapQuantity::Dy] {
+            let (lo, hi) = m.range(q).unwrap();
+            assert!((-0.0100..=-0.0075).contains(&lo), "{q:?} min {lo}");
+            assert!((0.0075..=0.0100).contains(&hi), "{q:?} max {hi}");
+        }
+    }
+
+    /// "At the original point, there are about 0.01 mm positioning error in both dx and dy":
+    /// exactly the common 0.01 mm shift of every A_i (the rest cancels by symmetry).
+    #[test]
+    fn fig8_origin_error_is_0_01_mm_in_dx_and_dy() {
+        let e = map(PaperScenario::Fig8, &Region::paper_grid()).at(0.0, 0.0).unwrap();
+        assert!((e.dx_mm - 0.01).abs() < 1e-9 && (e.dy_mm - 0.01).abs() < 1e-9, "{e:?}");
+    }
+
+    /// "the range of dx and dy in Fig. 8 is about -0.01 mm to 0.03 mm". The paper reads it off
+    /// a colour bar ticked every 0.01 mm; we find -0.0052 to 0.0235 mm on the Fig. 7 grid and
+    /// accept each end within one tick (0.01 mm) of the paper's. The paper is only roughly
+    /// right: both of our ends lie inside its range.
+    #[test]
+    fn fig8_dx_dy_range_is_about_minus_0_01_to_0_03_mm() {
+        let m = map(PaperScenario::Fig8, &Region::paper_grid());
+        for q in [MapQuantity::Dx, MapQuantity::Dy] {
+            let (lo, hi) = m.range(q).unwrap();
+            assert!((-0.02..=0.0).contains(&lo), "{q:?} min {lo}");
+            assert!((0.02..=0.04).contains(&hi), "{q:?} max {hi}");
+            assert!(lo > -0.01 && hi < 0.03, "{q:?} {lo}..{hi} not inside the paper's range");
+        }
+    }
+
+    /// Fig. 8: dtheta symmetric with its minimum at the origin; the |dp| minimum "translates
+    /// for a distance" away from it.
+    #[test]
+    fn fig8_dtheta_minimum_at_origin_dp_minimum_moved() {
+        for r in regions() {
+            let m = map(PaperScenario::Fig8, &r);
+            let (x, y, _) = m.argmin(MapQuantity::Dtheta).unwrap();
+            assert_eq!((x, y), (0.0, 0.0));
+            let (x, y, _) = m.argmin(MapQuantity::Dp).unwrap();
+            assert!(x.hypot(y) >= 2.5, "|dp| minimum at ({x}, {y})");
+        }
+        let (a, b) = rotated_error(PaperScenario::Fig8, 4.0, -6.0);
+        assert!((a.dtheta - b.dtheta).abs() < 1e-12);
+        // Fig. 8 > Fig. 6 everywhere: more errors are introduced.
+        let (m6, m8) =
+            (map(PaperScenario::Fig6, &Region::paper_grid()), map(PaperScenario::Fig8, &Region::paper_grid()));
+        assert!(m8.range(MapQuantity::Dtheta).unwrap().0 > m6.range(MapQuantity::Dtheta).unwrap().1);
     }
 }

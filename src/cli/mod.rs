@@ -3,7 +3,9 @@
 
 mod bench;
 mod capture_run;
+mod gesi;
 mod kin;
+mod map;
 
 use crate::files::FileError;
 use crate::model::KinError;
@@ -31,6 +33,10 @@ pub enum Command {
     /// A long synthetic capture run saving after every capture (for the kill test).
     #[command(hide = true)]
     CaptureRun(capture_run::CaptureRunArgs),
+    /// Which error source moves which output: GESI per parameter (paper Eq. 8, Figs. 3-5).
+    Gesi(gesi::GesiArgs),
+    /// Error distribution maps and curves (paper Figs. 6, 8, 15, 16) as PNG, SVG and CSV.
+    Map(map::MapArgs),
 }
 
 /// Output format of tables.
@@ -54,6 +60,7 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
         c.is::<BadInput>()
             || c.is::<FileError>()
             || c.is::<crate::session::SessionError>()
+            || c.downcast_ref::<crate::analysis::AnalysisError>().is_some_and(|a| a.is_input_fault())
             || matches!(c.downcast_ref::<KinError>(), Some(KinError::Unreachable { .. } | KinError::NonFinite { .. }))
     })
 }
@@ -66,6 +73,8 @@ pub fn main() -> ExitCode {
         Some(Command::Fk(a)) => kin::fk(&a),
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::CaptureRun(a)) => capture_run::run(&a),
+        Some(Command::Gesi(a)) => gesi::run(&a),
+        Some(Command::Map(a)) => map::run(&a),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help().ok();

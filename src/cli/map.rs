@@ -1,0 +1,189 @@
+//! `prrcal map`: error distribution maps (paper Figs. 6, 8, 15) and error curves (Fig. 16),
+//! as PNG and SVG files with a CSV of the values.
+
+use super::BadInput;
+use super::gesi::{PaperScenarioArg, RegionArg};
+use super::kin::{fixed, params_arg};
+use crate::analysis::figures::{DEFAULT_SIZE, Figure, render_png, render_svg};
+use crate::analysis::maps::orientations;
+use crate::analysis::{ErrorCurves, ErrorMap, ErrorScenario, MapQuantity, PaperScenario, Region};
+use crate::files::exact;
+use crate::model::THETA0_DEG;
+use crate::sim::Scenario;
+use crate::sim::campaign::{CampaignConfig, simulate};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct MapArgs {
+    /// The paper's scenario (fig6: alpha errors 0.01 deg only; fig8: angles 0.01 deg and
+    /// lengths 0.01 mm; fig3, fig4, fig5 as in `prrcal gesi`). Default: fig8
+    #[arg(long, conflicts_with_all = ["truth", "simulate"])]
+    pub scenario: Option<PaperScenarioArg>,
+    /// Parameters the controller commands with (.ron or .csv); default: the paper's stage
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// True parameters of the stage (.ron or .csv): map the exact errors
+    /// FK_truth(IK_params(X)) - X and the first-order prediction J(params) (truth - params)
+    #[arg(long, conflicts_with = "simulate")]
+    pub truth: Option<PathBuf>,
+    /// Measured maps (Figs. 15, 16) from a simulated campaign with this seed: the paper's
+    /// Fig. 7 plan commanded by nominal IK on a stage with hidden errors (--sim-scenario)
+    #[arg(long)]
+    pub simulate: Option<u64>,
+    /// Error magnitudes of the simulated stage (fig3, fig4, fig5)
+    #[arg(long, default_value = "fig4", requires = "simulate")]
+    pub sim_scenario: String,
+    /// Over what: the paper's Fig. 7 grid (default) or the reachable workspace at theta0
+    #[arg(long, value_enum, default_value_t = RegionArg::Grid)]
+    pub region: RegionArg,
+    /// Lattice step (mm) of the workspace region
+    #[arg(long, default_value_t = 1.0)]
+    pub step_mm: f64,
+    /// Folder for the figures and CSV files (created if missing)
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value_t)]
+    pub image: ImageFormat,
+}
+
+/// Which picture files to write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ImageFormat {
+    /// Both PNG and SVG.
+    #[default]
+    Both,
+    Png,
+    Svg,
+}
+
+/// The region of an analysis from the command line.
+pub fn region_arg(r: RegionArg, step_mm: f64) -> Result<Region> {
+    if !(step_mm.is_finite() && step_mm >= 0.1) {
+        return Err(BadInput(format!("--step-mm {step_mm}; expected a step of at least 0.1 mm")).into());
+    }
+    Ok(match r {
+        RegionArg::Grid => Region::paper_grid(),
+        RegionArg::Workspace => Region::workspace_with_step(THETA0_DEG.to_radians(), step_mm)
+            .map_err(|e| BadInput(format!("--step-mm: {e}")))?,
+    })
+}
+
+/// Write bytes to `path` by a temporary file in the same folder, synced, then renamed:
+/// a crash never leaves half a file where a good one was.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut tmp =
+        tempfile::NamedTempFile::new_in(dir).with_context(|| format!("creating a file in {}", dir.display()))?;
+    tmp.write_all(bytes).with_context(|| format!("writing {}", path.display()))?;
+    tmp.as_file().sync_all().with_context(|| format!("writing {}", path.display()))?;
+    tmp.persist(path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+fn ensure_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating the output folder {}", dir.display()))
+}
+
+/// Render a figure into `dir/stem.png` and/or `dir/stem.svg`.
+pub fn write_figure(dir: &Path, stem: &str, fig: &Figure, image: ImageFormat, size: (u32, u32)) -> Result<()> {
+    ensure_dir(dir)?;
+    if matches!(image, ImageFormat::Both | ImageFormat::Png) {
+        let png = render_png(fig, size).with_context(|| format!("drawing {stem}.png"))?;
+        write_atomic(&dir.join(format!("{stem}.png")), &png)?;
+    }
+    if matches!(image, ImageFormat::Both | ImageFormat::Svg) {
+        let svg = render_svg(fig, size).with_context(|| format!("drawing {stem}.svg"))?;
+        write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// The values of a map as CSV: one row per node that holds a value.
+pub fn map_csv(m: &ErrorMap) -> String {
+    let mut s = String::from("x_mm,y_mm,theta_deg,dx_mm,dy_mm,dp_mm,dtheta_deg\n");
+    for (x, y, e) in m.points() {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            exact(x),
+            exact(y),
+            exact(m.theta.to_degrees()),
+            exact(e.dx_mm),
+            exact(e.dy_mm),
+            exact(e.dp_mm()),
+            exact(e.dtheta.to_degrees())
+        ));
+    }
+    s
+}
+
+/// Write a map: its four heatmaps, the paper's four-panel figure and its CSV; print ranges.
+fn write_map(dir: &Path, stem: &str, title: &str, m: &ErrorMap, image: ImageFormat) -> Result<()> {
+    for q in MapQuantity::ALL {
+        let fig = Figure::Heatmap { field: m.field(q), title: format!("{title}: {}", q.label()), overlays: vec![] };
+        write_figure(dir, &format!("{stem}_{}", q.name()), &fig, image, DEFAULT_SIZE)?;
+    }
+    write_figure(
+        dir,
+        &format!("{stem}_panels"),
+        &Figure::MapPanels { map: m, title: title.to_string() },
+        image,
+        DEFAULT_SIZE,
+    )?;
+    write_atomic(&dir.join(format!("{stem}.csv")), map_csv(m).as_bytes())?;
+    println!("{title} ({} points)", m.len());
+    println!("  {:<12} {:>10} {:>10} {:>10}   smallest at (x, y mm)", "", "min", "max", "origin");
+    for q in MapQuantity::ALL {
+        let (lo, hi) = m.range(q).unwrap_or((0.0, 0.0));
+        let origin = m.at(0.0, 0.0).map_or("-".to_string(), |e| fixed(q.value(&e), 4));
+        let at = m.argmin(q).map_or(String::new(), |(x, y, _)| format!("({x:.1}, {y:.1})"));
+        let name = format!("{} ({})", q.name(), q.unit());
+        println!("  {name:<12} {:>10} {:>10} {origin:>10}   {at}", fixed(lo, 4), fixed(hi, 4));
+    }
+    Ok(())
+}
+
+pub fn run(a: &MapArgs) -> Result<()> {
+    let p = params_arg(&a.params)?;
+    let region = region_arg(a.region, a.step_mm)?;
+    let where_ = region.describe();
+    if let Some(seed) = a.simulate {
+        let sc = Scenario::from_name(&a.sim_scenario)
+            .ok_or_else(|| BadInput(format!("--sim-scenario `{}`; expected fig3, fig4 or fig5", a.sim_scenario)))?;
+        let c = simulate(&CampaignConfig::paper(sc, seed)).context("simulating the campaign")?;
+        for (k, theta) in orientations(&c.grid).into_iter().enumerate() {
+            let m = ErrorMap::measured(&c.grid, theta)?;
+            let stem = if k == 0 { "measured".to_string() } else { format!("measured_{k}") };
+            let title = format!(
+                "Measured errors, nominal parameters (simulated {sc}, seed {seed}), theta {:.2} deg",
+                theta.to_degrees()
+            );
+            write_map(&a.out, &stem, &title, &m, a.image)?;
+        }
+        let curves = ErrorCurves::from_observations(&c.grid)?;
+        let title = format!("Measured error curves along the grid order (simulated {sc}, seed {seed})");
+        write_figure(&a.out, "measured_curves", &Figure::Curves { curves: &curves, title }, a.image, DEFAULT_SIZE)?;
+        println!(
+            "along the grid order: |dx| up to {:.4} mm, |dy| up to {:.4} mm, |dtheta| up to {:.4} deg",
+            curves.max_abs(MapQuantity::Dx),
+            curves.max_abs(MapQuantity::Dy),
+            curves.max_abs(MapQuantity::Dtheta)
+        );
+    } else if let Some(tp) = &a.truth {
+        let truth = params_arg(&Some(tp.clone()))?;
+        let s = ErrorScenario::between(&p, &truth).map_err(|e| BadInput(format!("{}: {e}", tp.display())))?;
+        let exact_map = ErrorMap::exact(&p, &truth, &region)?;
+        write_map(&a.out, "exact", &format!("Exact errors of the true stage, {where_}"), &exact_map, a.image)?;
+        let lin = ErrorMap::predicted(&p, &region, &s.dq)?;
+        write_map(&a.out, "predicted", &format!("First-order prediction J dq, {where_}"), &lin, a.image)?;
+    } else {
+        let sc = a.scenario.map_or(PaperScenario::Fig8, |s| s.0);
+        let s = sc.scenario();
+        let m = ErrorMap::predicted(&p, &region, &s.dq)?;
+        write_map(&a.out, sc.name(), &format!("Predicted error distribution, {}, {where_}", s.name), &m, a.image)?;
+    }
+    eprintln!("figures written to {}", a.out.display());
+    Ok(())
+}
