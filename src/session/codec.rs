@@ -149,6 +149,16 @@ pub fn validate(s: &Session) -> Result<(), (String, String)> {
             finite(format!("{f}.q_mm[{k}]"), *v)?;
         }
     }
+    for (i, a) in c.assist_angles.iter().enumerate() {
+        let f = format!("captures.assist_angles[{i}]");
+        seq(&f, a.seq)?;
+        for (k, (name, v)) in a.values_deg.iter().enumerate() {
+            if name.trim().is_empty() {
+                return Err((format!("{f}.values_deg[{k}]"), "empty name; expected e.g. alpha_1_deg".into()));
+            }
+            finite(format!("{f}.values_deg[{k}] ({name})"), *v)?;
+        }
+    }
     for (name, list) in [("grid", &c.grid), ("validation", &c.validation)] {
         for (i, m) in list.iter().enumerate() {
             let f = format!("captures.{name}[{i}]");

@@ -123,6 +123,7 @@ impl SessionV1 {
                 next_seq: seq + 1,
                 assist_points,
                 assist_joints,
+                assist_angles: Vec::new(),
                 grid,
                 validation,
                 withdrawn: Vec::new(),

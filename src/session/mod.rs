@@ -11,6 +11,8 @@
 pub mod codec;
 pub mod error;
 pub mod migrate;
+pub mod record;
+pub mod replay;
 pub mod schema;
 pub mod soak;
 pub mod store;

@@ -107,6 +107,10 @@ pub struct Captures {
     /// Joint readings at the assistant pose, per round (for d0).
     #[serde(default)]
     pub assist_joints: Vec<AssistJointsCapture>,
+    /// Angles measured directly, per round (the paper's Table 7: alpha_i and the platform's
+    /// internal angle beta_i), when the bench reports angles rather than points.
+    #[serde(default)]
+    pub assist_angles: Vec<AssistAnglesCapture>,
     /// Grid moves: target, joints commanded, what was measured.
     #[serde(default)]
     pub grid: Vec<PoseCapture>,
@@ -123,7 +127,7 @@ pub struct Captures {
 #[serde(deny_unknown_fields)]
 pub struct AssistPointCapture {
     pub seq: u64,
-    /// When it was captured (`None` only for captures migrated from a file without times).
+    /// When it was captured (`None` when the source had no times: imported files, version 1).
     pub at: Option<Timestamp>,
     /// Measurement round, 1-based.
     pub round: u32,
@@ -138,6 +142,16 @@ pub struct AssistJointsCapture {
     pub at: Option<Timestamp>,
     pub round: u32,
     pub q_mm: [f64; 3],
+}
+
+/// One round of directly measured angles (deg), by name (`alpha_1_deg`, `beta_int_2_deg`, ...).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssistAnglesCapture {
+    pub seq: u64,
+    pub at: Option<Timestamp>,
+    pub round: u32,
+    pub values_deg: Vec<(String, f64)>,
 }
 
 /// One move of the grid or validation set.
@@ -176,6 +190,7 @@ pub struct Withdrawn {
 pub enum Capture {
     AssistPoint(AssistPointCapture),
     AssistJoints(AssistJointsCapture),
+    AssistAngles(AssistAnglesCapture),
     Grid(PoseCapture),
     Validation(PoseCapture),
 }
@@ -185,6 +200,7 @@ impl Capture {
         match self {
             Capture::AssistPoint(c) => c.seq,
             Capture::AssistJoints(c) => c.seq,
+            Capture::AssistAngles(c) => c.seq,
             Capture::Grid(c) | Capture::Validation(c) => c.seq,
         }
     }
@@ -278,6 +294,29 @@ pub struct Results {
     /// Before/after statistics on the validation captures.
     #[serde(default)]
     pub validation: Option<ValidationSummary>,
+    /// Averages of the directly measured angles over their rounds.
+    #[serde(default)]
+    pub angle_rounds: Vec<AngleRoundStat>,
+    /// The parameters to export: identified, with the ones named in
+    /// `choices.assist_params` taking their assistant values.
+    #[serde(default)]
+    pub chosen: Option<ParamTable>,
+    /// Why a result is missing (no grid yet, too few poses, ...), in words.
+    #[serde(default)]
+    pub notes: Vec<String>,
+}
+
+/// Mean and spread over rounds of one directly measured angle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AngleRoundStat {
+    pub name: String,
+    pub rounds: usize,
+    pub mean_deg: f64,
+    /// Sample standard deviation over the rounds.
+    pub sd_deg: f64,
+    /// Standard error of the mean.
+    pub sem_deg: f64,
 }
 
 /// What the assistant points say of the parameters.
@@ -297,10 +336,22 @@ pub struct IdentificationSummary {
     pub method: String,
     /// Number of grid poses used.
     pub poses: usize,
+    /// Poses left out, with why.
+    #[serde(default)]
+    pub skipped: Vec<String>,
+    /// Identified parameters (model.md gauges) with their standard uncertainty.
     pub params: ParamTable,
-    /// RMS of the position residuals after the fit (um) and of the orientation (arcsec).
-    pub residual_rms_um: f64,
-    pub residual_rms_arcsec: f64,
+    /// Parameters not estimated from the grid, each with its value's source and why.
+    #[serde(default)]
+    pub held: Vec<String>,
+    /// Grid residuals, measured minus FK of the commanded joints: with the nominal and
+    /// with the identified parameters.
+    pub residuals_before: ErrorStats,
+    pub residuals_after: ErrorStats,
+    /// Weighted residual sum of squares per degree of freedom (about 1 at the noise floor).
+    pub chi2_per_dof: f64,
+    #[serde(default)]
+    pub notes: Vec<String>,
 }
 
 /// Identifiability in numbers and words.
@@ -314,12 +365,16 @@ pub struct IdentifiabilitySummary {
     /// Each unobservable or weak direction, in words.
     #[serde(default)]
     pub weak: Vec<String>,
+    /// Identified values outside what the stage can physically be, in words.
+    #[serde(default)]
+    pub implausible: Vec<String>,
 }
 
 /// Error statistics of a set of moves.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ErrorStats {
+    pub moves: usize,
     pub mean_dx_um: f64,
     pub mean_dy_um: f64,
     pub rms_dx_um: f64,
@@ -337,6 +392,10 @@ pub struct ValidationSummary {
     pub moves: usize,
     pub before: ErrorStats,
     pub after: ErrorStats,
+    /// The identification's predicted RMS of |dp| at these moves (um), when it has a covariance.
+    pub predicted_dp_rms_um: Option<f64>,
+    #[serde(default)]
+    pub skipped: Vec<String>,
 }
 
 /// Where a capture landed: its sequence number.
@@ -366,40 +425,65 @@ impl Session {
     }
 
     /// Record one tracker reading of an assistant point (label per model.md) in a round.
-    pub fn record_assist_point(&mut self, round: u32, point: TrackerPoint, at: Timestamp) -> Seq {
+    pub fn record_assist_point(&mut self, round: u32, point: TrackerPoint, at: impl Into<Option<Timestamp>>) -> Seq {
         let seq = self.take_seq();
-        self.captures.assist_points.push(AssistPointCapture { seq, at: Some(at), round, point });
+        self.captures.assist_points.push(AssistPointCapture { seq, at: at.into(), round, point });
         seq
     }
 
     /// Record the joint readings of the assistant pose in a round.
-    pub fn record_assist_joints(&mut self, round: u32, q: Joints, at: Timestamp) -> Seq {
+    pub fn record_assist_joints(&mut self, round: u32, q: Joints, at: impl Into<Option<Timestamp>>) -> Seq {
         let seq = self.take_seq();
-        self.captures.assist_joints.push(AssistJointsCapture { seq, at: Some(at), round, q_mm: q.0 });
+        self.captures.assist_joints.push(AssistJointsCapture { seq, at: at.into(), round, q_mm: q.0 });
+        seq
+    }
+
+    /// Record one round of directly measured angles (deg), by name.
+    pub fn record_assist_angles(
+        &mut self,
+        round: u32,
+        values_deg: Vec<(String, f64)>,
+        at: impl Into<Option<Timestamp>>,
+    ) -> Seq {
+        let seq = self.take_seq();
+        self.captures.assist_angles.push(AssistAnglesCapture { seq, at: at.into(), round, values_deg });
         seq
     }
 
     /// Record a grid move: the target, the joints actually commanded, what was measured.
-    pub fn record_grid(&mut self, target: Pose, q: Joints, measured: Measured, at: Timestamp) -> Seq {
+    pub fn record_grid(
+        &mut self,
+        target: Pose,
+        q: Joints,
+        measured: Measured,
+        at: impl Into<Option<Timestamp>>,
+    ) -> Seq {
         let seq = self.take_seq();
-        self.captures.grid.push(PoseCapture { seq, at: Some(at), target: target.into(), q_mm: q.0, measured });
+        self.captures.grid.push(PoseCapture { seq, at: at.into(), target: target.into(), q_mm: q.0, measured });
         seq
     }
 
     /// Record a validation move.
-    pub fn record_validation(&mut self, target: Pose, q: Joints, measured: Measured, at: Timestamp) -> Seq {
+    pub fn record_validation(
+        &mut self,
+        target: Pose,
+        q: Joints,
+        measured: Measured,
+        at: impl Into<Option<Timestamp>>,
+    ) -> Seq {
         let seq = self.take_seq();
-        self.captures.validation.push(PoseCapture { seq, at: Some(at), target: target.into(), q_mm: q.0, measured });
+        self.captures.validation.push(PoseCapture { seq, at: at.into(), target: target.into(), q_mm: q.0, measured });
         seq
     }
 
     /// Undo the most recent capture (of any kind): it moves to `captures.withdrawn`, never
     /// deleted. Returns it, or `None` when there is nothing to undo.
-    pub fn withdraw_last(&mut self, at: Timestamp) -> Option<Capture> {
+    pub fn withdraw_last(&mut self, at: impl Into<Option<Timestamp>>) -> Option<Capture> {
         let c = &self.captures;
         let last = [
             c.assist_points.last().map(|x| x.seq),
             c.assist_joints.last().map(|x| x.seq),
+            c.assist_angles.last().map(|x| x.seq),
             c.grid.last().map(|x| x.seq),
             c.validation.last().map(|x| x.seq),
         ];
@@ -408,17 +492,18 @@ impl Session {
         let capture = match kind {
             0 => Capture::AssistPoint(c.assist_points.pop()?),
             1 => Capture::AssistJoints(c.assist_joints.pop()?),
-            2 => Capture::Grid(c.grid.pop()?),
+            2 => Capture::AssistAngles(c.assist_angles.pop()?),
+            3 => Capture::Grid(c.grid.pop()?),
             _ => Capture::Validation(c.validation.pop()?),
         };
-        c.withdrawn.push(Withdrawn { at: Some(at), capture: capture.clone() });
+        c.withdrawn.push(Withdrawn { at: at.into(), capture: capture.clone() });
         Some(capture)
     }
 
     /// Number of live captures (withdrawn ones not counted).
     pub fn capture_count(&self) -> usize {
         let c = &self.captures;
-        c.assist_points.len() + c.assist_joints.len() + c.grid.len() + c.validation.len()
+        c.assist_points.len() + c.assist_joints.len() + c.assist_angles.len() + c.grid.len() + c.validation.len()
     }
 
     /// Every live capture, in sequence order.
@@ -430,6 +515,7 @@ impl Session {
             .cloned()
             .map(Capture::AssistPoint)
             .chain(c.assist_joints.iter().cloned().map(Capture::AssistJoints))
+            .chain(c.assist_angles.iter().cloned().map(Capture::AssistAngles))
             .chain(c.grid.iter().cloned().map(Capture::Grid))
             .chain(c.validation.iter().cloned().map(Capture::Validation))
             .collect();

@@ -3,7 +3,10 @@
 //! `prrcal capture-run`). Capture `seq`'s content is a function of `seq` alone, so the
 //! test can check every capture the file holds, field by field.
 
-use super::schema::{AssistJointsCapture, AssistPointCapture, Bench, Capture, Measured, PoseCapture, PoseDeg, Session};
+use super::schema::{
+    AssistAnglesCapture, AssistJointsCapture, AssistPointCapture, Bench, Capture, Measured, PoseCapture, PoseDeg,
+    Session,
+};
 use super::timestamp::Timestamp;
 use crate::export::params_file::StageFile;
 use crate::measure::TrackerPoint;
@@ -37,7 +40,7 @@ pub fn capture(seq: u64) -> Capture {
     let pose =
         |k| PoseDeg { x_mm: v(seq, k) / 15.0, y_mm: v(seq, k + 1) / 15.0, theta_deg: 60.0 + v(seq, k + 2) / 50.0 };
     let q = [126.0 + v(seq, 3) / 20.0, 126.0 + v(seq, 4) / 20.0, 126.0 + v(seq, 5) / 20.0];
-    match seq % 4 {
+    match seq % 5 {
         1 => Capture::AssistPoint(AssistPointCapture {
             seq,
             at,
@@ -50,7 +53,16 @@ pub fn capture(seq: u64) -> Capture {
             },
         }),
         2 => Capture::AssistJoints(AssistJointsCapture { seq, at, round, q_mm: q }),
-        3 => Capture::Grid(PoseCapture { seq, at, target: pose(6), q_mm: q, measured: Measured::Pose(pose(9)) }),
+        3 => Capture::AssistAngles(AssistAnglesCapture {
+            seq,
+            at,
+            round,
+            values_deg: vec![
+                ("alpha_1_deg".into(), 360.0 + v(seq, 7) / 1e3),
+                ("beta_int_2_deg".into(), 30.0 + v(seq, 8) / 1e3),
+            ],
+        }),
+        4 => Capture::Grid(PoseCapture { seq, at, target: pose(6), q_mm: q, measured: Measured::Pose(pose(9)) }),
         _ => {
             let pts = ["P", "C1", "C2", "C3"]
                 .iter()
@@ -75,6 +87,7 @@ pub fn record(session: &mut Session, seq: u64) {
     match capture(seq) {
         Capture::AssistPoint(x) => c.assist_points.push(x),
         Capture::AssistJoints(x) => c.assist_joints.push(x),
+        Capture::AssistAngles(x) => c.assist_angles.push(x),
         Capture::Grid(x) => c.grid.push(x),
         Capture::Validation(x) => c.validation.push(x),
     }

@@ -1,0 +1,291 @@
+//! Replay: every derived result recomputed from the raw captures, and the check of a
+//! session's stored results against the recomputed ones at stated tolerances.
+//!
+//! The raw captures are the source of truth. Measured poses given as platform points are
+//! fitted to the as-built platform template (P, C1..C3 of the assistant points) in the world
+//! frame of the W points (model.md, "Measured poses"), exactly as the simulated bench does.
+
+use super::schema::{Measured, PoseCapture, Results, Session};
+use crate::files::FileError;
+use crate::measure::platform_fit::{FitError, PlatformTemplate};
+use crate::measure::world_frame::{FrameError, WorldFrame};
+use crate::measure::{GridObservation, TrackerPoint};
+use crate::model::{Joints, Params, Pose};
+use crate::sim::campaign::{mean_point, platform_xy};
+use std::path::Path;
+use thiserror::Error;
+
+/// Why a session cannot be replayed. Each names the capture or field at fault.
+#[derive(Debug, Error)]
+pub enum ReplayError {
+    #[error("stage: {0}")]
+    Stage(#[from] FileError),
+    #[error("world frame from the W points: {0}")]
+    Frame(#[from] FrameError),
+    #[error("platform template from the assistant points P, C1, C2 (C3): {0}")]
+    Template(FitError),
+    #[error("{field}: {source}")]
+    Fit { field: String, source: FitError },
+    #[error("{field}: measured as platform points, which need the assistant points P, C1 and C2 (none captured)")]
+    NoTemplate { field: String },
+    #[error("{what}")]
+    Derive { what: String },
+}
+
+/// The raw captures turned into what the derivations take.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observations {
+    pub nominal: Params,
+    /// Every assistant reading, in capture order (tracker frame).
+    pub assist_points: Vec<TrackerPoint>,
+    /// Joint readings at the assistant pose, by round.
+    pub assist_joints: Vec<Joints>,
+    /// World frame of the W points (identity when none were captured: the points are then
+    /// taken as already in the world frame).
+    pub world: WorldFrame,
+    pub world_from_w_points: bool,
+    /// The as-built platform (when P, C1, C2 were captured).
+    pub template: Option<PlatformTemplate>,
+    pub grid: Vec<GridObservation>,
+    pub validation: Vec<GridObservation>,
+}
+
+/// Build the observations from a session's live captures.
+pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
+    let nominal = s.stage.params(Path::new("stage"))?;
+    let c = &s.captures;
+    let assist_points: Vec<TrackerPoint> = c.assist_points.iter().map(|a| a.point.clone()).collect();
+    let mut joints: Vec<(u32, Joints)> = c.assist_joints.iter().map(|a| (a.round, Joints(a.q_mm))).collect();
+    joints.sort_by_key(|(r, _)| *r);
+    let w = ["W_cso", "W_csx", "W_csy"].map(|l| mean_point(&assist_points, l));
+    let (world, world_from_w_points) = match w {
+        [Some(o), Some(x), Some(y)] => (WorldFrame::from_points(o, x, y)?, true),
+        _ => (WorldFrame::identity(), false),
+    };
+    let xy = platform_xy(&assist_points, &world);
+    let template = if xy[0].is_some() && xy[1].is_some() && xy[2].is_some() {
+        Some(PlatformTemplate::from_world(xy).map_err(ReplayError::Template)?)
+    } else {
+        None
+    };
+    let pose_of = |list: &str, i: usize, m: &PoseCapture| -> Result<GridObservation, ReplayError> {
+        let target: Pose = m.target.into();
+        let measured = match &m.measured {
+            Measured::Pose(p) => (*p).into(),
+            Measured::Points(pts) => {
+                let field = format!("captures.{list}[{i}] (seq {})", m.seq);
+                let tpl = template.as_ref().ok_or_else(|| ReplayError::NoTemplate { field: field.clone() })?;
+                tpl.fit_near(platform_xy(pts, &world), target.theta)
+                    .map_err(|source| ReplayError::Fit { field, source })?
+            }
+        };
+        Ok(GridObservation { target, q: Joints(m.q_mm), measured })
+    };
+    let grid = c.grid.iter().enumerate().map(|(i, m)| pose_of("grid", i, m)).collect::<Result<_, _>>()?;
+    let validation =
+        c.validation.iter().enumerate().map(|(i, m)| pose_of("validation", i, m)).collect::<Result<_, _>>()?;
+    Ok(Observations {
+        nominal,
+        assist_points,
+        assist_joints: joints.into_iter().map(|(_, q)| q).collect(),
+        world,
+        world_from_w_points,
+        template,
+        grid,
+        validation,
+    })
+}
+
+/// One difference between stored and recomputed results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Difference {
+    /// Field path, e.g. `identification.params.chains[0].alpha_deg`.
+    pub field: String,
+    pub stored: String,
+    pub recomputed: String,
+    /// The tolerance that was exceeded (numbers only).
+    pub tolerance: Option<f64>,
+}
+
+impl std::fmt::Display for Difference {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: stored {}, recomputed {}", self.field, self.stored, self.recomputed)?;
+        if let Some(t) = self.tolerance {
+            write!(f, " (tolerance {t:e})")?;
+        }
+        Ok(())
+    }
+}
+
+/// Relative tolerance on every number (on top of the absolute one of its unit).
+pub const REL_TOL: f64 = 1e-9;
+
+/// Absolute tolerance of a number by the unit its field name ends with: 1e-9 mm and deg
+/// (parameters), 1e-6 um and arcsec (statistics); 0 for unitless numbers (counts,
+/// singular values, condition), which then compare at [`REL_TOL`].
+pub fn abs_tolerance(field: &str) -> f64 {
+    let last = field.rsplit('.').next().unwrap_or(field);
+    let last = last.split('[').next().unwrap_or(last);
+    if last.ends_with("_mm") || last.ends_with("_deg") {
+        1e-9
+    } else if last.ends_with("_um") || last.ends_with("_arcsec") {
+        1e-6
+    } else {
+        0.0
+    }
+}
+
+fn results_value(r: &Results) -> ron::Value {
+    // Our own types always serialise, and RON reads back what it wrote.
+    let text = ron::ser::to_string(r).expect("results serialise");
+    ron::from_str(&text).expect("results read back")
+}
+
+/// Every difference between stored and recomputed results beyond the tolerances.
+pub fn compare(stored: &Results, recomputed: &Results) -> Vec<Difference> {
+    let mut out = Vec::new();
+    walk("", &results_value(stored), &results_value(recomputed), &mut out);
+    out
+}
+
+fn show(v: &ron::Value) -> String {
+    ron::ser::to_string(v).unwrap_or_else(|_| format!("{v:?}"))
+}
+
+fn walk(path: &str, a: &ron::Value, b: &ron::Value, out: &mut Vec<Difference>) {
+    use ron::Value as V;
+    let join = |k: &str| if path.is_empty() { k.to_string() } else { format!("{path}.{k}") };
+    match (a, b) {
+        (V::Map(ma), V::Map(mb)) => {
+            let keys = |m: &ron::Map| -> Vec<String> {
+                m.keys().map(|k| if let V::String(s) = k { s.clone() } else { show(k) }).collect()
+            };
+            let (ka, kb) = (keys(ma), keys(mb));
+            for (k, va) in ka.iter().zip(ma.values()) {
+                match kb.iter().position(|x| x == k) {
+                    Some(j) => walk(&join(k), va, mb.values().nth(j).unwrap_or(&V::Unit), out),
+                    None => out.push(Difference {
+                        field: join(k),
+                        stored: show(va),
+                        recomputed: "(absent)".into(),
+                        tolerance: None,
+                    }),
+                }
+            }
+            for (k, vb) in kb.iter().zip(mb.values()) {
+                if !ka.contains(k) {
+                    out.push(Difference {
+                        field: join(k),
+                        stored: "(absent)".into(),
+                        recomputed: show(vb),
+                        tolerance: None,
+                    });
+                }
+            }
+        }
+        (V::Seq(sa), V::Seq(sb)) if sa.len() == sb.len() => {
+            for (i, (x, y)) in sa.iter().zip(sb).enumerate() {
+                walk(&format!("{path}[{i}]"), x, y, out);
+            }
+        }
+        (V::Option(Some(x)), V::Option(Some(y))) => walk(path, x, y, out),
+        (V::Number(x), V::Number(y)) => {
+            let (x, y) = (x.into_f64(), y.into_f64());
+            let tol = abs_tolerance(path) + REL_TOL * x.abs().max(y.abs());
+            let same = x == y || (x.is_nan() && y.is_nan()) || (x - y).abs() <= tol;
+            if !same {
+                out.push(Difference {
+                    field: path.into(),
+                    stored: format!("{x:?}"),
+                    recomputed: format!("{y:?}"),
+                    tolerance: Some(tol),
+                });
+            }
+        }
+        _ if a == b => {}
+        _ => out.push(Difference { field: path.into(), stored: show(a), recomputed: show(b), tolerance: None }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::record::from_campaign;
+    use crate::session::schema::{ErrorStats, ValidationSummary};
+    use crate::session::timestamp::Timestamp;
+    use crate::sim::{CampaignConfig, Scenario, simulate};
+
+    #[test]
+    fn a_recorded_campaign_replays_to_the_same_measured_poses() {
+        let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 3)).unwrap();
+        let s = from_campaign(&c, "t", Timestamp::from_unix_ms(0), || None);
+        // Through the file and back: the replay sees exactly what the file holds.
+        let s = crate::session::parse_session(Path::new("s.ron"), &crate::session::session_ron(&s)).unwrap();
+        let obs = observations(&s).unwrap();
+        assert!(obs.world_from_w_points);
+        assert_eq!(obs.grid.len(), c.grid.len());
+        for (a, b) in obs.grid.iter().zip(&c.grid) {
+            assert_eq!(a.q, b.q);
+            assert_eq!(a.measured, b.measured, "the fit of the stored points is the campaign's fit");
+            assert!((a.target.theta - b.target.theta).abs() <= 2e-16 * b.target.theta.abs());
+        }
+        assert_eq!(obs.validation, c.validation);
+        assert_eq!(obs.assist_joints, vec![c.assistant_joints]);
+    }
+
+    #[test]
+    fn points_without_a_template_are_an_error_naming_the_capture() {
+        let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 3)).unwrap();
+        let mut s = from_campaign(&c, "t", Timestamp::from_unix_ms(0), || None);
+        s.captures.assist_points.retain(|a| a.point.label != "C2");
+        let e = observations(&s).unwrap_err().to_string();
+        assert!(e.contains("captures.grid[0]") && e.contains("P, C1 and C2"), "{e}");
+    }
+
+    #[test]
+    fn compare_lists_each_difference_beyond_tolerance() {
+        let stats = |rms: f64| ErrorStats {
+            moves: 10,
+            mean_dx_um: 0.0,
+            mean_dy_um: 0.0,
+            rms_dx_um: rms,
+            rms_dy_um: 1.0,
+            rms_dp_um: 2.0,
+            max_dp_um: 3.0,
+            rms_dtheta_arcsec: 4.0,
+            max_dtheta_arcsec: 5.0,
+        };
+        let a = Results {
+            validation: Some(ValidationSummary {
+                moves: 10,
+                before: stats(30.0),
+                after: stats(1.5),
+                predicted_dp_rms_um: Some(1.4),
+                skipped: vec![],
+            }),
+            ..Results::default()
+        };
+        assert!(compare(&a, &a.clone()).is_empty());
+        let mut b = a.clone();
+        b.validation.as_mut().unwrap().after.rms_dx_um = 1.5 + 1e-8; // within 1e-6 um
+        assert!(compare(&a, &b).is_empty());
+        b.validation.as_mut().unwrap().after.rms_dx_um = 1.6;
+        b.validation.as_mut().unwrap().moves = 11;
+        let d = compare(&a, &b);
+        assert_eq!(d.len(), 2, "{d:?}");
+        let fields: Vec<&str> = d.iter().map(|x| x.field.as_str()).collect();
+        assert!(fields.contains(&"validation.moves") && fields.contains(&"validation.after.rms_dx_um"), "{fields:?}");
+        let rms = d.iter().find(|x| x.field.ends_with("rms_dx_um")).unwrap();
+        assert!(rms.to_string().contains("stored 1.5, recomputed 1.6"), "{rms}");
+        let d = compare(&a, &Results::default());
+        assert_eq!(d.len(), 1);
+        assert!(d[0].recomputed == "None", "{d:?}");
+    }
+
+    #[test]
+    fn tolerances_follow_units() {
+        assert_eq!(abs_tolerance("identification.params.chains[0].alpha_deg"), 1e-9);
+        assert_eq!(abs_tolerance("validation.after.rms_dp_um"), 1e-6);
+        assert_eq!(abs_tolerance("identifiability.singular_values[3]"), 0.0);
+    }
+}
