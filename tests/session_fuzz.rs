@@ -7,11 +7,13 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use prrcal::export::params_file::{params_csv, parse_params_csv, parse_stage_ron};
 use prrcal::files::CsvTable;
+use prrcal::measure::rounds::parse_angle_rounds;
+use prrcal::measure::tracker_csv::{parse_joints_csv, parse_tracker_csv};
 use prrcal::model::Params;
 use prrcal::session::{parse_session, session_ron, soak};
 use std::path::Path;
 
-const CASES: u32 = 10_000;
+const CASES: u32 = 5_000;
 
 /// A valid session with every kind of capture.
 fn valid_session_text() -> String {
@@ -138,6 +140,16 @@ fn check_csv(bytes: &[u8]) {
             let _ = row.optional_number("z_mm");
         }
     }
+    if let Ok(f) = parse_tracker_csv(p, &text) {
+        assert!(f.readings.iter().all(|r| r.point.x_mm.is_finite() && r.point.y_mm.is_finite() && r.line >= 1));
+    }
+    if let Ok(q) = parse_joints_csv(p, &text) {
+        assert!(q.iter().all(|q| q.is_finite()));
+    }
+    if let Ok(r) = parse_angle_rounds(p, &text) {
+        assert!(r.rounds.iter().all(|row| row.len() == r.names.len() && row.iter().all(|v| v.is_finite())));
+        let _ = r.stats();
+    }
     match parse_params_csv(p, &text, &Params::nominal()) {
         Ok(params) => assert!(params.first_non_finite().is_none()),
         Err(e) => assert!(e.to_string().contains("f.csv"), "{e}"),
@@ -182,5 +194,13 @@ fn csv_readers_survive_arbitrary_bytes_and_mutations() {
     let m = fuzz("CSV, mutations of a parameter table", proptest::collection::vec(edit(), 1..6), |edits| {
         check_csv(&mutate(&base, &edits));
     });
-    assert_eq!(n + m, 2 * CASES);
+    let t5 = include_bytes!("../fixtures/paper/table5.csv").to_vec();
+    let t = fuzz("CSV, mutations of the paper's Table 5 export", proptest::collection::vec(edit(), 1..6), |edits| {
+        check_csv(&mutate(&t5, &edits));
+    });
+    let t7 = include_bytes!("../fixtures/paper/table7_rounds.csv").to_vec();
+    let r = fuzz("CSV, mutations of the paper's Table 7 rounds", proptest::collection::vec(edit(), 1..6), |edits| {
+        check_csv(&mutate(&t7, &edits));
+    });
+    assert_eq!(n + m + t + r, 4 * CASES);
 }
