@@ -149,3 +149,166 @@ fn map_refuses_an_unwritable_folder() {
         .failure()
         .stderr(predicate::str::contains("creating the output folder"));
 }
+
+mod sessions {
+    //! `prrcal report` and `prrcal diff` on sessions built from a simulated campaign.
+
+    use super::*;
+    use prrcal::export::params_file::StageFile;
+    use prrcal::model::{ParamVector, Params};
+    use prrcal::session::schema::{
+        ErrorStats, IdentifiabilitySummary, IdentificationSummary, ParamTable, ValidationSummary,
+    };
+    use prrcal::session::{Bench, Measured, Session, Timestamp, session_ron};
+    use prrcal::sim::stage::assistant_labels;
+    use prrcal::sim::{CampaignConfig, Scenario, simulate};
+    use std::path::Path;
+
+    fn stats(rms_dp_um: f64) -> ErrorStats {
+        ErrorStats {
+            mean_dx_um: 1.0,
+            mean_dy_um: -1.0,
+            rms_dx_um: rms_dp_um / 2f64.sqrt(),
+            rms_dy_um: rms_dp_um / 2f64.sqrt(),
+            rms_dp_um,
+            max_dp_um: 2.0 * rms_dp_um,
+            rms_dtheta_arcsec: 3.0,
+            max_dtheta_arcsec: 6.0,
+        }
+    }
+
+    /// A session of a simulated campaign: assistant points, grid moves as fitted poses, and
+    /// results (the identification's numbers given here, as a finished session would hold).
+    fn session(seed: u64, identified: &Params, residual_um: f64, after_um: f64) -> Session {
+        let c = simulate(&CampaignConfig::paper(Scenario::Fig4, seed)).unwrap();
+        let mut s = Session::new(
+            StageFile::paper(),
+            Bench::Simulated { scenario: "fig4".into(), seed },
+            10.0,
+            "test",
+            Timestamp::from_unix_ms(1_700_000_000_000),
+        );
+        let per_round = assistant_labels().len();
+        for (i, p) in c.assistant_points.iter().enumerate() {
+            s.record_assist_point((i / per_round + 1) as u32, p.clone(), Timestamp::from_unix_ms(0));
+        }
+        for o in &c.grid {
+            s.record_grid(o.target, o.q, Measured::Pose(o.measured.into()), Timestamp::from_unix_ms(0));
+        }
+        let sigma = ParamVector::repeat(0.002);
+        s.results.identification = Some(IdentificationSummary {
+            method: "test".into(),
+            poses: c.grid.len(),
+            params: ParamTable::new(identified, &sigma),
+            residual_rms_um: residual_um,
+            residual_rms_arcsec: 2.0,
+        });
+        s.results.identifiability = Some(IdentifiabilitySummary {
+            rank: 12,
+            unknowns: 21,
+            condition: 1e3,
+            singular_values: vec![3.0, 1.0],
+            weak: vec!["d0_1 against A_1 along its guide".into()],
+        });
+        s.results.validation = Some(ValidationSummary { moves: 40, before: stats(30.0), after: stats(after_um) });
+        s
+    }
+
+    fn write(dir: &Path, name: &str, s: &Session) -> std::path::PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, session_ron(s)).unwrap();
+        p
+    }
+
+    #[test]
+    fn report_writes_html_markdown_and_figures_with_a_verdict() {
+        let dir = tempfile::tempdir().unwrap();
+        let truth = Scenario::Fig4.truth(1);
+        let path = write(dir.path(), "s.ron", &session(1, &truth, 4.0, 9.0));
+        let out = dir.path().join("rep");
+        let text = stdout(prrcal().arg("report").arg(&path).arg("-o").arg(&out));
+        // After 9 um <= 1.5 x sqrt(2) x 10 um: at the noise floor.
+        assert!(text.contains("At the tracker's noise floor"), "{text}");
+        let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+        for section in [
+            "Stage",
+            "Bench and tracker",
+            "Assistant points",
+            "The plan",
+            "Identification",
+            "Before and after",
+            "Maps",
+            "Verdict",
+        ] {
+            assert!(html.contains(&format!(">{section}</h2>")), "{section} missing");
+        }
+        // Self-contained: the figures are inline SVG, nothing is linked.
+        assert!(html.contains("<svg") && !html.contains("src=\""), "figures not inline");
+        assert!(html.contains("rank 12 of 21"));
+        let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(md.contains("![") && md.contains("grid.png"), "{md}");
+        // Pipes in cells are escaped so the table keeps its columns.
+        assert!(md.contains("| RMS \\|dp\\| | 30.0 | 9.0 | um |"), "{md}");
+        for f in ["grid.png", "grid.svg", "grid_curves.png", "identified_workspace.svg"] {
+            assert!(out.join(f).exists(), "{f}");
+        }
+    }
+
+    #[test]
+    fn report_verdicts_model_and_plan_limited() {
+        let dir = tempfile::tempdir().unwrap();
+        let truth = Scenario::Fig4.truth(2);
+        let model = write(dir.path(), "m.ron", &session(2, &truth, 40.0, 45.0));
+        let text = stdout(prrcal().arg("report").arg(&model).arg("-o").arg(dir.path().join("m")));
+        assert!(text.contains("Limited by the model"), "{text}");
+        let plan = write(dir.path(), "p.ron", &session(2, &truth, 5.0, 45.0));
+        let text = stdout(prrcal().arg("report").arg(&plan).arg("-o").arg(dir.path().join("p")));
+        assert!(text.contains("Limited by the plan") && text.contains("rank 12 of 21"), "{text}");
+    }
+
+    #[test]
+    fn diff_flags_differences_beyond_their_uncertainty() {
+        let dir = tempfile::tempdir().unwrap();
+        let truth = Scenario::Fig4.truth(3);
+        let mut other = truth;
+        other.chains[1].l2 += 0.02; // 0.02 mm against sqrt(2) x 0.002 mm: z about 7
+        let a = write(dir.path(), "a.ron", &session(3, &truth, 4.0, 9.0));
+        let b = write(dir.path(), "b.ron", &session(3, &other, 4.0, 9.0));
+        let text = stdout(prrcal().arg("diff").arg(&a).arg(&b));
+        assert!(text.contains("1 differ by more than 3 combined standard uncertainties: l2_2 (z 7.1)"), "{text}");
+        let csv = stdout(prrcal().arg("diff").arg(&a).arg(&b).args(["--format", "csv"]));
+        let row = csv.lines().find(|l| l.starts_with("l2_2,")).unwrap();
+        let z: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
+        assert!((z - 0.02 / (2f64.sqrt() * 0.002)).abs() < 1e-6, "{row}");
+        let text = stdout(prrcal().arg("diff").arg(&a).arg(&a));
+        assert!(text.contains("no parameter differs"), "{text}");
+    }
+
+    #[test]
+    fn diff_and_report_refuse_bad_sessions() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = session(4, &Params::nominal(), 4.0, 9.0);
+        s.results.identification = None;
+        let p = write(dir.path(), "noid.ron", &s);
+        prrcal()
+            .arg("diff")
+            .arg(&p)
+            .arg(&p)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("noid.ron: no identification result"));
+        let broken = dir.path().join("broken.ron");
+        std::fs::write(&broken, "(version: 2, nonsense").unwrap();
+        prrcal()
+            .arg("report")
+            .arg(&broken)
+            .arg("-o")
+            .arg(dir.path())
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("broken.ron"));
+        // Without results the report still renders, with no verdict.
+        let text = stdout(prrcal().arg("report").arg(&p).arg("-o").arg(dir.path().join("r")));
+        assert!(text.contains("No verdict: no identification yet"), "{text}");
+    }
+}

@@ -5,11 +5,13 @@
 //! and written by the caller. The colour scale ([`colormap`]) is shared with the TUI.
 
 pub mod colormap;
+pub mod diff;
 pub mod error;
 pub mod figures;
 pub mod gesi;
 pub mod maps;
 pub mod region;
+pub mod report;
 pub mod scenario;
 
 pub use error::AnalysisError;

@@ -3,9 +3,11 @@
 
 mod bench;
 mod capture_run;
+mod diff;
 mod gesi;
 mod kin;
 mod map;
+mod report;
 
 use crate::files::FileError;
 use crate::model::KinError;
@@ -37,6 +39,10 @@ pub enum Command {
     Gesi(gesi::GesiArgs),
     /// Error distribution maps and curves (paper Figs. 6, 8, 15, 16) as PNG, SVG and CSV.
     Map(map::MapArgs),
+    /// Two calibrations of one stage side by side, with differences in units of uncertainty.
+    Diff(diff::DiffArgs),
+    /// The calibration report of a session: HTML (self-contained) and markdown with figures.
+    Report(report::ReportArgs),
 }
 
 /// Output format of tables.
@@ -75,6 +81,8 @@ pub fn main() -> ExitCode {
         Some(Command::CaptureRun(a)) => capture_run::run(&a),
         Some(Command::Gesi(a)) => gesi::run(&a),
         Some(Command::Map(a)) => map::run(&a),
+        Some(Command::Diff(a)) => diff::run(&a),
+        Some(Command::Report(a)) => report::run(&a),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help().ok();
