@@ -166,6 +166,7 @@ mod sessions {
 
     fn stats(rms_dp_um: f64) -> ErrorStats {
         ErrorStats {
+            moves: 40,
             mean_dx_um: 1.0,
             mean_dy_um: -1.0,
             rms_dx_um: rms_dp_um / 2f64.sqrt(),
@@ -199,9 +200,13 @@ mod sessions {
         s.results.identification = Some(IdentificationSummary {
             method: "test".into(),
             poses: c.grid.len(),
+            skipped: vec![],
             params: ParamTable::new(identified, &sigma),
-            residual_rms_um: residual_um,
-            residual_rms_arcsec: 2.0,
+            held: vec![],
+            residuals_before: stats(30.0),
+            residuals_after: stats(residual_um),
+            chi2_per_dof: 1.1,
+            notes: vec![],
         });
         s.results.identifiability = Some(IdentifiabilitySummary {
             rank: 12,
@@ -209,8 +214,15 @@ mod sessions {
             condition: 1e3,
             singular_values: vec![3.0, 1.0],
             weak: vec!["d0_1 against A_1 along its guide".into()],
+            implausible: vec![],
         });
-        s.results.validation = Some(ValidationSummary { moves: 40, before: stats(30.0), after: stats(after_um) });
+        s.results.validation = Some(ValidationSummary {
+            moves: 40,
+            before: stats(30.0),
+            after: stats(after_um),
+            predicted_dp_rms_um: Some(8.0),
+            skipped: vec![],
+        });
         s
     }
 

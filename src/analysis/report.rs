@@ -70,19 +70,19 @@ pub fn verdict(s: &Session) -> (Verdict, String) {
     let after = v.after.rms_dp_um;
     let limit = FLOOR_FACTOR * floor;
     let nums = format!(
-        "validation RMS |dp| {after:.1} um after ({:.1} um before) on {} moves; identification residual RMS {:.1} um \
-         on {} poses; tracker noise floor sqrt(2) x {:.1} = {floor:.1} um",
-        v.before.rms_dp_um, v.moves, id.residual_rms_um, id.poses, s.tracker_sigma_um
+        "validation RMS |dp| {after:.1} um after ({:.1} um before) on {} moves; identification residual RMS |dp| \
+         {:.1} um on {} poses (chi2/dof {:.2}); tracker noise floor sqrt(2) x {:.1} = {floor:.1} um",
+        v.before.rms_dp_um, v.moves, id.residuals_after.rms_dp_um, id.poses, id.chi2_per_dof, s.tracker_sigma_um
     );
     if after <= limit {
         (Verdict::NoiseFloor, format!("At the tracker's noise floor: {nums}."))
-    } else if id.residual_rms_um > limit {
+    } else if id.residuals_after.rms_dp_um > limit {
         (
             Verdict::ModelLimited,
             format!(
                 "Limited by the model: the fit leaves {:.1} um on its own grid, above {FLOOR_FACTOR} x the floor; \
                  {nums}. Look for unmodelled effects or bad captures.",
-                id.residual_rms_um
+                id.residuals_after.rms_dp_um
             ),
         )
     } else {
@@ -228,6 +228,7 @@ fn stats_rows(before: &ErrorStats, after: &ErrorStats) -> Vec<Vec<String>> {
     let row =
         |name: &str, b: f64, a: f64, unit: &str| vec![name.into(), format!("{b:.1}"), format!("{a:.1}"), unit.into()];
     vec![
+        vec!["moves".into(), before.moves.to_string(), after.moves.to_string(), String::new()],
         row("mean dx", before.mean_dx_um, after.mean_dx_um, "um"),
         row("mean dy", before.mean_dy_um, after.mean_dy_um, "um"),
         row("RMS dx", before.rms_dx_um, after.rms_dx_um, "um"),
@@ -363,10 +364,25 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
     match &s.results.identification {
         Some(id) => {
             d.p(&format!(
-                "Method {} on {} poses; residual RMS {:.2} um in position, {:.2} arcsec in orientation.",
-                id.method, id.poses, id.residual_rms_um, id.residual_rms_arcsec
+                "Method {} on {} poses; weighted residual sum of squares per degree of freedom {:.2} (about 1 at the \
+                 noise floor).",
+                id.method, id.poses, id.chi2_per_dof
             ));
+            d.p("Grid residuals (measured minus FK of the commanded joints), nominal and identified parameters:");
+            d.table(
+                &["statistic", "nominal", "identified", "unit"],
+                &stats_rows(&id.residuals_before, &id.residuals_after),
+            );
             d.table(&["param", "value", "minus nominal", "sigma", "unit"], &param_rows(&id.params, &nominal));
+            if !id.held.is_empty() {
+                d.p("Held, not estimated from the grid:");
+                d.list(&id.held);
+            }
+            if !id.skipped.is_empty() {
+                d.p("Poses left out:");
+                d.list(&id.skipped);
+            }
+            d.list(&id.notes);
         }
         None => d.p("Not identified yet."),
     }
@@ -379,6 +395,10 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
             i.singular_values.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>().join(", ")
         ));
         d.list(&i.weak);
+        if !i.implausible.is_empty() {
+            d.p("Physically implausible values:");
+            d.list(&i.implausible);
+        }
     }
 
     d.h(2, "Before and after");
@@ -386,6 +406,14 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
         Some(v) => {
             d.p(&format!("Validation on {} moves: nominal parameters (before) and calibrated (after).", v.moves));
             d.table(&["statistic", "before", "after", "unit"], &stats_rows(&v.before, &v.after));
+            if let Some(pred) = v.predicted_dp_rms_um {
+                d.p(&format!(
+                    "The identification predicted RMS |dp| {pred:.1} um at these moves from its covariance; measured \
+                     {:.1} um.",
+                    v.after.rms_dp_um
+                ));
+            }
+            d.list(&v.skipped);
         }
         None => d.p("No validation statistics yet."),
     }
