@@ -7,12 +7,10 @@ use super::figures::{DEFAULT_SIZE, Figure, FigureError, render_png, render_svg};
 use super::maps::{ErrorCurves, ErrorMap, MapQuantity, orientations};
 use super::region::Region;
 use crate::measure::GridObservation;
-use crate::measure::platform_fit::PlatformTemplate;
-use crate::measure::world_frame::WorldFrame;
-use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, Params, Pose, param_label};
-use crate::session::schema::{ErrorStats, ParamTable, PoseCapture};
-use crate::session::{Bench, Measured, Session};
-use crate::sim::campaign::{platform_xy, world_from_points};
+use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, Params, param_label};
+use crate::session::replay::observations;
+use crate::session::schema::{ErrorStats, ParamTable};
+use crate::session::{Bench, Session};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
@@ -98,37 +96,6 @@ pub fn verdict(s: &Session) -> (Verdict, String) {
             ),
         )
     }
-}
-
-/// Grid or validation captures as observations: fitted poses as they are, platform points
-/// fitted to the as-built template from the assistant points. Captures that cannot be
-/// turned into a pose are listed, not dropped silently.
-pub fn observations(s: &Session, captures: &[PoseCapture]) -> (Vec<GridObservation>, Vec<String>) {
-    let assist: Vec<_> = s.captures.assist_points.iter().map(|c| c.point.clone()).collect();
-    let frame: Result<(WorldFrame, PlatformTemplate), String> =
-        world_from_points(&assist).map_err(|e| e.to_string()).and_then(|w| {
-            PlatformTemplate::from_world(platform_xy(&assist, &w)).map(|t| (w, t)).map_err(|e| e.to_string())
-        });
-    let mut obs = Vec::new();
-    let mut problems = Vec::new();
-    for c in captures {
-        let target = Pose::from(c.target);
-        let measured = match &c.measured {
-            Measured::Pose(p) => Ok(Pose::from(*p)),
-            Measured::Points(pts) => match &frame {
-                Ok((w, t)) => t.fit_near(platform_xy(pts, w), target.theta).map_err(|e| e.to_string()),
-                Err(e) => Err(format!("no world frame or template from the assistant points: {e}")),
-            },
-        };
-        match measured {
-            Ok(m) if m.is_finite() && target.is_finite() => {
-                obs.push(GridObservation { target, q: crate::model::Joints(c.q_mm), measured: m })
-            }
-            Ok(_) => problems.push(format!("capture {}: not finite", c.seq)),
-            Err(e) => problems.push(format!("capture {}: {e}", c.seq)),
-        }
-    }
-    (obs, problems)
 }
 
 fn esc(s: &str) -> String {
@@ -342,7 +309,11 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
     }
 
     d.h(2, "The plan");
-    let (grid, grid_problems) = observations(s, &s.captures.grid);
+    // The captures as poses (platform points fitted to the as-built template), as replay does.
+    let (grid, val, obs_problem) = match observations(s) {
+        Ok(o) => (o.grid, o.validation, None),
+        Err(e) => (Vec::new(), Vec::new(), Some(format!("The captures cannot be turned into poses: {e}."))),
+    };
     if s.captures.grid.is_empty() {
         d.p("No grid moves captured.");
     } else {
@@ -354,10 +325,9 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
             format!("orientations (deg): {}", thetas.join(", ")),
             format!("largest target radius: {radius:.2} mm"),
         ]);
-        if !grid_problems.is_empty() {
-            d.p("Captures without a pose:");
-            d.list(&grid_problems);
-        }
+    }
+    if let Some(p) = &obs_problem {
+        d.p(p);
     }
 
     d.h(2, "Identification");
@@ -427,11 +397,9 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
         }
         figures.extend(f);
     }
-    let (val, val_problems) = observations(s, &s.captures.validation);
     if !val.is_empty() {
         let (f, lines) = maps_of(&val, "validation", "Measured errors at the validation moves (calibrated)")?;
         d.list(&lines);
-        d.list(&val_problems);
         for x in &f {
             d.figure(x);
         }
@@ -470,32 +438,19 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::params_file::StageFile;
     use crate::session::Timestamp;
-    use crate::sim::stage::assistant_labels;
+    use crate::session::record::from_campaign;
     use crate::sim::{CampaignConfig, Scenario, simulate};
 
     #[test]
-    fn platform_points_are_fitted_like_the_campaign_did() {
+    fn report_of_a_simulated_campaign_session_has_its_maps() {
         let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 5)).unwrap();
-        let t = Timestamp::from_unix_ms(0);
-        let mut s = Session::new(StageFile::paper(), Bench::Manual, 10.0, "", t);
-        let per_round = assistant_labels().len();
-        for (i, p) in c.assistant_points.iter().enumerate() {
-            s.record_assist_point((i / per_round + 1) as u32, p.clone(), t);
-        }
-        for (o, pts) in c.grid.iter().zip(&c.grid_points).take(6) {
-            s.record_grid(o.target, o.q, Measured::Points(pts.clone()), t);
-        }
-        s.record_grid(c.grid[0].target, c.grid[0].q, Measured::Points(vec![]), t);
-        let (obs, problems) = observations(&s, &s.captures.grid);
-        assert_eq!(obs.len(), 6);
-        assert_eq!(problems.len(), 1, "{problems:?}");
-        assert!(problems[0].contains("capture") && problems[0].contains("at least two"), "{problems:?}");
-        for (a, b) in obs.iter().zip(&c.grid) {
-            let d = a.measured.minus(&b.measured);
-            assert!(d[0].abs() < 1e-9 && d[1].abs() < 1e-9 && d[2].abs() < 1e-12, "{d:?}");
-        }
+        let s = from_campaign(&c, "t", Timestamp::from_unix_ms(0), || None);
+        let r = build(&s, "sim.ron").unwrap();
+        let stems: Vec<&str> = r.figures.iter().map(|f| f.stem.as_str()).collect();
+        assert_eq!(stems, ["grid", "grid_curves", "validation", "validation_curves"]);
+        assert!(r.verdict.starts_with("No verdict"), "{}", r.verdict);
+        assert!(r.markdown.contains(&format!("{} grid moves captured, {} usable", c.grid.len(), c.grid.len())));
     }
 
     #[test]
