@@ -1,13 +1,17 @@
 //! The headless command line: one module per subcommand, `anyhow` at this edge.
 //! Exit codes: 0 success, 2 bad input (a message names what is wrong), 1 otherwise.
 
+mod assist;
 mod bench;
 mod capture_run;
 mod diff;
+mod evaluate;
 mod gesi;
 mod kin;
 mod map;
+mod plan;
 mod report;
+mod simulate;
 
 use crate::files::FileError;
 use crate::model::KinError;
@@ -43,6 +47,15 @@ pub enum Command {
     Diff(diff::DiffArgs),
     /// The calibration report of a session: HTML (self-contained) and markdown with figures.
     Report(report::ReportArgs),
+    /// Assistant measurements: derived parameters with uncertainty and consistency warnings.
+    Assist(assist::AssistArgs),
+    /// A checked grid plan as a joint-command table (and a Galil DMC program).
+    #[command(allow_negative_numbers = true)]
+    Plan(plan::PlanArgs),
+    /// Simulate a whole campaign on the simulated stage (writes CSV files and the truth).
+    Simulate(simulate::SimulateArgs),
+    /// True residual error of calibrated parameters against a simulation's truth.
+    Evaluate(evaluate::EvaluateArgs),
 }
 
 /// Output format of tables.
@@ -83,6 +96,10 @@ pub fn main() -> ExitCode {
         Some(Command::Map(a)) => map::run(&a),
         Some(Command::Diff(a)) => diff::run(&a),
         Some(Command::Report(a)) => report::run(&a),
+        Some(Command::Assist(a)) => assist::run(&a),
+        Some(Command::Plan(a)) => plan::run(&a),
+        Some(Command::Simulate(a)) => simulate::run(&a),
+        Some(Command::Evaluate(a)) => evaluate::run(&a),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help().ok();

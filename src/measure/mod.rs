@@ -3,6 +3,7 @@
 //! readers, the simulated stage, the sessions and the identification share them.
 
 pub mod assist;
+pub mod grid_csv;
 pub mod grid_plan;
 pub mod platform_fit;
 pub mod rounds;

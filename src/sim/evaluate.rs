@@ -5,8 +5,9 @@
 //! Parallel over lattice points with rayon; results are collected in index order and
 //! reduced serially, so the numbers are bit-identical to a serial run.
 
+use crate::model::kinematics::Prepared;
 use crate::model::params::wrap_pi;
-use crate::model::{Params, Pose, THETA0_DEG, forward_robust, inverse};
+use crate::model::{Params, Pose, THETA0_DEG};
 use rayon::prelude::*;
 
 /// Lattice step of the standard evaluation regions (mm).
@@ -111,8 +112,13 @@ pub struct Comparison {
 
 /// True pose error at one target: (|dp| mm, dtheta rad), or `None` if it cannot be run.
 pub fn target_error(truth: &Params, params: &Params, target: &Pose) -> Option<(f64, f64)> {
-    let q = inverse(params, target).ok()?;
-    let x = forward_robust(truth, &q, target).ok()?;
+    target_error_prepared(&Prepared::new(truth), &Prepared::new(params), target)
+}
+
+/// [`target_error`] with both parameter sets prepared (the fast path in loops).
+pub fn target_error_prepared(truth: &Prepared, params: &Prepared, target: &Pose) -> Option<(f64, f64)> {
+    let q = params.inverse(target).ok()?;
+    let x = truth.forward_robust(&q, target).ok()?;
     let d = x.minus(target);
     Some((d[0].hypot(d[1]), wrap_pi(d[2])))
 }
@@ -142,11 +148,13 @@ fn summarise(name: &str, errs: &[Option<(f64, f64)>]) -> RegionError {
 /// The true residual error of a stage whose true parameters are `truth`, commanded with
 /// `params`, over every region of `set`.
 pub fn evaluate(truth: &Params, params: &Params, set: &EvalSet) -> Evaluation {
+    let (truth, params) = (Prepared::new(truth), Prepared::new(params));
     let regions = set
         .regions
         .iter()
         .map(|r| {
-            let errs: Vec<Option<(f64, f64)>> = r.targets.par_iter().map(|t| target_error(truth, params, t)).collect();
+            let errs: Vec<Option<(f64, f64)>> =
+                r.targets.par_iter().map(|t| target_error_prepared(&truth, &params, t)).collect();
             summarise(&r.name, &errs)
         })
         .collect();

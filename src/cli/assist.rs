@@ -1,0 +1,146 @@
+//! `prrcal assist POINTS.csv [--joints Q.csv] [--format table|csv]`: the parameters the
+//! assistant measurements give, with their uncertainty and every consistency warning.
+
+use super::Format;
+use super::kin::fixed;
+use crate::files::exact;
+use crate::measure::assist::{AssistInput, AssistOptions, AssistReport, assist};
+use crate::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use crate::model::{N_CHAINS, ParamKind, param_index};
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct AssistArgs {
+    /// Tracker points: `label,x_mm,y_mm[,z_mm]` (repeated labels are rounds)
+    pub points: PathBuf,
+    /// Joint readings at the assistant pose: `q1_mm,q2_mm,q3_mm` (one row per round); gives d0
+    #[arg(long)]
+    pub joints: Option<PathBuf>,
+    /// Tracker noise per coordinate (um), used when the rounds cannot estimate it
+    #[arg(long, default_value_t = 10.0)]
+    pub tracker_sd_um: f64,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+}
+
+pub fn run(a: &AssistArgs) -> Result<()> {
+    if !(a.tracker_sd_um.is_finite() && a.tracker_sd_um > 0.0) {
+        return Err(
+            super::BadInput(format!("--tracker-sd-um is {}; expected a positive number", a.tracker_sd_um)).into()
+        );
+    }
+    let file = read_tracker_csv(&a.points)?;
+    let joints = match &a.joints {
+        Some(p) => read_joints_csv(p)?,
+        None => vec![],
+    };
+    let opt = AssistOptions { tracker_sd_um: a.tracker_sd_um, ..Default::default() };
+    let r = assist(&AssistInput::from_file(&file, joints), &opt)
+        .map_err(|e| super::BadInput(format!("{}: {e}", a.points.display())))
+        .context("deriving the assistant parameters")?;
+    for w in &file.warnings {
+        eprintln!("warning: {w}");
+    }
+    match a.format {
+        Format::Csv => print!("{}", csv(&r)),
+        Format::Table => print!("{}", table(&r)),
+    }
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(())
+}
+
+/// Rows: (chain, name, value in display units, unit, sigma, world-frame sigma) for every
+/// derived value.
+fn rows(r: &AssistReport) -> Vec<(usize, &'static str, f64, &'static str, f64, f64)> {
+    let mut out = Vec::new();
+    for i in 0..N_CHAINS {
+        let d = &r.derived.chains[i];
+        for kind in ParamKind::ALL {
+            if let Some(v) = d.param(kind) {
+                let j = param_index(i, kind);
+                out.push((
+                    i + 1,
+                    kind.name(),
+                    kind.to_display(v),
+                    kind.display_unit(),
+                    kind.to_display(r.assist.sigma[j]),
+                    kind.to_display(r.world_frame_sigma(i, kind)),
+                ));
+            }
+        }
+        if let Some(v) = d.internal_beta {
+            let fr = r.sigma_world_frame[i * 9 + 7];
+            out.push((
+                i + 1,
+                "internal_beta",
+                v.to_degrees(),
+                "deg",
+                r.internal_beta_sigma(i).to_degrees(),
+                fr.to_degrees(),
+            ));
+        }
+        if let Some(v) = d.slider_mm {
+            out.push((i + 1, "slider_s", v, "mm", r.slider_sigma(i), r.sigma_world_frame[i * 9 + 8]));
+        }
+    }
+    out
+}
+
+fn csv(r: &AssistReport) -> String {
+    let mut s = String::from("chain,parameter,value,unit,sigma,sigma_world_frame\n");
+    for (c, n, v, u, sg, fr) in rows(r) {
+        s += &format!("{c},{n},{},{u},{},{}\n", exact(v), exact(sg), exact(fr));
+    }
+    s
+}
+
+fn table(r: &AssistReport) -> String {
+    let mut s = String::new();
+    for n in &r.notes {
+        s += &format!("note: {n}\n");
+    }
+    s += &format!(
+        "point noise {:.1} um per coordinate ({}); out of plane: rms {:.3} mm, max {:.3} mm ({})\n\n",
+        r.point_sd_um,
+        if r.point_sd_from_rounds { "from the rounds" } else { "assumed" },
+        r.z_rms_mm,
+        r.z_max_mm,
+        r.z_max_label
+    );
+    s += &format!(
+        "{:>5} {:<14} {:>14} {:<4} {:>12} {:>14}\n",
+        "chain", "parameter", "value", "unit", "sigma", "world frame"
+    );
+    for (c, n, v, u, sg, fr) in rows(r) {
+        let sig = |x: f64| if x.is_finite() { fixed(x, 5) } else { "-".into() };
+        s += &format!("{c:>5} {n:<14} {:>14} {u:<4} {:>12} {:>14}\n", fixed(v, 4), sig(sg), sig(fr));
+    }
+    s += "\nsigma: in the measured world frame (point noise and rounds); world frame: the W points' share, common to all\n";
+    if r.per_round.len() >= 2 {
+        s += "\nper round (deg), as paper Table 7:\nround   alpha_1   alpha_2   alpha_3  beta_int_1 beta_int_2 beta_int_3\n";
+        for (k, d) in r.per_round.iter().enumerate() {
+            let f = |v: Option<f64>| v.map(|x| fixed(x.to_degrees(), 4)).unwrap_or_else(|| "-".into());
+            let c = &d.chains;
+            s += &format!(
+                "{:>5} {:>9} {:>9} {:>9} {:>11} {:>10} {:>10}\n",
+                k + 1,
+                f(c[0].alpha),
+                f(c[1].alpha),
+                f(c[2].alpha),
+                f(c[0].internal_beta),
+                f(c[1].internal_beta),
+                f(c[2].internal_beta)
+            );
+        }
+    }
+    if r.warnings.is_empty() {
+        s += "\nconsistency checks: all passed\n";
+    } else {
+        s += &format!("\n{} consistency warning(s) (also on stderr)\n", r.warnings.len());
+    }
+    s
+}

@@ -1,0 +1,103 @@
+//! `prrcal simulate --scenario fig3|fig4|fig5 --seed N [--plan ...] --out DIR`: a whole
+//! simulated campaign as the files a real bench would give, plus the truth.
+
+use super::BadInput;
+use crate::export::params_file::params_csv;
+use crate::measure::grid_csv::grid_csv;
+use crate::measure::grid_plan::GridPlan;
+use crate::measure::tracker_csv::{joints_csv, tracker_csv};
+use crate::sim::{CampaignConfig, Scenario, simulate};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScenarioArg {
+    /// angles 0.1 deg, lengths 0.01 mm (paper Fig. 3)
+    Fig3,
+    /// angles 0.01 deg, lengths 0.01 mm (Fig. 4)
+    Fig4,
+    /// angles 0.01 deg, lengths 0.1 mm (Fig. 5)
+    Fig5,
+}
+
+impl From<ScenarioArg> for Scenario {
+    fn from(s: ScenarioArg) -> Scenario {
+        match s {
+            ScenarioArg::Fig3 => Scenario::Fig3,
+            ScenarioArg::Fig4 => Scenario::Fig4,
+            ScenarioArg::Fig5 => Scenario::Fig5,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum PlanArg {
+    /// the paper's Fig. 7: 10 mm circle, 2.5 mm step, theta0 (49 targets)
+    #[default]
+    Fig7,
+    /// Fig. 7 at theta0 and theta0 -/+ 3 deg (147 targets; beta and l3 observable)
+    Fig7x3,
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[arg(long, value_enum)]
+    pub scenario: ScenarioArg,
+    #[arg(long)]
+    pub seed: u64,
+    /// Grid plan
+    #[arg(long, value_enum, default_value_t)]
+    pub plan: PlanArg,
+    /// Rounds of assistant measurements
+    #[arg(long, default_value_t = 4)]
+    pub rounds: usize,
+    /// Tracker noise per coordinate (um)
+    #[arg(long, default_value_t = 10.0)]
+    pub tracker_sd_um: f64,
+    /// Directory to write the campaign's files into (created if missing)
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(a: &SimulateArgs) -> Result<()> {
+    if !(a.tracker_sd_um.is_finite() && a.tracker_sd_um >= 0.0) {
+        return Err(BadInput(format!("--tracker-sd-um is {}; expected a number >= 0", a.tracker_sd_um)).into());
+    }
+    if a.rounds == 0 {
+        return Err(BadInput("--rounds is 0; expected at least 1".into()).into());
+    }
+    let mut cfg = CampaignConfig::paper(a.scenario.into(), a.seed);
+    cfg.plan = match a.plan {
+        PlanArg::Fig7 => GridPlan::paper(),
+        PlanArg::Fig7x3 => GridPlan::paper_three_orientations(),
+    };
+    cfg.validation = cfg.plan.interleaved();
+    cfg.rounds = a.rounds;
+    cfg.tracker_sd_um = a.tracker_sd_um;
+    let c = simulate(&cfg).context("simulating the campaign")?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let files = [
+        ("assistant_points.csv", tracker_csv(&c.assistant_points)),
+        ("assistant_joints.csv", joints_csv(&[c.assistant_joints])),
+        ("grid.csv", grid_csv(&c.grid)),
+        ("validation.csv", grid_csv(&c.validation)),
+        ("truth.csv", params_csv(&c.truth)),
+    ];
+    for (name, text) in files {
+        let p = a.out.join(name);
+        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+    }
+    println!(
+        "{}, seed {}: {} assistant readings ({} rounds), {} grid poses, {} validation poses, {} targets rejected; written to {}",
+        Scenario::from(a.scenario),
+        a.seed,
+        c.assistant_points.len(),
+        a.rounds,
+        c.grid.len(),
+        c.validation.len(),
+        c.grid_rejected.len() + c.validation_rejected.len(),
+        a.out.display()
+    );
+    Ok(())
+}

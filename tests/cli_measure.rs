@@ -1,0 +1,171 @@
+//! The measurement-side subcommands (`assist`, `plan`, `simulate`, `evaluate`), run as the
+//! real binary on the paper fixtures and on simulated data.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn prrcal() -> Command {
+    let mut c = Command::cargo_bin("prrcal").unwrap();
+    c.env("NO_COLOR", "1");
+    c
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
+}
+
+fn stdout(c: &mut Command) -> String {
+    String::from_utf8(c.assert().success().get_output().stdout.clone()).unwrap()
+}
+
+/// Value of one parameter row of `assist --format csv`.
+fn csv_value(text: &str, chain: &str, name: &str) -> f64 {
+    text.lines()
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|c| c[0] == chain && c[1] == name)
+        .unwrap_or_else(|| panic!("no {name} of chain {chain} in\n{text}"))[2]
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn assist_on_table5_prints_table6_and_no_warning() {
+    let text = stdout(prrcal().arg("assist").arg(fixture("paper/table5.csv")).args(["--format", "csv"]));
+    assert!(text.starts_with("chain,parameter,value,unit,sigma,sigma_world_frame\n"), "{text}");
+    assert!((csv_value(&text, "2", "alpha") - 120.0).abs() < 0.005);
+    assert!((csv_value(&text, "1", "l2") - 95.0).abs() < 0.015);
+    assert!((csv_value(&text, "3", "l3") - 28.0).abs() < 0.01);
+    assert!((csv_value(&text, "1", "internal_beta") - 30.0).abs() < 0.03);
+    prrcal()
+        .arg("assist")
+        .arg(fixture("paper/table5.csv"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("already in the world frame").and(predicate::str::contains("all passed")))
+        .stderr(predicate::str::contains("warning").not());
+}
+
+#[test]
+fn assist_flags_the_printed_c3() {
+    prrcal()
+        .arg("assist")
+        .arg(fixture("paper/table5_printed_c3.csv"))
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("linkage B3-C3 = 125.0").and(predicate::str::contains("not equilateral")));
+}
+
+#[test]
+fn assist_bad_input_exits_2_naming_file_line_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.csv");
+    std::fs::write(&p, "label,x_mm,y_mm\nP,1,2\nC1,oops,3\n").unwrap();
+    prrcal().arg("assist").arg(&p).assert().code(2).stderr(predicate::str::contains("bad.csv, line 3, field `x_mm`"));
+    prrcal().args(["assist", "/no/such/file.csv"]).assert().code(2).stderr(predicate::str::contains("cannot read"));
+}
+
+#[test]
+fn plan_writes_49_commands_and_a_galil_program() {
+    let dir = tempfile::tempdir().unwrap();
+    let (j, g) = (dir.path().join("j.csv"), dir.path().join("grid.dmc"));
+    prrcal()
+        .args(["plan", "-o"])
+        .arg(&j)
+        .arg("--galil")
+        .arg(&g)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("49 targets commandable, 0 rejected"));
+    let table = std::fs::read_to_string(&j).unwrap();
+    assert!(table.starts_with("target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm\n"));
+    assert_eq!(table.lines().count(), 50);
+    let prog = std::fs::read_to_string(&g).unwrap();
+    assert_eq!(prog.lines().filter(|l| l.starts_with("PA ")).count(), 49);
+}
+
+#[test]
+fn plan_reports_rejected_targets_and_refuses_an_empty_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = dir.path().join("j.csv");
+    prrcal()
+        .args(["plan", "--radius", "20", "-o"])
+        .arg(&j)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("rejected target").and(predicate::str::contains("out of reach")));
+    prrcal()
+        .args(["plan", "--orientations", "-60", "-o"])
+        .arg(&j)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("none of the"));
+    prrcal().args(["plan", "--step", "0", "-o"]).arg(&j).assert().code(2).stderr(predicate::str::contains("--step"));
+}
+
+#[test]
+fn simulate_then_assist_and_evaluate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("camp");
+    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "5", "--out"]).arg(&out).assert().success();
+    for f in ["assistant_points.csv", "assistant_joints.csv", "grid.csv", "validation.csv", "truth.csv"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // Reproducible: the same seed writes the same files.
+    let out2 = dir.path().join("camp2");
+    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "5", "--out"]).arg(&out2).assert().success();
+    for f in ["assistant_points.csv", "grid.csv", "truth.csv"] {
+        assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(out2.join(f)).unwrap(), "{f}");
+    }
+    let text = stdout(
+        prrcal()
+            .arg("assist")
+            .arg(out.join("assistant_points.csv"))
+            .arg("--joints")
+            .arg(out.join("assistant_joints.csv"))
+            .args(["--format", "csv"]),
+    );
+    assert!(text.lines().any(|l| l.starts_with("1,d0,")), "d0 derived with joints:\n{text}");
+    // The truth evaluated against itself has no error; nominal parameters beside it do.
+    let text = stdout(
+        prrcal()
+            .arg("evaluate")
+            .arg("--params")
+            .arg(out.join("truth.csv"))
+            .arg("--truth")
+            .arg(out.join("truth.csv"))
+            .args(["--format", "csv", "--step", "2"]),
+    );
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 8);
+    for r in &rows {
+        let rms: f64 = r[4].parse().unwrap();
+        if r[1] == "calibrated" {
+            assert!(rms < 1e-6, "{r:?}");
+        } else {
+            assert!(rms > 1.0, "{r:?}");
+        }
+    }
+}
+
+#[test]
+fn simulate_and_evaluate_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    prrcal()
+        .args(["simulate", "--scenario", "fig9", "--seed", "1", "--out"])
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("fig9"));
+    let p = dir.path().join("p.csv");
+    std::fs::write(&p, "chain,parameter,value,unit\n1,alpha,zero,deg\n").unwrap();
+    prrcal()
+        .arg("evaluate")
+        .arg("--params")
+        .arg(&p)
+        .arg("--truth")
+        .arg(fixture("nominal.ron"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("p.csv, line 2, field `value`"));
+}
