@@ -32,11 +32,14 @@ fn main() {
     let seeds = 30u64;
     println!("\nmean over {seeds} seeds; per region: rms um / max um / rms arcsec / max arcsec");
     for sc in Scenario::ALL {
-        for (what, floor) in [("nominal", false), ("floor", true)] {
+        for (what, floor) in [("nominal", 0), ("floor", 3), ("frame", 1), ("template", 2)] {
             let mut rows: Vec<Vec<[f64; 4]>> = vec![Vec::new(); set.regions.len()];
             for seed in 0..seeds {
                 let c = simulate(&CampaignConfig::paper(sc, seed)).unwrap();
-                let p = if floor { c.floor_params() } else { Params::nominal() };
+                let p = match floor {
+                    0 => Params::nominal(),
+                    k => c.floor_params_with(k & 1 == 1, k & 2 == 2),
+                };
                 let e = evaluate(&c.truth, &p, &set);
                 for (k, r) in e.regions.iter().enumerate() {
                     if let (Some(a), Some(b), Some(c2), Some(d)) = (r.rms_um, r.max_um, r.rms_arcsec, r.max_arcsec) {

@@ -2,6 +2,7 @@
 //! tracker points to alpha, A_i, l2, l3, beta and d0 per chain, with propagated
 //! uncertainty, repeated rounds, robust outlier rejection and consistency checks.
 
+use super::platform_fit::{FitError, PLATFORM_LABELS, PlatformTemplate};
 use super::tracker_csv::{TrackerFile, TrackerReading};
 use super::world_frame::{FrameError, WorldFrame};
 use super::{AssistParams, TrackerPoint};
@@ -184,6 +185,14 @@ impl AssistReport {
     fn combined(&self, j: usize) -> f64 {
         let r = self.sigma_rounds.as_ref().map(|v| v[j]).unwrap_or(0.0);
         self.sigma_propagated[j].max(r)
+    }
+
+    /// The as-built platform template (P, C1..C3 in the world frame at the assistant pose),
+    /// for measuring grid poses by the rigid fit.
+    pub fn template(&self) -> Result<PlatformTemplate, FitError> {
+        PlatformTemplate::from_world(
+            PLATFORM_LABELS.map(|l| self.labels.iter().find(|s| s.label == l).map(|s| [s.world[0], s.world[1]])),
+        )
     }
 
     /// The world frame's share of one parameter's uncertainty (rad, mm).
@@ -802,6 +811,17 @@ mod tests {
         // alpha from the 5-point line fit: about a millidegree (model.md: about 0.0014 deg).
         let s_alpha = r.assist.sigma[param_index(0, ParamKind::Alpha)].to_degrees();
         assert!(s_alpha > 2e-4 && s_alpha < 5e-3, "{s_alpha}");
+    }
+
+    #[test]
+    fn template_from_the_report_measures_grid_poses_like_the_campaign() {
+        let c = simulate(&CampaignConfig::paper(Scenario::Fig5, 4)).unwrap();
+        let r = assist(&AssistInput::from_points(&c.assistant_points, vec![]), &AssistOptions::default()).unwrap();
+        let tpl = r.template().unwrap();
+        let o = &c.grid[10];
+        let pose =
+            tpl.fit_near(crate::sim::campaign::platform_xy(&c.grid_points[10], &r.world), o.target.theta).unwrap();
+        assert!((pose.x - o.measured.x).abs() < 1e-9 && (pose.theta - o.measured.theta).abs() < 1e-12);
     }
 
     #[test]

@@ -112,11 +112,17 @@ impl Campaign {
     /// identification from this data can do better; `evaluate(truth, floor_params())` is
     /// the accuracy floor the world frame and the template set.
     pub fn floor_params(&self) -> Params {
-        let t = self.frame_error;
+        self.floor_params_with(true, true)
+    }
+
+    /// [`Campaign::floor_params`] with only the world frame's error (`frame`), only the
+    /// template's (`template`), or both: which of the two sets the floor.
+    pub fn floor_params_with(&self, frame: bool, template: bool) -> Params {
+        let t = if frame { self.frame_error } else { PlanarTransform { angle: 0.0, shift_mm: [0.0, 0.0] } };
         // Template frame inside the true platform frame: fit the template to the true
         // local points (origin P, x axis C1 -> C2 of the truth).
         let true_tpl = PlatformTemplate::from_params(&self.truth);
-        let local = self.template.fit(true_tpl.points).unwrap_or_default();
+        let local = if template { self.template.fit(true_tpl.points).unwrap_or_default() } else { Pose::default() };
         let (sp, cp) = local.theta.sin_cos();
         let mut p = self.truth;
         for ch in &mut p.chains {
