@@ -5,6 +5,7 @@
 //! and written by the caller. The colour scale ([`colormap`]) is shared with the TUI.
 
 pub mod colormap;
+pub mod contour;
 pub mod diff;
 pub mod error;
 pub mod figures;
@@ -13,6 +14,7 @@ pub mod maps;
 pub mod region;
 pub mod report;
 pub mod scenario;
+pub mod uncertainty;
 
 pub use error::AnalysisError;
 pub use gesi::{Gesi, Output, gesi};
