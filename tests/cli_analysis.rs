@@ -127,7 +127,23 @@ fn map_from_truth_and_simulation() {
     assert!(dir.path().join("exact.csv").exists() && dir.path().join("predicted_dp.svg").exists());
 
     let out = stdout(prrcal().args(["map", "--simulate", "3", "--image", "png", "--out"]).arg(dir.path()));
-    assert!(out.contains("Measured errors") && out.contains("along the grid order"), "{out}");
+    assert!(out.contains("Measured errors") && out.contains("along the grid order (49 points)"), "{out}");
+    // The same from a grid measurement file.
+    let grid = dir.path().join("grid.csv");
+    let c = prrcal::sim::simulate(&prrcal::sim::CampaignConfig::paper(prrcal::sim::Scenario::Fig4, 3)).unwrap();
+    std::fs::write(&grid, prrcal::measure::grid_csv::grid_csv(&c.grid)).unwrap();
+    let from_file = stdout(prrcal().args(["map", "--image", "svg", "--grid"]).arg(&grid).arg("--out").arg(dir.path()));
+    let tail = |t: &str| t.lines().skip(1).map(str::to_string).collect::<Vec<_>>();
+    assert_eq!(tail(&from_file), tail(&out), "file and simulation give other maps");
+    std::fs::write(&grid, "target_x_mm,target_y_mm\n1,2\n").unwrap();
+    prrcal()
+        .args(["map", "--grid"])
+        .arg(&grid)
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("grid.csv"));
     assert!(dir.path().join("measured_curves.png").exists());
     prrcal()
         .args(["map", "--simulate", "3", "--sim-scenario", "fig7", "--out"])

@@ -8,6 +8,8 @@ use crate::analysis::figures::{DEFAULT_SIZE, Figure, render_png, render_svg};
 use crate::analysis::maps::orientations;
 use crate::analysis::{ErrorCurves, ErrorMap, ErrorScenario, MapQuantity, PaperScenario, Region};
 use crate::files::exact;
+use crate::measure::GridObservation;
+use crate::measure::grid_csv::read_grid_csv;
 use crate::model::THETA0_DEG;
 use crate::sim::Scenario;
 use crate::sim::campaign::{CampaignConfig, simulate};
@@ -20,8 +22,12 @@ use std::path::{Path, PathBuf};
 pub struct MapArgs {
     /// The paper's scenario (fig6: alpha errors 0.01 deg only; fig8: angles 0.01 deg and
     /// lengths 0.01 mm; fig3, fig4, fig5 as in `prrcal gesi`). Default: fig8
-    #[arg(long, conflicts_with_all = ["truth", "simulate"])]
+    #[arg(long, conflicts_with_all = ["truth", "simulate", "grid"])]
     pub scenario: Option<PaperScenarioArg>,
+    /// Measured maps and curves (Figs. 15-18) from a grid measurement file
+    /// (target_x_mm,...,meas_theta_deg, as `prrcal simulate` writes)
+    #[arg(long, conflicts_with_all = ["truth", "simulate"])]
+    pub grid: Option<PathBuf>,
     /// Parameters the controller commands with (.ron or .csv); default: the paper's stage
     #[arg(long)]
     pub params: Option<PathBuf>,
@@ -145,32 +151,39 @@ fn write_map(dir: &Path, stem: &str, title: &str, m: &ErrorMap, image: ImageForm
     Ok(())
 }
 
+/// Maps per orientation and the curves along the grid order of measured observations.
+fn write_measured(dir: &Path, obs: &[GridObservation], source: &str, image: ImageFormat) -> Result<()> {
+    for (k, theta) in orientations(obs).into_iter().enumerate() {
+        let m = ErrorMap::measured(obs, theta)?;
+        let stem = if k == 0 { "measured".to_string() } else { format!("measured_{k}") };
+        let title = format!("Measured errors ({source}), theta {:.2} deg", theta.to_degrees());
+        write_map(dir, &stem, &title, &m, image)?;
+    }
+    let curves = ErrorCurves::from_observations(obs)?;
+    let title = format!("Measured error curves along the grid order ({source})");
+    write_figure(dir, "measured_curves", &Figure::Curves { curves: &curves, title }, image, DEFAULT_SIZE)?;
+    println!(
+        "along the grid order ({} points): |dx| up to {:.4} mm, |dy| up to {:.4} mm, |dtheta| up to {:.4} deg",
+        obs.len(),
+        curves.max_abs(MapQuantity::Dx),
+        curves.max_abs(MapQuantity::Dy),
+        curves.max_abs(MapQuantity::Dtheta)
+    );
+    Ok(())
+}
+
 pub fn run(a: &MapArgs) -> Result<()> {
     let p = params_arg(&a.params)?;
     let region = region_arg(a.region, a.step_mm)?;
     let where_ = region.describe();
-    if let Some(seed) = a.simulate {
+    if let Some(path) = &a.grid {
+        let f = read_grid_csv(path, false)?;
+        write_measured(&a.out, &f.observations, &path.display().to_string(), a.image)?;
+    } else if let Some(seed) = a.simulate {
         let sc = Scenario::from_name(&a.sim_scenario)
             .ok_or_else(|| BadInput(format!("--sim-scenario `{}`; expected fig3, fig4 or fig5", a.sim_scenario)))?;
         let c = simulate(&CampaignConfig::paper(sc, seed)).context("simulating the campaign")?;
-        for (k, theta) in orientations(&c.grid).into_iter().enumerate() {
-            let m = ErrorMap::measured(&c.grid, theta)?;
-            let stem = if k == 0 { "measured".to_string() } else { format!("measured_{k}") };
-            let title = format!(
-                "Measured errors, nominal parameters (simulated {sc}, seed {seed}), theta {:.2} deg",
-                theta.to_degrees()
-            );
-            write_map(&a.out, &stem, &title, &m, a.image)?;
-        }
-        let curves = ErrorCurves::from_observations(&c.grid)?;
-        let title = format!("Measured error curves along the grid order (simulated {sc}, seed {seed})");
-        write_figure(&a.out, "measured_curves", &Figure::Curves { curves: &curves, title }, a.image, DEFAULT_SIZE)?;
-        println!(
-            "along the grid order: |dx| up to {:.4} mm, |dy| up to {:.4} mm, |dtheta| up to {:.4} deg",
-            curves.max_abs(MapQuantity::Dx),
-            curves.max_abs(MapQuantity::Dy),
-            curves.max_abs(MapQuantity::Dtheta)
-        );
+        write_measured(&a.out, &c.grid, &format!("simulated {sc}, seed {seed}"), a.image)?;
     } else if let Some(tp) = &a.truth {
         let truth = params_arg(&Some(tp.clone()))?;
         let s = ErrorScenario::between(&p, &truth).map_err(|e| BadInput(format!("{}: {e}", tp.display())))?;
