@@ -796,15 +796,14 @@ mod tests {
         assert_eq!(r.per_round.len(), 4);
         assert!(r.warnings.is_empty(), "{:?}", r.warnings);
         // The measurement happens in the measured world frame: compare with the truth
-        // expressed in it (floor_params), parameter by parameter, in sigmas.
-        let floor = c.floor_params();
+        // expressed in it (beta and l3 against the true platform axis), in sigmas.
+        let floor = c.floor_params_with(true, false);
         for i in 0..3 {
             for kind in ParamKind::ALL {
                 let j = param_index(i, kind);
                 let (got, want, s) =
                     (r.assist.params.chains[i].get(kind), floor.chains[i].get(kind), r.assist.sigma[j]);
                 assert!(s.is_finite() && s > 0.0, "{kind:?}_{}", i + 1);
-                // beta and l3 use the template frame; the floor uses the same template.
                 assert!((got - want).abs() < 5.0 * s + 1e-9, "{}_{}: {got} vs {want}, sigma {s}", kind.name(), i + 1);
             }
         }
@@ -863,5 +862,48 @@ mod tests {
         let r = assist(&AssistInput::from_points(&pts, vec![]), &AssistOptions::default()).unwrap();
         let w = r.warnings.join("\n");
         assert!(w.contains("W_cso-W_csx = "), "{w}");
+    }
+}
+
+#[cfg(test)]
+mod sigma_check {
+    use super::*;
+    use crate::sim::{CampaignConfig, Scenario, simulate};
+
+    /// Over many simulated campaigns, the error of each derived parameter (against the
+    /// truth in the measured world frame) divided by its stated sigma has an rms near 1: the
+    /// uncertainty is neither hidden nor inflated.
+    #[test]
+    fn stated_sigma_matches_the_spread_over_campaigns() {
+        let n = 40;
+        let mut z2 = vec![0.0; N_PARAMS];
+        let mut count = vec![0usize; N_PARAMS];
+        for seed in 0..n {
+            let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 1000 + seed)).unwrap();
+            let r = assist(
+                &AssistInput::from_points(&c.assistant_points, vec![c.assistant_joints]),
+                &AssistOptions::default(),
+            )
+            .unwrap();
+            // The truth in the measured world frame, in its own platform frame: beta and l3
+            // are measured against the true C1 -> C2 axis, alpha and A in the W points' frame.
+            let floor = c.floor_params_with(true, false).to_vector();
+            let got = r.assist.params.to_vector();
+            for j in 0..N_PARAMS {
+                let s = r.assist.sigma[j];
+                if s.is_finite() {
+                    z2[j] += ((got[j] - floor[j]) / s).powi(2);
+                    count[j] += 1;
+                }
+            }
+        }
+        for kind in ParamKind::ALL {
+            // Pool the three chains of one kind.
+            let (s, k): (f64, usize) =
+                (0..N_CHAINS).map(|i| param_index(i, kind)).fold((0.0, 0), |(s, k), j| (s + z2[j], k + count[j]));
+            assert_eq!(k, 3 * n as usize, "{kind:?} derived in every campaign");
+            let rms = (s / k as f64).sqrt();
+            assert!(rms > 0.5 && rms < 1.3, "{}: rms of error/sigma = {rms:.3}", kind.name());
+        }
     }
 }
