@@ -876,8 +876,8 @@ mod sigma_check {
     #[test]
     fn stated_sigma_matches_the_spread_over_campaigns() {
         let n = 40;
-        let mut z2 = vec![0.0; N_PARAMS];
-        let mut count = vec![0usize; N_PARAMS];
+        let mut z2 = [0.0; N_PARAMS];
+        let mut count = [0usize; N_PARAMS];
         for seed in 0..n {
             let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 1000 + seed)).unwrap();
             let r = assist(
