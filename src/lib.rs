@@ -14,6 +14,7 @@ pub mod bench;
 pub mod cli;
 pub mod export;
 pub mod files;
+pub mod identify;
 pub mod measure;
 pub mod model;
 pub mod rng;

@@ -1,0 +1,411 @@
+//! The paper's decoupled identification (Eq. 14) and its re-linearised iteration.
+//!
+//! Per chain i, stack the rows `A_ii` (Eq. 7) of the N poses into an N x 7 matrix and the
+//! right-hand side `J1 row i . dX_n`, dX_n the measured minus the modelled pose; solve by
+//! the SVD pseudo-inverse. Singular values below [`DECOUPLED_RANK_TOL`] times the largest
+//! are treated as zero, so in the unobservable directions the pseudo-inverse returns the
+//! minimum-norm solution (model.md: why the paper's Fig. 9 finds some errors "near 0").
+//! The matrix is used in the paper's own units (rad, mm), as Eq. 14 has it.
+//!
+//! `decoupled-iterated` re-linearises at the estimate: the modelled pose is FK(estimate,
+//! q), J1 and A_ii are evaluated there, and the step is added, until it is below 1e-10 mm
+//! (angles times 100 mm). This is Gauss-Newton on the three loop-closure equations, and it
+//! removes the floor the first-order model leaves at 0.1 deg angle errors.
+
+use super::exact::residual_report;
+use super::identifiability;
+use super::observations::{Usable, grid_model, plan_model, reached};
+use super::uncertainty::{DataModel, predict};
+use super::{IdentifyError, IdentifyInput, Identification, Method, SolverReport, gauge_with_covariance};
+use crate::measure::GridObservation;
+use crate::model::jacobian::chain_row;
+use crate::model::kinematics::{chain_states, j1_from_states};
+use crate::model::{KinError, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_label};
+use nalgebra::{DMatrix, DVector};
+
+/// Relative rank tolerance of the Eq. 14 pseudo-inverse (singular values below this
+/// fraction of the largest are dropped). The structural nulls sit at 1e-16..1e-13 of the
+/// largest; alpha, the weakest real direction, near 1e-4 on a 10 mm grid.
+pub const DECOUPLED_RANK_TOL: f64 = 1e-9;
+/// Iterations of decoupled-iterated before it gives up.
+pub const MAX_ITERATIONS: usize = 50;
+
+/// Rank and singular values of one chain's Eq. 14 matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainSolve {
+    /// 1-based chain number.
+    pub chain: usize,
+    pub rank: usize,
+    /// Singular values, descending (units of the paper's Eq. 14: mixed mm and mm/rad).
+    pub singular_values: Vec<f64>,
+}
+
+/// What Eq. 14 saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecoupledReport {
+    pub rank_tol: f64,
+    /// At the last linearisation.
+    pub chains: Vec<ChainSolve>,
+    pub iterations: usize,
+}
+
+/// Per-chain rank of Eq. 14 for the plan: A_ii built at the commanded poses with `p`
+/// (the plan decides what is observable; at the reached poses a structural null is
+/// blurred by the errors themselves into a tiny singular value that would amplify noise).
+pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAINS], KinError> {
+    let n = obs.len();
+    let mut a = vec![DMatrix::<f64>::zeros(n, PER_CHAIN); N_CHAINS];
+    for (k, o) in obs.iter().enumerate() {
+        let q = crate::model::inverse(p, &o.target)?;
+        let st = chain_states(p, &o.target, &q);
+        for i in 0..N_CHAINS {
+            let row = chain_row(p.chains[i].alpha, p.chains[i].l3, &st[i]);
+            for c in 0..PER_CHAIN {
+                a[i][(k, c)] = row[c];
+            }
+        }
+    }
+    Ok(std::array::from_fn(|i| {
+        let sv = a[i].singular_values();
+        let eps = sv.max() * DECOUPLED_RANK_TOL;
+        sv.iter().filter(|&&s| s > eps).count()
+    }))
+}
+
+/// One linearised step at `p`: the per-chain pseudo-inverse solutions (truncated to the
+/// plan's ranks), their report, and the linear map (21 x 3N) from the unweighted pose
+/// residuals to the step.
+pub fn linear_step(
+    p: &Params,
+    obs: &[GridObservation],
+    ranks: &[usize; N_CHAINS],
+) -> Result<(ParamVector, Vec<ChainSolve>, DMatrix<f64>), KinError> {
+    let n = obs.len();
+    let mut a = vec![DMatrix::<f64>::zeros(n, PER_CHAIN); N_CHAINS];
+    let mut b = vec![DVector::<f64>::zeros(n); N_CHAINS];
+    let mut j1s = Vec::with_capacity(n);
+    for (k, o) in obs.iter().enumerate() {
+        let x = reached(p, o)?;
+        let st = chain_states(p, &x, &o.q);
+        let j1 = j1_from_states(p, &st);
+        let dx = o.measured.minus(&x);
+        for i in 0..N_CHAINS {
+            let row = chain_row(p.chains[i].alpha, p.chains[i].l3, &st[i]);
+            for c in 0..PER_CHAIN {
+                a[i][(k, c)] = row[c];
+            }
+            b[i][k] = j1[(i, 0)] * dx[0] + j1[(i, 1)] * dx[1] + j1[(i, 2)] * dx[2];
+        }
+        j1s.push(j1);
+    }
+    let mut delta = ParamVector::zeros();
+    let mut map = DMatrix::zeros(N_PARAMS, 3 * n);
+    let mut chains = Vec::new();
+    for i in 0..N_CHAINS {
+        let svd = a[i].clone().svd(true, true);
+        let mut sv: Vec<f64> = svd.singular_values.iter().copied().collect();
+        sv.sort_by(|x, y| y.total_cmp(x));
+        let rank = ranks[i].min(sv.len());
+        // Keep the `rank` largest singular values: the threshold sits between the kept and the dropped.
+        let eps = if rank == 0 { f64::INFINITY } else if rank < sv.len() { 0.5 * (sv[rank - 1] + sv[rank]) } else { 0.0 };
+        let pinv = svd.pseudo_inverse(eps).unwrap_or_else(|_| DMatrix::zeros(PER_CHAIN, n));
+        let d = &pinv * &b[i];
+        for c in 0..PER_CHAIN {
+            delta[i * PER_CHAIN + c] = d[c];
+            for (k, j1) in j1s.iter().enumerate() {
+                for m in 0..3 {
+                    map[(i * PER_CHAIN + c, 3 * k + m)] = pinv[(c, k)] * j1[(i, m)];
+                }
+            }
+        }
+        chains.push(ChainSolve { chain: i + 1, rank, singular_values: sv });
+    }
+    Ok((delta, chains, map))
+}
+
+/// Size of a parameter step in mm (angles times 100 mm).
+fn step_mm(d: &ParamVector) -> f64 {
+    (0..N_PARAMS).map(|j| if ParamKind::ALL[j % PER_CHAIN].is_angle() { d[j].abs() * 100.0 } else { d[j].abs() }).fold(0.0, f64::max)
+}
+
+struct Fit {
+    fitted: Params,
+    /// Where the last step was linearised.
+    at: Params,
+    chains: Vec<ChainSolve>,
+    map: DMatrix<f64>,
+    iterations: usize,
+    converged: bool,
+    stop: String,
+}
+
+fn fit(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Fit, IdentifyError> {
+    let kin = |source| IdentifyError::Kinematics { during: "Eq. 14".into(), source };
+    let mut p = input.nominal;
+    let max = if iterate { MAX_ITERATIONS } else { 1 };
+    let mut last = None;
+    let mut converged = !iterate;
+    let mut stop = if iterate { format!("iteration limit ({MAX_ITERATIONS}) reached") } else { "one linear solve".into() };
+    let mut iterations = 0;
+    let ranks = plan_ranks(&p, &obs.obs).map_err(kin)?;
+    for _ in 0..max {
+        iterations += 1;
+        let (delta, chains, map) = linear_step(&p, &obs.obs, &ranks).map_err(kin)?;
+        let at = p;
+        let next = p.perturbed(&delta);
+        // A step whose stage cannot reach every pose is a divergence, not a result.
+        if iterate && obs.obs.iter().any(|o| reached(&next, o).is_err()) {
+            stop = "a step left the reach of the poses; stopped at the previous estimate".into();
+            converged = false;
+            last = Some((at, chains, map, at));
+            break;
+        }
+        p = next;
+        let small = step_mm(&delta) < 1e-10;
+        last = Some((at, chains, map, p));
+        if iterate && small {
+            converged = true;
+            stop = format!("step below 1e-10 mm after {iterations} iterations");
+            break;
+        }
+    }
+    let (at, chains, map, fitted) = last.ok_or(IdentifyError::Failed {
+        method: Method::Decoupled,
+        why: "no iteration ran".into(),
+    })?;
+    Ok(Fit { fitted, at, chains, map, iterations, converged, stop })
+}
+
+/// Run `decoupled` (one solve) or `decoupled-iterated`.
+pub fn run(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Identification, IdentifyError> {
+    let method = if iterate { Method::DecoupledIterated } else { Method::Decoupled };
+    let f = fit(input, obs, iterate)?;
+    finish(input, obs, method, f, &[])
+}
+
+/// The paper's literal procedure: a decoupled result with alpha and beta replaced by the
+/// assistant's values, nothing re-solved. Kept as a labelled reproduction.
+pub fn paper_replace(input: &IdentifyInput, obs: &Usable) -> Result<Identification, IdentifyError> {
+    let a = input.assist.ok_or(IdentifyError::NeedsAssist { method: Method::PaperReplace })?;
+    let angles: Vec<usize> = (0..N_PARAMS).filter(|&j| ParamKind::ALL[j % PER_CHAIN].is_angle()).collect();
+    if let Some(&j) = angles.iter().find(|&&j| !a.sigma[j].is_finite()) {
+        return Err(IdentifyError::BadInput {
+            what: format!("paper-replace takes {} from the assistant measurements, but they do not give it", param_label(j)),
+        });
+    }
+    let mut f = fit(input, obs, false)?;
+    let decoupled_after = super::observations::residuals(&f.fitted, &obs.obs)
+        .map_err(|source| IdentifyError::Kinematics { during: "decoupled residuals".into(), source })?;
+    let before = super::validation::ErrorStats::from_errors(&decoupled_after);
+    let (mut v, av) = (f.fitted.to_vector(), a.params.to_vector());
+    for &j in &angles {
+        v[j] = av[j];
+    }
+    f.fitted = f.fitted.with_vector(&v);
+    let mut id = finish(input, obs, Method::PaperReplace, f, &angles)?;
+    let after = &id.residuals.after_stats;
+    id.notes.insert(
+        0,
+        format!(
+            "REPRODUCTION of the paper's literal procedure (section 4.2): alpha and beta of the Eq. 14 result replaced by the assistant's values without re-solving. Grid residual |dp| RMS {:.2} um with the Eq. 14 values, {:.2} um after the replacement ({:.1}x): during the fit the other parameters absorbed the angle errors, and taking the angles away leaves them wrong.",
+            before.dp.rms,
+            after.dp.rms,
+            after.dp.rms / before.dp.rms.max(1e-12)
+        ),
+    );
+    Ok(id)
+}
+
+fn finish(
+    input: &IdentifyInput,
+    obs: &Usable,
+    method: Method,
+    f: Fit,
+    replaced: &[usize],
+) -> Result<Identification, IdentifyError> {
+    let sigma = input.precision;
+    let kin = |during: &str| {
+        let during = during.to_string();
+        move |source| IdentifyError::Kinematics { during: during.clone(), source }
+    };
+    // Covariance: K = map * diag(sigma) on the grid rows (the data are weighted by 1/sigma),
+    // replaced rows take the assistant value as it is.
+    let gm_at = grid_model(&f.at, &obs.obs, &sigma).map_err(kin("linearising at the estimate"))?;
+    let assist_sigma = input.assist.map(|a| &a.sigma).filter(|_| !replaced.is_empty());
+    let dm = DataModel::new(&gm_at.h, assist_sigma);
+    let w = [sigma.xy_mm, sigma.xy_mm, sigma.theta_rad];
+    let mut k = DMatrix::zeros(N_PARAMS, dm.rows());
+    for r in 0..N_PARAMS {
+        for c in 0..dm.grid_rows {
+            k[(r, c)] = f.map[(r, c)] * w[c % 3];
+        }
+    }
+    for &j in replaced {
+        k.row_mut(j).fill(0.0);
+        if let Some(row) = dm.prior_row(j) {
+            k[(j, row)] = dm.priors[row - dm.grid_rows].1;
+        }
+    }
+    let cov = dm.error_covariance(&k, &input.tolerance);
+    let predicted = input.regions.iter().map(|r| predict(&f.fitted, &cov, r)).collect();
+    let gm = grid_model(&f.fitted, &obs.obs, &sigma).map_err(kin("residuals at the estimate"))?;
+    let (params, cov_g) = gauge_with_covariance(&f.fitted, Some(&cov));
+    let what = format!("grid only: {} poses at {} orientation(s)", obs.obs.len(), obs.orientations);
+    let plan = plan_model(&f.fitted, &obs.obs, &sigma).map_err(kin("evaluating the plan at the estimate"))?;
+    let ident = identifiability::analyse(
+        &what,
+        &plan,
+        &params,
+        &input.nominal,
+        cov_g.as_ref(),
+        input.assist.map(|a| &a.params),
+    );
+    let residuals = residual_report(&input.nominal, obs, &gm.residuals, &sigma, N_PARAMS - nullity(&f.chains))?;
+    let mut notes = vec![format!(
+        "pseudo-inverse with relative rank tolerance {DECOUPLED_RANK_TOL:.0e}: ranks {} of 7 per chain; in the {} unobservable directions it returns the minimum-norm solution",
+        f.chains.iter().map(|c| c.rank.to_string()).collect::<Vec<_>>().join(", "),
+        nullity(&f.chains)
+    )];
+    if method == Method::Decoupled {
+        notes.push("first-order model linearised once at nominal: with 0.1 deg angle errors it leaves a floor that decoupled-iterated removes".into());
+    }
+    if !f.converged {
+        notes.push(format!("decoupled-iterated did not converge: {}", f.stop));
+    }
+    let held = replaced
+        .iter()
+        .map(|&j| super::HeldParam {
+            index: j,
+            value: f.fitted.to_vector()[j],
+            why: "replaced by the assistant's value after the Eq. 14 solve (paper section 4.2)".into(),
+        })
+        .collect();
+    Ok(Identification {
+        method,
+        params,
+        fitted: f.fitted,
+        covariance: cov_g,
+        free: (0..N_PARAMS).filter(|j| !replaced.contains(j)).collect(),
+        held,
+        residuals,
+        identifiability: ident,
+        predicted,
+        solver: SolverReport { iterations: f.iterations, converged: f.converged, stop: f.stop },
+        decoupled: Some(DecoupledReport { rank_tol: DECOUPLED_RANK_TOL, chains: f.chains, iterations: f.iterations }),
+        skipped: Vec::new(),
+        notes,
+    })
+}
+
+fn nullity(chains: &[ChainSolve]) -> usize {
+    chains.iter().map(|c| PER_CHAIN - c.rank).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::testdata::{Campaign, grid_plan};
+    use crate::identify::{IdentifyInput, PoseSigma, identify};
+    use crate::model::{THETA0_DEG, param_index};
+
+    fn input(obs: &[GridObservation]) -> IdentifyInput<'_> {
+        let mut i = IdentifyInput::new(Params::nominal(), obs, None, PoseSigma::tracker_um(10.0, 28.0));
+        i.regions.clear();
+        i
+    }
+
+    #[test]
+    fn rank_is_4_per_chain_at_one_orientation_and_6_at_three() {
+        let mut c = Campaign::new(11, 0.01, 0.01);
+        let p = Params::nominal();
+        let one = c.grid_obs();
+        assert_eq!(plan_ranks(&p, &one).unwrap(), [4, 4, 4]);
+        let three = c.grid_obs3();
+        assert_eq!(plan_ranks(&p, &three).unwrap(), [6, 6, 6]);
+        let (_, chains, _) = linear_step(&p, &three, &[6, 6, 6]).unwrap();
+        assert!(chains.iter().all(|ch| ch.rank == 6 && ch.singular_values.len() == 7), "{chains:?}");
+    }
+
+    #[test]
+    fn alpha_column_is_collinear_with_a_when_built_with_constant_d() {
+        // model.md: with one constant d_i (Table 6's 131.81 mm) instead of each pose's s_i,
+        // the alpha column is exactly a combination of the xa, ya columns; with s_i it is not.
+        let p = Params::nominal();
+        let poses = grid_plan(&[THETA0_DEG]);
+        for (d_const, collinear) in [(Some(131.81), true), (None, false)] {
+            let mut m = DMatrix::<f64>::zeros(poses.len(), 3);
+            for (k, x) in poses.iter().enumerate() {
+                let q = crate::model::inverse(&p, x).unwrap();
+                let mut st = chain_states(&p, x, &q)[0];
+                if let Some(d) = d_const {
+                    st.s = d;
+                }
+                let row = chain_row(p.chains[0].alpha, p.chains[0].l3, &st);
+                m[(k, 0)] = row[0];
+                m[(k, 1)] = row[4];
+                m[(k, 2)] = row[5];
+            }
+            let rel = identifiability::relative_singular_values(&m, &[0, 1, 2]);
+            if collinear {
+                assert!(rel[2] < 1e-12, "constant d: {rel:?}");
+            } else {
+                assert!(rel[2] > 1e-6, "own s_i: {rel:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn decoupled_leaves_a_first_order_floor_that_iterating_removes() {
+        let mut c = Campaign::new(12, 0.1, 0.1).noiseless();
+        let obs = c.grid_obs();
+        let one = identify(&input(&obs), Method::Decoupled).unwrap();
+        let it = identify(&input(&obs), Method::DecoupledIterated).unwrap();
+        assert!(it.solver.converged, "{}", it.solver.stop);
+        let (r1, r2) = (one.residuals.after_stats.dp.rms, it.residuals.after_stats.dp.rms);
+        assert!(r1 > 0.05, "first-order floor {r1} um");
+        // what is left is the part of the loop residual in the plan's dropped (structurally
+        // unobservable) directions, blurred to nanometres by the errors themselves
+        assert!(r2 < 0.02 && r2 < r1 / 40.0, "iterated {r2} um vs {r1} um");
+        // The true error over r10 at theta0 falls by more than ten; what is left (under a
+        // micrometre) comes from beta, l3 being only blurred-observable at one orientation.
+        let e_it = c.true_max_error_mm(&it.params, 10.0, &[THETA0_DEG]);
+        let e_one = c.true_max_error_mm(&one.params, 10.0, &[THETA0_DEG]);
+        assert!(e_it < 1.5e-3 && e_it < e_one / 10.0, "iterated {e_it} mm, one solve {e_one} mm");
+    }
+
+    #[test]
+    fn decoupled_recovers_small_errors_to_the_noise() {
+        let mut c = Campaign::new(13, 0.01, 0.01);
+        let obs = c.grid_obs();
+        let id = identify(&input(&obs), Method::Decoupled).unwrap();
+        let before = c.true_max_error_mm(&Params::nominal(), 10.0, &[THETA0_DEG]);
+        let after = c.true_max_error_mm(&id.params, 10.0, &[THETA0_DEG]);
+        assert!(after < before / 2.0 && after < 0.008, "before {before} mm, after {after} mm");
+        let d = id.decoupled.as_ref().unwrap();
+        assert_eq!(d.chains.len(), 3);
+        assert!(d.chains.iter().all(|c| c.singular_values.len() == 7));
+        // alpha is identified (not in the null space): it moved off nominal
+        let a = param_index(0, ParamKind::Alpha);
+        assert!(id.params.to_vector()[a] != 0.0);
+    }
+
+    #[test]
+    fn paper_replace_is_worse_than_the_decoupled_fit() {
+        let mut c = Campaign::new(14, 0.1, 0.1);
+        let obs = c.grid_obs();
+        let assist = c.assist();
+        let mut inp = input(&obs);
+        inp.assist = Some(&assist);
+        let dec = identify(&inp, Method::Decoupled).unwrap();
+        let rep = identify(&inp, Method::PaperReplace).unwrap();
+        assert!(
+            rep.residuals.after_stats.dp.rms > 3.0 * dec.residuals.after_stats.dp.rms,
+            "replace {} um vs decoupled {} um",
+            rep.residuals.after_stats.dp.rms,
+            dec.residuals.after_stats.dp.rms
+        );
+        assert!(rep.notes[0].starts_with("REPRODUCTION"), "{}", rep.notes[0]);
+        let t = [THETA0_DEG - 3.0, THETA0_DEG, THETA0_DEG + 3.0];
+        assert!(c.true_max_error_mm(&rep.params, 10.0, &t) > c.true_max_error_mm(&dec.params, 10.0, &t));
+    }
+}

@@ -1,0 +1,173 @@
+//! Levenberg-Marquardt on nalgebra, written here rather than taken from the
+//! `levenberg-marquardt` crate: that crate (0.15) is built on nalgebra 0.34 while prrcal
+//! uses 0.35 (two incompatible matrix types), and calibration needs what it does not give:
+//! parameters locked by the caller, priors as extra residual rows, and the SVD of the
+//! final Jacobian for the rank report and the covariance. The problem is small (at most 21
+//! unknowns, a few hundred residuals), so each step is solved by an SVD of the damped
+//! system instead of normal equations: weak directions (alpha, model.md) stay accurate.
+//!
+//! Convention: the caller's function returns `r = data - model(x)` and `h = d model / dx`;
+//! the step minimises `|r - h dx|^2 + lambda |D dx|^2`, D = diag of the column norms of h
+//! (Marquardt's scaling, so that radians and millimetres are treated alike).
+
+use nalgebra::{DMatrix, DVector};
+
+/// Stopping rules.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LmSettings {
+    pub max_iterations: usize,
+    /// Stop when a step lowers the cost by less than this fraction.
+    pub cost_tol: f64,
+    /// Stop when the scaled step is below this fraction of the scaled parameters.
+    pub step_tol: f64,
+    /// Initial damping (relative to the scaled problem).
+    pub lambda0: f64,
+}
+
+impl Default for LmSettings {
+    fn default() -> LmSettings {
+        LmSettings { max_iterations: 100, cost_tol: 1e-14, step_tol: 1e-13, lambda0: 1e-4 }
+    }
+}
+
+/// Where LM stopped.
+#[derive(Debug, Clone)]
+pub struct LmOutcome {
+    pub x: DVector<f64>,
+    /// Residual `data - model` at `x`.
+    pub r: DVector<f64>,
+    /// Sensitivity at `x`.
+    pub h: DMatrix<f64>,
+    /// `|r|^2`.
+    pub cost: f64,
+    pub iterations: usize,
+    pub converged: bool,
+    pub stop: String,
+}
+
+/// Minimise `|r(x)|^2` from `x0`.
+pub fn solve<E>(
+    x0: DVector<f64>,
+    settings: &LmSettings,
+    mut f: impl FnMut(&DVector<f64>) -> Result<(DVector<f64>, DMatrix<f64>), E>,
+) -> Result<LmOutcome, E> {
+    let mut x = x0;
+    let (mut r, mut h) = f(&x)?;
+    let mut cost = r.norm_squared();
+    let mut lambda = settings.lambda0;
+    let n = x.len();
+    let mut stop = format!("iteration limit ({}) reached", settings.max_iterations);
+    let mut converged = false;
+    let mut it = 0;
+    if n == 0 {
+        return Ok(LmOutcome { x, r, h, cost, iterations: 0, converged: true, stop: "nothing to fit".into() });
+    }
+    while it < settings.max_iterations {
+        it += 1;
+        let d = column_norms(&h);
+        // Scaled problem: columns of h divided by d, unknown y = D dx.
+        let hs = DMatrix::from_fn(h.nrows(), n, |i, j| h[(i, j)] / d[j]);
+        let mut accepted = false;
+        for _ in 0..30 {
+            let y = damped_step(&hs, &r, lambda);
+            let dx = DVector::from_fn(n, |j, _| y[j] / d[j]);
+            let xn = &x + &dx;
+            match f(&xn) {
+                Ok((rn, hn)) if rn.iter().all(|v| v.is_finite()) => {
+                    let cn = rn.norm_squared();
+                    if cn <= cost {
+                        let gain = cost - cn;
+                        let xs = DVector::from_fn(n, |j, _| x[j] * d[j]).norm();
+                        x = xn;
+                        r = rn;
+                        h = hn;
+                        let small_step = y.norm() <= settings.step_tol * (xs + settings.step_tol);
+                        let small_gain = gain <= settings.cost_tol * cost.max(f64::MIN_POSITIVE);
+                        cost = cn;
+                        lambda = (lambda / 10.0).max(1e-12);
+                        accepted = true;
+                        if small_step || small_gain {
+                            converged = true;
+                            stop = if small_step { "step below tolerance" } else { "cost change below tolerance" }.into();
+                        }
+                        break;
+                    }
+                }
+                // A failed evaluation (FK not converging far from the data) counts as a
+                // rejected step: more damping, shorter step.
+                _ => {}
+            }
+            lambda = (lambda * 10.0).max(1e-6);
+        }
+        if !accepted {
+            converged = true;
+            stop = "no step lowers the cost (at the minimum to machine precision)".into();
+            break;
+        }
+        if converged {
+            break;
+        }
+    }
+    Ok(LmOutcome { x, r, h, cost, iterations: it, converged, stop })
+}
+
+/// Column 2-norms, floored so that a zero column does not divide by zero.
+pub fn column_norms(h: &DMatrix<f64>) -> DVector<f64> {
+    let d = DVector::from_fn(h.ncols(), |j, _| h.column(j).norm());
+    let floor = d.max() * 1e-12 + f64::MIN_POSITIVE;
+    d.map(|v| v.max(floor))
+}
+
+/// argmin |r - hs y|^2 + lambda |y|^2 by SVD: y = sum s_k/(s_k^2 + lambda) (u_k . r) v_k.
+fn damped_step(hs: &DMatrix<f64>, r: &DVector<f64>, lambda: f64) -> DVector<f64> {
+    let svd = hs.clone().svd(true, true);
+    let (u, vt) = (svd.u.as_ref().expect("u requested"), svd.v_t.as_ref().expect("v_t requested"));
+    let mut y = DVector::zeros(hs.ncols());
+    let smax = svd.singular_values.max();
+    for (k, &s) in svd.singular_values.iter().enumerate() {
+        if s <= smax * 1e-14 {
+            continue;
+        }
+        let c = s / (s * s + lambda) * u.column(k).dot(r);
+        y += c * vt.row(k).transpose();
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fits_an_exponential_exactly() {
+        // y = a exp(b t), a = 2, b = -0.7: LM from far away reaches the truth.
+        let t: Vec<f64> = (0..20).map(|k| k as f64 * 0.25).collect();
+        let data: Vec<f64> = t.iter().map(|t| 2.0 * (-0.7 * t).exp()).collect();
+        let out = solve(DVector::from_vec(vec![0.5, 0.3]), &LmSettings::default(), |x| {
+            let r = DVector::from_fn(t.len(), |i, _| data[i] - x[0] * (x[1] * t[i]).exp());
+            let h = DMatrix::from_fn(t.len(), 2, |i, j| {
+                let e = (x[1] * t[i]).exp();
+                if j == 0 { e } else { x[0] * t[i] * e }
+            });
+            Ok::<_, ()>((r, h))
+        })
+        .unwrap();
+        assert!(out.converged, "{}", out.stop);
+        assert!((out.x[0] - 2.0).abs() < 1e-9 && (out.x[1] + 0.7).abs() < 1e-9, "{:?}", out.x);
+        assert!(out.cost < 1e-20);
+    }
+
+    #[test]
+    fn rejects_failed_evaluations_and_shortens_the_step() {
+        // The model fails for x > 1.5: LM must still reach x = 1 from 0.
+        let out = solve(DVector::from_vec(vec![0.0]), &LmSettings { lambda0: 0.0, ..LmSettings::default() }, |x| {
+            if x[0] > 1.5 {
+                return Err("out of range");
+            }
+            Ok((DVector::from_vec(vec![1.0 - x[0] * x[0]]), DMatrix::from_vec(1, 1, vec![2.0 * x[0] + 1e-3])))
+        });
+        // first evaluation is fine; a step to >1.5 fails and is damped
+        let out = out.unwrap();
+        assert!((out.x[0] - 1.0).abs() < 1e-6, "{:?} {}", out.x, out.stop);
+    }
+}

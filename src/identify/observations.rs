@@ -1,0 +1,113 @@
+//! The grid observations an identification can use, and the exact output-error model on
+//! them: residual = measured pose - FK(params, q) (seeded at the target), sensitivity
+//! J = J1^-1 J2 at the reached pose (core's `PoseModel`, checked against finite
+//! differences in tests/kinematics.rs).
+
+use super::{IdentifyError, MIN_POSES, PoseSigma};
+use crate::measure::GridObservation;
+use crate::model::{KinError, N_PARAMS, Params, Pose, PoseModel, forward, forward_robust};
+use nalgebra::{DMatrix, DVector};
+
+/// The poses kept, and those left out with why.
+#[derive(Debug, Clone)]
+pub struct Usable {
+    pub obs: Vec<GridObservation>,
+    pub skipped: Vec<String>,
+    /// Distinct commanded orientations (to 0.01 deg).
+    pub orientations: usize,
+}
+
+/// The pose the stage described by `p` reaches with the observation's joints.
+pub fn reached(p: &Params, o: &GridObservation) -> Result<Pose, KinError> {
+    match forward(p, &o.q, &o.target) {
+        Ok(x) => Ok(x),
+        Err(KinError::NonFinite { what }) => Err(KinError::NonFinite { what }),
+        Err(_) => forward_robust(p, &o.q, &o.target),
+    }
+}
+
+/// Keep the observations that are finite and whose joints the nominal stage can reach.
+pub fn usable(nominal: &Params, grid: &[GridObservation]) -> Result<Usable, IdentifyError> {
+    let mut obs = Vec::new();
+    let mut skipped = Vec::new();
+    for (k, o) in grid.iter().enumerate() {
+        let why = if !o.target.is_finite() || !o.q.is_finite() || !o.measured.is_finite() {
+            Some("non-finite target, joints or measured pose".to_string())
+        } else {
+            reached(nominal, o).err().map(|e| format!("nominal forward kinematics fails: {e}"))
+        };
+        match why {
+            Some(w) => skipped.push(format!("pose {} (target {}): {w}", k + 1, o.target)),
+            None => obs.push(*o),
+        }
+    }
+    if obs.len() < MIN_POSES {
+        return Err(IdentifyError::TooFewPoses {
+            usable: obs.len(),
+            needed: MIN_POSES,
+            why: "each chain has seven parameters, so Eq. 14 needs at least seven poses".into(),
+            skipped,
+        });
+    }
+    let mut thetas: Vec<i64> = obs.iter().map(|o| (o.target.theta_deg() * 100.0).round() as i64).collect();
+    thetas.sort_unstable();
+    thetas.dedup();
+    Ok(Usable { obs, skipped, orientations: thetas.len() })
+}
+
+/// The weighted output-error model at `p`: `r = W (measured - FK(p, q))` (3 per pose:
+/// x/sigma_xy, y/sigma_xy, theta/sigma_theta) and `h = W J` (3N x 21), J the exact
+/// sensitivity of the reached pose to the parameters.
+#[derive(Debug, Clone)]
+pub struct GridModel {
+    pub r: DVector<f64>,
+    pub h: DMatrix<f64>,
+    /// Unweighted residuals per pose.
+    pub residuals: Vec<[f64; 3]>,
+}
+
+/// Evaluate the output-error model.
+pub fn grid_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Result<GridModel, KinError> {
+    let n = obs.len();
+    let w = [1.0 / sigma.xy_mm, 1.0 / sigma.xy_mm, 1.0 / sigma.theta_rad];
+    let mut r = DVector::zeros(3 * n);
+    let mut h = DMatrix::zeros(3 * n, N_PARAMS);
+    let mut residuals = Vec::with_capacity(n);
+    for (k, o) in obs.iter().enumerate() {
+        let x = reached(p, o)?;
+        let d = o.measured.minus(&x);
+        let j = PoseModel::at(p, &x)?.error_jacobian().ok_or(KinError::NearSingular { pose: x, cond: f64::INFINITY })?;
+        for c in 0..3 {
+            r[3 * k + c] = w[c] * d[c];
+            for col in 0..N_PARAMS {
+                h[(3 * k + c, col)] = w[c] * j[(c, col)];
+            }
+        }
+        residuals.push(d);
+    }
+    Ok(GridModel { r, h, residuals })
+}
+
+/// Unweighted residuals measured - FK(p, q) per pose.
+pub fn residuals(p: &Params, obs: &[GridObservation]) -> Result<Vec<[f64; 3]>, KinError> {
+    obs.iter().map(|o| reached(p, o).map(|x| o.measured.minus(&x))).collect()
+}
+
+/// The weighted sensitivity (3N x 21) of the plan: J at the commanded poses (targets) with
+/// parameters `p`. What the plan can identify is decided here: at the reached poses a
+/// structural null (every pose at one orientation) is blurred by the errors themselves.
+pub fn plan_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Result<DMatrix<f64>, KinError> {
+    let w = [1.0 / sigma.xy_mm, 1.0 / sigma.xy_mm, 1.0 / sigma.theta_rad];
+    let mut h = DMatrix::zeros(3 * obs.len(), N_PARAMS);
+    for (k, o) in obs.iter().enumerate() {
+        let j = PoseModel::at(p, &o.target)?
+            .error_jacobian()
+            .ok_or(KinError::NearSingular { pose: o.target, cond: f64::INFINITY })?;
+        for c in 0..3 {
+            for col in 0..N_PARAMS {
+                h[(3 * k + c, col)] = w[c] * j[(c, col)];
+            }
+        }
+    }
+    Ok(h)
+}

@@ -1,0 +1,285 @@
+//! Parameter covariance of an estimator and the error it predicts over the workspace.
+//!
+//! Every method here is, at its final linearisation point, a linear map K from the
+//! weighted data y (grid residuals divided by the pose sigma, assistant values divided by
+//! their sigma) to the parameter estimate. With the first-order data model
+//! `y = H dq + n`, n unit white noise, the estimation error is
+//! `e = (K H - I) dq + K n`, so its covariance is
+//! `Sigma = K K^T + (K H - I) T (K H - I)^T`, T the manufacturing tolerance (squared). The
+//! second term is what a method leaves unidentified (held at nominal, cut by a rank
+//! tolerance, replaced afterwards); for a full-rank fused fit K H = I and it vanishes.
+//!
+//! The predicted error over a region propagates Sigma through J = J1^-1 J2 on a lattice:
+//! expected RMS of |dp| = sqrt(mean over the lattice of trace(J_xy Sigma J_xy^T)), and the
+//! expected maximum by drawing parameter errors from N(0, Sigma) (seeded, reproducible).
+
+use super::ParamCovariance;
+use crate::model::{N_PARAMS, ParamVector, Params, Pose, PoseModel, THETA0_DEG};
+use crate::rng::{normal, seeded};
+use nalgebra::{DMatrix, DVector, SMatrix};
+
+/// Part of the workspace where an error is predicted or evaluated: a disc at several
+/// orientations, sampled on a square lattice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Region {
+    pub name: String,
+    pub radius_mm: f64,
+    /// Orientations (deg).
+    pub theta_deg: Vec<f64>,
+    pub step_mm: f64,
+}
+
+impl Region {
+    /// A disc of `radius_mm` at theta0 - 3, theta0, theta0 + 3 deg, 1 mm lattice.
+    pub fn disc(radius_mm: f64) -> Region {
+        Region {
+            name: format!("r{radius_mm:.0} at theta0 +- 3 deg"),
+            radius_mm,
+            theta_deg: vec![THETA0_DEG - 3.0, THETA0_DEG, THETA0_DEG + 3.0],
+            step_mm: 1.0,
+        }
+    }
+
+    /// The two regions the accuracy targets are stated for: inside r10 and inside r15.
+    pub fn standard() -> Vec<Region> {
+        vec![Region::disc(10.0), Region::disc(15.0)]
+    }
+
+    /// The lattice poses.
+    pub fn poses(&self) -> Vec<Pose> {
+        let n = (self.radius_mm / self.step_mm).floor() as i64;
+        let mut out = Vec::new();
+        for &t in &self.theta_deg {
+            for i in -n..=n {
+                for j in -n..=n {
+                    let (x, y) = (i as f64 * self.step_mm, j as f64 * self.step_mm);
+                    if x * x + y * y <= self.radius_mm * self.radius_mm + 1e-9 {
+                        out.push(Pose::from_deg(x, y, t));
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// What a method expects its calibrated stage to do over one region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PredictedError {
+    pub region: String,
+    /// sqrt(mean trace(J_xy Sigma J_xy^T)) (um): expected RMS of |dp| over the lattice.
+    pub rms_um: f64,
+    /// Expected largest |dp| over the lattice (um), from draws of the parameter error.
+    pub max_um: f64,
+    /// Expected RMS of dtheta (arcsec).
+    pub theta_rms_arcsec: f64,
+    /// Lattice poses used (those the identified stage can reach).
+    pub poses: usize,
+}
+
+/// Number of parameter-error draws for the expected maximum.
+pub const MAX_DRAWS: usize = 128;
+
+/// Error transfer matrices J over a region at parameters `p` (unreachable poses skipped).
+pub fn region_jacobians(p: &Params, region: &Region) -> Vec<SMatrix<f64, 3, N_PARAMS>> {
+    region.poses().iter().filter_map(|x| PoseModel::at(p, x).ok()?.error_jacobian()).collect()
+}
+
+/// Predict the error over a region for a parameter-error covariance.
+pub fn predict(p: &Params, cov: &ParamCovariance, region: &Region) -> PredictedError {
+    let js = region_jacobians(p, region);
+    predict_with(&js, cov, &region.name)
+}
+
+/// Same, with the Jacobians already computed.
+pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, name: &str) -> PredictedError {
+    let n = js.len().max(1) as f64;
+    let (mut tr_xy, mut tr_t) = (0.0, 0.0);
+    for j in js {
+        let c = j * cov * j.transpose();
+        tr_xy += c[(0, 0)] + c[(1, 1)];
+        tr_t += c[(2, 2)];
+    }
+    // Draws e = L z with cov = L L^T (symmetric square root: cov may be singular).
+    let l = sqrt_psd(cov);
+    let mut rng = seeded(0x5eed_0f_e770);
+    let mut max_sum = 0.0;
+    for _ in 0..MAX_DRAWS {
+        let z = ParamVector::from_fn(|_, _| normal(&mut rng));
+        let e = l * z;
+        let worst = js.iter().map(|j| {
+            let d = j * e;
+            d[0].hypot(d[1])
+        });
+        max_sum += worst.fold(0.0, f64::max);
+    }
+    PredictedError {
+        region: name.to_string(),
+        rms_um: (tr_xy / n).max(0.0).sqrt() * 1e3,
+        max_um: max_sum / MAX_DRAWS as f64 * 1e3,
+        theta_rms_arcsec: (tr_t / n).max(0.0).sqrt().to_degrees() * 3600.0,
+        poses: js.len(),
+    }
+}
+
+/// Symmetric square root of a positive semi-definite matrix (negative rounding clipped).
+pub fn sqrt_psd(c: &ParamCovariance) -> ParamCovariance {
+    let sym = (c + c.transpose()) * 0.5;
+    let eig = sym.symmetric_eigen();
+    let d = eig.eigenvalues.map(|v| v.max(0.0).sqrt());
+    &eig.eigenvectors * ParamCovariance::from_diagonal(&d) * eig.eigenvectors.transpose()
+}
+
+/// The weighted first-order data model of a campaign: rows of H (grid rows, then one row
+/// per assistant value with a finite sigma) over the 21 parameters.
+#[derive(Debug, Clone)]
+pub struct DataModel {
+    /// M x 21.
+    pub h: DMatrix<f64>,
+    /// Number of grid rows (3 per pose), first in `h`.
+    pub grid_rows: usize,
+    /// For each prior row (after the grid rows): parameter index and sigma.
+    pub priors: Vec<(usize, f64)>,
+}
+
+impl DataModel {
+    /// From the weighted grid sensitivity (3N x 21) and the assistant sigma (infinite:
+    /// not measured, no row).
+    pub fn new(grid_h: &DMatrix<f64>, assist_sigma: Option<&ParamVector>) -> DataModel {
+        let priors: Vec<(usize, f64)> = match assist_sigma {
+            Some(s) => (0..N_PARAMS).filter(|&j| s[j].is_finite()).map(|j| (j, s[j])).collect(),
+            None => Vec::new(),
+        };
+        let g = grid_h.nrows();
+        let mut h = DMatrix::zeros(g + priors.len(), N_PARAMS);
+        h.view_mut((0, 0), (g, N_PARAMS)).copy_from(grid_h);
+        for (k, &(j, s)) in priors.iter().enumerate() {
+            h[(g + k, j)] = 1.0 / s;
+        }
+        DataModel { h, grid_rows: g, priors }
+    }
+
+    /// Row of the prior on parameter `j`, if there is one.
+    pub fn prior_row(&self, j: usize) -> Option<usize> {
+        self.priors.iter().position(|&(k, _)| k == j).map(|k| self.grid_rows + k)
+    }
+
+    pub fn rows(&self) -> usize {
+        self.h.nrows()
+    }
+
+    /// The estimator of an exact fit: parameters `z` taken from their prior rows as they
+    /// are (combined's alpha, beta), parameters `free` fitted by least squares on rows
+    /// `fit_rows` with z held; everything else held at its start value (zero rows).
+    pub fn exact_estimator(&self, free: &[usize], fit_rows: &[usize], z: &[usize]) -> DMatrix<f64> {
+        let m = self.rows();
+        let mut k = DMatrix::zeros(N_PARAMS, m);
+        for &j in z {
+            if let Some(r) = self.prior_row(j) {
+                let s = self.priors[r - self.grid_rows].1;
+                k[(j, r)] = s;
+            }
+        }
+        if free.is_empty() {
+            return k;
+        }
+        let hrf = DMatrix::from_fn(fit_rows.len(), free.len(), |a, b| self.h[(fit_rows[a], free[b])]);
+        let g = pinv(&hrf);
+        // y_R - H_RZ e_Z as a map of y: S_R - H_RZ K_Z.
+        let mut m_r = DMatrix::zeros(fit_rows.len(), m);
+        for (a, &r) in fit_rows.iter().enumerate() {
+            m_r[(a, r)] = 1.0;
+            for &j in z {
+                let hz = self.h[(r, j)];
+                if hz != 0.0 {
+                    for c in 0..m {
+                        m_r[(a, c)] -= hz * k[(j, c)];
+                    }
+                }
+            }
+        }
+        let kf = g * m_r;
+        for (b, &j) in free.iter().enumerate() {
+            k.set_row(j, &kf.row(b));
+        }
+        k
+    }
+
+    /// Sigma = K K^T + (K H - I) T (K H - I)^T (see the module doc).
+    pub fn error_covariance(&self, k: &DMatrix<f64>, tolerance: &ParamVector) -> ParamCovariance {
+        let kk = k * k.transpose();
+        let mut bias = k * &self.h;
+        for j in 0..N_PARAMS {
+            bias[(j, j)] -= 1.0;
+        }
+        let t = DMatrix::from_diagonal(&DVector::from_iterator(N_PARAMS, tolerance.iter().map(|v| v * v)));
+        let b = &bias * t * bias.transpose();
+        ParamCovariance::from_fn(|i, j| kk[(i, j)] + b[(i, j)])
+    }
+}
+
+/// Moore-Penrose pseudo-inverse by SVD, relative tolerance [`super::identifiability::RANK_TOL`]
+/// on column-normalised columns (the normalisation is undone on the result).
+pub fn pinv(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let d = super::lm::column_norms(a);
+    let an = DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] / d[j]);
+    let svd = an.svd(true, true);
+    let eps = svd.singular_values.max() * super::identifiability::RANK_TOL;
+    let p = svd.pseudo_inverse(eps).unwrap_or_else(|_| DMatrix::zeros(a.ncols(), a.nrows()));
+    DMatrix::from_fn(a.ncols(), a.nrows(), |i, j| p[(i, j)] / d[i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn region_lattice_counts() {
+        let r = Region { name: "t".into(), radius_mm: 10.0, theta_deg: vec![60.0], step_mm: 2.5 };
+        // the paper's Fig. 7 plan: 49 points
+        assert_eq!(r.poses().len(), 49);
+        assert_eq!(Region::disc(10.0).poses().len(), 3 * 317);
+    }
+
+    #[test]
+    fn prediction_of_a_known_covariance() {
+        // Covariance only on xa_1 (variance s^2): J column xa_1 times s gives dp directly.
+        let p = Params::nominal();
+        let s = 0.002;
+        let mut cov = ParamCovariance::zeros();
+        cov[(4, 4)] = s * s;
+        let region = Region { name: "t".into(), radius_mm: 5.0, theta_deg: vec![60.0], step_mm: 1.0 };
+        let js = region_jacobians(&p, &region);
+        let want: f64 = (js.iter().map(|j| j[(0, 4)].powi(2) + j[(1, 4)].powi(2)).sum::<f64>() / js.len() as f64).sqrt()
+            * s
+            * 1e3;
+        let got = predict(&p, &cov, &region);
+        assert!((got.rms_um - want).abs() < 1e-9 * want, "{} vs {want}", got.rms_um);
+        // the mean of the largest |dp| of a 1-D Gaussian error: E|z| max_j |J_j| s
+        let jmax = js.iter().map(|j| j[(0, 4)].hypot(j[(1, 4)])).fold(0.0, f64::max) * s * 1e3;
+        let e_abs = (2.0 / std::f64::consts::PI).sqrt();
+        assert!((got.max_um / (jmax * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.max_um, jmax * e_abs);
+    }
+
+    #[test]
+    fn full_rank_fit_has_no_bias_term() {
+        // H = identity prior rows: K = pinv(H) restricted, K H = I, Sigma = sigma^2.
+        let grid = DMatrix::zeros(0, N_PARAMS);
+        let sig = ParamVector::from_element(0.01);
+        let dm = DataModel::new(&grid, Some(&sig));
+        let all: Vec<usize> = (0..N_PARAMS).collect();
+        let rows: Vec<usize> = (0..N_PARAMS).collect();
+        let k = dm.exact_estimator(&all, &rows, &[]);
+        let c = dm.error_covariance(&k, &ParamVector::from_element(1.0));
+        for i in 0..N_PARAMS {
+            for j in 0..N_PARAMS {
+                let want = if i == j { 1e-4 } else { 0.0 };
+                assert!((c[(i, j)] - want).abs() < 1e-15, "{i} {j} {}", c[(i, j)]);
+            }
+        }
+        // Holding everything: the error is the tolerance.
+        let k0 = dm.exact_estimator(&[], &[], &[]);
+        let c0 = dm.error_covariance(&k0, &ParamVector::from_element(0.5));
+        assert!((c0[(3, 3)] - 0.25).abs() < 1e-15);
+    }
+}
