@@ -19,7 +19,7 @@ use super::observations::{Usable, grid_model, plan_model, residuals};
 use super::uncertainty::{DataModel, predict};
 use super::validation::ErrorStats;
 use super::{
-    HeldParam, IdentifyError, IdentifyInput, Identification, Method, ParamCovariance, Residuals, SolverReport,
+    HeldParam, Identification, IdentifyError, IdentifyInput, Method, ParamCovariance, Residuals, SolverReport,
     gauge_with_covariance,
 };
 use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_label};
@@ -107,10 +107,8 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
         }
         base.with_vector(&v)
     };
-    let free_priors: Vec<(usize, usize, f64, f64)> = priors
-        .iter()
-        .filter_map(|&(j, val, s)| free.iter().position(|&f| f == j).map(|k| (k, j, val, s)))
-        .collect();
+    let free_priors: Vec<(usize, usize, f64, f64)> =
+        priors.iter().filter_map(|&(j, val, s)| free.iter().position(|&f| f == j).map(|k| (k, j, val, s))).collect();
     let out = lm::solve(x0, &LmSettings::default(), |x| {
         let p = set(x);
         let gm = grid_model(&p, &obs.obs, &sigma)?;
@@ -139,7 +137,7 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
         fit_rows.extend(free.iter().filter_map(|&j| dm.prior_row(j)));
     }
     let k = dm.exact_estimator(&free, &fit_rows, &z);
-    let cov = dm.error_covariance(&k, &input.tolerance);
+    let cov = dm.error_covariance(&k, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
     let predicted = input.regions.iter().map(|r| predict(&fitted, &cov, r)).collect();
 
     // Identifiability of what this method uses (the plan, at the solution).
@@ -151,11 +149,9 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     };
     let what = match method {
         Method::Nonlinear => format!("grid only: {} poses at {} orientation(s)", obs.obs.len(), obs.orientations),
-        Method::Combined => format!(
-            "grid ({} poses at {} orientation(s)) + assistant alpha, beta",
-            obs.obs.len(),
-            obs.orientations
-        ),
+        Method::Combined => {
+            format!("grid ({} poses at {} orientation(s)) + assistant alpha, beta", obs.obs.len(), obs.orientations)
+        }
         _ => format!(
             "grid ({} poses at {} orientation(s)) + {} assistant priors",
             obs.obs.len(),
@@ -279,7 +275,12 @@ mod tests {
         // Three orientations: rank 18; the map is recovered exactly (residuals at 1e-9 mm).
         let mut c = Campaign::new(3, 0.1, 0.1).noiseless();
         let obs = c.grid_obs3();
-        let mut input = IdentifyInput::new(crate::model::Params::nominal(), &obs, None, super::super::PoseSigma::tracker_um(10.0, 28.0));
+        let mut input = IdentifyInput::new(
+            crate::model::Params::nominal(),
+            &obs,
+            None,
+            super::super::PoseSigma::tracker_um(10.0, 28.0),
+        );
         input.regions.clear();
         let id = identify(&input, Method::Nonlinear).unwrap();
         assert_eq!(id.free.len(), 18, "{:?}", id.free);
@@ -325,7 +326,10 @@ mod tests {
         let after = c.true_max_error_mm(&id.params, 10.0, &[57.0, 60.0, 63.0]);
         let predicted_max_mm = id.predicted[0].max_um * 1e-3;
         assert!(before > 0.05, "uncalibrated {before}");
-        assert!(after < 3.0 * predicted_max_mm && after < 0.006, "after {after} mm, predicted max {predicted_max_mm} mm");
+        assert!(
+            after < 3.0 * predicted_max_mm && after < 0.006,
+            "after {after} mm, predicted max {predicted_max_mm} mm"
+        );
         assert!((id.residuals.chi2_per_dof - 1.0).abs() < 0.35, "{}", id.residuals.chi2_per_dof);
     }
 }

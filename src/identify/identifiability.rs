@@ -159,12 +159,10 @@ pub fn analyse(
 
     // Null space basis (scaled coordinates): right singular vectors with s <= tol, plus a
     // completion when h has fewer rows than columns.
-    let full_v = complete_basis(vt, &order, rank);
+    let full_v = complete_basis(vt, &order);
     let null: Vec<DVector<f64>> = full_v[rank..].to_vec();
-    let weak: Vec<(DVector<f64>, f64)> = (0..rank)
-        .filter(|&k| rel[k] <= WEAK_TOL)
-        .map(|k| (vt.row(order[k]).transpose(), rel[k]))
-        .collect();
+    let weak: Vec<(DVector<f64>, f64)> =
+        (0..rank).filter(|&k| rel[k] <= WEAK_TOL).map(|k| (vt.row(order[k]).transpose(), rel[k])).collect();
 
     let mut directions = explain_null(&hs, &d, &null, p);
     for (v, s) in weak {
@@ -189,7 +187,7 @@ pub fn analyse(
 
 /// Right singular vectors ordered by descending singular value, completed to an
 /// orthonormal basis of R^21 when the SVD returned fewer (wide matrices).
-fn complete_basis(vt: &DMatrix<f64>, order: &[usize], _rank: usize) -> Vec<DVector<f64>> {
+fn complete_basis(vt: &DMatrix<f64>, order: &[usize]) -> Vec<DVector<f64>> {
     let mut basis: Vec<DVector<f64>> = order.iter().map(|&k| vt.row(k).transpose()).collect();
     for e in 0..N_PARAMS {
         if basis.len() == N_PARAMS {
@@ -234,8 +232,11 @@ fn explain_null(hs: &DMatrix<f64>, d: &DVector<f64>, null: &[DVector<f64>], p: &
             let sub = hs.select_columns(cols.iter());
             let svd = sub.svd(false, true);
             let vt = svd.v_t.as_ref().expect("v_t requested");
-            let (kmin, smin) =
-                svd.singular_values.iter().enumerate().fold((0, f64::INFINITY), |a, (k, &s)| if s < a.1 { (k, s) } else { a });
+            let (kmin, smin) = svd
+                .singular_values
+                .iter()
+                .enumerate()
+                .fold((0, f64::INFINITY), |a, (k, &s)| if s < a.1 { (k, s) } else { a });
             let smax = svd.singular_values.max().max(f64::MIN_POSITIVE);
             if smin / smax > RANK_TOL || svd.singular_values.len() < 3 {
                 continue;
@@ -395,7 +396,9 @@ fn implausible_values(p: &Params, nominal: &Params, dirs: &[Direction], assist: 
             )
         };
         let a = assist
-            .map(|a| format!("; the assistant measured {:.4} {}", kind.to_display(a.to_vector()[j]), kind.display_unit()))
+            .map(|a| {
+                format!("; the assistant measured {:.4} {}", kind.to_display(a.to_vector()[j]), kind.display_unit())
+            })
             .unwrap_or_default();
         out.push(Implausible {
             index: j,
@@ -416,4 +419,129 @@ fn implausible_values(p: &Params, nominal: &Params, dirs: &[Direction], assist: 
         });
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::PoseSigma;
+    use crate::identify::observations::plan_model;
+    use crate::identify::testdata::{Campaign, grid_plan};
+    use crate::measure::GridObservation;
+    use crate::model::{THETA0_DEG, inverse};
+
+    fn plan_obs(thetas: &[f64]) -> Vec<GridObservation> {
+        let p = Params::nominal();
+        grid_plan(thetas)
+            .into_iter()
+            .map(|t| GridObservation { target: t, q: inverse(&p, &t).unwrap(), measured: t })
+            .collect()
+    }
+
+    fn report(thetas: &[f64]) -> Identifiability {
+        let p = Params::nominal();
+        let h = plan_model(&p, &plan_obs(thetas), &PoseSigma::tracker_um(10.0, 28.0)).unwrap();
+        analyse("test", &h, &p, &p, None, None)
+    }
+
+    #[test]
+    fn rank_12_at_one_orientation_and_18_at_three() {
+        // model.md: each chain rank 4 at one orientation (12 of 21); 18 with three.
+        let one = report(&[THETA0_DEG]);
+        assert_eq!(one.rank, 12, "{:?}", one.singular_values);
+        let three = report(&[THETA0_DEG - 3.0, THETA0_DEG, THETA0_DEG + 3.0]);
+        assert_eq!(three.rank, 18, "{:?}", three.singular_values);
+        assert_eq!(one.singular_values.len(), 21);
+        assert!(one.condition.is_finite() && one.condition > 1.0);
+        // nine unobservable directions at one orientation, three at three, all explained
+        let unobs = |r: &Identifiability| r.directions.iter().filter(|d| d.kind == DirectionKind::Unobservable).count();
+        assert_eq!(unobs(&one), 9);
+        assert_eq!(unobs(&three), 3);
+    }
+
+    fn shift_in(text: &str) -> [f64; 2] {
+        // "... moved (+a, +b) mm ..." : the first parenthesised pair
+        let start = text.find("moved (").unwrap() + 7;
+        let end = start + text[start..].find(')').unwrap();
+        let v: Vec<f64> = text[start..end].split(',').map(|t| t.trim().parse().unwrap()).collect();
+        [v[0], v[1]]
+    }
+
+    #[test]
+    fn null_directions_are_the_ones_model_md_names_with_the_data_s_shifts() {
+        let p = Params::nominal();
+        let one = report(&[THETA0_DEG]);
+        for (i, ch) in p.chains.iter().enumerate() {
+            let n = i + 1;
+            let find = |prefix: &str| {
+                one.directions
+                    .iter()
+                    .find(|d| d.text.starts_with(prefix))
+                    .unwrap_or_else(|| panic!("{prefix}: {:?}", one.directions))
+            };
+            // d0_i against A_i along its guide: +1 mm of d0 = A moved by u(alpha_i)
+            let d0 = find(&format!("d0_{n} and A_{n} along guide {}", GUIDE[i]));
+            let s = shift_in(&d0.text);
+            assert!((s[0] - ch.alpha.cos()).abs() < 2e-3 && (s[1] - ch.alpha.sin()).abs() < 2e-3, "{}", d0.text);
+            // model.md's null direction: beta_i +1 with A_i shifted by l3 (sin gamma, -cos gamma)
+            // leaves the data unchanged, so +1 rad of beta_i is A_i moved by minus that
+            // (the text quotes it per 0.01 deg).
+            let g = ch.beta + THETA0_DEG.to_radians();
+            let b = find(&format!("beta_{n} cannot be told from a shift of A_{n}"));
+            let s = shift_in(&b.text);
+            let k = 1e-2f64.to_radians() * ch.l3;
+            assert!((s[0] + k * g.sin()).abs() < 2e-4 && (s[1] - k * g.cos()).abs() < 2e-4, "{}", b.text);
+            assert!(b.text.contains(&format!("C{n}, P")), "{}", b.text);
+            // null direction l3_i +1 with A_i shifted by -u(gamma): +1 mm of l3_i is A_i moved by +u(gamma)
+            let l = find(&format!("l3_{n} cannot be told from a shift of A_{n}"));
+            let s = shift_in(&l.text);
+            assert!((s[0] - g.cos()).abs() < 2e-3 && (s[1] - g.sin()).abs() < 2e-3, "{}", l.text);
+        }
+        // with three orientations only the d0-A directions remain
+        let three = report(&[THETA0_DEG - 3.0, THETA0_DEG, THETA0_DEG + 3.0]);
+        let unobs: Vec<&Direction> =
+            three.directions.iter().filter(|d| d.kind == DirectionKind::Unobservable).collect();
+        assert!(unobs.iter().all(|d| d.text.starts_with("d0_")), "{unobs:?}");
+    }
+
+    #[test]
+    fn alpha_is_reported_weak_on_the_grid_alone() {
+        let one = report(&[THETA0_DEG]);
+        let weak: Vec<&Direction> = one.directions.iter().filter(|d| d.kind == DirectionKind::Weak).collect();
+        assert!(!weak.is_empty(), "{:?}", one.singular_values);
+        assert!(weak.iter().any(|d| d.text.starts_with("alpha_") && d.text.contains("line fit")), "{weak:?}");
+    }
+
+    #[test]
+    fn an_l2_three_mm_off_is_flagged_with_what_it_trades_against() {
+        // The paper's Table 8: l2_1 = 92.07 mm.
+        let p = Params::nominal();
+        let mut bad = p;
+        bad.chains[0].l2 = 92.07273;
+        let h = plan_model(&p, &plan_obs(&[THETA0_DEG]), &PoseSigma::tracker_um(10.0, 28.0)).unwrap();
+        let r = analyse("test", &h, &bad, &p, None, Some(&p));
+        assert_eq!(r.implausible.len(), 1, "{:?}", r.implausible);
+        let f = &r.implausible[0];
+        assert_eq!(f.index, param_index(0, ParamKind::L2));
+        assert!(f.text.starts_with("l2_1 = 92.0727 mm is 2.927 mm off nominal"), "{}", f.text);
+        assert!(
+            f.text.contains("physically implausible") && f.text.contains("assistant measured 95.0000"),
+            "{}",
+            f.text
+        );
+        // nothing flagged on a campaign's truth
+        let c = Campaign::new(1, 0.1, 0.1);
+        assert!(analyse("t", &h, &c.truth, &p, None, None).implausible.is_empty());
+    }
+
+    #[test]
+    fn greedy_selection_keeps_the_identifiable_parameters() {
+        let p = Params::nominal();
+        let h = plan_model(&p, &plan_obs(&[THETA0_DEG]), &PoseSigma::tracker_um(10.0, 28.0)).unwrap();
+        let all: Vec<usize> = (0..N_PARAMS).collect();
+        let (kept, rejected) = select_free(&h, &preferred_order(&all));
+        assert_eq!(kept.len(), 12);
+        let kinds: Vec<ParamKind> = rejected.iter().map(|&j| ParamKind::ALL[j % PER_CHAIN]).collect();
+        assert!(kinds.iter().all(|k| matches!(k, ParamKind::Beta | ParamKind::L3 | ParamKind::D0)), "{kinds:?}");
+    }
 }

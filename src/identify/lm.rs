@@ -88,7 +88,8 @@ pub fn solve<E>(
                         accepted = true;
                         if small_step || small_gain {
                             converged = true;
-                            stop = if small_step { "step below tolerance" } else { "cost change below tolerance" }.into();
+                            stop =
+                                if small_step { "step below tolerance" } else { "cost change below tolerance" }.into();
                         }
                         break;
                     }

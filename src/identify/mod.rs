@@ -22,6 +22,7 @@ pub mod decoupled;
 pub mod exact;
 pub mod identifiability;
 pub mod lm;
+pub mod montecarlo;
 pub mod observations;
 pub mod uncertainty;
 pub mod validation;
@@ -164,9 +165,7 @@ impl PoseSigma {
 /// parameter, rad and mm). Only the predicted figure uses it: what a method leaves
 /// unidentified (locked at nominal, cut by the rank tolerance) contributes its tolerance.
 pub fn tolerance(angle_deg: f64, length_mm: f64) -> ParamVector {
-    ParamVector::from_fn(|j, _| {
-        if ParamKind::ALL[j % 7].is_angle() { angle_deg.to_radians() } else { length_mm }
-    })
+    ParamVector::from_fn(|j, _| if ParamKind::ALL[j % 7].is_angle() { angle_deg.to_radians() } else { length_mm })
 }
 
 /// Everything an identification stands on.
@@ -328,7 +327,11 @@ fn check_input(input: &IdentifyInput, method: Method) -> Result<(), IdentifyErro
         }
         if let Some(j) = (0..N_PARAMS).find(|&j| a.sigma[j].is_nan() || a.sigma[j] <= 0.0) {
             return Err(IdentifyError::BadInput {
-                what: format!("assistant sigma of {} is {}; expected > 0 (or infinite: not measured)", param_label(j), a.sigma[j]),
+                what: format!(
+                    "assistant sigma of {} is {}; expected > 0 (or infinite: not measured)",
+                    param_label(j),
+                    a.sigma[j]
+                ),
             });
         }
     }
@@ -347,7 +350,8 @@ pub fn gauge_with_covariance(p: &Params, cov: Option<&ParamCovariance>) -> (Para
             let (mut vp, mut vm) = (v, v);
             vp[k] += h;
             vm[k] -= h;
-            let d = (gauge::to_gauge(&p.with_vector(&vp)).to_vector() - gauge::to_gauge(&p.with_vector(&vm)).to_vector())
+            let d = (gauge::to_gauge(&p.with_vector(&vp)).to_vector()
+                - gauge::to_gauge(&p.with_vector(&vm)).to_vector())
                 / (2.0 * h);
             jac.set_column(k, &d);
         }

@@ -76,7 +76,8 @@ pub fn grid_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Res
     for (k, o) in obs.iter().enumerate() {
         let x = reached(p, o)?;
         let d = o.measured.minus(&x);
-        let j = PoseModel::at(p, &x)?.error_jacobian().ok_or(KinError::NearSingular { pose: x, cond: f64::INFINITY })?;
+        let j =
+            PoseModel::at(p, &x)?.error_jacobian().ok_or(KinError::NearSingular { pose: x, cond: f64::INFINITY })?;
         for c in 0..3 {
             r[3 * k + c] = w[c] * d[c];
             for col in 0..N_PARAMS {

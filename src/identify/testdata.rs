@@ -3,9 +3,7 @@
 //! parameters + tracker noise, assistant values = truth + noise of a known sigma.
 
 use crate::measure::{AssistParams, GridObservation};
-use crate::model::{
-    PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, forward_robust, gauge, inverse,
-};
+use crate::model::{PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, forward_robust, gauge, inverse};
 use crate::rng::{Rng, normal, seeded};
 
 use super::PoseSigma;

@@ -16,7 +16,7 @@
 use super::ParamCovariance;
 use crate::model::{N_PARAMS, ParamVector, Params, Pose, PoseModel, THETA0_DEG};
 use crate::rng::{normal, seeded};
-use nalgebra::{DMatrix, DVector, SMatrix};
+use nalgebra::{DMatrix, SMatrix};
 
 /// Part of the workspace where an error is predicted or evaluated: a disc at several
 /// orientations, sampled on a square lattice.
@@ -40,9 +40,15 @@ impl Region {
         }
     }
 
-    /// The two regions the accuracy targets are stated for: inside r10 and inside r15.
+    /// A disc of `radius_mm` at theta0 only, 1 mm lattice.
+    pub fn disc_at_theta0(radius_mm: f64) -> Region {
+        Region { name: format!("r{radius_mm:.0} at theta0"), radius_mm, theta_deg: vec![THETA0_DEG], step_mm: 1.0 }
+    }
+
+    /// The two regions the accuracy targets are stated for (as `sim::evaluate` has them):
+    /// inside r10 at theta0, and inside r15 at theta0 - 3, theta0, theta0 + 3 deg.
     pub fn standard() -> Vec<Region> {
-        vec![Region::disc(10.0), Region::disc(15.0)]
+        vec![Region::disc_at_theta0(10.0), Region::disc(15.0)]
     }
 
     /// The lattice poses.
@@ -67,8 +73,12 @@ impl Region {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PredictedError {
     pub region: String,
-    /// sqrt(mean trace(J_xy Sigma J_xy^T)) (um): expected RMS of |dp| over the lattice.
+    /// Expected RMS of |dp| over the lattice (um): the mean, over draws of the parameter
+    /// error from N(0, Sigma), of the lattice RMS (what a Monte Carlo over campaigns averages).
     pub rms_um: f64,
+    /// sqrt(mean trace(J_xy Sigma J_xy^T)) (um): root of the expected mean square (Jensen:
+    /// at least `rms_um`).
+    pub rms_of_mean_square_um: f64,
     /// Expected largest |dp| over the lattice (um), from draws of the parameter error.
     pub max_um: f64,
     /// Expected RMS of dtheta (arcsec).
@@ -102,20 +112,25 @@ pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, nam
     }
     // Draws e = L z with cov = L L^T (symmetric square root: cov may be singular).
     let l = sqrt_psd(cov);
-    let mut rng = seeded(0x5eed_0f_e770);
-    let mut max_sum = 0.0;
+    let mut rng = seeded(0x005e_ed0f_e770);
+    let (mut max_sum, mut rms_sum) = (0.0, 0.0);
     for _ in 0..MAX_DRAWS {
         let z = ParamVector::from_fn(|_, _| normal(&mut rng));
         let e = l * z;
-        let worst = js.iter().map(|j| {
+        let (mut worst, mut s2) = (0.0f64, 0.0);
+        for j in js {
             let d = j * e;
-            d[0].hypot(d[1])
-        });
-        max_sum += worst.fold(0.0, f64::max);
+            let dp2 = d[0] * d[0] + d[1] * d[1];
+            worst = worst.max(dp2);
+            s2 += dp2;
+        }
+        max_sum += worst.sqrt();
+        rms_sum += (s2 / n).sqrt();
     }
     PredictedError {
         region: name.to_string(),
-        rms_um: (tr_xy / n).max(0.0).sqrt() * 1e3,
+        rms_um: rms_sum / MAX_DRAWS as f64 * 1e3,
+        rms_of_mean_square_um: (tr_xy / n).max(0.0).sqrt() * 1e3,
         max_um: max_sum / MAX_DRAWS as f64 * 1e3,
         theta_rms_arcsec: (tr_t / n).max(0.0).sqrt().to_degrees() * 3600.0,
         poses: js.len(),
@@ -127,7 +142,7 @@ pub fn sqrt_psd(c: &ParamCovariance) -> ParamCovariance {
     let sym = (c + c.transpose()) * 0.5;
     let eig = sym.symmetric_eigen();
     let d = eig.eigenvalues.map(|v| v.max(0.0).sqrt());
-    &eig.eigenvectors * ParamCovariance::from_diagonal(&d) * eig.eigenvectors.transpose()
+    eig.eigenvectors * ParamCovariance::from_diagonal(&d) * eig.eigenvectors.transpose()
 }
 
 /// The weighted first-order data model of a campaign: rows of H (grid rows, then one row
@@ -205,17 +220,27 @@ impl DataModel {
         k
     }
 
-    /// Sigma = K K^T + (K H - I) T (K H - I)^T (see the module doc).
-    pub fn error_covariance(&self, k: &DMatrix<f64>, tolerance: &ParamVector) -> ParamCovariance {
+    /// Sigma = K K^T + (K H - I) T (K H - I)^T (see the module doc); `prior` is T, the
+    /// covariance of the true parameters' deviation from the start point.
+    pub fn error_covariance(&self, k: &DMatrix<f64>, prior: &ParamCovariance) -> ParamCovariance {
         let kk = k * k.transpose();
         let mut bias = k * &self.h;
         for j in 0..N_PARAMS {
             bias[(j, j)] -= 1.0;
         }
-        let t = DMatrix::from_diagonal(&DVector::from_iterator(N_PARAMS, tolerance.iter().map(|v| v * v)));
+        let t = DMatrix::from_fn(N_PARAMS, N_PARAMS, |i, j| prior[(i, j)]);
         let b = &bias * t * bias.transpose();
         ParamCovariance::from_fn(|i, j| kk[(i, j)] + b[(i, j)])
     }
+}
+
+/// The covariance of the true parameters in model.md's gauges when each raw parameter
+/// deviates from `nominal` with standard deviation `tolerance`: T = G diag(t^2) G^T, G the
+/// derivative of the gauge map. Needed because the truth is compared in the gauge: moving
+/// A_i onto the guide intersection turns 0.1 deg of alpha into tenths of a millimetre of A.
+pub fn gauge_prior(nominal: &Params, tolerance: &ParamVector) -> ParamCovariance {
+    let t = ParamCovariance::from_diagonal(&tolerance.map(|v| v * v));
+    super::gauge_with_covariance(nominal, Some(&t)).1.unwrap_or(t)
 }
 
 /// Moore-Penrose pseudo-inverse by SVD, relative tolerance [`super::identifiability::RANK_TOL`]
@@ -239,6 +264,7 @@ mod tests {
         // the paper's Fig. 7 plan: 49 points
         assert_eq!(r.poses().len(), 49);
         assert_eq!(Region::disc(10.0).poses().len(), 3 * 317);
+        assert_eq!(Region::disc_at_theta0(10.0).poses().len(), 317);
     }
 
     #[test]
@@ -250,14 +276,15 @@ mod tests {
         cov[(4, 4)] = s * s;
         let region = Region { name: "t".into(), radius_mm: 5.0, theta_deg: vec![60.0], step_mm: 1.0 };
         let js = region_jacobians(&p, &region);
-        let want: f64 = (js.iter().map(|j| j[(0, 4)].powi(2) + j[(1, 4)].powi(2)).sum::<f64>() / js.len() as f64).sqrt()
-            * s
-            * 1e3;
+        let want: f64 =
+            (js.iter().map(|j| j[(0, 4)].powi(2) + j[(1, 4)].powi(2)).sum::<f64>() / js.len() as f64).sqrt() * s * 1e3;
         let got = predict(&p, &cov, &region);
-        assert!((got.rms_um - want).abs() < 1e-9 * want, "{} vs {want}", got.rms_um);
+        assert!((got.rms_of_mean_square_um - want).abs() < 1e-9 * want, "{} vs {want}", got.rms_of_mean_square_um);
+        // one error direction: the lattice RMS is |z| times `want`, E|z| = sqrt(2/pi)
+        let e_abs = (2.0 / std::f64::consts::PI).sqrt();
+        assert!((got.rms_um / (want * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.rms_um, want * e_abs);
         // the mean of the largest |dp| of a 1-D Gaussian error: E|z| max_j |J_j| s
         let jmax = js.iter().map(|j| j[(0, 4)].hypot(j[(1, 4)])).fold(0.0, f64::max) * s * 1e3;
-        let e_abs = (2.0 / std::f64::consts::PI).sqrt();
         assert!((got.max_um / (jmax * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.max_um, jmax * e_abs);
     }
 
@@ -270,7 +297,7 @@ mod tests {
         let all: Vec<usize> = (0..N_PARAMS).collect();
         let rows: Vec<usize> = (0..N_PARAMS).collect();
         let k = dm.exact_estimator(&all, &rows, &[]);
-        let c = dm.error_covariance(&k, &ParamVector::from_element(1.0));
+        let c = dm.error_covariance(&k, &ParamCovariance::identity());
         for i in 0..N_PARAMS {
             for j in 0..N_PARAMS {
                 let want = if i == j { 1e-4 } else { 0.0 };
@@ -279,7 +306,7 @@ mod tests {
         }
         // Holding everything: the error is the tolerance.
         let k0 = dm.exact_estimator(&[], &[], &[]);
-        let c0 = dm.error_covariance(&k0, &ParamVector::from_element(0.5));
+        let c0 = dm.error_covariance(&k0, &(ParamCovariance::identity() * 0.25));
         assert!((c0[(3, 3)] - 0.25).abs() < 1e-15);
     }
 }

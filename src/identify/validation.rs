@@ -7,7 +7,7 @@
 //! calibrated ones (then "after" is measured - target).
 
 use super::observations::{reached, usable};
-use super::{IdentifyError, Identification, PoseSigma};
+use super::{Identification, IdentifyError, PoseSigma};
 use crate::measure::GridObservation;
 use crate::model::{Params, PoseModel};
 

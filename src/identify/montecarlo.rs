@@ -1,0 +1,354 @@
+//! Accuracy study: every method on many simulated campaigns of one scenario, scored by the
+//! true residual error (`sim::evaluate`) beside the uncalibrated stage and beside each
+//! method's own predicted figure.
+//!
+//! Campaign k is simulated with seed `first_seed + k` (its own RNG streams); campaigns run
+//! in parallel with rayon, results are collected in index order and reduced serially, so
+//! the table is bit-identical to a serial run and across thread counts.
+//!
+//! Two references are scored:
+//! - "measured frame": the true stage expressed in the world frame and platform template
+//!   the campaign measured (`Campaign::floor_params`). This is what an identification can
+//!   reach; the accuracy targets are stated for it.
+//! - "true frame": the truth itself; it adds the error of building the world frame from
+//!   three noisy W points 20 mm apart, common to every method (the "frame floor" row).
+
+use super::{IdentifyError, IdentifyInput, Method, PoseSigma, identify};
+use crate::measure::AssistParams;
+use crate::measure::assist::{AssistInput, AssistOptions, assist};
+use crate::model::Params;
+use crate::sim::{Campaign, CampaignConfig, EvalSet, Evaluation, Scenario, evaluate, simulate};
+use rayon::prelude::*;
+use std::fmt;
+
+/// Options of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyOptions {
+    /// Seed of campaign 0; campaign k uses `first_seed + k`.
+    pub first_seed: u64,
+    /// Lattice step of the evaluation (mm); `sim::evaluate::EVAL_STEP_MM` (0.5) by default.
+    pub eval_step_mm: f64,
+    /// Lattice step of each method's prediction (mm); 1 by default.
+    pub predict_step_mm: f64,
+}
+
+impl Default for StudyOptions {
+    fn default() -> StudyOptions {
+        StudyOptions { first_seed: 0, eval_step_mm: crate::sim::evaluate::EVAL_STEP_MM, predict_step_mm: 1.0 }
+    }
+}
+
+/// RMS and max of |dp| (um) inside r10 at theta0 and inside r15 at theta0 -3/0/+3 deg.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RegionFigures {
+    pub r10_rms_um: f64,
+    pub r10_max_um: f64,
+    pub r15_rms_um: f64,
+    pub r15_max_um: f64,
+}
+
+impl RegionFigures {
+    /// From an evaluation of `EvalSet::standard()`-like regions ("r10 theta0", "r15 theta0",
+    /// "r15 theta0-3", "r15 theta0+3"): r15 pooled over its three orientations.
+    pub fn from_evaluation(e: &Evaluation) -> Option<RegionFigures> {
+        let r10 = e.region("r10 theta0")?;
+        let mut s2 = 0.0;
+        let mut n = 0usize;
+        let mut mx: f64 = 0.0;
+        for name in ["r15 theta0", "r15 theta0-3", "r15 theta0+3"] {
+            let r = e.region(name)?;
+            let ok = r.n - r.failed;
+            s2 += r.rms_um?.powi(2) * ok as f64;
+            n += ok;
+            mx = mx.max(r.max_um?);
+        }
+        Some(RegionFigures {
+            r10_rms_um: r10.rms_um?,
+            r10_max_um: r10.max_um?,
+            r15_rms_um: (s2 / n.max(1) as f64).sqrt(),
+            r15_max_um: mx,
+        })
+    }
+
+    fn add(&mut self, o: &RegionFigures) {
+        self.r10_rms_um += o.r10_rms_um;
+        self.r10_max_um += o.r10_max_um;
+        self.r15_rms_um += o.r15_rms_um;
+        self.r15_max_um += o.r15_max_um;
+    }
+
+    fn scaled(&self, k: f64) -> RegionFigures {
+        RegionFigures {
+            r10_rms_um: self.r10_rms_um * k,
+            r10_max_um: self.r10_max_um * k,
+            r15_rms_um: self.r15_rms_um * k,
+            r15_max_um: self.r15_max_um * k,
+        }
+    }
+}
+
+/// One row of the table: a method (or the uncalibrated stage), averaged over campaigns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccuracyRow {
+    /// Method name, or "uncalibrated".
+    pub label: String,
+    pub method: Option<Method>,
+    /// Mean over campaigns, measured frame.
+    pub measured_frame: RegionFigures,
+    /// Mean over campaigns, true frame.
+    pub true_frame: RegionFigures,
+    /// Mean over campaigns of the method's own prediction (measured frame); `None` for
+    /// the uncalibrated stage.
+    pub predicted: Option<RegionFigures>,
+    /// Campaigns the method ran on.
+    pub campaigns: usize,
+    /// Campaigns where it failed, with the first error.
+    pub failures: usize,
+    pub first_failure: Option<String>,
+}
+
+/// The result of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccuracyTable {
+    pub scenario: Scenario,
+    pub campaigns: usize,
+    pub options: StudyOptions,
+    pub rows: Vec<AccuracyRow>,
+    /// Error of the true stage described in the measured frames (the world-frame floor).
+    pub frame_floor: RegionFigures,
+    /// Campaigns that could not be simulated or whose assistant points could not be derived.
+    pub skipped_campaigns: Vec<String>,
+}
+
+/// What one campaign gives.
+struct CampaignScore {
+    floor: RegionFigures,
+    uncal: (RegionFigures, RegionFigures),
+    /// Per method: (measured frame, true frame, predicted) or the error.
+    methods: Vec<Result<(RegionFigures, RegionFigures, RegionFigures), String>>,
+}
+
+/// The assistant parameters a campaign's points give (as `prrcal calibrate` derives them).
+pub fn campaign_assist(c: &Campaign) -> Result<AssistParams, String> {
+    let input = AssistInput::from_points(&c.assistant_points, vec![c.assistant_joints]);
+    let opt = AssistOptions { tracker_sd_um: c.config.tracker_sd_um, ..AssistOptions::default() };
+    assist(&input, &opt).map(|r| r.assist).map_err(|e| e.to_string())
+}
+
+/// Pose sigma of a campaign's measured poses (P, C1..C3 of the nominal platform).
+pub fn campaign_precision(c: &Campaign) -> PoseSigma {
+    let rounds = c.config.grid_rounds.max(1) as f64;
+    PoseSigma::tracker_um(c.config.tracker_sd_um / rounds.sqrt(), Params::nominal().chains[0].l3)
+}
+
+fn score_campaign(
+    scenario: Scenario,
+    seed: u64,
+    methods: &[Method],
+    set: &EvalSet,
+    predict_step_mm: f64,
+) -> Result<CampaignScore, String> {
+    let c = simulate(&CampaignConfig::paper(scenario, seed)).map_err(|e| format!("campaign {seed}: {e}"))?;
+    let a = campaign_assist(&c).map_err(|e| format!("campaign {seed}: assistant points: {e}"))?;
+    let floor_params = c.floor_params();
+    let figs = |truth: &Params, p: &Params| {
+        RegionFigures::from_evaluation(&evaluate(truth, p, set)).ok_or_else(|| "evaluation region missing".to_string())
+    };
+    let nominal = Params::nominal();
+    let floor = figs(&c.truth, &floor_params)?;
+    let uncal = (figs(&floor_params, &nominal)?, figs(&c.truth, &nominal)?);
+    let precision = campaign_precision(&c);
+    let methods = methods
+        .iter()
+        .map(|&m| {
+            let mut input = IdentifyInput::new(nominal, &c.grid, Some(&a), precision);
+            input.tolerance = scenario.sd();
+            for r in &mut input.regions {
+                r.step_mm = predict_step_mm;
+            }
+            let id = identify(&input, m).map_err(|e: IdentifyError| e.to_string())?;
+            let pred = RegionFigures {
+                r10_rms_um: id.predicted[0].rms_um,
+                r10_max_um: id.predicted[0].max_um,
+                r15_rms_um: id.predicted[1].rms_um,
+                r15_max_um: id.predicted[1].max_um,
+            };
+            Ok((figs(&floor_params, &id.params)?, figs(&c.truth, &id.params)?, pred))
+        })
+        .collect();
+    Ok(CampaignScore { floor, uncal, methods })
+}
+
+/// Run `methods` on `n_campaigns` simulated campaigns of `scenario` (paper campaign: 49-point
+/// plan, 10 um tracker, 4 assistant rounds).
+pub fn accuracy_study(
+    scenario: Scenario,
+    n_campaigns: usize,
+    methods: &[Method],
+    options: &StudyOptions,
+) -> AccuracyTable {
+    let set = EvalSet::with_step(options.eval_step_mm);
+    let scores: Vec<Result<CampaignScore, String>> = (0..n_campaigns)
+        .into_par_iter()
+        .map(|k| score_campaign(scenario, options.first_seed + k as u64, methods, &set, options.predict_step_mm))
+        .collect();
+    // Serial reduction in index order.
+    let mut floor = RegionFigures::default();
+    let mut uncal = (RegionFigures::default(), RegionFigures::default());
+    let mut acc: Vec<(RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>)> =
+        vec![Default::default(); methods.len()];
+    let mut n_ok = 0usize;
+    let mut skipped = Vec::new();
+    for s in &scores {
+        match s {
+            Err(e) => skipped.push(e.clone()),
+            Ok(s) => {
+                n_ok += 1;
+                floor.add(&s.floor);
+                uncal.0.add(&s.uncal.0);
+                uncal.1.add(&s.uncal.1);
+                for (a, r) in acc.iter_mut().zip(&s.methods) {
+                    match r {
+                        Ok((m, t, p)) => {
+                            a.0.add(m);
+                            a.1.add(t);
+                            a.2.add(p);
+                            a.3 += 1;
+                        }
+                        Err(e) => {
+                            a.4 += 1;
+                            if a.5.is_none() {
+                                a.5 = Some(e.clone());
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let inv = |n: usize| if n == 0 { 0.0 } else { 1.0 / n as f64 };
+    let mut rows = vec![AccuracyRow {
+        label: "uncalibrated".into(),
+        method: None,
+        measured_frame: uncal.0.scaled(inv(n_ok)),
+        true_frame: uncal.1.scaled(inv(n_ok)),
+        predicted: None,
+        campaigns: n_ok,
+        failures: 0,
+        first_failure: None,
+    }];
+    for (m, a) in methods.iter().zip(acc) {
+        rows.push(AccuracyRow {
+            label: m.name().to_string(),
+            method: Some(*m),
+            measured_frame: a.0.scaled(inv(a.3)),
+            true_frame: a.1.scaled(inv(a.3)),
+            predicted: Some(a.2.scaled(inv(a.3))),
+            campaigns: a.3,
+            failures: a.4,
+            first_failure: a.5,
+        });
+    }
+    AccuracyTable {
+        scenario,
+        campaigns: n_campaigns,
+        options: options.clone(),
+        rows,
+        frame_floor: floor.scaled(inv(n_ok)),
+        skipped_campaigns: skipped,
+    }
+}
+
+impl fmt::Display for AccuracyTable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "accuracy study: {}, {} campaigns (seeds {}..), paper campaign (49-point plan, 10 um tracker, 4 assistant rounds), lattice {} mm",
+            self.scenario, self.campaigns, self.options.first_seed, self.options.eval_step_mm
+        )?;
+        writeln!(
+            f,
+            "true residual |dp| (um), mean over campaigns; r10 at theta0, r15 at theta0 -3/0/+3 deg; measured frame (true stage in the measured world frame)"
+        )?;
+        writeln!(
+            f,
+            "{:<20} {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} | {:>5}",
+            "method",
+            "r10 rms",
+            "r10 max",
+            "r15 rms",
+            "r15 max",
+            "pred r10",
+            "pred max",
+            "pred r15",
+            "pred max",
+            "true r10",
+            "true r15",
+            "fail"
+        )?;
+        for r in &self.rows {
+            let m = &r.measured_frame;
+            let p = r
+                .predicted
+                .map(|p| {
+                    format!("{:>9.2} {:>9.2} {:>9.2} {:>9.2}", p.r10_rms_um, p.r10_max_um, p.r15_rms_um, p.r15_max_um)
+                })
+                .unwrap_or_else(|| format!("{:>9} {:>9} {:>9} {:>9}", "-", "-", "-", "-"));
+            writeln!(
+                f,
+                "{:<20} {:>9.2} {:>9.2} {:>9.2} {:>9.2} | {p} | {:>9.2} {:>9.2} | {:>5}",
+                r.label,
+                m.r10_rms_um,
+                m.r10_max_um,
+                m.r15_rms_um,
+                m.r15_max_um,
+                r.true_frame.r10_rms_um,
+                r.true_frame.r15_rms_um,
+                r.failures
+            )?;
+        }
+        let fl = &self.frame_floor;
+        writeln!(
+            f,
+            "frame floor (truth vs the true stage in the measured frame): r10 rms {:.2} max {:.2}, r15 rms {:.2} max {:.2} um: in every 'true' column",
+            fl.r10_rms_um, fl.r10_max_um, fl.r15_rms_um, fl.r15_max_um
+        )?;
+        for r in self.rows.iter().filter(|r| r.failures > 0) {
+            writeln!(
+                f,
+                "{} failed on {} campaign(s); first: {}",
+                r.label,
+                r.failures,
+                r.first_failure.as_deref().unwrap_or("")
+            )?;
+        }
+        for s in &self.skipped_campaigns {
+            writeln!(f, "skipped: {s}")?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parallel_study_is_bit_identical_to_serial_and_fused_beats_uncalibrated() {
+        let opts = StudyOptions { first_seed: 3, eval_step_mm: 2.5, predict_step_mm: 2.5 };
+        let methods = [Method::Nonlinear, Method::Fused];
+        let par = accuracy_study(Scenario::Fig4, 2, &methods, &opts);
+        let serial = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| accuracy_study(Scenario::Fig4, 2, &methods, &opts));
+        assert_eq!(par, serial);
+        assert_eq!(par.rows.len(), 3);
+        let (uncal, fused) = (&par.rows[0], &par.rows[2]);
+        assert_eq!(fused.failures, 0, "{:?}", fused.first_failure);
+        assert!(fused.measured_frame.r10_rms_um < uncal.measured_frame.r10_rms_um / 5.0, "{par}");
+        let text = par.to_string();
+        assert!(text.contains("fused") && text.contains("uncalibrated") && text.contains("frame floor"), "{text}");
+    }
+}
