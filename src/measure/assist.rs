@@ -540,6 +540,21 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         (0..N_DERIVED).map(|j| if base[j].is_some() { v[j].sqrt() } else { f64::INFINITY }).collect()
     };
     let (sigma_propagated, sigma_world_frame) = (sig(&var), sig(&var_frame));
+    if has_w {
+        // The frame's rotation shows in every alpha alike; say how big it is next to the
+        // line fits' own uncertainty, so that nobody mistakes it for a guide error.
+        let (fr, fit) = (sigma_world_frame[0], sigma_propagated[0]);
+        if fr.is_finite() && fit.is_finite() {
+            notes.push(format!(
+                "world frame from W points {:.0} mm apart: its rotation is uncertain by {:.4} deg ({:.0} arcsec), \
+                 against {:.4} deg for the alpha_1 line fit; it is common to every alpha and to every pose measured in this frame",
+                opt.w_axis_mm,
+                fr.to_degrees(),
+                fr.to_degrees() * 3600.0,
+                fit.to_degrees()
+            ));
+        }
+    }
 
     // Rounds: the k-th reading of every label (an excluded one replaced by the label's mean).
     let n_rounds = groups.iter().map(|g| g.values.len()).max().unwrap_or(0);
