@@ -1,14 +1,35 @@
 //! Benchmark and report of the simulated stage: how long `evaluate` takes on the standard
 //! 0.5 mm lattices, the uncalibrated (nominal) true error per scenario, and the floor the
-//! measured world frame and platform template leave (`Campaign::floor_params`).
+//! measured world frame and platform template leave (`Campaign::floor_params`), split
+//! into the world frame's and the template's shares, and with W points 100 mm apart.
 //! Run: `cargo bench --bench evaluate` (plain harness: prints a table).
 
 use prrcal::model::Params;
-use prrcal::sim::{CampaignConfig, EvalSet, Scenario, evaluate, simulate};
+use prrcal::sim::{Campaign, CampaignConfig, EvalSet, Scenario, evaluate, simulate};
 use std::time::Instant;
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
+const SEEDS: u64 = 30;
+
+/// Per region: means over seeds of rms um, max um, rms arcsec, max arcsec.
+fn study(set: &EvalSet, cfg: impl Fn(u64) -> CampaignConfig, params: impl Fn(&Campaign) -> Params) -> Vec<[f64; 4]> {
+    let mut sums = vec![[0.0; 4]; set.regions.len()];
+    for seed in 0..SEEDS {
+        let c = simulate(&cfg(seed)).unwrap();
+        let e = evaluate(&c.truth, &params(&c), set);
+        for (k, r) in e.regions.iter().enumerate() {
+            let v = [r.rms_um, r.max_um, r.rms_arcsec, r.max_arcsec].map(|x| x.unwrap_or(f64::NAN));
+            for i in 0..4 {
+                sums[k][i] += v[i] / SEEDS as f64;
+            }
+        }
+    }
+    sums
+}
+
+fn print_rows(sc: &str, what: &str, set: &EvalSet, rows: &[[f64; 4]]) {
+    for (r, v) in set.regions.iter().zip(rows) {
+        println!("{sc:5} {what:10} {:14} {:8.2} {:8.2} {:8.2} {:8.2}", r.name, v[0], v[1], v[2], v[3]);
+    }
 }
 
 fn main() {
@@ -21,45 +42,21 @@ fn main() {
     }
     let dt = t0.elapsed().as_secs_f64() / n_runs as f64;
     println!("evaluate: {} targets in {:.2} ms ({} threads)", set.n_targets(), dt * 1e3, rayon::current_num_threads());
-
     let t0 = Instant::now();
-    let n_c = 20;
-    for s in 0..n_c {
-        std::hint::black_box(simulate(&CampaignConfig::paper(Scenario::Fig4, s)).unwrap());
+    for s in 0..n_runs {
+        std::hint::black_box(simulate(&CampaignConfig::paper(Scenario::Fig4, s as u64)).unwrap());
     }
-    println!("simulate (paper campaign): {:.2} ms", t0.elapsed().as_secs_f64() / n_c as f64 * 1e3);
+    println!("simulate (paper campaign): {:.2} ms", t0.elapsed().as_secs_f64() / n_runs as f64 * 1e3);
 
-    let seeds = 30u64;
-    println!("\nmean over {seeds} seeds; per region: rms um / max um / rms arcsec / max arcsec");
+    println!("\nmean over {SEEDS} seeds; per region: rms um / max um / rms arcsec / max arcsec");
     for sc in Scenario::ALL {
-        for (what, floor) in [("nominal", 0), ("floor", 3), ("frame", 1), ("template", 2)] {
-            let mut rows: Vec<Vec<[f64; 4]>> = vec![Vec::new(); set.regions.len()];
-            for seed in 0..seeds {
-                let c = simulate(&CampaignConfig::paper(sc, seed)).unwrap();
-                let p = match floor {
-                    0 => Params::nominal(),
-                    k => c.floor_params_with(k & 1 == 1, k & 2 == 2),
-                };
-                let e = evaluate(&c.truth, &p, &set);
-                for (k, r) in e.regions.iter().enumerate() {
-                    if let (Some(a), Some(b), Some(c2), Some(d)) = (r.rms_um, r.max_um, r.rms_arcsec, r.max_arcsec) {
-                        rows[k].push([a, b, c2, d]);
-                    }
-                }
-            }
-            for (k, r) in set.regions.iter().enumerate() {
-                let col = |i: usize| mean(&rows[k].iter().map(|v| v[i]).collect::<Vec<_>>());
-                println!(
-                    "{:5} {:8} {:14} {:8.2} {:8.2} {:8.2} {:8.2}",
-                    sc.name(),
-                    what,
-                    r.name,
-                    col(0),
-                    col(1),
-                    col(2),
-                    col(3)
-                );
-            }
-        }
+        let paper = |seed| CampaignConfig::paper(sc, seed);
+        print_rows(sc.name(), "nominal", &set, &study(&set, paper, |_| Params::nominal()));
+        print_rows(sc.name(), "floor", &set, &study(&set, paper, |c| c.floor_params()));
     }
+    let paper = |seed| CampaignConfig::paper(Scenario::Fig4, seed);
+    print_rows("fig4", "frame", &set, &study(&set, paper, |c| c.floor_params_with(true, false)));
+    print_rows("fig4", "template", &set, &study(&set, paper, |c| c.floor_params_with(false, true)));
+    let w100 = |seed| CampaignConfig { w_axis_mm: 100.0, ..CampaignConfig::paper(Scenario::Fig4, seed) };
+    print_rows("fig4", "floor w100", &set, &study(&set, w100, |c| c.floor_params()));
 }

@@ -21,6 +21,9 @@ pub struct AssistArgs {
     /// Tracker noise per coordinate (um), used when the rounds cannot estimate it
     #[arg(long, default_value_t = 10.0)]
     pub tracker_sd_um: f64,
+    /// Distance of W_csx and W_csy from W_cso the set-up was built with (mm)
+    #[arg(long, default_value_t = 20.0)]
+    pub w_axis_mm: f64,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
@@ -36,7 +39,10 @@ pub fn run(a: &AssistArgs) -> Result<()> {
         Some(p) => read_joints_csv(p)?,
         None => vec![],
     };
-    let opt = AssistOptions { tracker_sd_um: a.tracker_sd_um, ..Default::default() };
+    if !(a.w_axis_mm.is_finite() && a.w_axis_mm > 0.0) {
+        return Err(super::BadInput(format!("--w-axis-mm is {}; expected a positive distance", a.w_axis_mm)).into());
+    }
+    let opt = AssistOptions { tracker_sd_um: a.tracker_sd_um, w_axis_mm: a.w_axis_mm, ..Default::default() };
     let r = assist(&AssistInput::from_file(&file, joints), &opt)
         .map_err(|e| super::BadInput(format!("{}: {e}", a.points.display())))
         .context("deriving the assistant parameters")?;

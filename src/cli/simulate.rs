@@ -55,6 +55,9 @@ pub struct SimulateArgs {
     /// Tracker noise per coordinate (um)
     #[arg(long, default_value_t = 10.0)]
     pub tracker_sd_um: f64,
+    /// Distance of W_csx and W_csy from W_cso (mm); the paper's 20
+    #[arg(long, default_value_t = 20.0)]
+    pub w_axis_mm: f64,
     /// Directory to write the campaign's files into (created if missing)
     #[arg(long)]
     pub out: PathBuf,
@@ -63,6 +66,9 @@ pub struct SimulateArgs {
 pub fn run(a: &SimulateArgs) -> Result<()> {
     if !(a.tracker_sd_um.is_finite() && a.tracker_sd_um >= 0.0) {
         return Err(BadInput(format!("--tracker-sd-um is {}; expected a number >= 0", a.tracker_sd_um)).into());
+    }
+    if !(a.w_axis_mm.is_finite() && a.w_axis_mm > 0.0) {
+        return Err(BadInput(format!("--w-axis-mm is {}; expected a positive distance", a.w_axis_mm)).into());
     }
     if a.rounds == 0 {
         return Err(BadInput("--rounds is 0; expected at least 1".into()).into());
@@ -75,6 +81,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     cfg.validation = cfg.plan.interleaved();
     cfg.rounds = a.rounds;
     cfg.tracker_sd_um = a.tracker_sd_um;
+    cfg.w_axis_mm = a.w_axis_mm;
     let c = simulate(&cfg).context("simulating the campaign")?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let files = [

@@ -42,6 +42,8 @@ pub struct CampaignConfig {
     pub validation: GridPlan,
     /// Tracker readings of each platform point per grid target (averaged).
     pub grid_rounds: usize,
+    /// Distance of W_csx and W_csy from W_cso (mm; the paper's 20).
+    pub w_axis_mm: f64,
 }
 
 impl CampaignConfig {
@@ -57,6 +59,7 @@ impl CampaignConfig {
             validation: plan.interleaved(),
             plan,
             grid_rounds: 1,
+            w_axis_mm: super::stage::W_AXIS_MM,
         }
     }
 }
@@ -210,7 +213,7 @@ pub fn measure_moves<B: Bench>(
 /// Simulate a whole campaign. Seeded: the same config gives the same data bit for bit.
 pub fn simulate(cfg: &CampaignConfig) -> Result<Campaign, CampaignError> {
     let truth = cfg.scenario.truth(stream_seed(cfg.seed, 100));
-    let mut stage = SimStage::new(truth, stream_seed(cfg.seed, 101), cfg.tracker_sd_um)?;
+    let mut stage = SimStage::new(truth, stream_seed(cfg.seed, 101), cfg.tracker_sd_um)?.with_w_axis_mm(cfg.w_axis_mm);
     let nominal = Params::nominal();
 
     // Assistant measurement at home, commanded by nominal IK.
@@ -312,6 +315,23 @@ mod tests {
         // and with a perfect tracker the floor is the truth itself
         let q = simulate(&cfg).unwrap();
         assert!((q.floor_params().to_vector() - q.truth.to_vector()).amax() < 1e-9);
+    }
+
+    #[test]
+    fn longer_w_base_shrinks_the_frame_floor() {
+        // The world frame's rotation error scales with 1 / (W point distance).
+        let rot = |w: f64| {
+            let mut cfg = CampaignConfig::paper(Scenario::Fig4, 0);
+            let mut s = 0.0;
+            for seed in 0..20 {
+                cfg.seed = seed;
+                cfg.w_axis_mm = w;
+                s += simulate(&cfg).unwrap().frame_error.angle.powi(2);
+            }
+            (s / 20.0).sqrt()
+        };
+        let (a, b) = (rot(20.0), rot(100.0));
+        assert!(b < 0.35 * a, "{a} rad at 20 mm, {b} rad at 100 mm");
     }
 
     #[test]

@@ -41,6 +41,7 @@ pub struct SimStage {
     rot: UnitQuaternion<f64>,
     shift: Vector3<f64>,
     sd_mm: f64,
+    w_axis_mm: f64,
     noise: Rng,
     q: Joints,
     pose: Pose,
@@ -66,10 +67,18 @@ impl SimStage {
             rot,
             shift,
             sd_mm: tracker_sd_um * 1e-3,
+            w_axis_mm: W_AXIS_MM,
             noise: seeded(stream_seed(seed, 1)),
             q,
             pose: home(),
         })
+    }
+
+    /// Put W_csx and W_csy `mm` from W_cso instead of the paper's 20 mm (a longer base
+    /// makes the measured world frame's rotation proportionally more certain).
+    pub fn with_w_axis_mm(mut self, mm: f64) -> SimStage {
+        self.w_axis_mm = mm;
+        self
     }
 
     /// The hidden truth (for scoring only).
@@ -88,8 +97,8 @@ impl SimStage {
         let pt2 = |v: [f64; 2]| Some([v[0], v[1], 0.0]);
         match label {
             "W_cso" => Some([0.0, 0.0, 0.0]),
-            "W_csx" => Some([W_AXIS_MM, 0.0, 0.0]),
-            "W_csy" => Some([0.0, W_AXIS_MM, 0.0]),
+            "W_csx" => Some([self.w_axis_mm, 0.0, 0.0]),
+            "W_csy" => Some([0.0, self.w_axis_mm, 0.0]),
             "P" => pt2([self.pose.x, self.pose.y]),
             "B1" | "B2" | "B3" | "C1" | "C2" | "C3" => {
                 let i = (label.as_bytes()[1] - b'1') as usize;
