@@ -1,8 +1,10 @@
 //! The headless command line: one module per subcommand, `anyhow` at this edge.
 //! Exit codes: 0 success, 2 bad input (a message names what is wrong), 1 otherwise.
 
+mod accuracy;
 mod assist;
 mod bench;
+mod calibrate;
 mod capture_run;
 mod diff;
 mod evaluate;
@@ -56,6 +58,10 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// True residual error of calibrated parameters against a simulation's truth.
     Evaluate(evaluate::EvaluateArgs),
+    /// Identify the 21 parameters from grid (and assistant) measurements; print the reports.
+    Calibrate(calibrate::CalibrateArgs),
+    /// Monte Carlo accuracy of every identification method on simulated campaigns.
+    Accuracy(accuracy::AccuracyArgs),
 }
 
 /// Output format of tables.
@@ -100,6 +106,8 @@ pub fn main() -> ExitCode {
         Some(Command::Plan(a)) => plan::run(&a),
         Some(Command::Simulate(a)) => simulate::run(&a),
         Some(Command::Evaluate(a)) => evaluate::run(&a),
+        Some(Command::Calibrate(a)) => calibrate::run(&a),
+        Some(Command::Accuracy(a)) => accuracy::run(&a),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help().ok();

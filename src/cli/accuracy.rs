@@ -1,0 +1,64 @@
+//! `prrcal accuracy [--campaigns N] [--scenario fig3|fig4|fig5|all] [--methods LIST]`: the
+//! Monte Carlo accuracy study of the identification methods on simulated campaigns.
+
+use super::BadInput;
+use crate::identify::Method;
+use crate::identify::montecarlo::{StudyOptions, accuracy_study};
+use crate::sim::Scenario;
+use anyhow::Result;
+use clap::Args;
+
+#[derive(Debug, Args)]
+pub struct AccuracyArgs {
+    /// Simulated campaigns per scenario
+    #[arg(long, default_value_t = 100)]
+    pub campaigns: usize,
+    /// fig3, fig4, fig5 or all
+    #[arg(long, default_value = "all")]
+    pub scenario: String,
+    /// Comma-separated method names; default: every method
+    #[arg(long)]
+    pub methods: Option<String>,
+    /// Seed of the first campaign (campaign k uses seed + k)
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Evaluation lattice step (mm)
+    #[arg(long, default_value_t = crate::sim::evaluate::EVAL_STEP_MM)]
+    pub step: f64,
+    /// Lattice step of each method's predicted figure (mm)
+    #[arg(long, default_value_t = 1.0)]
+    pub predict_step: f64,
+}
+
+pub fn run(a: &AccuracyArgs) -> Result<()> {
+    let scenarios: Vec<Scenario> = match a.scenario.as_str() {
+        "all" => Scenario::ALL.to_vec(),
+        s => vec![
+            Scenario::from_name(s)
+                .ok_or_else(|| BadInput(format!("--scenario `{s}`: expected fig3, fig4, fig5 or all")))?,
+        ],
+    };
+    let methods: Vec<Method> = match &a.methods {
+        None => Method::ALL.to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|m| m.trim().parse::<Method>().map_err(|e| BadInput(format!("--methods: {e}"))))
+            .collect::<Result<_, _>>()?,
+    };
+    if a.campaigns == 0 {
+        return Err(BadInput("--campaigns is 0; expected at least 1".into()).into());
+    }
+    for (name, v) in [("--step", a.step), ("--predict-step", a.predict_step)] {
+        if !(v.is_finite() && v >= 0.05) {
+            return Err(BadInput(format!("{name} is {v}; expected at least 0.05 mm")).into());
+        }
+    }
+    let opts = StudyOptions { first_seed: a.seed, eval_step_mm: a.step, predict_step_mm: a.predict_step };
+    for (k, s) in scenarios.iter().enumerate() {
+        if k > 0 {
+            println!();
+        }
+        print!("{}", accuracy_study(*s, a.campaigns, &methods, &opts));
+    }
+    Ok(())
+}

@@ -1,0 +1,140 @@
+//! `prrcal calibrate --nominal N.ron --assist POINTS.csv --assist-joints Q.csv --grid GRID.csv
+//! [--validation V.csv] [--method NAME] --export OUT.csv|OUT.ron`: identify the parameters
+//! and print the identification, identifiability and validation reports.
+
+use super::BadInput;
+use crate::export::params_file::{load_params, save_params};
+use crate::identify::report::{identifiability_text, identification_text, validation_text};
+use crate::identify::{IdentifyError, IdentifyInput, MIN_POSES, Method, PoseSigma, identify, tolerance, validate};
+use crate::measure::assist::{AssistInput, AssistOptions, assist};
+use crate::measure::grid_csv::{read_grid_csv, require_poses};
+use crate::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// The stage as designed (.ron stage file or .csv parameter table)
+    #[arg(long)]
+    pub nominal: PathBuf,
+    /// Assistant tracker points `label,x_mm,y_mm[,z_mm]` (needed by combined, paper-replace, fused)
+    #[arg(long)]
+    pub assist: Option<PathBuf>,
+    /// Joint readings at the assistant pose `q1_mm,q2_mm,q3_mm` (gives d0)
+    #[arg(long)]
+    pub assist_joints: Option<PathBuf>,
+    /// Grid measurements (target, joints commanded, measured pose)
+    #[arg(long)]
+    pub grid: PathBuf,
+    /// A held-out set of grid measurements for before/after statistics
+    #[arg(long)]
+    pub validation: Option<PathBuf>,
+    /// decoupled, decoupled-iterated, nonlinear, combined, paper-replace or fused
+    #[arg(long, default_value = "fused", value_parser = parse_method)]
+    pub method: Method,
+    /// Where to write the identified parameters (.csv or .ron)
+    #[arg(long)]
+    pub export: PathBuf,
+    /// Tracker noise per coordinate (um): weights of the residuals and of the assistant values
+    #[arg(long, default_value_t = 10.0)]
+    pub tracker_sd_um: f64,
+    /// Manufacturing tolerance (1 sigma) of the angles, for the predicted error (deg)
+    #[arg(long, default_value_t = 0.1)]
+    pub tolerance_deg: f64,
+    /// Manufacturing tolerance (1 sigma) of the lengths, for the predicted error (mm)
+    #[arg(long, default_value_t = 0.1)]
+    pub tolerance_mm: f64,
+    /// Leave out grid rows with bad cells (listed) instead of refusing the file
+    #[arg(long)]
+    pub skip_bad_rows: bool,
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    s.parse()
+}
+
+fn positive(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(BadInput(format!("{name} is {v}; expected a positive number")).into())
+    }
+}
+
+fn export_kind(p: &Path) -> Result<()> {
+    match p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("csv" | "ron") => Ok(()),
+        _ => Err(BadInput(format!("--export {}: expected a .csv or .ron file name", p.display())).into()),
+    }
+}
+
+/// An identification error as the CLI reports it: the input's fault (exit 2) or not (1).
+fn map_identify_error(e: IdentifyError, grid: &Path) -> anyhow::Error {
+    match e {
+        IdentifyError::TooFewPoses { .. } => BadInput(format!("{}: {e}", grid.display())).into(),
+        IdentifyError::NeedsAssist { .. } => BadInput(format!("{e}: give --assist POINTS.csv")).into(),
+        IdentifyError::BadInput { .. } => BadInput(e.to_string()).into(),
+        other => anyhow::Error::new(other),
+    }
+}
+
+pub fn run(a: &CalibrateArgs) -> Result<()> {
+    positive("--tracker-sd-um", a.tracker_sd_um)?;
+    positive("--tolerance-deg", a.tolerance_deg)?;
+    positive("--tolerance-mm", a.tolerance_mm)?;
+    export_kind(&a.export)?;
+    let nominal =
+        load_params(&a.nominal).with_context(|| format!("reading the nominal stage from {}", a.nominal.display()))?;
+    let grid = read_grid_csv(&a.grid, a.skip_bad_rows)?;
+    for e in &grid.skipped {
+        eprintln!("warning: skipped {e}");
+    }
+    require_poses(&a.grid, &grid, MIN_POSES, "each chain has seven parameters (paper Eq. 14)")?;
+    let report = match &a.assist {
+        Some(points) => {
+            let file = read_tracker_csv(points)?;
+            for w in &file.warnings {
+                eprintln!("warning: {w}");
+            }
+            let joints = match &a.assist_joints {
+                Some(p) => read_joints_csv(p)?,
+                None => Vec::new(),
+            };
+            let opt = AssistOptions { nominal, tracker_sd_um: a.tracker_sd_um, ..AssistOptions::default() };
+            let r = assist(&AssistInput::from_file(&file, joints), &opt)
+                .map_err(|e| BadInput(format!("{}: {e}", points.display())))?;
+            for w in &r.warnings {
+                eprintln!("warning: assistant points: {w}");
+            }
+            Some(r)
+        }
+        None => {
+            if a.assist_joints.is_some() {
+                return Err(BadInput("--assist-joints given without --assist POINTS.csv".into()).into());
+            }
+            None
+        }
+    };
+    let precision = PoseSigma::tracker_um(a.tracker_sd_um, nominal.chains[0].l3);
+    let mut input = IdentifyInput::new(nominal, &grid.observations, report.as_ref().map(|r| &r.assist), precision);
+    input.tolerance = tolerance(a.tolerance_deg, a.tolerance_mm);
+    let id = identify(&input, a.method).map_err(|e| map_identify_error(e, &a.grid))?;
+
+    print!("{}", identification_text(&id, &nominal));
+    println!();
+    print!("{}", identifiability_text(&id.identifiability));
+    if let Some(vpath) = &a.validation {
+        let vfile = read_grid_csv(vpath, a.skip_bad_rows)?;
+        let v = validate(&id, &nominal, &vfile.observations, &precision)
+            .map_err(|e| map_identify_error(e, vpath))
+            .with_context(|| format!("validating on {}", vpath.display()))?;
+        println!();
+        print!("{}", validation_text(&v));
+    }
+    let name = format!("identified by prrcal calibrate --method {} from {}", id.method, a.grid.display());
+    save_params(&a.export, &name, &id.params).with_context(|| format!("writing {}", a.export.display()))?;
+    println!();
+    println!("identified parameters written to {}", a.export.display());
+    Ok(())
+}

@@ -1,0 +1,197 @@
+//! `prrcal calibrate` and `prrcal accuracy`, run as the real binary on simulated campaigns.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn prrcal() -> Command {
+    let mut c = Command::cargo_bin("prrcal").unwrap();
+    c.env("NO_COLOR", "1");
+    c
+}
+
+fn nominal() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join("nominal.ron")
+}
+
+fn stdout(c: &mut Command) -> String {
+    String::from_utf8(c.assert().success().get_output().stdout.clone()).unwrap()
+}
+
+/// A simulated campaign's files in a temporary directory.
+fn campaign(scenario: &str, seed: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    prrcal().args(["simulate", "--scenario", scenario, "--seed", seed, "--out"]).arg(dir.path()).assert().success();
+    dir
+}
+
+fn calibrate(dir: &Path, method: &str, export: &str) -> Command {
+    let mut c = prrcal();
+    c.arg("calibrate")
+        .arg("--nominal")
+        .arg(nominal())
+        .arg("--assist")
+        .arg(dir.join("assistant_points.csv"))
+        .arg("--assist-joints")
+        .arg(dir.join("assistant_joints.csv"))
+        .arg("--grid")
+        .arg(dir.join("grid.csv"))
+        .arg("--validation")
+        .arg(dir.join("validation.csv"))
+        .args(["--method", method, "--export"])
+        .arg(dir.join(export));
+    c
+}
+
+/// rms_um of the calibrated and of the nominal parameters in region `r10 theta0`.
+fn evaluate_r10(dir: &Path, params: &str) -> (f64, f64) {
+    let text = stdout(
+        prrcal()
+            .arg("evaluate")
+            .arg("--params")
+            .arg(dir.join(params))
+            .arg("--truth")
+            .arg(dir.join("truth.csv"))
+            .args(["--format", "csv", "--step", "2"]),
+    );
+    let rms = |who: &str| -> f64 {
+        text.lines().map(|l| l.split(',').collect::<Vec<_>>()).find(|c| c[0] == "r10 theta0" && c[1] == who).unwrap()[4]
+            .parse()
+            .unwrap()
+    };
+    (rms("calibrated"), rms("nominal"))
+}
+
+#[test]
+fn fused_calibration_prints_the_three_reports_and_exports_parameters_that_work() {
+    let dir = campaign("fig3", "3");
+    let text = stdout(&mut calibrate(dir.path(), "fused", "fused.csv"));
+    for want in [
+        "identification: fused",
+        "alpha_1",
+        "grid residuals",
+        "predicted error of the calibrated stage",
+        "identifiability (grid (49 poses at 1 orientation(s)) + 21 assistant priors)",
+        "numerical rank 21 of 21",
+        "validation (",
+        "predicted",
+        "written to",
+    ] {
+        assert!(text.contains(want), "missing `{want}` in\n{text}");
+    }
+    let (cal, nom) = evaluate_r10(dir.path(), "fused.csv");
+    // fig3 misses by ~100+ um uncalibrated; calibrated, what is left is the world-frame floor.
+    assert!(cal < nom / 5.0, "calibrated {cal} um, nominal {nom} um");
+}
+
+#[test]
+fn every_method_runs_by_name_and_paper_replace_is_labelled() {
+    let dir = campaign("fig4", "8");
+    for m in ["decoupled", "decoupled-iterated", "nonlinear", "combined", "paper-replace"] {
+        let text = stdout(&mut calibrate(dir.path(), m, &format!("{m}.ron")));
+        assert!(text.contains(&format!("identification: {m} (")), "{m}:\n{text}");
+        match m {
+            "paper-replace" => {
+                assert!(text.contains("REPRODUCTION") && text.contains("labelled reproduction"), "{text}")
+            }
+            "nonlinear" => {
+                assert!(text.contains("numerical rank 12 of 21") && text.contains("held at nominal"), "{text}");
+                assert!(text.contains("d0_1 and A_1 along guide X cannot be told apart"), "{text}");
+                assert!(text.contains("beta_2 cannot be told from a shift of A_2"), "{text}");
+            }
+            "decoupled" => assert!(text.contains("chain 1: rank 4 of 7"), "{text}"),
+            _ => {}
+        }
+        // the exported RON file is a stage file the other commands read
+        prrcal().args(["ik", "0", "0", "60", "--params"]).arg(dir.path().join(format!("{m}.ron"))).assert().success();
+    }
+}
+
+#[test]
+fn too_few_poses_is_bad_input_saying_how_many() {
+    let dir = campaign("fig4", "1");
+    let grid = std::fs::read_to_string(dir.path().join("grid.csv")).unwrap();
+    let short: String = grid.lines().take(6).map(|l| format!("{l}\n")).collect();
+    std::fs::write(dir.path().join("grid.csv"), short).unwrap();
+    calibrate(dir.path(), "fused", "out.csv")
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("5 usable pose(s)").and(predicate::str::contains("at least 7")));
+}
+
+#[test]
+fn bad_inputs_exit_2_naming_the_fault() {
+    let dir = campaign("fig4", "2");
+    let d = dir.path();
+    // unknown method: the names are listed
+    calibrate(d, "pseudo", "out.csv").assert().code(2).stderr(
+        predicate::str::contains("unknown method `pseudo`").and(predicate::str::contains("decoupled-iterated")),
+    );
+    // fused needs the assistant points
+    prrcal()
+        .arg("calibrate")
+        .arg("--nominal")
+        .arg(nominal())
+        .arg("--grid")
+        .arg(d.join("grid.csv"))
+        .arg("--export")
+        .arg(d.join("out.csv"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("needs the assistant measurements").and(predicate::str::contains("--assist")));
+    // an export name that is neither .csv nor .ron
+    calibrate(d, "fused", "out.txt").assert().code(2).stderr(predicate::str::contains("expected a .csv or .ron"));
+    // a missing grid file is named
+    prrcal()
+        .arg("calibrate")
+        .arg("--nominal")
+        .arg(nominal())
+        .arg("--grid")
+        .arg(d.join("nope.csv"))
+        .args(["--method", "nonlinear", "--export"])
+        .arg(d.join("out.csv"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("nope.csv"));
+    // a bad cell is named by file, line and field
+    let grid = std::fs::read_to_string(d.join("grid.csv")).unwrap();
+    let mut lines: Vec<String> = grid.lines().map(str::to_string).collect();
+    let cells: Vec<&str> = lines[3].split(',').collect();
+    let mut cells: Vec<String> = cells.iter().map(|s| s.to_string()).collect();
+    cells[6] = "abc".into();
+    lines[3] = cells.join(",");
+    std::fs::write(d.join("grid.csv"), lines.join("\n") + "\n").unwrap();
+    calibrate(d, "fused", "out.csv")
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("grid.csv, line 4, field `meas_x_mm`"));
+    // with --skip-bad-rows it proceeds on the other 48 poses
+    calibrate(d, "fused", "out.csv").arg("--skip-bad-rows").assert().success();
+    assert!(!d.join("out.txt").exists());
+}
+
+#[test]
+fn accuracy_study_prints_the_table() {
+    let text = stdout(prrcal().args([
+        "accuracy",
+        "--campaigns",
+        "1",
+        "--scenario",
+        "fig4",
+        "--methods",
+        "nonlinear,fused",
+        "--step",
+        "5",
+        "--predict-step",
+        "5",
+    ]));
+    for want in ["accuracy study: fig4", "uncalibrated", "nonlinear", "fused", "frame floor"] {
+        assert!(text.contains(want), "missing `{want}` in\n{text}");
+    }
+    prrcal().args(["accuracy", "--scenario", "fig9"]).assert().code(2).stderr(predicate::str::contains("fig9"));
+    prrcal()
+        .args(["accuracy", "--methods", "fused,magic"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("unknown method `magic`"));
+}
