@@ -340,3 +340,65 @@ mod sessions {
         assert!(text.contains("No verdict: no identification yet"), "{text}");
     }
 }
+
+mod advise {
+    use super::*;
+
+    fn number_after(text: &str, line_start: &str, col: usize) -> f64 {
+        let line = text.lines().find(|l| l.trim_start().starts_with(line_start)).unwrap_or_else(|| panic!("{text}"));
+        line.split_whitespace().rev().nth(col).unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn advise_predicts_suggests_and_confirms() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = stdout(
+            prrcal().args(["advise", "--add", "3", "--monte-carlo", "100", "--image", "svg", "--out"]).arg(dir.path()),
+        );
+        assert!(text.contains("49 targets commandable, 0 rejected"), "{text}");
+        assert!(text.contains("5.0 um in x and y, 42.5 arcsec in theta"), "{text}");
+        let inside = number_after(&text, "at the plan's targets", 1);
+        let ws = number_after(&text, "reachable workspace at theta0", 1);
+        // Extrapolation beyond the 10 mm plan costs accuracy.
+        assert!(ws > inside, "{inside} {ws}");
+        // The alternatives with three orientations and a larger radius predict better.
+        let alt = text.lines().find(|l| l.contains("radius 15 mm, theta -/+ 3 deg")).unwrap();
+        let alt_ws: f64 = alt.split("targets,").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap();
+        assert!(alt_ws < ws, "{alt}");
+        // D-optimal steps: three rows after the start row, the RMS falling.
+        let rows: Vec<f64> = text
+            .lines()
+            .skip_while(|l| !l.contains("logdet gain"))
+            .skip(1)
+            .take(4)
+            .map(|l| l.split_whitespace().rev().nth(1).unwrap().parse().unwrap())
+            .collect();
+        assert!(rows.windows(2).all(|w| w[1] < w[0]), "{rows:?}");
+        // Monte Carlo within 15 % of the prediction (100 trials: relative sd at most 7 %).
+        let mc = text.lines().find(|l| l.starts_with("Monte Carlo")).unwrap();
+        let pct: f64 = mc.rsplit('(').next().unwrap().trim_end_matches(" %)").parse().unwrap();
+        assert!(pct.abs() < 15.0, "{mc}");
+        let svg = std::fs::read_to_string(dir.path().join("advise_uncertainty.svg")).unwrap();
+        assert!(svg.contains("reach limit") && svg.contains("J1 condition") && svg.contains("(µm)"));
+    }
+
+    #[test]
+    fn advise_same_seed_same_monte_carlo_and_bad_input() {
+        let run = || {
+            let t = stdout(prrcal().args(["advise", "--add", "0", "--monte-carlo", "40", "--seed", "9"]));
+            t.lines().find(|l| l.starts_with("Monte Carlo")).unwrap().to_string()
+        };
+        assert_eq!(run(), run());
+        prrcal()
+            .args(["advise", "--tracker-um", "0"])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("--tracker-um"));
+        prrcal()
+            .args(["advise", "--radius", "40", "--add", "0"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("rejected"));
+        prrcal().args(["advise", "--step=-1"]).assert().code(2).stderr(predicate::str::contains("--step"));
+    }
+}

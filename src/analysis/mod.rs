@@ -6,6 +6,7 @@
 
 pub mod colormap;
 pub mod contour;
+pub mod design;
 pub mod diff;
 pub mod error;
 pub mod figures;

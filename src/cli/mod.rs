@@ -2,6 +2,7 @@
 //! Exit codes: 0 success, 2 bad input (a message names what is wrong), 1 otherwise.
 
 mod accuracy;
+mod advise;
 mod assist;
 mod bench;
 mod calibrate;
@@ -45,6 +46,8 @@ pub enum Command {
     Gesi(gesi::GesiArgs),
     /// Error distribution maps and curves (paper Figs. 6, 8, 15, 16) as PNG, SVG and CSV.
     Map(map::MapArgs),
+    /// Before measuring: what a plan will give, which parameters it misses, better plans.
+    Advise(advise::AdviseArgs),
     /// Two calibrations of one stage side by side, with differences in units of uncertainty.
     Diff(diff::DiffArgs),
     /// The calibration report of a session: HTML (self-contained) and markdown with figures.
@@ -101,6 +104,7 @@ pub fn main() -> ExitCode {
         Some(Command::Gesi(a)) => gesi::run(&a),
         Some(Command::Map(a)) => map::run(&a),
         Some(Command::Diff(a)) => diff::run(&a),
+        Some(Command::Advise(a)) => advise::run(&a),
         Some(Command::Report(a)) => report::run(&a),
         Some(Command::Assist(a)) => assist::run(&a),
         Some(Command::Plan(a)) => plan::run(&a),

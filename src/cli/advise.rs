@@ -1,0 +1,319 @@
+//! `prrcal advise`: before measuring, what a plan can give. Predicted post-calibration
+//! accuracy (first-order covariance propagation of the exact model with the manufacturing
+//! tolerance as prior) inside the plan and over the whole reachable workspace, the
+//! parameters it leaves unobservable, better plans within reach, D-optimal additions with
+//! the gain of each pose, and a Monte Carlo that confirms the prediction.
+
+use super::BadInput;
+use super::kin::params_arg;
+use super::map::{ImageFormat, write_figure};
+use crate::analysis::design::{
+    PoseNoise, d_optimal, information, jacobian, monte_carlo, posterior, predicted_dp_um, tolerance_prior,
+    unobservable, weak_directions,
+};
+use crate::analysis::figures::{DEFAULT_SIZE, Figure, Overlay};
+use crate::analysis::region::Region;
+use crate::analysis::uncertainty::{Covariance, UncertaintyMap};
+use crate::measure::grid_plan::GridPlan;
+use crate::model::workspace::reach_margin_mm;
+use crate::model::{ErrorJacobian, PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, param_label};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct AdviseArgs {
+    /// The plan to judge (overridden by --radius/--step/--orientations)
+    #[arg(long, value_enum, default_value_t = PlanChoice::Fig7)]
+    pub plan: PlanChoice,
+    /// A plan of your own: radius of the circle of targets (mm)
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// A plan of your own: lattice step (mm)
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// A plan of your own: orientations, absolute (deg), e.g. 60,57,63
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub orientations: Option<Vec<f64>>,
+    /// Tracker precision per coordinate (um)
+    #[arg(long, default_value_t = 10.0)]
+    pub tracker_um: f64,
+    /// Manufacturing tolerance (1 sigma) of alpha and beta (deg): the prior
+    #[arg(long, default_value_t = 0.1)]
+    pub tolerance_deg: f64,
+    /// Manufacturing tolerance (1 sigma) of d0, l3, xa, ya, l2 (mm): the prior
+    #[arg(long, default_value_t = 0.1)]
+    pub tolerance_mm: f64,
+    /// Poses to add by D-optimal selection from the candidates (0: none)
+    #[arg(long, default_value_t = 12)]
+    pub add: usize,
+    /// Simulated calibrations to confirm the prediction (0: none)
+    #[arg(long, default_value_t = 0)]
+    pub monte_carlo: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Stage parameters (.ron or .csv); default: the paper's stage
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Also write the map of the predicted uncertainty over the reachable workspace here
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t)]
+    pub image: ImageFormat,
+}
+
+/// Candidate poses keep this distance from the reach limit (mm).
+const CANDIDATE_MARGIN_MM: f64 = 1.0;
+
+/// The plans `prrcal advise` knows by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlanChoice {
+    /// The paper's Fig. 7: 10 mm circle, 2.5 mm step, theta0 (49 targets)
+    Fig7,
+    /// Fig. 7 at theta0 and theta0 -/+ 3 deg (147 targets)
+    Fig7x3,
+}
+
+/// What a plan predicts.
+struct Prediction {
+    targets: usize,
+    rejected: usize,
+    cov: Covariance,
+    inside: (f64, f64),
+    workspace: (f64, f64),
+}
+
+fn check_positive(vals: &[(&str, f64)]) -> Result<()> {
+    for (n, v) in vals {
+        if !(v.is_finite() && *v > 0.0) {
+            return Err(BadInput(format!("{n} is {v}; expected a positive number")).into());
+        }
+    }
+    Ok(())
+}
+
+fn predict(
+    p: &Params,
+    plan: &GridPlan,
+    noise: &PoseNoise,
+    tol: &ParamVector,
+    ws: &[ErrorJacobian],
+) -> Result<(Prediction, Vec<Pose>)> {
+    let report = plan.commands(p);
+    let targets: Vec<Pose> = report.accepted.iter().map(|m| m.target).collect();
+    if targets.is_empty() {
+        return Err(BadInput(format!("none of the plan's {} targets can be commanded", report.rejected.len())).into());
+    }
+    let f = information(p, &targets, noise)?;
+    let cov = posterior(&f, &tolerance_prior(tol)).context("the plan's information matrix")?;
+    let inside_js: Vec<ErrorJacobian> = targets.iter().filter_map(|t| jacobian(p, t)).collect();
+    Ok((
+        Prediction {
+            targets: targets.len(),
+            rejected: report.rejected.len(),
+            inside: predicted_dp_um(&inside_js, &cov),
+            workspace: predicted_dp_um(ws, &cov),
+            cov,
+        },
+        targets,
+    ))
+}
+
+fn describe(plan: &GridPlan) -> String {
+    let l = &plan.layers;
+    let thetas: Vec<String> = l.iter().map(|x| format!("{}", x.theta_deg)).collect();
+    match l.first() {
+        Some(f) => format!("radius {} mm, step {} mm, orientations {} deg", f.radius_mm, f.step_mm, thetas.join(", ")),
+        None => "empty plan".into(),
+    }
+}
+
+pub fn run(a: &AdviseArgs) -> Result<()> {
+    check_positive(&[
+        ("--tracker-um", a.tracker_um),
+        ("--tolerance-deg", a.tolerance_deg),
+        ("--tolerance-mm", a.tolerance_mm),
+    ])?;
+    let p = params_arg(&a.params)?;
+    let plan = match (a.radius, a.step, &a.orientations, a.plan) {
+        (None, None, None, PlanChoice::Fig7) => GridPlan::paper(),
+        (None, None, None, PlanChoice::Fig7x3) => GridPlan::paper_three_orientations(),
+        (r, s, o, _) => {
+            let (r, s) = (r.unwrap_or(10.0), s.unwrap_or(2.5));
+            check_positive(&[("--radius", r), ("--step", s)])?;
+            let o = o.clone().unwrap_or_else(|| vec![THETA0_DEG]);
+            if let Some(t) = o.iter().find(|t| !t.is_finite()) {
+                return Err(BadInput(format!("--orientations contains {t}; expected degrees")).into());
+            }
+            GridPlan::new(r, s, &o)
+        }
+    };
+    let l3 = p.chains.iter().map(|c| c.l3).sum::<f64>() / 3.0;
+    let noise = PoseNoise::from_tracker_um(a.tracker_um, l3)?;
+    let tol = ParamVector::from_fn(|j, _| {
+        if ParamKind::ALL[j % PER_CHAIN].is_angle() { a.tolerance_deg.to_radians() } else { a.tolerance_mm }
+    });
+    let theta0 = THETA0_DEG.to_radians();
+    let ws_region = Region::workspace_with_step(theta0, 2.0)?;
+    let ws: Vec<ErrorJacobian> = ws_region.nodes(&p).iter().filter_map(|(_, _, q)| jacobian(&p, q)).collect();
+
+    let (base, targets) = predict(&p, &plan, &noise, &tol, &ws)?;
+    println!("plan: {} ({} targets commandable, {} rejected)", describe(&plan), base.targets, base.rejected);
+    println!(
+        "tracker {} um per coordinate -> measured pose {:.1} um in x and y, {:.1} arcsec in theta",
+        a.tracker_um,
+        noise.xy_mm * 1000.0,
+        noise.theta_rad.to_degrees() * 3600.0
+    );
+    println!(
+        "prediction: exact model, first order at the nominal stage, prior = tolerance {} deg / {} mm (1 sigma)",
+        a.tolerance_deg, a.tolerance_mm
+    );
+    println!("{:<44} {:>13} {:>13}", "predicted position error after calibration", "RMS |dp| um", "max |dp| um");
+    println!("{:<44} {:>13.2} {:>13.2}", "  at the plan's targets", base.inside.0, base.inside.1);
+    println!(
+        "{:<44} {:>13.2} {:>13.2}",
+        format!("  reachable workspace at theta0 ({} nodes)", ws.len()),
+        base.workspace.0,
+        base.workspace.1
+    );
+
+    let weak = weak_directions(&information(&p, &targets, &noise)?, &tol);
+    println!(
+        "{weak} of 21 parameter directions are constrained less by the plan than by the tolerance (incl. the 3 \
+         gauge directions, which no plan sees)"
+    );
+    let un = unobservable(&base.cov, &tol, 0.5);
+    if un.is_empty() {
+        println!("every parameter is constrained below half its tolerance");
+    } else {
+        let names: Vec<String> = un.iter().map(|(j, r)| format!("{} ({:.0} %)", param_label(*j), 100.0 * r)).collect();
+        println!("left near their tolerance (posterior sd / tolerance > 50 %): {}", names.join(", "));
+    }
+    println!(
+        "structural: d0_i and A_i along guide i are one direction (the gauge fixes it); with one orientation \
+         beta_i and l3_i cannot be told from a shift of A_i (model.md)"
+    );
+
+    // Alternatives within reach.
+    println!("better plans within reach:");
+    let f = &plan.layers[0];
+    let mut alts: Vec<(String, GridPlan)> = Vec::new();
+    if plan.layers.len() == 1 {
+        alts.push((
+            "+ theta -/+ 3 deg".into(),
+            GridPlan::new(f.radius_mm, f.step_mm, &[f.theta_deg, f.theta_deg - 3.0, f.theta_deg + 3.0]),
+        ));
+    }
+    let thetas: Vec<f64> = plan.layers.iter().map(|l| l.theta_deg).collect();
+    if f.radius_mm < 15.0 {
+        alts.push(("radius 15 mm".into(), GridPlan::new(15.0, f.step_mm, &thetas)));
+        if thetas.len() == 1 {
+            let t3 = [thetas[0], thetas[0] - 3.0, thetas[0] + 3.0];
+            alts.push(("radius 15 mm, theta -/+ 3 deg".into(), GridPlan::new(15.0, f.step_mm, &t3)));
+        }
+    }
+    alts.push(("theta -/+ 6 deg".into(), {
+        let mut t = thetas.clone();
+        t.extend([thetas[0] - 6.0, thetas[0] + 6.0]);
+        GridPlan::new(f.radius_mm, f.step_mm, &t)
+    }));
+    for (name, alt) in &alts {
+        match predict(&p, alt, &noise, &tol, &ws) {
+            Ok((pr, _)) => println!(
+                "  {:<34} {:>4} targets: RMS {:>6.2} um at targets, {:>6.2} um over the workspace (max {:.2})",
+                name, pr.targets, pr.inside.0, pr.workspace.0, pr.workspace.1
+            ),
+            Err(e) => println!("  {name:<34} not possible: {e:#}"),
+        }
+    }
+
+    if a.add > 0 {
+        // Candidates: a 2.5 mm lattice over the reachable workspace at the plan's orientations
+        // and theta0 -/+ 3, -/+ 6 deg, at least CANDIDATE_MARGIN_MM inside the reach limit so
+        // that the true stage (parameters off by their tolerance) still reaches them.
+        let mut ts = thetas.clone();
+        ts.extend([-6.0, -3.0, 3.0, 6.0].map(|d| THETA0_DEG + d));
+        ts.sort_by(f64::total_cmp);
+        ts.dedup_by(|x, y| (*x - *y).abs() < 1e-9);
+        let mut cands = Vec::new();
+        for t in &ts {
+            let r = Region::workspace_with_step(t.to_radians(), 2.5)?;
+            cands.extend(
+                r.nodes(&p).into_iter().map(|(_, _, q)| q).filter(|q| reach_margin_mm(&p, q) >= CANDIDATE_MARGIN_MM),
+            );
+        }
+        cands.retain(|c| !targets.iter().any(|t| t.minus(c).iter().all(|d| d.abs() < 1e-9)));
+        let d = d_optimal(&p, &targets, &cands, &noise, &tol, &ws, a.add, 0.01)?;
+        println!(
+            "D-optimal additions from {} candidates (2.5 mm lattice, {} mm inside reach, theta {} deg), scored over \
+             the workspace:",
+            cands.len(),
+            CANDIDATE_MARGIN_MM,
+            ts.iter().map(|t| format!("{t}")).collect::<Vec<_>>().join(", ")
+        );
+        println!(
+            "  {:>3} {:>8} {:>8} {:>9} {:>12} {:>10} {:>10}",
+            "#", "x_mm", "y_mm", "theta_deg", "logdet gain", "RMS um", "max um"
+        );
+        println!(
+            "  {:>3} {:>8} {:>8} {:>9} {:>12} {:>10.2} {:>10.2}",
+            0, "", "", "", "", d.start_rms_dp_um, d.start_max_dp_um
+        );
+        for (k, s) in d.steps.iter().enumerate() {
+            println!(
+                "  {:>3} {:>8.2} {:>8.2} {:>9.2} {:>12.3} {:>10.2} {:>10.2}",
+                k + 1,
+                s.pose.x,
+                s.pose.y,
+                s.pose.theta_deg(),
+                s.log_det_gain,
+                s.rms_dp_um,
+                s.max_dp_um
+            );
+        }
+        if d.enough_after < d.steps.len() {
+            println!(
+                "enough after {} added poses: each further one improves the workspace RMS by less than 1 %",
+                d.enough_after
+            );
+        } else {
+            println!("every added pose still improved the workspace RMS by 1 % or more: more may pay");
+        }
+    }
+
+    if a.monte_carlo > 0 {
+        let mc = monte_carlo(&p, &targets, &noise, &tol, &ws, a.monte_carlo, a.seed)?;
+        println!(
+            "Monte Carlo, {} simulated calibrations (linearised, seed {}): RMS |dp| {:.2} um over the workspace, \
+             predicted {:.2} um ({:+.1} %)",
+            mc.trials,
+            a.seed,
+            mc.rms_dp_um,
+            mc.predicted_rms_dp_um,
+            100.0 * (mc.rms_dp_um / mc.predicted_rms_dp_um - 1.0)
+        );
+    }
+
+    if let Some(dir) = &a.out {
+        let region = Region::workspace_with_step(theta0, 1.0)?;
+        let m = UncertaintyMap::new(&p, &region, &base.cov)?;
+        let title = format!(
+            "Predicted uncertainty after calibration: {} ({} targets), tracker {} um",
+            describe(&plan),
+            base.targets,
+            a.tracker_um
+        );
+        let mut overlays = m.overlays();
+        let r = f.radius_mm;
+        overlays.push(Overlay {
+            label: format!("plan region (r {r} mm)"),
+            colour: (255, 255, 255),
+            lines: vec![(0..=72).map(|k| (k as f64 * 5f64).to_radians()).map(|a| (r * a.cos(), r * a.sin())).collect()],
+        });
+        let fig = Figure::Heatmap { field: m.dp_field_um(), title, overlays };
+        write_figure(dir, "advise_uncertainty", &fig, a.image, DEFAULT_SIZE)?;
+        eprintln!("figure written to {}", dir.display());
+    }
+    Ok(())
+}
