@@ -222,6 +222,7 @@ mod sessions {
             residuals_before: stats(30.0),
             residuals_after: stats(residual_um),
             chi2_per_dof: 1.1,
+            predicted: vec![],
             notes: vec![],
         });
         s.results.identifiability = Some(IdentifiabilitySummary {

@@ -10,9 +10,11 @@ mod capture_run;
 mod diff;
 mod evaluate;
 mod gesi;
+mod import;
 mod kin;
 mod map;
 mod plan;
+mod replay;
 mod report;
 mod simulate;
 
@@ -65,6 +67,10 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Monte Carlo accuracy of every identification method on simulated campaigns.
     Accuracy(accuracy::AccuracyArgs),
+    /// A session file from tracker exports (assistant points, joints, angle rounds, grid, validation).
+    Import(import::ImportArgs),
+    /// Recompute every result of a session from its raw captures; --check compares with the stored ones.
+    Replay(replay::ReplayArgs),
 }
 
 /// Output format of tables.
@@ -112,6 +118,8 @@ pub fn main() -> ExitCode {
         Some(Command::Evaluate(a)) => evaluate::run(&a),
         Some(Command::Calibrate(a)) => calibrate::run(&a),
         Some(Command::Accuracy(a)) => accuracy::run(&a),
+        Some(Command::Import(a)) => import::run(&a),
+        Some(Command::Replay(a)) => replay::run(&a),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help().ok();

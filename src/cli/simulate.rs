@@ -59,8 +59,14 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 20.0)]
     pub w_axis_mm: f64,
     /// Directory to write the campaign's files into (created if missing)
+    #[arg(long, required_unless_present = "session")]
+    pub out: Option<PathBuf>,
+    /// Record the campaign as a session file (docs/session.md); refused if it exists
     #[arg(long)]
-    pub out: PathBuf,
+    pub session: Option<PathBuf>,
+    /// With --session: record only the first N captures (a calibration interrupted there)
+    #[arg(long, requires = "session")]
+    pub stop_after: Option<u64>,
 }
 
 pub fn run(a: &SimulateArgs) -> Result<()> {
@@ -83,7 +89,11 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     cfg.tracker_sd_um = a.tracker_sd_um;
     cfg.w_axis_mm = a.w_axis_mm;
     let c = simulate(&cfg).context("simulating the campaign")?;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    if let Some(path) = &a.session {
+        super::import::write_campaign_session(&c, path, a.stop_after)?;
+    }
+    let Some(out) = &a.out else { return Ok(()) };
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let files = [
         ("assistant_points.csv", tracker_csv(&c.assistant_points)),
         ("assistant_joints.csv", joints_csv(&[c.assistant_joints])),
@@ -92,7 +102,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         ("truth.csv", params_csv(&c.truth)),
     ];
     for (name, text) in files {
-        let p = a.out.join(name);
+        let p = out.join(name);
         std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
     }
     println!(
@@ -104,7 +114,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         c.grid.len(),
         c.validation.len(),
         c.grid_rejected.len() + c.validation_rejected.len(),
-        a.out.display()
+        out.display()
     );
     Ok(())
 }

@@ -32,7 +32,8 @@ pub enum SessionError {
 
 fn field_suffix(field: &Option<String>) -> String {
     match field {
-        Some(f) if !f.is_empty() && f != "." => format!(", field `{f}`"),
+        // serde_path_to_error writes `?` for a segment it could not name.
+        Some(f) if !f.is_empty() && f != "." && f != "?" => format!(", field `{}`", f.trim_end_matches(".?")),
         _ => String::new(),
     }
 }

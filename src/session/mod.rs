@@ -9,6 +9,7 @@
 //! capture and `Store::save` right after it.
 
 pub mod codec;
+pub mod derive;
 pub mod error;
 pub mod migrate;
 pub mod record;

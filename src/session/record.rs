@@ -81,3 +81,19 @@ pub fn from_campaign(
     );
     s
 }
+
+/// The session as it stood after its first `n` captures (by sequence number): a
+/// calibration interrupted there. Results are cleared (they belong to the whole).
+pub fn first_captures(s: &Session, n: u64) -> Session {
+    let mut t = s.clone();
+    let c = &mut t.captures;
+    c.assist_points.retain(|x| x.seq <= n);
+    c.assist_joints.retain(|x| x.seq <= n);
+    c.assist_angles.retain(|x| x.seq <= n);
+    c.grid.retain(|x| x.seq <= n);
+    c.validation.retain(|x| x.seq <= n);
+    c.withdrawn.retain(|w| w.capture.seq() <= n);
+    c.next_seq = c.next_seq.min(n + 1);
+    t.results = Default::default();
+    t
+}

@@ -189,7 +189,8 @@ fn walk(path: &str, a: &ron::Value, b: &ron::Value, out: &mut Vec<Difference>) {
             }
         }
         (V::Option(Some(x)), V::Option(Some(y))) => walk(path, x, y, out),
-        (V::Number(x), V::Number(y)) => {
+        (V::Number(x @ (ron::Number::F32(_) | ron::Number::F64(_))), V::Number(y))
+        | (V::Number(x), V::Number(y @ (ron::Number::F32(_) | ron::Number::F64(_)))) => {
             let (x, y) = (x.into_f64(), y.into_f64());
             let tol = abs_tolerance(path) + REL_TOL * x.abs().max(y.abs());
             let same = x == y || (x.is_nan() && y.is_nan()) || (x - y).abs() <= tol;

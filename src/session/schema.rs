@@ -350,8 +350,26 @@ pub struct IdentificationSummary {
     pub residuals_after: ErrorStats,
     /// Weighted residual sum of squares per degree of freedom (about 1 at the noise floor).
     pub chi2_per_dof: f64,
+    /// The error the method predicts for the calibrated stage over workspace regions.
+    #[serde(default)]
+    pub predicted: Vec<PredictedSummary>,
     #[serde(default)]
     pub notes: Vec<String>,
+}
+
+/// Predicted error of the calibrated stage over one region (the parameter covariance
+/// propagated through J on a lattice).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PredictedSummary {
+    pub region: String,
+    /// Lattice poses used.
+    pub poses: usize,
+    /// Expected RMS of |dp| over the region.
+    pub rms_dp_um: f64,
+    /// Expected largest |dp|.
+    pub max_dp_um: f64,
+    pub rms_dtheta_arcsec: f64,
 }
 
 /// Identifiability in numbers and words.

@@ -1,0 +1,185 @@
+//! `prrcal replay SESSION.ron [--method NAME] [--check] [--update] [--export PARAMS.csv|.ron]`:
+//! every derived result recomputed from the session's raw captures. `--check` compares them
+//! with the stored results at the tolerances of `session::replay::abs_tolerance` and exits
+//! 1 listing each difference; `--update` stores the recomputed results in the session.
+
+use super::BadInput;
+use crate::export::params_file::save_params;
+use crate::files::exact;
+use crate::identify::Method;
+use crate::session::derive::{Recomputed, recompute};
+use crate::session::replay::{REL_TOL, compare};
+use crate::session::schema::{ErrorStats, ParamTable, Results};
+use crate::session::{Session, Store, read_session};
+use anyhow::{Context, Result};
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// Session file
+    pub session: PathBuf,
+    /// Identification method instead of the session's choice
+    #[arg(long, value_parser = parse_method)]
+    pub method: Option<Method>,
+    /// Compare with the stored results; exit 1 listing each difference
+    #[arg(long)]
+    pub check: bool,
+    /// Store the recomputed results in the session file (atomically; previous version kept as .bak)
+    #[arg(long, conflicts_with = "check")]
+    pub update: bool,
+    /// Write the chosen parameters (.csv or .ron)
+    #[arg(long)]
+    pub export: Option<PathBuf>,
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    s.parse()
+}
+
+/// Recompute a session's results, for `replay`, `import` and `simulate --session`.
+pub fn recompute_session(s: &Session, method: Option<Method>, path: &Path) -> Result<Recomputed> {
+    recompute(s, method)
+        .with_context(|| format!("replaying {}", path.display()))
+        .map_err(|e| BadInput(format!("{e:#}")).into())
+}
+
+pub fn run(a: &ReplayArgs) -> Result<()> {
+    let session = read_session(&a.session).with_context(|| format!("reading session {}", a.session.display()))?;
+    let r = recompute_session(&session, a.method, &a.session)?;
+    print!("{}", report(&a.session, &session, &r));
+    if let Some(path) = &a.export {
+        let p = r.chosen.ok_or_else(|| {
+            BadInput(format!("--export: no identification to export ({})", r.results.notes.join("; ")))
+        })?;
+        let name = format!("{} ({})", a.session.display(), r.method);
+        save_params(path, &name, &p).with_context(|| format!("exporting to {}", path.display()))?;
+        println!("exported the chosen parameters to {}", path.display());
+    }
+    if a.update {
+        let (mut store, mut s) = Store::open(&a.session)?;
+        s.results = r.results.clone();
+        store.save(&s)?;
+        println!("stored the recomputed results in {}", a.session.display());
+    }
+    if a.check {
+        let diffs = compare(&session.results, &r.results);
+        if diffs.is_empty() {
+            println!(
+                "check: the stored results match the recomputed ones (tolerances: 1e-9 mm and deg, 1e-6 um and \
+                 arcsec, relative {REL_TOL:e})"
+            );
+        } else {
+            let list: Vec<String> = diffs.iter().map(|d| format!("  {d}")).collect();
+            anyhow::bail!(
+                "check: {} difference(s) between the stored and the recomputed results of {}:\n{}\n(if the \
+                 numerics changed on purpose, store the new results with `prrcal replay {} --update`)",
+                diffs.len(),
+                a.session.display(),
+                list.join("\n"),
+                a.session.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    v.map(|x| format!("{x:.decimals$}")).unwrap_or_else(|| "-".into())
+}
+
+fn params_table(out: &mut String, t: &ParamTable) {
+    let _ = writeln!(
+        out,
+        "  {:<6} {:>14} {:>10}  {:>14} {:>10}  {:>14} {:>10}",
+        "", "chain 1", "sd", "chain 2", "sd", "chain 3", "sd"
+    );
+    let names = ["alpha_deg", "d0_mm", "beta_deg", "l3_mm", "xa_mm", "ya_mm", "l2_mm"];
+    for (k, name) in names.iter().enumerate() {
+        let _ = write!(out, "  {name:<9}");
+        for c in 0..3 {
+            let ch = &t.chains[c];
+            let v = [ch.alpha_deg, ch.d0_mm, ch.beta_deg, ch.l3_mm, ch.xa_mm, ch.ya_mm, ch.l2_mm][k];
+            let _ = write!(out, " {v:>14.6} {:>10}", opt(t.sigma[c].values()[k], 6));
+        }
+        out.push('\n');
+    }
+}
+
+fn stats_line(label: &str, s: &ErrorStats) -> String {
+    format!(
+        "  {label:<8} rms dx {:.3} dy {:.3} |dp| {:.3} um (max {:.3}), dtheta rms {:.2} arcsec (max {:.2}), {} moves\n",
+        s.rms_dx_um, s.rms_dy_um, s.rms_dp_um, s.max_dp_um, s.rms_dtheta_arcsec, s.max_dtheta_arcsec, s.moves
+    )
+}
+
+/// The replay report: deterministic text (same session, same bytes).
+pub fn report(path: &Path, s: &Session, r: &Recomputed) -> String {
+    let c = &s.captures;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "session {}: schema {}, {} captures ({} assistant points, {} joint rounds, {} angle rounds, {} grid, {} validation, {} withdrawn)",
+        path.display(),
+        s.version,
+        s.capture_count(),
+        c.assist_points.len(),
+        c.assist_joints.len(),
+        c.assist_angles.len(),
+        c.grid.len(),
+        c.validation.len(),
+        c.withdrawn.len()
+    );
+    let res: &Results = &r.results;
+    if let Some(a) = &res.assist {
+        let _ = writeln!(out, "assistant parameters (sd: None = not determined by the points):");
+        params_table(&mut out, &a.params);
+        for w in &a.warnings {
+            let _ = writeln!(out, "  warning: {w}");
+        }
+    }
+    if !res.angle_rounds.is_empty() {
+        let _ = writeln!(out, "directly measured angles over rounds:");
+        for a in &res.angle_rounds {
+            let _ = writeln!(
+                out,
+                "  {:<16} mean {:.4} deg, sd {:.4}, sem {:.4} ({} rounds)",
+                a.name, a.mean_deg, a.sd_deg, a.sem_deg, a.rounds
+            );
+        }
+    }
+    if let Some(id) = &res.identification {
+        let _ =
+            writeln!(out, "identification `{}` on {} poses, chi2/dof {}:", id.method, id.poses, exact(id.chi2_per_dof));
+        params_table(&mut out, &id.params);
+        out += &stats_line("before", &id.residuals_before);
+        out += &stats_line("after", &id.residuals_after);
+        for p in &id.predicted {
+            let _ = writeln!(
+                out,
+                "  predicted over {} ({} poses): |dp| rms {:.3} um, max {:.3} um, dtheta rms {:.2} arcsec",
+                p.region, p.poses, p.rms_dp_um, p.max_dp_um, p.rms_dtheta_arcsec
+            );
+        }
+        for h in &id.held {
+            let _ = writeln!(out, "  held: {h}");
+        }
+    }
+    if let Some(i) = &res.identifiability {
+        let _ = writeln!(out, "identifiability: rank {} of {}, condition {:.3e}", i.rank, i.unknowns, i.condition);
+        for w in i.weak.iter().chain(&i.implausible) {
+            let _ = writeln!(out, "  {w}");
+        }
+    }
+    if let Some(v) = &res.validation {
+        let _ =
+            writeln!(out, "validation on {} moves (predicted |dp| rms {} um):", v.moves, opt(v.predicted_dp_rms_um, 3));
+        out += &stats_line("before", &v.before);
+        out += &stats_line("after", &v.after);
+    }
+    for n in &res.notes {
+        let _ = writeln!(out, "note: {n}");
+    }
+    out
+}

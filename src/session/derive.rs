@@ -1,0 +1,238 @@
+//! Every derived result of a session, recomputed from its raw captures: the assistant
+//! parameters (measure), the averages of directly measured angles, the identification with
+//! its identifiability (identify), the validation statistics and the chosen parameters.
+//! What cannot be computed yet (no grid, too few poses, no assistant points for a method that
+//! needs them) is `None`, with the reason in `Results::notes`.
+
+use super::replay::{Observations, ReplayError, observations};
+use super::schema::{
+    AngleRoundStat, AssistSummary, ErrorStats, IdentifiabilitySummary, IdentificationSummary, ParamTable,
+    PredictedSummary, Results, Session, ValidationSummary,
+};
+use crate::identify::{self, Identification, IdentifyError, IdentifyInput, Method, PoseSigma};
+use crate::measure::TrackerPoint;
+use crate::measure::assist::{AssistInput, AssistOptions, AssistReport, assist};
+use crate::measure::rounds::AngleRounds;
+use crate::measure::tracker_csv::is_known_label;
+use crate::model::{ParamKind, ParamVector, Params, param_index};
+
+/// A replay's outcome: the results to store or compare, and what they were computed from.
+#[derive(Debug, Clone)]
+pub struct Recomputed {
+    pub results: Results,
+    pub observations: Observations,
+    pub method: Method,
+    pub assist: Option<AssistReport>,
+    pub identification: Option<Identification>,
+    /// The parameters to export (identified, with the chosen assistant values).
+    pub chosen: Option<Params>,
+}
+
+/// The measured pose's standard uncertainty the identification weighs by: the tracker's
+/// point precision over the platform points P, C1..C3 (identify's `PoseSigma::tracker_um`).
+pub fn pose_sigma(s: &Session, nominal: &Params) -> PoseSigma {
+    let l3 = nominal.chains.iter().map(|c| c.l3).sum::<f64>() / 3.0;
+    PoseSigma::tracker_um(s.tracker_sigma_um, l3)
+}
+
+/// The method: `method` if given, else the session's choice, else the default (fused).
+pub fn chosen_method(s: &Session, method: Option<Method>) -> Result<Method, ReplayError> {
+    match (method, &s.choices.method) {
+        (Some(m), _) => Ok(m),
+        (None, Some(name)) => {
+            name.parse().map_err(|e: String| ReplayError::Derive { what: format!("choices.method: {e}") })
+        }
+        (None, None) => Ok(Method::default()),
+    }
+}
+
+/// Parse `alpha_1`-style labels of `choices.assist_params` to parameter indices.
+pub fn assist_param_indices(s: &Session) -> Result<Vec<usize>, ReplayError> {
+    s.choices
+        .assist_params
+        .iter()
+        .enumerate()
+        .map(|(k, label)| {
+            let bad = || ReplayError::Derive {
+                what: format!(
+                    "choices.assist_params[{k}]: `{label}`; expected a parameter label such as alpha_1 \
+                     (alpha, d0, beta, l3, xa, ya, l2; chain 1 to 3)"
+                ),
+            };
+            let (name, chain) = label.rsplit_once('_').ok_or_else(bad)?;
+            let kind = ParamKind::from_name(name).ok_or_else(bad)?;
+            match chain.parse::<usize>() {
+                Ok(c @ 1..=3) => Ok(param_index(c - 1, kind)),
+                _ => Err(bad()),
+            }
+        })
+        .collect()
+}
+
+fn stats(e: &identify::ErrorStats) -> ErrorStats {
+    ErrorStats {
+        moves: e.n,
+        mean_dx_um: e.dx.mean,
+        mean_dy_um: e.dy.mean,
+        rms_dx_um: e.dx.rms,
+        rms_dy_um: e.dy.rms,
+        rms_dp_um: e.dp.rms,
+        max_dp_um: e.dp.max,
+        rms_dtheta_arcsec: e.dtheta.rms,
+        max_dtheta_arcsec: e.dtheta.max,
+    }
+}
+
+/// Averages of the directly measured angles, name by name in first-seen order.
+fn angle_rounds(s: &Session) -> Vec<AngleRoundStat> {
+    let mut names: Vec<&str> = Vec::new();
+    for c in &s.captures.assist_angles {
+        for (n, _) in &c.values_deg {
+            if !names.contains(&n.as_str()) {
+                names.push(n);
+            }
+        }
+    }
+    let mut caps: Vec<_> = s.captures.assist_angles.iter().collect();
+    caps.sort_by_key(|c| (c.round, c.seq));
+    names
+        .into_iter()
+        .map(|n| {
+            let rounds: Vec<Vec<f64>> =
+                caps.iter().flat_map(|c| c.values_deg.iter().filter(|(m, _)| m == n).map(|(_, v)| vec![*v])).collect();
+            let count = rounds.len();
+            let st = AngleRounds { names: vec![n.to_string()], rounds }.stats()[0];
+            AngleRoundStat {
+                name: n.to_string(),
+                rounds: count,
+                mean_deg: st.mean_deg,
+                sd_deg: st.sd_deg,
+                sem_deg: st.sem_deg,
+            }
+        })
+        .collect()
+}
+
+/// Recompute every derived result of `s` (with `method` instead of the session's choice
+/// when given). Deterministic: the same session gives the same results, bit for bit.
+pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, ReplayError> {
+    let obs = observations(s)?;
+    let method = chosen_method(s, method)?;
+    let take_assist = assist_param_indices(s)?;
+    let mut results = Results { angle_rounds: angle_rounds(s), ..Results::default() };
+
+    let assist_report = if obs.assist_points.is_empty() {
+        results.notes.push("assistant: no assistant points captured".into());
+        None
+    } else {
+        let opt = AssistOptions { nominal: obs.nominal, tracker_sd_um: s.tracker_sigma_um, ..AssistOptions::default() };
+        // Readings with labels prrcal does not know are kept in the session, not used.
+        let (known, unknown): (Vec<TrackerPoint>, Vec<TrackerPoint>) =
+            obs.assist_points.iter().cloned().partition(|p| is_known_label(&p.label));
+        if !unknown.is_empty() {
+            let mut labels: Vec<&str> = unknown.iter().map(|p| p.label.as_str()).collect();
+            labels.dedup();
+            results.notes.push(format!(
+                "assistant: {} reading(s) with unknown labels not used: {}",
+                unknown.len(),
+                labels.join(", ")
+            ));
+        }
+        let input = AssistInput::from_points(&known, obs.assist_joints.clone());
+        let r = assist(&input, &opt).map_err(|e| ReplayError::Derive { what: format!("assistant points: {e}") })?;
+        results.assist = Some(AssistSummary {
+            params: ParamTable::new(&r.assist.params, &r.assist.sigma),
+            warnings: r.warnings.clone(),
+        });
+        Some(r)
+    };
+
+    let precision = pose_sigma(s, &obs.nominal);
+    let mut identification = None;
+    if obs.grid.is_empty() {
+        results.notes.push("identification: no grid moves captured".into());
+    } else {
+        let input = IdentifyInput::new(obs.nominal, &obs.grid, assist_report.as_ref().map(|r| &r.assist), precision);
+        match identify::identify(&input, method) {
+            Ok(id) => identification = Some(id),
+            Err(e @ (IdentifyError::TooFewPoses { .. } | IdentifyError::NeedsAssist { .. })) => {
+                results.notes.push(format!("identification ({method}): {e}"));
+            }
+            Err(e) => return Err(ReplayError::Derive { what: format!("identification ({method}): {e}") }),
+        }
+    }
+
+    let mut chosen = None;
+    if let Some(id) = &identification {
+        let sigma = id
+            .covariance
+            .as_ref()
+            .map(identify::exact::marginal_sigma)
+            .unwrap_or_else(|| ParamVector::from_element(f64::INFINITY));
+        let ident = &id.identifiability;
+        results.identification = Some(IdentificationSummary {
+            method: method.name().to_string(),
+            poses: id.residuals.after.len(),
+            skipped: id.skipped.clone(),
+            params: ParamTable::new(&id.params, &sigma),
+            held: id.held.iter().map(|h| format!("{}: {}", h.label(), h.why)).collect(),
+            residuals_before: stats(&id.residuals.before_stats),
+            residuals_after: stats(&id.residuals.after_stats),
+            chi2_per_dof: id.residuals.chi2_per_dof,
+            predicted: id
+                .predicted
+                .iter()
+                .map(|p| PredictedSummary {
+                    region: p.region.clone(),
+                    poses: p.poses,
+                    rms_dp_um: p.rms_um,
+                    max_dp_um: p.max_um,
+                    rms_dtheta_arcsec: p.theta_rms_arcsec,
+                })
+                .collect(),
+            notes: id.notes.clone(),
+        });
+        results.identifiability = Some(IdentifiabilitySummary {
+            rank: ident.rank,
+            unknowns: ident.n_params,
+            condition: ident.condition,
+            singular_values: ident.singular_values.clone(),
+            weak: ident.directions.iter().map(|d| d.text.clone()).collect(),
+            implausible: ident.implausible.iter().map(|d| d.text.clone()).collect(),
+        });
+        if obs.validation.is_empty() {
+            results.notes.push("validation: no validation moves captured".into());
+        } else {
+            match identify::validate(id, &obs.nominal, &obs.validation, &precision) {
+                Ok(v) => {
+                    results.validation = Some(ValidationSummary {
+                        moves: v.after.n,
+                        before: stats(&v.before),
+                        after: stats(&v.after),
+                        predicted_dp_rms_um: v.predicted_dp_rms_um,
+                        skipped: v.skipped.clone(),
+                    })
+                }
+                Err(e) => results.notes.push(format!("validation: {e}")),
+            }
+        }
+        let mut p = id.params;
+        let mut sig = sigma;
+        for &j in &take_assist {
+            match &assist_report {
+                Some(r) if r.assist.sigma[j].is_finite() => {
+                    let (c, k) = (j / 7, ParamKind::ALL[j % 7]);
+                    *p.chains[c].get_mut(k) = r.assist.params.chains[c].get(k);
+                    sig[j] = r.assist.sigma[j];
+                }
+                _ => results.notes.push(format!(
+                    "chosen: {} keeps its identified value (the assistant points do not determine it)",
+                    crate::model::param_label(j)
+                )),
+            }
+        }
+        results.chosen = Some(ParamTable::new(&p, &sig));
+        chosen = Some(p);
+    }
+    Ok(Recomputed { results, observations: obs, method, assist: assist_report, identification, chosen })
+}
