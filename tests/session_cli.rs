@@ -147,3 +147,47 @@ fn every_shipped_session_replays_with_check() {
     }
     assert!(n >= 5, "sessions/ ships {n} sessions");
 }
+
+#[test]
+fn an_imported_simulation_identifies_exactly_as_calibrate_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    prrcal().args(["simulate", "--scenario", "fig3", "--seed", "11", "--out"]).arg(d).assert().success();
+    let s = d.join("s.ron");
+    prrcal()
+        .arg("import")
+        .arg("--nominal")
+        .arg(fixture("fixtures/nominal.ron"))
+        .arg("--assist")
+        .arg(d.join("assistant_points.csv"))
+        .arg("--assist-joints")
+        .arg(d.join("assistant_joints.csv"))
+        .arg("--grid")
+        .arg(d.join("grid.csv"))
+        .arg("--validation")
+        .arg(d.join("validation.csv"))
+        .args(["--method", "combined", "-o"])
+        .arg(&s)
+        .assert()
+        .success();
+    let q = d.join("calibrate.csv");
+    prrcal()
+        .arg("calibrate")
+        .arg("--nominal")
+        .arg(fixture("fixtures/nominal.ron"))
+        .arg("--assist")
+        .arg(d.join("assistant_points.csv"))
+        .arg("--assist-joints")
+        .arg(d.join("assistant_joints.csv"))
+        .arg("--grid")
+        .arg(d.join("grid.csv"))
+        .args(["--method", "combined", "--export"])
+        .arg(&q)
+        .assert()
+        .success();
+    let session = prrcal::session::read_session(&s).unwrap();
+    let stored = session.results.identification.expect("identified on import").params.params();
+    let calibrated = prrcal::export::params_file::load_params(&q).unwrap();
+    // The grid went CSV -> session -> replay without losing a bit: the same identification.
+    assert_eq!(stored.to_vector(), calibrated.to_vector());
+}

@@ -29,10 +29,10 @@ pub struct Recomputed {
 }
 
 /// The measured pose's standard uncertainty the identification weighs by: the tracker's
-/// point precision over the platform points P, C1..C3 (identify's `PoseSigma::tracker_um`).
+/// point precision over the platform points P, C1..C3 (identify's `PoseSigma::tracker_um`,
+/// as `prrcal calibrate` uses it, so that both give the same identification).
 pub fn pose_sigma(s: &Session, nominal: &Params) -> PoseSigma {
-    let l3 = nominal.chains.iter().map(|c| c.l3).sum::<f64>() / 3.0;
-    PoseSigma::tracker_um(s.tracker_sigma_um, l3)
+    PoseSigma::tracker_um(s.tracker_sigma_um, nominal.chains[0].l3)
 }
 
 /// The method: `method` if given, else the session's choice, else the default (fused).
