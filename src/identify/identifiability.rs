@@ -339,7 +339,8 @@ fn describe_weak(dom: &[(usize, f64)], s: f64, cov: Option<&ParamCovariance>) ->
     let lead = dom[0].0;
     let kind = ParamKind::ALL[lead % PER_CHAIN];
     let n = lead / PER_CHAIN + 1;
-    let others: Vec<(usize, f64)> = dom[1..].to_vec();
+    // The four strongest partners say enough.
+    let others: Vec<(usize, f64)> = dom[1..].iter().take(4).copied().collect();
     let with = if others.is_empty() { String::new() } else { format!(" against {}", labels(&others)) };
     let sig = cov
         .map(|c| {
