@@ -354,7 +354,9 @@ mod advise {
     fn advise_predicts_suggests_and_confirms() {
         let dir = tempfile::tempdir().unwrap();
         let text = stdout(
-            prrcal().args(["advise", "--add", "3", "--monte-carlo", "100", "--image", "svg", "--out"]).arg(dir.path()),
+            prrcal()
+                .args(["advise", "--add", "3", "--methods", "none", "--monte-carlo", "100", "--image", "svg", "--out"])
+                .arg(dir.path()),
         );
         assert!(text.contains("49 targets commandable, 0 rejected"), "{text}");
         assert!(text.contains("5.0 um in x and y, 42.5 arcsec in theta"), "{text}");
@@ -376,7 +378,7 @@ mod advise {
             .collect();
         assert!(rows.windows(2).all(|w| w[1] < w[0]), "{rows:?}");
         // Monte Carlo within 15 % of the prediction (100 trials: relative sd at most 7 %).
-        let mc = text.lines().find(|l| l.starts_with("Monte Carlo")).unwrap();
+        let mc = text.lines().find(|l| l.starts_with("linearised check")).unwrap();
         let pct: f64 = mc.rsplit('(').next().unwrap().trim_end_matches(" %)").parse().unwrap();
         assert!(pct.abs() < 15.0, "{mc}");
         let svg = std::fs::read_to_string(dir.path().join("advise_uncertainty.svg")).unwrap();
@@ -384,10 +386,33 @@ mod advise {
     }
 
     #[test]
+    fn advise_per_method_predictions_name_what_is_held() {
+        let text = stdout(prrcal().args(["advise", "--add", "0", "--methods", "decoupled,combined,fused"]));
+        let rms = |m: &str| -> f64 {
+            let l = text.lines().find(|l| l.trim_start().starts_with(m)).unwrap_or_else(|| panic!("{text}"));
+            l.split_whitespace().nth(3).unwrap().parse().unwrap()
+        };
+        // Over the whole workspace, the assistant priors of fused beat the grid-only decoupled.
+        assert!(rms("fused") < rms("decoupled"), "{text}");
+        assert!(text.contains("held (not from the grid): alpha_1"), "{text}");
+        assert!(text.contains("l3_1 unobservable") || text.contains("d0_1 unobservable"), "{text}");
+    }
+
+    #[test]
     fn advise_same_seed_same_monte_carlo_and_bad_input() {
         let run = || {
-            let t = stdout(prrcal().args(["advise", "--add", "0", "--monte-carlo", "40", "--seed", "9"]));
-            t.lines().find(|l| l.starts_with("Monte Carlo")).unwrap().to_string()
+            let t = stdout(prrcal().args([
+                "advise",
+                "--add",
+                "0",
+                "--methods",
+                "none",
+                "--monte-carlo",
+                "40",
+                "--seed",
+                "9",
+            ]));
+            t.lines().find(|l| l.starts_with("linearised check")).unwrap().to_string()
         };
         assert_eq!(run(), run());
         prrcal()
@@ -396,10 +421,19 @@ mod advise {
             .code(2)
             .stderr(predicate::str::contains("--tracker-um"));
         prrcal()
-            .args(["advise", "--radius", "40", "--add", "0"])
+            .args(["advise", "--methods", "fused,nonsense"])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("unknown method `nonsense`"));
+        prrcal()
+            .args(["advise", "--radius", "40", "--add", "0", "--methods", "none"])
             .assert()
             .success()
             .stdout(predicate::str::contains("rejected"));
-        prrcal().args(["advise", "--step=-1"]).assert().code(2).stderr(predicate::str::contains("--step"));
+        prrcal()
+            .args(["advise", "--step=-1", "--methods", "none"])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("--step"));
     }
 }

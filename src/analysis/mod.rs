@@ -4,6 +4,7 @@
 //! Everything here is pure: results are plain data, figures are returned as bytes or text
 //! and written by the caller. The colour scale ([`colormap`]) is shared with the TUI.
 
+pub mod advisor;
 pub mod colormap;
 pub mod contour;
 pub mod design;

@@ -7,6 +7,7 @@
 use super::BadInput;
 use super::kin::params_arg;
 use super::map::{ImageFormat, write_figure};
+use crate::analysis::advisor::{Scoring, monte_carlo_methods, predict_methods};
 use crate::analysis::design::{
     PoseNoise, d_optimal, information, jacobian, monte_carlo, posterior, predicted_dp_um, tolerance_prior,
     unobservable, weak_directions,
@@ -14,9 +15,11 @@ use crate::analysis::design::{
 use crate::analysis::figures::{DEFAULT_SIZE, Figure, Overlay};
 use crate::analysis::region::Region;
 use crate::analysis::uncertainty::{Covariance, UncertaintyMap};
+use crate::identify::Method;
 use crate::measure::grid_plan::GridPlan;
 use crate::model::workspace::reach_margin_mm;
 use crate::model::{ErrorJacobian, PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, param_label};
+use crate::sim::Scenario;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -47,9 +50,15 @@ pub struct AdviseArgs {
     /// Poses to add by D-optimal selection from the candidates (0: none)
     #[arg(long, default_value_t = 12)]
     pub add: usize,
-    /// Simulated calibrations to confirm the prediction (0: none)
+    /// Simulated calibrations with the plan to confirm the predictions, per method (0: none)
     #[arg(long, default_value_t = 0)]
     pub monte_carlo: usize,
+    /// Identification methods to predict for (comma-separated; `none` to skip)
+    #[arg(long, value_delimiter = ',', default_value = "decoupled,nonlinear,combined,fused")]
+    pub methods: Vec<String>,
+    /// Manufacturing errors of the simulated stage the per-method figures use (fig3, fig4, fig5)
+    #[arg(long, default_value = "fig4")]
+    pub scenario: String,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Stage parameters (.ron or .csv); default: the paper's stage
@@ -155,7 +164,8 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
     });
     let theta0 = THETA0_DEG.to_radians();
     let ws_region = Region::workspace_with_step(theta0, 2.0)?;
-    let ws: Vec<ErrorJacobian> = ws_region.nodes(&p).iter().filter_map(|(_, _, q)| jacobian(&p, q)).collect();
+    let ws_poses: Vec<Pose> = ws_region.nodes(&p).into_iter().map(|(_, _, q)| q).collect();
+    let ws: Vec<ErrorJacobian> = ws_poses.iter().filter_map(|q| jacobian(&p, q)).collect();
 
     let (base, targets) = predict(&p, &plan, &noise, &tol, &ws)?;
     println!("plan: {} ({} targets commandable, {} rejected)", describe(&plan), base.targets, base.rejected);
@@ -282,11 +292,83 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
         }
     }
 
-    if a.monte_carlo > 0 {
-        let mc = monte_carlo(&p, &targets, &noise, &tol, &ws, a.monte_carlo, a.seed)?;
+    let methods: Vec<Method> = if a.methods.iter().any(|m| m == "none") {
+        Vec::new()
+    } else {
+        a.methods
+            .iter()
+            .map(|m| m.parse::<Method>().map_err(|e| BadInput(format!("--methods: {e}"))))
+            .collect::<Result<_, _>>()?
+    };
+    let scenario = Scenario::from_name(&a.scenario)
+        .ok_or_else(|| BadInput(format!("--scenario `{}`; expected fig3, fig4 or fig5", a.scenario)))?;
+    let scoring = Scoring {
+        inside: targets.clone(),
+        workspace: ws_poses.clone(),
+        inside_js: targets.iter().filter_map(|t| jacobian(&p, t)).collect(),
+        workspace_js: ws.clone(),
+    };
+    if !methods.is_empty() {
+        let preds = predict_methods(&plan, scenario, a.tracker_um, &tol, a.seed, &methods, &scoring)
+            .map_err(|e| anyhow::anyhow!("simulating a campaign with the plan: {e}"))?;
         println!(
-            "Monte Carlo, {} simulated calibrations (linearised, seed {}): RMS |dp| {:.2} um over the workspace, \
-             predicted {:.2} um ({:+.1} %)",
+            "per method (each one's own covariance; a simulated {scenario} stage measured with the plan, seed {}):",
+            a.seed
+        );
+        println!("  {:<20} {:>16} {:>16} {:>16}", "method", "RMS at targets", "RMS workspace", "max workspace");
+        for m in &preds {
+            match (&m.failure, m.inside, m.workspace) {
+                (Some(e), _, _) => println!("  {:<20} failed: {e}", m.method.name()),
+                (None, Some(i), Some(w)) => {
+                    println!("  {:<20} {:>13.2} um {:>13.2} um {:>13.2} um", m.method.name(), i.0, w.0, w.1)
+                }
+                _ => println!("  {:<20} no covariance", m.method.name()),
+            }
+            if !m.held_labels.is_empty() {
+                println!("  {:<20}   held (not from the grid): {}", "", m.held_labels.join(", "));
+            }
+            if !m.direction_labels.is_empty() {
+                println!("  {:<20}   directions: {}", "", m.direction_labels.join(", "));
+            }
+        }
+        if let Some(m) = preds.iter().find(|m| !m.directions.is_empty()) {
+            println!("  in words ({}):", m.method.name());
+            for d in &m.directions {
+                println!("    {d}");
+            }
+        }
+        if a.monte_carlo > 0 {
+            let mc =
+                monte_carlo_methods(&plan, scenario, a.tracker_um, &tol, a.seed, a.monte_carlo, &methods, &scoring);
+            println!(
+                "Monte Carlo: {} simulated calibrations with the plan per method (seed {}; error against the true stage \
+                 in each campaign's measured frame):",
+                a.monte_carlo, a.seed
+            );
+            println!(
+                "  {:<20} {:>9} {:>22} {:>22}",
+                "method", "campaigns", "RMS at targets (pred)", "RMS workspace (pred)"
+            );
+            let o = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+            for r in &mc {
+                println!(
+                    "  {:<20} {:>9} {:>13.2} ({:>6}) {:>13.2} ({:>6}){}",
+                    r.method.name(),
+                    r.campaigns,
+                    r.inside_rms_um,
+                    o(r.predicted_inside_rms_um),
+                    r.workspace_rms_um,
+                    o(r.predicted_workspace_rms_um),
+                    if r.failures > 0 { format!("  {} failed", r.failures) } else { String::new() }
+                );
+            }
+        }
+    }
+    if a.monte_carlo > 0 {
+        let mc = monte_carlo(&p, &targets, &noise, &tol, &ws, a.monte_carlo.max(100), a.seed)?;
+        println!(
+            "linearised check, {} trials (seed {}): RMS |dp| {:.2} um over the workspace, first-order prediction \
+             {:.2} um ({:+.1} %)",
             mc.trials,
             a.seed,
             mc.rms_dp_um,
