@@ -20,3 +20,4 @@ pub mod model;
 pub mod rng;
 pub mod session;
 pub mod sim;
+pub mod tui;

@@ -17,6 +17,7 @@ mod plan;
 mod replay;
 mod report;
 mod simulate;
+mod tui;
 
 use crate::files::FileError;
 use crate::model::KinError;
@@ -71,6 +72,9 @@ pub enum Command {
     Import(import::ImportArgs),
     /// Recompute every result of a session from its raw captures; --check compares with the stored ones.
     Replay(replay::ReplayArgs),
+    /// The step-by-step workbench (also what `prrcal` with no arguments opens): resume
+    /// SESSION.ron, or start it on the simulated stage.
+    Tui(tui::TuiArgs),
 }
 
 /// Output format of tables.
@@ -120,12 +124,8 @@ pub fn main() -> ExitCode {
         Some(Command::Accuracy(a)) => accuracy::run(&a),
         Some(Command::Import(a)) => import::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
-        None => {
-            use clap::CommandFactory;
-            Cli::command().print_help().ok();
-            println!();
-            Ok(())
-        }
+        Some(Command::Tui(a)) => tui::run(&a),
+        None => tui::run(&tui::TuiArgs { delay_ms: 120, seed: 1, session: None }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

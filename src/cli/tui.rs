@@ -1,0 +1,41 @@
+//! `prrcal` (no arguments) and `prrcal tui [SESSION.ron]`: the step-by-step workbench.
+
+use crate::tui::app::{App, RunConfig};
+use crate::tui::session_store;
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Options of the workbench.
+#[derive(Debug, Args, Default)]
+pub struct TuiArgs {
+    /// Session file: resumed if it exists, created otherwise (default: a new
+    /// `prrcal-session.ron` in the current folder, never overwriting one).
+    pub session: Option<PathBuf>,
+    /// Visible delay of the simulated stage per move or measurement (ms).
+    #[arg(long, default_value_t = 120)]
+    pub delay_ms: u64,
+    /// Seed of the simulated stage (hidden errors, tracker frame, noise).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// The first `prrcal-session[-N].ron` in `dir` that does not exist yet.
+fn fresh_session_path(dir: &Path) -> PathBuf {
+    (1..)
+        .map(|n| dir.join(if n == 1 { "prrcal-session.ron".to_string() } else { format!("prrcal-session-{n}.ron") }))
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| dir.join("prrcal-session.ron"))
+}
+
+pub fn run(args: &TuiArgs) -> anyhow::Result<()> {
+    let session_path = args.session.clone().unwrap_or_else(|| fresh_session_path(Path::new(".")));
+    let config = RunConfig { session_path, move_delay: Duration::from_millis(args.delay_ms), seed: args.seed };
+    let app = if config.session_path.exists() {
+        session_store::resume(&config.session_path.clone(), config)?
+    } else {
+        let file = session_store::SessionFile::create(&config.session_path)?;
+        App::new(config, Box::new(file))
+    };
+    crate::tui::run(app)
+}

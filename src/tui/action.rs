@@ -1,0 +1,53 @@
+//! Everything that can change the App: key actions (from the key table) and messages
+//! (ticks, worker results, rows from a watched tracker file).
+
+use super::step::Step;
+use super::worker::WorkerMsg;
+use crate::measure::TrackerPoint;
+
+/// One input to [`super::update::update`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Action {
+    /// Tab: the next step.
+    NextStep,
+    /// Shift-Tab: the previous step.
+    PrevStep,
+    /// A digit: jump to a step.
+    GoTo(Step),
+    Up,
+    Down,
+    Left,
+    Right,
+    /// Enter: capture, confirm, start, or edit the selected field.
+    Confirm,
+    /// Backspace or `u`: undo the last capture of this step.
+    Undo,
+    /// `s`: skip the current target (grid moves, validation).
+    Skip,
+    /// `r`: redo the selected target.
+    Redo,
+    /// `e`: export the joint-command table (grid plan) or everything (save & export).
+    Export,
+    /// `p`: pause or resume an automatic capture run.
+    Pause,
+    /// `?`: show or hide the help overlay.
+    Help,
+    /// Ctrl-S.
+    Save,
+    /// `q`: save, then quit.
+    Quit,
+    /// Esc: close the overlay, cancel an edit.
+    Cancel,
+    /// A character typed into the field being edited.
+    Input(char),
+    /// Backspace while editing.
+    DeleteChar,
+    /// The clock: the simulated stage's delay, the watched file, the status line.
+    Tick,
+    /// A worker reports (progress, a capture, a result, a failure).
+    Worker(WorkerMsg),
+    /// New rows appended to the watched tracker file.
+    Watched(Vec<TrackerPoint>),
+    /// A problem reading the watched tracker file (named in the message).
+    WatchError(String),
+}

@@ -1,0 +1,373 @@
+//! The TUI's bridge to the core: from the raw captures to what the screens show. Every
+//! number on screen is computed here (or in the core it calls), never in a view.
+
+use super::app::Tone;
+use super::app::{MoveStep, PointStep};
+use super::view_model::{AnglePreview, IdRow, IdentifyView};
+use super::view_model::{AssistView, ErrStats, HeatCell, HeatMap, ParamRow, PlanFlag, PlanTarget, PlanView, WorldView};
+use crate::analysis::colormap;
+use crate::identify::exact::marginal_sigma;
+use crate::identify::{Identification, Method};
+use crate::measure::assist::AssistReport;
+use crate::measure::grid_plan::GridPlan;
+use crate::measure::platform_fit::PlatformTemplate;
+use crate::measure::world_frame::WorldFrame;
+use crate::measure::{GridObservation, TrackerPoint};
+use crate::model::params::wrap_pi;
+use crate::model::workspace::reachable_radius;
+use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, param_index, param_label};
+use crate::model::{Params, Pose};
+use crate::session::Results;
+use crate::session::derive::{Recomputed, recompute};
+use crate::sim::campaign::{mean_point, platform_xy};
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// RMS distance of a label's readings from their mean (um).
+fn spread_um(points: &[TrackerPoint], label: &str, mean: [f64; 3]) -> f64 {
+    let d: Vec<f64> =
+        points.iter().filter(|p| p.label == label).map(|p| norm(sub([p.x_mm, p.y_mm, p.z_mm], mean)).powi(2)).collect();
+    if d.is_empty() { 0.0 } else { (d.iter().sum::<f64>() / d.len() as f64).sqrt() * 1e3 }
+}
+
+/// Step 2: the W points, their distances and orthogonality, and the frame they build.
+pub fn world_view(step: &PointStep) -> (WorldView, Option<WorldFrame>) {
+    let pts = step.points();
+    let mut points = Vec::new();
+    for l in super::app::WORLD_LABELS {
+        if let Some(m) = mean_point(&pts, l) {
+            points.push((l.to_string(), m, spread_um(&pts, l, m), pts.iter().filter(|p| p.label == l).count()));
+        }
+    }
+    let get = |l: &str| mean_point(&pts, l);
+    let (o, x, y) = (get("W_cso"), get("W_csx"), get("W_csy"));
+    let dist = |a: Option<[f64; 3]>| Some(norm(sub(a?, o?)));
+    let (dist_x_mm, dist_y_mm) = (dist(x), dist(y));
+    let angle_deg = match (o, x, y) {
+        (Some(o), Some(x), Some(y)) => {
+            let (a, b) = (sub(x, o), sub(y, o));
+            let c = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (norm(a) * norm(b));
+            c.is_finite().then(|| c.clamp(-1.0, 1.0).acos().to_degrees())
+        }
+        _ => None,
+    };
+    // The same tolerances as the assistant derivation's consistency checks.
+    let opt = crate::measure::assist::AssistOptions::default();
+    let (w_axis, w_tol, w_orth) = (opt.w_axis_mm, opt.w_tol_mm, opt.w_orth_tol_deg);
+    let mut warnings = Vec::new();
+    for (name, d) in [("W_csx", dist_x_mm), ("W_csy", dist_y_mm)] {
+        if let Some(d) = d
+            && (d - w_axis).abs() > w_tol
+        {
+            warnings.push(format!("{name} is {d:.3} mm from W_cso; expected {w_axis} +- {w_tol} mm"));
+        }
+    }
+    if let Some(a) = angle_deg
+        && (a - 90.0).abs() > w_orth
+    {
+        warnings.push(format!("W_csx and W_csy are {a:.3} deg apart seen from W_cso; expected 90 +- {w_orth}"));
+    }
+    let (frame, frame_error) = match (o, x, y) {
+        (Some(o), Some(x), Some(y)) => match WorldFrame::from_points(o, x, y) {
+            Ok(f) => (Some(f), None),
+            Err(e) => (None, Some(e.to_string())),
+        },
+        _ => (None, None),
+    };
+    (WorldView { points, dist_x_mm, dist_y_mm, angle_deg, frame_error, warnings }, frame)
+}
+
+/// Step 3: what the assistant derivation gives, in display units, by parameter and chain.
+pub fn assist_view(r: &AssistReport) -> AssistView {
+    let kinds =
+        [ParamKind::Alpha, ParamKind::Xa, ParamKind::Ya, ParamKind::L2, ParamKind::L3, ParamKind::Beta, ParamKind::D0];
+    let rows = kinds
+        .iter()
+        .map(|&k| {
+            let cells = std::array::from_fn(|i| {
+                let c = &r.derived.chains[i];
+                let v = match k {
+                    ParamKind::Alpha => c.alpha,
+                    ParamKind::Xa => c.xa,
+                    ParamKind::Ya => c.ya,
+                    ParamKind::L2 => c.l2,
+                    ParamKind::L3 => c.l3,
+                    ParamKind::Beta => c.beta,
+                    ParamKind::D0 => c.d0,
+                }?;
+                let sigma = r.assist.sigma[crate::model::param_index(i, k)];
+                Some((k.to_display(v), sigma.is_finite().then(|| k.to_display(sigma))))
+            });
+            ParamRow { label: k.name(), unit: k.display_unit(), cells }
+        })
+        .collect();
+    AssistView {
+        rows,
+        internal_beta_deg: std::array::from_fn(|i| r.derived.chains[i].internal_beta.map(f64::to_degrees)),
+        warnings: r.warnings.clone(),
+        notes: r.notes.clone(),
+    }
+}
+
+/// The as-built platform template from the assistant points (P, C1..C3), in the world frame.
+pub fn platform_template(points: &[TrackerPoint], world: &WorldFrame) -> Option<PlatformTemplate> {
+    PlatformTemplate::from_world(platform_xy(points, world)).ok()
+}
+
+/// The measured pose at a target: platform points into the world frame, rigid fit to the
+/// template (model.md, "Measured poses").
+pub fn measured_pose(
+    points: &[TrackerPoint],
+    world: &WorldFrame,
+    template: &PlatformTemplate,
+    near: &Pose,
+) -> anyhow::Result<Pose> {
+    Ok(template.fit_near(platform_xy(points, world), near.theta)?)
+}
+
+/// The plan from the step's settings.
+pub fn grid_plan(radius_mm: f64, step_mm: f64, thetas_deg: &[f64]) -> GridPlan {
+    GridPlan::new(radius_mm, step_mm, thetas_deg)
+}
+
+/// Step 4: every target checked for reach and conditioning, with its joint command.
+pub fn plan_view(plan: &GridPlan, params: &Params) -> PlanView {
+    let report = plan.commands(params);
+    let mut targets: Vec<(usize, PlanTarget)> = report
+        .accepted
+        .iter()
+        .map(|m| {
+            (
+                m.index,
+                PlanTarget { pose: m.target, q: Some(m.q), cond: Some(m.check.cond), flag: PlanFlag::Ok, reason: None },
+            )
+        })
+        .chain(report.rejected.iter().map(|r| {
+            let flag = if r.reason.contains("condition") { PlanFlag::PoorlyConditioned } else { PlanFlag::Unreachable };
+            (r.index, PlanTarget { pose: r.target, q: None, cond: None, flag, reason: Some(r.reason.clone()) })
+        }))
+        .collect();
+    targets.sort_by_key(|(i, _)| *i);
+    let targets: Vec<PlanTarget> = targets.into_iter().map(|(_, t)| t).collect();
+    let accepted: Vec<usize> = (0..targets.len()).filter(|&i| targets[i].flag == PlanFlag::Ok).collect();
+    let rejected: Vec<usize> = (0..targets.len()).filter(|&i| targets[i].flag != PlanFlag::Ok).collect();
+    let mut thetas: Vec<f64> = plan.layers.iter().map(|l| l.theta_deg).collect();
+    thetas.dedup();
+    let reach_radius_mm: Vec<(f64, f64)> =
+        thetas.iter().map(|&t| (t, reachable_radius(params, t.to_radians(), 0.05))).collect();
+    let extent = targets.iter().map(|t| t.pose.x.abs().max(t.pose.y.abs())).fold(0.0, f64::max);
+    let reach_max = reach_radius_mm.iter().map(|r| r.1).fold(0.0, f64::max);
+    let count = |f: PlanFlag| targets.iter().filter(|t| t.flag == f).count();
+    let (n_unreachable, n_poorly_conditioned) = (count(PlanFlag::Unreachable), count(PlanFlag::PoorlyConditioned));
+    let worst_cond = targets.iter().filter_map(|t| t.cond).fold(0.0, f64::max);
+    PlanView {
+        n_unreachable,
+        n_poorly_conditioned,
+        worst_cond,
+        targets,
+        accepted,
+        rejected,
+        reach_radius_mm,
+        max_cond: report.max_cond,
+        longest_move_mm: report.longest_move_mm(),
+        extent_mm: (extent.max(reach_max) * 1.1).max(1.0),
+        moves: report.accepted.clone(),
+    }
+}
+
+/// A cell on the shared colour scale (analysis::colormap: the figures use the same).
+fn scale(value: f64, lo: f64, hi: f64) -> HeatCell {
+    HeatCell { rgb: colormap::colour(value, lo, hi), fraction: colormap::fraction(value, lo, hi) }
+}
+
+/// A map of |dp| (um) over the grid of `targets` (several orientations at one (x, y):
+/// the largest). `values[i]` belongs to `targets[i]`.
+pub fn dp_map(title: &str, targets: &[Pose], values: &[Option<f64>]) -> HeatMap {
+    let key = |v: f64| (v * 1e6).round() as i64;
+    let mut xs: Vec<i64> = targets.iter().map(|t| key(t.x)).collect();
+    let mut ys: Vec<i64> = targets.iter().map(|t| key(t.y)).collect();
+    xs.sort_unstable();
+    xs.dedup();
+    ys.sort_unstable();
+    ys.dedup();
+    ys.reverse();
+    let (cols, rows) = (xs.len(), ys.len());
+    let mut vals: Vec<Option<f64>> = vec![None; cols * rows];
+    for (t, v) in targets.iter().zip(values) {
+        if let (Some(v), Ok(c), Ok(r)) = (v, xs.binary_search(&key(t.x)), ys.binary_search_by(|y| key(t.y).cmp(y))) {
+            let cell = &mut vals[r * cols + c];
+            *cell = Some(cell.map_or(*v, |o: f64| o.max(*v)));
+        }
+    }
+    let max = vals.iter().flatten().fold(0.0, |a: f64, b| a.max(*b));
+    let tick_values = colormap::legend_ticks(0.0, max, 4);
+    let ticks: Vec<(f64, String)> = tick_values
+        .iter()
+        .zip(colormap::tick_labels(&tick_values))
+        .map(|(v, l)| (colormap::fraction(*v, 0.0, max), l))
+        .collect();
+    let top = max;
+    HeatMap {
+        title: title.to_string(),
+        unit: "um",
+        cols,
+        rows,
+        cells: vals.iter().map(|v| v.map(|v| scale(v, 0.0, top))).collect(),
+        ticks,
+        max,
+        ramp: tick_values.iter().map(|v| scale(*v, 0.0, top)).collect(),
+    }
+}
+
+/// |dp| in um of an observation.
+pub fn dp_um(o: &GridObservation) -> f64 {
+    let e = o.error();
+    e[0].hypot(e[1]) * 1e3
+}
+
+/// The live |dp| map of a move step.
+pub fn move_map(title: &str, step: &MoveStep) -> HeatMap {
+    let targets: Vec<Pose> = step.targets.iter().map(|t| t.target).collect();
+    let values: Vec<Option<f64>> = step.targets.iter().map(|t| t.obs.as_ref().map(dp_um)).collect();
+    dp_map(title, &targets, &values)
+}
+
+/// |dp| along the capture order as sparkline bars of 0.1 um.
+pub fn bars(obs: &[GridObservation]) -> Vec<u64> {
+    obs.iter().map(|o| (dp_um(o) * 10.0).round() as u64).collect()
+}
+
+/// Error statistics of a set of observations.
+pub fn err_stats(obs: &[GridObservation]) -> Option<ErrStats> {
+    if obs.is_empty() {
+        return None;
+    }
+    let n = obs.len() as f64;
+    let rms = |f: &dyn Fn(&GridObservation) -> f64| (obs.iter().map(|o| f(o).powi(2)).sum::<f64>() / n).sqrt();
+    Some(ErrStats {
+        n: obs.len(),
+        mean_dp_um: obs.iter().map(dp_um).sum::<f64>() / n,
+        rms_dp_um: rms(&dp_um),
+        max_dp_um: obs.iter().map(dp_um).fold(0.0, f64::max),
+        rms_dx_um: rms(&|o| o.error()[0] * 1e3),
+        rms_dy_um: rms(&|o| o.error()[1] * 1e3),
+        rms_dtheta_arcsec: rms(&|o| o.error()[2].to_degrees() * 3600.0),
+    })
+}
+
+/// What an identification needs: the session as it stands (raw captures) and the method.
+/// The session's own replay does the work, so that what the TUI stores is exactly what
+/// `prrcal replay --check` recomputes.
+#[derive(Debug, Clone)]
+pub struct IdentifyInput {
+    pub session: crate::session::Session,
+    pub method: Method,
+}
+
+/// The methods in the order the Identify step offers them (the default first).
+pub const METHODS: [Method; 6] = [
+    Method::Fused,
+    Method::Combined,
+    Method::Nonlinear,
+    Method::DecoupledIterated,
+    Method::Decoupled,
+    Method::PaperReplace,
+];
+
+/// Run the identification (and everything else the session derives) off the UI thread.
+pub fn identify(input: &IdentifyInput) -> anyhow::Result<(IdentifyView, Results)> {
+    let r = recompute(&input.session, Some(input.method))?;
+    let Some(id) = &r.identification else {
+        let why = r.results.notes.iter().find(|n| n.starts_with("identification")).cloned();
+        anyhow::bail!("{}", why.unwrap_or_else(|| "no identification could be made".into()));
+    };
+    Ok((identify_view(&r, id), r.results.clone()))
+}
+
+/// Recompute the session's results (after validation captures): the stored summaries.
+pub fn recompute_results(session: &crate::session::Session, method: Method) -> anyhow::Result<Results> {
+    Ok(recompute(session, Some(method))?.results)
+}
+
+fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
+    let nominal = r.observations.nominal.to_vector();
+    let identified = id.params.to_vector();
+    let sigma = id.covariance.as_ref().map(marginal_sigma);
+    let chosen = r.chosen.unwrap_or(id.params);
+    let chosen_v = chosen.to_vector();
+    let assist = r.assist.as_ref().map(|a| (a.assist.params.to_vector(), a.assist.sigma));
+    let held: Vec<usize> = id.held.iter().map(|h| h.index).collect();
+    let disp = |j: usize, v: f64| ParamKind::ALL[j % PER_CHAIN].to_display(v);
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let rows: Vec<IdRow> = (0..N_PARAMS)
+        .map(|j| {
+            let a = assist.as_ref().and_then(|(p, s)| finite(s[j]).map(|sj| (disp(j, p[j]), disp(j, sj))));
+            let from = if chosen_v[j] != identified[j] {
+                "assistant"
+            } else if held.contains(&j) {
+                "held"
+            } else {
+                "identified"
+            };
+            IdRow {
+                label: param_label(j),
+                unit: ParamKind::ALL[j % PER_CHAIN].display_unit(),
+                nominal: disp(j, nominal[j]),
+                identified: disp(j, identified[j]),
+                sigma: sigma.as_ref().and_then(|s| finite(s[j])).map(|s| disp(j, s)),
+                assist: a.map(|a| a.0),
+                assist_sigma: a.map(|a| a.1),
+                chosen: disp(j, chosen_v[j]),
+                chosen_from: from,
+            }
+        })
+        .collect();
+    let preview = (0..3)
+        .flat_map(|c| [ParamKind::Alpha, ParamKind::Beta].map(|k| param_index(c, k)))
+        .map(|j| {
+            let row = &rows[j];
+            let diff = row.assist.map(|a| wrap_pi((row.identified - a).to_radians()).to_degrees());
+            let combined = match (row.sigma, row.assist_sigma) {
+                (Some(s1), Some(s2)) => Some(s1.hypot(s2)),
+                _ => None,
+            };
+            AnglePreview {
+                label: row.label.clone(),
+                identified_deg: row.identified,
+                identified_sigma_deg: row.sigma,
+                assist_deg: row.assist,
+                assist_sigma_deg: row.assist_sigma,
+                diff_deg: diff,
+                // Two combined standard uncertainties: about 95 % for normal errors.
+                agree: diff.zip(combined).map(|(d, s)| d.abs() <= 2.0 * s),
+            }
+        })
+        .collect();
+    let ident = &id.identifiability;
+    let mut notes: Vec<(Tone, String)> =
+        id.held.iter().map(|h| (Tone::Info, format!("{}: {}", h.label(), h.why))).collect();
+    notes.extend(id.skipped.iter().map(|s| (Tone::Warn, s.clone())));
+    notes.extend(id.notes.iter().map(|n| (Tone::Info, n.clone())));
+    IdentifyView {
+        method: id.method.name().to_string(),
+        poses: id.residuals.after.len(),
+        rows,
+        rank: ident.rank,
+        unknowns: ident.n_params,
+        condition: ident.condition,
+        singular_values: ident.singular_values.clone(),
+        weak: ident.directions.iter().map(|d| d.text.clone()).collect(),
+        absurd: ident.implausible.iter().map(|d| d.text.clone()).collect(),
+        preview,
+        residual_rms_um: id.residuals.after_stats.dp.rms,
+        predicted_rms_um: id.predicted.first().map(|p| p.rms_um),
+        chosen,
+        notes,
+    }
+}

@@ -1,0 +1,327 @@
+//! The one key table. It feeds the dispatch, the footer's key hints and the `?` help
+//! overlay, so that help can never drift from behaviour.
+
+use super::action::Action;
+use super::step::Step;
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+/// Where a binding applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scope {
+    /// Everywhere except while a field is being edited.
+    Global,
+    /// Only on these steps (not while editing).
+    Steps(&'static [Step]),
+    /// While a field is being edited (typed characters go into it).
+    Editing,
+}
+
+/// The input mode the dispatch needs to know.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Keys act on the current step.
+    Normal(Step),
+    /// A field is being edited.
+    Editing,
+    /// The help overlay is open: any bound key closes it first.
+    Help,
+}
+
+/// One key (code + modifiers) of a binding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Key {
+    pub code: KeyCode,
+    pub mods: KeyModifiers,
+}
+
+const fn k(code: KeyCode) -> Key {
+    Key { code, mods: KeyModifiers::NONE }
+}
+
+const fn c(ch: char) -> Key {
+    k(KeyCode::Char(ch))
+}
+
+const fn ctrl(ch: char) -> Key {
+    Key { code: KeyCode::Char(ch), mods: KeyModifiers::CONTROL }
+}
+
+/// One row of the key table.
+#[derive(Debug, Clone)]
+pub struct Binding {
+    /// The keys (any of them triggers the action).
+    pub keys: &'static [Key],
+    /// How the footer and help name the keys.
+    pub label: &'static str,
+    pub action: Action,
+    /// What it does, in a few words.
+    pub what: &'static str,
+    pub scope: Scope,
+    /// Shown in the footer (the help lists every binding).
+    pub in_footer: bool,
+}
+
+const MOVE_STEPS: &[Step] = &[Step::Moves, Step::Validate];
+const CAPTURE_STEPS: &[Step] = &[Step::WorldFrame, Step::Assist, Step::Moves, Step::Validate];
+const EXPORT_STEPS: &[Step] = &[Step::Plan, Step::Export];
+const CHOICE_STEPS: &[Step] = &[Step::Session, Step::Plan, Step::Identify];
+
+/// The key table. Order matters: the first binding that applies wins, and the footer
+/// and help list bindings in this order.
+pub static BINDINGS: &[Binding] = &[
+    // While editing a field.
+    Binding {
+        keys: &[k(KeyCode::Enter)],
+        label: "Enter",
+        action: Action::Confirm,
+        what: "accept value",
+        scope: Scope::Editing,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[k(KeyCode::Esc)],
+        label: "Esc",
+        action: Action::Cancel,
+        what: "cancel edit",
+        scope: Scope::Editing,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[k(KeyCode::Backspace)],
+        label: "Bksp",
+        action: Action::DeleteChar,
+        what: "delete character",
+        scope: Scope::Editing,
+        in_footer: true,
+    },
+    // Steps.
+    Binding {
+        keys: &[k(KeyCode::Enter)],
+        label: "Enter",
+        action: Action::Confirm,
+        what: "capture / ok",
+        scope: Scope::Global,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[k(KeyCode::Backspace), c('u')],
+        label: "u",
+        action: Action::Undo,
+        what: "undo capture",
+        scope: Scope::Steps(CAPTURE_STEPS),
+        in_footer: true,
+    },
+    Binding {
+        keys: &[c('p')],
+        label: "p",
+        action: Action::Pause,
+        what: "pause / resume",
+        scope: Scope::Steps(CAPTURE_STEPS),
+        in_footer: true,
+    },
+    Binding {
+        keys: &[c('s')],
+        label: "s",
+        action: Action::Skip,
+        what: "skip target",
+        scope: Scope::Steps(MOVE_STEPS),
+        in_footer: true,
+    },
+    Binding {
+        keys: &[c('r')],
+        label: "r",
+        action: Action::Redo,
+        what: "redo target",
+        scope: Scope::Steps(MOVE_STEPS),
+        in_footer: true,
+    },
+    Binding {
+        keys: &[c('e')],
+        label: "e",
+        action: Action::Export,
+        what: "export",
+        scope: Scope::Steps(EXPORT_STEPS),
+        in_footer: true,
+    },
+    Binding {
+        keys: &[k(KeyCode::Up), k(KeyCode::Down)],
+        label: "Up/Dn",
+        action: Action::Down,
+        what: "select",
+        scope: Scope::Global,
+        in_footer: false,
+    },
+    Binding {
+        keys: &[k(KeyCode::Left), k(KeyCode::Right)],
+        label: "Lt/Rt",
+        action: Action::Right,
+        what: "change choice",
+        scope: Scope::Steps(CHOICE_STEPS),
+        in_footer: false,
+    },
+    Binding {
+        keys: &[k(KeyCode::Tab)],
+        label: "Tab",
+        action: Action::NextStep,
+        what: "next step",
+        scope: Scope::Global,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[k(KeyCode::BackTab)],
+        label: "S-Tab",
+        action: Action::PrevStep,
+        what: "previous step",
+        scope: Scope::Global,
+        in_footer: false,
+    },
+    Binding {
+        keys: &[c('1'), c('2'), c('3'), c('4'), c('5'), c('6'), c('7'), c('8')],
+        label: "1-8",
+        action: Action::GoTo(Step::Session),
+        what: "go to step",
+        scope: Scope::Global,
+        in_footer: false,
+    },
+    Binding { keys: &[c('?')], label: "?", action: Action::Help, what: "help", scope: Scope::Global, in_footer: true },
+    Binding {
+        keys: &[ctrl('s')],
+        label: "C-s",
+        action: Action::Save,
+        what: "save",
+        scope: Scope::Global,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[k(KeyCode::Esc)],
+        label: "Esc",
+        action: Action::Cancel,
+        what: "close / stop",
+        scope: Scope::Global,
+        in_footer: false,
+    },
+    Binding {
+        keys: &[c('q'), ctrl('c')],
+        label: "q",
+        action: Action::Quit,
+        what: "save & quit",
+        scope: Scope::Global,
+        in_footer: true,
+    },
+];
+
+impl Binding {
+    /// Does this binding apply in `mode`?
+    pub fn applies(&self, mode: Mode) -> bool {
+        match (self.scope, mode) {
+            (Scope::Editing, Mode::Editing) => true,
+            (Scope::Editing, _) | (_, Mode::Editing) => false,
+            (Scope::Global, _) => true,
+            (Scope::Steps(steps), Mode::Normal(s)) => steps.contains(&s),
+            (Scope::Steps(_), Mode::Help) => true,
+        }
+    }
+
+    /// The action for one of this binding's keys (the table stores one action per row;
+    /// the paired keys of a row map to their own direction or step here).
+    fn action_for(&self, key: Key) -> Action {
+        match (&self.action, key.code) {
+            (Action::Down, KeyCode::Up) => Action::Up,
+            (Action::Right, KeyCode::Left) => Action::Left,
+            (Action::GoTo(_), KeyCode::Char(d)) => {
+                let i = d.to_digit(10).map_or(0, |d| d as usize).saturating_sub(1);
+                Action::GoTo(Step::ALL[i.min(Step::ALL.len() - 1)])
+            }
+            (a, _) => a.clone(),
+        }
+    }
+}
+
+fn normalize(ev: &KeyEvent) -> Key {
+    // Terminals report Shift with upper-case letters and symbols like `?`; the table
+    // names the character itself.
+    let mods = ev.modifiers & !KeyModifiers::SHIFT;
+    Key { code: ev.code, mods }
+}
+
+/// The action a key press means in `mode`, if any.
+pub fn dispatch(mode: Mode, ev: &KeyEvent) -> Option<Action> {
+    let key = normalize(ev);
+    if let Some(b) = BINDINGS.iter().find(|b| b.applies(mode) && b.keys.contains(&key)) {
+        return Some(b.action_for(key));
+    }
+    match (mode, key.code) {
+        (Mode::Editing, KeyCode::Char(ch)) if key.mods.is_empty() => Some(Action::Input(ch)),
+        _ => None,
+    }
+}
+
+/// The key hints for the footer in `mode`: (label, what), in table order.
+pub fn footer_hints(mode: Mode) -> Vec<(&'static str, &'static str)> {
+    BINDINGS.iter().filter(|b| b.in_footer && b.applies(mode)).map(|b| (b.label, b.what)).collect()
+}
+
+/// Every binding for the help overlay: (scope in words, label, what).
+pub fn help_rows() -> Vec<(String, &'static str, &'static str)> {
+    BINDINGS
+        .iter()
+        .map(|b| {
+            let scope = match b.scope {
+                Scope::Global => "any step".to_string(),
+                Scope::Editing => "editing".to_string(),
+                Scope::Steps(s) => {
+                    format!("step {}", s.iter().map(|s| (s.index() + 1).to_string()).collect::<Vec<_>>().join(", "))
+                }
+            };
+            (scope, b.label, b.what)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn press(code: KeyCode) -> KeyEvent {
+        KeyEvent::new(code, KeyModifiers::NONE)
+    }
+
+    #[test]
+    fn every_binding_dispatches_to_its_own_action() {
+        for b in BINDINGS {
+            let mode = match b.scope {
+                Scope::Global => Mode::Normal(Step::Session),
+                Scope::Steps(s) => Mode::Normal(s[0]),
+                Scope::Editing => Mode::Editing,
+            };
+            for key in b.keys {
+                let got = dispatch(mode, &KeyEvent::new(key.code, key.mods)).expect("bound key dispatches");
+                assert_eq!(got, b.action_for(*key), "{} in {mode:?}", b.label);
+            }
+        }
+    }
+
+    #[test]
+    fn editing_takes_letters_and_normal_mode_takes_commands() {
+        assert_eq!(dispatch(Mode::Editing, &press(KeyCode::Char('q'))), Some(Action::Input('q')));
+        assert_eq!(dispatch(Mode::Normal(Step::Assist), &press(KeyCode::Char('q'))), Some(Action::Quit));
+        assert_eq!(dispatch(Mode::Editing, &press(KeyCode::Backspace)), Some(Action::DeleteChar));
+        assert_eq!(dispatch(Mode::Normal(Step::Moves), &press(KeyCode::Backspace)), Some(Action::Undo));
+        // Step-scoped keys stay where they belong.
+        assert_eq!(dispatch(Mode::Normal(Step::Session), &press(KeyCode::Char('s'))), None);
+        assert_eq!(dispatch(Mode::Normal(Step::Moves), &press(KeyCode::Char('s'))), Some(Action::Skip));
+        let shifted = KeyEvent::new(KeyCode::Char('?'), KeyModifiers::SHIFT);
+        assert_eq!(dispatch(Mode::Normal(Step::Plan), &shifted), Some(Action::Help));
+        assert_eq!(dispatch(Mode::Normal(Step::Plan), &press(KeyCode::Char('7'))), Some(Action::GoTo(Step::Validate)));
+        assert_eq!(dispatch(Mode::Normal(Step::Plan), &press(KeyCode::Up)), Some(Action::Up));
+    }
+
+    #[test]
+    fn footer_and_help_come_from_the_table() {
+        let hints = footer_hints(Mode::Normal(Step::Moves));
+        assert!(hints.contains(&("s", "skip target")));
+        assert!(!footer_hints(Mode::Normal(Step::Session)).contains(&("s", "skip target")));
+        assert_eq!(help_rows().len(), BINDINGS.len());
+        assert!(footer_hints(Mode::Editing).iter().all(|(l, _)| ["Enter", "Esc", "Bksp"].contains(l)));
+    }
+}

@@ -1,0 +1,161 @@
+//! The step-by-step workbench (ratatui + crossterm). Elm-style: `App` is plain state,
+//! `update(&mut App, Action)` the only place it changes, `view::render` draws it. Work that
+//! takes time runs in `worker` threads and reports by messages.
+//!
+//! This is the only module that touches the terminal.
+
+pub mod action;
+pub mod app;
+pub mod bench;
+pub mod derive;
+pub mod form;
+pub mod keys;
+pub mod session_store;
+pub mod step;
+pub mod store;
+pub mod update;
+pub mod view;
+pub mod view_model;
+pub mod watch;
+pub mod worker;
+
+use action::Action;
+use anyhow::Context;
+use app::App;
+use crossterm::event::{self, Event, KeyEventKind};
+use ratatui::Terminal;
+use ratatui::backend::Backend;
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::time::{Duration, Instant};
+use view::Theme;
+
+/// How often the clock ticks (spinner, watched file).
+pub const TICK: Duration = Duration::from_millis(100);
+
+/// What reaches the run loop.
+#[derive(Debug)]
+pub enum Input {
+    /// A key press (dispatched through the key table in the loop: it depends on the mode).
+    Key(event::KeyEvent),
+    /// The terminal changed size: redraw.
+    Resize,
+    /// An action from elsewhere (a worker).
+    Action(Action),
+}
+
+/// Start every job `update` asked for.
+pub fn start_jobs(app: &mut App, tx: &Sender<Input>) -> anyhow::Result<()> {
+    for job in std::mem::take(&mut app.pending) {
+        let tx = tx.clone();
+        worker::spawn(job, app.config.move_delay, move |m| {
+            // The loop may be gone (quitting): nothing left to tell.
+            let _ = tx.send(Input::Action(Action::Worker(m)));
+        })
+        .context("starting a worker thread")?;
+    }
+    Ok(())
+}
+
+/// The run loop, generic over the backend: draws, waits for input or a tick, updates.
+/// Resize bursts and worker floods are drained before the next draw, so it draws once per batch.
+pub fn run_loop<B: Backend>(
+    terminal: &mut Terminal<B>,
+    app: &mut App,
+    theme: &Theme,
+    rx: &Receiver<Input>,
+    tx: &Sender<Input>,
+) -> anyhow::Result<()>
+where
+    B::Error: Send + Sync + 'static,
+{
+    let mut next_tick = Instant::now() + TICK;
+    while !app.quit {
+        terminal.draw(|f| view::render(f, app, theme)).context("drawing the screen")?;
+        let wait = next_tick.saturating_duration_since(Instant::now());
+        let mut batch = Vec::new();
+        match rx.recv_timeout(wait) {
+            Ok(i) => batch.push(i),
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        batch.extend(rx.try_iter());
+        for input in batch {
+            match input {
+                Input::Key(k) => {
+                    if let Some(a) = keys::dispatch(app.mode(), &k) {
+                        update::update(app, a);
+                    }
+                }
+                Input::Resize => terminal.autoresize().context("resizing")?,
+                Input::Action(a) => update::update(app, a),
+            }
+        }
+        if Instant::now() >= next_tick {
+            next_tick = Instant::now() + TICK;
+            update::update(app, Action::Tick);
+            if let Some(w) = app.watch.as_mut() {
+                match watch::poll(w) {
+                    Ok(points) if points.is_empty() => {}
+                    Ok(points) => update::update(app, Action::Watched(points)),
+                    Err(e) => update::update(app, Action::WatchError(e)),
+                }
+            }
+        }
+        start_jobs(app, tx)?;
+    }
+    if let Some(f) = &app.fatal {
+        anyhow::bail!("{f}");
+    }
+    Ok(())
+}
+
+/// Terminal events on their own thread; only key presses (Windows also sends releases).
+fn spawn_events(tx: Sender<Input>) {
+    std::thread::spawn(move || {
+        loop {
+            let input = match event::read() {
+                Ok(Event::Key(k)) if k.kind == KeyEventKind::Press => Input::Key(k),
+                Ok(Event::Resize(_, _)) => Input::Resize,
+                Ok(_) => continue,
+                Err(_) => break,
+            };
+            if tx.send(input).is_err() {
+                break;
+            }
+        }
+    });
+}
+
+/// Run the workbench on the real terminal. The terminal is restored on quit, on every error
+/// and on a panic (ratatui's hook, installed by `try_init`, restores before the default hook
+/// prints; a panic in a worker thread is caught there and ends the run with an error).
+pub fn run(mut app: App) -> anyhow::Result<()> {
+    // Identification may use rayon; a panic in a spawned rayon job would otherwise abort
+    // with the terminal still raw.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .panic_handler(|_| {
+            ratatui::restore();
+        })
+        .build_global();
+    let theme = Theme::from_env();
+    let mut terminal = ratatui::try_init().context("setting up the terminal")?;
+    let (tx, rx) = mpsc::channel();
+    spawn_events(tx.clone());
+    let result = run_loop(&mut terminal, &mut app, &theme, &rx, &tx);
+    ratatui::restore();
+    result
+}
+
+/// Run every pending job on this thread, feeding its messages to `update`, until none is
+/// left (tests and headless drivers: the same work, no threads, no delay).
+pub fn run_jobs_inline(app: &mut App) {
+    while !app.pending.is_empty() {
+        for job in std::mem::take(&mut app.pending) {
+            let mut msgs = Vec::new();
+            worker::execute(job, Duration::ZERO, &mut |m| msgs.push(m));
+            for m in msgs {
+                update::update(app, Action::Worker(m));
+            }
+        }
+    }
+}

@@ -1,0 +1,30 @@
+//! Where captures go the moment they are made. The App calls `save` after every capture
+//! and on Ctrl-S / quit; the session file is the record (a memory store serves tests).
+
+use super::app::App;
+use std::path::PathBuf;
+
+/// A place the App's session is written to.
+pub trait Store: Send {
+    /// Write the whole session (atomically: a crash leaves the previous version).
+    fn save(&mut self, app: &App) -> anyhow::Result<()>;
+    /// Where it goes (for the screen).
+    fn path(&self) -> Option<PathBuf>;
+}
+
+/// Keeps nothing on disk; counts saves (tests check that every capture saved).
+#[derive(Debug, Default)]
+pub struct MemoryStore {
+    pub saves: usize,
+}
+
+impl Store for MemoryStore {
+    fn save(&mut self, _app: &App) -> anyhow::Result<()> {
+        self.saves += 1;
+        Ok(())
+    }
+
+    fn path(&self) -> Option<PathBuf> {
+        None
+    }
+}

@@ -1,0 +1,75 @@
+//! Step 4: the grid plan: settings, checks, and a canvas of the targets in the workspace.
+
+use super::Theme;
+use super::widgets::{form_lines, panel};
+use crate::tui::app::App;
+use crate::tui::view_model::{PlanFlag, PlanView};
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::Color;
+use ratatui::symbols::Marker;
+use ratatui::text::Line;
+use ratatui::widgets::canvas::{Canvas, Circle, Points};
+use ratatui::widgets::{Paragraph, Wrap};
+
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+    // The canvas wants about twice as many columns as rows for a round circle.
+    let canvas_w = (area.height.saturating_sub(2) * 2 + 2).min(area.width.saturating_sub(30));
+    let [left, right] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(canvas_w)]).areas(area);
+    let n = app.plan.form.fields.len() as u16 + 3;
+    let [settings, summary] = Layout::vertical([Constraint::Length(n), Constraint::Fill(1)]).areas(left);
+    frame.render_widget(Paragraph::new(form_lines(&app.plan.form, theme, true)).block(panel("Plan", theme)), settings);
+    let mut lines = Vec::new();
+    if let Some(v) = &app.plan.view {
+        lines.push(Line::raw(format!("{} targets, {} commandable", v.targets.len(), v.accepted.len())));
+        let (unreachable, poor) = (v.n_unreachable, v.n_poorly_conditioned);
+        if unreachable + poor > 0 {
+            lines.push(Line::styled(
+                format!("! {unreachable} out of reach (x), {poor} cond > {:.0} (!)", v.max_cond),
+                theme.warn,
+            ));
+            if let Some(first) = v.rejected.first().and_then(|&i| v.targets[i].reason.as_ref()) {
+                lines.push(Line::styled(format!("  first: {first}"), theme.dim));
+            }
+        }
+        for (t, r) in &v.reach_radius_mm {
+            lines.push(Line::styled(format!("reach at {t} deg: circle of {r:.1} mm"), theme.dim));
+        }
+        lines.push(Line::styled(format!("longest joint move {:.2} mm", v.longest_move_mm), theme.dim));
+        lines.push(Line::styled(format!("worst J1 condition {:.1}", v.worst_cond), theme.dim));
+    }
+    match &app.plan.exported {
+        Some(p) => lines.push(Line::styled(format!("joint table: {}", p.display()), theme.good)),
+        None => lines.push(Line::styled("e exports the joint-command table", theme.dim)),
+    }
+    frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: true }).block(panel("Checks", theme)), summary);
+    if let Some(v) = &app.plan.view {
+        canvas(frame, right, v, theme);
+    }
+}
+
+fn canvas(frame: &mut Frame, area: Rect, v: &PlanView, theme: &Theme) {
+    let e = v.extent_mm;
+    let colour = |c: Color| if theme.colour { c } else { Color::Reset };
+    let ok: Vec<(f64, f64)> =
+        v.targets.iter().filter(|t| t.flag == PlanFlag::Ok).map(|t| (t.pose.x, t.pose.y)).collect();
+    let bad: Vec<(f64, f64, PlanFlag)> =
+        v.targets.iter().filter(|t| t.flag != PlanFlag::Ok).map(|t| (t.pose.x, t.pose.y, t.flag)).collect();
+    let c = Canvas::default()
+        .block(panel("Targets and reach", theme))
+        .marker(Marker::Braille)
+        .x_bounds([-e, e])
+        .y_bounds([-e, e])
+        .paint(move |ctx| {
+            for (_, r) in &v.reach_radius_mm {
+                ctx.draw(&Circle { x: 0.0, y: 0.0, radius: *r, color: colour(Color::DarkGray) });
+            }
+            ctx.draw(&Points { coords: &ok, color: colour(Color::Green) });
+            ctx.layer();
+            for (x, y, f) in &bad {
+                let mark = if *f == PlanFlag::Unreachable { "x" } else { "!" };
+                ctx.print(*x, *y, mark);
+            }
+        });
+    frame.render_widget(c, area);
+}

@@ -1,0 +1,78 @@
+//! Step 7: the validation set, before/after statistics and error plots (Figs. 15-18).
+
+use super::Theme;
+use super::widgets::{heatmap, panel};
+use crate::tui::app::App;
+use crate::tui::view_model::ErrStats;
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::Line;
+use ratatui::widgets::{Paragraph, Row, Sparkline, Table};
+
+pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+    let [capture, results] = Layout::vertical([Constraint::Percentage(45), Constraint::Percentage(55)]).areas(area);
+    super::moves::render(frame, capture, &app.validate, theme);
+    let Some(v) = &app.validate_results.view else {
+        let msg = "Enter measures the validation set (half a step off the grid) with the calibrated parameters.";
+        frame
+            .render_widget(Paragraph::new(Line::styled(msg, theme.dim)).block(panel("Before / after", theme)), results);
+        return;
+    };
+    let wide = results.width >= 110;
+    let [stats, plots] = if wide {
+        Layout::horizontal([Constraint::Length(52), Constraint::Fill(1)]).areas(results)
+    } else {
+        Layout::horizontal([Constraint::Fill(1), Constraint::Length(0)]).areas(results)
+    };
+    let row = |name: &str, f: &dyn Fn(&ErrStats) -> f64, dec: usize| {
+        Row::new(vec![
+            name.to_string(),
+            v.before.as_ref().map_or("-".into(), |b| format!("{:.dec$}", f(b))),
+            format!("{:.dec$}", f(&v.after)),
+        ])
+    };
+    let mut rows = vec![
+        Row::new(vec!["poses".into(), v.before.map_or("-".into(), |b| b.n.to_string()), v.after.n.to_string()]),
+        row("mean |dp| um", &|s| s.mean_dp_um, 2),
+        row("RMS |dp| um", &|s| s.rms_dp_um, 2),
+        row("max |dp| um", &|s| s.max_dp_um, 2),
+        row("RMS dx um", &|s| s.rms_dx_um, 2),
+        row("RMS dy um", &|s| s.rms_dy_um, 2),
+        row("RMS dtheta arcsec", &|s| s.rms_dtheta_arcsec, 1),
+    ];
+    if let Some(p) = v.predicted_measured_rms_um {
+        rows.push(Row::new(vec!["predicted meas. um".into(), "".into(), format!("{p:.2}")]));
+    }
+    if let Some(p) = v.predicted_rms_um {
+        rows.push(Row::new(vec!["predicted true um".into(), "".into(), format!("{p:.2}")]));
+    }
+    let table = Table::new(rows, [Constraint::Length(18), Constraint::Length(10), Constraint::Length(10)])
+        .header(Row::new(vec!["", "before", "after"]).style(theme.title))
+        .block(panel("Before (grid, nominal) / after (validation, calibrated)", theme));
+    frame.render_widget(table, stats);
+    if wide {
+        let [maps, curves] = Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(plots);
+        let [m1, m2] = Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(maps);
+        if let Some(mb) = &v.map_before {
+            heatmap(frame, m1, mb, theme);
+        }
+        heatmap(frame, m2, &v.map_after, theme);
+        let [c1, c2] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(curves);
+        frame.render_widget(
+            Sparkline::default()
+                .block(panel("|dp| along the grid, before", theme))
+                .data(&v.curve_before_bars)
+                .max(v.curve_max)
+                .style(theme.warn),
+            c1,
+        );
+        frame.render_widget(
+            Sparkline::default()
+                .block(panel("|dp| along the grid, after", theme))
+                .data(&v.curve_after_bars)
+                .max(v.curve_max)
+                .style(theme.good),
+            c2,
+        );
+    }
+}

@@ -1,0 +1,198 @@
+//! What the screens show, already computed: `update` fills these from the core (through
+//! `derive`), views only lay them out. No view computes a number.
+
+use super::app::Tone;
+use crate::model::{Joints, Params, Pose};
+
+/// Step 2: the world-frame points and their checks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldView {
+    /// Per W label: mean position (tracker frame, mm), spread over rounds (um), rounds.
+    pub points: Vec<(String, [f64; 3], f64, usize)>,
+    /// |W_csx - W_cso| and |W_csy - W_cso| (mm): 20 mm by design.
+    pub dist_x_mm: Option<f64>,
+    pub dist_y_mm: Option<f64>,
+    /// Angle between the two axes (deg): 90 by design.
+    pub angle_deg: Option<f64>,
+    /// Whether the frame could be built (and why not).
+    pub frame_error: Option<String>,
+    pub warnings: Vec<String>,
+}
+
+/// One derived parameter of the three chains with its uncertainty, in display units
+/// (`None`: not derivable from the points so far).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamRow {
+    pub label: &'static str,
+    pub unit: &'static str,
+    pub cells: [Option<(f64, Option<f64>)>; 3],
+}
+
+/// Step 3: the parameters derived so far from the assistant points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AssistView {
+    /// alpha, A (xa, ya), l2, l3, beta, d0 (d0 needs the joint readings).
+    pub rows: Vec<ParamRow>,
+    /// The paper's internal angle at C_i (Table 7), deg, when derivable.
+    pub internal_beta_deg: [Option<f64>; 3],
+    /// Consistency warnings, each naming the labels.
+    pub warnings: Vec<String>,
+    /// Notes (points kept aside, derivations not yet possible).
+    pub notes: Vec<String>,
+}
+
+/// How a planned target stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanFlag {
+    Ok,
+    /// Reachable but J1 badly conditioned beyond the limit.
+    PoorlyConditioned,
+    /// Out of reach or in the other assembly mode.
+    Unreachable,
+}
+
+/// One target of the plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanTarget {
+    pub pose: Pose,
+    pub q: Option<Joints>,
+    pub cond: Option<f64>,
+    pub flag: PlanFlag,
+    /// Why a target is not commanded.
+    pub reason: Option<String>,
+}
+
+/// Step 4: the checked plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanView {
+    pub targets: Vec<PlanTarget>,
+    /// Indices into `targets` of the commanded ones, in visiting order.
+    pub accepted: Vec<usize>,
+    pub rejected: Vec<usize>,
+    /// Largest reachable circle at each planned orientation (deg, mm).
+    pub reach_radius_mm: Vec<(f64, f64)>,
+    pub max_cond: f64,
+    /// Longest single joint move between consecutive targets (mm).
+    pub longest_move_mm: f64,
+    /// Targets out of reach (or in the other assembly mode), and beyond the condition limit.
+    pub n_unreachable: usize,
+    pub n_poorly_conditioned: usize,
+    /// Largest J1 condition number among the commandable targets.
+    pub worst_cond: f64,
+    /// Plot bounds (mm), symmetric about the origin.
+    pub extent_mm: f64,
+    /// The commandable moves in visiting order (what the joint table and motion program hold).
+    pub moves: Vec<crate::measure::grid_plan::PlannedMove>,
+}
+
+/// A heat map with a numeric legend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatMap {
+    pub title: String,
+    pub unit: &'static str,
+    pub cols: usize,
+    pub rows: usize,
+    /// Row-major from the top row (largest y); `None` where nothing was measured.
+    pub cells: Vec<Option<HeatCell>>,
+    /// Legend ticks: (fraction 0..1, label).
+    pub ticks: Vec<(f64, String)>,
+    /// Largest value shown.
+    pub max: f64,
+    /// The colour scale itself, low to high (the legend's swatches).
+    pub ramp: Vec<HeatCell>,
+}
+
+/// One cell: its colour (from the shared colour scale) and its fraction of the range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeatCell {
+    pub rgb: (u8, u8, u8),
+    pub fraction: f64,
+}
+
+/// One row of the identification table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdRow {
+    pub label: String,
+    pub unit: &'static str,
+    pub nominal: f64,
+    pub identified: f64,
+    pub sigma: Option<f64>,
+    pub assist: Option<f64>,
+    pub assist_sigma: Option<f64>,
+    /// The value exported (identified, or assistant where the method takes it).
+    pub chosen: f64,
+    pub chosen_from: &'static str,
+}
+
+/// An identified angle against the assistant-measured one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnglePreview {
+    pub label: String,
+    pub identified_deg: f64,
+    pub identified_sigma_deg: Option<f64>,
+    pub assist_deg: Option<f64>,
+    pub assist_sigma_deg: Option<f64>,
+    pub diff_deg: Option<f64>,
+    /// Within 2 combined standard uncertainties.
+    pub agree: Option<bool>,
+}
+
+/// Step 6's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdentifyView {
+    pub method: String,
+    pub poses: usize,
+    pub rows: Vec<IdRow>,
+    pub rank: usize,
+    pub unknowns: usize,
+    pub condition: f64,
+    pub singular_values: Vec<f64>,
+    /// Weak or unobservable directions in words.
+    pub weak: Vec<String>,
+    /// Physically absurd values, named.
+    pub absurd: Vec<String>,
+    pub preview: Vec<AnglePreview>,
+    pub residual_rms_um: f64,
+    /// The RMS |dp| it predicts for the calibrated stage over the plan's region (um).
+    pub predicted_rms_um: Option<f64>,
+    /// The parameters to export and to command the validation with.
+    pub chosen: Params,
+    pub notes: Vec<(Tone, String)>,
+}
+
+impl IdentifyView {
+    /// Something the operator should look at.
+    pub fn needs_attention(&self) -> bool {
+        !self.absurd.is_empty() || self.preview.iter().any(|p| p.agree == Some(false))
+    }
+}
+
+/// Error statistics of one set of moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrStats {
+    pub n: usize,
+    pub mean_dp_um: f64,
+    pub rms_dp_um: f64,
+    pub max_dp_um: f64,
+    pub rms_dx_um: f64,
+    pub rms_dy_um: f64,
+    pub rms_dtheta_arcsec: f64,
+}
+
+/// Step 7's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidateView {
+    pub before: Option<ErrStats>,
+    pub after: ErrStats,
+    /// What the identification predicts of the calibrated stage's true RMS |dp| (um) over
+    /// the 10 mm region, and of the measured one here (with the tracker's noise).
+    pub predicted_rms_um: Option<f64>,
+    pub predicted_measured_rms_um: Option<f64>,
+    pub map_before: Option<HeatMap>,
+    pub map_after: HeatMap,
+    /// |dp| along the grid order (the paper's Figs. 16, 18), in 0.1 um bars.
+    pub curve_before_bars: Vec<u64>,
+    pub curve_after_bars: Vec<u64>,
+    /// Common top of both curves (0.1 um).
+    pub curve_max: u64,
+}

@@ -1,0 +1,75 @@
+//! The watched tracker file: on each tick, rows appended since the last look become
+//! captures. The file is re-read with the core CSV reader (files are small) and only
+//! complete lines count, so a row the tracker is still writing waits for the next tick.
+
+use super::app::WatchState;
+use crate::files::CsvTable;
+use crate::measure::TrackerPoint;
+
+/// New complete rows since the last call, or an error naming the file, line and field.
+/// A file that does not exist yet is not an error: the tracker has not started.
+pub fn poll(w: &mut WatchState) -> Result<Vec<TrackerPoint>, String> {
+    let len = match std::fs::metadata(&w.path) {
+        Ok(m) => m.len(),
+        Err(_) => return Ok(Vec::new()),
+    };
+    if len == w.offset {
+        return Ok(Vec::new());
+    }
+    let text = std::fs::read_to_string(&w.path).map_err(|e| format!("{}: {e}", w.path.display()))?;
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => return Ok(Vec::new()),
+    };
+    let table = CsvTable::parse(&w.path, complete, &["label", "x_mm", "y_mm"]).map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    for row in table.rows().skip(w.lines) {
+        let point = (|| {
+            Ok::<_, crate::files::FileError>(TrackerPoint {
+                label: row.required_text("label")?.to_string(),
+                x_mm: row.number("x_mm")?,
+                y_mm: row.number("y_mm")?,
+                z_mm: row.optional_number("z_mm")?.unwrap_or(0.0),
+            })
+        })();
+        w.lines += 1;
+        match point {
+            Ok(p) => out.push(p),
+            Err(e) => {
+                w.offset = complete.len() as u64;
+                return Err(e.to_string());
+            }
+        }
+    }
+    w.offset = complete.len() as u64;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    #[test]
+    fn appended_rows_arrive_once_and_partial_lines_wait() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let mut w = WatchState { path: path.clone(), offset: 0, lines: 0, columns: None };
+        assert!(poll(&mut w).unwrap().is_empty(), "no file yet");
+        let mut f = std::fs::File::create(&path).unwrap();
+        write!(f, "label,x_mm,y_mm,z_mm\nW_cso,1,2,3\nW_csx,21,2").unwrap();
+        f.flush().unwrap();
+        let got = poll(&mut w).unwrap();
+        assert_eq!(got.len(), 1);
+        assert_eq!((got[0].label.as_str(), got[0].z_mm), ("W_cso", 3.0));
+        write!(f, ",3\nW_csy,1,22,3\n").unwrap();
+        f.flush().unwrap();
+        let got = poll(&mut w).unwrap();
+        assert_eq!(got.iter().map(|p| p.label.as_str()).collect::<Vec<_>>(), ["W_csx", "W_csy"]);
+        assert!(poll(&mut w).unwrap().is_empty());
+        writeln!(f, "P,abc,1,1").unwrap();
+        f.flush().unwrap();
+        let e = poll(&mut w).unwrap_err();
+        assert!(e.contains("line 5") && e.contains("x_mm"), "{e}");
+    }
+}

@@ -1,0 +1,204 @@
+//! Work that must not block the UI: simulated moves and measurements (with their visible
+//! delay) and identification. A job runs on its own thread and reports by messages; the
+//! same `execute` runs inline in tests.
+
+use super::app::Phase;
+use super::bench::SharedBench;
+use super::derive::{self, IdentifyInput};
+use super::view_model::IdentifyView;
+use crate::measure::TrackerPoint;
+use crate::model::{Joints, Pose};
+use crate::session::Results;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// What a job does (one runs at a time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobKind {
+    WorldPoints,
+    AssistPoints,
+    GridMoves,
+    ValidationMoves,
+    Identify,
+    Recompute,
+}
+
+impl JobKind {
+    /// A few words for the sidebar.
+    pub fn short(self) -> &'static str {
+        match self {
+            JobKind::WorldPoints => "W points",
+            JobKind::AssistPoints => "assistant points",
+            JobKind::GridMoves => "grid moves",
+            JobKind::ValidationMoves => "validation",
+            JobKind::Identify => "identifying",
+            JobKind::Recompute => "results",
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            JobKind::WorldPoints => "measuring the world-frame points",
+            JobKind::AssistPoints => "measuring the assistant points",
+            JobKind::GridMoves => "moving over the grid",
+            JobKind::ValidationMoves => "measuring the validation set",
+            JobKind::Identify => "identifying",
+            JobKind::Recompute => "recomputing the results",
+        }
+    }
+}
+
+/// The labels measured on the platform at each target (the pose is fitted from them).
+pub const PLATFORM_LABELS: [&str; 4] = ["P", "C1", "C2", "C3"];
+
+/// The work itself.
+pub enum Work {
+    /// Measure labelled points: (checklist item, label). With `park`, first move there
+    /// (the assistant pose) and report the joint readings.
+    Points { bench: SharedBench, phase: Phase, items: Vec<(usize, String)>, park: Option<(Joints, Pose)> },
+    /// Move to each target and measure the platform points: (target index, target, joints).
+    Moves { bench: SharedBench, phase: Phase, items: Vec<(usize, Pose, Joints)> },
+    /// Run an identification.
+    Identify(Box<IdentifyInput>),
+    /// Recompute the session's derived results.
+    Recompute(Box<IdentifyInput>),
+}
+
+/// A job for the worker.
+pub struct Job {
+    pub kind: JobKind,
+    pub cancel: Arc<AtomicBool>,
+    pub work: Work,
+    /// Steps it will report (for the progress gauge).
+    pub total: usize,
+}
+
+impl std::fmt::Debug for Job {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Job({:?}, {} steps)", self.kind, self.total)
+    }
+}
+
+/// What a job reports.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WorkerMsg {
+    /// A point was measured for checklist item `item`.
+    Point {
+        phase: Phase,
+        item: usize,
+        point: TrackerPoint,
+    },
+    /// The joint readings at the assistant pose.
+    AssistJoints {
+        q: Joints,
+    },
+    /// A target was reached (joint readings `q`) and its platform points measured.
+    Moved {
+        phase: Phase,
+        index: usize,
+        q: Joints,
+        points: Vec<TrackerPoint>,
+    },
+    /// One step failed (the job goes on with the next).
+    Failed {
+        phase: Phase,
+        item: usize,
+        error: String,
+    },
+    Identified(Result<Box<(IdentifyView, Results)>, String>),
+    /// The session's results recomputed (after validation captures).
+    Recomputed(Result<Box<Results>, String>),
+    /// The job ended (by itself or cancelled).
+    Finished {
+        kind: JobKind,
+        cancelled: bool,
+    },
+    /// The job panicked; the message says where.
+    Panicked {
+        kind: JobKind,
+        message: String,
+    },
+}
+
+fn lock(bench: &SharedBench) -> std::sync::MutexGuard<'_, Box<dyn super::bench::BenchPort>> {
+    // A poisoned bench only means an earlier job panicked mid-move; the stage state is
+    // still what it last reported.
+    bench.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Run a job to its end, sending each message as it happens.
+pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
+    let cancelled = || job.cancel.load(Ordering::Relaxed);
+    let wait = || {
+        if !delay.is_zero() {
+            std::thread::sleep(delay);
+        }
+    };
+    match job.work {
+        Work::Points { ref bench, phase, ref items, park } => {
+            if let Some((q, pose)) = park {
+                wait();
+                match lock(bench).move_to(&q, &pose) {
+                    Ok(q) => send(WorkerMsg::AssistJoints { q }),
+                    Err(e) => send(WorkerMsg::Failed { phase, item: usize::MAX, error: format!("{e:#}") }),
+                }
+            }
+            for (item, label) in items {
+                if cancelled() {
+                    break;
+                }
+                wait();
+                match lock(bench).measure(label) {
+                    Ok(point) => send(WorkerMsg::Point { phase, item: *item, point }),
+                    Err(e) => send(WorkerMsg::Failed { phase, item: *item, error: format!("{label}: {e:#}") }),
+                }
+            }
+        }
+        Work::Moves { ref bench, phase, ref items } => {
+            for (index, target, q) in items {
+                if cancelled() {
+                    break;
+                }
+                wait();
+                let mut b = lock(bench);
+                let res = b.move_to(q, target).and_then(|q_read| {
+                    let points: anyhow::Result<Vec<TrackerPoint>> =
+                        PLATFORM_LABELS.iter().map(|l| b.measure(l)).collect();
+                    Ok((q_read, points?))
+                });
+                drop(b);
+                match res {
+                    Ok((q, points)) => send(WorkerMsg::Moved { phase, index: *index, q, points }),
+                    Err(e) => send(WorkerMsg::Failed { phase, item: *index, error: format!("{e:#}") }),
+                }
+            }
+        }
+        Work::Identify(ref input) => {
+            send(WorkerMsg::Identified(derive::identify(input).map(Box::new).map_err(|e| format!("{e:#}"))));
+        }
+        Work::Recompute(ref input) => {
+            let r = derive::recompute_results(&input.session, input.method);
+            send(WorkerMsg::Recomputed(r.map(Box::new).map_err(|e| format!("{e:#}"))));
+        }
+    }
+    send(WorkerMsg::Finished { kind: job.kind, cancelled: cancelled() });
+}
+
+/// Run a job on its own thread; its messages (and a panic, caught) go to `send`.
+pub fn spawn(job: Job, delay: Duration, send: impl Fn(WorkerMsg) + Send + 'static) -> std::io::Result<()> {
+    let kind = job.kind;
+    std::thread::Builder::new().name(format!("prrcal-{kind:?}")).spawn(move || {
+        let send = &send;
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(job, delay, &mut |m| send(m))));
+        if let Err(p) = r {
+            let message = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            send(WorkerMsg::Panicked { kind, message });
+        }
+    })?;
+    Ok(())
+}

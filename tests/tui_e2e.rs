@@ -1,0 +1,216 @@
+//! End to end: the real binary in a real terminal (tmux), a whole simulated calibration
+//! with keystrokes only, then the saved session replays and the exported parameters are
+//! as accurate as the identification makes them.
+//!
+//! tmux is needed (crossterm talks to a terminal; a bare pty does not answer). CI installs
+//! it (`.ci/run`); elsewhere the test installs it with apt-get when it can, and otherwise
+//! says clearly that it was skipped.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn have_tmux() -> bool {
+    Command::new("tmux").arg("-V").output().is_ok_and(|o| o.status.success())
+}
+
+fn ensure_tmux() -> bool {
+    if have_tmux() {
+        return true;
+    }
+    let _ = Command::new("apt-get").args(["install", "-y", "tmux"]).output();
+    have_tmux()
+}
+
+struct Tmux {
+    name: String,
+}
+
+impl Tmux {
+    fn start(dir: &Path, cmd: &str, w: u16, h: u16) -> Tmux {
+        let name = format!("prrcal-e2e-{}", std::process::id());
+        let full = format!("cd '{}' && {cmd}; echo prrcal-exited-$?; sleep 600", dir.display());
+        let ok = Command::new("tmux")
+            .args(["new-session", "-d", "-s", &name, "-x", &w.to_string(), "-y", &h.to_string(), &full])
+            .env("NO_COLOR", "1")
+            .status()
+            .expect("tmux runs");
+        assert!(ok.success(), "tmux new-session failed");
+        Tmux { name }
+    }
+
+    fn screen(&self) -> String {
+        let out = Command::new("tmux").args(["capture-pane", "-p", "-t", &self.name]).output().expect("capture-pane");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    fn keys(&self, keys: &[&str]) {
+        for k in keys {
+            let ok = Command::new("tmux").args(["send-keys", "-t", &self.name, k]).status().expect("send-keys");
+            assert!(ok.success());
+        }
+    }
+
+    /// Poll the screen until it shows `text` (never a blind sleep).
+    fn wait_for(&self, text: &str, timeout: Duration) -> String {
+        let t0 = Instant::now();
+        loop {
+            let s = self.screen();
+            if s.contains(text) {
+                return s;
+            }
+            assert!(t0.elapsed() < timeout, "waited {timeout:?} for `{text}`; the screen shows:\n{s}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Tmux {
+    /// Poll until the screen no longer shows `text`.
+    fn wait_gone(&self, text: &str, timeout: Duration) {
+        let t0 = Instant::now();
+        while self.screen().contains(text) {
+            assert!(t0.elapsed() < timeout, "waited {timeout:?} for `{text}` to go");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux").args(["kill-session", "-t", &self.name]).status();
+    }
+}
+
+fn prrcal() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_prrcal"))
+}
+
+fn run(dir: &Path, args: &[&str]) -> (bool, String) {
+    let out = Command::new(prrcal()).current_dir(dir).args(args).output().expect("prrcal runs");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), text)
+}
+
+#[test]
+fn a_whole_simulated_calibration_with_keystrokes_only() {
+    if !ensure_tmux() {
+        eprintln!("SKIPPED tui_e2e: tmux is not installed and could not be installed (apt-get install -y tmux)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let seed = 11;
+    let cmd = format!("'{}' tui s.ron --delay-ms 0 --seed {seed}", prrcal().display());
+    let t = Tmux::start(dir.path(), &cmd, 100, 30);
+    let long = Duration::from_secs(180);
+    t.wait_for("step 1/8 Session", long);
+    t.keys(&["Enter"]);
+    t.wait_for("step 2/8 World frame", long);
+    t.keys(&["Enter"]);
+    t.wait_for("done measuring the world-frame points", long);
+    t.keys(&["Tab", "Enter"]);
+    t.wait_for("done measuring the assistant points", long);
+    t.keys(&["Tab"]);
+    t.wait_for("49 targets, 49 commandable", long);
+    t.keys(&["e"]);
+    t.wait_for("joint-command table written", long);
+    t.keys(&["Tab", "Enter"]);
+    t.wait_for("done moving over the grid", long);
+    t.keys(&["Tab", "Enter"]);
+    let s = t.wait_for("done identifying", long);
+    assert!(s.contains("< fused >"), "{s}");
+    t.keys(&["Tab", "Enter"]);
+    t.wait_for("done recomputing the results", long);
+    t.keys(&["?"]);
+    t.wait_for("Keys (any key closes)", long);
+    // Any key closes the overlay (not Escape here: an Escape followed at once by Tab reads
+    // as Alt-Tab in a terminal).
+    t.keys(&["?"]);
+    t.wait_gone("Keys (any key closes)", long);
+    t.keys(&["Tab", "Enter"]);
+    t.wait_for("saved and exported", long);
+    t.keys(&["C-s"]);
+    t.wait_for("saved to", long);
+    t.keys(&["q"]);
+    t.wait_for("prrcal-exited-0", long);
+    drop(t);
+
+    // Resuming the saved session brings every capture back.
+    let t = Tmux::start(dir.path(), &cmd, 100, 30);
+    let s = t.wait_for("resumed:", long);
+    assert!(s.contains("step 8/8"), "every step done: resumes at the last\n{s}");
+    t.keys(&["q"]);
+    t.wait_for("prrcal-exited-0", long);
+    drop(t);
+
+    let d = dir.path();
+    for f in ["s.ron", "s.params.csv", "s.params.ron", "s.joints.csv", "s.dmc"] {
+        assert!(d.join(f).exists(), "{f} was not written");
+    }
+    // The saved session replays: every stored result is what its raw captures give.
+    let (has_replay, _) = run(d, &["replay", "--help"]);
+    if has_replay {
+        let (ok, out) = run(d, &["replay", "s.ron", "--check"]);
+        assert!(ok, "replay --check failed:\n{out}");
+    } else {
+        eprintln!("`prrcal replay` is not in this build: checking that the saved session loads instead");
+        let s = prrcal::session::read_session(&d.join("s.ron")).expect("the saved session loads");
+        assert_eq!(s.captures.grid.len(), 49);
+        assert!(s.results.identification.is_some() && s.results.validation.is_some());
+    }
+    // The exported parameters against the simulated stage's hidden truth (the same truth
+    // `prrcal simulate` draws for this scenario and seed).
+    let (ok, out) = run(d, &["simulate", "--scenario", "fig3", "--seed", &seed.to_string(), "--out", "sim"]);
+    assert!(ok, "{out}");
+    let (ok, out) = run(d, &["evaluate", "--params", "s.params.csv", "--truth", "sim/truth.csv", "--format", "csv"]);
+    assert!(ok, "{out}");
+    eprintln!("{out}");
+    let rms = |region_prefix: &str, who: &str| -> f64 {
+        out.lines()
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .find(|c| c.len() > 4 && c[0].starts_with(region_prefix) && c[1] == who)
+            .and_then(|c| c[4].parse().ok())
+            .unwrap_or_else(|| panic!("no {who} row for {region_prefix} in\n{out}"))
+    };
+    let (cal, nom) = (rms("r10", "calibrated"), rms("r10", "nominal"));
+    // What the identification reaches on this stage: the true residual is set by the world
+    // frame the W points give (10 um tracker, 20 mm axes: some microns, model.md gauges),
+    // not by the fit. The headless pipeline on a campaign of the same stage is the yardstick
+    // when this build has it; the uncalibrated stage always is.
+    assert!(cal * 5.0 < nom, "calibrated {cal} um vs uncalibrated {nom} um inside r10");
+    let (has_calibrate, _) = run(d, &["calibrate", "--help"]);
+    if has_calibrate {
+        let nominal = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/nominal.ron");
+        let (ok, out) = run(
+            d,
+            &[
+                "calibrate",
+                "--nominal",
+                nominal,
+                "--assist",
+                "sim/assistant_points.csv",
+                "--assist-joints",
+                "sim/assistant_joints.csv",
+                "--grid",
+                "sim/grid.csv",
+                "--export",
+                "headless.csv",
+            ],
+        );
+        assert!(ok, "{out}");
+        let (ok, out2) =
+            run(d, &["evaluate", "--params", "headless.csv", "--truth", "sim/truth.csv", "--format", "csv"]);
+        assert!(ok, "{out2}");
+        let headless = out2
+            .lines()
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .find(|c| c.len() > 4 && c[0].starts_with("r10") && c[1] == "calibrated")
+            .and_then(|c| c[4].parse::<f64>().ok())
+            .expect("headless r10 row");
+        eprintln!("r10 RMS: TUI {cal:.2} um, headless {headless:.2} um, uncalibrated {nom:.2} um");
+        assert!(cal < 2.0 * headless + 2.0, "TUI {cal} um vs headless {headless} um");
+    } else {
+        eprintln!("`prrcal calibrate` is not in this build: compared with the uncalibrated stage only");
+        assert!(cal < 25.0, "calibrated RMS inside r10 is {cal} um");
+    }
+}

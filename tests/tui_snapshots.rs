@@ -1,0 +1,97 @@
+//! Every step of the workbench rendered at 80x24 and 160x48 on ratatui's TestBackend,
+//! snapshotted with insta. The simulated stage is seeded, so the screens are stable; temp
+//! paths are filtered.
+
+use prrcal::tui::action::Action;
+use prrcal::tui::app::{App, RunConfig};
+use prrcal::tui::run_jobs_inline;
+use prrcal::tui::step::Step;
+use prrcal::tui::store::MemoryStore;
+use prrcal::tui::update::update;
+use prrcal::tui::view::{self, Theme};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use std::time::Duration;
+
+fn act(app: &mut App, actions: &[Action]) {
+    for a in actions {
+        update(app, a.clone());
+        run_jobs_inline(app);
+    }
+}
+
+fn screen(app: &App, w: u16, h: u16) -> String {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| view::render(f, app, &Theme::plain())).unwrap();
+    t.backend().to_string()
+}
+
+fn snap(app: &App, name: &str, dir: &std::path::Path) {
+    let mut settings = insta::Settings::clone_current();
+    let d = dir.display().to_string();
+    settings.add_filter(&regex_escape(&d), "[TMP]");
+    settings.set_snapshot_path("snapshots");
+    settings.bind(|| {
+        for (w, h) in [(80, 24), (160, 48)] {
+            insta::assert_snapshot!(format!("{name}_{w}x{h}"), screen(app, w, h));
+        }
+    });
+}
+
+fn regex_escape(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '/' || c == '_' { c.to_string() } else { format!("\\{c}") })
+        .collect()
+}
+
+#[test]
+fn every_step_at_80x24_and_160x48() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = RunConfig { session_path: dir.path().join("s.ron"), move_delay: Duration::ZERO, seed: 3 };
+    let mut app = App::new(config, Box::new(MemoryStore::default()));
+    let d = dir.path();
+    snap(&app, "1_session", d);
+    act(&mut app, &[Action::Confirm]);
+    act(&mut app, &[Action::Confirm]);
+    snap(&app, "2_world", d);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    snap(&app, "3_assist", d);
+    act(&mut app, &[Action::NextStep]);
+    snap(&app, "4_plan", d);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    snap(&app, "5_moves", d);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    snap(&app, "6_identify", d);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    snap(&app, "7_validate", d);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    snap(&app, "8_export", d);
+    act(&mut app, &[Action::Help]);
+    snap(&app, "help", d);
+}
+
+#[test]
+fn below_80x24_says_terminal_too_small() {
+    let config = RunConfig { session_path: "s.ron".into(), move_delay: Duration::ZERO, seed: 3 };
+    let app = App::new(config, Box::new(MemoryStore::default()));
+    let s = screen(&app, 79, 24);
+    assert!(s.contains("terminal too small") && s.contains("79x24"), "{s}");
+    assert!(screen(&app, 80, 23).contains("terminal too small"));
+    assert!(!screen(&app, 80, 24).contains("terminal too small"));
+    insta::assert_snapshot!("too_small_60x10", screen(&app, 60, 10));
+}
+
+#[test]
+fn manual_entry_shows_each_number_checked_in_place() {
+    let config = RunConfig { session_path: "s.ron".into(), move_delay: Duration::ZERO, seed: 3 };
+    let mut app = App::new(config, Box::new(MemoryStore::default()));
+    // Bench: manual entry.
+    act(&mut app, &vec![Action::Up; 6]);
+    act(&mut app, &[Action::Right]);
+    assert_eq!(app.bench_kind(), prrcal::tui::bench::BenchKind::Manual);
+    act(&mut app, &vec![Action::Down; 6]);
+    act(&mut app, &[Action::Confirm]);
+    assert_eq!(app.step, Step::WorldFrame);
+    act(&mut app, &[Action::Confirm, Action::Input('1'), Action::Input('x'), Action::Confirm]);
+    insta::assert_snapshot!("manual_entry_error_80x24", screen(&app, 80, 24));
+}

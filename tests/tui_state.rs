@@ -1,0 +1,258 @@
+//! The wizard as a state machine: actions in, state out, no rendering, no terminal.
+
+use prrcal::tui::action::Action;
+use prrcal::tui::app::{App, RunConfig};
+use prrcal::tui::step::{Step, StepState};
+use prrcal::tui::store::MemoryStore;
+use prrcal::tui::update::update;
+use prrcal::tui::{keys, run_jobs_inline};
+use std::time::Duration;
+
+fn new_app(dir: &std::path::Path) -> App {
+    let config = RunConfig { session_path: dir.join("s.ron"), move_delay: Duration::ZERO, seed: 7 };
+    App::new(config, Box::new(MemoryStore::default()))
+}
+
+fn act(app: &mut App, actions: &[Action]) {
+    for a in actions {
+        update(app, a.clone());
+        run_jobs_inline(app);
+    }
+}
+
+#[test]
+fn a_simulated_session_walks_through_the_capture_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    assert_eq!(app.step, Step::Session);
+    assert_eq!(app.step_state(Step::Session), StepState::InProgress);
+    act(&mut app, &[Action::Confirm]);
+    assert!(app.session.confirmed);
+    assert_eq!(app.step, Step::WorldFrame);
+    act(&mut app, &[Action::Confirm]);
+    assert!(app.world.complete(), "{:?}", app.status);
+    assert!(app.world_frame.is_some());
+    let v = app.world_view.clone().unwrap();
+    assert!((v.dist_x_mm.unwrap() - 20.0).abs() < 0.05, "{v:?}");
+    assert_eq!(app.step_state(Step::WorldFrame), StepState::Done);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    assert!(app.assist.complete());
+    assert!(app.assist_joints.is_some());
+    assert!(app.template.is_some());
+    act(&mut app, &[Action::NextStep]);
+    assert_eq!(app.step, Step::Plan);
+    assert_eq!(app.plan.view.as_ref().unwrap().accepted.len(), 49);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    assert_eq!(app.step, Step::Moves);
+    assert_eq!(app.moves.measured(), 49, "{:?}", app.status);
+    // Uncalibrated: tens of microns off.
+    let obs = app.moves.observations();
+    let worst = obs.iter().map(|o| o.error()[0].hypot(o.error()[1])).fold(0.0, f64::max);
+    assert!(worst > 0.005 && worst < 1.0, "{worst}");
+}
+
+#[test]
+fn undo_skip_and_redo() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm, Action::Confirm]);
+    let n = app.world.captured();
+    act(&mut app, &[Action::Undo]);
+    assert_eq!(app.world.captured(), n - 1);
+    assert_eq!(app.step_state(Step::WorldFrame), StepState::InProgress);
+    act(&mut app, &[Action::Confirm]);
+    assert_eq!(app.world.captured(), n);
+    act(&mut app, &[Action::GoTo(Step::Assist), Action::Confirm, Action::GoTo(Step::Moves)]);
+    // Skip the first target, measure the rest, then redo the skipped one.
+    act(&mut app, &[Action::Skip]);
+    assert_eq!(app.moves.skipped(), 1);
+    act(&mut app, &[Action::Confirm]);
+    assert_eq!(app.moves.measured(), 48);
+    assert!(app.moves.complete());
+    act(&mut app, &vec![Action::Up; 60]);
+    assert_eq!(app.moves.cursor, 0);
+    act(&mut app, &[Action::Redo, Action::Confirm]);
+    assert_eq!((app.moves.measured(), app.moves.skipped()), (49, 0));
+    act(&mut app, &[Action::Undo]);
+    assert_eq!(app.moves.measured(), 48);
+}
+
+#[test]
+fn moves_need_a_world_frame_and_help_closes_on_any_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Moves), Action::Confirm]);
+    assert_eq!(app.moves.measured(), 0);
+    assert!(app.status.as_ref().unwrap().text.contains("world frame"), "{:?}", app.status);
+    act(&mut app, &[Action::Help]);
+    assert_eq!(app.mode(), keys::Mode::Help);
+    act(&mut app, &[Action::Down]);
+    assert!(!app.help);
+    assert_eq!(app.moves.cursor, 0, "the key that closed help did nothing else");
+}
+
+#[test]
+fn plan_fields_validate_inline_and_replan() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Confirm]);
+    assert!(app.editing());
+    act(&mut app, &[Action::DeleteChar, Action::DeleteChar, Action::Input('x'), Action::Confirm]);
+    assert!(app.plan.form.error.as_ref().unwrap().1.contains("not a number"));
+    assert!(app.editing(), "a bad value stays in the field for correction");
+    act(&mut app, &[Action::DeleteChar, Action::Input('2'), Action::Input('5'), Action::Confirm]);
+    assert!(!app.editing());
+    let v = app.plan.view.clone().unwrap();
+    assert!(!v.rejected.is_empty(), "a 25 mm circle is beyond reach");
+    assert_eq!(app.step_state(Step::Plan), StepState::NeedsAttention);
+    act(&mut app, &[Action::Export]);
+    let table = std::fs::read_to_string(dir.path().join("s.joints.csv")).unwrap();
+    assert!(table.starts_with("target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm\n"));
+    assert_eq!(table.lines().count(), v.accepted.len() + 1);
+}
+
+#[test]
+fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
+    use prrcal::tui::session_store::{SessionFile, resume};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.ron");
+    let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
+    let mut app = App::new(config.clone(), Box::new(SessionFile::create(&path).unwrap()));
+    act(&mut app, &[Action::Confirm, Action::Confirm]);
+    let on_disk = prrcal::session::read_session(&path).unwrap();
+    assert_eq!(on_disk.captures.assist_points.len(), app.world.captured(), "saved after each capture");
+    act(&mut app, &[Action::NextStep, Action::Confirm, Action::GoTo(Step::Moves), Action::Confirm]);
+    act(&mut app, &[Action::Undo]);
+    let s = prrcal::session::read_session(&path).unwrap();
+    assert_eq!(s.captures.grid.len(), 48);
+    assert_eq!(s.captures.withdrawn.len(), 1, "an undone capture is kept as withdrawn");
+    assert_eq!(s.captures.assist_joints.len(), 1);
+    let before = app.moves.observations();
+    drop(app);
+    let back = resume(&path, config).unwrap();
+    assert_eq!(back.world.captured(), 12);
+    assert_eq!(back.assist.captured(), 52);
+    assert_eq!(back.moves.measured(), 48);
+    assert_eq!(back.moves.observations(), before, "poses refitted from the raw points, bit for bit");
+    assert_eq!(back.step, Step::Moves, "resumes at the first step not done");
+    assert!(back.assist_view.is_some() && back.template.is_some());
+}
+
+#[test]
+fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
+    use prrcal::sim::{EvalSet, Scenario, evaluate, stream_seed};
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm]);
+    act(&mut app, &[Action::GoTo(Step::Moves), Action::Confirm, Action::NextStep]);
+    assert_eq!(app.step, Step::Identify);
+    act(&mut app, &[Action::Confirm]);
+    let v = app.identify.view.clone().unwrap_or_else(|| panic!("{:?}", app.identify.error));
+    assert_eq!(v.method, "fused");
+    assert_eq!(v.rows.len(), 21);
+    assert!(app.results.identification.is_some(), "the session's results are stored");
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    assert_eq!(app.step, Step::Validate);
+    assert!(app.validate.complete(), "{:?}", app.status);
+    let r = app.validate_results.view.clone().unwrap();
+    let before = r.before.unwrap();
+    assert!(r.after.rms_dp_um * 3.0 < before.rms_dp_um, "{:?} vs {before:?}", r.after);
+    assert!(app.results.validation.is_some());
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    assert_eq!(app.step_state(Step::Export), StepState::Done, "{:?}", app.export.error);
+    let exported = prrcal::export::params_file::load_params(&dir.path().join("s.params.csv")).unwrap();
+    let truth = Scenario::Fig3.truth(stream_seed(7, 100));
+    let e = evaluate(&truth, &exported, &EvalSet::standard());
+    let nominal = evaluate(&truth, &prrcal::model::Params::nominal(), &EvalSet::standard());
+    let (r10, r10_nominal) = (e.regions[0].rms_um.unwrap(), nominal.regions[0].rms_um.unwrap());
+    assert!(r10 < 5.0 && r10 * 5.0 < r10_nominal, "calibrated {e:?}\nnominal {nominal:?}");
+}
+
+#[test]
+fn manual_entry_captures_after_the_third_number() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &vec![Action::Up; 6]);
+    act(&mut app, &[Action::Right]);
+    act(&mut app, &vec![Action::Down; 6]);
+    act(&mut app, &[Action::Confirm]);
+    assert_eq!(app.step, Step::WorldFrame);
+    let typed = |app: &mut App, text: &str| {
+        for c in text.chars() {
+            act(app, &[Action::Input(c)]);
+        }
+        act(app, &[Action::Confirm]);
+    };
+    act(&mut app, &[Action::Confirm]);
+    assert!(app.editing());
+    typed(&mut app, "1.5");
+    typed(&mut app, "2");
+    assert_eq!(app.world.captured(), 0);
+    typed(&mut app, "nan");
+    assert!(app.world.manual.error.is_some(), "NaN is refused in place");
+    act(&mut app, &[Action::DeleteChar, Action::DeleteChar, Action::DeleteChar]);
+    typed(&mut app, "-3");
+    assert_eq!(app.world.captured(), 1);
+    let p = app.world.items[0].point.clone().unwrap();
+    assert_eq!((p.label.as_str(), p.x_mm, p.y_mm, p.z_mm), ("W_cso", 1.5, 2.0, -3.0));
+    assert_eq!(app.world.cursor, 1, "on to the next label");
+}
+
+#[test]
+fn the_watched_tracker_file_captures_each_new_row_into_the_current_step() {
+    use prrcal::tui::watch;
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &vec![Action::Up; 6]);
+    act(&mut app, &[Action::Right, Action::Right]);
+    assert_eq!(app.bench_kind(), prrcal::tui::bench::BenchKind::Watched);
+    act(&mut app, &[Action::Down, Action::Down, Action::Confirm]);
+    assert!(app.editing());
+    act(&mut app, &vec![Action::DeleteChar; "tracker.csv".len()]);
+    for c in dir.path().join("tracker.csv").display().to_string().chars() {
+        act(&mut app, &[Action::Input(c)]);
+    }
+    act(&mut app, &[Action::Confirm]);
+    act(&mut app, &vec![Action::Down; 6]);
+    act(&mut app, &[Action::Confirm]);
+    assert_eq!(app.step, Step::WorldFrame, "{:?}", app.status);
+    let path = dir.path().join("tracker.csv");
+    let mut f = std::fs::File::create(&path).unwrap();
+    writeln!(f, "label,x_mm,y_mm,z_mm\nW_csx,20,0,0\nW_cso,0,0,0\nX_L,1,2,3").unwrap();
+    let rows = watch::poll(app.watch.as_mut().unwrap()).unwrap();
+    act(&mut app, &[Action::Watched(rows)]);
+    assert_eq!(app.world.captured(), 2);
+    assert_eq!(app.world.items[1].point.as_ref().unwrap().x_mm, 20.0, "by label, not by order");
+    assert!(app.status.as_ref().unwrap().text.contains("X_L"), "a row of another step is named and kept aside");
+}
+
+#[test]
+fn a_worker_panic_is_caught_reported_and_ends_the_run() {
+    use prrcal::measure::TrackerPoint;
+    use prrcal::model::{Joints, Pose};
+    use prrcal::tui::bench::BenchPort;
+    use prrcal::tui::worker::{self, WorkerMsg};
+    struct Broken;
+    impl BenchPort for Broken {
+        fn move_to(&mut self, _: &Joints, _: &Pose) -> anyhow::Result<Joints> {
+            panic!("encoder cable pulled")
+        }
+        fn measure(&mut self, _: &str) -> anyhow::Result<TrackerPoint> {
+            panic!("tracker lost the reflector")
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm]);
+    app.bench = Some(std::sync::Arc::new(std::sync::Mutex::new(Box::new(Broken))));
+    update(&mut app, Action::Confirm);
+    let job = app.pending.pop().expect("a capture job");
+    let (tx, rx) = std::sync::mpsc::channel();
+    worker::spawn(job, Duration::ZERO, move |m| tx.send(m).unwrap()).unwrap();
+    let msg = rx.recv_timeout(Duration::from_secs(10)).unwrap();
+    assert!(matches!(&msg, WorkerMsg::Panicked { message, .. } if message.contains("reflector")), "{msg:?}");
+    update(&mut app, Action::Worker(msg));
+    assert!(app.quit);
+    assert!(app.fatal.as_ref().unwrap().contains("panicked"));
+}
