@@ -5,7 +5,9 @@
 use super::error::AnalysisError;
 use super::region::Region;
 use crate::measure::GridObservation;
-use crate::model::{KinError, ParamVector, Params, Pose, PoseModel, forward_robust, inverse};
+use crate::model::workspace::Checker;
+use crate::model::{KinError, ParamVector, Params, Pose, forward_robust, inverse};
+use rayon::prelude::*;
 
 /// A pose error: measured (or predicted) minus target.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -159,16 +161,24 @@ impl ErrorMap {
     /// the region (Figs. 6, 8).
     pub fn predicted(p: &Params, region: &Region, dq: &ParamVector) -> Result<ErrorMap, AnalysisError> {
         let mut m = ErrorMap::empty(region);
-        let nx = m.xs.len();
-        for (ix, iy, pose) in region.nodes(p) {
-            let model = PoseModel::at(p, &pose)?;
-            if let Some(d) = model.predict(dq) {
-                let e = PoseError::from_array(d);
-                if e.is_finite() {
-                    m.cells[iy * nx + ix] = Some(e);
+        let checker = Checker::new(p);
+        // One pass per node: the region check computes the error model on its way, so it is
+        // reused. Parallel over nodes; each cell is written by index, so any thread count
+        // gives the same map.
+        m.cells = region
+            .lattice_nodes()
+            .into_par_iter()
+            .map(|(_, _, pose)| {
+                if !region.in_circle(&pose) {
+                    return None;
                 }
-            }
-        }
+                let (check, model) = checker.check_with_model(&pose).ok()?;
+                if !check.ok(region.max_cond) {
+                    return None;
+                }
+                Some(PoseError::from_array(model.predict(dq)?)).filter(PoseError::is_finite)
+            })
+            .collect();
         if m.is_empty() {
             return Err(AnalysisError::EmptyRegion { what: region.describe() });
         }
@@ -408,7 +418,8 @@ mod paper_figures {
         let dq = s.scenario().dq;
         let t = THETA0_DEG.to_radians();
         let (sn, cs) = (120f64).to_radians().sin_cos();
-        let at = |pose: Pose| PoseError::from_array(PoseModel::at(&p, &pose).unwrap().predict(&dq).unwrap());
+        let at =
+            |pose: Pose| PoseError::from_array(crate::model::PoseModel::at(&p, &pose).unwrap().predict(&dq).unwrap());
         (at(Pose::new(x, y, t)), at(Pose::new(cs * x - sn * y, sn * x + cs * y, t)))
     }
 

@@ -3,8 +3,9 @@
 //! J1 conditioning). Lattice nodes outside the region carry no value (`None`), never NaN.
 
 use super::error::AnalysisError;
-use crate::model::workspace::{DEFAULT_MAX_COND, commandable};
+use crate::model::workspace::{Checker, DEFAULT_MAX_COND};
 use crate::model::{Params, Pose, THETA0_DEG};
+use rayon::prelude::*;
 
 /// A square lattice of positions (mm) at one orientation `theta` (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,27 +107,30 @@ impl Region {
 
     /// Does the region hold this node (inside the circle and commandable with `p`)?
     pub fn contains(&self, p: &Params, pose: &Pose) -> bool {
-        if let Some(r) = self.radius_mm
-            && pose.x * pose.x + pose.y * pose.y > r * r + 1e-9
-        {
-            return false;
-        }
-        commandable(p, pose, self.max_cond)
+        self.contains_checked(&Checker::new(p), pose)
     }
 
-    /// The nodes of the region, `(ix, iy, pose)`, row by row.
-    pub fn nodes(&self, p: &Params) -> Vec<(usize, usize, Pose)> {
+    /// Inside the circle (if any)?
+    pub fn in_circle(&self, pose: &Pose) -> bool {
+        self.radius_mm.is_none_or(|r| pose.x * pose.x + pose.y * pose.y <= r * r + 1e-9)
+    }
+
+    /// [`Region::contains`] with the stage's checker built once.
+    pub fn contains_checked(&self, checker: &Checker, pose: &Pose) -> bool {
+        self.in_circle(pose) && checker.commandable(pose, self.max_cond)
+    }
+
+    /// Every lattice node `(ix, iy, pose)`, row by row, inside or outside the region.
+    pub fn lattice_nodes(&self) -> Vec<(usize, usize, Pose)> {
         let l = &self.lattice;
-        let mut out = Vec::new();
-        for iy in 0..l.ny {
-            for ix in 0..l.nx {
-                let pose = l.pose(ix, iy);
-                if self.contains(p, &pose) {
-                    out.push((ix, iy, pose));
-                }
-            }
-        }
-        out
+        (0..l.ny).flat_map(|iy| (0..l.nx).map(move |ix| (ix, iy, l.pose(ix, iy)))).collect()
+    }
+
+    /// The nodes of the region, `(ix, iy, pose)`, row by row (checked in parallel; the
+    /// order is the lattice's whatever the thread count).
+    pub fn nodes(&self, p: &Params) -> Vec<(usize, usize, Pose)> {
+        let checker = Checker::new(p);
+        self.lattice_nodes().into_par_iter().filter(|(_, _, pose)| self.contains_checked(&checker, pose)).collect()
     }
 
     /// A short description for messages and titles.

@@ -1,9 +1,15 @@
 //! The benchmark cases of issue 8, each a function returning a [`BenchResult`].
 
 use super::{BenchResult, time_runs};
+use crate::analysis::maps::ErrorMap;
+use crate::analysis::region::Region;
+use crate::identify::montecarlo::{campaign_assist, campaign_precision};
+use crate::identify::{IdentifyInput, Method, PoseSigma, identify};
+use crate::measure::AssistParams;
 use crate::model::kinematics::Prepared;
 use crate::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG};
 use crate::rng::{normal, seeded, uniform};
+use crate::sim::{Campaign, CampaignConfig, EvalSet, Scenario, evaluate, simulate};
 use rayon::prelude::*;
 
 /// How hard to run.
@@ -106,9 +112,113 @@ pub fn fk(effort: Effort) -> BenchResult {
     }
 }
 
+/// Case 3: the J-based error map (paper Eq. 12, Fig. 8's scenario: every angle 0.01 deg,
+/// every length 0.01 mm) on a 201 x 201 lattice over the reachable workspace at theta0.
+pub fn error_map(effort: Effort) -> BenchResult {
+    let side = if effort.scale >= 1.0 { 201 } else { 61 };
+    let step = 80.0 / (side - 1) as f64;
+    let region = Region::workspace_with_step(THETA0_DEG.to_radians(), step).expect("valid lattice");
+    let dq = crate::identify::tolerance(0.01, 0.01);
+    let p = Params::nominal();
+    let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
+        let m = ErrorMap::predicted(&p, &region, &dq).expect("the workspace is not empty");
+        m.points().iter().map(|(_, _, e)| e.dp_mm()).sum()
+    });
+    BenchResult {
+        name: "error_map",
+        what: format!("J-based error map, {side} x {side} lattice over the reachable workspace"),
+        items: side * side,
+        times_s: times,
+        reference_s: Some(0.050 * (side * side) as f64 / 40_000.0),
+        target_speedup: Some(10.0),
+        checksum,
+    }
+}
+
+/// A simulated paper campaign (Fig. 4 scenario: 49-point plan, 10 um tracker, 4 rounds)
+/// and what identification needs from it.
+fn paper_campaign(seed: u64) -> (Campaign, AssistParams, PoseSigma) {
+    let c = simulate(&CampaignConfig::paper(Scenario::Fig4, seed)).expect("the paper campaign simulates");
+    let a = campaign_assist(&c).expect("the simulated assistant points derive");
+    let precision = campaign_precision(&c);
+    (c, a, precision)
+}
+
+/// Case 4: each identification method on the 49-point plan (one campaign, the whole
+/// `identify` call: fit, covariance, identifiability and predicted error).
+pub fn identification(effort: Effort) -> Vec<BenchResult> {
+    let (c, a, precision) = paper_campaign(11);
+    let mut input = IdentifyInput::new(Params::nominal(), &c.grid, Some(&a), precision);
+    // The fit, its covariance and the identifiability report: what the operator waits for
+    // after the last move. The predicted error over the workspace is timed on its own.
+    input.regions.clear();
+    Method::ALL
+        .iter()
+        .map(|&m| {
+            let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
+                let id = identify(&input, m).expect("the paper campaign identifies");
+                id.params.to_vector().sum()
+            });
+            let (name, reference_s) = match m {
+                Method::Decoupled => ("identify_decoupled", Some(0.6e-3)),
+                Method::Nonlinear => ("identify_nonlinear", Some(18e-3)),
+                Method::DecoupledIterated => ("identify_dec_iter", None),
+                Method::Combined => ("identify_combined", None),
+                Method::PaperReplace => ("identify_paper_rep", None),
+                Method::Fused => ("identify_fused", None),
+            };
+            BenchResult {
+                name,
+                what: format!("identify --method {} on the 49-point plan", m.name()),
+                items: 1,
+                times_s: times,
+                target_speedup: reference_s.map(|_| 50.0),
+                reference_s,
+                checksum,
+            }
+        })
+        .collect()
+}
+
+/// Case 5: a Monte Carlo of complete simulated calibrations (simulate, derive the assistant
+/// parameters, identify, evaluate the true residual on the standard lattices), parallel
+/// over campaigns with one seed per campaign index, reduced in index order.
+pub fn monte_carlo(effort: Effort, method: Method) -> BenchResult {
+    let n = effort.size(200);
+    let set = EvalSet::standard();
+    let (times, checksum) = time_runs(effort.warmup.min(1), effort.repeats.min(5), || {
+        let rms: Vec<f64> = (0..n as u64)
+            .into_par_iter()
+            .map(|k| {
+                let (c, a, precision) = paper_campaign(1000 + k);
+                let mut input = IdentifyInput::new(Params::nominal(), &c.grid, Some(&a), precision);
+                // The true residual is measured, so the predicted one is not needed here.
+                input.regions.clear();
+                let id = identify(&input, method).expect("the paper campaign identifies");
+                let e = evaluate(&c.floor_params(), &id.params, &set);
+                e.regions.iter().filter_map(|r| r.rms_um).sum::<f64>()
+            })
+            .collect();
+        rms.iter().sum()
+    });
+    BenchResult {
+        name: if method == Method::Fused { "montecarlo_fused" } else { "montecarlo_nonlin" },
+        what: format!("{n} simulated calibrations (simulate, identify --method {}, evaluate)", method.name()),
+        items: n,
+        times_s: times,
+        reference_s: Some(3.6 * n as f64 / 200.0),
+        target_speedup: Some(50.0),
+        checksum,
+    }
+}
+
 /// All cases, in the issue's order.
 pub fn all(effort: Effort) -> Vec<BenchResult> {
-    vec![ik(effort), fk(effort)]
+    let mut out = vec![ik(effort), fk(effort), error_map(effort)];
+    out.extend(identification(effort));
+    out.push(monte_carlo(effort, Method::Nonlinear));
+    out.push(monte_carlo(effort, Method::Fused));
+    out
 }
 
 #[cfg(test)]
@@ -118,7 +228,7 @@ mod tests {
     #[test]
     fn tiny_runs_produce_finite_checksums() {
         let e = Effort { warmup: 0, repeats: 1, scale: 1e-4 };
-        for r in [ik(e), fk(e)] {
+        for r in [ik(e), fk(e), error_map(Effort { warmup: 0, repeats: 1, scale: 0.1 })] {
             assert!(r.checksum.is_finite(), "{}: {}", r.name, r.checksum);
             assert_eq!(r.times_s.len(), 1);
         }

@@ -1,10 +1,10 @@
 //! First-order error model (paper Eqs. 6 and 7, as fixed by model.md):
 //! `J1 dX = J2 dq`, so `dX = J dq` with the error transfer matrix `J = J1^-1 J2`.
 
-use super::kinematics::{ChainState, KinError, chain_states, cond3, inverse, j1_from_states};
+use super::kinematics::{ChainState, KinError, Prepared, cond3, inv3};
 use super::params::{N_CHAINS, N_PARAMS, PER_CHAIN, Params};
 use super::pose::Pose;
-use nalgebra::{Matrix3, SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// One chain's row `A_ii` of J2 (Eq. 7): its seven coefficients.
 pub type ChainRow = SVector<f64, PER_CHAIN>;
@@ -23,6 +23,17 @@ pub struct PoseModel {
     pub rows: [ChainRow; N_CHAINS],
 }
 
+/// [`chain_row`] from unit vectors: e = u(theta_i), ua = u(alpha_i), ug = u(gamma_i);
+/// `sin(a - b) = u(b) x u(a)`, `cos(a - b) = u(a) . u(b)`. No trigonometry.
+#[inline]
+pub fn chain_row_from_units(s: f64, l3: f64, e: [f64; 2], ua: [f64; 2], ug: [f64; 2]) -> ChainRow {
+    let sin_a = e[0] * ua[1] - e[1] * ua[0];
+    let cos_a = e[0] * ua[0] + e[1] * ua[1];
+    let sin_g = e[0] * ug[1] - e[1] * ug[0];
+    let cos_g = e[0] * ug[0] + e[1] * ug[1];
+    ChainRow::from([-s * sin_a, cos_a, -l3 * sin_g, cos_g, e[0], e[1], 1.0])
+}
+
 /// `A_ii = [-s sin(alpha - theta_i), cos(alpha - theta_i), -l3 sin(gamma - theta_i),
 ///          cos(gamma - theta_i), cos theta_i, sin theta_i, 1]` (Eq. 7).
 pub fn chain_row(alpha: f64, l3: f64, st: &ChainState) -> ChainRow {
@@ -35,10 +46,20 @@ pub fn chain_row(alpha: f64, l3: f64, st: &ChainState) -> ChainRow {
 impl PoseModel {
     /// The error model at a pose commanded with parameters `p` (joints by IK with `p`).
     pub fn at(p: &Params, pose: &Pose) -> Result<PoseModel, KinError> {
-        let q = inverse(p, pose)?;
-        let states = chain_states(p, pose, &q);
-        let j1 = j1_from_states(p, &states);
-        let rows = std::array::from_fn(|i| chain_row(p.chains[i].alpha, p.chains[i].l3, &states[i]));
+        PoseModel::at_prepared(&Prepared::new(p), pose)
+    }
+
+    /// [`PoseModel::at`] with the stage's fixed trigonometry done once (loops over poses).
+    pub fn at_prepared(k: &Prepared, pose: &Pose) -> Result<PoseModel, KinError> {
+        let q = k.inverse(pose)?;
+        let (states, e, ug) = k.states(pose, &q);
+        let j1 = Matrix3::from_fn(|i, c| match c {
+            0 => e[i][0],
+            1 => e[i][1],
+            // l3 sin(gamma - theta_i)
+            _ => k.l3(i) * (e[i][0] * ug[i][1] - e[i][1] * ug[i][0]),
+        });
+        let rows = std::array::from_fn(|i| chain_row_from_units(states[i].s, k.l3(i), e[i], k.guide_dir(i), ug[i]));
         Ok(PoseModel { pose: *pose, states, j1, rows })
     }
 
@@ -68,9 +89,12 @@ impl PoseModel {
         self.j1.determinant()
     }
 
-    /// First-order pose error `dX = J dq` (dx mm, dy mm, dtheta rad).
+    /// First-order pose error `dX = J dq` (dx mm, dy mm, dtheta rad), as `J1^-1 (J2 dq)`:
+    /// three dot products and one 3x3 solve instead of forming J.
     pub fn predict(&self, dq: &SVector<f64, N_PARAMS>) -> Option<[f64; 3]> {
-        let d = self.error_jacobian()? * dq;
+        let rhs = Vector3::from_fn(|i, _| self.rows[i].dot(&dq.fixed_rows::<PER_CHAIN>(i * PER_CHAIN)));
+        let (_, inv) = inv3(&self.j1)?;
+        let d = inv * rhs;
         Some([d[0], d[1], d[2]])
     }
 }
@@ -78,7 +102,7 @@ impl PoseModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::kinematics::forward;
+    use crate::model::kinematics::{forward, inverse};
     use crate::model::params::{ParamKind, param_index};
     use crate::model::pose::home;
     use crate::rng::{seeded, uniform};
@@ -146,6 +170,27 @@ mod tests {
             );
             let m = PoseModel::at(&p, &pose).unwrap();
             assert_close(&m.error_jacobian().unwrap(), &numeric_jacobian(&p, &pose), &format!("{pose}"));
+        }
+    }
+
+    #[test]
+    fn fast_model_matches_the_trigonometric_one() {
+        use crate::model::kinematics::{chain_states, j1_from_states};
+        let p = Params::nominal().perturbed(&SVector::from_fn(|j, _| ((j as f64) * 1.37).sin() * 1e-3));
+        let pose = Pose::from_deg(4.0, -7.0, 62.5);
+        let m = PoseModel::at(&p, &pose).unwrap();
+        let q = inverse(&p, &pose).unwrap();
+        let st = chain_states(&p, &pose, &q);
+        assert!((m.j1 - j1_from_states(&p, &st)).amax() < 1e-12);
+        for (i, (ch, s)) in p.chains.iter().zip(&st).enumerate() {
+            let slow = chain_row(ch.alpha, ch.l3, s);
+            assert!((m.rows[i] - slow).amax() < 1e-10, "chain {i}");
+        }
+        let dq = SVector::from_fn(|j, _| ((j as f64) * 0.77).cos() * 1e-3);
+        let fast = m.predict(&dq).unwrap();
+        let full = m.error_jacobian().unwrap() * dq;
+        for r in 0..3 {
+            assert!((fast[r] - full[r]).abs() < 1e-12, "{fast:?} vs {full}");
         }
     }
 

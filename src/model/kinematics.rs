@@ -86,6 +86,8 @@ pub fn inverse(p: &Params, pose: &Pose) -> Result<Joints, KinError> {
 /// many poses of one stage (IK and FK in loops, maps, Monte Carlo).
 #[derive(Debug, Clone, Copy)]
 pub struct Prepared {
+    alpha: [f64; N_CHAINS],
+    beta: [f64; N_CHAINS],
     /// u(alpha_i)
     ua: [[f64; 2]; N_CHAINS],
     /// u(beta_i): rotated by theta it gives u(gamma_i) without another sin_cos.
@@ -107,6 +109,8 @@ fn rotate(v: [f64; 2], ct: f64, st: f64) -> [f64; 2] {
 impl Prepared {
     pub fn new(p: &Params) -> Prepared {
         Prepared {
+            alpha: p.chains.map(|c| c.alpha),
+            beta: p.chains.map(|c| c.beta),
             ua: p.chains.map(|c| u(c.alpha)),
             ub: p.chains.map(|c| u(c.beta)),
             a: p.chains.map(|c| c.a()),
@@ -265,15 +269,52 @@ impl Prepared {
         Ok(x)
     }
 
+    /// Loop geometry at `pose` with joints `q` (see [`chain_states`]), with u(theta_i), the
+    /// unit linkage vector, beside each state: the error model needs its components, and
+    /// computing them from the vector saves the trigonometry of theta_i.
+    pub fn states(
+        &self,
+        pose: &Pose,
+        q: &Joints,
+    ) -> ([ChainState; N_CHAINS], [[f64; 2]; N_CHAINS], [[f64; 2]; N_CHAINS]) {
+        let (st, ct) = pose.theta.sin_cos();
+        let mut e = [[0.0; 2]; N_CHAINS];
+        let mut ug = [[0.0; 2]; N_CHAINS];
+        let states = std::array::from_fn(|i| {
+            let s = q.0[i] + self.d0[i];
+            let b = [self.a[i][0] + s * self.ua[i][0], self.a[i][1] + s * self.ua[i][1]];
+            ug[i] = rotate(self.ub[i], ct, st);
+            let c = [pose.x - self.l3[i] * ug[i][0], pose.y - self.l3[i] * ug[i][1]];
+            let d = sub(c, b);
+            let n = dot(d, d).sqrt();
+            e[i] = [d[0] / n, d[1] / n];
+            ChainState { b, c, s, theta_i: d[1].atan2(d[0]), gamma: self.beta[i] + pose.theta }
+        });
+        (states, e, ug)
+    }
+
+    /// u(alpha_i).
+    pub fn guide_dir(&self, i: usize) -> [f64; 2] {
+        self.ua[i]
+    }
+
+    pub fn alpha(&self, i: usize) -> f64 {
+        self.alpha[i]
+    }
+
+    pub fn l3(&self, i: usize) -> f64 {
+        self.l3[i]
+    }
+
     /// Sign of det J1 at a pose with joints q.
-    fn det_sign(&self, x: &Pose, q: &Joints) -> f64 {
+    pub fn det_sign(&self, x: &Pose, q: &Joints) -> f64 {
         self.loop_eval(x, q).1.determinant().signum()
     }
 }
 
 /// Determinant and inverse of a 3x3 matrix by cofactors; `None` when singular.
 #[inline]
-fn inv3(m: &Matrix3<f64>) -> Option<(f64, Matrix3<f64>)> {
+pub fn inv3(m: &Matrix3<f64>) -> Option<(f64, Matrix3<f64>)> {
     let c00 = m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)];
     let c01 = m[(1, 2)] * m[(2, 0)] - m[(1, 0)] * m[(2, 2)];
     let c02 = m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)];
@@ -323,8 +364,29 @@ pub fn j1_from_states(p: &Params, st: &[ChainState; N_CHAINS]) -> Matrix3<f64> {
     })
 }
 
-/// Condition number (2-norm) of a 3x3 matrix.
+/// Condition number (2-norm) of a 3x3 matrix: the square root of the eigenvalue ratio of
+/// the symmetric `M^T M`, in closed form (trigonometric solution of its characteristic
+/// cubic); an SVD only when that ratio is too small for the closed form to be accurate.
 pub fn cond3(m: &Matrix3<f64>) -> f64 {
+    let a = m.transpose() * m;
+    let p1 = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    let q = a.trace() / 3.0;
+    let p2 = (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if !(p.is_finite() && q.is_finite()) {
+        return f64::INFINITY;
+    }
+    if p <= 1e-300 {
+        return if q > 0.0 { 1.0 } else { f64::INFINITY };
+    }
+    let b = (a - Matrix3::identity() * q) / p;
+    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let l_max = q + 2.0 * p * phi.cos();
+    let l_min = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    if l_min > 1e-8 * l_max {
+        return (l_max / l_min).sqrt();
+    }
     let sv = m.singular_values();
     let (mx, mn) = (sv.max(), sv.min());
     if mn <= 0.0 { f64::INFINITY } else { mx / mn }
@@ -415,6 +477,21 @@ pub fn forward_robust(p: &Params, q: &Joints, seed: &Pose) -> Result<Pose, KinEr
 mod tests {
     use super::*;
     use crate::model::pose::THETA0_DEG;
+
+    #[test]
+    fn cond3_matches_svd() {
+        for m in [
+            Matrix3::new(0.3, -1.2, 4.0, 2.0, 0.5, -0.7, 1.1, 0.9, 3.3),
+            Matrix3::identity(),
+            Matrix3::new(1.0, 0.0, 0.0, 0.0, 1e-5, 0.0, 0.0, 0.0, 2.0),
+            Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0000001, 0.5, 0.1, 0.2),
+        ] {
+            let sv = m.singular_values();
+            let want = sv.max() / sv.min();
+            assert!((cond3(&m) - want).abs() <= 1e-6 * want, "{} vs {want}", cond3(&m));
+        }
+        assert_eq!(cond3(&Matrix3::zeros()), f64::INFINITY);
+    }
 
     #[test]
     fn inv3_matches_nalgebra() {

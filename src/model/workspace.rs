@@ -1,9 +1,11 @@
 //! Reach and conditioning of poses: what may be commanded.
 
 use super::jacobian::PoseModel;
-use super::kinematics::{KinError, cond3, vertex};
+use super::kinematics::{KinError, Prepared, cond3, vertex};
 use super::params::Params;
-use super::pose::{Pose, home};
+use super::pose::Pose;
+#[cfg(test)]
+use super::pose::home;
 
 /// Default largest J1 condition number a plan accepts.
 pub const DEFAULT_MAX_COND: f64 = 50.0;
@@ -40,20 +42,51 @@ pub fn reach_margin_mm(p: &Params, pose: &Pose) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Checks poses of one stage: its trigonometry and home's assembly mode computed once.
+#[derive(Debug, Clone, Copy)]
+pub struct Checker {
+    kernel: Prepared,
+    home_sign: Option<f64>,
+    params: Params,
+}
+
+impl Checker {
+    pub fn new(p: &Params) -> Checker {
+        let kernel = Prepared::new(p);
+        Checker { kernel, home_sign: kernel.working_mode_sign(), params: *p }
+    }
+
+    /// See [`check_pose`].
+    pub fn check(&self, pose: &Pose) -> Result<PoseCheck, KinError> {
+        self.check_with_model(pose).map(|(c, _)| c)
+    }
+
+    /// [`Checker::check`] and the error model at the pose (computed on the way).
+    pub fn check_with_model(&self, pose: &Pose) -> Result<(PoseCheck, PoseModel), KinError> {
+        let m = PoseModel::at_prepared(&self.kernel, pose)?;
+        let check = PoseCheck {
+            cond: cond3(&m.j1),
+            reach_margin_mm: reach_margin_mm(&self.params, pose),
+            same_mode_as_home: Some(m.det_j1().signum()) == self.home_sign,
+        };
+        Ok((check, m))
+    }
+
+    /// See [`commandable`].
+    pub fn commandable(&self, pose: &Pose, max_cond: f64) -> bool {
+        self.check(pose).map(|c| c.ok(max_cond)).unwrap_or(false)
+    }
+}
+
 /// Check a pose: reach (an error if out of reach), conditioning, assembly mode.
+/// For many poses of one stage, build a [`Checker`] once.
 pub fn check_pose(p: &Params, pose: &Pose) -> Result<PoseCheck, KinError> {
-    let m = PoseModel::at(p, pose)?;
-    let home_det = PoseModel::at(p, &home())?.det_j1();
-    Ok(PoseCheck {
-        cond: cond3(&m.j1),
-        reach_margin_mm: reach_margin_mm(p, pose),
-        same_mode_as_home: m.det_j1().signum() == home_det.signum(),
-    })
+    Checker::new(p).check(pose)
 }
 
 /// Is the pose commandable (reachable, home's assembly mode, J1 condition within `max_cond`)?
 pub fn commandable(p: &Params, pose: &Pose, max_cond: f64) -> bool {
-    check_pose(p, pose).map(|c| c.ok(max_cond)).unwrap_or(false)
+    Checker::new(p).commandable(pose, max_cond)
 }
 
 /// Largest radius r (to `tol_mm`) such that every sampled point of the disc of radius r
