@@ -151,6 +151,13 @@ fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
     assert_eq!(v.method, "fused");
     assert_eq!(v.rows.len(), 21);
     assert!(app.results.identification.is_some(), "the session's results are stored");
+    // The operator takes alpha_1 from the assistant measurement: re-identified off-thread,
+    // the chosen column follows, the session records the choice.
+    act(&mut app, &[Action::Assist]);
+    let v = app.identify.view.clone().unwrap();
+    assert_eq!(v.rows[0].chosen_from, "assistant");
+    assert_eq!(Some(v.rows[0].chosen), v.rows[0].assist);
+    assert_eq!(prrcal::tui::session_store::to_session(&app).choices.assist_params, vec!["alpha_1".to_string()]);
     act(&mut app, &[Action::NextStep, Action::Confirm]);
     assert_eq!(app.step, Step::Validate);
     assert!(app.validate.complete(), "{:?}", app.status);

@@ -28,6 +28,8 @@ pub enum Action {
     Redo,
     /// `e`: export the joint-command table (grid plan) or everything (save & export).
     Export,
+    /// `a`: the selected parameter takes the assistant value (or the identified one again).
+    Assist,
     /// `p`: pause or resume an automatic capture run.
     Pause,
     /// `?`: show or hide the help overlay.

@@ -261,8 +261,11 @@ pub struct IdentifyStep {
     pub method: usize,
     pub view: Option<IdentifyView>,
     pub error: Option<String>,
-    /// Parameter table scroll position.
-    pub scroll: usize,
+    /// The selected row of the parameter table (a parameter index, 0..21).
+    pub cursor: usize,
+    /// Parameters the operator takes from the assistant measurement instead of the
+    /// identification (the session's `choices.assist_params`).
+    pub take_assist: std::collections::BTreeSet<usize>,
 }
 
 /// Step 7's results (the captures are in `App::validate`).

@@ -144,6 +144,14 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
+        keys: &[c('a')],
+        label: "a",
+        action: Action::Assist,
+        what: "use assistant value",
+        scope: Scope::Steps(&[Step::Identify]),
+        in_footer: true,
+    },
+    Binding {
         keys: &[k(KeyCode::Up), k(KeyCode::Down)],
         label: "Up/Dn",
         action: Action::Down,

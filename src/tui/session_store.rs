@@ -81,6 +81,7 @@ pub fn to_session(app: &App) -> Session {
     c.withdrawn = app.withdrawn.clone();
     c.next_seq = app.next_seq;
     s.choices.method = Some(super::derive::METHODS[app.identify.method].name().to_string());
+    s.choices.assist_params = app.identify.take_assist.iter().map(|&j| crate::model::param_label(j)).collect();
     s.results = app.results.clone();
     s
 }
@@ -172,6 +173,11 @@ pub fn from_session(app: &mut App, s: &Session) -> anyhow::Result<()> {
         && let Some(i) = super::derive::METHODS.iter().position(|x| x.name() == m)
     {
         app.identify.method = i;
+    }
+    for label in &s.choices.assist_params {
+        if let Some(j) = (0..crate::model::N_PARAMS).find(|&j| crate::model::param_label(j) == *label) {
+            app.identify.take_assist.insert(j);
+        }
     }
     if !update::apply_session_settings(app) {
         anyhow::bail!("{}", app.status.as_ref().map(|s| s.text.clone()).unwrap_or_default());

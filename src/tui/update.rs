@@ -756,8 +756,22 @@ fn identify_step(app: &mut App, action: Action) {
     match action {
         Action::Left => app.identify.method = (app.identify.method + n - 1) % n,
         Action::Right => app.identify.method = (app.identify.method + 1) % n,
-        Action::Up => app.identify.scroll = app.identify.scroll.saturating_sub(1),
-        Action::Down => app.identify.scroll = (app.identify.scroll + 1).min(20),
+        Action::Up => app.identify.cursor = app.identify.cursor.saturating_sub(1),
+        Action::Down => app.identify.cursor = (app.identify.cursor + 1).min(crate::model::N_PARAMS - 1),
+        Action::Assist => {
+            let j = app.identify.cursor;
+            let label = crate::model::param_label(j);
+            if !app.identify.take_assist.remove(&j) {
+                app.identify.take_assist.insert(j);
+                app.say(Tone::Info, format!("{label} takes the assistant value (re-identifying)"));
+            } else {
+                app.say(Tone::Info, format!("{label} takes the identified value (re-identifying)"));
+            }
+            save(app, false);
+            if app.identify.view.is_some() && app.running.is_none() {
+                reidentify(app);
+            }
+        }
         Action::Confirm => {
             if app.running.is_some() {
                 return;

@@ -57,7 +57,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
 
 fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, theme: &Theme, wide: bool) {
     let h = area.height.saturating_sub(3) as usize;
-    let first = app.identify.scroll.min(v.rows.len().saturating_sub(h));
+    let cur = app.identify.cursor.min(v.rows.len().saturating_sub(1));
+    // Keep the selected row in view.
+    let first = cur.saturating_sub(h.saturating_sub(1)).min(v.rows.len().saturating_sub(h));
     let title = if h < v.rows.len() {
         format!("Parameters {}-{} of {} (Up/Down)", first + 1, (first + h).min(v.rows.len()), v.rows.len())
     } else {
@@ -67,9 +69,10 @@ fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, them
     let rows: Vec<Row> = v
         .rows
         .iter()
+        .enumerate()
         .skip(first)
         .take(h)
-        .map(|r| {
+        .map(|(i, r)| {
             let nd = if wide { 4 } else { 3 };
             let mut cells = vec![
                 format!("{} {}", r.label, r.unit),
@@ -81,7 +84,14 @@ fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, them
             if wide {
                 cells.push(r.chosen_from.to_string());
             }
-            Row::new(cells)
+            let style = if i == cur {
+                theme.selected
+            } else if r.chosen_from == "assistant" {
+                theme.title
+            } else {
+                theme.text
+            };
+            Row::new(cells).style(style)
         })
         .collect();
     let mut widths = vec![
