@@ -263,3 +263,23 @@ fn a_worker_panic_is_caught_reported_and_ends_the_run() {
     assert!(app.quit);
     assert!(app.fatal.as_ref().unwrap().contains("panicked"));
 }
+
+#[test]
+fn the_plan_advisor_predicts_accuracy_off_the_ui_thread_and_goes_stale_on_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan)]);
+    app.plan.advice_methods = vec![prrcal::identify::Method::Fused];
+    update(&mut app, Action::Advise);
+    assert!(app.plan.advice.is_none(), "nothing computed on the UI thread");
+    assert_eq!(app.pending.len(), 1);
+    run_jobs_inline(&mut app);
+    let adv = app.plan.advice.clone().expect("advice");
+    let fused = &adv[0];
+    assert_eq!(fused.method, "fused");
+    let (inside, ws) = (fused.inside_rms_um.unwrap(), fused.workspace_rms_um.unwrap());
+    assert!(inside > 0.0 && inside < 10.0 && ws >= inside, "{fused:?}");
+    // A new radius makes the figures stale.
+    act(&mut app, &[Action::Confirm, Action::DeleteChar, Action::DeleteChar, Action::Input('8'), Action::Confirm]);
+    assert!(app.plan.advice.is_none());
+}

@@ -30,6 +30,8 @@ pub enum Action {
     Export,
     /// `a`: the selected parameter takes the assistant value (or the identified one again).
     Assist,
+    /// `v`: the plan advisor (predicted accuracy per method).
+    Advise,
     /// `p`: pause or resume an automatic capture run.
     Pause,
     /// `?`: show or hide the help overlay.

@@ -161,6 +161,10 @@ pub struct PlanStep {
     pub exported: Option<PathBuf>,
     /// The operator has looked at the plan (it is checked before, but not "done").
     pub visited: bool,
+    /// The plan advisor's figures for the current settings (cleared when they change).
+    pub advice: Option<Vec<super::derive::Advice>>,
+    /// The methods the advisor compares.
+    pub advice_methods: Vec<crate::identify::Method>,
 }
 
 pub mod plan_fields {
@@ -388,6 +392,11 @@ impl App {
             view: None,
             exported: None,
             visited: false,
+            advice: None,
+            advice_methods: {
+                use crate::identify::Method;
+                vec![Method::Fused, Method::Combined, Method::Nonlinear, Method::Decoupled]
+            },
         };
         App {
             config,

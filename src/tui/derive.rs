@@ -280,6 +280,65 @@ pub const METHODS: [Method; 6] = [
     Method::PaperReplace,
 ];
 
+/// What the plan advisor needs: the plan, the stage's scenario and the tracker.
+#[derive(Debug, Clone)]
+pub struct AdviseInput {
+    pub plan: GridPlan,
+    pub nominal: Params,
+    pub scenario: crate::sim::Scenario,
+    pub tracker_um: f64,
+    pub seed: u64,
+    pub methods: Vec<Method>,
+}
+
+/// One method's predicted accuracy with the plan, for the Grid plan step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Advice {
+    pub method: &'static str,
+    /// Predicted RMS |dp| (um) at the plan's targets and over the reachable workspace.
+    pub inside_rms_um: Option<f64>,
+    pub workspace_rms_um: Option<f64>,
+    /// What stays unobservable or weak, and what the method holds, in words.
+    pub weak: Vec<String>,
+    pub failure: Option<String>,
+}
+
+/// The plan advisor (analysis::advisor): each method's covariance-propagated accuracy for
+/// the plan on a simulated stage of the scenario, inside the plan and over the workspace.
+pub fn advise(a: &AdviseInput) -> anyhow::Result<Vec<Advice>> {
+    use crate::analysis::advisor::{Scoring, predict_methods};
+    use crate::analysis::design::jacobian;
+    use crate::analysis::region::Region;
+    let p = &a.nominal;
+    let theta0 = crate::model::THETA0_DEG.to_radians();
+    let ws_poses: Vec<Pose> =
+        Region::workspace_with_step(theta0, 2.0)?.nodes(p).into_iter().map(|(_, _, q)| q).collect();
+    let inside: Vec<Pose> = a.plan.commands(p).accepted.iter().map(|m| m.target).collect();
+    let scoring = Scoring {
+        inside_js: inside.iter().filter_map(|t| jacobian(p, t)).collect(),
+        workspace_js: ws_poses.iter().filter_map(|t| jacobian(p, t)).collect(),
+        inside,
+        workspace: ws_poses,
+    };
+    let tol = crate::identify::tolerance(a.scenario.angle_sd_deg(), a.scenario.length_sd_mm());
+    let preds = predict_methods(&a.plan, a.scenario, a.tracker_um, &tol, a.seed, &a.methods, &scoring)
+        .map_err(|e| anyhow::anyhow!("simulating a campaign with the plan: {e}"))?;
+    Ok(preds
+        .into_iter()
+        .map(|m| {
+            let mut weak = m.direction_labels.clone();
+            weak.extend(m.held_labels.iter().map(|h| format!("{h} held")));
+            Advice {
+                method: m.method.name(),
+                inside_rms_um: m.inside.map(|v| v.0),
+                workspace_rms_um: m.workspace.map(|v| v.0),
+                weak,
+                failure: m.failure,
+            }
+        })
+        .collect())
+}
+
 /// Run the identification (and everything else the session derives) off the UI thread.
 pub fn identify(input: &IdentifyInput) -> anyhow::Result<(IdentifyView, Results)> {
     let r = recompute(&input.session, Some(input.method))?;

@@ -144,6 +144,14 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
+        keys: &[c('v')],
+        label: "v",
+        action: Action::Advise,
+        what: "advise",
+        scope: Scope::Steps(&[Step::Plan]),
+        in_footer: true,
+    },
+    Binding {
         keys: &[c('a')],
         label: "a",
         action: Action::Assist,

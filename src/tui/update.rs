@@ -443,6 +443,21 @@ pub fn refresh_assist(app: &mut App) {
 fn plan_step(app: &mut App, action: Action) {
     match action {
         Action::Export => export_joint_table(app),
+        Action::Advise => {
+            if app.running.is_some() {
+                return app.say(Tone::Warn, "wait for the running job (or pause it)");
+            }
+            let f = &app.session.form;
+            let input = derive::AdviseInput {
+                plan: current_plan(app),
+                nominal: app.nominal,
+                scenario: Scenario::ALL[f.get(session_fields::SCENARIO).choice_index()],
+                tracker_um: f.get(session_fields::TRACKER).value().unwrap_or(10.0),
+                seed: app.config.seed,
+                methods: app.plan.advice_methods.clone(),
+            };
+            push_job(app, JobKind::Advise, 1, Work::Advise(Box::new(input)));
+        }
         a => {
             if let Some(FormEvent::Changed(_)) = form_key(&mut app.plan.form, &a) {
                 refresh_plan(app);
@@ -451,15 +466,21 @@ fn plan_step(app: &mut App, action: Action) {
     }
 }
 
-/// Recheck the plan from its settings.
-pub fn refresh_plan(app: &mut App) {
+/// The plan the step's settings describe.
+fn current_plan(app: &App) -> crate::measure::grid_plan::GridPlan {
     let f = &app.plan.form;
-    let plan = derive::grid_plan(
+    derive::grid_plan(
         f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
         f.get(plan_fields::STEP).value().unwrap_or(2.5),
         &f.get(plan_fields::THETAS).values(),
-    );
+    )
+}
+
+/// Recheck the plan from its settings.
+pub fn refresh_plan(app: &mut App) {
+    let plan = current_plan(app);
     app.plan.view = Some(derive::plan_view(&plan, &app.nominal));
+    app.plan.advice = None;
 }
 
 fn beside_session(app: &App, suffix: &str) -> PathBuf {
@@ -901,6 +922,10 @@ fn on_worker(app: &mut App, msg: WorkerMsg) {
                 }
             }
             Err(e) => app.identify.error = Some(e),
+        },
+        WorkerMsg::Advised(r) => match r {
+            Ok(a) => app.plan.advice = Some(a),
+            Err(e) => app.say(Tone::Bad, format!("plan advisor: {e}")),
         },
         WorkerMsg::Recomputed(r) => match r {
             Ok(results) => {

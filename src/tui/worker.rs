@@ -22,6 +22,7 @@ pub enum JobKind {
     ValidationMoves,
     Identify,
     Recompute,
+    Advise,
 }
 
 impl JobKind {
@@ -34,6 +35,7 @@ impl JobKind {
             JobKind::ValidationMoves => "validation",
             JobKind::Identify => "identifying",
             JobKind::Recompute => "results",
+            JobKind::Advise => "plan advisor",
         }
     }
 
@@ -45,6 +47,7 @@ impl JobKind {
             JobKind::ValidationMoves => "measuring the validation set",
             JobKind::Identify => "identifying",
             JobKind::Recompute => "recomputing the results",
+            JobKind::Advise => "predicting the plan's accuracy",
         }
     }
 }
@@ -63,6 +66,8 @@ pub enum Work {
     Identify(Box<IdentifyInput>),
     /// Recompute the session's derived results.
     Recompute(Box<IdentifyInput>),
+    /// Predict each method's accuracy with a plan.
+    Advise(Box<derive::AdviseInput>),
 }
 
 /// A job for the worker.
@@ -107,6 +112,8 @@ pub enum WorkerMsg {
         error: String,
     },
     Identified(Result<Box<(IdentifyView, Results)>, String>),
+    /// The plan advisor's figures.
+    Advised(Result<Vec<derive::Advice>, String>),
     /// The session's results recomputed (after validation captures).
     Recomputed(Result<Box<Results>, String>),
     /// The job ended (by itself or cancelled).
@@ -176,6 +183,9 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
         }
         Work::Identify(ref input) => {
             send(WorkerMsg::Identified(derive::identify(input).map(Box::new).map_err(|e| format!("{e:#}"))));
+        }
+        Work::Advise(ref input) => {
+            send(WorkerMsg::Advised(derive::advise(input).map_err(|e| format!("{e:#}"))));
         }
         Work::Recompute(ref input) => {
             let r = derive::recompute_results(&input.session, input.method);

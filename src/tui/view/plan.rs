@@ -38,6 +38,26 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         lines.push(Line::styled(format!("longest joint move {:.2} mm", v.longest_move_mm), theme.dim));
         lines.push(Line::styled(format!("worst J1 condition {:.1}", v.worst_cond), theme.dim));
     }
+    match &app.plan.advice {
+        Some(adv) => {
+            lines.push(Line::styled("predicted RMS |dp| (targets / workspace):", theme.title));
+            for a in adv {
+                let t = match (&a.failure, a.inside_rms_um, a.workspace_rms_um) {
+                    (Some(e), _, _) => format!("{}: failed: {e}", a.method),
+                    (None, Some(i), Some(w)) => format!("{}: {i:.2} / {w:.2} um", a.method),
+                    _ => format!("{}: no covariance", a.method),
+                };
+                lines.push(Line::raw(t));
+                if !a.weak.is_empty() {
+                    lines.push(Line::styled(format!("  {}", a.weak.join(", ")), theme.warn));
+                }
+            }
+        }
+        None if app.is_running(crate::tui::worker::JobKind::Advise) => {
+            lines.push(Line::styled("predicting each method's accuracy...", theme.dim))
+        }
+        None => lines.push(Line::styled("v predicts each method's accuracy with this plan", theme.dim)),
+    }
     match &app.plan.exported {
         Some(p) => lines.push(Line::styled(format!("joint table: {}", p.display()), theme.good)),
         None => lines.push(Line::styled("e exports the joint-command table", theme.dim)),
