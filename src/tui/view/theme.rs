@@ -64,7 +64,12 @@ impl Theme {
 
     /// `NO_COLOR` (any non-empty value, no-color.org) selects [`Theme::plain`].
     pub fn from_env() -> Theme {
-        match std::env::var_os("NO_COLOR") {
+        Theme::for_no_color(std::env::var_os("NO_COLOR").as_deref())
+    }
+
+    /// The theme for a value of `NO_COLOR` (unset or empty: colours).
+    pub fn for_no_color(v: Option<&std::ffi::OsStr>) -> Theme {
+        match v {
             Some(v) if !v.is_empty() => Theme::plain(),
             _ => Theme::colour(),
         }
@@ -91,5 +96,24 @@ impl Theme {
     /// A heat-map cell's colour (or none under NO_COLOR: the glyph carries the level).
     pub fn heat(&self, rgb: (u8, u8, u8)) -> Style {
         if self.colour { Style::default().fg(Color::Rgb(rgb.0, rgb.1, rgb.2)) } else { Style::default() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::OsStr;
+
+    #[test]
+    fn no_color_means_no_colour_anywhere() {
+        assert!(Theme::for_no_color(None).colour);
+        assert!(Theme::for_no_color(Some(OsStr::new(""))).colour, "an empty NO_COLOR does not count");
+        let t = Theme::for_no_color(Some(OsStr::new("1")));
+        assert!(!t.colour);
+        for s in [t.text, t.dim, t.title, t.border, t.selected, t.editing, t.good, t.warn, t.bad, t.key] {
+            assert_eq!((s.fg, s.bg), (None, None), "{s:?}");
+        }
+        assert_eq!(t.heat((10, 20, 30)), Style::default());
+        assert_eq!(Theme::colour().heat((10, 20, 30)).fg, Some(Color::Rgb(10, 20, 30)));
     }
 }
