@@ -120,6 +120,7 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
     let method = chosen_method(s, method)?;
     let take_assist = assist_param_indices(s)?;
     let mut results = Results { angle_rounds: angle_rounds(s), ..Results::default() };
+    results.notes.extend(obs.skipped.iter().map(|w| format!("left out: {w}")));
 
     let assist_report = if obs.assist_points.is_empty() {
         results.notes.push("assistant: no assistant points captured".into());

@@ -24,10 +24,6 @@ pub enum ReplayError {
     Frame(#[from] FrameError),
     #[error("platform template from the assistant points P, C1, C2 (C3): {0}")]
     Template(FitError),
-    #[error("{field}: {source}")]
-    Fit { field: String, source: FitError },
-    #[error("{field}: measured as platform points, which need the assistant points P, C1 and C2 (none captured)")]
-    NoTemplate { field: String },
     #[error("{what}")]
     Derive { what: String },
 }
@@ -48,6 +44,9 @@ pub struct Observations {
     pub template: Option<PlatformTemplate>,
     pub grid: Vec<GridObservation>,
     pub validation: Vec<GridObservation>,
+    /// Captures whose pose cannot be had (too few platform points, no template), each
+    /// naming the capture and why. They stay in the session; the derivations go without them.
+    pub skipped: Vec<String>,
 }
 
 /// Build the observations from a session's live captures.
@@ -68,22 +67,29 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
     } else {
         None
     };
-    let pose_of = |list: &str, i: usize, m: &PoseCapture| -> Result<GridObservation, ReplayError> {
-        let target: Pose = m.target.into();
-        let measured = match &m.measured {
-            Measured::Pose(p) => (*p).into(),
-            Measured::Points(pts) => {
-                let field = format!("captures.{list}[{i}] (seq {})", m.seq);
-                let tpl = template.as_ref().ok_or_else(|| ReplayError::NoTemplate { field: field.clone() })?;
-                tpl.fit_near(platform_xy(pts, &world), target.theta)
-                    .map_err(|source| ReplayError::Fit { field, source })?
+    let mut skipped = Vec::new();
+    let mut poses = |list: &str, caps: &[PoseCapture]| -> Vec<GridObservation> {
+        let mut out = Vec::with_capacity(caps.len());
+        for (i, m) in caps.iter().enumerate() {
+            let target: Pose = m.target.into();
+            let measured = match &m.measured {
+                Measured::Pose(p) => Ok((*p).into()),
+                Measured::Points(pts) => match &template {
+                    None => Err("measured as platform points, which need the assistant points P, C1 and C2 \
+                                 (not captured)"
+                        .to_string()),
+                    Some(tpl) => tpl.fit_near(platform_xy(pts, &world), target.theta).map_err(|e| e.to_string()),
+                },
+            };
+            match measured {
+                Ok(measured) => out.push(GridObservation { target, q: Joints(m.q_mm), measured }),
+                Err(why) => skipped.push(format!("captures.{list}[{i}] (seq {}): {why}", m.seq)),
             }
-        };
-        Ok(GridObservation { target, q: Joints(m.q_mm), measured })
+        }
+        out
     };
-    let grid = c.grid.iter().enumerate().map(|(i, m)| pose_of("grid", i, m)).collect::<Result<_, _>>()?;
-    let validation =
-        c.validation.iter().enumerate().map(|(i, m)| pose_of("validation", i, m)).collect::<Result<_, _>>()?;
+    let grid = poses("grid", &c.grid);
+    let validation = poses("validation", &c.validation);
     Ok(Observations {
         nominal,
         assist_points,
@@ -93,6 +99,7 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
         template,
         grid,
         validation,
+        skipped,
     })
 }
 
@@ -235,12 +242,20 @@ mod tests {
     }
 
     #[test]
-    fn points_without_a_template_are_an_error_naming_the_capture() {
+    fn captures_without_a_pose_are_skipped_naming_them() {
         let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 3)).unwrap();
         let mut s = from_campaign(&c, "t", Timestamp::from_unix_ms(0), || None);
+        if let Measured::Points(p) = &mut s.captures.grid[5].measured {
+            p.truncate(1);
+        }
+        let obs = observations(&s).unwrap();
+        assert_eq!(obs.grid.len(), c.grid.len() - 1);
+        assert_eq!(obs.skipped.len(), 1);
+        assert!(obs.skipped[0].starts_with("captures.grid[5] (seq ") && obs.skipped[0].contains("at least two"));
         s.captures.assist_points.retain(|a| a.point.label != "C2");
-        let e = observations(&s).unwrap_err().to_string();
-        assert!(e.contains("captures.grid[0]") && e.contains("P, C1 and C2"), "{e}");
+        let obs = observations(&s).unwrap();
+        assert!(obs.grid.is_empty() && obs.skipped.len() == c.grid.len(), "{:?}", obs.skipped);
+        assert!(obs.skipped[0].contains("P, C1 and C2"), "{}", obs.skipped[0]);
     }
 
     #[test]
