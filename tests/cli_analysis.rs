@@ -387,7 +387,15 @@ mod advise {
 
     #[test]
     fn advise_per_method_predictions_name_what_is_held() {
-        let text = stdout(prrcal().args(["advise", "--add", "0", "--methods", "decoupled,combined,fused"]));
+        let dir = tempfile::tempdir().unwrap();
+        let text = stdout(
+            prrcal()
+                .args(["advise", "--add", "0", "--methods", "decoupled,combined,fused", "--image", "png", "--out"])
+                .arg(dir.path()),
+        );
+        for m in ["decoupled", "combined", "fused"] {
+            assert!(dir.path().join(format!("advise_uncertainty_{m}.png")).exists(), "{m}");
+        }
         let rms = |m: &str| -> f64 {
             let l = text.lines().find(|l| l.trim_start().starts_with(m)).unwrap_or_else(|| panic!("{text}"));
             l.split_whitespace().nth(3).unwrap().parse().unwrap()

@@ -4,6 +4,7 @@
 //! result is bit-identical whatever the thread count).
 
 use super::design::predicted_dp_um;
+use super::uncertainty::Covariance;
 use crate::identify::identifiability::DirectionKind;
 use crate::identify::montecarlo::{campaign_assist, campaign_precision};
 use crate::identify::{IdentifyInput, Method, identify};
@@ -41,6 +42,8 @@ pub struct MethodPrediction {
     pub directions: Vec<String>,
     /// The dominant parameter of each unobservable or weak direction, with the kind.
     pub direction_labels: Vec<String>,
+    /// The method's parameter covariance (model.md gauges), when it gives one.
+    pub covariance: Option<Covariance>,
     /// Why the method failed on the campaign, if it did.
     pub failure: Option<String>,
 }
@@ -96,6 +99,7 @@ pub fn predict_methods(
                             format!("{who} {kind}")
                         })
                         .collect(),
+                    covariance: id.covariance,
                     failure: None,
                 },
                 Err(e) => MethodPrediction {
@@ -106,6 +110,7 @@ pub fn predict_methods(
                     held_labels: vec![],
                     directions: vec![],
                     direction_labels: vec![],
+                    covariance: None,
                     failure: Some(e.to_string()),
                 },
             }

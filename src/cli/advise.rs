@@ -308,6 +308,7 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
         inside_js: targets.iter().filter_map(|t| jacobian(&p, t)).collect(),
         workspace_js: ws.clone(),
     };
+    let mut method_covs: Vec<(Method, Covariance)> = Vec::new();
     if !methods.is_empty() {
         let preds = predict_methods(&plan, scenario, a.tracker_um, &tol, a.seed, &methods, &scoring)
             .map_err(|e| anyhow::anyhow!("simulating a campaign with the plan: {e}"))?;
@@ -331,6 +332,7 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
                 println!("  {:<20}   directions: {}", "", m.direction_labels.join(", "));
             }
         }
+        method_covs.extend(preds.iter().filter_map(|m| m.covariance.map(|c| (m.method, c))));
         if let Some(m) = preds.iter().find(|m| !m.directions.is_empty()) {
             println!("  in words ({}):", m.method.name());
             for d in &m.directions {
@@ -379,23 +381,35 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
 
     if let Some(dir) = &a.out {
         let region = Region::workspace_with_step(theta0, 1.0)?;
-        let m = UncertaintyMap::new(&p, &region, &base.cov)?;
-        let title = format!(
-            "Predicted uncertainty after calibration: {} ({} targets), tracker {} um",
-            describe(&plan),
-            base.targets,
-            a.tracker_um
-        );
-        let mut overlays = m.overlays();
         let r = f.radius_mm;
-        overlays.push(Overlay {
+        let circle = Overlay {
             label: format!("plan region (r {r} mm)"),
-            colour: (255, 255, 255),
+            colour: (0, 220, 255),
             lines: vec![(0..=72).map(|k| (k as f64 * 5f64).to_radians()).map(|a| (r * a.cos(), r * a.sin())).collect()],
-        });
-        let fig = Figure::Heatmap { field: m.dp_field_um(), title, overlays };
-        write_figure(dir, "advise_uncertainty", &fig, a.image, DEFAULT_SIZE)?;
-        eprintln!("figure written to {}", dir.display());
+        };
+        let mut maps: Vec<(String, String, Covariance)> =
+            vec![("advise_uncertainty".into(), "first order".into(), base.cov)];
+        maps.extend(
+            method_covs
+                .iter()
+                .map(|(m, c)| (format!("advise_uncertainty_{}", m.name()), format!("{} covariance", m.name()), *c)),
+        );
+        for (stem, what, cov) in &maps {
+            let m = UncertaintyMap::new(&p, &region, cov)?;
+            let (rms, max) = m.dp_um_rms_max();
+            let title = format!(
+                "Predicted RMS |dp| after calibration ({what}): {} ({} targets), tracker {} um; workspace RMS {rms:.1}, \
+                 max {max:.1} um",
+                describe(&plan),
+                base.targets,
+                a.tracker_um
+            );
+            let mut overlays = m.overlays();
+            overlays.push(circle.clone());
+            let fig = Figure::Heatmap { field: m.dp_field_um(), title, overlays };
+            write_figure(dir, stem, &fig, a.image, DEFAULT_SIZE)?;
+        }
+        eprintln!("{} figure(s) written to {}", maps.len(), dir.display());
     }
     Ok(())
 }
