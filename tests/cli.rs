@@ -101,3 +101,19 @@ fn nominal_fixture_loads() {
         .success()
         .stdout(predicate::str::contains("126.224"));
 }
+
+#[test]
+fn bench_quick_runs_the_selected_groups_as_json() {
+    let out = prrcal().args(["bench", "--quick", "--only", "ik,fk,frame", "--format", "json"]).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    for name in ["\"ik\"", "\"fk\"", "\"frame_1_session\"", "\"frame_8_export\""] {
+        assert!(text.contains(name), "{name} missing in {text}");
+    }
+    assert!(!text.contains("montecarlo"), "{text}");
+    assert!(!text.contains("NaN") && !text.contains("\"checksum\": null"), "{text}");
+    prrcal()
+        .args(["bench", "--only", "warp"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("unknown group `warp`"));
+}

@@ -9,8 +9,12 @@ use crate::measure::AssistParams;
 use crate::model::kinematics::Prepared;
 use crate::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG};
 use crate::rng::{normal, seeded, uniform};
+use crate::session::derive::recompute;
+use crate::session::read_session;
+use crate::session::replay::compare;
 use crate::sim::{Campaign, CampaignConfig, EvalSet, Scenario, evaluate, simulate};
 use rayon::prelude::*;
+use std::path::{Path, PathBuf};
 
 /// How hard to run.
 #[derive(Debug, Clone, Copy)]
@@ -80,6 +84,7 @@ pub fn ik(effort: Effort) -> BenchResult {
         times_s: times,
         reference_s: Some(0.30 * n as f64 / 1e6),
         target_speedup: Some(10.0),
+        budget_s: None,
         checksum,
     }
 }
@@ -108,6 +113,7 @@ pub fn fk(effort: Effort) -> BenchResult {
         times_s: times,
         reference_s: Some(0.38 * n as f64 / 1e5),
         target_speedup: Some(50.0),
+        budget_s: None,
         checksum,
     }
 }
@@ -131,6 +137,7 @@ pub fn error_map(effort: Effort) -> BenchResult {
         times_s: times,
         reference_s: Some(0.050 * (side * side) as f64 / 40_000.0),
         target_speedup: Some(10.0),
+        budget_s: None,
         checksum,
     }
 }
@@ -173,6 +180,7 @@ pub fn identification(effort: Effort) -> Vec<BenchResult> {
                 items: 1,
                 times_s: times,
                 target_speedup: reference_s.map(|_| 50.0),
+                budget_s: None,
                 reference_s,
                 checksum,
             }
@@ -208,16 +216,140 @@ pub fn monte_carlo(effort: Effort, method: Method) -> BenchResult {
         times_s: times,
         reference_s: Some(3.6 * n as f64 / 200.0),
         target_speedup: Some(50.0),
+        budget_s: None,
         checksum,
     }
 }
 
-/// All cases, in the order.
-pub fn all(effort: Effort) -> Vec<BenchResult> {
-    let mut out = vec![ik(effort), fk(effort), error_map(effort)];
-    out.extend(identification(effort));
-    out.push(monte_carlo(effort, Method::Nonlinear));
-    out.push(monte_carlo(effort, Method::Fused));
+/// The largest session file in `sessions/` (of the current folder, else of this source tree).
+pub fn largest_session() -> Option<PathBuf> {
+    let dirs = [PathBuf::from("sessions"), Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions")];
+    let dir = dirs.iter().find(|d| d.is_dir())?;
+    std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "ron"))
+        .max_by_key(|e| e.metadata().map(|m| m.len()).unwrap_or(0))
+        .map(|e| e.path())
+}
+
+/// Case 6: `replay --check` of the largest shipped session, in process: read and parse the
+/// file, recompute every derived result from the raw captures, compare with the stored ones.
+pub fn replay(effort: Effort) -> Option<BenchResult> {
+    let path = largest_session()?;
+    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
+        let s = read_session(&path).expect("shipped sessions load");
+        let r = recompute(&s, None).expect("shipped sessions replay");
+        let diffs = compare(&s.results, &r.results);
+        diffs.len() as f64 + r.chosen.map(|p| p.to_vector().sum()).unwrap_or(0.0)
+    });
+    Some(BenchResult {
+        name: "replay_check",
+        what: format!("replay --check of {} ({} kB)", path.display(), bytes / 1024),
+        items: 1,
+        times_s: times,
+        reference_s: None,
+        target_speedup: None,
+        budget_s: Some(0.050),
+        checksum,
+    })
+}
+
+/// Case 7: one frame of each workbench step at 160x48 on ratatui's TestBackend (the App is
+/// walked through a whole simulated calibration first, so every step has its data).
+pub fn tui_frames(effort: Effort) -> Vec<BenchResult> {
+    use crate::tui::action::Action;
+    use crate::tui::app::{App, RunConfig};
+    use crate::tui::store::MemoryStore;
+    use crate::tui::{run_jobs_inline, update::update, view};
+    use ratatui::{Terminal, backend::TestBackend};
+    let config = RunConfig {
+        session_path: std::env::temp_dir().join("prrcal-bench-session.ron"),
+        move_delay: std::time::Duration::ZERO,
+        seed: 3,
+    };
+    let mut app = App::new(config, Box::new(MemoryStore::default()));
+    let act = |app: &mut App, actions: &[Action]| {
+        for a in actions {
+            update(app, a.clone());
+            run_jobs_inline(app);
+        }
+    };
+    let theme = view::Theme::plain();
+    let mut term = Terminal::new(TestBackend::new(160, 48)).expect("a test backend never fails");
+    let repeats = (effort.repeats * 20).max(20);
+    let mut out = Vec::new();
+    let script: [&[Action]; 8] = [
+        &[],
+        &[Action::Confirm, Action::Confirm],
+        &[Action::NextStep, Action::Confirm],
+        &[Action::NextStep],
+        &[Action::NextStep, Action::Confirm],
+        &[Action::NextStep, Action::Confirm],
+        &[Action::NextStep, Action::Confirm],
+        &[Action::NextStep, Action::Confirm],
+    ];
+    for (k, actions) in script.iter().enumerate() {
+        act(&mut app, actions);
+        let (times, checksum) = time_runs(effort.warmup.max(3), repeats, || {
+            term.draw(|f| view::render(f, &app, &theme)).expect("a test backend never fails");
+            term.backend().buffer().content.len() as f64
+        });
+        out.push(BenchResult {
+            name: FRAME_NAMES[k],
+            what: format!("one frame of step {} ({}) at 160x48", k + 1, app.step.title()),
+            items: 1,
+            times_s: times,
+            reference_s: None,
+            target_speedup: None,
+            budget_s: Some(0.005),
+            checksum,
+        });
+    }
+    out
+}
+
+const FRAME_NAMES: [&str; 8] = [
+    "frame_1_session",
+    "frame_2_world",
+    "frame_3_assist",
+    "frame_4_plan",
+    "frame_5_moves",
+    "frame_6_identify",
+    "frame_7_validate",
+    "frame_8_export",
+];
+
+/// The groups of cases, by the name prefix `--only` selects them with.
+pub const GROUPS: [&str; 7] = ["ik", "fk", "error_map", "identify", "montecarlo", "replay", "frame"];
+
+/// The cases of the selected groups (all when `only` is empty), in the order.
+pub fn all(effort: Effort, only: &[String]) -> Vec<BenchResult> {
+    let want = |g: &str| only.is_empty() || only.iter().any(|o| o == g);
+    let mut out = Vec::new();
+    if want("ik") {
+        out.push(ik(effort));
+    }
+    if want("fk") {
+        out.push(fk(effort));
+    }
+    if want("error_map") {
+        out.push(error_map(effort));
+    }
+    if want("identify") {
+        out.extend(identification(effort));
+    }
+    if want("montecarlo") {
+        out.push(monte_carlo(effort, Method::Nonlinear));
+        out.push(monte_carlo(effort, Method::Fused));
+    }
+    if want("replay") {
+        out.extend(replay(effort));
+    }
+    if want("frame") {
+        out.extend(tui_frames(effort));
+    }
     out
 }
 
@@ -228,7 +360,7 @@ mod tests {
     #[test]
     fn tiny_runs_produce_finite_checksums() {
         let e = Effort { warmup: 0, repeats: 1, scale: 1e-4 };
-        for r in [ik(e), fk(e), error_map(Effort { warmup: 0, repeats: 1, scale: 0.1 })] {
+        for r in [ik(e), fk(e), error_map(Effort { warmup: 0, repeats: 1, scale: 0.1 })].into_iter().chain(replay(e)) {
             assert!(r.checksum.is_finite(), "{}: {}", r.name, r.checksum);
             assert_eq!(r.times_s.len(), 1);
         }

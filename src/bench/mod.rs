@@ -21,6 +21,8 @@ pub struct BenchResult {
     pub reference_s: Option<f64>,
     /// Speed-up over the reference that issue 8 asks for.
     pub target_speedup: Option<f64>,
+    /// Or an absolute budget per run that issue 8 asks for (s).
+    pub budget_s: Option<f64>,
     /// A check value that depends on every result (keeps the optimiser honest, and lets a
     /// reader compare serial and parallel runs bit for bit).
     pub checksum: f64,
@@ -91,14 +93,18 @@ pub fn fmt_duration(s: f64) -> String {
 /// A table for people.
 pub fn table(results: &[BenchResult]) -> String {
     let mut out = format!(
-        "{:<18} {:>10} {:>12} {:>22} {:>11} {:>10} {:>8}  {}\n",
+        "{:<18} {:>10} {:>12} {:>22} {:>11} {:>10} {:>10}  {}\n",
         "case", "items", "median", "spread (min..max)", "ns/item", "vs numpy", "target", "what"
     );
     for r in results {
         let speed = r.speedup().map(|s| format!("{s:.1}x")).unwrap_or_else(|| "-".into());
-        let target = r.target_speedup.map(|s| format!(">={s:.0}x")).unwrap_or_else(|| "-".into());
+        let target = match (r.target_speedup, r.budget_s) {
+            (Some(s), _) => format!(">={s:.0}x"),
+            (None, Some(b)) => format!("<{}", fmt_duration(b)),
+            (None, None) => "-".into(),
+        };
         out += &format!(
-            "{:<18} {:>10} {:>12} {:>22} {:>11.1} {:>10} {:>8}  {}\n",
+            "{:<18} {:>10} {:>12} {:>22} {:>11.1} {:>10} {:>10}  {}\n",
             r.name,
             r.items,
             fmt_duration(r.median_s()),
@@ -138,7 +144,7 @@ pub fn json(results: &[BenchResult]) -> String {
         .iter()
         .map(|r| {
             format!(
-                "  {{\"name\": {}, \"what\": {}, \"items\": {}, \"median_s\": {}, \"min_s\": {}, \"max_s\": {}, \"ns_per_item\": {}, \"reference_s\": {}, \"speedup\": {}, \"target_speedup\": {}, \"runs\": {}, \"checksum\": {}}}",
+                "  {{\"name\": {}, \"what\": {}, \"items\": {}, \"median_s\": {}, \"min_s\": {}, \"max_s\": {}, \"ns_per_item\": {}, \"reference_s\": {}, \"speedup\": {}, \"target_speedup\": {}, \"budget_s\": {}, \"runs\": {}, \"checksum\": {}}}",
                 json_str(r.name),
                 json_str(&r.what),
                 r.items,
@@ -149,6 +155,7 @@ pub fn json(results: &[BenchResult]) -> String {
                 json_num(r.reference_s),
                 json_num(r.speedup()),
                 json_num(r.target_speedup),
+                json_num(r.budget_s),
                 r.times_s.len(),
                 json_num(Some(r.checksum)),
             )
@@ -176,6 +183,7 @@ mod tests {
             times_s: vec![1.0, 3.0],
             reference_s: None,
             target_speedup: Some(10.0),
+            budget_s: None,
             checksum: 0.5,
         };
         let j = json(&[r]);

@@ -1,5 +1,6 @@
 //! `prrcal bench`: timings of the work people wait for (issue 8).
 
+use super::BadInput;
 use crate::bench::{self, cases};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
@@ -18,6 +19,9 @@ pub struct BenchArgs {
     pub quick: bool,
     #[arg(long, value_enum, default_value_t)]
     pub format: BenchFormat,
+    /// Run only these groups (comma-separated): ik, fk, error_map, identify, montecarlo, replay, frame
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
 }
 
 pub fn run(a: &BenchArgs) -> Result<()> {
@@ -25,7 +29,12 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if cfg!(debug_assertions) {
         eprintln!("note: this is a debug build; quote figures from `cargo run --release -- bench`");
     }
-    let results = cases::all(effort);
+    if let Some(bad) = a.only.iter().find(|g| !cases::GROUPS.contains(&g.as_str())) {
+        return Err(
+            BadInput(format!("--only: unknown group `{bad}`; expected one of {}", cases::GROUPS.join(", "))).into()
+        );
+    }
+    let results = cases::all(effort, &a.only);
     match a.format {
         BenchFormat::Table => print!("{}", bench::table(&results)),
         BenchFormat::Json => print!("{}", bench::json(&results)),
