@@ -162,7 +162,11 @@ fn a_whole_simulated_calibration_with_keystrokes_only() {
     // `prrcal simulate` draws for this scenario and seed).
     let (ok, out) = run(d, &["simulate", "--scenario", "fig3", "--seed", &seed.to_string(), "--out", "sim"]);
     assert!(ok, "{out}");
-    let (ok, out) = run(d, &["evaluate", "--params", "s.params.csv", "--truth", "sim/truth.csv", "--format", "csv"]);
+    // The TUI's session measured its own W points, so its world frame is not the one of
+    // `simulate`'s campaign (whose truth.csv is expressed in that campaign's measured frames):
+    // compare both calibrations with the stage in the true W-mark frame, which they share.
+    let (ok, out) =
+        run(d, &["evaluate", "--params", "s.params.csv", "--truth", "sim/truth_design_frame.csv", "--format", "csv"]);
     assert!(ok, "{out}");
     eprintln!("{out}");
     let rms = |region_prefix: &str, who: &str| -> f64 {
@@ -198,15 +202,20 @@ fn a_whole_simulated_calibration_with_keystrokes_only() {
             ],
         );
         assert!(ok, "{out}");
-        let (ok, out2) =
-            run(d, &["evaluate", "--params", "headless.csv", "--truth", "sim/truth.csv", "--format", "csv"]);
-        assert!(ok, "{out2}");
-        let headless = out2
-            .lines()
-            .map(|l| l.split(',').collect::<Vec<_>>())
-            .find(|c| c.len() > 4 && c[0].starts_with("r10") && c[1] == "calibrated")
-            .and_then(|c| c[4].parse::<f64>().ok())
-            .expect("headless r10 row");
+        let r10_calibrated = |truth: &str| {
+            let (ok, out) = run(d, &["evaluate", "--params", "headless.csv", "--truth", truth, "--format", "csv"]);
+            assert!(ok, "{out}");
+            out.lines()
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .find(|c| c.len() > 4 && c[0].starts_with("r10") && c[1] == "calibrated")
+                .and_then(|c| c[4].parse::<f64>().ok())
+                .expect("headless r10 row")
+        };
+        let headless = r10_calibrated("sim/truth_design_frame.csv");
+        // In the campaign's own frames (model.md's gauges) the headless fused calibration is
+        // at the tracker's noise floor.
+        let in_gauge = r10_calibrated("sim/truth.csv");
+        assert!(in_gauge < 3.0, "headless fused r10 RMS in the measured frames: {in_gauge} um");
         eprintln!("r10 RMS: TUI {cal:.2} um, headless {headless:.2} um, uncalibrated {nom:.2} um");
         assert!(cal < 2.0 * headless + 2.0, "TUI {cal} um vs headless {headless} um");
     } else {

@@ -6,6 +6,7 @@ use crate::export::params_file::params_csv;
 use crate::measure::grid_csv::grid_csv;
 use crate::measure::grid_plan::GridPlan;
 use crate::measure::tracker_csv::{joints_csv, tracker_csv};
+use crate::model::gauge::to_gauge;
 use crate::sim::{CampaignConfig, Scenario, simulate};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
@@ -99,7 +100,14 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         ("assistant_joints.csv", joints_csv(&[c.assistant_joints])),
         ("grid.csv", grid_csv(&c.grid)),
         ("validation.csv", grid_csv(&c.validation)),
-        ("truth.csv", params_csv(&c.truth)),
+        // model.md's gauges include the frames: poses and points are expressed in the world
+        // frame built from the measured W points (and the platform frame of the measured
+        // template). The truth in those frames is what a calibration from this data set is
+        // compared with, number by number and by `evaluate`.
+        ("truth.csv", params_csv(&to_gauge(&c.floor_params()))),
+        // The same stage in the frame of the W marks' true positions: the difference to
+        // truth.csv is the floor that measuring the W points at the tracker's noise sets.
+        ("truth_design_frame.csv", params_csv(&c.truth)),
     ];
     for (name, text) in files {
         let p = out.join(name);
