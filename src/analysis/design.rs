@@ -8,35 +8,28 @@
 
 use super::error::AnalysisError;
 use super::uncertainty::Covariance;
+use crate::identify::PoseSigma;
 use crate::model::{ErrorJacobian, N_PARAMS, ParamVector, Params, Pose, PoseModel};
 use nalgebra::Matrix3;
 
-/// Standard uncertainty of one measured pose.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PoseNoise {
-    /// Of x and of y (mm).
-    pub xy_mm: f64,
-    /// Of theta (rad).
-    pub theta_rad: f64,
+/// Uncertainty of one measured pose: the identification's own type, so that the advisor
+/// and `identify` weigh poses alike.
+pub type PoseNoise = PoseSigma;
+
+/// [`PoseSigma::tracker_um`] for a rigid fit of P, C1..C3 (circumradius `l3_mm`) each read
+/// with `sigma_um` per coordinate, with the inputs checked.
+pub fn pose_noise(sigma_um: f64, l3_mm: f64) -> Result<PoseNoise, AnalysisError> {
+    if !(sigma_um.is_finite() && sigma_um > 0.0 && l3_mm.is_finite() && l3_mm > 0.0) {
+        return Err(AnalysisError::BadRegion(format!(
+            "tracker precision {sigma_um} um on a {l3_mm} mm platform; expected positive numbers"
+        )));
+    }
+    Ok(PoseSigma::tracker_um(sigma_um, l3_mm))
 }
 
-impl PoseNoise {
-    /// A rigid fit of P, C1..C3 (circumradius `l3_mm`) each read with `sigma_um` per
-    /// coordinate: sigma / 2 on x and y (centroid of four points, which is P on a symmetric
-    /// platform) and sigma / (sqrt 3 l3) on theta (sigma / sqrt(sum r_k^2)).
-    pub fn from_tracker_um(sigma_um: f64, l3_mm: f64) -> Result<PoseNoise, AnalysisError> {
-        if !(sigma_um.is_finite() && sigma_um > 0.0 && l3_mm.is_finite() && l3_mm > 0.0) {
-            return Err(AnalysisError::BadRegion(format!(
-                "tracker precision {sigma_um} um on a {l3_mm} mm platform; expected positive numbers"
-            )));
-        }
-        let s = sigma_um * 1e-3;
-        Ok(PoseNoise { xy_mm: s / 2.0, theta_rad: s / (3f64.sqrt() * l3_mm) })
-    }
-
-    fn weights(&self) -> [f64; 3] {
-        [self.xy_mm.powi(-2), self.xy_mm.powi(-2), self.theta_rad.powi(-2)]
-    }
+/// Least-squares weights (1 / sigma^2) of x, y and theta.
+fn weights(noise: &PoseNoise) -> [f64; 3] {
+    [noise.xy_mm.powi(-2), noise.xy_mm.powi(-2), noise.theta_rad.powi(-2)]
 }
 
 /// The error Jacobian at a pose (`None` if out of reach or singular).
@@ -47,7 +40,7 @@ pub fn jacobian(p: &Params, pose: &Pose) -> Option<ErrorJacobian> {
 /// `J^T W J` of one pose.
 pub fn pose_information(j: &ErrorJacobian, noise: &PoseNoise) -> Covariance {
     let mut f = Covariance::zeros();
-    for (r, w) in noise.weights().iter().enumerate() {
+    for (r, w) in weights(noise).iter().enumerate() {
         let row = j.row(r);
         f += *w * row.transpose() * row;
     }
@@ -151,7 +144,7 @@ pub fn d_optimal(
     let (start_rms, start_max) = predicted_dp_um(eval, &cov);
     let cands: Vec<(Pose, ErrorJacobian)> = candidates.iter().filter_map(|c| jacobian(p, c).map(|j| (*c, j))).collect();
     let mut used = vec![false; cands.len()];
-    let w = noise.weights().map(f64::sqrt);
+    let w = weights(noise).map(f64::sqrt);
     let mut steps = Vec::new();
     let mut prev_rms = start_rms;
     let mut enough_after = 0;
@@ -217,7 +210,7 @@ pub fn monte_carlo(
     let cov = posterior(&f, &tolerance_prior(tolerance))
         .ok_or_else(|| AnalysisError::BadRegion("the information matrix is not positive definite".into()))?;
     let (predicted, _) = predicted_dp_um(eval, &cov);
-    let w = noise.weights();
+    let w = weights(noise);
     let sd = [noise.xy_mm, noise.xy_mm, noise.theta_rad];
     let trial = |t: usize| -> f64 {
         let mut rng = seeded(crate::sim::stream_seed(seed, t as u64));
@@ -274,7 +267,7 @@ mod tests {
         // model.md: with every pose at one orientation the model has rank 12 of 21; with
         // three orientations 18 (the three d0-A directions remain).
         let p = Params::nominal();
-        let noise = PoseNoise::from_tracker_um(10.0, 28.0).unwrap();
+        let noise = pose_noise(10.0, 28.0).unwrap();
         let rank = |f: Covariance| {
             let sv = f.symmetric_eigenvalues();
             let max = sv.max();
@@ -287,7 +280,7 @@ mod tests {
     #[test]
     fn weak_directions_count_the_rank_deficiency() {
         let p = Params::nominal();
-        let noise = PoseNoise::from_tracker_um(10.0, 28.0).unwrap();
+        let noise = pose_noise(10.0, 28.0).unwrap();
         // One orientation: rank 12, so at least the 9 null directions are weak; with more
         // orientations fewer, wider ones fewer still, never under the 3 gauge directions.
         let w = |t: &[f64]| weak_directions(&information(&p, &grid(t), &noise).unwrap(), &tol());
@@ -298,16 +291,16 @@ mod tests {
 
     #[test]
     fn paper_noise_is_5_um_and_42_5_arcsec() {
-        let n = PoseNoise::from_tracker_um(10.0, 28.0).unwrap();
+        let n = pose_noise(10.0, 28.0).unwrap();
         assert!((n.xy_mm - 0.005).abs() < 1e-15);
         assert!((n.theta_rad.to_degrees() * 3600.0 - 42.5).abs() < 0.05);
-        assert!(PoseNoise::from_tracker_um(0.0, 28.0).is_err());
+        assert!(pose_noise(0.0, 28.0).is_err());
     }
 
     #[test]
     fn more_orientations_predict_better_and_beta_l3_become_observable() {
         let p = Params::nominal();
-        let noise = PoseNoise::from_tracker_um(10.0, 28.0).unwrap();
+        let noise = pose_noise(10.0, 28.0).unwrap();
         let prior = tolerance_prior(&tol());
         let c1 = posterior(&information(&p, &grid(&[60.0]), &noise).unwrap(), &prior).unwrap();
         let c3 = posterior(&information(&p, &grid(&[57.0, 60.0, 63.0]), &noise).unwrap(), &prior).unwrap();
@@ -326,7 +319,7 @@ mod tests {
     #[test]
     fn monte_carlo_confirms_the_prediction_and_ignores_thread_count() {
         let p = Params::nominal();
-        let noise = PoseNoise::from_tracker_um(10.0, 28.0).unwrap();
+        let noise = pose_noise(10.0, 28.0).unwrap();
         let plan = grid(&[57.0, 60.0, 63.0]);
         let e = eval();
         let run = |threads: usize| {
@@ -348,7 +341,7 @@ mod tests {
     #[test]
     fn d_optimal_gains_shrink_and_the_rms_falls() {
         let p = Params::nominal();
-        let noise = PoseNoise::from_tracker_um(10.0, 28.0).unwrap();
+        let noise = pose_noise(10.0, 28.0).unwrap();
         let cands = grid(&[57.0, 63.0]);
         let d = d_optimal(&p, &grid(&[60.0]), &cands, &noise, &tol(), &eval(), 12, 0.01).unwrap();
         assert_eq!(d.steps.len(), 12);

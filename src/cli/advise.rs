@@ -9,7 +9,7 @@ use super::kin::params_arg;
 use super::map::{ImageFormat, write_figure};
 use crate::analysis::advisor::{Scoring, monte_carlo_methods, predict_methods};
 use crate::analysis::design::{
-    PoseNoise, d_optimal, information, jacobian, monte_carlo, posterior, predicted_dp_um, tolerance_prior,
+    PoseNoise, d_optimal, information, jacobian, monte_carlo, pose_noise, posterior, predicted_dp_um, tolerance_prior,
     unobservable, weak_directions,
 };
 use crate::analysis::figures::{DEFAULT_SIZE, Figure, Overlay};
@@ -158,7 +158,7 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
         }
     };
     let l3 = p.chains.iter().map(|c| c.l3).sum::<f64>() / 3.0;
-    let noise = PoseNoise::from_tracker_um(a.tracker_um, l3)?;
+    let noise = pose_noise(a.tracker_um, l3)?;
     let tol = ParamVector::from_fn(|j, _| {
         if ParamKind::ALL[j % PER_CHAIN].is_angle() { a.tolerance_deg.to_radians() } else { a.tolerance_mm }
     });
