@@ -293,6 +293,18 @@ impl Prepared {
         (states, e, ug)
     }
 
+    /// Distance to the reach limit, `min_i (l2_i - |(C_i - A_i) x u(alpha_i)|)` (mm), with
+    /// one sin_cos for the three chains.
+    pub fn reach_margin_mm(&self, pose: &Pose) -> f64 {
+        let (st, ct) = pose.theta.sin_cos();
+        (0..N_CHAINS)
+            .map(|i| {
+                let w = sub(self.vertex(i, pose, ct, st), self.a[i]);
+                self.l2[i] - (w[0] * self.ua[i][1] - w[1] * self.ua[i][0]).abs()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// u(alpha_i).
     pub fn guide_dir(&self, i: usize) -> [f64; 2] {
         self.ua[i]

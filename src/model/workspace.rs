@@ -47,13 +47,12 @@ pub fn reach_margin_mm(p: &Params, pose: &Pose) -> f64 {
 pub struct Checker {
     kernel: Prepared,
     home_sign: Option<f64>,
-    params: Params,
 }
 
 impl Checker {
     pub fn new(p: &Params) -> Checker {
         let kernel = Prepared::new(p);
-        Checker { kernel, home_sign: kernel.working_mode_sign(), params: *p }
+        Checker { kernel, home_sign: kernel.working_mode_sign() }
     }
 
     /// See [`check_pose`].
@@ -66,7 +65,7 @@ impl Checker {
         let m = PoseModel::at_prepared(&self.kernel, pose)?;
         let check = PoseCheck {
             cond: cond3(&m.j1),
-            reach_margin_mm: reach_margin_mm(&self.params, pose),
+            reach_margin_mm: self.kernel.reach_margin_mm(pose),
             same_mode_as_home: Some(m.det_j1().signum()) == self.home_sign,
         };
         Ok((check, m))
@@ -126,6 +125,16 @@ mod tests {
         for (x, y, t) in [(0.0, 0.0, 60.0), (17.0, 0.0, 60.0), (0.0, 10.0, 0.0), (19.0, 5.0, 60.0)] {
             let pose = Pose::from_deg(x, y, t);
             assert_eq!(reach_margin_mm(&p, &pose) > 0.0, inverse(&p, &pose).is_ok(), "{pose}");
+        }
+    }
+
+    #[test]
+    fn prepared_reach_margin_is_the_same() {
+        let p = Params::nominal();
+        let k = Prepared::new(&p);
+        for (x, y, t) in [(0.0, 0.0, 60.0), (17.0, 3.0, 61.0), (0.0, 10.0, 0.0), (-12.0, -9.0, 57.0)] {
+            let pose = Pose::from_deg(x, y, t);
+            assert!((k.reach_margin_mm(&pose) - reach_margin_mm(&p, &pose)).abs() < 1e-9, "{pose}");
         }
     }
 
