@@ -68,15 +68,6 @@ pub fn vertex(ch: &Chain, pose: &Pose) -> [f64; 2] {
     [pose.x - ch.l3 * g[0], pose.y - ch.l3 * g[1]]
 }
 
-/// Slider coordinate of one chain at a pose, closed form (model.md).
-/// `Err(short_mm)` when the linkage cannot reach.
-#[inline]
-pub fn slider_coordinate(ch: &Chain, pose: &Pose) -> Result<f64, f64> {
-    let k = Prepared::new(&Params { chains: [*ch; N_CHAINS] });
-    let (st, ct) = pose.theta.sin_cos();
-    k.slider(0, pose, ct, st)
-}
-
 /// Inverse kinematics: joint readings that put the platform at `pose`.
 pub fn inverse(p: &Params, pose: &Pose) -> Result<Joints, KinError> {
     Prepared::new(p).inverse(pose)
@@ -353,15 +344,7 @@ pub fn inv3(m: &Matrix3<f64>) -> Option<(f64, Matrix3<f64>)> {
 
 /// Per-chain loop geometry of every chain with the platform at `pose` and sliders at `q`.
 pub fn chain_states(p: &Params, pose: &Pose, q: &Joints) -> [ChainState; N_CHAINS] {
-    std::array::from_fn(|i| {
-        let ch = &p.chains[i];
-        let s = q.0[i] + ch.d0;
-        let ua = u(ch.alpha);
-        let b = [ch.xa + s * ua[0], ch.ya + s * ua[1]];
-        let c = vertex(ch, pose);
-        let d = sub(c, b);
-        ChainState { b, c, s, theta_i: d[1].atan2(d[0]), gamma: ch.beta + pose.theta }
-    })
+    Prepared::new(p).states(pose, q).0
 }
 
 /// J1 (paper Eq. 7): rows `[cos theta_i, sin theta_i, l3_i sin(gamma_i - theta_i)]`.

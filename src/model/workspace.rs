@@ -1,7 +1,7 @@
 //! Reach and conditioning of poses: what may be commanded.
 
 use super::jacobian::PoseModel;
-use super::kinematics::{KinError, Prepared, cond3, vertex};
+use super::kinematics::{KinError, Prepared, cond3};
 use super::params::Params;
 use super::pose::Pose;
 #[cfg(test)]
@@ -31,15 +31,7 @@ impl PoseCheck {
 
 /// Distance to the reach limit: `min_i (l2_i - |(C_i - A_i) x u(alpha_i)|)` (mm).
 pub fn reach_margin_mm(p: &Params, pose: &Pose) -> f64 {
-    p.chains
-        .iter()
-        .map(|ch| {
-            let c = vertex(ch, pose);
-            let (w0, w1) = (c[0] - ch.xa, c[1] - ch.ya);
-            let (s, co) = ch.alpha.sin_cos();
-            ch.l2 - (w0 * s - w1 * co).abs()
-        })
-        .fold(f64::INFINITY, f64::min)
+    Prepared::new(p).reach_margin_mm(pose)
 }
 
 /// Checks poses of one stage: its trigonometry and home's assembly mode computed once.
@@ -125,16 +117,6 @@ mod tests {
         for (x, y, t) in [(0.0, 0.0, 60.0), (17.0, 0.0, 60.0), (0.0, 10.0, 0.0), (19.0, 5.0, 60.0)] {
             let pose = Pose::from_deg(x, y, t);
             assert_eq!(reach_margin_mm(&p, &pose) > 0.0, inverse(&p, &pose).is_ok(), "{pose}");
-        }
-    }
-
-    #[test]
-    fn prepared_reach_margin_is_the_same() {
-        let p = Params::nominal();
-        let k = Prepared::new(&p);
-        for (x, y, t) in [(0.0, 0.0, 60.0), (17.0, 3.0, 61.0), (0.0, 10.0, 0.0), (-12.0, -9.0, 57.0)] {
-            let pose = Pose::from_deg(x, y, t);
-            assert!((k.reach_margin_mm(&pose) - reach_margin_mm(&p, &pose)).abs() < 1e-9, "{pose}");
         }
     }
 
