@@ -14,12 +14,12 @@
 
 use super::exact::residual_report;
 use super::identifiability;
-use super::observations::{Usable, grid_model, plan_model, reached};
+use super::observations::{Usable, grid_model, plan_model, reached_prepared};
 use super::uncertainty::{DataModel, predict};
 use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
 use crate::model::jacobian::chain_row;
-use crate::model::kinematics::{chain_states, j1_from_states};
+use crate::model::kinematics::{Prepared, j1_from_states};
 use crate::model::{KinError, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_label};
 use nalgebra::{DMatrix, DVector};
 
@@ -55,9 +55,10 @@ pub struct DecoupledReport {
 pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAINS], KinError> {
     let n = obs.len();
     let mut a = vec![DMatrix::<f64>::zeros(n, PER_CHAIN); N_CHAINS];
+    let kin = Prepared::new(p);
     for (k, o) in obs.iter().enumerate() {
-        let q = crate::model::inverse(p, &o.target)?;
-        let st = chain_states(p, &o.target, &q);
+        let q = kin.inverse(&o.target)?;
+        let st = kin.states(&o.target, &q).0;
         for i in 0..N_CHAINS {
             let row = chain_row(p.chains[i].alpha, p.chains[i].l3, &st[i]);
             for c in 0..PER_CHAIN {
@@ -84,9 +85,10 @@ pub fn linear_step(
     let mut a = vec![DMatrix::<f64>::zeros(n, PER_CHAIN); N_CHAINS];
     let mut b = vec![DVector::<f64>::zeros(n); N_CHAINS];
     let mut j1s = Vec::with_capacity(n);
+    let kin = Prepared::new(p);
     for (k, o) in obs.iter().enumerate() {
-        let x = reached(p, o)?;
-        let st = chain_states(p, &x, &o.q);
+        let x = reached_prepared(&kin, o)?;
+        let st = kin.states(&x, &o.q).0;
         let j1 = j1_from_states(p, &st);
         let dx = o.measured.minus(&x);
         for i in 0..N_CHAINS {
@@ -163,7 +165,8 @@ fn fit(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Fit, Identi
         let at = p;
         let next = p.perturbed(&delta);
         // A step whose stage cannot reach every pose is a divergence, not a result.
-        if iterate && obs.obs.iter().any(|o| reached(&next, o).is_err()) {
+        let kn = Prepared::new(&next);
+        if iterate && obs.obs.iter().any(|o| reached_prepared(&kn, o).is_err()) {
             stop = "a step left the reach of the poses; stopped at the previous estimate".into();
             converged = false;
             last = Some((at, chains, map, at));
@@ -316,6 +319,7 @@ mod tests {
     use super::*;
     use crate::identify::testdata::{Campaign, grid_plan};
     use crate::identify::{IdentifyInput, PoseSigma, identify};
+    use crate::model::kinematics::chain_states;
     use crate::model::{THETA0_DEG, param_index};
 
     fn input(obs: &[GridObservation]) -> IdentifyInput<'_> {

@@ -76,7 +76,8 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
             }
             // Start from the assistant's stage if it reaches every pose, else from nominal.
             let start = base.with_vector(&bv);
-            if obs.obs.iter().all(|o| super::observations::reached(&start, o).is_ok()) {
+            let k = crate::model::kinematics::Prepared::new(&start);
+            if obs.obs.iter().all(|o| super::observations::reached_prepared(&k, o).is_ok()) {
                 base = start;
             }
         }

@@ -65,11 +65,13 @@ pub fn solve<E>(
     while it < settings.max_iterations {
         it += 1;
         let d = column_norms(&h);
-        // Scaled problem: columns of h divided by d, unknown y = D dx.
+        // Scaled problem: columns of h divided by d, unknown y = D dx. Its SVD does not
+        // depend on lambda: one per iteration serves every damping trial.
         let hs = DMatrix::from_fn(h.nrows(), n, |i, j| h[(i, j)] / d[j]);
+        let step = DampedStep::new(hs, &r);
         let mut accepted = false;
         for _ in 0..30 {
-            let y = damped_step(&hs, &r, lambda);
+            let y = step.at(lambda);
             let dx = DVector::from_fn(n, |j, _| y[j] / d[j]);
             let xn = &x + &dx;
             match f(&xn) {
@@ -120,19 +122,43 @@ pub fn column_norms(h: &DMatrix<f64>) -> DVector<f64> {
 }
 
 /// argmin |r - hs y|^2 + lambda |y|^2 by SVD: y = sum s_k/(s_k^2 + lambda) (u_k . r) v_k.
-fn damped_step(hs: &DMatrix<f64>, r: &DVector<f64>, lambda: f64) -> DVector<f64> {
-    let svd = hs.clone().svd(true, true);
-    let (u, vt) = (svd.u.as_ref().expect("u requested"), svd.v_t.as_ref().expect("v_t requested"));
-    let mut y = DVector::zeros(hs.ncols());
-    let smax = svd.singular_values.max();
-    for (k, &s) in svd.singular_values.iter().enumerate() {
-        if s <= smax * 1e-14 {
-            continue;
+/// The SVD and the projections u_k . r are done once; each lambda costs O(n^2).
+struct DampedStep {
+    /// Singular values above the cut, with u_k . r.
+    terms: Vec<(f64, f64)>,
+    /// The matching rows of V^T.
+    vt: DMatrix<f64>,
+    /// Indices of the kept rows of `vt`.
+    rows: Vec<usize>,
+}
+
+impl DampedStep {
+    fn new(hs: DMatrix<f64>, r: &DVector<f64>) -> DampedStep {
+        let svd = hs.svd(true, true);
+        let u = svd.u.as_ref().expect("u requested");
+        let smax = svd.singular_values.max();
+        let mut terms = Vec::new();
+        let mut rows = Vec::new();
+        for (k, &s) in svd.singular_values.iter().enumerate() {
+            if s <= smax * 1e-14 {
+                continue;
+            }
+            terms.push((s, u.column(k).dot(r)));
+            rows.push(k);
         }
-        let c = s / (s * s + lambda) * u.column(k).dot(r);
-        y += c * vt.row(k).transpose();
+        DampedStep { terms, vt: svd.v_t.expect("v_t requested"), rows }
     }
-    y
+
+    fn at(&self, lambda: f64) -> DVector<f64> {
+        let mut y = DVector::zeros(self.vt.ncols());
+        for (&(s, ur), &k) in self.terms.iter().zip(&self.rows) {
+            let c = s / (s * s + lambda) * ur;
+            for j in 0..y.len() {
+                y[j] += c * self.vt[(k, j)];
+            }
+        }
+        y
+    }
 }
 
 #[cfg(test)]

@@ -5,7 +5,8 @@
 
 use super::{IdentifyError, MIN_POSES, PoseSigma};
 use crate::measure::GridObservation;
-use crate::model::{KinError, N_PARAMS, Params, Pose, PoseModel, forward, forward_robust};
+use crate::model::kinematics::Prepared;
+use crate::model::{KinError, N_CHAINS, N_PARAMS, PER_CHAIN, Params, Pose, PoseModel};
 use nalgebra::{DMatrix, DVector};
 
 /// The poses kept, and those left out with why.
@@ -19,22 +20,44 @@ pub struct Usable {
 
 /// The pose the stage described by `p` reaches with the observation's joints.
 pub fn reached(p: &Params, o: &GridObservation) -> Result<Pose, KinError> {
-    match forward(p, &o.q, &o.target) {
+    reached_prepared(&Prepared::new(p), o)
+}
+
+/// [`reached`] with the stage's trigonometry done once (loops over poses).
+pub fn reached_prepared(k: &Prepared, o: &GridObservation) -> Result<Pose, KinError> {
+    match k.forward(&o.q, &o.target) {
         Ok(x) => Ok(x),
         Err(KinError::NonFinite { what }) => Err(KinError::NonFinite { what }),
-        Err(_) => forward_robust(p, &o.q, &o.target),
+        Err(_) => k.forward_robust(&o.q, &o.target),
     }
+}
+
+/// The weighted error transfer matrix `W J1^-1 J2` at `pose` (joints by IK with `k`), J2
+/// block diagonal so each entry is one product (the zeros of J2 add nothing).
+fn weighted_jacobian(k: &Prepared, pose: &Pose, w: &[f64; 3]) -> Result<[[f64; N_PARAMS]; 3], KinError> {
+    let m = PoseModel::at_prepared(k, pose)?;
+    let inv = m.j1.try_inverse().ok_or(KinError::NearSingular { pose: *pose, cond: f64::INFINITY })?;
+    let mut out = [[0.0; N_PARAMS]; 3];
+    for (c, row) in out.iter_mut().enumerate() {
+        for i in 0..N_CHAINS {
+            for e in 0..PER_CHAIN {
+                row[i * PER_CHAIN + e] = w[c] * (inv[(c, i)] * m.rows[i][e]);
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Keep the observations that are finite and whose joints the nominal stage can reach.
 pub fn usable(nominal: &Params, grid: &[GridObservation]) -> Result<Usable, IdentifyError> {
     let mut obs = Vec::new();
     let mut skipped = Vec::new();
+    let kin = Prepared::new(nominal);
     for (k, o) in grid.iter().enumerate() {
         let why = if !o.target.is_finite() || !o.q.is_finite() || !o.measured.is_finite() {
             Some("non-finite target, joints or measured pose".to_string())
         } else {
-            reached(nominal, o).err().map(|e| format!("nominal forward kinematics fails: {e}"))
+            reached_prepared(&kin, o).err().map(|e| format!("nominal forward kinematics fails: {e}"))
         };
         match why {
             Some(w) => skipped.push(format!("pose {} (target {}): {w}", k + 1, o.target)),
@@ -73,15 +96,15 @@ pub fn grid_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Res
     let mut r = DVector::zeros(3 * n);
     let mut h = DMatrix::zeros(3 * n, N_PARAMS);
     let mut residuals = Vec::with_capacity(n);
+    let kin = Prepared::new(p);
     for (k, o) in obs.iter().enumerate() {
-        let x = reached(p, o)?;
+        let x = reached_prepared(&kin, o)?;
         let d = o.measured.minus(&x);
-        let j =
-            PoseModel::at(p, &x)?.error_jacobian().ok_or(KinError::NearSingular { pose: x, cond: f64::INFINITY })?;
+        let j = weighted_jacobian(&kin, &x, &w)?;
         for c in 0..3 {
             r[3 * k + c] = w[c] * d[c];
             for col in 0..N_PARAMS {
-                h[(3 * k + c, col)] = w[c] * j[(c, col)];
+                h[(3 * k + c, col)] = j[c][col];
             }
         }
         residuals.push(d);
@@ -91,7 +114,8 @@ pub fn grid_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Res
 
 /// Unweighted residuals measured - FK(p, q) per pose.
 pub fn residuals(p: &Params, obs: &[GridObservation]) -> Result<Vec<[f64; 3]>, KinError> {
-    obs.iter().map(|o| reached(p, o).map(|x| o.measured.minus(&x))).collect()
+    let kin = Prepared::new(p);
+    obs.iter().map(|o| reached_prepared(&kin, o).map(|x| o.measured.minus(&x))).collect()
 }
 
 /// The weighted sensitivity (3N x 21) of the plan: J at the commanded poses (targets) with
@@ -100,13 +124,12 @@ pub fn residuals(p: &Params, obs: &[GridObservation]) -> Result<Vec<[f64; 3]>, K
 pub fn plan_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Result<DMatrix<f64>, KinError> {
     let w = [1.0 / sigma.xy_mm, 1.0 / sigma.xy_mm, 1.0 / sigma.theta_rad];
     let mut h = DMatrix::zeros(3 * obs.len(), N_PARAMS);
+    let kin = Prepared::new(p);
     for (k, o) in obs.iter().enumerate() {
-        let j = PoseModel::at(p, &o.target)?
-            .error_jacobian()
-            .ok_or(KinError::NearSingular { pose: o.target, cond: f64::INFINITY })?;
+        let j = weighted_jacobian(&kin, &o.target, &w)?;
         for c in 0..3 {
             for col in 0..N_PARAMS {
-                h[(3 * k + c, col)] = w[c] * j[(c, col)];
+                h[(3 * k + c, col)] = j[c][col];
             }
         }
     }

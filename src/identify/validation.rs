@@ -6,9 +6,10 @@
 //! nominal parameters (the usual case: then "before" is measured - target) or with the
 //! calibrated ones (then "after" is measured - target).
 
-use super::observations::{reached, usable};
+use super::observations::{reached_prepared, usable};
 use super::{Identification, IdentifyError, PoseSigma};
 use crate::measure::GridObservation;
+use crate::model::kinematics::Prepared;
 use crate::model::{Params, PoseModel};
 
 /// Mean, RMS and largest absolute value of one error component.
@@ -84,15 +85,16 @@ pub fn validate(
     let mut skipped = u.skipped.clone();
     let mut tr = 0.0;
     let mut n_tr = 0usize;
+    let (k0, k) = (Prepared::new(nominal), Prepared::new(&id.params));
     for o in &u.obs {
-        let b = reached(nominal, o).map(|x| o.measured.minus(&x));
-        let a = reached(&id.params, o).map(|x| (x, o.measured.minus(&x)));
+        let b = reached_prepared(&k0, o).map(|x| o.measured.minus(&x));
+        let a = reached_prepared(&k, o).map(|x| (x, o.measured.minus(&x)));
         match (b, a) {
             (Ok(b), Ok((x, a))) => {
                 before.push(b);
                 after.push(a);
                 if let (Some(c), Some(j)) =
-                    (id.covariance.as_ref(), PoseModel::at(&id.params, &x).ok().and_then(|m| m.error_jacobian()))
+                    (id.covariance.as_ref(), PoseModel::at_prepared(&k, &x).ok().and_then(|m| m.error_jacobian()))
                 {
                     let s = j * c * j.transpose();
                     tr += s[(0, 0)] + s[(1, 1)];
