@@ -113,7 +113,7 @@ pub fn select_free(h: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, Vec<u
     // The direct test floors column norms at 1e-12 of the largest: with a column that
     // small in the matrix, unit columns are not what it compares; do as it does.
     // A wide matrix: the direct test compares the trial set's min(rows, k) singular values.
-    let tiny = candidates.iter().any(|&c| nonzero(c) && !(norms[c] > 1e-10 * big));
+    let tiny = candidates.iter().any(|&c| nonzero(c) && norms[c] <= 1e-10 * big);
     if tiny || !big.is_finite() || h.nrows() < h.ncols() {
         return select_free_direct(h, candidates);
     }
