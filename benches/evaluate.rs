@@ -12,7 +12,7 @@ const SEEDS: u64 = 30;
 
 /// Per region: means over seeds of rms um, max um, rms arcsec, max arcsec.
 fn study(set: &EvalSet, cfg: impl Fn(u64) -> CampaignConfig, params: impl Fn(&Campaign) -> Params) -> Vec<[f64; 4]> {
-    let mut sums = vec![[0.0; 4]; set.regions.len()];
+    let mut sums = vec![[0.0; 4]; set.regions().len()];
     for seed in 0..SEEDS {
         let c = simulate(&cfg(seed)).unwrap();
         let e = evaluate(&c.truth, &params(&c), set);
@@ -27,7 +27,7 @@ fn study(set: &EvalSet, cfg: impl Fn(u64) -> CampaignConfig, params: impl Fn(&Ca
 }
 
 fn print_rows(sc: &str, what: &str, set: &EvalSet, rows: &[[f64; 4]]) {
-    for (r, v) in set.regions.iter().zip(rows) {
+    for (r, v) in set.regions().iter().zip(rows) {
         println!("{sc:5} {what:10} {:14} {:8.2} {:8.2} {:8.2} {:8.2}", r.name, v[0], v[1], v[2], v[3]);
     }
 }

@@ -85,10 +85,63 @@ pub struct Prepared {
     ub: [[f64; 2]; N_CHAINS],
     a: [[f64; 2]; N_CHAINS],
     l2: [f64; N_CHAINS],
+    /// 1 / l2_i: the loop equations are scaled by it (see `loop_eval`).
+    inv_l2: [f64; N_CHAINS],
     l3: [f64; N_CHAINS],
     d0: [f64; N_CHAINS],
     root: [f64; N_CHAINS],
     modes: [SliderMode; N_CHAINS],
+    /// Sign of det J1 at home (the working assembly mode); `None` if home is out of reach.
+    /// Computed once here: `forward_robust` compares every solution with it.
+    home_sign: Option<f64>,
+}
+
+/// One evaluation of the three loop equations (see `Prepared::loop_eval`).
+#[derive(Debug, Clone, Copy)]
+struct LoopEval {
+    r: Vector3<f64>,
+    /// `G = diag(n_i / l2_i) J1`: J1 at the solution.
+    j1: Matrix3<f64>,
+    along: [f64; N_CHAINS],
+}
+
+/// Newton's state for one forward-kinematics solve.
+#[derive(Debug, Clone, Copy)]
+struct Newton {
+    q: Joints,
+    seed: Pose,
+    /// Current pose, with the cosine and sine of its angle.
+    x: Pose,
+    ct: f64,
+    st: f64,
+    /// The loop equations at `x`, and their largest absolute residual.
+    ev: LoopEval,
+    norm: f64,
+    /// det J1 at the seed (set by the first iteration).
+    seed_det: Option<f64>,
+    iterations: usize,
+}
+
+/// `(cos, sin)` of `theta + dt` from those of `theta` (`theta_new` = theta + dt): the angle
+/// addition formulas with the Taylor series of a small `dt` (|dt| <= 0.05: the first
+/// omitted terms, dt^9 / 9! and dt^10 / 10!, are below 6e-18), a `sin_cos` for a large one.
+/// Newton's steps are small, so its iterations need no trigonometry.
+#[inline]
+fn turn(ct: f64, st: f64, dt: f64, theta_new: f64) -> (f64, f64) {
+    if dt.abs() > 0.05 {
+        let (s, c) = theta_new.sin_cos();
+        return (c, s);
+    }
+    let d2 = dt * dt;
+    if dt.abs() <= 1e-3 {
+        // Newton's later steps: omitted terms below dt^5 / 120 and dt^6 / 720 (1e-17).
+        let sd = dt + dt * d2 * (-1.0 / 6.0);
+        let cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0));
+        return (ct * cd - st * sd, st * cd + ct * sd);
+    }
+    let sd = dt + dt * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
+    let cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40320.0))));
+    (ct * cd - st * sd, st * cd + ct * sd)
 }
 
 /// `u(gamma) = R(theta) u(beta)` with (cos theta, sin theta) given.
@@ -99,18 +152,23 @@ fn rotate(v: [f64; 2], ct: f64, st: f64) -> [f64; 2] {
 
 impl Prepared {
     pub fn new(p: &Params) -> Prepared {
-        Prepared {
+        let mut k = Prepared {
             alpha: p.chains.map(|c| c.alpha),
             beta: p.chains.map(|c| c.beta),
             ua: p.chains.map(|c| u(c.alpha)),
             ub: p.chains.map(|c| u(c.beta)),
             a: p.chains.map(|c| c.a()),
             l2: p.chains.map(|c| c.l2),
+            inv_l2: p.chains.map(|c| 1.0 / c.l2),
             l3: p.chains.map(|c| c.l3),
             d0: p.chains.map(|c| c.d0),
             root: p.chains.map(|c| c.mode.root_sign()),
             modes: p.chains.map(|c| c.mode),
-        }
+            home_sign: None,
+        };
+        let h = home();
+        k.home_sign = k.inverse(&h).ok().map(|q| k.det_sign(&h, &q));
+        k
     }
 
     #[inline]
@@ -153,87 +211,133 @@ impl Prepared {
         Ok(Joints(q))
     }
 
-    /// Loop residuals `|C_i - B_i| - l2_i` (mm), J1 (their derivative wrt the pose: the unit
-    /// linkage vector and `l3 sin(gamma_i - theta_i)`, Eq. 7) and `(C_i - B_i) . u(alpha_i)`.
+    /// The loop equations in squared form, `r_i = (|C_i - B_i|^2 - l2_i^2) / (2 l2_i)` (mm),
+    /// their derivative wrt the pose `G` and `(C_i - B_i) . u(alpha_i)`, with
+    /// `(cos theta, sin theta)` of the pose given (Newton carries them from step to step).
+    ///
+    /// Why squared: `r_i = (n_i - l2_i)(1 + (n_i - l2_i) / 2 l2_i)` with `n_i = |C_i - B_i|`,
+    /// so it has the same root and, near it, the same size as the linkage-length residual,
+    /// and `G = diag(n_i / l2_i) J1` (rows `[d, l3 d x u(gamma_i)] / l2_i`, Eq. 7 scaled): equal
+    /// to J1 at the solution to 1e-14, with the same det sign and condition. It needs no
+    /// square root and no division, which would sit on Newton's critical path.
     #[inline]
-    fn loop_eval(&self, x: &Pose, q: &Joints) -> (Vector3<f64>, Matrix3<f64>, [f64; N_CHAINS]) {
-        let (st, ct) = x.theta.sin_cos();
+    fn loop_eval(&self, x: &Pose, ct: f64, st: f64, q: &Joints) -> LoopEval {
         let row = |i: usize| {
             let g = rotate(self.ub[i], ct, st);
             let s = q.0[i] + self.d0[i];
             let d0 = x.x - self.l3[i] * g[0] - self.a[i][0] - s * self.ua[i][0];
             let d1 = x.y - self.l3[i] * g[1] - self.a[i][1] - s * self.ua[i][1];
-            let n = (d0 * d0 + d1 * d1).sqrt();
-            let (e0, e1) = (d0 / n, d1 / n);
-            // sin(gamma - theta_i) = cos(theta_i) sin(gamma) - sin(theta_i) cos(gamma)
-            let lever = self.l3[i] * (e0 * g[1] - e1 * g[0]);
-            (n - self.l2[i], [e0, e1, lever], d0 * self.ua[i][0] + d1 * self.ua[i][1])
+            let k = self.inv_l2[i];
+            let r = (d0 * d0 + d1 * d1 - self.l2[i] * self.l2[i]) * (0.5 * k);
+            // l3 (d x u(gamma)) = l3 n sin(gamma - theta_i)
+            let lever = self.l3[i] * (d0 * g[1] - d1 * g[0]);
+            (r, [d0 * k, d1 * k, lever * k], d0 * self.ua[i][0] + d1 * self.ua[i][1])
         };
         let (r0, j0, a0) = row(0);
         let (r1, j1, a1) = row(1);
         let (r2, j2, a2) = row(2);
-        let j = Matrix3::new(j0[0], j0[1], j0[2], j1[0], j1[1], j1[2], j2[0], j2[1], j2[2]);
-        (Vector3::new(r0, r1, r2), j, [a0, a1, a2])
+        LoopEval {
+            r: Vector3::new(r0, r1, r2),
+            j1: Matrix3::new(j0[0], j0[1], j0[2], j1[0], j1[1], j1[2], j2[0], j2[1], j2[2]),
+            along: [a0, a1, a2],
+        }
     }
 
     /// Forward kinematics by damped Newton from `seed` (model.md). The result keeps the
     /// working modes and the seed's sign of det J1; J1 must stay well conditioned.
     pub fn forward(&self, q: &Joints, seed: &Pose) -> Result<Pose, KinError> {
+        self.forward_with_det(q, seed).map(|(x, _)| x)
+    }
+
+    /// [`Prepared::forward`] with det J1 at the solution (its sign names the assembly mode).
+    ///
+    /// Per iteration: one loop evaluation (multiplications only: squared loop equations, and
+    /// u(theta) rotated by the step, [`turn`]) and one closed-form 3x3 inverse (one
+    /// division), reused by the acceptance checks. From a seed at the target of a stage with
+    /// 0.1 deg / 0.01 mm errors that is three of each.
+    pub fn forward_with_det(&self, q: &Joints, seed: &Pose) -> Result<(Pose, f64), KinError> {
+        let mut n = self.newton_start(q, seed)?;
+        loop {
+            if let Some(done) = self.newton_iteration(&mut n) {
+                return done;
+            }
+        }
+    }
+
+    /// Newton's state at the seed.
+    #[inline(always)]
+    fn newton_start(&self, q: &Joints, seed: &Pose) -> Result<Newton, KinError> {
         if !q.is_finite() || !seed.is_finite() {
             return Err(KinError::NonFinite { what: format!("joints {q} / seed {seed}") });
         }
-        let (mut r, mut j1, mut along) = self.loop_eval(seed, q);
-        let seed_det = j1.determinant();
-        let mut x = *seed;
-        let mut norm = r.amax();
-        for _ in 0..FK_MAX_ITER {
-            // 3x3: the closed-form inverse is cheaper than a pivoted LU and as accurate here.
-            let Some((_, inv)) = inv3(&j1) else {
-                return Err(KinError::NearSingular { pose: x, cond: f64::INFINITY });
-            };
-            let step = -(inv * r);
-            // Quadratic convergence: after a step this small the residual is below
-            // (step^2 / l2) ~ 1e-14 mm, so take it without another evaluation; J1 (for the
-            // mode and conditioning checks) moves by a relative 1e-7 at most.
-            if step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < 1e-7 {
-                x = Pose::new(x.x + step[0], x.y + step[1], x.theta + step[2]);
-                return self.accept(q, x, &j1, &along, seed_det);
-            }
-            // Damping: halve the step until the residual decreases (or the step is tiny).
-            let mut lambda = 1.0;
-            loop {
-                let xn = Pose::new(x.x + lambda * step[0], x.y + lambda * step[1], x.theta + lambda * step[2]);
-                let (rn, jn, an) = self.loop_eval(&xn, q);
-                if rn.amax() < norm || lambda < 1e-4 || !rn.amax().is_finite() {
-                    (x, r, j1, along) = (xn, rn, jn, an);
-                    break;
-                }
-                lambda *= 0.5;
-            }
-            norm = r.amax();
-            if !norm.is_finite() {
-                break;
-            }
-            // Quadratic convergence: a residual this small pins the pose to cond(J1) times it.
-            if norm <= FK_TOL_MM {
-                return self.accept(q, x, &j1, &along, seed_det);
-            }
-        }
-        Err(KinError::NoConvergence { joints: *q, seed: *seed, iterations: FK_MAX_ITER, residual: norm })
+        let (st, ct) = seed.theta.sin_cos();
+        let ev = self.loop_eval(seed, ct, st, q);
+        Ok(Newton { q: *q, seed: *seed, x: *seed, ct, st, norm: ev.r.amax(), ev, seed_det: None, iterations: 0 })
     }
 
-    /// The assembly-mode and conditioning checks on a converged pose.
+    /// One damped Newton iteration; `Some` with the outcome when the solve is over.
+    #[inline(always)]
+    fn newton_iteration(&self, n: &mut Newton) -> Option<Result<(Pose, f64), KinError>> {
+        if n.iterations == FK_MAX_ITER {
+            return Some(Err(self.no_convergence(n)));
+        }
+        n.iterations += 1;
+        // 3x3 by cofactors: cheaper than a pivoted LU and as accurate here. The step is
+        // adj(J1) r / det, so the division runs beside the product; the inverse itself is
+        // only formed for the acceptance checks.
+        let (det, adj) = adj3(&n.ev.j1);
+        if det == 0.0 || !det.is_finite() {
+            return Some(Err(KinError::NearSingular { pose: n.x, cond: f64::INFINITY }));
+        }
+        let seed_det = *n.seed_det.get_or_insert(det);
+        // Quadratic convergence: a residual this small pins the pose to cond(J1) times it.
+        if n.norm <= FK_TOL_MM {
+            return Some(self.accept(&n.q, n.x, &n.ev, det, &adj, seed_det));
+        }
+        let step = (adj * n.ev.r) * (-1.0 / det);
+        // After a step this small the residual is below (step^2 / l2) ~ 1e-14 mm, so take
+        // it without another evaluation; J1 (for the mode and conditioning checks) moves
+        // by a relative 1e-7 at most.
+        if step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < 1e-7 {
+            let x = Pose::new(n.x.x + step[0], n.x.y + step[1], n.x.theta + step[2]);
+            return Some(self.accept(&n.q, x, &n.ev, det, &adj, seed_det));
+        }
+        // Damping: halve the step until the residual decreases (or the step is tiny).
+        let mut lambda = 1.0;
+        loop {
+            let dt = lambda * step[2];
+            let xn = Pose::new(n.x.x + lambda * step[0], n.x.y + lambda * step[1], n.x.theta + dt);
+            let (cn, sn) = turn(n.ct, n.st, dt, xn.theta);
+            let en = self.loop_eval(&xn, cn, sn, &n.q);
+            let nn = en.r.amax();
+            if nn < n.norm || lambda < 1e-4 || !nn.is_finite() {
+                (n.x, n.ev, n.ct, n.st, n.norm) = (xn, en, cn, sn, nn);
+                break;
+            }
+            lambda *= 0.5;
+        }
+        if !n.norm.is_finite() {
+            return Some(Err(self.no_convergence(n)));
+        }
+        None
+    }
+
+    #[cold]
+    fn no_convergence(&self, n: &Newton) -> KinError {
+        KinError::NoConvergence { joints: n.q, seed: n.seed, iterations: FK_MAX_ITER, residual: n.norm }
+    }
+
+    /// The assembly-mode and conditioning checks on a converged pose (`det`, `adj`: the
+    /// determinant and adjugate of `ev.j1`).
     fn accept(
         &self,
         q: &Joints,
         x: Pose,
-        j1: &Matrix3<f64>,
-        along: &[f64; 3],
+        ev: &LoopEval,
+        det: f64,
+        adj: &Matrix3<f64>,
         seed_det: f64,
-    ) -> Result<Pose, KinError> {
-        let Some((det, inv)) = inv3(j1) else {
-            return Err(KinError::NearSingular { pose: x, cond: f64::INFINITY });
-        };
+    ) -> Result<(Pose, f64), KinError> {
         if det.signum() != seed_det.signum() {
             return Err(KinError::ModeChange {
                 joints: *q,
@@ -241,7 +345,7 @@ impl Prepared {
                 why: format!("det J1 changed sign ({seed_det:.3e} at the seed, {det:.3e} here)"),
             });
         }
-        for (i, (mode, along)) in self.modes.iter().zip(along).enumerate() {
+        for (i, (mode, along)) in self.modes.iter().zip(&ev.along).enumerate() {
             let ok = match mode {
                 SliderMode::Trailing => *along > 0.0,
                 SliderMode::Leading => *along < 0.0,
@@ -253,11 +357,11 @@ impl Prepared {
         }
         // Frobenius condition estimate (within a factor 3 of the 2-norm one): cheap, and only
         // compared with a far threshold here.
-        let cond = j1.norm() * inv.norm();
+        let cond = ev.j1.norm() * adj.norm() / det.abs();
         if cond > SINGULAR_COND {
             return Err(KinError::NearSingular { pose: x, cond });
         }
-        Ok(x)
+        Ok((x, det))
     }
 
     /// Loop geometry at `pose` with joints `q` (see [`chain_states`]), with u(theta_i), the
@@ -311,35 +415,40 @@ impl Prepared {
 
     /// Sign of det J1 at a pose with joints q.
     pub fn det_sign(&self, x: &Pose, q: &Joints) -> f64 {
-        self.loop_eval(x, q).1.determinant().signum()
+        let (st, ct) = x.theta.sin_cos();
+        self.loop_eval(x, ct, st, q).j1.determinant().signum()
     }
+}
+
+/// Determinant and adjugate (transposed cofactors) of a 3x3 matrix: `inverse = adj / det`.
+#[inline]
+pub fn adj3(m: &Matrix3<f64>) -> (f64, Matrix3<f64>) {
+    let c00 = m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)];
+    let c01 = m[(1, 2)] * m[(2, 0)] - m[(1, 0)] * m[(2, 2)];
+    let c02 = m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)];
+    let det = m[(0, 0)] * c00 + m[(0, 1)] * c01 + m[(0, 2)] * c02;
+    let adj = Matrix3::new(
+        c00,
+        m[(0, 2)] * m[(2, 1)] - m[(0, 1)] * m[(2, 2)],
+        m[(0, 1)] * m[(1, 2)] - m[(0, 2)] * m[(1, 1)],
+        c01,
+        m[(0, 0)] * m[(2, 2)] - m[(0, 2)] * m[(2, 0)],
+        m[(0, 2)] * m[(1, 0)] - m[(0, 0)] * m[(1, 2)],
+        c02,
+        m[(0, 1)] * m[(2, 0)] - m[(0, 0)] * m[(2, 1)],
+        m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)],
+    );
+    (det, adj)
 }
 
 /// Determinant and inverse of a 3x3 matrix by cofactors; `None` when singular.
 #[inline]
 pub fn inv3(m: &Matrix3<f64>) -> Option<(f64, Matrix3<f64>)> {
-    let c00 = m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)];
-    let c01 = m[(1, 2)] * m[(2, 0)] - m[(1, 0)] * m[(2, 2)];
-    let c02 = m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)];
-    let det = m[(0, 0)] * c00 + m[(0, 1)] * c01 + m[(0, 2)] * c02;
+    let (det, adj) = adj3(m);
     if det == 0.0 || !det.is_finite() {
         return None;
     }
-    let id = 1.0 / det;
-    Some((
-        det,
-        Matrix3::new(
-            c00 * id,
-            (m[(0, 2)] * m[(2, 1)] - m[(0, 1)] * m[(2, 2)]) * id,
-            (m[(0, 1)] * m[(1, 2)] - m[(0, 2)] * m[(1, 1)]) * id,
-            c01 * id,
-            (m[(0, 0)] * m[(2, 2)] - m[(0, 2)] * m[(2, 0)]) * id,
-            (m[(0, 2)] * m[(1, 0)] - m[(0, 0)] * m[(1, 2)]) * id,
-            c02 * id,
-            (m[(0, 1)] * m[(2, 0)] - m[(0, 0)] * m[(2, 1)]) * id,
-            (m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]) * id,
-        ),
-    ))
+    Some((det, adj * (1.0 / det)))
 }
 
 /// Per-chain loop geometry of every chain with the platform at `pose` and sliders at `q`.
@@ -437,17 +546,16 @@ impl Prepared {
 
     /// Sign of det J1 at home: the working assembly mode.
     pub fn working_mode_sign(&self) -> Option<f64> {
-        let h = home();
-        let q = self.inverse(&h).ok()?;
-        Some(self.det_sign(&h, &q))
+        self.home_sign
     }
 
     /// See [`forward_robust`].
     pub fn forward_robust(&self, q: &Joints, seed: &Pose) -> Result<Pose, KinError> {
-        match self.forward(q, seed) {
-            Ok(x) if Some(self.det_sign(&x, q)) == self.working_mode_sign() => Ok(x),
+        match self.forward_with_det(q, seed) {
+            Ok((x, det)) if Some(det.signum()) == self.home_sign => Ok(x),
             Err(KinError::NonFinite { what }) => Err(KinError::NonFinite { what }),
             first => {
+                let first = first.map(|(x, _)| x);
                 let h = home();
                 let hq = self.inverse(&h).map_err(|e| first.clone().err().unwrap_or(e))?;
                 self.forward_continuation(q, &h, &hq).map_err(|e| first.err().unwrap_or(e))
@@ -486,6 +594,17 @@ mod tests {
             assert!((cond3(&m) - want).abs() <= 1e-6 * want, "{} vs {want}", cond3(&m));
         }
         assert_eq!(cond3(&Matrix3::zeros()), f64::INFINITY);
+    }
+
+    #[test]
+    fn turn_matches_sin_cos() {
+        for theta in [-3.0f64, -0.4, 0.0, 1.2254, 2.9] {
+            for dt in [0.0, 1e-9, -3e-5, 2e-3, -0.049, 0.05, 0.07, -1.3] {
+                let (c, s) = turn(theta.cos(), theta.sin(), dt, theta + dt);
+                let (ws, wc) = (theta + dt).sin_cos();
+                assert!((c - wc).abs() < 4e-16 && (s - ws).abs() < 4e-16, "{theta} {dt}: {c} {s} vs {wc} {ws}");
+            }
+        }
     }
 
     #[test]

@@ -9,6 +9,7 @@ use crate::model::kinematics::Prepared;
 use crate::model::params::wrap_pi;
 use crate::model::{Params, Pose, THETA0_DEG};
 use rayon::prelude::*;
+use std::collections::HashMap;
 
 /// Lattice step of the standard evaluation regions (mm).
 pub const EVAL_STEP_MM: f64 = 0.5;
@@ -44,10 +45,15 @@ impl EvalRegion {
     }
 }
 
-/// The regions an evaluation covers.
+/// The regions an evaluation covers. Regions may overlap (r10 lies inside r15 at theta0):
+/// each distinct target is run once and its error shared by every region that holds it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvalSet {
-    pub regions: Vec<EvalRegion>,
+    regions: Vec<EvalRegion>,
+    /// The distinct targets of all regions, in order of first appearance.
+    distinct: Vec<Pose>,
+    /// Per region, the index in `distinct` of each of its targets.
+    members: Vec<Vec<usize>>,
 }
 
 impl EvalSet {
@@ -60,18 +66,47 @@ impl EvalSet {
     /// The same regions at another lattice step (coarser ones for quick loops and tests).
     pub fn with_step(step_mm: f64) -> EvalSet {
         let t0 = THETA0_DEG;
-        EvalSet {
-            regions: vec![
-                EvalRegion::disc("r10 theta0", 10.0, step_mm, t0),
-                EvalRegion::disc("r15 theta0", 15.0, step_mm, t0),
-                EvalRegion::disc("r15 theta0-3", 15.0, step_mm, t0 - 3.0),
-                EvalRegion::disc("r15 theta0+3", 15.0, step_mm, t0 + 3.0),
-            ],
-        }
+        EvalSet::new(vec![
+            EvalRegion::disc("r10 theta0", 10.0, step_mm, t0),
+            EvalRegion::disc("r15 theta0", 15.0, step_mm, t0),
+            EvalRegion::disc("r15 theta0-3", 15.0, step_mm, t0 - 3.0),
+            EvalRegion::disc("r15 theta0+3", 15.0, step_mm, t0 + 3.0),
+        ])
     }
 
+    /// A set of any regions (targets equal bit for bit are run once).
+    pub fn new(regions: Vec<EvalRegion>) -> EvalSet {
+        let mut index: HashMap<[u64; 3], usize> = HashMap::new();
+        let mut distinct = Vec::new();
+        let members = regions
+            .iter()
+            .map(|r| {
+                r.targets
+                    .iter()
+                    .map(|t| {
+                        *index.entry([t.x.to_bits(), t.y.to_bits(), t.theta.to_bits()]).or_insert_with(|| {
+                            distinct.push(*t);
+                            distinct.len() - 1
+                        })
+                    })
+                    .collect()
+            })
+            .collect();
+        EvalSet { regions, distinct, members }
+    }
+
+    pub fn regions(&self) -> &[EvalRegion] {
+        &self.regions
+    }
+
+    /// Targets over all regions, counted once per region.
     pub fn n_targets(&self) -> usize {
         self.regions.iter().map(|r| r.targets.len()).sum()
+    }
+
+    /// Targets actually run (each distinct one once).
+    pub fn n_distinct(&self) -> usize {
+        self.distinct.len()
     }
 }
 
@@ -149,14 +184,13 @@ fn summarise(name: &str, errs: &[Option<(f64, f64)>]) -> RegionError {
 /// `params`, over every region of `set`.
 pub fn evaluate(truth: &Params, params: &Params, set: &EvalSet) -> Evaluation {
     let (truth, params) = (Prepared::new(truth), Prepared::new(params));
+    let errs: Vec<Option<(f64, f64)>> =
+        set.distinct.par_iter().with_min_len(256).map(|t| target_error_prepared(&truth, &params, t)).collect();
     let regions = set
         .regions
         .iter()
-        .map(|r| {
-            let errs: Vec<Option<(f64, f64)>> =
-                r.targets.par_iter().map(|t| target_error_prepared(&truth, &params, t)).collect();
-            summarise(&r.name, &errs)
-        })
+        .zip(&set.members)
+        .map(|(r, m)| summarise(&r.name, &m.iter().map(|&k| errs[k]).collect::<Vec<_>>()))
         .collect();
     Evaluation { regions }
 }
@@ -175,8 +209,8 @@ mod tests {
     fn standard_lattices_have_the_expected_sizes() {
         let s = EvalSet::standard();
         // pi r^2 / step^2 to within the boundary ring.
-        let n10 = s.regions[0].targets.len() as f64;
-        let n15 = s.regions[1].targets.len() as f64;
+        let n10 = s.regions()[0].targets.len() as f64;
+        let n15 = s.regions()[1].targets.len() as f64;
         assert!((n10 / (std::f64::consts::PI * 400.0) - 1.0).abs() < 0.02, "{n10}");
         assert!((n15 / (std::f64::consts::PI * 900.0) - 1.0).abs() < 0.02, "{n15}");
     }
@@ -218,7 +252,7 @@ mod tests {
         let set = EvalSet::with_step(2.0);
         let par = evaluate(&truth, &Params::nominal(), &set);
         let serial: Vec<RegionError> = set
-            .regions
+            .regions()
             .iter()
             .map(|r| {
                 let errs: Vec<_> = r.targets.iter().map(|t| target_error(&truth, &Params::nominal(), t)).collect();
@@ -226,5 +260,40 @@ mod tests {
             })
             .collect();
         assert_eq!(par.regions, serial);
+    }
+
+    #[test]
+    fn a_1_mm_lattice_gives_the_rms_of_the_0_5_mm_one() {
+        // The Monte Carlo benchmark evaluates at 1 mm: the error fields are smooth (a few
+        // low-order terms in x, y), so the lattice RMS has converged at that step.
+        for (scenario, seed) in [(Scenario::Fig4, 3), (Scenario::Fig3, 8)] {
+            let truth = scenario.truth(seed);
+            let mut p = truth.to_vector();
+            // A calibrated-like stage: the truth with a micron-size error left.
+            p[0] += 2e-6;
+            p[8] -= 1e-3;
+            p[20] += 1e-3;
+            for params in [Params::nominal(), Params::nominal().with_vector(&p)] {
+                let fine = evaluate(&truth, &params, &EvalSet::with_step(0.5));
+                let coarse = evaluate(&truth, &params, &EvalSet::with_step(1.0));
+                for (rf, rc) in fine.regions.iter().zip(&coarse.regions) {
+                    let (f, c) = (rf.rms_um.unwrap(), rc.rms_um.unwrap());
+                    assert!((c / f - 1.0).abs() < 5e-3, "{scenario:?} {}: {c} um at 1 mm, {f} um at 0.5 mm", rf.name);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn overlapping_regions_run_each_target_once() {
+        let set = EvalSet::with_step(1.0);
+        // r10 at theta0 lies inside r15 at theta0: only the three r15 discs are run.
+        let r15 = set.regions()[1].targets.len();
+        assert_eq!(set.n_distinct(), 3 * r15);
+        assert_eq!(set.n_targets(), 3 * r15 + set.regions()[0].targets.len());
+        // and the shared errors are those of the region run alone
+        let truth = Scenario::Fig4.truth(6);
+        let alone = evaluate(&truth, &Params::nominal(), &EvalSet::new(vec![set.regions()[0].clone()]));
+        assert_eq!(evaluate(&truth, &Params::nominal(), &set).regions[0], alone.regions[0]);
     }
 }
