@@ -206,9 +206,11 @@ pub fn monte_carlo(effort: Effort, method: Method) -> BenchResult {
         let rms: Vec<f64> = (0..n as u64)
             .into_par_iter()
             .map(|k| {
-                let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 1000 + k)).expect("the paper campaign simulates");
+                let c =
+                    simulate(&CampaignConfig::paper(Scenario::Fig4, 1000 + k)).expect("the paper campaign simulates");
                 // nonlinear is grid-only: it has no use for the assistant measurements.
-                let a = method.needs_assist().then(|| campaign_assist(&c).expect("the simulated assistant points derive"));
+                let a =
+                    method.needs_assist().then(|| campaign_assist(&c).expect("the simulated assistant points derive"));
                 let mut input = IdentifyInput::new(Params::nominal(), &c.grid, a.as_ref(), campaign_precision(&c));
                 // The true residual is measured, so the predicted one is not needed here.
                 input.regions.clear();
