@@ -597,6 +597,25 @@ mod tests {
     }
 
     #[test]
+    fn squared_loop_equations_have_j1_as_derivative_at_the_solution() {
+        // loop_eval's G = diag(n_i / l2_i) J1: at a solved pose n_i = l2_i, so G is Eq. 7's J1.
+        let mut dq = crate::model::ParamVector::zeros();
+        for (j, v) in dq.iter_mut().enumerate() {
+            *v = 1e-3 * ((j as f64) * 0.7).sin();
+        }
+        let p = nominal().perturbed(&dq);
+        let k = Prepared::new(&p);
+        for pose in [home(), Pose::from_deg(7.0, -4.0, THETA0_DEG + 3.0), Pose::from_deg(-9.0, 2.0, THETA0_DEG - 3.0)] {
+            let q = k.inverse(&pose).unwrap();
+            let (st, ct) = pose.theta.sin_cos();
+            let ev = k.loop_eval(&pose, ct, st, &q);
+            let j1 = crate::model::PoseModel::at_prepared(&k, &pose).unwrap().j1;
+            assert!((ev.j1 - j1).amax() < 1e-12, "{pose}: {} vs {}", ev.j1, j1);
+            assert!(ev.r.amax() < 1e-12, "{pose}: residual {}", ev.r);
+        }
+    }
+
+    #[test]
     fn turn_matches_sin_cos() {
         for theta in [-3.0f64, -0.4, 0.0, 1.2254, 2.9] {
             for dt in [0.0, 1e-9, -3e-5, 2e-3, -0.049, 0.05, 0.07, -1.3] {
