@@ -10,7 +10,6 @@ use crate::model::gauge::line_intersection_t;
 use crate::model::kinematics::u;
 use crate::model::params::wrap_pi;
 use crate::model::{Joints, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_index};
-use std::collections::BTreeMap;
 use thiserror::Error;
 
 /// Guide prefixes of chains 1, 2, 3 (the paper's joints X, Y, Z).
@@ -311,73 +310,105 @@ fn tls_line(pts: &[[f64; 2]]) -> Option<([f64; 2], [f64; 2], f64)> {
     Some((c, d, resid))
 }
 
-/// A fitted guide: centroid, direction (oriented), largest residual and its label.
-#[derive(Debug, Clone)]
+/// A fitted guide: centroid, direction (oriented), largest residual.
+#[derive(Debug, Clone, Copy)]
 struct Guide {
     c: [f64; 2],
     d: [f64; 2],
     resid: f64,
-    worst: String,
 }
 
-/// What [`derive`] returns: the values, the world frame, whether it came from W points,
-/// and the fitted guides.
-type Derivation = (Derived, WorldFrame, bool, Vec<Option<Guide>>);
+/// Where the points the derivation reads sit among the mean points: resolved once per
+/// [`assist`] call, so that the many derivations of the propagation look nothing up by
+/// name. Slots are in sorted label order, the order the guide points enter their line fits.
+struct Layout {
+    /// Labels by slot (sorted, unique).
+    labels: Vec<String>,
+    /// W_cso, W_csx, W_csy.
+    w: [Option<usize>; 3],
+    /// Each guide's points (`X_*`, `Y_*`, `Z_*`): one prefix is one run of sorted labels.
+    guide: [std::ops::Range<usize>; N_CHAINS],
+    guide_l: [Option<usize>; N_CHAINS],
+    guide_r: [Option<usize>; N_CHAINS],
+    b: [Option<usize>; N_CHAINS],
+    c: [Option<usize>; N_CHAINS],
+    p: Option<usize>,
+}
 
-/// Derive from mean points (tracker frame) and joints. Also returns the world frame.
-fn derive(
-    means: &BTreeMap<String, [f64; 3]>,
-    joints: Option<Joints>,
-    opt: &AssistOptions,
-) -> Result<Derivation, AssistError> {
-    let w: Vec<Option<&[f64; 3]>> = ["W_cso", "W_csx", "W_csy"].iter().map(|l| means.get(*l)).collect();
-    let (world, has_w) = match (w[0], w[1], w[2]) {
-        (Some(o), Some(x), Some(y)) => (WorldFrame::from_points(*o, *x, *y)?, true),
-        (None, None, None) => (WorldFrame::identity(), false),
-        _ => {
-            let names = ["W_cso", "W_csx", "W_csy"];
-            let present: Vec<&str> = (0..3).filter(|&k| w[k].is_some()).map(|k| names[k]).collect();
-            let missing: Vec<&str> = (0..3).filter(|&k| w[k].is_none()).map(|k| names[k]).collect();
-            return Err(AssistError::PartialWorld { present: present.join(", "), missing: missing.join(", ") });
-        }
-    };
-    let xy = |l: &str| {
-        means.get(l).map(|p| {
-            let v = world.to_world(*p);
-            [v[0], v[1]]
-        })
-    };
-    let nom = &opt.nominal;
-    let guides: Vec<Option<Guide>> = (0..N_CHAINS)
-        .map(|i| {
+const W_LABELS: [&str; 3] = ["W_cso", "W_csx", "W_csy"];
+
+impl Layout {
+    /// `labels` sorted and unique.
+    fn new(labels: Vec<String>) -> Layout {
+        debug_assert!(labels.windows(2).all(|w| w[0] < w[1]));
+        let at = |l: &str| labels.binary_search_by(|s| s.as_str().cmp(l)).ok();
+        let guide = std::array::from_fn(|i| {
             let prefix = format!("{}_", GUIDES[i]);
-            let labels: Vec<&String> = means.keys().filter(|l| l.starts_with(&prefix)).collect();
-            let pts: Vec<[f64; 2]> = labels.iter().filter_map(|l| xy(l)).collect();
-            let (c, mut d, resid) = tls_line(&pts)?;
-            let (l, r) = (xy(&format!("{prefix}L")), xy(&format!("{prefix}R")));
-            let sign = match (l, r) {
-                (Some(l), Some(r)) => (r[0] - l[0]) * d[0] + (r[1] - l[1]) * d[1],
-                _ => {
-                    let un = u(nom.chains[i].alpha);
-                    un[0] * d[0] + un[1] * d[1]
-                }
+            let lo = labels.partition_point(|l| l.as_str() < prefix.as_str());
+            lo..lo + labels[lo..].iter().take_while(|l| l.starts_with(&prefix)).count()
+        });
+        Layout {
+            w: W_LABELS.map(at),
+            guide,
+            guide_l: GUIDES.map(|g| at(&format!("{g}_L"))),
+            guide_r: GUIDES.map(|g| at(&format!("{g}_R"))),
+            b: std::array::from_fn(|i| at(&format!("B{}", i + 1))),
+            c: std::array::from_fn(|i| at(&format!("C{}", i + 1))),
+            p: at("P"),
+            labels,
+        }
+    }
+}
+
+/// The world frame of the W points (the identity without them) and whether it came from them.
+fn frame(lay: &Layout, means: &[[f64; 3]]) -> Result<(WorldFrame, bool), AssistError> {
+    let w = lay.w.map(|s| s.map(|s| means[s]));
+    match (w[0], w[1], w[2]) {
+        (Some(o), Some(x), Some(y)) => Ok((WorldFrame::from_points(o, x, y)?, true)),
+        (None, None, None) => Ok((WorldFrame::identity(), false)),
+        _ => {
+            let names = |given: bool| -> Vec<&str> {
+                (0..3).filter(|&k| w[k].is_some() == given).map(|k| W_LABELS[k]).collect()
             };
-            if sign < 0.0 {
-                d = [-d[0], -d[1]];
+            Err(AssistError::PartialWorld { present: names(true).join(", "), missing: names(false).join(", ") })
+        }
+    }
+}
+
+/// World (x, y) of a tracker point.
+fn world_xy(world: &WorldFrame, p: [f64; 3]) -> [f64; 2] {
+    let v = world.to_world(p);
+    [v[0], v[1]]
+}
+
+/// World (x, y) of every mean point, by slot.
+fn fill_xy(world: &WorldFrame, means: &[[f64; 3]], xy: &mut Vec<[f64; 2]>) {
+    xy.clear();
+    xy.extend(means.iter().map(|p| world_xy(world, *p)));
+}
+
+/// Derive from the points' world (x, y) by slot and the joints.
+fn derive(lay: &Layout, xy: &[[f64; 2]], joints: Option<Joints>, opt: &AssistOptions) -> (Derived, [Option<Guide>; 3]) {
+    let at = |s: Option<usize>| s.map(|s| xy[s]);
+    let nom = &opt.nominal;
+    let guides: [Option<Guide>; N_CHAINS] = std::array::from_fn(|i| {
+        let (c, mut d, resid) = tls_line(&xy[lay.guide[i].clone()])?;
+        let sign = match (at(lay.guide_l[i]), at(lay.guide_r[i])) {
+            (Some(l), Some(r)) => (r[0] - l[0]) * d[0] + (r[1] - l[1]) * d[1],
+            _ => {
+                let un = u(nom.chains[i].alpha);
+                un[0] * d[0] + un[1] * d[1]
             }
-            let worst = labels
-                .iter()
-                .filter_map(|l| xy(l).map(|p| (l, ((p[0] - c[0]) * d[1] - (p[1] - c[1]) * d[0]).abs())))
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(l, _)| l.to_string())
-                .unwrap_or_default();
-            Some(Guide { c, d, resid, worst })
-        })
-        .collect();
+        };
+        if sign < 0.0 {
+            d = [-d[0], -d[1]];
+        }
+        Some(Guide { c, d, resid })
+    });
 
     let mut out = Derived::default();
     let q = joints;
-    let (p, c1, c2) = (xy("P"), xy("C1"), xy("C2"));
+    let (p, c1, c2) = (at(lay.p), at(lay.c[0]), at(lay.c[1]));
     let axis = match (c1, c2) {
         (Some(a), Some(b)) => Some((b[1] - a[1]).atan2(b[0] - a[0])),
         _ => None,
@@ -401,9 +432,9 @@ fn derive(
             dc.xa = Some(a[0]);
             dc.ya = Some(a[1]);
         }
-        let b = xy(&format!("B{}", i + 1));
-        let c = xy(&format!("C{}", i + 1));
-        let cn = xy(&format!("C{}", (i + 1) % N_CHAINS + 1));
+        let b = at(lay.b[i]);
+        let c = at(lay.c[i]);
+        let cn = at(lay.c[(i + 1) % N_CHAINS]);
         let len = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
         if let (Some(b), Some(c)) = (b, c) {
             dc.l2 = Some(len(b, c));
@@ -427,7 +458,17 @@ fn derive(
             dc.d0 = q.map(|q| s - q.0[i]);
         }
     }
-    Ok((out, world, has_w, guides))
+    (out, guides)
+}
+
+/// The label of the guide point farthest from its fitted line (the last of equals).
+fn worst_point<'a>(lay: &'a Layout, xy: &[[f64; 2]], i: usize, g: &Guide) -> &'a str {
+    let (c, d) = (g.c, g.d);
+    lay.guide[i]
+        .clone()
+        .map(|s| (s, ((xy[s][0] - c[0]) * d[1] - (xy[s][1] - c[1]) * d[0]).abs()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or("", |(s, _)| lay.labels[s].as_str())
 }
 
 /// Derive the assistant parameters from tracker readings.
@@ -435,11 +476,20 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     let groups = group(&input.readings, opt);
     let mut warnings = Vec::new();
     let mut notes = Vec::new();
-    let means: BTreeMap<String, [f64; 3]> = groups
+    // Mean points by slot (sorted label order); `slot[k]` is group k's.
+    let mut order: Vec<usize> = (0..groups.len()).collect();
+    order.sort_by(|&a, &b| groups[a].label.cmp(&groups[b].label));
+    let mut slot = vec![0; groups.len()];
+    for (s, &k) in order.iter().enumerate() {
+        slot[k] = s;
+    }
+    let lay = Layout::new(order.iter().map(|&k| groups[k].label.clone()).collect());
+    let means: Vec<[f64; 3]> = order
         .iter()
-        .map(|g| {
+        .map(|&k| {
+            let g = &groups[k];
             let kept: Vec<[f64; 3]> = g.values.iter().zip(&g.kept).filter(|(_, k)| **k).map(|(v, _)| *v).collect();
-            (g.label.clone(), mean3(&kept))
+            mean3(&kept)
         })
         .collect();
     let joints = if input.joints.is_empty() {
@@ -449,7 +499,10 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         let n = input.joints.len() as f64;
         Some(Joints(std::array::from_fn(|k| input.joints.iter().map(|q| q.0[k]).sum::<f64>() / n)))
     };
-    let (derived, world, has_w, guides) = derive(&means, joints, opt)?;
+    let (world, has_w) = frame(&lay, &means)?;
+    let mut base_xy = Vec::with_capacity(means.len());
+    fill_xy(&world, &means, &mut base_xy);
+    let (derived, guides) = derive(&lay, &base_xy, joints, opt);
     if !has_w {
         notes.push("no W points (W_cso, W_csx, W_csy): the points are taken as already in the world frame".to_string());
     }
@@ -457,8 +510,8 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     // Labels, spreads, outliers, pooled point noise.
     let mut labels = Vec::new();
     let (mut ss, mut dof) = (0.0, 0usize);
-    for g in &groups {
-        let m = means[&g.label];
+    for (gk, g) in groups.iter().enumerate() {
+        let m = means[slot[gk]];
         let kept: Vec<[f64; 3]> = g.values.iter().zip(&g.kept).filter(|(_, k)| **k).map(|(v, _)| *v).collect();
         let spread = (kept.iter().map(|v| dist3(*v, m).powi(2)).sum::<f64>() / kept.len() as f64).sqrt();
         ss += kept.iter().map(|v| dist3(*v, m).powi(2)).sum::<f64>();
@@ -514,16 +567,36 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     let mut var = vec![0.0; N_DERIVED];
     let mut var_frame = vec![0.0; N_DERIVED];
     let h = 1e-4;
-    for g in &groups {
+    // One coordinate is moved in place and put back. Moving a point that does not build the
+    // frame leaves the frame and every other point's world (x, y) as they are: only its own
+    // is recomputed.
+    let (mut m, mut xy) = (means.clone(), base_xy.clone());
+    for (gk, g) in groups.iter().enumerate() {
         let is_w = g.label.starts_with("W_cs");
+        let s = slot[gk];
+        let builds_frame = lay.w.contains(&Some(s));
         let n_kept = g.kept.iter().filter(|k| **k).count().max(1) as f64;
         let sd_mean = point_sd_um * 1e-3 / n_kept.sqrt();
         for k in 0..3 {
-            let mut plus = means.clone();
-            let mut minus = means.clone();
-            plus.get_mut(&g.label).expect("label of a group")[k] += h;
-            minus.get_mut(&g.label).expect("label of a group")[k] -= h;
-            let (Ok((dp, ..)), Ok((dm, ..))) = (derive(&plus, joints, opt), derive(&minus, joints, opt)) else {
+            let orig = m[s][k];
+            let mut moved = |v: f64| -> Option<Derived> {
+                m[s][k] = v;
+                if builds_frame {
+                    let (w, _) = frame(&lay, &m).ok()?;
+                    fill_xy(&w, &m, &mut xy);
+                } else {
+                    xy[s] = world_xy(&world, m[s]);
+                }
+                Some(derive(&lay, &xy, joints, opt).0)
+            };
+            let (dp, dm) = (moved(orig + h), moved(orig - h));
+            m[s][k] = orig;
+            if builds_frame {
+                xy.copy_from_slice(&base_xy);
+            } else {
+                xy[s] = base_xy[s];
+            }
+            let (Some(dp), Some(dm)) = (dp, dm) else {
                 continue;
             };
             let (fp, fm) = (dp.flat(), dm.flat());
@@ -563,17 +636,14 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     let mut sigma_rounds = None;
     if n_rounds >= 2 && same {
         for r in 0..n_rounds {
-            let m: BTreeMap<String, [f64; 3]> = groups
-                .iter()
-                .map(|g| {
-                    // Every round in the one world frame of the mean W points (see above).
-                    let own = g.kept[r] && !g.label.starts_with("W_cs");
-                    (g.label.clone(), if own { g.values[r] } else { means[&g.label] })
-                })
-                .collect();
-            if let Ok((d, ..)) = derive(&m, joints, opt) {
-                per_round.push(d);
+            for (gk, g) in groups.iter().enumerate() {
+                // Every round in the one world frame of the mean W points (see above): the
+                // frame is `world` itself.
+                let own = g.kept[r] && !g.label.starts_with("W_cs");
+                m[slot[gk]] = if own { g.values[r] } else { means[slot[gk]] };
             }
+            fill_xy(&world, &m, &mut xy);
+            per_round.push(derive(&lay, &xy, joints, opt).0);
         }
         let nr = per_round.len() as f64;
         if per_round.len() >= 2 {
@@ -596,7 +666,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     }
 
     // Consistency checks.
-    checks(&means, &derived, &guides, &labels, opt, &mut warnings);
+    checks(&lay, &means, &base_xy, &derived, &guides, &labels, opt, &mut warnings);
     let zs: Vec<(f64, &str)> = labels.iter().map(|l| (l.world[2], l.label.as_str())).collect();
     let z_rms_mm = (zs.iter().map(|(z, _)| z * z).sum::<f64>() / zs.len().max(1) as f64).sqrt();
     let (z_max_mm, z_max_label) =
@@ -635,17 +705,20 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     Ok(report)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn checks(
-    means: &BTreeMap<String, [f64; 3]>,
+    lay: &Layout,
+    means: &[[f64; 3]],
+    xy: &[[f64; 2]],
     d: &Derived,
     guides: &[Option<Guide>],
     labels: &[LabelSummary],
     opt: &AssistOptions,
     warnings: &mut Vec<String>,
 ) {
-    if let (Some(o), Some(x), Some(y)) = (means.get("W_cso"), means.get("W_csx"), means.get("W_csy")) {
+    if let [Some(o), Some(x), Some(y)] = lay.w.map(|s| s.map(|s| means[s])) {
         for (name, p) in [("W_csx", x), ("W_csy", y)] {
-            let dist = dist3(*o, *p);
+            let dist = dist3(o, p);
             if (dist - opt.w_axis_mm).abs() > opt.w_tol_mm {
                 warnings.push(format!(
                     "W_cso-{name} = {dist:.3} mm, expected {:.3} +- {:.3} mm",
@@ -694,7 +767,10 @@ fn checks(
         {
             warnings.push(format!(
                 "guide {}: {} is {:.3} mm off the fitted line (tolerance {:.3} mm)",
-                GUIDES[i], g.worst, g.resid, opt.line_tol_mm
+                GUIDES[i],
+                worst_point(lay, xy, i, g),
+                g.resid,
+                opt.line_tol_mm
             ));
         }
     }
@@ -877,6 +953,276 @@ mod tests {
         let r = assist(&AssistInput::from_points(&pts, vec![]), &AssistOptions::default()).unwrap();
         let w = r.warnings.join("\n");
         assert!(w.contains("W_cso-W_csx = "), "{w}");
+    }
+}
+
+/// The derivation as it was before the slot layout (labels looked up in a map of mean
+/// points, the map copied for every moved coordinate), kept to show that the fast path
+/// gives the same bits.
+#[cfg(test)]
+mod reference {
+    use super::*;
+    use crate::sim::{CampaignConfig, Scenario, simulate};
+    use std::collections::BTreeMap;
+
+    /// A fitted guide: centroid, direction (oriented), largest residual and its label.
+    #[derive(Debug, Clone)]
+    pub struct Guide {
+        pub c: [f64; 2],
+        pub d: [f64; 2],
+        pub resid: f64,
+        pub worst: String,
+    }
+
+    /// What `derive` returns: the values, the world frame, whether it came from W points,
+    /// and the fitted guides.
+    pub type Derivation = (Derived, WorldFrame, bool, Vec<Option<Guide>>);
+
+    /// Derive from mean points (tracker frame) and joints. Also returns the world frame.
+    pub fn derive(
+        means: &BTreeMap<String, [f64; 3]>,
+        joints: Option<Joints>,
+        opt: &AssistOptions,
+    ) -> Result<Derivation, AssistError> {
+        let w: Vec<Option<&[f64; 3]>> = ["W_cso", "W_csx", "W_csy"].iter().map(|l| means.get(*l)).collect();
+        let (world, has_w) = match (w[0], w[1], w[2]) {
+            (Some(o), Some(x), Some(y)) => (WorldFrame::from_points(*o, *x, *y)?, true),
+            (None, None, None) => (WorldFrame::identity(), false),
+            _ => {
+                let names = ["W_cso", "W_csx", "W_csy"];
+                let present: Vec<&str> = (0..3).filter(|&k| w[k].is_some()).map(|k| names[k]).collect();
+                let missing: Vec<&str> = (0..3).filter(|&k| w[k].is_none()).map(|k| names[k]).collect();
+                return Err(AssistError::PartialWorld { present: present.join(", "), missing: missing.join(", ") });
+            }
+        };
+        let xy = |l: &str| {
+            means.get(l).map(|p| {
+                let v = world.to_world(*p);
+                [v[0], v[1]]
+            })
+        };
+        let nom = &opt.nominal;
+        let guides: Vec<Option<Guide>> = (0..N_CHAINS)
+            .map(|i| {
+                let prefix = format!("{}_", GUIDES[i]);
+                let labels: Vec<&String> = means.keys().filter(|l| l.starts_with(&prefix)).collect();
+                let pts: Vec<[f64; 2]> = labels.iter().filter_map(|l| xy(l)).collect();
+                let (c, mut d, resid) = tls_line(&pts)?;
+                let (l, r) = (xy(&format!("{prefix}L")), xy(&format!("{prefix}R")));
+                let sign = match (l, r) {
+                    (Some(l), Some(r)) => (r[0] - l[0]) * d[0] + (r[1] - l[1]) * d[1],
+                    _ => {
+                        let un = u(nom.chains[i].alpha);
+                        un[0] * d[0] + un[1] * d[1]
+                    }
+                };
+                if sign < 0.0 {
+                    d = [-d[0], -d[1]];
+                }
+                let worst = labels
+                    .iter()
+                    .filter_map(|l| xy(l).map(|p| (l, ((p[0] - c[0]) * d[1] - (p[1] - c[1]) * d[0]).abs())))
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(l, _)| l.to_string())
+                    .unwrap_or_default();
+                Some(Guide { c, d, resid, worst })
+            })
+            .collect();
+
+        let mut out = Derived::default();
+        let q = joints;
+        let (p, c1, c2) = (xy("P"), xy("C1"), xy("C2"));
+        let axis = match (c1, c2) {
+            (Some(a), Some(b)) => Some((b[1] - a[1]).atan2(b[0] - a[0])),
+            _ => None,
+        };
+        for i in 0..N_CHAINS {
+            let ch = &nom.chains[i];
+            let dc = &mut out.chains[i];
+            let g = guides[i].as_ref();
+            let gp = guides[(i + N_CHAINS - 1) % N_CHAINS].as_ref();
+            if let Some(g) = g {
+                let a = g.d[1].atan2(g.d[0]);
+                dc.alpha = Some(ch.alpha + wrap_pi(a - ch.alpha));
+            }
+            let a_pt = match (g, gp) {
+                (Some(g), Some(gp)) => {
+                    line_intersection_t(g.c, g.d, gp.c, gp.d).map(|t| [g.c[0] + t * g.d[0], g.c[1] + t * g.d[1]])
+                }
+                _ => None,
+            };
+            if let Some(a) = a_pt {
+                dc.xa = Some(a[0]);
+                dc.ya = Some(a[1]);
+            }
+            let b = xy(&format!("B{}", i + 1));
+            let c = xy(&format!("C{}", i + 1));
+            let cn = xy(&format!("C{}", (i + 1) % N_CHAINS + 1));
+            let len = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+            if let (Some(b), Some(c)) = (b, c) {
+                dc.l2 = Some(len(b, c));
+            }
+            if let (Some(p), Some(c)) = (p, c) {
+                dc.l3 = Some(len(p, c));
+                if let Some(ax) = axis {
+                    let beta = (p[1] - c[1]).atan2(p[0] - c[0]) - ax;
+                    dc.beta = Some(ch.beta + wrap_pi(beta - ch.beta));
+                }
+                if let Some(cn) = cn {
+                    let (v1, v2) = ([p[0] - c[0], p[1] - c[1]], [cn[0] - c[0], cn[1] - c[1]]);
+                    let cross = v1[0] * v2[1] - v1[1] * v2[0];
+                    let dot = v1[0] * v2[0] + v1[1] * v2[1];
+                    dc.internal_beta = Some(cross.abs().atan2(dot));
+                }
+            }
+            if let (Some(b), Some(a), Some(g)) = (b, a_pt, g) {
+                let s = (b[0] - a[0]) * g.d[0] + (b[1] - a[1]) * g.d[1];
+                dc.slider_mm = Some(s);
+                dc.d0 = q.map(|q| s - q.0[i]);
+            }
+        }
+        Ok((out, world, has_w, guides))
+    }
+
+    /// Derived values, propagated sigmas (points, frame), per-round values and guide
+    /// warnings, computed the old way from the same groups and point noise.
+    fn old_assist(
+        input: &AssistInput,
+        opt: &AssistOptions,
+        point_sd_um: f64,
+    ) -> (Derived, Vec<f64>, Vec<f64>, Vec<Derived>, Vec<(String, f64)>) {
+        let groups = group(&input.readings, opt);
+        let means: BTreeMap<String, [f64; 3]> = groups
+            .iter()
+            .map(|g| {
+                let kept: Vec<[f64; 3]> = g.values.iter().zip(&g.kept).filter(|(_, k)| **k).map(|(v, _)| *v).collect();
+                (g.label.clone(), mean3(&kept))
+            })
+            .collect();
+        let n = input.joints.len() as f64;
+        let joints = (!input.joints.is_empty())
+            .then(|| Joints(std::array::from_fn(|k| input.joints.iter().map(|q| q.0[k]).sum::<f64>() / n)));
+        let (derived, .., guides) = derive(&means, joints, opt).unwrap();
+        let worst = guides.iter().flatten().map(|g| (g.worst.clone(), g.resid)).collect();
+        let base = derived.flat();
+        let (mut var, mut var_frame) = (vec![0.0; N_DERIVED], vec![0.0; N_DERIVED]);
+        let h = 1e-4;
+        for g in &groups {
+            let is_w = g.label.starts_with("W_cs");
+            let n_kept = g.kept.iter().filter(|k| **k).count().max(1) as f64;
+            let sd_mean = point_sd_um * 1e-3 / n_kept.sqrt();
+            for k in 0..3 {
+                let mut plus = means.clone();
+                let mut minus = means.clone();
+                plus.get_mut(&g.label).unwrap()[k] += h;
+                minus.get_mut(&g.label).unwrap()[k] -= h;
+                let (Ok((dp, ..)), Ok((dm, ..))) = (derive(&plus, joints, opt), derive(&minus, joints, opt)) else {
+                    continue;
+                };
+                let (fp, fm) = (dp.flat(), dm.flat());
+                for j in 0..N_DERIVED {
+                    if let (Some(a), Some(b)) = (fp[j], fm[j]) {
+                        let dj = (a - b) / (2.0 * h);
+                        let v = if is_w { &mut var_frame[j] } else { &mut var[j] };
+                        *v += (dj * sd_mean).powi(2);
+                    }
+                }
+            }
+        }
+        let sig = |v: &[f64]| -> Vec<f64> {
+            (0..N_DERIVED).map(|j| if base[j].is_some() { v[j].sqrt() } else { f64::INFINITY }).collect()
+        };
+        let mut per_round = Vec::new();
+        let n_rounds = groups.iter().map(|g| g.values.len()).max().unwrap_or(0);
+        if n_rounds >= 2 && groups.iter().all(|g| g.values.len() == n_rounds) {
+            for r in 0..n_rounds {
+                let m: BTreeMap<String, [f64; 3]> = groups
+                    .iter()
+                    .map(|g| {
+                        let own = g.kept[r] && !g.label.starts_with("W_cs");
+                        (g.label.clone(), if own { g.values[r] } else { means[&g.label] })
+                    })
+                    .collect();
+                if let Ok((d, ..)) = derive(&m, joints, opt) {
+                    per_round.push(d);
+                }
+            }
+        }
+        (derived, sig(&var), sig(&var_frame), per_round, worst)
+    }
+
+    fn bits(d: &Derived) -> Vec<Option<u64>> {
+        d.flat().iter().map(|v| v.map(f64::to_bits)).collect()
+    }
+
+    #[test]
+    fn slot_layout_gives_the_same_bits_as_the_label_map() {
+        for (seed, scenario) in [(3, Scenario::Fig3), (8, Scenario::Fig4), (13, Scenario::Fig5)] {
+            let c = simulate(&CampaignConfig::paper(scenario, seed)).unwrap();
+            let mut pts = c.assistant_points.clone();
+            // A bent guide (named in a warning), an outlier, labels the derivation does not
+            // use or that sort between the ones it does, and a shuffled file order.
+            for p in pts.iter_mut() {
+                match p.label.as_str() {
+                    "Y_3" => p.x_mm += 0.3,
+                    "Z_2" => p.y_mm -= 0.2,
+                    _ => {}
+                }
+            }
+            let k = pts.iter().position(|p| p.label == "B2").unwrap();
+            pts[k].x_mm += 4.0;
+            for (from, to) in [("X_3", "X_3b"), ("W_csx", "W_csq"), ("C3", "Cz")] {
+                let copies: Vec<TrackerPoint> = pts
+                    .iter()
+                    .filter(|p| p.label == from)
+                    .map(|p| TrackerPoint { label: to.to_string(), y_mm: p.y_mm + 1.0, ..p.clone() })
+                    .collect();
+                pts.extend(copies);
+            }
+            let n = pts.len();
+            pts.rotate_left(seed as usize % n);
+            pts.reverse();
+            let opt = AssistOptions::default();
+            for (input, with_w) in [
+                (AssistInput::from_points(&pts, vec![c.assistant_joints]), true),
+                (
+                    AssistInput::from_points(
+                        &pts.iter().filter(|p| !p.label.starts_with("W_cs")).cloned().collect::<Vec<_>>(),
+                        vec![],
+                    ),
+                    false,
+                ),
+            ] {
+                let r = assist(&input, &opt).unwrap();
+                assert_eq!(r.world_from_w_points, with_w);
+                let (derived, sp, sw, per_round, worst) = old_assist(&input, &opt, r.point_sd_um);
+                assert_eq!(bits(&r.derived), bits(&derived));
+                assert_eq!(
+                    r.sigma_propagated.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    sp.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+                );
+                assert_eq!(
+                    r.sigma_world_frame.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    sw.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+                );
+                assert_eq!(r.per_round.len(), 4);
+                assert_eq!(
+                    r.per_round.iter().map(bits).collect::<Vec<_>>(),
+                    per_round.iter().map(bits).collect::<Vec<_>>()
+                );
+                // The guide warnings name the same worst points.
+                let named: Vec<&str> = r
+                    .warnings
+                    .iter()
+                    .filter(|w| w.starts_with("guide "))
+                    .map(|w| w.split(' ').nth(2).unwrap())
+                    .collect();
+                let over: Vec<&str> =
+                    worst.iter().filter(|(_, resid)| *resid > opt.line_tol_mm).map(|(l, _)| l.as_str()).collect();
+                assert!(!over.is_empty());
+                assert_eq!(named, over);
+            }
+        }
     }
 }
 
