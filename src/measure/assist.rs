@@ -1084,13 +1084,13 @@ mod reference {
         Ok((out, world, has_w, guides))
     }
 
-    /// Derived values, propagated sigmas (points, frame), per-round values and guide
-    /// warnings, computed the old way from the same groups and point noise.
-    fn old_assist(
-        input: &AssistInput,
-        opt: &AssistOptions,
-        point_sd_um: f64,
-    ) -> (Derived, Vec<f64>, Vec<f64>, Vec<Derived>, Vec<(String, f64)>) {
+    /// Derived values, propagated sigmas (points, frame), per-round values and each guide's
+    /// worst point and residual.
+    type OldAssist = (Derived, Vec<f64>, Vec<f64>, Vec<Derived>, Vec<(String, f64)>);
+
+    /// What [`assist`] says (for the guide warnings, their worst points), computed the old
+    /// way from the same groups and point noise.
+    fn old_assist(input: &AssistInput, opt: &AssistOptions, point_sd_um: f64) -> OldAssist {
         let groups = group(&input.readings, opt);
         let means: BTreeMap<String, [f64; 3]> = groups
             .iter()
