@@ -151,41 +151,80 @@ fn paper_campaign(seed: u64) -> (Campaign, AssistParams, PoseSigma) {
     (c, a, precision)
 }
 
-/// Case 4: each identification method on the 49-point plan (one campaign, the whole
-/// `identify` call: fit, covariance, identifiability and predicted error).
+/// Case 4: identification on the 49-point plan (one campaign). First what the issue's
+/// numpy references time: the paper's Eq. 14 solve alone, and the nonlinear fit alone
+/// (start point, free-set selection, Levenberg-Marquardt). Then each method's whole
+/// `identify` call (fit, covariance, identifiability and residual reports), which does more
+/// than the references and so is reported without one.
 pub fn identification(effort: Effort) -> Vec<BenchResult> {
+    use crate::identify::{decoupled, exact, observations};
     let (c, a, precision) = paper_campaign(11);
     let mut input = IdentifyInput::new(Params::nominal(), &c.grid, Some(&a), precision);
     // The fit, its covariance and the identifiability report: what the operator waits for
     // after the last move. The predicted error over the workspace is timed on its own.
     input.regions.clear();
-    Method::ALL
-        .iter()
-        .map(|&m| {
-            let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
-                let id = identify(&input, m).expect("the paper campaign identifies");
-                id.params.to_vector().sum()
-            });
-            let (name, reference_s) = match m {
-                Method::Decoupled => ("identify_decoupled", Some(0.6e-3)),
-                Method::Nonlinear => ("identify_nonlinear", Some(18e-3)),
-                Method::DecoupledIterated => ("identify_dec_iter", None),
-                Method::Combined => ("identify_combined", None),
-                Method::PaperReplace => ("identify_paper_rep", None),
-                Method::Fused => ("identify_fused", None),
-            };
-            BenchResult {
-                name,
-                what: format!("identify --method {} on the 49-point plan", m.name()),
-                items: 1,
-                times_s: times,
-                target_speedup: reference_s.map(|_| 50.0),
-                budget_s: None,
-                reference_s,
-                checksum,
-            }
-        })
-        .collect()
+    let obs = observations::usable(&input.nominal, input.grid).expect("the paper campaign is usable");
+    let mut out = Vec::new();
+    let (times, checksum) = time_runs(effort.warmup, effort.repeats * 10, || {
+        let step = decoupled::eq14(&input.nominal, &obs.obs).expect("Eq. 14 solves the paper campaign");
+        step.delta.sum()
+    });
+    out.push(BenchResult {
+        name: "identify_eq14",
+        what: format!(
+            "paper Eq. 14 alone: three {}x7 systems built from the observations, SVD pseudo-inverse",
+            obs.obs.len()
+        ),
+        items: 1,
+        times_s: times,
+        reference_s: Some(0.6e-3),
+        target_speedup: Some(50.0),
+        budget_s: None,
+        checksum,
+    });
+    let (times, checksum) = time_runs(effort.warmup, effort.repeats * 3, || {
+        let f = exact::fit(&input, &obs, Method::Nonlinear).expect("the paper campaign fits");
+        f.fitted.to_vector().sum()
+    });
+    out.push(BenchResult {
+        name: "identify_nonlin_fit",
+        what: "nonlinear fit alone: free-set selection and Levenberg-Marquardt from nominal to the fitted parameters"
+            .into(),
+        items: 1,
+        times_s: times,
+        reference_s: Some(18e-3),
+        target_speedup: Some(50.0),
+        budget_s: None,
+        checksum,
+    });
+    out.extend(Method::ALL.iter().map(|&m| {
+        let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
+            let id = identify(&input, m).expect("the paper campaign identifies");
+            id.params.to_vector().sum()
+        });
+        let name = match m {
+            Method::Decoupled => "identify_decoupled",
+            Method::Nonlinear => "identify_nonlinear",
+            Method::DecoupledIterated => "identify_dec_iter",
+            Method::Combined => "identify_combined",
+            Method::PaperReplace => "identify_paper_rep",
+            Method::Fused => "identify_fused",
+        };
+        BenchResult {
+            name,
+            what: format!(
+                "whole identify --method {} (fit + covariance + identifiability + residual reports)",
+                m.name()
+            ),
+            items: 1,
+            times_s: times,
+            target_speedup: None,
+            budget_s: None,
+            reference_s: None,
+            checksum,
+        }
+    }));
+    out
 }
 
 /// Lattice step of the Monte Carlo's evaluation (mm): the 1 mm lattice the methods'

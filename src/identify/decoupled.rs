@@ -18,9 +18,11 @@ use super::observations::{Usable, grid_model, plan_model, reached_prepared};
 use super::uncertainty::{DataModel, predict};
 use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
-use crate::model::jacobian::chain_row;
-use crate::model::kinematics::{Prepared, j1_from_states};
-use crate::model::{KinError, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_label};
+use crate::model::jacobian::chain_row_from_units;
+use crate::model::kinematics::Prepared;
+use crate::model::{
+    Joints, KinError, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, param_label,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// Relative rank tolerance of the Eq. 14 pseudo-inverse (singular values below this
@@ -49,86 +51,240 @@ pub struct DecoupledReport {
     pub iterations: usize,
 }
 
+/// One chain's Eq. 14 matrix in the paper's units, solved: `A = Q R` (Householder, N x 7),
+/// `R = U S V^T` (7 x 7). The singular values of R are those of A, and the truncated
+/// pseudo-inverse `A^+ = V S^+ U^T Q^T` is applied without forming it.
+struct ChainSystem {
+    qr: HouseholderQr,
+    svd: nalgebra::linalg::SVD<f64, nalgebra::Const<PER_CHAIN>, nalgebra::Const<PER_CHAIN>>,
+}
+
+type Square7 = nalgebra::SMatrix<f64, PER_CHAIN, PER_CHAIN>;
+type Rows7 = nalgebra::OMatrix<f64, nalgebra::Dyn, nalgebra::Const<PER_CHAIN>>;
+
+/// Householder QR of an N x 7 matrix (N >= 7), in place: R on and above the diagonal, the
+/// reflection vectors (first entry 1, implicit) below it, as LAPACK's dgeqr2 keeps them.
+/// Written out for the fixed width: nalgebra's general QR takes three times as long here.
+struct HouseholderQr {
+    a: Rows7,
+    tau: [f64; PER_CHAIN],
+}
+
+impl HouseholderQr {
+    fn new(mut a: Rows7) -> HouseholderQr {
+        let n = a.nrows();
+        let mut tau = [0.0; PER_CHAIN];
+        let d = a.as_mut_slice();
+        for k in 0..PER_CHAIN.min(n) {
+            let (head, rest) = d.split_at_mut((k + 1) * n);
+            let col = &mut head[k * n..];
+            let alpha = col[k];
+            let xnorm2 = dot(&col[k + 1..], &col[k + 1..]);
+            if xnorm2 == 0.0 {
+                continue;
+            }
+            let beta = -alpha.signum() * (alpha * alpha + xnorm2).sqrt();
+            tau[k] = (beta - alpha) / beta;
+            let scale = 1.0 / (alpha - beta);
+            col[k + 1..].iter_mut().for_each(|v| *v *= scale);
+            col[k] = beta;
+            for cj in rest.chunks_exact_mut(n) {
+                let w = tau[k] * (cj[k] + dot(&col[k + 1..], &cj[k + 1..]));
+                cj[k] -= w;
+                cj[k + 1..].iter_mut().zip(&col[k + 1..]).for_each(|(c, v)| *c -= w * v);
+            }
+        }
+        HouseholderQr { a, tau }
+    }
+
+    fn r(&self) -> Square7 {
+        Square7::from_fn(|i, j| if j >= i { self.a[(i, j)] } else { 0.0 })
+    }
+
+    /// `x <- H_k x` for one reflection.
+    fn reflect(&self, k: usize, x: &mut [f64]) {
+        if self.tau[k] == 0.0 {
+            return;
+        }
+        let n = self.a.nrows();
+        let v = &self.a.as_slice()[k * n + k + 1..(k + 1) * n];
+        let w = self.tau[k] * (x[k] + dot(v, &x[k + 1..]));
+        x[k] -= w;
+        x[k + 1..].iter_mut().zip(v).for_each(|(c, v)| *c -= w * v);
+    }
+
+    /// `b <- Q^T b`.
+    fn apply_qt(&self, b: &mut [f64]) {
+        for k in 0..PER_CHAIN {
+            self.reflect(k, b);
+        }
+    }
+
+    /// The thin Q (N x 7).
+    fn q(&self) -> Rows7 {
+        let n = self.a.nrows();
+        let mut q = Rows7::zeros(n);
+        for (j, col) in q.as_mut_slice().chunks_exact_mut(n).enumerate() {
+            col[j] = 1.0;
+            for k in (0..PER_CHAIN).rev() {
+                self.reflect(k, col);
+            }
+        }
+        q
+    }
+}
+
+/// Dot product with four partial sums (so that it vectorises).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+impl ChainSystem {
+    fn new(a: Rows7, vectors: bool) -> ChainSystem {
+        let qr = HouseholderQr::new(a);
+        let r = qr.r();
+        ChainSystem { qr, svd: r.svd(vectors, vectors) }
+    }
+
+    /// Singular values, descending.
+    fn singular_values(&self) -> Vec<f64> {
+        let mut sv: Vec<f64> = self.svd.singular_values.iter().copied().collect();
+        sv.sort_by(|x, y| y.total_cmp(x));
+        sv
+    }
+
+    /// `V S^+ U^T` with the `rank` largest singular values kept (7 x 7): the pseudo-inverse
+    /// of R, so that `A^+ = R^+ Q^T`.
+    fn r_pinv(&self, rank: usize) -> Square7 {
+        let sv = &self.svd.singular_values;
+        let mut order: Vec<usize> = (0..PER_CHAIN).collect();
+        order.sort_by(|&x, &y| sv[y].total_cmp(&sv[x]));
+        let (u, vt) = (self.svd.u.as_ref().expect("u requested"), self.svd.v_t.as_ref().expect("v_t requested"));
+        let mut out = Square7::zeros();
+        for &k in order.iter().take(rank) {
+            if sv[k] > 0.0 {
+                out += vt.row(k).transpose() * (u.column(k).transpose() / sv[k]);
+            }
+        }
+        out
+    }
+}
+
+/// The three per-chain Eq. 14 matrices `A_ii` (Eq. 7) at the poses `at` with joints `q`,
+/// rows from the loop's unit vectors (no trigonometry), and J1 at each pose.
+fn chain_matrices(
+    kin: &Prepared,
+    poses: impl Iterator<Item = (Pose, Joints)>,
+    n: usize,
+) -> ([Rows7; N_CHAINS], Vec<nalgebra::Matrix3<f64>>) {
+    let mut a: [Rows7; N_CHAINS] = std::array::from_fn(|_| Rows7::zeros(n));
+    let mut j1s = Vec::with_capacity(n);
+    for (k, (x, q)) in poses.enumerate() {
+        let (st, e, ug) = kin.states(&x, &q);
+        for i in 0..N_CHAINS {
+            let row = chain_row_from_units(st[i].s, kin.l3(i), e[i], kin.guide_dir(i), ug[i]);
+            a[i].row_mut(k).copy_from(&row.transpose());
+        }
+        // J1 (Eq. 7): rows [u(theta_i), l3_i sin(gamma_i - theta_i)].
+        j1s.push(nalgebra::Matrix3::from_fn(|i, c| match c {
+            0 => e[i][0],
+            1 => e[i][1],
+            _ => kin.l3(i) * (e[i][0] * ug[i][1] - e[i][1] * ug[i][0]),
+        }));
+    }
+    (a, j1s)
+}
+
 /// Per-chain rank of Eq. 14 for the plan: A_ii built at the commanded poses with `p`
 /// (the plan decides what is observable; at the reached poses a structural null is
 /// blurred by the errors themselves into a tiny singular value that would amplify noise).
 pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAINS], KinError> {
-    let n = obs.len();
-    let mut a = vec![DMatrix::<f64>::zeros(n, PER_CHAIN); N_CHAINS];
     let kin = Prepared::new(p);
-    for (k, o) in obs.iter().enumerate() {
-        let q = kin.inverse(&o.target)?;
-        let st = kin.states(&o.target, &q).0;
-        for i in 0..N_CHAINS {
-            let row = chain_row(p.chains[i].alpha, p.chains[i].l3, &st[i]);
-            for c in 0..PER_CHAIN {
-                a[i][(k, c)] = row[c];
-            }
-        }
-    }
-    Ok(std::array::from_fn(|i| {
-        let sv = a[i].singular_values();
+    let poses: Vec<(Pose, Joints)> =
+        obs.iter().map(|o| kin.inverse(&o.target).map(|q| (o.target, q))).collect::<Result<_, _>>()?;
+    let (a, _) = chain_matrices(&kin, poses.into_iter(), obs.len());
+    Ok(a.map(|ai| {
+        let sv = ChainSystem::new(ai, false).svd.singular_values;
         let eps = sv.max() * DECOUPLED_RANK_TOL;
         sv.iter().filter(|&&s| s > eps).count()
     }))
 }
 
-/// One linearised step at `p`: the per-chain pseudo-inverse solutions (truncated to the
-/// plan's ranks), their report, and the linear map (21 x 3N) from the unweighted pose
-/// residuals to the step.
-pub fn linear_step(
-    p: &Params,
-    obs: &[GridObservation],
-    ranks: &[usize; N_CHAINS],
-) -> Result<(ParamVector, Vec<ChainSolve>, DMatrix<f64>), KinError> {
-    let n = obs.len();
-    let mut a = vec![DMatrix::<f64>::zeros(n, PER_CHAIN); N_CHAINS];
-    let mut b = vec![DVector::<f64>::zeros(n); N_CHAINS];
-    let mut j1s = Vec::with_capacity(n);
-    let kin = Prepared::new(p);
-    for (k, o) in obs.iter().enumerate() {
-        let x = reached_prepared(&kin, o)?;
-        let st = kin.states(&x, &o.q).0;
-        let j1 = j1_from_states(p, &st);
-        let dx = o.measured.minus(&x);
-        for i in 0..N_CHAINS {
-            let row = chain_row(p.chains[i].alpha, p.chains[i].l3, &st[i]);
+/// One linearised Eq. 14 solve: the parameter step, what each chain's matrix showed, and
+/// what is needed to write the step as a linear map of the pose residuals ([`Self::map`]).
+pub struct LinearStep {
+    pub delta: ParamVector,
+    pub chains: Vec<ChainSolve>,
+    /// Per chain `R^+` and the QR of its matrix (`A^+ = R^+ Q^T`).
+    systems: Vec<(Square7, ChainSystem)>,
+    j1s: Vec<nalgebra::Matrix3<f64>>,
+}
+
+impl LinearStep {
+    /// The linear map (21 x 3N) from the unweighted pose residuals to the step:
+    /// `delta_i = A_i^+ (J1 row i . dX)`.
+    pub fn map(&self) -> DMatrix<f64> {
+        let n = self.j1s.len();
+        let mut map = DMatrix::zeros(N_PARAMS, 3 * n);
+        for (i, (r_pinv, sys)) in self.systems.iter().enumerate() {
+            let pinv = r_pinv * sys.qr.q().transpose();
             for c in 0..PER_CHAIN {
-                a[i][(k, c)] = row[c];
-            }
-            b[i][k] = j1[(i, 0)] * dx[0] + j1[(i, 1)] * dx[1] + j1[(i, 2)] * dx[2];
-        }
-        j1s.push(j1);
-    }
-    let mut delta = ParamVector::zeros();
-    let mut map = DMatrix::zeros(N_PARAMS, 3 * n);
-    let mut chains = Vec::new();
-    for i in 0..N_CHAINS {
-        let svd = a[i].clone().svd(true, true);
-        let mut sv: Vec<f64> = svd.singular_values.iter().copied().collect();
-        sv.sort_by(|x, y| y.total_cmp(x));
-        let rank = ranks[i].min(sv.len());
-        // Keep the `rank` largest singular values: the threshold sits between the kept and the dropped.
-        let eps = if rank == 0 {
-            f64::INFINITY
-        } else if rank < sv.len() {
-            0.5 * (sv[rank - 1] + sv[rank])
-        } else {
-            0.0
-        };
-        let pinv = svd.pseudo_inverse(eps).unwrap_or_else(|_| DMatrix::zeros(PER_CHAIN, n));
-        let d = &pinv * &b[i];
-        for c in 0..PER_CHAIN {
-            delta[i * PER_CHAIN + c] = d[c];
-            for (k, j1) in j1s.iter().enumerate() {
-                for m in 0..3 {
-                    map[(i * PER_CHAIN + c, 3 * k + m)] = pinv[(c, k)] * j1[(i, m)];
+                for (k, j1) in self.j1s.iter().enumerate() {
+                    for m in 0..3 {
+                        map[(i * PER_CHAIN + c, 3 * k + m)] = pinv[(c, k)] * j1[(i, m)];
+                    }
                 }
             }
         }
-        chains.push(ChainSolve { chain: i + 1, rank, singular_values: sv });
+        map
     }
-    Ok((delta, chains, map))
+}
+
+/// The paper's Eq. 14 at `p`, the core of `decoupled`: per chain stack the rows `A_ii`
+/// (Eq. 7) at the poses FK(p, q) reached with the observations' joints, and the
+/// right-hand sides `J1 row i . dX_n` (dX the measured minus the modelled pose); solve by
+/// the pseudo-inverse truncated to the plan's ranks ([`plan_ranks`]).
+pub fn eq14(p: &Params, obs: &[GridObservation]) -> Result<LinearStep, KinError> {
+    let ranks = plan_ranks(p, obs)?;
+    linear_step(p, obs, &ranks)
+}
+
+/// [`eq14`] with the plan's ranks given (decoupled-iterated re-linearises with the ranks
+/// of the first solve).
+pub fn linear_step(p: &Params, obs: &[GridObservation], ranks: &[usize; N_CHAINS]) -> Result<LinearStep, KinError> {
+    let n = obs.len();
+    let kin = Prepared::new(p);
+    let reached: Vec<Pose> = obs.iter().map(|o| reached_prepared(&kin, o)).collect::<Result<_, _>>()?;
+    let (a, j1s) = chain_matrices(&kin, reached.iter().zip(obs).map(|(x, o)| (*x, o.q)), n);
+    let mut delta = ParamVector::zeros();
+    let mut chains = Vec::with_capacity(N_CHAINS);
+    let mut systems = Vec::with_capacity(N_CHAINS);
+    for (i, ai) in a.into_iter().enumerate() {
+        let mut b = DVector::<f64>::from_fn(n, |k, _| {
+            let (j1, dx) = (&j1s[k], obs[k].measured.minus(&reached[k]));
+            j1[(i, 0)] * dx[0] + j1[(i, 1)] * dx[1] + j1[(i, 2)] * dx[2]
+        });
+        let sys = ChainSystem::new(ai, true);
+        let sv = sys.singular_values();
+        let rank = ranks[i].min(sv.len());
+        let r_pinv = sys.r_pinv(rank);
+        sys.qr.apply_qt(b.as_mut_slice());
+        let d = r_pinv * b.fixed_rows::<PER_CHAIN>(0);
+        for c in 0..PER_CHAIN {
+            delta[i * PER_CHAIN + c] = d[c];
+        }
+        chains.push(ChainSolve { chain: i + 1, rank, singular_values: sv });
+        systems.push((r_pinv, sys));
+    }
+    Ok(LinearStep { delta, chains, systems, j1s })
 }
 
 /// Size of a parameter step in mm (angles times 100 mm).
@@ -142,8 +298,8 @@ struct Fit {
     fitted: Params,
     /// Where the last step was linearised.
     at: Params,
-    chains: Vec<ChainSolve>,
-    map: DMatrix<f64>,
+    /// The last Eq. 14 solve (at `at`).
+    step: LinearStep,
     iterations: usize,
     converged: bool,
     stop: String,
@@ -158,32 +314,41 @@ fn fit(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Fit, Identi
     let mut stop =
         if iterate { format!("iteration limit ({MAX_ITERATIONS}) reached") } else { "one linear solve".into() };
     let mut iterations = 0;
-    let ranks = plan_ranks(&p, &obs.obs).map_err(kin)?;
+    let mut ranks = None;
     for _ in 0..max {
         iterations += 1;
-        let (delta, chains, map) = linear_step(&p, &obs.obs, &ranks).map_err(kin)?;
+        // The first solve is `eq14`; the re-linearised ones keep its (the plan's) ranks.
+        let step = match ranks {
+            None => eq14(&p, &obs.obs),
+            Some(r) => linear_step(&p, &obs.obs, &r),
+        }
+        .map_err(kin)?;
+        ranks = Some(std::array::from_fn(|i| step.chains[i].rank));
+        let delta = step.delta;
         let at = p;
         let next = p.perturbed(&delta);
         // A step whose stage cannot reach every pose is a divergence, not a result.
-        let kn = Prepared::new(&next);
-        if iterate && obs.obs.iter().any(|o| reached_prepared(&kn, o).is_err()) {
+        if iterate && {
+            let kn = Prepared::new(&next);
+            obs.obs.iter().any(|o| reached_prepared(&kn, o).is_err())
+        } {
             stop = "a step left the reach of the poses; stopped at the previous estimate".into();
             converged = false;
-            last = Some((at, chains, map, at));
+            last = Some((at, step, at));
             break;
         }
         p = next;
         let small = step_mm(&delta) < 1e-10;
-        last = Some((at, chains, map, p));
+        last = Some((at, step, p));
         if iterate && small {
             converged = true;
             stop = format!("step below 1e-10 mm after {iterations} iterations");
             break;
         }
     }
-    let (at, chains, map, fitted) =
+    let (at, step, fitted) =
         last.ok_or(IdentifyError::Failed { method: Method::Decoupled, why: "no iteration ran".into() })?;
-    Ok(Fit { fitted, at, chains, map, iterations, converged, stop })
+    Ok(Fit { fitted, at, step, iterations, converged, stop })
 }
 
 /// Run `decoupled` (one solve) or `decoupled-iterated`.
@@ -247,10 +412,11 @@ fn finish(
     let assist_sigma = input.assist.map(|a| &a.sigma).filter(|_| !replaced.is_empty());
     let dm = DataModel::new(&gm_at.h, assist_sigma);
     let w = [sigma.xy_mm, sigma.xy_mm, sigma.theta_rad];
+    let map = f.step.map();
     let mut k = DMatrix::zeros(N_PARAMS, dm.rows());
     for r in 0..N_PARAMS {
         for c in 0..dm.grid_rows {
-            k[(r, c)] = f.map[(r, c)] * w[c % 3];
+            k[(r, c)] = map[(r, c)] * w[c % 3];
         }
     }
     for &j in replaced {
@@ -273,11 +439,11 @@ fn finish(
         cov_g.as_ref(),
         input.assist.map(|a| &a.params),
     );
-    let residuals = residual_report(&input.nominal, obs, &gm.residuals, &sigma, N_PARAMS - nullity(&f.chains))?;
+    let residuals = residual_report(&input.nominal, obs, &gm.residuals, &sigma, N_PARAMS - nullity(&f.step.chains))?;
     let mut notes = vec![format!(
         "pseudo-inverse with relative rank tolerance {DECOUPLED_RANK_TOL:.0e}: ranks {} of 7 per chain; in the {} unobservable directions it returns the minimum-norm solution",
-        f.chains.iter().map(|c| c.rank.to_string()).collect::<Vec<_>>().join(", "),
-        nullity(&f.chains)
+        f.step.chains.iter().map(|c| c.rank.to_string()).collect::<Vec<_>>().join(", "),
+        nullity(&f.step.chains)
     )];
     if method == Method::Decoupled {
         notes.push("first-order model linearised once at nominal: with 0.1 deg angle errors it leaves a floor that decoupled-iterated removes".into());
@@ -304,7 +470,11 @@ fn finish(
         identifiability: ident,
         predicted,
         solver: SolverReport { iterations: f.iterations, converged: f.converged, stop: f.stop },
-        decoupled: Some(DecoupledReport { rank_tol: DECOUPLED_RANK_TOL, chains: f.chains, iterations: f.iterations }),
+        decoupled: Some(DecoupledReport {
+            rank_tol: DECOUPLED_RANK_TOL,
+            chains: f.step.chains,
+            iterations: f.iterations,
+        }),
         skipped: Vec::new(),
         notes,
     })
@@ -319,6 +489,7 @@ mod tests {
     use super::*;
     use crate::identify::testdata::{Campaign, grid_plan};
     use crate::identify::{IdentifyInput, PoseSigma, identify};
+    use crate::model::jacobian::chain_row;
     use crate::model::kinematics::chain_states;
     use crate::model::{THETA0_DEG, param_index};
 
@@ -329,6 +500,32 @@ mod tests {
     }
 
     #[test]
+    fn householder_qr_reproduces_the_matrix_with_orthonormal_q() {
+        let mut rng = crate::rng::seeded(5);
+        let mut a = Rows7::from_fn(20, |_, _| crate::rng::normal(&mut rng));
+        // a zero column below the diagonal and a dependent column
+        for i in 3..20 {
+            a[(i, 3)] = 0.0;
+        }
+        let c = a.column(1) * 2.0;
+        a.set_column(6, &c);
+        let qr = HouseholderQr::new(a.clone());
+        let (q, r) = (qr.q(), qr.r());
+        assert!((&q * r - &a).amax() < 1e-13, "{}", (&q * r - &a).amax());
+        assert!((q.transpose() * &q - Square7::identity()).amax() < 1e-14);
+        let b = DVector::from_fn(20, |_, _| crate::rng::normal(&mut rng));
+        let mut qtb = b.clone();
+        qr.apply_qt(qtb.as_mut_slice());
+        assert!((qtb.rows(0, PER_CHAIN) - q.transpose() * &b).amax() < 1e-13);
+        // singular values of R are those of A
+        let (sa, sr) = (a.singular_values(), r.singular_values());
+        let (mut sa, mut sr): (Vec<f64>, Vec<f64>) = (sa.iter().copied().collect(), sr.iter().copied().collect());
+        sa.sort_by(f64::total_cmp);
+        sr.sort_by(f64::total_cmp);
+        assert!(sa.iter().zip(&sr).all(|(x, y)| (x - y).abs() < 1e-12), "{sa:?} {sr:?}");
+    }
+
+    #[test]
     fn rank_is_4_per_chain_at_one_orientation_and_6_at_three() {
         let mut c = Campaign::new(11, 0.01, 0.01);
         let p = Params::nominal();
@@ -336,7 +533,7 @@ mod tests {
         assert_eq!(plan_ranks(&p, &one).unwrap(), [4, 4, 4]);
         let three = c.grid_obs3();
         assert_eq!(plan_ranks(&p, &three).unwrap(), [6, 6, 6]);
-        let (_, chains, _) = linear_step(&p, &three, &[6, 6, 6]).unwrap();
+        let chains = linear_step(&p, &three, &[6, 6, 6]).unwrap().chains;
         assert!(chains.iter().all(|ch| ch.rank == 6 && ch.singular_values.len() == 7), "{chains:?}");
     }
 

@@ -15,18 +15,38 @@
 
 use super::identifiability::{self, Direction, preferred_order, select_free};
 use super::lm::{self, LmSettings};
-use super::observations::{Usable, grid_model, plan_model, residuals};
+use super::observations::{Usable, grid_model, plan_model, residuals, weighted_residuals, weighted_sensitivity};
 use super::uncertainty::{DataModel, predict};
 use super::validation::ErrorStats;
 use super::{
     HeldParam, Identification, IdentifyError, IdentifyInput, Method, ParamCovariance, Residuals, SolverReport,
     gauge_with_covariance,
 };
-use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_label};
+use crate::model::kinematics::Prepared;
+use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, param_label};
 use nalgebra::{DMatrix, DVector};
 
-/// Run nonlinear, combined or fused.
-pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identification, IdentifyError> {
+/// What an exact fit produced, before any report: the fitted stage, which parameters were
+/// fitted and which held, and the solver's outcome.
+#[derive(Debug, Clone)]
+pub struct ExactFit {
+    /// Where the fit started (nominal, or with the assistant's values put in).
+    pub base: Params,
+    pub fitted: Params,
+    /// Fitted parameters (indices into the 21), ascending.
+    pub free: Vec<usize>,
+    /// Candidates the rank test rejected (held at the start point).
+    pub rejected: Vec<usize>,
+    /// Parameters taken from the assistant and held (combined's alpha, beta).
+    pub z: Vec<usize>,
+    /// Assistant values used as priors: (index, value, sigma).
+    pub priors: Vec<(usize, f64, f64)>,
+    pub lm: lm::LmOutcome,
+}
+
+/// The fit of nonlinear, combined or fused: start point, free-set selection (rank test on
+/// the plan at the start point) and Levenberg-Marquardt over the free parameters.
+pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactFit, IdentifyError> {
     let nominal = input.nominal;
     let sigma = input.precision;
     let assist = input.assist;
@@ -76,7 +96,7 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
             }
             // Start from the assistant's stage if it reaches every pose, else from nominal.
             let start = base.with_vector(&bv);
-            let k = crate::model::kinematics::Prepared::new(&start);
+            let k = Prepared::new(&start);
             if obs.obs.iter().all(|o| super::observations::reached_prepared(&k, o).is_ok()) {
                 base = start;
             }
@@ -110,24 +130,45 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     };
     let free_priors: Vec<(usize, usize, f64, f64)> =
         priors.iter().filter_map(|&(j, val, s)| free.iter().position(|&f| f == j).map(|k| (k, j, val, s))).collect();
-    let out = lm::solve(x0, &LmSettings::default(), |x| {
-        let p = set(x);
-        let gm = grid_model(&p, &obs.obs, &sigma)?;
-        let g = gm.r.len();
+    // The residual evaluation keeps the reached poses: the sensitivity is only needed where
+    // a step is accepted.
+    let residual = |x: &DVector<f64>| {
+        let k = Prepared::new(&set(x));
+        let (gr, reached) = weighted_residuals(&k, &obs.obs, &sigma)?;
+        let g = gr.len();
         let mut r = DVector::zeros(g + free_priors.len());
-        let mut h = DMatrix::zeros(g + free_priors.len(), free.len());
-        r.rows_mut(0, g).copy_from(&gm.r);
-        for (c, &j) in free.iter().enumerate() {
-            h.view_mut((0, c), (g, 1)).copy_from(&gm.h.column(j));
-        }
+        r.rows_mut(0, g).copy_from(&gr);
         for (row, &(k, _, val, s)) in free_priors.iter().enumerate() {
             r[g + row] = (val - x[k]) / s;
+        }
+        Ok::<_, crate::model::KinError>((r, (k, reached)))
+    };
+    let jacobian = |_: &DVector<f64>, (k, reached): &(Prepared, Vec<Pose>)| {
+        let gh = weighted_sensitivity(k, reached, &sigma, &free)?;
+        let g = gh.nrows();
+        let mut h = DMatrix::zeros(g + free_priors.len(), free.len());
+        h.view_mut((0, 0), (g, free.len())).copy_from(&gh);
+        for (row, &(k, _, _, s)) in free_priors.iter().enumerate() {
             h[(g + row, k)] = 1.0 / s;
         }
-        Ok::<_, crate::model::KinError>((r, h))
-    })
-    .map_err(kin("Levenberg-Marquardt"))?;
+        Ok(h)
+    };
+    let out = lm::solve_lazy(x0, &LmSettings::default(), residual, jacobian).map_err(kin("Levenberg-Marquardt"))?;
     let fitted = set(&out.x);
+    Ok(ExactFit { base, fitted, free, rejected, z, priors, lm: out })
+}
+
+/// Run nonlinear, combined or fused: [`fit`], then the covariance, the identifiability and
+/// the residual reports at the solution.
+pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identification, IdentifyError> {
+    let nominal = input.nominal;
+    let sigma = input.precision;
+    let assist = input.assist;
+    let kin = |during: &str| {
+        let during = during.to_string();
+        move |source| IdentifyError::Kinematics { during: during.clone(), source }
+    };
+    let ExactFit { base, fitted, free, rejected, z, priors, lm: out } = fit(input, obs, method)?;
 
     // Covariance and prediction at the solution.
     let gm = grid_model(&fitted, &obs.obs, &sigma).map_err(kin("evaluating the model at the solution"))?;

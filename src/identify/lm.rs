@@ -45,14 +45,28 @@ pub struct LmOutcome {
     pub stop: String,
 }
 
-/// Minimise `|r(x)|^2` from `x0`.
+/// Minimise `|r(x)|^2` from `x0`; `f` gives the residual and the sensitivity at once.
 pub fn solve<E>(
     x0: DVector<f64>,
     settings: &LmSettings,
     mut f: impl FnMut(&DVector<f64>) -> Result<(DVector<f64>, DMatrix<f64>), E>,
 ) -> Result<LmOutcome, E> {
+    solve_lazy(x0, settings, &mut f, |_, h: &DMatrix<f64>| Ok(h.clone()))
+}
+
+/// Minimise `|r(x)|^2` from `x0`, with the sensitivity computed only where a step is
+/// accepted: `residual` returns `r` and what `jacobian` needs to finish the job (for the
+/// exact model: the reached poses), so a rejected trial costs a residual only. A failing
+/// `jacobian` rejects the step, as a failing evaluation does.
+pub fn solve_lazy<E, S>(
+    x0: DVector<f64>,
+    settings: &LmSettings,
+    mut residual: impl FnMut(&DVector<f64>) -> Result<(DVector<f64>, S), E>,
+    mut jacobian: impl FnMut(&DVector<f64>, &S) -> Result<DMatrix<f64>, E>,
+) -> Result<LmOutcome, E> {
     let mut x = x0;
-    let (mut r, mut h) = f(&x)?;
+    let (mut r, s0) = residual(&x)?;
+    let mut h = jacobian(&x, &s0)?;
     let mut cost = r.norm_squared();
     let mut lambda = settings.lambda0;
     let n = x.len();
@@ -62,6 +76,7 @@ pub fn solve<E>(
     if n == 0 {
         return Ok(LmOutcome { x, r, h, cost, iterations: 0, converged: true, stop: "nothing to fit".into() });
     }
+    let cost_floor = |cost: f64| settings.cost_tol * cost.max(f64::MIN_POSITIVE);
     while it < settings.max_iterations {
         it += 1;
         let d = column_norms(&h);
@@ -71,43 +86,51 @@ pub fn solve<E>(
         let step = DampedStep::new(hs, &r);
         let mut accepted = false;
         for _ in 0..30 {
+            // A step the linear model says lowers the cost by less than the gain tolerance
+            // would end the fit if taken; near the minimum such steps are lost in the
+            // rounding of the cost (FK to 1e-12 mm), so stop without trying them.
+            if step.predicted_decrease(lambda) <= cost_floor(cost) {
+                converged = true;
+                stop = "predicted cost change below tolerance".into();
+                break;
+            }
             let y = step.at(lambda);
             let dx = DVector::from_fn(n, |j, _| y[j] / d[j]);
             let xn = &x + &dx;
-            match f(&xn) {
-                Ok((rn, hn)) if rn.iter().all(|v| v.is_finite()) => {
-                    let cn = rn.norm_squared();
-                    if cn <= cost {
-                        let gain = cost - cn;
-                        let xs = DVector::from_fn(n, |j, _| x[j] * d[j]).norm();
-                        x = xn;
-                        r = rn;
-                        h = hn;
-                        let small_step = y.norm() <= settings.step_tol * (xs + settings.step_tol);
-                        let small_gain = gain <= settings.cost_tol * cost.max(f64::MIN_POSITIVE);
-                        cost = cn;
-                        lambda = (lambda / 10.0).max(1e-12);
-                        accepted = true;
-                        if small_step || small_gain {
-                            converged = true;
-                            stop =
-                                if small_step { "step below tolerance" } else { "cost change below tolerance" }.into();
-                        }
-                        break;
+            if let Ok((rn, sn)) = residual(&xn)
+                && rn.iter().all(|v| v.is_finite())
+            {
+                let cn = rn.norm_squared();
+                if cn <= cost
+                    && let Ok(hn) = jacobian(&xn, &sn)
+                {
+                    let gain = cost - cn;
+                    let xs = DVector::from_fn(n, |j, _| x[j] * d[j]).norm();
+                    x = xn;
+                    r = rn;
+                    h = hn;
+                    let small_step = y.norm() <= settings.step_tol * (xs + settings.step_tol);
+                    let small_gain = gain <= cost_floor(cost);
+                    cost = cn;
+                    lambda = (lambda / 10.0).max(1e-12);
+                    accepted = true;
+                    if small_step || small_gain {
+                        converged = true;
+                        stop = if small_step { "step below tolerance" } else { "cost change below tolerance" }.into();
                     }
+                    break;
                 }
-                // A failed evaluation (FK not converging far from the data) counts as a
-                // rejected step: more damping, shorter step.
-                _ => {}
             }
+            // A failed evaluation (FK not converging far from the data) counts as a
+            // rejected step: more damping, shorter step.
             lambda = (lambda * 10.0).max(1e-6);
+        }
+        if converged {
+            break;
         }
         if !accepted {
             converged = true;
             stop = "no step lowers the cost (at the minimum to machine precision)".into();
-            break;
-        }
-        if converged {
             break;
         }
     }
@@ -147,6 +170,18 @@ impl DampedStep {
             rows.push(k);
         }
         DampedStep { terms, vt: svd.v_t.expect("v_t requested"), rows }
+    }
+
+    /// Decrease of the linearised cost, |r|^2 - |r - hs y|^2, for the step at `lambda`:
+    /// sum f (2 - f) (u_k . r)^2 with f = s_k^2 / (s_k^2 + lambda).
+    fn predicted_decrease(&self, lambda: f64) -> f64 {
+        self.terms
+            .iter()
+            .map(|&(s, ur)| {
+                let f = s * s / (s * s + lambda);
+                f * (2.0 - f) * ur * ur
+            })
+            .sum()
     }
 
     fn at(&self, lambda: f64) -> DVector<f64> {

@@ -91,25 +91,57 @@ pub struct GridModel {
 
 /// Evaluate the output-error model.
 pub fn grid_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Result<GridModel, KinError> {
-    let n = obs.len();
-    let w = [1.0 / sigma.xy_mm, 1.0 / sigma.xy_mm, 1.0 / sigma.theta_rad];
-    let mut r = DVector::zeros(3 * n);
-    let mut h = DMatrix::zeros(3 * n, N_PARAMS);
-    let mut residuals = Vec::with_capacity(n);
     let kin = Prepared::new(p);
-    for (k, o) in obs.iter().enumerate() {
-        let x = reached_prepared(&kin, o)?;
+    let (r, reached) = weighted_residuals(&kin, obs, sigma)?;
+    let residuals = obs.iter().zip(&reached).map(|(o, x)| o.measured.minus(x)).collect();
+    let all: Vec<usize> = (0..N_PARAMS).collect();
+    let h = weighted_sensitivity(&kin, &reached, sigma, &all)?;
+    Ok(GridModel { r, h, residuals })
+}
+
+/// The weights of a pose's residual: 1/sigma_xy on x and y, 1/sigma_theta on theta.
+fn weights(sigma: &PoseSigma) -> [f64; 3] {
+    [1.0 / sigma.xy_mm, 1.0 / sigma.xy_mm, 1.0 / sigma.theta_rad]
+}
+
+/// `W (measured - FK(k, q))` (3 per pose) and the reached poses.
+pub fn weighted_residuals(
+    k: &Prepared,
+    obs: &[GridObservation],
+    sigma: &PoseSigma,
+) -> Result<(DVector<f64>, Vec<Pose>), KinError> {
+    let w = weights(sigma);
+    let mut r = DVector::zeros(3 * obs.len());
+    let mut reached = Vec::with_capacity(obs.len());
+    for (n, o) in obs.iter().enumerate() {
+        let x = reached_prepared(k, o)?;
         let d = o.measured.minus(&x);
-        let j = weighted_jacobian(&kin, &x, &w)?;
         for c in 0..3 {
-            r[3 * k + c] = w[c] * d[c];
-            for col in 0..N_PARAMS {
-                h[(3 * k + c, col)] = j[c][col];
+            r[3 * n + c] = w[c] * d[c];
+        }
+        reached.push(x);
+    }
+    Ok((r, reached))
+}
+
+/// `W J` at the given poses (3 rows per pose), columns `cols` of the 21.
+pub fn weighted_sensitivity(
+    k: &Prepared,
+    poses: &[Pose],
+    sigma: &PoseSigma,
+    cols: &[usize],
+) -> Result<DMatrix<f64>, KinError> {
+    let w = weights(sigma);
+    let mut h = DMatrix::zeros(3 * poses.len(), cols.len());
+    for (n, x) in poses.iter().enumerate() {
+        let j = weighted_jacobian(k, x, &w)?;
+        for c in 0..3 {
+            for (e, &col) in cols.iter().enumerate() {
+                h[(3 * n + c, e)] = j[c][col];
             }
         }
-        residuals.push(d);
     }
-    Ok(GridModel { r, h, residuals })
+    Ok(h)
 }
 
 /// Unweighted residuals measured - FK(p, q) per pose.
@@ -122,16 +154,7 @@ pub fn residuals(p: &Params, obs: &[GridObservation]) -> Result<Vec<[f64; 3]>, K
 /// parameters `p`. What the plan can identify is decided here: at the reached poses a
 /// structural null (every pose at one orientation) is blurred by the errors themselves.
 pub fn plan_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Result<DMatrix<f64>, KinError> {
-    let w = [1.0 / sigma.xy_mm, 1.0 / sigma.xy_mm, 1.0 / sigma.theta_rad];
-    let mut h = DMatrix::zeros(3 * obs.len(), N_PARAMS);
-    let kin = Prepared::new(p);
-    for (k, o) in obs.iter().enumerate() {
-        let j = weighted_jacobian(&kin, &o.target, &w)?;
-        for c in 0..3 {
-            for col in 0..N_PARAMS {
-                h[(3 * k + c, col)] = j[c][col];
-            }
-        }
-    }
-    Ok(h)
+    let targets: Vec<Pose> = obs.iter().map(|o| o.target).collect();
+    let all: Vec<usize> = (0..N_PARAMS).collect();
+    weighted_sensitivity(&Prepared::new(p), &targets, sigma, &all)
 }
