@@ -310,12 +310,14 @@ fn tls_line(pts: &[[f64; 2]]) -> Option<([f64; 2], [f64; 2], f64)> {
     Some((c, d, resid))
 }
 
-/// A fitted guide: centroid, direction (oriented), largest residual.
+/// A fitted guide: centroid, direction (oriented), largest residual, and its angle on the
+/// nominal alpha's branch.
 #[derive(Debug, Clone, Copy)]
 struct Guide {
     c: [f64; 2],
     d: [f64; 2],
     resid: f64,
+    alpha: f64,
 }
 
 /// Where the points the derivation reads sit among the mean points: resolved once per
@@ -387,11 +389,41 @@ fn fill_xy(world: &WorldFrame, means: &[[f64; 3]], xy: &mut Vec<[f64; 2]>) {
     xy.extend(means.iter().map(|p| world_xy(world, *p)));
 }
 
+/// A derivation whose points are those of the one being made but one, which does not build
+/// the world frame: the guides and chains that do not read that point are its own.
+#[derive(Clone, Copy)]
+struct Unmoved<'a> {
+    derived: &'a Derived,
+    guides: &'a [Option<Guide>; N_CHAINS],
+    moved: usize,
+}
+
 /// Derive from the points' world (x, y) by slot and the joints.
-fn derive(lay: &Layout, xy: &[[f64; 2]], joints: Option<Joints>, opt: &AssistOptions) -> (Derived, [Option<Guide>; 3]) {
+fn derive(
+    lay: &Layout,
+    xy: &[[f64; 2]],
+    joints: Option<Joints>,
+    opt: &AssistOptions,
+    from: Option<Unmoved>,
+) -> (Derived, [Option<Guide>; N_CHAINS]) {
     let at = |s: Option<usize>| s.map(|s| xy[s]);
     let nom = &opt.nominal;
+    let reads = |s: Option<usize>| from.is_none_or(|f| s == Some(f.moved));
+    // Guide i reads its own points only (its L and R among them). Of chain i, alpha, A_i and
+    // the slider read guides i and i-1 and B_i; l2, l3 and the betas read B_i, C_i,
+    // C_(i+1), P, and C1, C2 for the platform axis.
+    let guide_moved: [bool; N_CHAINS] = std::array::from_fn(|i| from.is_none_or(|f| lay.guide[i].contains(&f.moved)));
+    let slide_moved: [bool; N_CHAINS] =
+        std::array::from_fn(|i| guide_moved[i] || guide_moved[(i + N_CHAINS - 1) % N_CHAINS] || reads(lay.b[i]));
+    let platform_moved: [bool; N_CHAINS] = std::array::from_fn(|i| {
+        [lay.b[i], lay.c[i], lay.c[(i + 1) % N_CHAINS], lay.p, lay.c[0], lay.c[1]].into_iter().any(reads)
+    });
     let guides: [Option<Guide>; N_CHAINS] = std::array::from_fn(|i| {
+        if let Some(f) = from
+            && !guide_moved[i]
+        {
+            return f.guides[i];
+        }
         let (c, mut d, resid) = tls_line(&xy[lay.guide[i].clone()])?;
         let sign = match (at(lay.guide_l[i]), at(lay.guide_r[i])) {
             (Some(l), Some(r)) => (r[0] - l[0]) * d[0] + (r[1] - l[1]) * d[1],
@@ -403,59 +435,64 @@ fn derive(lay: &Layout, xy: &[[f64; 2]], joints: Option<Joints>, opt: &AssistOpt
         if sign < 0.0 {
             d = [-d[0], -d[1]];
         }
-        Some(Guide { c, d, resid })
+        let ch = &nom.chains[i];
+        let alpha = ch.alpha + wrap_pi(d[1].atan2(d[0]) - ch.alpha);
+        Some(Guide { c, d, resid, alpha })
     });
 
-    let mut out = Derived::default();
+    let mut out = match from {
+        Some(f) => *f.derived,
+        None => Derived::default(),
+    };
     let q = joints;
     let (p, c1, c2) = (at(lay.p), at(lay.c[0]), at(lay.c[1]));
     let axis = match (c1, c2) {
-        (Some(a), Some(b)) => Some((b[1] - a[1]).atan2(b[0] - a[0])),
+        (Some(a), Some(b)) if platform_moved.contains(&true) => Some((b[1] - a[1]).atan2(b[0] - a[0])),
         _ => None,
     };
     for i in 0..N_CHAINS {
         let ch = &nom.chains[i];
         let dc = &mut out.chains[i];
-        let g = guides[i].as_ref();
-        let gp = guides[(i + N_CHAINS - 1) % N_CHAINS].as_ref();
-        if let Some(g) = g {
-            let a = g.d[1].atan2(g.d[0]);
-            dc.alpha = Some(ch.alpha + wrap_pi(a - ch.alpha));
-        }
-        let a_pt = match (g, gp) {
-            (Some(g), Some(gp)) => {
-                line_intersection_t(g.c, g.d, gp.c, gp.d).map(|t| [g.c[0] + t * g.d[0], g.c[1] + t * g.d[1]])
-            }
-            _ => None,
-        };
-        if let Some(a) = a_pt {
-            dc.xa = Some(a[0]);
-            dc.ya = Some(a[1]);
-        }
         let b = at(lay.b[i]);
-        let c = at(lay.c[i]);
-        let cn = at(lay.c[(i + 1) % N_CHAINS]);
-        let len = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
-        if let (Some(b), Some(c)) = (b, c) {
-            dc.l2 = Some(len(b, c));
-        }
-        if let (Some(p), Some(c)) = (p, c) {
-            dc.l3 = Some(len(p, c));
-            if let Some(ax) = axis {
-                let beta = (p[1] - c[1]).atan2(p[0] - c[0]) - ax;
-                dc.beta = Some(ch.beta + wrap_pi(beta - ch.beta));
+        if slide_moved[i] {
+            let g = guides[i].as_ref();
+            let gp = guides[(i + N_CHAINS - 1) % N_CHAINS].as_ref();
+            dc.alpha = g.map(|g| g.alpha);
+            let a_pt = match (g, gp) {
+                (Some(g), Some(gp)) => {
+                    line_intersection_t(g.c, g.d, gp.c, gp.d).map(|t| [g.c[0] + t * g.d[0], g.c[1] + t * g.d[1]])
+                }
+                _ => None,
+            };
+            (dc.xa, dc.ya) = (a_pt.map(|a| a[0]), a_pt.map(|a| a[1]));
+            (dc.slider_mm, dc.d0) = (None, None);
+            if let (Some(b), Some(a), Some(g)) = (b, a_pt, g) {
+                let s = (b[0] - a[0]) * g.d[0] + (b[1] - a[1]) * g.d[1];
+                dc.slider_mm = Some(s);
+                dc.d0 = q.map(|q| s - q.0[i]);
             }
-            if let Some(cn) = cn {
-                let (v1, v2) = ([p[0] - c[0], p[1] - c[1]], [cn[0] - c[0], cn[1] - c[1]]);
-                let cross = v1[0] * v2[1] - v1[1] * v2[0];
-                let dot = v1[0] * v2[0] + v1[1] * v2[1];
-                dc.internal_beta = Some(cross.abs().atan2(dot));
-            }
         }
-        if let (Some(b), Some(a), Some(g)) = (b, a_pt, g) {
-            let s = (b[0] - a[0]) * g.d[0] + (b[1] - a[1]) * g.d[1];
-            dc.slider_mm = Some(s);
-            dc.d0 = q.map(|q| s - q.0[i]);
+        if platform_moved[i] {
+            let c = at(lay.c[i]);
+            let cn = at(lay.c[(i + 1) % N_CHAINS]);
+            let len = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+            (dc.l2, dc.l3, dc.beta, dc.internal_beta) = (None, None, None, None);
+            if let (Some(b), Some(c)) = (b, c) {
+                dc.l2 = Some(len(b, c));
+            }
+            if let (Some(p), Some(c)) = (p, c) {
+                dc.l3 = Some(len(p, c));
+                if let Some(ax) = axis {
+                    let beta = (p[1] - c[1]).atan2(p[0] - c[0]) - ax;
+                    dc.beta = Some(ch.beta + wrap_pi(beta - ch.beta));
+                }
+                if let Some(cn) = cn {
+                    let (v1, v2) = ([p[0] - c[0], p[1] - c[1]], [cn[0] - c[0], cn[1] - c[1]]);
+                    let cross = v1[0] * v2[1] - v1[1] * v2[0];
+                    let dot = v1[0] * v2[0] + v1[1] * v2[1];
+                    dc.internal_beta = Some(cross.abs().atan2(dot));
+                }
+            }
         }
     }
     (out, guides)
@@ -502,7 +539,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     let (world, has_w) = frame(&lay, &means)?;
     let mut base_xy = Vec::with_capacity(means.len());
     fill_xy(&world, &means, &mut base_xy);
-    let (derived, guides) = derive(&lay, &base_xy, joints, opt);
+    let (derived, guides) = derive(&lay, &base_xy, joints, opt, None);
     if !has_w {
         notes.push("no W points (W_cso, W_csx, W_csy): the points are taken as already in the world frame".to_string());
     }
@@ -587,7 +624,8 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
                 } else {
                     xy[s] = world_xy(&world, m[s]);
                 }
-                Some(derive(&lay, &xy, joints, opt).0)
+                let from = (!builds_frame).then_some(Unmoved { derived: &derived, guides: &guides, moved: s });
+                Some(derive(&lay, &xy, joints, opt, from).0)
             };
             let (dp, dm) = (moved(orig + h), moved(orig - h));
             m[s][k] = orig;
@@ -643,7 +681,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
                 m[slot[gk]] = if own { g.values[r] } else { means[slot[gk]] };
             }
             fill_xy(&world, &m, &mut xy);
-            per_round.push(derive(&lay, &xy, joints, opt).0);
+            per_round.push(derive(&lay, &xy, joints, opt, None).0);
         }
         let nr = per_round.len() as f64;
         if per_round.len() >= 2 {
