@@ -15,6 +15,7 @@
 use super::exact::residual_report;
 use super::identifiability;
 use super::observations::{Usable, grid_model, plan_model, reached_prepared};
+use super::qr::HouseholderQr;
 use super::uncertainty::{DataModel, predict};
 use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
@@ -60,97 +61,12 @@ struct ChainSystem {
 }
 
 type Square7 = nalgebra::SMatrix<f64, PER_CHAIN, PER_CHAIN>;
-type Rows7 = nalgebra::OMatrix<f64, nalgebra::Dyn, nalgebra::Const<PER_CHAIN>>;
-
-/// Householder QR of an N x 7 matrix (N >= 7), in place: R on and above the diagonal, the
-/// reflection vectors (first entry 1, implicit) below it, as LAPACK's dgeqr2 keeps them.
-/// Written out for the fixed width: nalgebra's general QR takes three times as long here.
-struct HouseholderQr {
-    a: Rows7,
-    tau: [f64; PER_CHAIN],
-}
-
-impl HouseholderQr {
-    fn new(mut a: Rows7) -> HouseholderQr {
-        let n = a.nrows();
-        let mut tau = [0.0; PER_CHAIN];
-        let d = a.as_mut_slice();
-        for k in 0..PER_CHAIN.min(n) {
-            let (head, rest) = d.split_at_mut((k + 1) * n);
-            let col = &mut head[k * n..];
-            let alpha = col[k];
-            let xnorm2 = dot(&col[k + 1..], &col[k + 1..]);
-            if xnorm2 == 0.0 {
-                continue;
-            }
-            let beta = -alpha.signum() * (alpha * alpha + xnorm2).sqrt();
-            tau[k] = (beta - alpha) / beta;
-            let scale = 1.0 / (alpha - beta);
-            col[k + 1..].iter_mut().for_each(|v| *v *= scale);
-            col[k] = beta;
-            for cj in rest.chunks_exact_mut(n) {
-                let w = tau[k] * (cj[k] + dot(&col[k + 1..], &cj[k + 1..]));
-                cj[k] -= w;
-                cj[k + 1..].iter_mut().zip(&col[k + 1..]).for_each(|(c, v)| *c -= w * v);
-            }
-        }
-        HouseholderQr { a, tau }
-    }
-
-    fn r(&self) -> Square7 {
-        Square7::from_fn(|i, j| if j >= i { self.a[(i, j)] } else { 0.0 })
-    }
-
-    /// `x <- H_k x` for one reflection.
-    fn reflect(&self, k: usize, x: &mut [f64]) {
-        if self.tau[k] == 0.0 {
-            return;
-        }
-        let n = self.a.nrows();
-        let v = &self.a.as_slice()[k * n + k + 1..(k + 1) * n];
-        let w = self.tau[k] * (x[k] + dot(v, &x[k + 1..]));
-        x[k] -= w;
-        x[k + 1..].iter_mut().zip(v).for_each(|(c, v)| *c -= w * v);
-    }
-
-    /// `b <- Q^T b`.
-    fn apply_qt(&self, b: &mut [f64]) {
-        for k in 0..PER_CHAIN {
-            self.reflect(k, b);
-        }
-    }
-
-    /// The thin Q (N x 7).
-    fn q(&self) -> Rows7 {
-        let n = self.a.nrows();
-        let mut q = Rows7::zeros(n);
-        for (j, col) in q.as_mut_slice().chunks_exact_mut(n).enumerate() {
-            col[j] = 1.0;
-            for k in (0..PER_CHAIN).rev() {
-                self.reflect(k, col);
-            }
-        }
-        q
-    }
-}
-
-/// Dot product with four partial sums (so that it vectorises).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
+type Rows7 = DMatrix<f64>;
 
 impl ChainSystem {
     fn new(a: Rows7, vectors: bool) -> ChainSystem {
         let qr = HouseholderQr::new(a);
-        let r = qr.r();
+        let r: Square7 = qr.r().fixed_view::<PER_CHAIN, PER_CHAIN>(0, 0).into_owned();
         ChainSystem { qr, svd: r.svd(vectors, vectors) }
     }
 
@@ -185,7 +101,7 @@ fn chain_matrices(
     poses: impl Iterator<Item = (Pose, Joints)>,
     n: usize,
 ) -> ([Rows7; N_CHAINS], Vec<nalgebra::Matrix3<f64>>) {
-    let mut a: [Rows7; N_CHAINS] = std::array::from_fn(|_| Rows7::zeros(n));
+    let mut a: [Rows7; N_CHAINS] = std::array::from_fn(|_| Rows7::zeros(n, PER_CHAIN));
     let mut j1s = Vec::with_capacity(n);
     for (k, (x, q)) in poses.enumerate() {
         let (st, e, ug) = kin.states(&x, &q);
@@ -497,32 +413,6 @@ mod tests {
         let mut i = IdentifyInput::new(Params::nominal(), obs, None, PoseSigma::tracker_um(10.0, 28.0));
         i.regions.clear();
         i
-    }
-
-    #[test]
-    fn householder_qr_reproduces_the_matrix_with_orthonormal_q() {
-        let mut rng = crate::rng::seeded(5);
-        let mut a = Rows7::from_fn(20, |_, _| crate::rng::normal(&mut rng));
-        // a zero column below the diagonal and a dependent column
-        for i in 3..20 {
-            a[(i, 3)] = 0.0;
-        }
-        let c = a.column(1) * 2.0;
-        a.set_column(6, &c);
-        let qr = HouseholderQr::new(a.clone());
-        let (q, r) = (qr.q(), qr.r());
-        assert!((&q * r - &a).amax() < 1e-13, "{}", (&q * r - &a).amax());
-        assert!((q.transpose() * &q - Square7::identity()).amax() < 1e-14);
-        let b = DVector::from_fn(20, |_, _| crate::rng::normal(&mut rng));
-        let mut qtb = b.clone();
-        qr.apply_qt(qtb.as_mut_slice());
-        assert!((qtb.rows(0, PER_CHAIN) - q.transpose() * &b).amax() < 1e-13);
-        // singular values of R are those of A
-        let (sa, sr) = (a.singular_values(), r.singular_values());
-        let (mut sa, mut sr): (Vec<f64>, Vec<f64>) = (sa.iter().copied().collect(), sr.iter().copied().collect());
-        sa.sort_by(f64::total_cmp);
-        sr.sort_by(f64::total_cmp);
-        assert!(sa.iter().zip(&sr).all(|(x, y)| (x - y).abs() < 1e-12), "{sa:?} {sr:?}");
     }
 
     #[test]

@@ -123,7 +123,7 @@ pub fn select_free(h: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, Vec<u
             hn.column_mut(j).unscale_mut(d);
         }
     }
-    let r = hn.qr().r();
+    let r = super::qr::HouseholderQr::new(hn).r();
     // Orthonormal basis of the kept columns of R and the inverse of their triangular factor T.
     let mut basis: Vec<DVector<f64>> = Vec::new();
     let mut t_inv = DMatrix::<f64>::zeros(h.ncols(), h.ncols());
@@ -232,6 +232,9 @@ pub fn analyse(
     assist: Option<&Params>,
 ) -> Identifiability {
     let (hs, d) = normalised(h);
+    // A tall hs = Q R: R (21 x 21) has its singular values and right vectors, and so has
+    // every subset of its columns: the SVDs below work on R.
+    let hs = if hs.nrows() > hs.ncols() { super::qr::HouseholderQr::new(hs).r() } else { hs };
     let svd = hs.clone().svd(false, true);
     let vt = svd.v_t.as_ref().expect("v_t requested");
     let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();

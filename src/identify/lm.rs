@@ -10,6 +10,7 @@
 //! the step minimises `|r - h dx|^2 + lambda |D dx|^2`, D = diag of the column norms of h
 //! (Marquardt's scaling, so that radians and millimetres are treated alike).
 
+use super::qr::HouseholderQr;
 use nalgebra::{DMatrix, DVector};
 
 /// Stopping rules.
@@ -157,8 +158,23 @@ struct DampedStep {
 
 impl DampedStep {
     fn new(hs: DMatrix<f64>, r: &DVector<f64>) -> DampedStep {
-        let svd = hs.svd(true, true);
-        let u = svd.u.as_ref().expect("u requested");
+        let n = hs.ncols();
+        // Tall (the usual case): hs = Q R, and R = U S V^T has the singular values and right
+        // vectors of hs, with u_k . r = (U^T Q^T r)_k: an SVD of n x n instead of m x n.
+        let (svd, ur) = if hs.nrows() >= n {
+            let qr = HouseholderQr::new(hs);
+            let mut qtr = r.clone();
+            qr.apply_qt(qtr.as_mut_slice());
+            let svd = qr.r().svd(true, true);
+            let u = svd.u.as_ref().expect("u requested");
+            let ur: Vec<f64> = (0..svd.singular_values.len()).map(|k| u.column(k).dot(&qtr.rows(0, n))).collect();
+            (svd, ur)
+        } else {
+            let svd = hs.svd(true, true);
+            let u = svd.u.as_ref().expect("u requested");
+            let ur: Vec<f64> = (0..svd.singular_values.len()).map(|k| u.column(k).dot(r)).collect();
+            (svd, ur)
+        };
         let smax = svd.singular_values.max();
         let mut terms = Vec::new();
         let mut rows = Vec::new();
@@ -166,7 +182,7 @@ impl DampedStep {
             if s <= smax * 1e-14 {
                 continue;
             }
-            terms.push((s, u.column(k).dot(r)));
+            terms.push((s, ur[k]));
             rows.push(k);
         }
         DampedStep { terms, vt: svd.v_t.expect("v_t requested"), rows }
