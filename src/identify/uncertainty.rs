@@ -200,22 +200,19 @@ impl DataModel {
         }
         let hrf = DMatrix::from_fn(fit_rows.len(), free.len(), |a, b| self.h[(fit_rows[a], free[b])]);
         let g = pinv(&hrf);
-        // y_R - H_RZ e_Z as a map of y: S_R - H_RZ K_Z.
-        let mut m_r = DMatrix::zeros(fit_rows.len(), m);
-        for (a, &r) in fit_rows.iter().enumerate() {
-            m_r[(a, r)] = 1.0;
-            for &j in z {
-                let hz = self.h[(r, j)];
-                if hz != 0.0 {
-                    for c in 0..m {
-                        m_r[(a, c)] -= hz * k[(j, c)];
-                    }
-                }
+        // K_F = G (S_R - H_RZ K_Z): S_R selects the fit rows, and K_Z has one entry per held
+        // parameter (its prior row), so the product is G's columns put in place, less one
+        // column per held parameter.
+        let kz: Vec<(usize, usize, f64)> =
+            z.iter().filter_map(|&j| self.prior_row(j).map(|r| (j, r, self.priors[r - self.grid_rows].1))).collect();
+        for (b, &jf) in free.iter().enumerate() {
+            for (a, &r) in fit_rows.iter().enumerate() {
+                k[(jf, r)] = g[(b, a)];
             }
-        }
-        let kf = g * m_r;
-        for (b, &j) in free.iter().enumerate() {
-            k.set_row(j, &kf.row(b));
+            for &(j, r, s) in &kz {
+                let ghz: f64 = fit_rows.iter().enumerate().map(|(a, &fr)| g[(b, a)] * self.h[(fr, j)]).sum();
+                k[(jf, r)] -= ghz * s;
+            }
         }
         k
     }
@@ -295,6 +292,39 @@ mod tests {
         // the mean of the largest |dp| of a 1-D Gaussian error: E|z| max_j |J_j| s
         let jmax = js.iter().map(|j| j[(0, 4)].hypot(j[(1, 4)])).fold(0.0, f64::max) * s * 1e3;
         assert!((got.max_um / (jmax * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.max_um, jmax * e_abs);
+    }
+
+    #[test]
+    fn estimator_with_held_parameters_is_the_dense_product() {
+        // K_F = pinv(H_RF) (S_R - H_RZ K_Z), written as the dense product, against the
+        // column-wise assembly exact_estimator does.
+        let mut rng = crate::rng::seeded(8);
+        let grid = DMatrix::from_fn(30, N_PARAMS, |_, _| crate::rng::normal(&mut rng));
+        let sig = ParamVector::from_fn(|j, _| if j % 3 == 0 { f64::INFINITY } else { 0.01 + 0.001 * j as f64 });
+        let dm = DataModel::new(&grid, Some(&sig));
+        let z = [1, 2, 8];
+        let free: Vec<usize> = (0..N_PARAMS).filter(|j| !z.contains(j) && j % 5 != 4).collect();
+        let fit_rows: Vec<usize> = (0..dm.grid_rows).chain(dm.prior_row(5)).collect();
+        let k = dm.exact_estimator(&free, &fit_rows, &z);
+        let m = dm.rows();
+        let mut kz = DMatrix::zeros(N_PARAMS, m);
+        for &j in &z {
+            let r = dm.prior_row(j).unwrap();
+            kz[(j, r)] = dm.priors[r - dm.grid_rows].1;
+        }
+        let hrf = DMatrix::from_fn(fit_rows.len(), free.len(), |a, b| dm.h[(fit_rows[a], free[b])]);
+        let hrz = DMatrix::from_fn(fit_rows.len(), N_PARAMS, |a, j| dm.h[(fit_rows[a], j)]);
+        let sr = DMatrix::from_fn(fit_rows.len(), m, |a, c| if fit_rows[a] == c { 1.0 } else { 0.0 });
+        let kf = pinv(&hrf) * (sr - hrz * &kz);
+        for j in 0..N_PARAMS {
+            for c in 0..m {
+                let want = match free.iter().position(|&f| f == j) {
+                    Some(b) => kf[(b, c)],
+                    None => kz[(j, c)],
+                };
+                assert!((k[(j, c)] - want).abs() < 1e-12 * (1.0 + want.abs()), "{j} {c}: {} vs {want}", k[(j, c)]);
+            }
+        }
     }
 
     #[test]
