@@ -3,8 +3,11 @@
 //! uses 0.35 (two incompatible matrix types), and calibration needs what it does not give:
 //! parameters locked by the caller, priors as extra residual rows, and the SVD of the
 //! final Jacobian for the rank report and the covariance. The problem is small (at most 21
-//! unknowns, a few hundred residuals), so each step is solved by an SVD of the damped
-//! system instead of normal equations: weak directions (alpha, model.md) stay accurate.
+//! unknowns, a few hundred residuals), so each step is solved by an SVD (of the small R of
+//! the scaled Jacobian's QR, once per iteration for every damping trial) instead of normal
+//! equations: weak directions (alpha, model.md) stay accurate. The fit stops when a step
+//! gains, or the linear model predicts it would gain, less than `cost_tol` of the cost: near
+//! the minimum the cost's own rounding (FK to 1e-12 mm) is larger than such gains.
 //!
 //! Convention: the caller's function returns `r = data - model(x)` and `h = d model / dx`;
 //! the step minimises `|r - h dx|^2 + lambda |D dx|^2`, D = diag of the column norms of h
