@@ -7,7 +7,7 @@ use crate::identify::montecarlo::{campaign_assist, campaign_precision};
 use crate::identify::{IdentifyInput, Method, PoseSigma, identify};
 use crate::measure::AssistParams;
 use crate::model::kinematics::Prepared;
-use crate::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG};
+use crate::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG, gauge};
 use crate::rng::{normal, seeded, uniform};
 use crate::session::derive::recompute;
 use crate::session::read_session;
@@ -234,11 +234,22 @@ pub fn identification(effort: Effort) -> Vec<BenchResult> {
 /// RMS differ by 1.6 % at worst, against a 20-30 % spread of the RMS between campaigns.
 pub const MC_EVAL_STEP_MM: f64 = 1.0;
 
-/// Case 5: a Monte Carlo of complete simulated calibrations (simulate, derive the assistant
-/// parameters when the method uses them, identify, evaluate the true residual on the
-/// standard regions), parallel over campaigns with one seed per campaign index, reduced in
-/// index order.
-pub fn monte_carlo(effort: Effort, method: Method) -> BenchResult {
+/// What each calibration of the Monte Carlo identifies with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum McIdentify {
+    /// The fit alone (rank test, Levenberg-Marquardt, gauges): the parameters the
+    /// evaluation needs, the work the numpy reference's identification does.
+    Fit,
+    /// The whole `identify` call (covariance, identifiability and residual reports too).
+    Whole,
+}
+
+/// Case 5: a Monte Carlo of complete simulated calibrations (simulate the campaign, derive
+/// the assistant parameters when the method uses them, identify, evaluate the true
+/// residual on the standard regions), parallel over campaigns with one seed per campaign
+/// index, reduced in index order.
+pub fn monte_carlo(effort: Effort, method: Method, how: McIdentify) -> BenchResult {
+    use crate::identify::{exact, observations};
     let n = effort.size(200);
     let set = EvalSet::with_step(MC_EVAL_STEP_MM);
     let (times, checksum) = time_runs(effort.warmup.min(1), effort.repeats.min(5), || {
@@ -253,24 +264,42 @@ pub fn monte_carlo(effort: Effort, method: Method) -> BenchResult {
                 let mut input = IdentifyInput::new(Params::nominal(), &c.grid, a.as_ref(), campaign_precision(&c));
                 // The true residual is measured, so the predicted one is not needed here.
                 input.regions.clear();
-                let id = identify(&input, method).expect("the paper campaign identifies");
-                let e = evaluate(&c.floor_params(), &id.params, &set);
+                let params = match how {
+                    McIdentify::Fit => {
+                        let obs =
+                            observations::usable(&input.nominal, input.grid).expect("the paper campaign is usable");
+                        let f = exact::fit(&input, &obs, method).expect("the paper campaign fits");
+                        gauge::to_gauge(&f.fitted)
+                    }
+                    McIdentify::Whole => identify(&input, method).expect("the paper campaign identifies").params,
+                };
+                let e = evaluate(&c.floor_params(), &params, &set);
                 e.regions.iter().filter_map(|r| r.rms_um).sum::<f64>()
             })
             .collect();
         rms.iter().sum()
     });
+    let (name, reference_s, target_speedup) = match (method, how) {
+        (Method::Fused, McIdentify::Fit) => ("montecarlo_fused", Some(3.6 * n as f64 / 200.0), Some(50.0)),
+        (Method::Fused, McIdentify::Whole) => ("montecarlo_fused_whole", None, None),
+        (_, McIdentify::Fit) => ("montecarlo_nonlin", Some(3.6 * n as f64 / 200.0), Some(50.0)),
+        (_, McIdentify::Whole) => ("montecarlo_nonlin_whole", None, None),
+    };
+    let identify_what = match how {
+        McIdentify::Fit => "fit",
+        McIdentify::Whole => "whole identify call",
+    };
     BenchResult {
-        name: if method == Method::Fused { "montecarlo_fused" } else { "montecarlo_nonlin" },
+        name,
         what: format!(
-            "{n} simulated calibrations (simulate, identify --method {}, evaluate {} targets at {MC_EVAL_STEP_MM} mm)",
+            "{n} simulated calibrations (simulate, {} {identify_what}, evaluate {} targets at {MC_EVAL_STEP_MM} mm)",
             method.name(),
             set.n_distinct()
         ),
         items: n,
         times_s: times,
-        reference_s: Some(3.6 * n as f64 / 200.0),
-        target_speedup: Some(50.0),
+        reference_s,
+        target_speedup,
         budget_s: None,
         checksum,
     }
@@ -396,8 +425,10 @@ pub fn all(effort: Effort, only: &[String]) -> Vec<BenchResult> {
         out.extend(identification(effort));
     }
     if want("montecarlo") {
-        out.push(monte_carlo(effort, Method::Nonlinear));
-        out.push(monte_carlo(effort, Method::Fused));
+        for how in [McIdentify::Fit, McIdentify::Whole] {
+            out.push(monte_carlo(effort, Method::Nonlinear, how));
+            out.push(monte_carlo(effort, Method::Fused, how));
+        }
     }
     if want("replay") {
         out.extend(replay(effort));

@@ -2,8 +2,9 @@
 //! the joint commands that reach them. Every target is checked for reach and conditioning
 //! (model::workspace::check_pose) before anything is commanded.
 
-use crate::model::workspace::{DEFAULT_MAX_COND, PoseCheck, check_pose};
-use crate::model::{Joints, Params, Pose, THETA0_DEG, inverse};
+use crate::model::kinematics::Prepared;
+use crate::model::workspace::{Checker, DEFAULT_MAX_COND, PoseCheck};
+use crate::model::{Joints, Params, Pose, THETA0_DEG};
 use serde::{Deserialize, Serialize};
 
 /// One layer of a plan: a square lattice clipped to a circle, at one orientation.
@@ -119,8 +120,10 @@ impl GridPlan {
     pub fn commands(&self, params: &Params) -> PlanReport {
         let mut accepted = Vec::new();
         let mut rejected = Vec::new();
+        // One checker and one IK kernel for the whole plan (the stage's trigonometry once).
+        let (checker, kernel) = (Checker::new(params), Prepared::new(params));
         for (index, target) in self.targets().into_iter().enumerate() {
-            match command_target(params, &target, self.max_cond) {
+            match command_target(&checker, &kernel, &target, self.max_cond) {
                 Ok((q, check)) => accepted.push(PlannedMove { index, target, q, check }),
                 Err(reason) => rejected.push(RejectedTarget { index, target, reason }),
             }
@@ -130,8 +133,13 @@ impl GridPlan {
 }
 
 /// Check one target and command it, or say why not.
-fn command_target(params: &Params, target: &Pose, max_cond: f64) -> Result<(Joints, PoseCheck), String> {
-    let check = check_pose(params, target).map_err(|e| e.to_string())?;
+fn command_target(
+    checker: &Checker,
+    kernel: &Prepared,
+    target: &Pose,
+    max_cond: f64,
+) -> Result<(Joints, PoseCheck), String> {
+    let check = checker.check(target).map_err(|e| e.to_string())?;
     if !check.same_mode_as_home {
         return Err("on the far side of a parallel singularity (det J1 has the other sign than at home)".into());
     }
@@ -141,7 +149,7 @@ fn command_target(params: &Params, target: &Pose, max_cond: f64) -> Result<(Join
     if check.cond > max_cond {
         return Err(format!("J1 condition number {:.1} exceeds the limit {max_cond:.1}", check.cond));
     }
-    let q = inverse(params, target).map_err(|e| e.to_string())?;
+    let q = kernel.inverse(target).map_err(|e| e.to_string())?;
     Ok((q, check))
 }
 

@@ -4,8 +4,8 @@
 
 use super::{Bench, BenchError, stream_seed};
 use crate::measure::TrackerPoint;
-use crate::model::kinematics::{u, vertex};
-use crate::model::{Joints, Params, Pose, forward_robust, home, inverse};
+use crate::model::kinematics::{Prepared, u, vertex};
+use crate::model::{Joints, Params, Pose, home, inverse};
 use crate::rng::{Rng, normal, seeded, uniform};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
@@ -37,6 +37,8 @@ pub fn assistant_labels() -> Vec<String> {
 #[derive(Debug)]
 pub struct SimStage {
     truth: Params,
+    /// The truth's kinematics kernel (every move is an FK with it).
+    kernel: Prepared,
     /// Tracker frame: `tracker = rot * world + shift`.
     rot: UnitQuaternion<f64>,
     shift: Vector3<f64>,
@@ -64,6 +66,7 @@ impl SimStage {
         let q = inverse(&truth, &home())?;
         Ok(SimStage {
             truth,
+            kernel: Prepared::new(&truth),
             rot,
             shift,
             sd_mm: tracker_sd_um * 1e-3,
@@ -131,7 +134,7 @@ impl SimStage {
 
 impl Bench for SimStage {
     fn move_to(&mut self, q: &Joints, expected: &Pose) -> Result<Joints, BenchError> {
-        let pose = forward_robust(&self.truth, q, expected)?;
+        let pose = self.kernel.forward_robust(q, expected)?;
         self.q = *q;
         self.pose = pose;
         Ok(*q)
