@@ -104,9 +104,9 @@ fn chain_matrices(
     let mut a: [Rows7; N_CHAINS] = std::array::from_fn(|_| Rows7::zeros(n, PER_CHAIN));
     let mut j1s = Vec::with_capacity(n);
     for (k, (x, q)) in poses.enumerate() {
-        let (st, e, ug) = kin.states(&x, &q);
+        let (s, e, ug) = kin.units(&x, &q);
         for i in 0..N_CHAINS {
-            let row = chain_row_from_units(st[i].s, kin.l3(i), e[i], kin.guide_dir(i), ug[i]);
+            let row = chain_row_from_units(s[i], kin.l3(i), e[i], kin.guide_dir(i), ug[i]);
             a[i].row_mut(k).copy_from(&row.transpose());
         }
         // J1 (Eq. 7): rows [u(theta_i), l3_i sin(gamma_i - theta_i)].

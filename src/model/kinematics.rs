@@ -105,6 +105,17 @@ struct LoopEval {
     along: [f64; N_CHAINS],
 }
 
+/// Per chain: slider coordinate s, B, C, d = C - B, u(theta_i) = d / |d|, u(gamma_i).
+#[derive(Debug, Clone, Copy, Default)]
+struct LoopVectors {
+    s: [f64; N_CHAINS],
+    b: [[f64; 2]; N_CHAINS],
+    c: [[f64; 2]; N_CHAINS],
+    d: [[f64; 2]; N_CHAINS],
+    e: [[f64; 2]; N_CHAINS],
+    ug: [[f64; 2]; N_CHAINS],
+}
+
 /// Newton's state for one forward-kinematics solve.
 #[derive(Debug, Clone, Copy)]
 struct Newton {
@@ -372,20 +383,35 @@ impl Prepared {
         pose: &Pose,
         q: &Joints,
     ) -> ([ChainState; N_CHAINS], [[f64; 2]; N_CHAINS], [[f64; 2]; N_CHAINS]) {
-        let (st, ct) = pose.theta.sin_cos();
-        let mut e = [[0.0; 2]; N_CHAINS];
-        let mut ug = [[0.0; 2]; N_CHAINS];
+        let v = self.loop_vectors(pose, q);
         let states = std::array::from_fn(|i| {
-            let s = q.0[i] + self.d0[i];
-            let b = [self.a[i][0] + s * self.ua[i][0], self.a[i][1] + s * self.ua[i][1]];
-            ug[i] = rotate(self.ub[i], ct, st);
-            let c = [pose.x - self.l3[i] * ug[i][0], pose.y - self.l3[i] * ug[i][1]];
-            let d = sub(c, b);
-            let n = dot(d, d).sqrt();
-            e[i] = [d[0] / n, d[1] / n];
+            let (s, b, c, d) = (v.s[i], v.b[i], v.c[i], v.d[i]);
             ChainState { b, c, s, theta_i: d[1].atan2(d[0]), gamma: self.beta[i] + pose.theta }
         });
-        (states, e, ug)
+        (states, v.e, v.ug)
+    }
+
+    /// What Eq. 7's rows need at `pose` with joints `q`: per chain the slider coordinate
+    /// s_i, u(theta_i) and u(gamma_i) ([`Prepared::states`] without the atan2 of theta_i).
+    pub fn units(&self, pose: &Pose, q: &Joints) -> ([f64; N_CHAINS], [[f64; 2]; N_CHAINS], [[f64; 2]; N_CHAINS]) {
+        let v = self.loop_vectors(pose, q);
+        (v.s, v.e, v.ug)
+    }
+
+    #[inline]
+    fn loop_vectors(&self, pose: &Pose, q: &Joints) -> LoopVectors {
+        let (st, ct) = pose.theta.sin_cos();
+        let mut v = LoopVectors::default();
+        for i in 0..N_CHAINS {
+            let s = q.0[i] + self.d0[i];
+            let b = [self.a[i][0] + s * self.ua[i][0], self.a[i][1] + s * self.ua[i][1]];
+            let ug = rotate(self.ub[i], ct, st);
+            let c = [pose.x - self.l3[i] * ug[0], pose.y - self.l3[i] * ug[1]];
+            let d = sub(c, b);
+            let n = dot(d, d).sqrt();
+            (v.s[i], v.b[i], v.c[i], v.d[i], v.e[i], v.ug[i]) = (s, b, c, d, [d[0] / n, d[1] / n], ug);
+        }
+        v
     }
 
     /// Distance to the reach limit, `min_i (l2_i - |(C_i - A_i) x u(alpha_i)|)` (mm), with
