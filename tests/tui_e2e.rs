@@ -28,15 +28,27 @@ struct Tmux {
 
 impl Tmux {
     fn start(dir: &Path, cmd: &str, w: u16, h: u16) -> Tmux {
-        let name = format!("prrcal-e2e-{}", std::process::id());
+        // A new name per session: a killed session's server may still be shutting down
+        // when the next one starts, and a reused name would race with it.
+        static STARTED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = STARTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let name = format!("prrcal-e2e-{}-{k}", std::process::id());
         let full = format!("cd '{}' && {cmd}; echo prrcal-exited-$?; sleep 600", dir.display());
-        let ok = Command::new("tmux")
-            .args(["new-session", "-d", "-s", &name, "-x", &w.to_string(), "-y", &h.to_string(), &full])
-            .env("NO_COLOR", "1")
-            .status()
-            .expect("tmux runs");
-        assert!(ok.success(), "tmux new-session failed");
-        Tmux { name }
+        let mut last = String::new();
+        // On a loaded machine tmux's server start can fail transiently: try a few times.
+        for attempt in 0..5 {
+            let out = Command::new("tmux")
+                .args(["new-session", "-d", "-s", &name, "-x", &w.to_string(), "-y", &h.to_string(), &full])
+                .env("NO_COLOR", "1")
+                .output()
+                .expect("tmux runs");
+            if out.status.success() {
+                return Tmux { name };
+            }
+            last = format!("attempt {}: {}", attempt + 1, String::from_utf8_lossy(&out.stderr));
+            std::thread::sleep(Duration::from_millis(300));
+        }
+        panic!("tmux new-session failed five times; last: {last}");
     }
 
     fn screen(&self) -> String {
