@@ -368,9 +368,10 @@ impl Prepared {
         }
         // Frobenius condition estimate (within a factor 3 of the 2-norm one): cheap, and only
         // compared with a far threshold here.
-        let cond = ev.j1.norm() * adj.norm() / det.abs();
-        if cond > SINGULAR_COND {
-            return Err(KinError::NearSingular { pose: x, cond });
+        // Squared, so that the square roots are only taken for the error message.
+        let cond2 = ev.j1.norm_squared() * adj.norm_squared() / (det * det);
+        if cond2.is_nan() || cond2 > SINGULAR_COND * SINGULAR_COND {
+            return Err(KinError::NearSingular { pose: x, cond: cond2.sqrt() });
         }
         Ok((x, det))
     }

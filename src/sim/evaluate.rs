@@ -155,7 +155,8 @@ pub fn target_error_prepared(truth: &Prepared, params: &Prepared, target: &Pose)
     let q = params.inverse(target).ok()?;
     let x = truth.forward_robust(&q, target).ok()?;
     let d = x.minus(target);
-    Some((d[0].hypot(d[1]), wrap_pi(d[2])))
+    // |dp| is microns to millimetres: the plain root needs none of hypot's overflow care.
+    Some(((d[0] * d[0] + d[1] * d[1]).sqrt(), wrap_pi(d[2])))
 }
 
 fn summarise(name: &str, errs: &[Option<(f64, f64)>]) -> RegionError {
@@ -184,8 +185,15 @@ fn summarise(name: &str, errs: &[Option<(f64, f64)>]) -> RegionError {
 /// `params`, over every region of `set`.
 pub fn evaluate(truth: &Params, params: &Params, set: &EvalSet) -> Evaluation {
     let (truth, params) = (Prepared::new(truth), Prepared::new(params));
-    let errs: Vec<Option<(f64, f64)>> =
-        set.distinct.par_iter().with_min_len(256).map(|t| target_error_prepared(&truth, &params, t)).collect();
+    let one = |t: &Pose| target_error_prepared(&truth, &params, t);
+    // Called from inside a parallel loop (a Monte Carlo over campaigns) the cores are busy
+    // already: splitting again only adds scheduling. Either way the results are collected
+    // in index order, so they are the same bits.
+    let errs: Vec<Option<(f64, f64)>> = if rayon::current_thread_index().is_some() {
+        set.distinct.iter().map(one).collect()
+    } else {
+        set.distinct.par_iter().with_min_len(256).map(one).collect()
+    };
     let regions = set
         .regions
         .iter()
