@@ -93,7 +93,7 @@ pub fn fmt_duration(s: f64) -> String {
 /// A table for people.
 pub fn table(results: &[BenchResult]) -> String {
     let mut out = format!(
-        "{:<18} {:>10} {:>12} {:>22} {:>11} {:>10} {:>10}  {}\n",
+        "{:<23} {:>10} {:>12} {:>22} {:>11} {:>10} {:>10}  {}\n",
         "case", "items", "median", "spread (min..max)", "ns/item", "vs numpy", "target", "what"
     );
     for r in results {
@@ -104,7 +104,7 @@ pub fn table(results: &[BenchResult]) -> String {
             (None, None) => "-".into(),
         };
         out += &format!(
-            "{:<18} {:>10} {:>12} {:>22} {:>11.1} {:>10} {:>10}  {}\n",
+            "{:<23} {:>10} {:>12} {:>22} {:>11.1} {:>10} {:>10}  {}\n",
             r.name,
             r.items,
             fmt_duration(r.median_s()),
