@@ -318,10 +318,7 @@ fn finish(
     replaced: &[usize],
 ) -> Result<Identification, IdentifyError> {
     let sigma = input.precision;
-    let kin = |during: &str| {
-        let during = during.to_string();
-        move |source| IdentifyError::Kinematics { during: during.clone(), source }
-    };
+    let kin = IdentifyError::kinematics;
     // Covariance: K = map * diag(sigma) on the grid rows (the data are weighted by 1/sigma),
     // replaced rows take the assistant value as it is.
     let gm_at = grid_model(&f.at, &obs.obs, &sigma).map_err(kin("linearising at the estimate"))?;

@@ -50,10 +50,7 @@ pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactF
     let nominal = input.nominal;
     let sigma = input.precision;
     let assist = input.assist;
-    let kin = |during: &str| {
-        let during = during.to_string();
-        move |source| IdentifyError::Kinematics { during: during.clone(), source }
-    };
+    let kin = IdentifyError::kinematics;
     // Start point, parameters taken from the assistant (z), priors, candidates.
     let mut base = nominal;
     let mut z: Vec<usize> = Vec::new();
@@ -164,10 +161,7 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     let nominal = input.nominal;
     let sigma = input.precision;
     let assist = input.assist;
-    let kin = |during: &str| {
-        let during = during.to_string();
-        move |source| IdentifyError::Kinematics { during: during.clone(), source }
-    };
+    let kin = IdentifyError::kinematics;
     let ExactFit { base, fitted, free, rejected, z, priors, lm: out } = fit(input, obs, method)?;
 
     // Covariance and prediction at the solution.

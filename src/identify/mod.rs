@@ -305,6 +305,13 @@ pub fn identify(input: &IdentifyInput, method: Method) -> Result<Identification,
     Ok(id)
 }
 
+impl IdentifyError {
+    /// `map_err` adapter: a kinematic failure while doing `during`.
+    pub fn kinematics(during: &str) -> impl Fn(KinError) -> IdentifyError + '_ {
+        move |source| IdentifyError::Kinematics { during: during.to_string(), source }
+    }
+}
+
 fn check_input(input: &IdentifyInput, method: Method) -> Result<(), IdentifyError> {
     if let Some(l) = input.nominal.first_non_finite() {
         return Err(IdentifyError::BadInput { what: format!("nominal parameter {l} is not finite") });
