@@ -6,7 +6,7 @@
 use super::{IdentifyError, MIN_POSES, PoseSigma};
 use crate::measure::GridObservation;
 use crate::model::kinematics::Prepared;
-use crate::model::{KinError, N_CHAINS, N_PARAMS, PER_CHAIN, Params, Pose, PoseModel};
+use crate::model::{KinError, N_PARAMS, Params, Pose, PoseModel};
 use nalgebra::{DMatrix, DVector};
 
 /// The poses kept, and those left out with why.
@@ -32,20 +32,12 @@ pub fn reached_prepared(k: &Prepared, o: &GridObservation) -> Result<Pose, KinEr
     }
 }
 
-/// The weighted error transfer matrix `W J1^-1 J2` at `pose` (joints by IK with `k`), J2
-/// block diagonal so each entry is one product (the zeros of J2 add nothing).
+/// The weighted error transfer matrix `W J1^-1 J2` at `pose` (joints by IK with `k`).
 fn weighted_jacobian(k: &Prepared, pose: &Pose, w: &[f64; 3]) -> Result<[[f64; N_PARAMS]; 3], KinError> {
-    let m = PoseModel::at_prepared(k, pose)?;
-    let inv = m.j1.try_inverse().ok_or(KinError::NearSingular { pose: *pose, cond: f64::INFINITY })?;
-    let mut out = [[0.0; N_PARAMS]; 3];
-    for (c, row) in out.iter_mut().enumerate() {
-        for i in 0..N_CHAINS {
-            for e in 0..PER_CHAIN {
-                row[i * PER_CHAIN + e] = w[c] * (inv[(c, i)] * m.rows[i][e]);
-            }
-        }
-    }
-    Ok(out)
+    let j = PoseModel::at_prepared(k, pose)?
+        .error_jacobian()
+        .ok_or(KinError::NearSingular { pose: *pose, cond: f64::INFINITY })?;
+    Ok(std::array::from_fn(|c| std::array::from_fn(|col| w[c] * j[(c, col)])))
 }
 
 /// Keep the observations that are finite and whose joints the nominal stage can reach.

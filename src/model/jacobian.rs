@@ -74,9 +74,11 @@ impl PoseModel {
         m
     }
 
-    /// J = J1^-1 J2. `None` at a singular pose.
+    /// J = J1^-1 J2. `None` at a singular pose. J2 is block diagonal, so each entry is one
+    /// product `(J1^-1)_(c,i) A_ii[e]` (the zero blocks add nothing).
     pub fn error_jacobian(&self) -> Option<ErrorJacobian> {
-        self.j1.try_inverse().map(|inv| inv * self.j2())
+        let inv = self.j1.try_inverse()?;
+        Some(ErrorJacobian::from_fn(|c, col| inv[(c, col / PER_CHAIN)] * self.rows[col / PER_CHAIN][col % PER_CHAIN]))
     }
 
     /// Condition number of J1.

@@ -116,23 +116,6 @@ struct LoopVectors {
     ug: [[f64; 2]; N_CHAINS],
 }
 
-/// Newton's state for one forward-kinematics solve.
-#[derive(Debug, Clone, Copy)]
-struct Newton {
-    q: Joints,
-    seed: Pose,
-    /// Current pose, with the cosine and sine of its angle.
-    x: Pose,
-    ct: f64,
-    st: f64,
-    /// The loop equations at `x`, and their largest absolute residual.
-    ev: LoopEval,
-    norm: f64,
-    /// det J1 at the seed (set by the first iteration).
-    seed_det: Option<f64>,
-    iterations: usize,
-}
-
 /// `(cos, sin)` of `theta + dt` from those of `theta` (`theta_new` = theta + dt): the angle
 /// addition formulas with the Taylor series of a small `dt` (|dt| <= 0.05: the first
 /// omitted terms, dt^9 / 9! and dt^10 / 10!, are below 6e-18), a `sin_cos` for a large one.
@@ -267,75 +250,54 @@ impl Prepared {
     /// division), reused by the acceptance checks. From a seed at the target of a stage with
     /// 0.1 deg / 0.01 mm errors that is three of each.
     pub fn forward_with_det(&self, q: &Joints, seed: &Pose) -> Result<(Pose, f64), KinError> {
-        let mut n = self.newton_start(q, seed)?;
-        loop {
-            if let Some(done) = self.newton_iteration(&mut n) {
-                return done;
-            }
-        }
-    }
-
-    /// Newton's state at the seed.
-    #[inline(always)]
-    fn newton_start(&self, q: &Joints, seed: &Pose) -> Result<Newton, KinError> {
         if !q.is_finite() || !seed.is_finite() {
             return Err(KinError::NonFinite { what: format!("joints {q} / seed {seed}") });
         }
-        let (st, ct) = seed.theta.sin_cos();
-        let ev = self.loop_eval(seed, ct, st, q);
-        Ok(Newton { q: *q, seed: *seed, x: *seed, ct, st, norm: ev.r.amax(), ev, seed_det: None, iterations: 0 })
-    }
-
-    /// One damped Newton iteration; `Some` with the outcome when the solve is over.
-    #[inline(always)]
-    fn newton_iteration(&self, n: &mut Newton) -> Option<Result<(Pose, f64), KinError>> {
-        if n.iterations == FK_MAX_ITER {
-            return Some(Err(self.no_convergence(n)));
-        }
-        n.iterations += 1;
-        // 3x3 by cofactors: cheaper than a pivoted LU and as accurate here. The step is
-        // adj(J1) r / det, so the division runs beside the product; the inverse itself is
-        // only formed for the acceptance checks.
-        let (det, adj) = adj3(&n.ev.j1);
-        if det == 0.0 || !det.is_finite() {
-            return Some(Err(KinError::NearSingular { pose: n.x, cond: f64::INFINITY }));
-        }
-        let seed_det = *n.seed_det.get_or_insert(det);
-        // Quadratic convergence: a residual this small pins the pose to cond(J1) times it.
-        if n.norm <= FK_TOL_MM {
-            return Some(self.accept(&n.q, n.x, &n.ev, det, &adj, seed_det));
-        }
-        let step = (adj * n.ev.r) * (-1.0 / det);
-        // After a step this small the residual is below (step^2 / l2) ~ 1e-14 mm, so take
-        // it without another evaluation; J1 (for the mode and conditioning checks) moves
-        // by a relative 1e-7 at most.
-        if step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < 1e-7 {
-            let x = Pose::new(n.x.x + step[0], n.x.y + step[1], n.x.theta + step[2]);
-            return Some(self.accept(&n.q, x, &n.ev, det, &adj, seed_det));
-        }
-        // Damping: halve the step until the residual decreases (or the step is tiny).
-        let mut lambda = 1.0;
-        loop {
-            let dt = lambda * step[2];
-            let xn = Pose::new(n.x.x + lambda * step[0], n.x.y + lambda * step[1], n.x.theta + dt);
-            let (cn, sn) = turn(n.ct, n.st, dt, xn.theta);
-            let en = self.loop_eval(&xn, cn, sn, &n.q);
-            let nn = en.r.amax();
-            if nn < n.norm || lambda < 1e-4 || !nn.is_finite() {
-                (n.x, n.ev, n.ct, n.st, n.norm) = (xn, en, cn, sn, nn);
+        let (mut st, mut ct) = seed.theta.sin_cos();
+        let mut ev = self.loop_eval(seed, ct, st, q);
+        let mut norm = ev.r.amax();
+        let mut x = *seed;
+        let mut seed_det = None;
+        for _ in 0..FK_MAX_ITER {
+            // 3x3 by cofactors: cheaper than a pivoted LU and as accurate here. The step is
+            // adj(J1) r / det, so the division runs beside the product; the inverse itself is
+            // never formed.
+            let (det, adj) = adj3(&ev.j1);
+            if det == 0.0 || !det.is_finite() {
+                return Err(KinError::NearSingular { pose: x, cond: f64::INFINITY });
+            }
+            let seed_det = *seed_det.get_or_insert(det);
+            // Quadratic convergence: a residual this small pins the pose to cond(J1) times it.
+            if norm <= FK_TOL_MM {
+                return self.accept(q, x, &ev, det, &adj, seed_det);
+            }
+            let step = (adj * ev.r) * (-1.0 / det);
+            // After a step this small the residual is below (step^2 / l2) ~ 1e-14 mm, so take
+            // it without another evaluation; J1 (for the mode and conditioning checks) moves
+            // by a relative 1e-7 at most.
+            if step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < 1e-7 {
+                let x = Pose::new(x.x + step[0], x.y + step[1], x.theta + step[2]);
+                return self.accept(q, x, &ev, det, &adj, seed_det);
+            }
+            // Damping: halve the step until the residual decreases (or the step is tiny).
+            let mut lambda = 1.0;
+            loop {
+                let dt = lambda * step[2];
+                let xn = Pose::new(x.x + lambda * step[0], x.y + lambda * step[1], x.theta + dt);
+                let (cn, sn) = turn(ct, st, dt, xn.theta);
+                let en = self.loop_eval(&xn, cn, sn, q);
+                let nn = en.r.amax();
+                if nn < norm || lambda < 1e-4 || !nn.is_finite() {
+                    (x, ev, ct, st, norm) = (xn, en, cn, sn, nn);
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            if !norm.is_finite() {
                 break;
             }
-            lambda *= 0.5;
         }
-        if !n.norm.is_finite() {
-            return Some(Err(self.no_convergence(n)));
-        }
-        None
-    }
-
-    #[cold]
-    fn no_convergence(&self, n: &Newton) -> KinError {
-        KinError::NoConvergence { joints: n.q, seed: n.seed, iterations: FK_MAX_ITER, residual: n.norm }
+        Err(KinError::NoConvergence { joints: *q, seed: *seed, iterations: FK_MAX_ITER, residual: norm })
     }
 
     /// The assembly-mode and conditioning checks on a converged pose (`det`, `adj`: the
