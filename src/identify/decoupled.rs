@@ -15,12 +15,12 @@
 use super::exact::residual_report;
 use super::identifiability;
 use super::observations::{Usable, grid_model, plan_model, reached_prepared};
-use super::qr::HouseholderQr;
+use super::qr::{HouseholderQr, pivoted_diagonal, rank_from_pivots};
 use super::uncertainty::{DataModel, predict};
 use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
-use crate::model::jacobian::chain_row_from_units;
-use crate::model::kinematics::Prepared;
+use crate::model::jacobian::{ChainRow, chain_row_from_units};
+use crate::model::kinematics::{Prepared, Trig};
 use crate::model::{
     Joints, KinError, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, param_label,
 };
@@ -98,16 +98,17 @@ impl ChainSystem {
 /// rows from the loop's unit vectors (no trigonometry), and J1 at each pose.
 fn chain_matrices(
     kin: &Prepared,
-    poses: impl Iterator<Item = (Pose, Joints)>,
+    poses: impl Iterator<Item = (Pose, Joints, Trig)>,
     n: usize,
 ) -> ([Rows7; N_CHAINS], Vec<nalgebra::Matrix3<f64>>) {
-    let mut a: [Rows7; N_CHAINS] = std::array::from_fn(|_| Rows7::zeros(n, PER_CHAIN));
+    // Rows first, then each matrix written once (column-major) with no zero-fill: at
+    // 49 x 7 the allocator's zeroing cost as much as the rows.
+    let mut rows: [Vec<ChainRow>; N_CHAINS] = std::array::from_fn(|_| Vec::with_capacity(n));
     let mut j1s = Vec::with_capacity(n);
-    for (k, (x, q)) in poses.enumerate() {
-        let (s, e, ug) = kin.units(&x, &q);
-        for i in 0..N_CHAINS {
-            let row = chain_row_from_units(s[i], kin.l3(i), e[i], kin.guide_dir(i), ug[i]);
-            a[i].row_mut(k).copy_from(&row.transpose());
+    for (x, q, trig) in poses {
+        let (s, e, ug) = kin.units_at(&x, &q, trig);
+        for (i, r) in rows.iter_mut().enumerate() {
+            r.push(chain_row_from_units(s[i], kin.l3(i), e[i], kin.guide_dir(i), ug[i]));
         }
         // J1 (Eq. 7): rows [u(theta_i), l3_i sin(gamma_i - theta_i)].
         j1s.push(nalgebra::Matrix3::from_fn(|i, c| match c {
@@ -116,6 +117,13 @@ fn chain_matrices(
             _ => kin.l3(i) * (e[i][0] * ug[i][1] - e[i][1] * ug[i][0]),
         }));
     }
+    let a = rows.map(|r| {
+        let mut data = Vec::with_capacity(r.len() * PER_CHAIN);
+        for c in 0..PER_CHAIN {
+            data.extend(r.iter().map(|row| row[c]));
+        }
+        Rows7::from_vec(r.len(), PER_CHAIN, data)
+    });
     (a, j1s)
 }
 
@@ -124,13 +132,24 @@ fn chain_matrices(
 /// blurred by the errors themselves into a tiny singular value that would amplify noise).
 pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAINS], KinError> {
     let kin = Prepared::new(p);
-    let poses: Vec<(Pose, Joints)> =
-        obs.iter().map(|o| kin.inverse(&o.target).map(|q| (o.target, q))).collect::<Result<_, _>>()?;
+    // IK and the matrix rows at each target share its sin_cos.
+    let poses: Vec<(Pose, Joints, Trig)> = obs
+        .iter()
+        .map(|o| {
+            let trig = Trig::of(&o.target);
+            kin.inverse_at(&o.target, trig).map(|q| (o.target, q, trig))
+        })
+        .collect::<Result<_, _>>()?;
     let (a, _) = chain_matrices(&kin, poses.into_iter(), obs.len());
     Ok(a.map(|ai| {
-        let sv = ChainSystem::new(ai, false).svd.singular_values;
-        let eps = sv.max() * DECOUPLED_RANK_TOL;
-        sv.iter().filter(|&&s| s > eps).count()
+        // The pivoted QR's bounds settle the rank without an SVD unless a singular value
+        // lies within a factor of about 500 of the tolerance (the plans here have their
+        // weakest kept direction near 1e-5 and their structural nulls near 1e-16).
+        rank_from_pivots(&pivoted_diagonal(ai.clone()), DECOUPLED_RANK_TOL).unwrap_or_else(|| {
+            let sv = ChainSystem::new(ai, false).svd.singular_values;
+            let eps = sv.max() * DECOUPLED_RANK_TOL;
+            sv.iter().filter(|&&s| s > eps).count()
+        })
     }))
 }
 
@@ -179,7 +198,7 @@ pub fn linear_step(p: &Params, obs: &[GridObservation], ranks: &[usize; N_CHAINS
     let n = obs.len();
     let kin = Prepared::new(p);
     let reached: Vec<Pose> = obs.iter().map(|o| reached_prepared(&kin, o)).collect::<Result<_, _>>()?;
-    let (a, j1s) = chain_matrices(&kin, reached.iter().zip(obs).map(|(x, o)| (*x, o.q)), n);
+    let (a, j1s) = chain_matrices(&kin, reached.iter().zip(obs).map(|(x, o)| (*x, o.q, Trig::of(x))), n);
     let mut delta = ParamVector::zeros();
     let mut chains = Vec::with_capacity(N_CHAINS);
     let mut systems = Vec::with_capacity(N_CHAINS);

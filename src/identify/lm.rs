@@ -93,12 +93,12 @@ pub fn solve_lazy<E, S>(
             // A step the linear model says lowers the cost by less than the gain tolerance
             // would end the fit if taken; near the minimum such steps are lost in the
             // rounding of the cost (FK to 1e-12 mm), so stop without trying them.
-            if step.predicted_decrease(lambda) <= cost_floor(cost) {
+            let y = step.at(lambda);
+            if step.predicted_decrease(&y) <= cost_floor(cost) {
                 converged = true;
                 stop = "predicted cost change below tolerance".into();
                 break;
             }
-            let y = step.at(lambda);
             let dx = DVector::from_fn(n, |j, _| y[j] / d[j]);
             let xn = &x + &dx;
             if let Ok((rn, sn)) = residual(&xn)
@@ -148,70 +148,106 @@ pub fn column_norms(h: &DMatrix<f64>) -> DVector<f64> {
     d.map(|v| v.max(floor))
 }
 
-/// argmin |r - hs y|^2 + lambda |y|^2 by SVD: y = sum s_k/(s_k^2 + lambda) (u_k . r) v_k.
-/// The SVD and the projections u_k . r are done once; each lambda costs O(n^2).
+/// argmin |r - hs y|^2 + lambda |y|^2 for any lambda, from one QR of `hs` per iteration:
+/// with hs = Q R and c = (Q^T r)[..n] the problem is min |R y - c|^2 + lambda |y|^2, and
+/// each lambda re-triangularises [R; sqrt(lambda) I] by Givens rotations (MINPACK's
+/// `qrsolv`): O(n^3 / 3) per trial, no normal equations (so weak directions keep their
+/// accuracy) and no SVD (an n x n SVD per iteration cost ten times as much).
 struct DampedStep {
-    /// Singular values above the cut, with u_k . r.
-    terms: Vec<(f64, f64)>,
-    /// The matching rows of V^T.
-    vt: DMatrix<f64>,
-    /// Indices of the kept rows of `vt`.
-    rows: Vec<usize>,
+    /// R (n x n, upper triangular), column-major.
+    r: Vec<f64>,
+    c: Vec<f64>,
+    n: usize,
+    /// Floor of the damping: `(1e-14 |R|_F)^2`. It keeps a rank-deficient R solvable at
+    /// lambda = 0, steering the exactly null directions to zero; beside the smallest
+    /// damping LM uses (1e-12) it is negligible.
+    lambda_floor: f64,
 }
 
 impl DampedStep {
     fn new(hs: DMatrix<f64>, r: &DVector<f64>) -> DampedStep {
         let n = hs.ncols();
-        // Tall (the usual case): hs = Q R, and R = U S V^T has the singular values and right
-        // vectors of hs, with u_k . r = (U^T Q^T r)_k: an SVD of n x n instead of m x n.
-        let (svd, ur) = if hs.nrows() >= n {
-            let qr = HouseholderQr::new(hs);
-            let mut qtr = r.clone();
-            qr.apply_qt(qtr.as_mut_slice());
-            let svd = qr.r().svd(true, true);
-            let u = svd.u.as_ref().expect("u requested");
-            let ur: Vec<f64> = (0..svd.singular_values.len()).map(|k| u.column(k).dot(&qtr.rows(0, n))).collect();
-            (svd, ur)
+        // A wide system (fewer residuals than unknowns) is padded with zero rows: the same
+        // least-squares problem, and R then has zero rows that the damping fills.
+        let (hs, r) = if hs.nrows() >= n {
+            (hs, r.clone())
         } else {
-            let svd = hs.svd(true, true);
-            let u = svd.u.as_ref().expect("u requested");
-            let ur: Vec<f64> = (0..svd.singular_values.len()).map(|k| u.column(k).dot(r)).collect();
-            (svd, ur)
+            (hs.resize_vertically(n, 0.0), r.clone().resize_vertically(n, 0.0))
         };
-        let smax = svd.singular_values.max();
-        let mut terms = Vec::new();
-        let mut rows = Vec::new();
-        for (k, &s) in svd.singular_values.iter().enumerate() {
-            if s <= smax * 1e-14 {
-                continue;
-            }
-            terms.push((s, ur[k]));
-            rows.push(k);
-        }
-        DampedStep { terms, vt: svd.v_t.expect("v_t requested"), rows }
+        let qr = HouseholderQr::new(hs);
+        let mut qtr = r;
+        qr.apply_qt(qtr.as_mut_slice());
+        let rm = qr.r();
+        let lambda_floor = (1e-14 * rm.norm()).powi(2);
+        DampedStep { r: rm.as_slice().to_vec(), c: qtr.as_slice()[..n].to_vec(), n, lambda_floor }
     }
 
-    /// Decrease of the linearised cost, |r|^2 - |r - hs y|^2, for the step at `lambda`:
-    /// sum f (2 - f) (u_k . r)^2 with f = s_k^2 / (s_k^2 + lambda).
-    fn predicted_decrease(&self, lambda: f64) -> f64 {
-        self.terms
-            .iter()
-            .map(|&(s, ur)| {
-                let f = s * s / (s * s + lambda);
-                f * (2.0 - f) * ur * ur
-            })
-            .sum()
+    #[inline]
+    fn r_at(&self, i: usize, j: usize) -> f64 {
+        self.r[j * self.n + i]
     }
 
+    /// The step at `lambda`.
     fn at(&self, lambda: f64) -> DVector<f64> {
-        let mut y = DVector::zeros(self.vt.ncols());
-        for (&(s, ur), &k) in self.terms.iter().zip(&self.rows) {
-            let c = s / (s * s + lambda) * ur;
-            for j in 0..y.len() {
-                y[j] += c * self.vt[(k, j)];
+        let n = self.n;
+        let delta = lambda.max(self.lambda_floor).sqrt();
+        // s: the working triangle, row-major upper part; z: its right-hand side.
+        let mut s = vec![0.0; n * n];
+        for i in 0..n {
+            for j in i..n {
+                s[i * n + j] = self.r_at(i, j);
             }
+        }
+        let mut z = self.c.clone();
+        let mut w = vec![0.0; n];
+        for j in 0..n {
+            // Row j of sqrt(lambda) I, rotated into the triangle from column j on; its
+            // right-hand side is zero.
+            w[j..].iter_mut().for_each(|v| *v = 0.0);
+            w[j] = delta;
+            let mut t = 0.0;
+            for k in j..n {
+                if w[k] == 0.0 {
+                    continue;
+                }
+                let (a, b) = (s[k * n + k], w[k]);
+                // a, b are O(1) in the scaled problem: no need for hypot's overflow care.
+                let rho = (a * a + b * b).sqrt();
+                let (cs, sn) = (a / rho, b / rho);
+                s[k * n + k] = rho;
+                w[k] = 0.0;
+                for l in k + 1..n {
+                    let (x, y) = (s[k * n + l], w[l]);
+                    s[k * n + l] = cs * x + sn * y;
+                    w[l] = cs * y - sn * x;
+                }
+                let (x, y) = (z[k], t);
+                z[k] = cs * x + sn * y;
+                t = cs * y - sn * x;
+            }
+        }
+        // Back substitution.
+        let mut y = DVector::zeros(n);
+        for i in (0..n).rev() {
+            let mut acc = z[i];
+            for l in i + 1..n {
+                acc -= s[i * n + l] * y[l];
+            }
+            y[i] = acc / s[i * n + i];
         }
         y
+    }
+
+    /// Decrease of the linearised cost for the step `y`: |r|^2 - |r - hs y|^2 =
+    /// |c|^2 - |c - R y|^2 = (R y) . (2 c - R y).
+    fn predicted_decrease(&self, y: &DVector<f64>) -> f64 {
+        let n = self.n;
+        (0..n)
+            .map(|i| {
+                let ry: f64 = (i..n).map(|j| self.r_at(i, j) * y[j]).sum();
+                ry * (2.0 * self.c[i] - ry)
+            })
+            .sum()
     }
 }
 

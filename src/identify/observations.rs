@@ -34,9 +34,8 @@ pub fn reached_prepared(k: &Prepared, o: &GridObservation) -> Result<Pose, KinEr
 
 /// The weighted error transfer matrix `W J1^-1 J2` at `pose` (joints by IK with `k`).
 fn weighted_jacobian(k: &Prepared, pose: &Pose, w: &[f64; 3]) -> Result<[[f64; N_PARAMS]; 3], KinError> {
-    let j = PoseModel::at_prepared(k, pose)?
-        .error_jacobian()
-        .ok_or(KinError::NearSingular { pose: *pose, cond: f64::INFINITY })?;
+    let j =
+        PoseModel::error_jacobian_at(k, pose)?.ok_or(KinError::NearSingular { pose: *pose, cond: f64::INFINITY })?;
     Ok(std::array::from_fn(|c| std::array::from_fn(|col| w[c] * j[(c, col)])))
 }
 

@@ -81,12 +81,94 @@ impl HouseholderQr {
     }
 }
 
+/// `|r_kk|` of the Householder QR with column pivoting (at each step the remaining column
+/// of largest norm), in pivot order: non-increasing, and bounds on the singular values
+/// ([`rank_from_pivots`]) without an SVD.
+pub fn pivoted_diagonal(mut a: DMatrix<f64>) -> Vec<f64> {
+    let (m, n) = a.shape();
+    let steps = n.min(m);
+    let mut diag = Vec::with_capacity(steps);
+    let d = a.as_mut_slice();
+    for k in 0..steps {
+        // Pivot: the column with the largest norm below row k (recomputed, not downdated:
+        // the small ones are the point).
+        let norm2 = |j: usize, d: &[f64]| dot(&d[j * m + k..(j + 1) * m], &d[j * m + k..(j + 1) * m]);
+        let p = (k..n).max_by(|&x, &y| norm2(x, d).total_cmp(&norm2(y, d))).unwrap_or(k);
+        if p != k {
+            for i in 0..m {
+                d.swap(k * m + i, p * m + i);
+            }
+        }
+        let (head, rest) = d.split_at_mut((k + 1) * m);
+        let col = &mut head[k * m..];
+        let alpha = col[k];
+        let xnorm2 = dot(&col[k + 1..], &col[k + 1..]);
+        if xnorm2 == 0.0 {
+            diag.push(alpha.abs());
+            continue;
+        }
+        let beta = -alpha.signum() * (alpha * alpha + xnorm2).sqrt();
+        let tau = (beta - alpha) / beta;
+        let scale = 1.0 / (alpha - beta);
+        col[k + 1..].iter_mut().for_each(|v| *v *= scale);
+        for cj in rest.chunks_exact_mut(m) {
+            let w = tau * (cj[k] + dot(&col[k + 1..], &cj[k + 1..]));
+            cj[k] -= w;
+            cj[k + 1..].iter_mut().zip(&col[k + 1..]).for_each(|(c, v)| *c -= w * v);
+        }
+        diag.push(beta.abs());
+    }
+    diag
+}
+
+/// The number of singular values above `tol` times the largest, from the pivoted QR's
+/// `|r_kk|` ([`pivoted_diagonal`]), or `None` when the bounds cannot decide (then an SVD
+/// must). With n columns and column pivoting (Higham, "Accuracy and Stability of Numerical
+/// Algorithms", 2nd ed., sec. 20.4; the bound on R11^-1 is Faddeev, Kublanovskaya and
+/// Faddeeva's):
+/// - `|r_11| <= s_1 <= sqrt(n) |r_11|` (r_11 is the largest column norm);
+/// - `s_k <= sqrt(n - k + 1) |r_kk|` (every column of the trailing block is at most |r_kk|);
+/// - `s_k >= s_min(R11) >= 3 |r_kk| / sqrt(4^k + 6k - 1)`.
+///
+/// So `s_k > tol s_1` for sure when `3 |r_kk| / sqrt(4^k + 6k - 1) > tol sqrt(n) |r_11|`, and
+/// `s_k <= tol s_1` for sure when `sqrt(n - k + 1) |r_kk| <= tol |r_11|`; each side keeps a
+/// factor 2 more for the rounding of r_kk (about n eps |r_11|).
+pub fn rank_from_pivots(diag: &[f64], tol: f64) -> Option<usize> {
+    let n = diag.len();
+    let Some(&r11) = diag.first() else { return Some(0) };
+    if r11 == 0.0 {
+        return Some(0);
+    }
+    if r11.is_nan() || r11 < 0.0 || !r11.is_finite() {
+        return None;
+    }
+    let mut rank = 0;
+    for (i, &r) in diag.iter().enumerate() {
+        let k = (i + 1) as f64;
+        let low = 3.0 * r / (4f64.powf(k) + 6.0 * k - 1.0).sqrt();
+        let high = (n as f64 - k + 1.0).sqrt() * r;
+        if low > 2.0 * tol * (n as f64).sqrt() * r11 {
+            // Kept: only before every dropped one.
+            if rank != i {
+                return None;
+            }
+            rank += 1;
+        } else if 2.0 * high > tol * r11 {
+            return None;
+        }
+    }
+    Some(rank)
+}
+
 /// Dot product with four partial sums (so that it vectorises).
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.as_chunks::<4>(), b.as_chunks::<4>());
+    let tail: f64 = ca.1.iter().zip(cb.1).map(|(x, y)| x * y).sum();
+    // Fixed-size chunks: the four partial sums live in one vector register.
     let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
+    for (x, y) in ca.0.iter().zip(cb.0) {
         for k in 0..4 {
             acc[k] += x[k] * y[k];
         }
@@ -98,6 +180,45 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use nalgebra::DVector;
+
+    #[test]
+    fn pivoted_diagonal_bounds_decide_the_svd_rank() {
+        let mut rng = crate::rng::seeded(9);
+        for case in 0..200 {
+            // Graded columns, some exactly dependent, singular values spread over 1e-16..1.
+            let mut a = DMatrix::from_fn(30, 7, |_, _| crate::rng::normal(&mut rng));
+            for j in 0..7 {
+                let g = 10f64.powf(-crate::rng::uniform(&mut rng, 0.0, 8.0));
+                a.column_mut(j).scale_mut(g);
+            }
+            if case % 3 == 0 {
+                let c = a.column(0) * 2.0 - a.column(3) * 0.5;
+                a.set_column(5, &c);
+            }
+            if case % 5 == 0 {
+                a.column_mut(6).fill(0.0);
+            }
+            let sv = a.singular_values();
+            let tol = 1e-9;
+            let svd_rank = sv.iter().filter(|&&s| s > tol * sv.max()).count();
+            let diag = pivoted_diagonal(a.clone());
+            assert!(diag.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-12)), "{diag:?}");
+            if let Some(r) = rank_from_pivots(&diag, tol) {
+                assert_eq!(r, svd_rank, "case {case}: {diag:?} vs {sv}");
+            }
+        }
+        // the decisive cases: a clear gap either side of the tolerance
+        let mut a = DMatrix::from_fn(20, 4, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let c = a.column(0) + a.column(1);
+        a.set_column(3, &c);
+        assert_eq!(rank_from_pivots(&pivoted_diagonal(a), 1e-9), Some(3));
+        assert_eq!(rank_from_pivots(&[0.0, 0.0], 1e-9), Some(0));
+        assert_eq!(rank_from_pivots(&[1.0, 1e-8], 1e-9), Some(2));
+        assert_eq!(rank_from_pivots(&[1.0, 1e-9], 1e-9), None);
+        assert_eq!(rank_from_pivots(&[1.0, 1e-11], 1e-9), Some(1));
+        assert_eq!(rank_from_pivots(&[1.0, 1e-11, 1e-3], 1e-9), None);
+        assert_eq!(rank_from_pivots(&[f64::NAN, 1.0], 1e-9), None);
+    }
 
     #[test]
     fn householder_qr_reproduces_the_matrix_with_orthonormal_q() {

@@ -685,10 +685,11 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         }
         let nr = per_round.len() as f64;
         if per_round.len() >= 2 {
+            let flats: Vec<[Option<f64>; N_DERIVED]> = per_round.iter().map(Derived::flat).collect();
             sigma_rounds = Some(
                 (0..N_DERIVED)
                     .map(|j| {
-                        let vals: Vec<f64> = per_round.iter().filter_map(|d| d.flat()[j]).collect();
+                        let vals: Vec<f64> = flats.iter().filter_map(|f| f[j]).collect();
                         if vals.len() < 2 {
                             return f64::INFINITY;
                         }

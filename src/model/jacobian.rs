@@ -1,7 +1,7 @@
 //! First-order error model (paper Eqs. 6 and 7, as fixed by model.md):
 //! `J1 dX = J2 dq`, so `dX = J dq` with the error transfer matrix `J = J1^-1 J2`.
 
-use super::kinematics::{ChainState, KinError, Prepared, cond3, inv3};
+use super::kinematics::{ChainState, KinError, Prepared, Trig, cond3, inv3};
 use super::params::{N_CHAINS, N_PARAMS, PER_CHAIN, Params};
 use super::pose::Pose;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -43,6 +43,31 @@ pub fn chain_row(alpha: f64, l3: f64, st: &ChainState) -> ChainRow {
     ChainRow::from([-st.s * sa, ca, -l3 * sg, cg, ct, st_, 1.0])
 }
 
+/// J1 (Eq. 7: rows [u(theta_i), l3_i sin(gamma_i - theta_i)]) and the rows A_ii from the
+/// loop's unit vectors (slider coordinates s, e = u(theta_i), ug = u(gamma_i)).
+fn assemble(
+    k: &Prepared,
+    s: &[f64; N_CHAINS],
+    e: &[[f64; 2]; N_CHAINS],
+    ug: &[[f64; 2]; N_CHAINS],
+) -> (Matrix3<f64>, [ChainRow; N_CHAINS]) {
+    let j1 = Matrix3::from_fn(|i, c| match c {
+        0 => e[i][0],
+        1 => e[i][1],
+        // l3 sin(gamma - theta_i)
+        _ => k.l3(i) * (e[i][0] * ug[i][1] - e[i][1] * ug[i][0]),
+    });
+    let rows = std::array::from_fn(|i| chain_row_from_units(s[i], k.l3(i), e[i], k.guide_dir(i), ug[i]));
+    (j1, rows)
+}
+
+/// J1^-1 J2. J2 is block diagonal, so each entry is one product `(J1^-1)_(c,i) A_ii[e]`
+/// (the zero blocks add nothing).
+fn error_jacobian_of(j1: &Matrix3<f64>, rows: &[ChainRow; N_CHAINS]) -> Option<ErrorJacobian> {
+    let inv = j1.try_inverse()?;
+    Some(ErrorJacobian::from_fn(|c, col| inv[(c, col / PER_CHAIN)] * rows[col / PER_CHAIN][col % PER_CHAIN]))
+}
+
 impl PoseModel {
     /// The error model at a pose commanded with parameters `p` (joints by IK with `p`).
     pub fn at(p: &Params, pose: &Pose) -> Result<PoseModel, KinError> {
@@ -53,14 +78,19 @@ impl PoseModel {
     pub fn at_prepared(k: &Prepared, pose: &Pose) -> Result<PoseModel, KinError> {
         let q = k.inverse(pose)?;
         let (states, e, ug) = k.states(pose, &q);
-        let j1 = Matrix3::from_fn(|i, c| match c {
-            0 => e[i][0],
-            1 => e[i][1],
-            // l3 sin(gamma - theta_i)
-            _ => k.l3(i) * (e[i][0] * ug[i][1] - e[i][1] * ug[i][0]),
-        });
-        let rows = std::array::from_fn(|i| chain_row_from_units(states[i].s, k.l3(i), e[i], k.guide_dir(i), ug[i]));
+        let (j1, rows) = assemble(k, &states.map(|st| st.s), &e, &ug);
         Ok(PoseModel { pose: *pose, states, j1, rows })
+    }
+
+    /// J = J1^-1 J2 at a pose commanded with `k` ([`PoseModel::at_prepared`] then
+    /// [`PoseModel::error_jacobian`], the same bits): without the chain states, whose
+    /// angles theta_i cost three atan2 that J does not need. `None` at a singular pose.
+    pub fn error_jacobian_at(k: &Prepared, pose: &Pose) -> Result<Option<ErrorJacobian>, KinError> {
+        let trig = Trig::of(pose);
+        let q = k.inverse_at(pose, trig)?;
+        let (s, e, ug) = k.units_at(pose, &q, trig);
+        let (j1, rows) = assemble(k, &s, &e, &ug);
+        Ok(error_jacobian_of(&j1, &rows))
     }
 
     /// J2, 3 x 21 block diagonal.
@@ -77,8 +107,7 @@ impl PoseModel {
     /// J = J1^-1 J2. `None` at a singular pose. J2 is block diagonal, so each entry is one
     /// product `(J1^-1)_(c,i) A_ii[e]` (the zero blocks add nothing).
     pub fn error_jacobian(&self) -> Option<ErrorJacobian> {
-        let inv = self.j1.try_inverse()?;
-        Some(ErrorJacobian::from_fn(|c, col| inv[(c, col / PER_CHAIN)] * self.rows[col / PER_CHAIN][col % PER_CHAIN]))
+        error_jacobian_of(&self.j1, &self.rows)
     }
 
     /// Condition number of J1.
@@ -194,6 +223,20 @@ mod tests {
         for r in 0..3 {
             assert!((fast[r] - full[r]).abs() < 1e-12, "{fast:?} vs {full}");
         }
+    }
+
+    #[test]
+    fn error_jacobian_at_is_the_pose_models_bit_for_bit() {
+        let mut dq = SVector::<f64, N_PARAMS>::zeros();
+        for (j, v) in dq.iter_mut().enumerate() {
+            *v = 2e-3 * ((j as f64) * 1.3).cos();
+        }
+        let k = Prepared::new(&Params::nominal().perturbed(&dq));
+        for pose in [home(), Pose::from_deg(4.0, -7.0, 62.5), Pose::from_deg(-10.0, 3.0, 57.0)] {
+            let full = PoseModel::at_prepared(&k, &pose).unwrap().error_jacobian().unwrap();
+            assert_eq!(PoseModel::error_jacobian_at(&k, &pose).unwrap().unwrap(), full, "{pose}");
+        }
+        assert!(PoseModel::error_jacobian_at(&k, &Pose::from_deg(0.0, 60.0, 60.0)).is_err());
     }
 
     #[test]

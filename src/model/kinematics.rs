@@ -4,7 +4,7 @@
 
 use super::params::{Chain, N_CHAINS, Params, SliderMode};
 use super::pose::{Joints, Pose, home};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use thiserror::Error;
 
 /// `u(phi) = (cos phi, sin phi)`.
@@ -73,6 +73,21 @@ pub fn inverse(p: &Params, pose: &Pose) -> Result<Joints, KinError> {
     Prepared::new(p).inverse(pose)
 }
 
+/// `sin` and `cos` of a pose's theta: computed once where IK and FK start from one pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig {
+    pub sin: f64,
+    pub cos: f64,
+}
+
+impl Trig {
+    #[inline]
+    pub fn of(pose: &Pose) -> Trig {
+        let (sin, cos) = pose.theta.sin_cos();
+        Trig { sin, cos }
+    }
+}
+
 /// Parameters with the trigonometry of the fixed angles done once: the fast path for
 /// many poses of one stage (IK and FK in loops, maps, Monte Carlo).
 #[derive(Debug, Clone, Copy)]
@@ -99,10 +114,66 @@ pub struct Prepared {
 /// One evaluation of the three loop equations (see `Prepared::loop_eval`).
 #[derive(Debug, Clone, Copy)]
 struct LoopEval {
-    r: Vector3<f64>,
-    /// `G = diag(n_i / l2_i) J1`: J1 at the solution.
-    j1: Matrix3<f64>,
+    r: V3,
+    /// `G = diag(n_i / l2_i) J1` (rows): J1 at the solution.
+    j1: M3,
     along: [f64; N_CHAINS],
+    /// `l3_i u(gamma_i)` and `l3_i (C_i - B_i) . u(gamma_i)`: what the second-order terms
+    /// of the loop equations need (see [`LoopEval::curvature`]).
+    lg: [[f64; 2]; N_CHAINS],
+    h: [f64; N_CHAINS],
+}
+
+impl LoopEval {
+    /// The second-order part of the loop equations along a step `dx`:
+    /// `r(x + dx) = r + G dx + Q(dx) + O(dx^3)`. With `d' = d + dp - l3 (u(gamma + dtheta) -
+    /// u(gamma))` and `u(gamma + dtheta) - u(gamma) = u(gamma)^perp dtheta - u(gamma) dtheta^2
+    /// / 2 + ...`, the term is `Q_i = (|dp - dtheta l3 u(gamma)^perp|^2 + dtheta^2 l3 d .
+    /// u(gamma)) / (2 l2_i)`.
+    #[inline]
+    fn curvature(&self, dx: &V3, inv_l2: &[f64; N_CHAINS]) -> V3 {
+        std::array::from_fn(|i| {
+            let w0 = dx[0] + dx[2] * self.lg[i][1];
+            let w1 = dx[1] - dx[2] * self.lg[i][0];
+            (w0 * w0 + w1 * w1 + dx[2] * dx[2] * self.h[i]) * (0.5 * inv_l2[i])
+        })
+    }
+}
+
+/// Newton's small vectors and matrices as plain arrays (rows): the generic nalgebra
+/// operations cost a third of an FK's instructions in this loop.
+type V3 = [f64; 3];
+type M3 = [[f64; 3]; 3];
+
+#[inline(always)]
+fn amax3(v: &V3) -> f64 {
+    v[0].abs().max(v[1].abs()).max(v[2].abs())
+}
+
+/// `m v * scale`.
+#[inline(always)]
+fn mul3(m: &M3, v: &V3, scale: f64) -> V3 {
+    std::array::from_fn(|i| (m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2]) * scale)
+}
+
+#[inline(always)]
+fn norm2_3(m: &M3) -> f64 {
+    m.iter().flatten().map(|v| v * v).sum()
+}
+
+/// Determinant and adjugate of a 3x3 matrix given by rows ([`adj3`] on arrays).
+#[inline(always)]
+fn adj3_rows(m: &M3) -> (f64, M3) {
+    let c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
+    let c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
+    let c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+    let det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+    let adj = [
+        [c00, m[0][2] * m[2][1] - m[0][1] * m[2][2], m[0][1] * m[1][2] - m[0][2] * m[1][1]],
+        [c01, m[0][0] * m[2][2] - m[0][2] * m[2][0], m[0][2] * m[1][0] - m[0][0] * m[1][2]],
+        [c02, m[0][1] * m[2][0] - m[0][0] * m[2][1], m[0][0] * m[1][1] - m[0][1] * m[1][0]],
+    ];
+    (det, adj)
 }
 
 /// Per chain: slider coordinate s, B, C, d = C - B, u(theta_i) = d / |d|, u(gamma_i).
@@ -188,10 +259,17 @@ impl Prepared {
     /// Inverse kinematics (closed form).
     #[inline]
     pub fn inverse(&self, pose: &Pose) -> Result<Joints, KinError> {
+        self.inverse_at(pose, Trig::of(pose))
+    }
+
+    /// [`Prepared::inverse`] with the pose's trigonometry given (`trig` = [`Trig::of`] the
+    /// pose), for callers that start IK and FK from one pose ([`Prepared::round_trip`]).
+    #[inline]
+    pub fn inverse_at(&self, pose: &Pose, trig: Trig) -> Result<Joints, KinError> {
         if !pose.is_finite() {
             return Err(KinError::NonFinite { what: format!("pose {pose}") });
         }
-        let (st, ct) = pose.theta.sin_cos();
+        let Trig { sin: st, cos: ct } = trig;
         let mut q = [0.0; 3];
         for (i, qi) in q.iter_mut().enumerate() {
             let s = self.slider(i, pose, ct, st).map_err(|short_mm| KinError::Unreachable {
@@ -214,7 +292,7 @@ impl Prepared {
     /// and `G = diag(n_i / l2_i) J1` (rows `[d, l3 d x u(gamma_i)] / l2_i`, Eq. 7 scaled): equal
     /// to J1 at the solution to 1e-14, with the same det sign and condition. It needs no
     /// square root and no division, which would sit on Newton's critical path.
-    #[inline]
+    #[inline(always)]
     fn loop_eval(&self, x: &Pose, ct: f64, st: f64, q: &Joints) -> LoopEval {
         let row = |i: usize| {
             let g = rotate(self.ub[i], ct, st);
@@ -225,16 +303,14 @@ impl Prepared {
             let r = (d0 * d0 + d1 * d1 - self.l2[i] * self.l2[i]) * (0.5 * k);
             // l3 (d x u(gamma)) = l3 n sin(gamma - theta_i)
             let lever = self.l3[i] * (d0 * g[1] - d1 * g[0]);
-            (r, [d0 * k, d1 * k, lever * k], d0 * self.ua[i][0] + d1 * self.ua[i][1])
+            let lg = [self.l3[i] * g[0], self.l3[i] * g[1]];
+            let h = d0 * lg[0] + d1 * lg[1];
+            (r, [d0 * k, d1 * k, lever * k], d0 * self.ua[i][0] + d1 * self.ua[i][1], lg, h)
         };
-        let (r0, j0, a0) = row(0);
-        let (r1, j1, a1) = row(1);
-        let (r2, j2, a2) = row(2);
-        LoopEval {
-            r: Vector3::new(r0, r1, r2),
-            j1: Matrix3::new(j0[0], j0[1], j0[2], j1[0], j1[1], j1[2], j2[0], j2[1], j2[2]),
-            along: [a0, a1, a2],
-        }
+        let (r0, j0, a0, g0, h0) = row(0);
+        let (r1, j1, a1, g1, h1) = row(1);
+        let (r2, j2, a2, g2, h2) = row(2);
+        LoopEval { r: [r0, r1, r2], j1: [j0, j1, j2], along: [a0, a1, a2], lg: [g0, g1, g2], h: [h0, h1, h2] }
     }
 
     /// Forward kinematics by damped Newton from `seed` (model.md). The result keeps the
@@ -247,37 +323,57 @@ impl Prepared {
     ///
     /// Per iteration: one loop evaluation (multiplications only: squared loop equations, and
     /// u(theta) rotated by the step, [`turn`]) and one closed-form 3x3 inverse (one
-    /// division), reused by the acceptance checks. From a seed at the target of a stage with
-    /// 0.1 deg / 0.01 mm errors that is three of each.
+    /// division), reused by the acceptance checks, and near the root a second-order
+    /// correction of the step with the same adjugate ([`LoopEval::curvature`]). From a seed
+    /// at the target of a stage with 0.1 deg / 0.01 mm errors that is two of each (plain
+    /// Newton needed three); from a seed microns off (evaluating a calibration) also two.
     pub fn forward_with_det(&self, q: &Joints, seed: &Pose) -> Result<(Pose, f64), KinError> {
+        self.forward_with_det_at(q, seed, Trig::of(seed))
+    }
+
+    /// [`Prepared::forward_with_det`] with the seed's trigonometry given.
+    fn forward_with_det_at(&self, q: &Joints, seed: &Pose, trig: Trig) -> Result<(Pose, f64), KinError> {
         if !q.is_finite() || !seed.is_finite() {
             return Err(KinError::NonFinite { what: format!("joints {q} / seed {seed}") });
         }
-        let (mut st, mut ct) = seed.theta.sin_cos();
+        let Trig { sin: mut st, cos: mut ct } = trig;
         let mut ev = self.loop_eval(seed, ct, st, q);
-        let mut norm = ev.r.amax();
+        let mut norm = amax3(&ev.r);
         let mut x = *seed;
         let mut seed_det = None;
         for _ in 0..FK_MAX_ITER {
             // 3x3 by cofactors: cheaper than a pivoted LU and as accurate here. The step is
             // adj(J1) r / det, so the division runs beside the product; the inverse itself is
             // never formed.
-            let (det, adj) = adj3(&ev.j1);
+            let (det, adj) = adj3_rows(&ev.j1);
             if det == 0.0 || !det.is_finite() {
                 return Err(KinError::NearSingular { pose: x, cond: f64::INFINITY });
             }
             let seed_det = *seed_det.get_or_insert(det);
-            // Quadratic convergence: a residual this small pins the pose to cond(J1) times it.
-            if norm <= FK_TOL_MM {
-                return self.accept(q, x, &ev, det, &adj, seed_det);
+            let inv_det = 1.0 / det;
+            let newton = mul3(&adj, &ev.r, -inv_det);
+            // Converged: the correction below would be O(step^2 / l2) < 1e-20 mm, under the
+            // last bit of any coordinate here, so the Newton step is the last one. So it is
+            // when the residual is already below FK_TOL_MM: the step from it costs nothing
+            // and takes the residual to its rounding (about 1e-14 mm) rather than leaving it.
+            if norm <= FK_TOL_MM || newton[0].abs().max(newton[1].abs()).max(newton[2].abs() * 30.0) < FK_DONE_STEP_MM {
+                let x = Pose::new(x.x + newton[0], x.y + newton[1], x.theta + newton[2]);
+                return self.accept(q, x, &ev.j1, &ev.along, det, &adj, seed_det);
             }
-            let step = (adj * ev.r) * (-1.0 / det);
-            // After a step this small the residual is below (step^2 / l2) ~ 1e-14 mm, so take
-            // it without another evaluation; J1 (for the mode and conditioning checks) moves
-            // by a relative 1e-7 at most.
-            if step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < 1e-7 {
+            // Second-order correction (a Chebyshev-type step): solve G dx = -(r + Q(newton))
+            // with the same adjugate, so the residual after the step is O(dx^3), not O(dx^2),
+            // and a seed 0.1 mm off converges in two evaluations instead of three. Only near
+            // the root, where the correction is a small part of the step; far from it (a
+            // continuation's first steps) plain Newton's larger basin is the safer one.
+            let correction = mul3(&adj, &ev.curvature(&newton, &self.inv_l2), -inv_det);
+            let corrected = amax3(&correction) <= 0.25 * amax3(&newton);
+            let step: V3 = if corrected { std::array::from_fn(|i| newton[i] + correction[i]) } else { newton };
+            // After a corrected step this small the residual is O(step^3 / l2^2) < 1e-18 mm,
+            // so take it without another evaluation; J1 (for the mode and conditioning checks)
+            // moves by a relative 1e-6 at most.
+            if corrected && step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < FK_LAST_STEP_MM {
                 let x = Pose::new(x.x + step[0], x.y + step[1], x.theta + step[2]);
-                return self.accept(q, x, &ev, det, &adj, seed_det);
+                return self.accept(q, x, &ev.j1, &ev.along, det, &adj, seed_det);
             }
             // Damping: halve the step until the residual decreases (or the step is tiny).
             let mut lambda = 1.0;
@@ -286,7 +382,7 @@ impl Prepared {
                 let xn = Pose::new(x.x + lambda * step[0], x.y + lambda * step[1], x.theta + dt);
                 let (cn, sn) = turn(ct, st, dt, xn.theta);
                 let en = self.loop_eval(&xn, cn, sn, q);
-                let nn = en.r.amax();
+                let nn = amax3(&en.r);
                 if nn < norm || lambda < 1e-4 || !nn.is_finite() {
                     (x, ev, ct, st, norm) = (xn, en, cn, sn, nn);
                     break;
@@ -301,14 +397,17 @@ impl Prepared {
     }
 
     /// The assembly-mode and conditioning checks on a converged pose (`det`, `adj`: the
-    /// determinant and adjugate of `ev.j1`).
+    /// determinant and adjugate of `j1`, the loop derivative at or next to `x`; `along`:
+    /// the chains' `(C_i - B_i) . u(alpha_i)` at `x`).
+    #[allow(clippy::too_many_arguments)]
     fn accept(
         &self,
         q: &Joints,
         x: Pose,
-        ev: &LoopEval,
+        j1: &M3,
+        along: &V3,
         det: f64,
-        adj: &Matrix3<f64>,
+        adj: &M3,
         seed_det: f64,
     ) -> Result<(Pose, f64), KinError> {
         if det.signum() != seed_det.signum() {
@@ -318,7 +417,7 @@ impl Prepared {
                 why: format!("det J1 changed sign ({seed_det:.3e} at the seed, {det:.3e} here)"),
             });
         }
-        for (i, (mode, along)) in self.modes.iter().zip(&ev.along).enumerate() {
+        for (i, (mode, along)) in self.modes.iter().zip(along).enumerate() {
             let ok = match mode {
                 SliderMode::Trailing => *along > 0.0,
                 SliderMode::Leading => *along < 0.0,
@@ -331,7 +430,7 @@ impl Prepared {
         // Frobenius condition estimate (within a factor 3 of the 2-norm one): cheap, and only
         // compared with a far threshold here.
         // Squared, so that the square roots are only taken for the error message.
-        let cond2 = ev.j1.norm_squared() * adj.norm_squared() / (det * det);
+        let cond2 = norm2_3(j1) * norm2_3(adj) / (det * det);
         if cond2.is_nan() || cond2 > SINGULAR_COND * SINGULAR_COND {
             return Err(KinError::NearSingular { pose: x, cond: cond2.sqrt() });
         }
@@ -357,13 +456,29 @@ impl Prepared {
     /// What Eq. 7's rows need at `pose` with joints `q`: per chain the slider coordinate
     /// s_i, u(theta_i) and u(gamma_i) ([`Prepared::states`] without the atan2 of theta_i).
     pub fn units(&self, pose: &Pose, q: &Joints) -> ([f64; N_CHAINS], [[f64; 2]; N_CHAINS], [[f64; 2]; N_CHAINS]) {
-        let v = self.loop_vectors(pose, q);
+        self.units_at(pose, q, Trig::of(pose))
+    }
+
+    /// [`Prepared::units`] with the pose's trigonometry given.
+    #[allow(clippy::type_complexity)]
+    pub fn units_at(
+        &self,
+        pose: &Pose,
+        q: &Joints,
+        trig: Trig,
+    ) -> ([f64; N_CHAINS], [[f64; 2]; N_CHAINS], [[f64; 2]; N_CHAINS]) {
+        let v = self.loop_vectors_at(pose, q, trig);
         (v.s, v.e, v.ug)
     }
 
     #[inline]
     fn loop_vectors(&self, pose: &Pose, q: &Joints) -> LoopVectors {
-        let (st, ct) = pose.theta.sin_cos();
+        self.loop_vectors_at(pose, q, Trig::of(pose))
+    }
+
+    #[inline]
+    fn loop_vectors_at(&self, pose: &Pose, q: &Joints, trig: Trig) -> LoopVectors {
+        let Trig { sin: st, cos: ct } = trig;
         let mut v = LoopVectors::default();
         for i in 0..N_CHAINS {
             let s = q.0[i] + self.d0[i];
@@ -405,7 +520,7 @@ impl Prepared {
     /// Sign of det J1 at a pose with joints q.
     pub fn det_sign(&self, x: &Pose, q: &Joints) -> f64 {
         let (st, ct) = x.theta.sin_cos();
-        self.loop_eval(x, ct, st, q).j1.determinant().signum()
+        adj3_rows(&self.loop_eval(x, ct, st, q).j1).0.signum()
     }
 }
 
@@ -504,6 +619,10 @@ fn mode_violation(p: &Params, st: &[ChainState; N_CHAINS]) -> Option<String> {
 
 /// Tolerance of FK on the loop residual (mm).
 pub const FK_TOL_MM: f64 = 1e-12;
+/// A corrected Newton step below this is taken as the last (see `forward_with_det`).
+const FK_LAST_STEP_MM: f64 = 2e-5;
+/// A plain Newton step below this needs no correction and is taken as the last.
+const FK_DONE_STEP_MM: f64 = 1e-9;
 const FK_MAX_ITER: usize = 60;
 
 /// Forward kinematics: the pose reached with joints `q`, by damped Newton from `seed`
@@ -540,7 +659,25 @@ impl Prepared {
 
     /// See [`forward_robust`].
     pub fn forward_robust(&self, q: &Joints, seed: &Pose) -> Result<Pose, KinError> {
-        match self.forward_with_det(q, seed) {
+        self.forward_robust_at(q, seed, Trig::of(seed))
+    }
+
+    /// The pose `truth` reaches when commanded to `target` with the joints of `self`'s IK:
+    /// IK here, then [`forward_robust`] on `truth` seeded at the target, with the target's
+    /// sin_cos computed once for both (what evaluating a calibration does per target).
+    pub fn round_trip(&self, truth: &Prepared, target: &Pose) -> Result<Pose, KinError> {
+        self.round_trip_at(truth, target, Trig::of(target))
+    }
+
+    /// [`Prepared::round_trip`] with the target's trigonometry given.
+    #[inline]
+    pub fn round_trip_at(&self, truth: &Prepared, target: &Pose, trig: Trig) -> Result<Pose, KinError> {
+        let q = self.inverse_at(target, trig)?;
+        truth.forward_robust_at(&q, target, trig)
+    }
+
+    fn forward_robust_at(&self, q: &Joints, seed: &Pose, trig: Trig) -> Result<Pose, KinError> {
+        match self.forward_with_det_at(q, seed, trig) {
             Ok((x, det)) if Some(det.signum()) == self.home_sign => Ok(x),
             Err(KinError::NonFinite { what }) => Err(KinError::NonFinite { what }),
             first => {
@@ -599,8 +736,35 @@ mod tests {
             let (st, ct) = pose.theta.sin_cos();
             let ev = k.loop_eval(&pose, ct, st, &q);
             let j1 = crate::model::PoseModel::at_prepared(&k, &pose).unwrap().j1;
-            assert!((ev.j1 - j1).amax() < 1e-12, "{pose}: {} vs {}", ev.j1, j1);
-            assert!(ev.r.amax() < 1e-12, "{pose}: residual {}", ev.r);
+            let g = Matrix3::from_fn(|i, c| ev.j1[i][c]);
+            assert!((g - j1).amax() < 1e-12, "{pose}: {g} vs {j1}");
+            assert!(amax3(&ev.r) < 1e-12, "{pose}: residual {:?}", ev.r);
+        }
+    }
+
+    #[test]
+    fn curvature_is_the_second_order_term_of_the_loop_equations() {
+        // r(x + dx) - r(x) - G dx = Q(dx) + O(dx^3): halving dx must cut the remainder 8-fold.
+        let p = nominal();
+        let k = Prepared::new(&p);
+        let x = Pose::from_deg(3.0, -2.0, THETA0_DEG + 1.0);
+        let q = k.inverse(&Pose::from_deg(3.01, -2.02, THETA0_DEG + 1.01)).unwrap();
+        let ev = k.loop_eval(&x, x.theta.cos(), x.theta.sin(), &q);
+        let remainder = |h: f64| {
+            let dx = [0.7 * h, -0.4 * h, 0.01 * h];
+            let xn = Pose::new(x.x + dx[0], x.y + dx[1], x.theta + dx[2]);
+            let en = k.loop_eval(&xn, xn.theta.cos(), xn.theta.sin(), &q);
+            let g = mul3(&ev.j1, &dx, 1.0);
+            let c = ev.curvature(&dx, &k.inv_l2);
+            let lin: V3 = std::array::from_fn(|i| en.r[i] - ev.r[i] - g[i]);
+            (amax3(&lin), amax3(&std::array::from_fn(|i| lin[i] - c[i])))
+        };
+        for h in [1e-1, 5e-2, 2.5e-2] {
+            let (second, third) = remainder(h);
+            let (second2, third2) = remainder(h / 2.0);
+            assert!((second / second2 - 4.0).abs() < 0.2, "second order: {second} {second2}");
+            assert!((third / third2 - 8.0).abs() < 0.8, "third order: {third} {third2}");
+            assert!(third < 1e-3 * second, "Q leaves {third} of {second}");
         }
     }
 
@@ -675,6 +839,42 @@ mod tests {
             assert!((back.x - pose.x).abs() < 1e-9 && (back.y - pose.y).abs() < 1e-9);
             assert!((back.theta - pose.theta).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn fk_reaches_the_rounding_floor_from_far_and_near_seeds() {
+        // The corrected Newton and its early stops must not trade accuracy: from a seed at
+        // the target of a stage with 0.1 deg / 0.01 mm errors (the reached pose 0.05-0.3 mm
+        // away) and from one a micron off, the pose FK returns puts the loop on its joints
+        // to the rounding of the loop equations (|d|^2 ~ l2^2 to 1e-16: about 1e-14 mm).
+        let mut rng = crate::rng::seeded(21);
+        let mut dq = crate::model::ParamVector::zeros();
+        for (j, v) in dq.iter_mut().enumerate() {
+            let sd = if crate::model::ParamKind::ALL[j % 7].is_angle() { 0.1f64.to_radians() } else { 0.01 };
+            *v = sd * crate::rng::normal(&mut rng);
+        }
+        let truth = Prepared::new(&nominal().perturbed(&dq));
+        let nominal_k = Prepared::new(&nominal());
+        let mut worst: f64 = 0.0;
+        for _ in 0..300 {
+            let (r, a) =
+                (15.0 * crate::rng::uniform(&mut rng, 0.0, 1.0).sqrt(), crate::rng::uniform(&mut rng, 0.0, 6.3));
+            let target =
+                Pose::from_deg(r * a.cos(), r * a.sin(), THETA0_DEG + crate::rng::uniform(&mut rng, -3.0, 3.0));
+            let q = nominal_k.inverse(&target).unwrap();
+            let far = truth.forward(&q, &target).unwrap();
+            let near_seed = Pose::new(far.x + 1e-3, far.y - 7e-4, far.theta + 2e-5);
+            let near = truth.forward(&q, &near_seed).unwrap();
+            for x in [far, near] {
+                let (st, ct) = x.theta.sin_cos();
+                let ev = truth.loop_eval(&x, ct, st, &q);
+                worst = worst.max(amax3(&ev.r));
+            }
+            // both seeds land on the same pose, to cond(J1) times that rounding
+            let apart = (far.x - near.x).abs().max((far.y - near.y).abs());
+            assert!(apart < 1e-12, "{far} vs {near}: {apart:e} mm apart");
+        }
+        assert!(worst < 5e-14, "largest loop residual {worst:e} mm");
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! Parallel over lattice points with rayon; results are collected in index order and
 //! reduced serially, so the numbers are bit-identical to a serial run.
 
-use crate::model::kinematics::Prepared;
+use crate::model::kinematics::{Prepared, Trig};
 use crate::model::params::wrap_pi;
 use crate::model::{Params, Pose, THETA0_DEG};
 use rayon::prelude::*;
@@ -50,8 +50,9 @@ impl EvalRegion {
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvalSet {
     regions: Vec<EvalRegion>,
-    /// The distinct targets of all regions, in order of first appearance.
-    distinct: Vec<Pose>,
+    /// The distinct targets of all regions, in order of first appearance, with their
+    /// trigonometry (shared by IK and FK, and by every evaluation on the set).
+    distinct: Vec<(Pose, Trig)>,
     /// Per region, the index in `distinct` of each of its targets.
     members: Vec<Vec<usize>>,
 }
@@ -85,7 +86,7 @@ impl EvalSet {
                     .iter()
                     .map(|t| {
                         *index.entry([t.x.to_bits(), t.y.to_bits(), t.theta.to_bits()]).or_insert_with(|| {
-                            distinct.push(*t);
+                            distinct.push((*t, Trig::of(t)));
                             distinct.len() - 1
                         })
                     })
@@ -152,8 +153,11 @@ pub fn target_error(truth: &Params, params: &Params, target: &Pose) -> Option<(f
 
 /// [`target_error`] with both parameter sets prepared (the fast path in loops).
 pub fn target_error_prepared(truth: &Prepared, params: &Prepared, target: &Pose) -> Option<(f64, f64)> {
-    let q = params.inverse(target).ok()?;
-    let x = truth.forward_robust(&q, target).ok()?;
+    target_error_at(truth, params, target, Trig::of(target))
+}
+
+fn target_error_at(truth: &Prepared, params: &Prepared, target: &Pose, trig: Trig) -> Option<(f64, f64)> {
+    let x = params.round_trip_at(truth, target, trig).ok()?;
     let d = x.minus(target);
     // |dp| is microns to millimetres: the plain root needs none of hypot's overflow care.
     Some(((d[0] * d[0] + d[1] * d[1]).sqrt(), wrap_pi(d[2])))
@@ -185,7 +189,7 @@ fn summarise(name: &str, errs: &[Option<(f64, f64)>]) -> RegionError {
 /// `params`, over every region of `set`.
 pub fn evaluate(truth: &Params, params: &Params, set: &EvalSet) -> Evaluation {
     let (truth, params) = (Prepared::new(truth), Prepared::new(params));
-    let one = |t: &Pose| target_error_prepared(&truth, &params, t);
+    let one = |(t, trig): &(Pose, Trig)| target_error_at(&truth, &params, t, *trig);
     // Called from inside a parallel loop (a Monte Carlo over campaigns) the cores are busy
     // already: splitting again only adds scheduling. Either way the results are collected
     // in index order, so they are the same bits.
