@@ -145,7 +145,7 @@ pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAIN
         // The pivoted QR's bounds settle the rank without an SVD unless a singular value
         // lies within a factor of about 500 of the tolerance (the plans here have their
         // weakest kept direction near 1e-5 and their structural nulls near 1e-16).
-        rank_from_pivots(&pivoted_diagonal(ai.clone()), DECOUPLED_RANK_TOL).unwrap_or_else(|| {
+        rank_from_pivots(&pivoted_diagonal(ai.clone()), PER_CHAIN, DECOUPLED_RANK_TOL).unwrap_or_else(|| {
             let sv = ChainSystem::new(ai, false).svd.singular_values;
             let eps = sv.max() * DECOUPLED_RANK_TOL;
             sv.iter().filter(|&&s| s > eps).count()
@@ -188,38 +188,65 @@ impl LinearStep {
 /// right-hand sides `J1 row i . dX_n` (dX the measured minus the modelled pose); solve by
 /// the pseudo-inverse truncated to the plan's ranks ([`plan_ranks`]).
 pub fn eq14(p: &Params, obs: &[GridObservation]) -> Result<LinearStep, KinError> {
+    // The two halves are independent, but running them side by side (rayon::join) made the
+    // 20 us solve slower: waking the second core costs more than its half of the work.
     let ranks = plan_ranks(p, obs)?;
-    linear_step(p, obs, &ranks)
+    Ok(ReachedSystems::new(p, obs)?.solve(&ranks))
 }
 
 /// [`eq14`] with the plan's ranks given (decoupled-iterated re-linearises with the ranks
 /// of the first solve).
 pub fn linear_step(p: &Params, obs: &[GridObservation], ranks: &[usize; N_CHAINS]) -> Result<LinearStep, KinError> {
-    let n = obs.len();
-    let kin = Prepared::new(p);
-    let reached: Vec<Pose> = obs.iter().map(|o| reached_prepared(&kin, o)).collect::<Result<_, _>>()?;
-    let (a, j1s) = chain_matrices(&kin, reached.iter().zip(obs).map(|(x, o)| (*x, o.q, Trig::of(x))), n);
-    let mut delta = ParamVector::zeros();
-    let mut chains = Vec::with_capacity(N_CHAINS);
-    let mut systems = Vec::with_capacity(N_CHAINS);
-    for (i, ai) in a.into_iter().enumerate() {
-        let mut b = DVector::<f64>::from_fn(n, |k, _| {
-            let (j1, dx) = (&j1s[k], obs[k].measured.minus(&reached[k]));
-            j1[(i, 0)] * dx[0] + j1[(i, 1)] * dx[1] + j1[(i, 2)] * dx[2]
-        });
-        let sys = ChainSystem::new(ai, true);
-        let sv = sys.singular_values();
-        let rank = ranks[i].min(sv.len());
-        let r_pinv = sys.r_pinv(rank);
-        sys.qr.apply_qt(b.as_mut_slice());
-        let d = r_pinv * b.fixed_rows::<PER_CHAIN>(0);
-        for c in 0..PER_CHAIN {
-            delta[i * PER_CHAIN + c] = d[c];
-        }
-        chains.push(ChainSolve { chain: i + 1, rank, singular_values: sv });
-        systems.push((r_pinv, sys));
+    Ok(ReachedSystems::new(p, obs)?.solve(ranks))
+}
+
+/// What Eq. 14 needs at the reached poses before the ranks are known: per chain the
+/// decomposed matrix and the right-hand side `Q^T b`, and J1 at each pose.
+struct ReachedSystems {
+    systems: Vec<(ChainSystem, DVector<f64>)>,
+    j1s: Vec<nalgebra::Matrix3<f64>>,
+}
+
+impl ReachedSystems {
+    fn new(p: &Params, obs: &[GridObservation]) -> Result<ReachedSystems, KinError> {
+        let n = obs.len();
+        let kin = Prepared::new(p);
+        let reached: Vec<Pose> = obs.iter().map(|o| reached_prepared(&kin, o)).collect::<Result<_, _>>()?;
+        let (a, j1s) = chain_matrices(&kin, reached.iter().zip(obs).map(|(x, o)| (*x, o.q, Trig::of(x))), n);
+        let systems = a
+            .into_iter()
+            .enumerate()
+            .map(|(i, ai)| {
+                let mut b = DVector::<f64>::from_fn(n, |k, _| {
+                    let (j1, dx) = (&j1s[k], obs[k].measured.minus(&reached[k]));
+                    j1[(i, 0)] * dx[0] + j1[(i, 1)] * dx[1] + j1[(i, 2)] * dx[2]
+                });
+                let sys = ChainSystem::new(ai, true);
+                sys.qr.apply_qt(b.as_mut_slice());
+                (sys, b)
+            })
+            .collect();
+        Ok(ReachedSystems { systems, j1s })
     }
-    Ok(LinearStep { delta, chains, systems, j1s })
+
+    /// The pseudo-inverse solve truncated to `ranks`.
+    fn solve(self, ranks: &[usize; N_CHAINS]) -> LinearStep {
+        let mut delta = ParamVector::zeros();
+        let mut chains = Vec::with_capacity(N_CHAINS);
+        let mut systems = Vec::with_capacity(N_CHAINS);
+        for (i, (sys, qtb)) in self.systems.into_iter().enumerate() {
+            let sv = sys.singular_values();
+            let rank = ranks[i].min(sv.len());
+            let r_pinv = sys.r_pinv(rank);
+            let d = r_pinv * qtb.fixed_rows::<PER_CHAIN>(0);
+            for c in 0..PER_CHAIN {
+                delta[i * PER_CHAIN + c] = d[c];
+            }
+            chains.push(ChainSolve { chain: i + 1, rank, singular_values: sv });
+            systems.push((r_pinv, sys));
+        }
+        LinearStep { delta, chains, systems, j1s: self.j1s }
+    }
 }
 
 /// Size of a parameter step in mm (angles times 100 mm).

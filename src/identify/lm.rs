@@ -1,11 +1,11 @@
 //! Levenberg-Marquardt on nalgebra, written here rather than taken from the
 //! `levenberg-marquardt` crate: that crate (0.15) is built on nalgebra 0.34 while prrcal
 //! uses 0.35 (two incompatible matrix types), and calibration needs what it does not give:
-//! parameters locked by the caller, priors as extra residual rows, and the SVD of the
-//! final Jacobian for the rank report and the covariance. The problem is small (at most 21
-//! unknowns, a few hundred residuals), so each step is solved by an SVD (of the small R of
-//! the scaled Jacobian's QR, once per iteration for every damping trial) instead of normal
-//! equations: weak directions (alpha, model.md) stay accurate. The fit stops when a step
+//! parameters locked by the caller, priors as extra residual rows, and the final Jacobian
+//! for the rank report and the covariance. The problem is small (at most 21 unknowns, a few
+//! hundred residuals), so each step is solved from the QR of the scaled Jacobian (once per
+//! iteration; each damping trial re-triangularises its small R by Givens rotations) instead
+//! of normal equations: weak directions (alpha, model.md) stay accurate. The fit stops when a step
 //! gains, or the linear model predicts it would gain, less than `cost_tol` of the cost: near
 //! the minimum the cost's own rounding (FK to 1e-12 mm) is larger than such gains.
 //!
@@ -84,7 +84,7 @@ pub fn solve_lazy<E, S>(
     while it < settings.max_iterations {
         it += 1;
         let d = column_norms(&h);
-        // Scaled problem: columns of h divided by d, unknown y = D dx. Its SVD does not
+        // Scaled problem: columns of h divided by d, unknown y = D dx. Its QR does not
         // depend on lambda: one per iteration serves every damping trial.
         let hs = DMatrix::from_fn(h.nrows(), n, |i, j| h[(i, j)] / d[j]);
         let step = DampedStep::new(hs, &r);
@@ -254,6 +254,45 @@ impl DampedStep {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// argmin |r - hs y|^2 + lambda |y|^2 directly: the augmented system [hs; sqrt(lambda) I]
+    /// by nalgebra's SVD.
+    fn reference_step(hs: &DMatrix<f64>, r: &DVector<f64>, lambda: f64) -> DVector<f64> {
+        let (m, n) = hs.shape();
+        let mut a = DMatrix::zeros(m + n, n);
+        a.view_mut((0, 0), (m, n)).copy_from(hs);
+        for j in 0..n {
+            a[(m + j, j)] = lambda.sqrt();
+        }
+        let mut b = DVector::zeros(m + n);
+        b.rows_mut(0, m).copy_from(r);
+        a.svd(true, true).solve(&b, 1e-300).unwrap()
+    }
+
+    #[test]
+    fn damped_step_matches_the_augmented_least_squares_solution() {
+        let mut rng = crate::rng::seeded(8);
+        // tall, tall with a dependent column (rank-deficient R), and wide (padded)
+        for (m, n, dependent) in [(30, 6, false), (30, 6, true), (4, 6, false)] {
+            let mut hs = DMatrix::from_fn(m, n, |_, _| crate::rng::normal(&mut rng));
+            if dependent {
+                let c = hs.column(1) * 2.0 - hs.column(3);
+                hs.set_column(5, &c);
+            }
+            let r = DVector::from_fn(m, |_, _| crate::rng::normal(&mut rng));
+            let step = DampedStep::new(hs.clone(), &r);
+            for lambda in [1e-6, 1e-3, 1.0, 1e3] {
+                let y = step.at(lambda);
+                let want = reference_step(&hs, &r, lambda);
+                let err = (&y - &want).amax() / want.amax();
+                assert!(err < 1e-9, "m {m} n {n} lambda {lambda}: {err:e}");
+                // the predicted decrease is |r|^2 - |r - hs y|^2
+                let direct = r.norm_squared() - (&r - &hs * &y).norm_squared();
+                let pred = step.predicted_decrease(&y);
+                assert!((pred - direct).abs() <= 1e-10 * direct.abs().max(1.0), "{pred} vs {direct}");
+            }
+        }
+    }
 
     #[test]
     fn fits_an_exponential_exactly() {

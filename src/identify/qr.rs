@@ -133,14 +133,15 @@ pub fn pivoted_diagonal(mut a: DMatrix<f64>) -> Vec<f64> {
 /// So `s_k > tol s_1` for sure when `3 |r_kk| / sqrt(4^k + 6k - 1) > tol sqrt(n) |r_11|`, and
 /// `s_k <= tol s_1` for sure when `sqrt(n - k + 1) |r_kk| <= tol |r_11|`; each side keeps a
 /// factor 2 more for the rounding of r_kk (about n eps |r_11|).
-pub fn rank_from_pivots(diag: &[f64], tol: f64) -> Option<usize> {
-    let n = diag.len();
+pub fn rank_from_pivots(diag: &[f64], cols: usize, tol: f64) -> Option<usize> {
+    // The bounds are in the number of columns; a wide matrix's missing r_kk are zeros.
+    let n = cols.max(diag.len());
+    if diag.iter().any(|r| !r.is_finite()) {
+        return None;
+    }
     let Some(&r11) = diag.first() else { return Some(0) };
     if r11 == 0.0 {
         return Some(0);
-    }
-    if r11.is_nan() || r11 < 0.0 || !r11.is_finite() {
-        return None;
     }
     let mut rank = 0;
     for (i, &r) in diag.iter().enumerate() {
@@ -203,7 +204,7 @@ mod tests {
             let svd_rank = sv.iter().filter(|&&s| s > tol * sv.max()).count();
             let diag = pivoted_diagonal(a.clone());
             assert!(diag.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-12)), "{diag:?}");
-            if let Some(r) = rank_from_pivots(&diag, tol) {
+            if let Some(r) = rank_from_pivots(&diag, 7, tol) {
                 assert_eq!(r, svd_rank, "case {case}: {diag:?} vs {sv}");
             }
         }
@@ -211,13 +212,16 @@ mod tests {
         let mut a = DMatrix::from_fn(20, 4, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
         let c = a.column(0) + a.column(1);
         a.set_column(3, &c);
-        assert_eq!(rank_from_pivots(&pivoted_diagonal(a), 1e-9), Some(3));
-        assert_eq!(rank_from_pivots(&[0.0, 0.0], 1e-9), Some(0));
-        assert_eq!(rank_from_pivots(&[1.0, 1e-8], 1e-9), Some(2));
-        assert_eq!(rank_from_pivots(&[1.0, 1e-9], 1e-9), None);
-        assert_eq!(rank_from_pivots(&[1.0, 1e-11], 1e-9), Some(1));
-        assert_eq!(rank_from_pivots(&[1.0, 1e-11, 1e-3], 1e-9), None);
-        assert_eq!(rank_from_pivots(&[f64::NAN, 1.0], 1e-9), None);
+        assert_eq!(rank_from_pivots(&pivoted_diagonal(a), 4, 1e-9), Some(3));
+        assert_eq!(rank_from_pivots(&[0.0, 0.0], 2, 1e-9), Some(0));
+        assert_eq!(rank_from_pivots(&[1.0, 1e-8], 2, 1e-9), Some(2));
+        assert_eq!(rank_from_pivots(&[1.0, 1e-9], 2, 1e-9), None);
+        assert_eq!(rank_from_pivots(&[1.0, 1e-11], 2, 1e-9), Some(1));
+        assert_eq!(rank_from_pivots(&[1.0, 1e-11, 1e-3], 3, 1e-9), None);
+        assert_eq!(rank_from_pivots(&[f64::NAN, 1.0], 2, 1e-9), None);
+        assert_eq!(rank_from_pivots(&[1.0, -f64::NAN], 2, 1e-9), None);
+        // wide: 2 rows of 5 columns, the bounds counted in columns
+        assert_eq!(rank_from_pivots(&[1.0, 1e-3], 5, 1e-9), Some(2));
     }
 
     #[test]

@@ -368,9 +368,11 @@ impl Prepared {
             let correction = mul3(&adj, &ev.curvature(&newton, &self.inv_l2), -inv_det);
             let corrected = amax3(&correction) <= 0.25 * amax3(&newton);
             let step: V3 = if corrected { std::array::from_fn(|i| newton[i] + correction[i]) } else { newton };
-            // After a corrected step this small the residual is O(step^3 / l2^2) < 1e-18 mm,
-            // so take it without another evaluation; J1 (for the mode and conditioning checks)
-            // moves by a relative 1e-6 at most.
+            // After a corrected step this small the residual is O(cond(J1) step^3 / l2^2):
+            // below 1e-18 mm on this stage (cond < 10) and below FK_TOL_MM up to cond 1e6, so
+            // take it without another evaluation. The mode and conditioning checks then use
+            // J1 from up to 2e-5 mm / 7e-7 rad before the returned pose (a relative 1e-6),
+            // which only matters at a singularity's or mode's very boundary.
             if corrected && step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < FK_LAST_STEP_MM {
                 let x = Pose::new(x.x + step[0], x.y + step[1], x.theta + step[2]);
                 return self.accept(q, x, &ev.j1, &ev.along, det, &adj, seed_det);
