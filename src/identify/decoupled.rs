@@ -19,7 +19,7 @@ use super::qr::{HouseholderQr, pivoted_diagonal, rank_from_pivots};
 use super::uncertainty::{DataModel, predict};
 use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
-use crate::model::jacobian::{ChainRow, chain_row_from_units};
+use crate::model::jacobian::{ChainRow, j1_and_rows};
 use crate::model::kinematics::{Prepared, Trig};
 use crate::model::{
     Joints, KinError, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, param_label,
@@ -107,15 +107,11 @@ fn chain_matrices(
     let mut j1s = Vec::with_capacity(n);
     for (x, q, trig) in poses {
         let (s, e, ug) = kin.units_at(&x, &q, trig);
-        for (i, r) in rows.iter_mut().enumerate() {
-            r.push(chain_row_from_units(s[i], kin.l3(i), e[i], kin.guide_dir(i), ug[i]));
+        let (j1, chain_rows) = j1_and_rows(kin, &s, &e, &ug);
+        for (r, row) in rows.iter_mut().zip(chain_rows) {
+            r.push(row);
         }
-        // J1 (Eq. 7): rows [u(theta_i), l3_i sin(gamma_i - theta_i)].
-        j1s.push(nalgebra::Matrix3::from_fn(|i, c| match c {
-            0 => e[i][0],
-            1 => e[i][1],
-            _ => kin.l3(i) * (e[i][0] * ug[i][1] - e[i][1] * ug[i][0]),
-        }));
+        j1s.push(j1);
     }
     let a = rows.map(|r| {
         let mut data = Vec::with_capacity(r.len() * PER_CHAIN);

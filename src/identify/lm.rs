@@ -154,10 +154,9 @@ pub fn column_norms(h: &DMatrix<f64>) -> DVector<f64> {
 /// `qrsolv`): O(n^3 / 3) per trial, no normal equations (so weak directions keep their
 /// accuracy) and no SVD (an n x n SVD per iteration cost ten times as much).
 struct DampedStep {
-    /// R (n x n, upper triangular), column-major.
-    r: Vec<f64>,
+    /// R (n x n, upper triangular) and c = (Q^T r)[..n].
+    r: DMatrix<f64>,
     c: Vec<f64>,
-    n: usize,
     /// Floor of the damping: `(1e-14 |R|_F)^2`. It keeps a rank-deficient R solvable at
     /// lambda = 0, steering the exactly null directions to zero; beside the smallest
     /// damping LM uses (1e-12) it is negligible.
@@ -177,25 +176,20 @@ impl DampedStep {
         let qr = HouseholderQr::new(hs);
         let mut qtr = r;
         qr.apply_qt(qtr.as_mut_slice());
-        let rm = qr.r();
-        let lambda_floor = (1e-14 * rm.norm()).powi(2);
-        DampedStep { r: rm.as_slice().to_vec(), c: qtr.as_slice()[..n].to_vec(), n, lambda_floor }
-    }
-
-    #[inline]
-    fn r_at(&self, i: usize, j: usize) -> f64 {
-        self.r[j * self.n + i]
+        let r = qr.r();
+        let lambda_floor = (1e-14 * r.norm()).powi(2);
+        DampedStep { r, c: qtr.as_slice()[..n].to_vec(), lambda_floor }
     }
 
     /// The step at `lambda`.
     fn at(&self, lambda: f64) -> DVector<f64> {
-        let n = self.n;
+        let n = self.r.ncols();
         let delta = lambda.max(self.lambda_floor).sqrt();
         // s: the working triangle, row-major upper part; z: its right-hand side.
         let mut s = vec![0.0; n * n];
         for i in 0..n {
             for j in i..n {
-                s[i * n + j] = self.r_at(i, j);
+                s[i * n + j] = self.r[(i, j)];
             }
         }
         let mut z = self.c.clone();
@@ -241,10 +235,10 @@ impl DampedStep {
     /// Decrease of the linearised cost for the step `y`: |r|^2 - |r - hs y|^2 =
     /// |c|^2 - |c - R y|^2 = (R y) . (2 c - R y).
     fn predicted_decrease(&self, y: &DVector<f64>) -> f64 {
-        let n = self.n;
+        let n = self.r.ncols();
         (0..n)
             .map(|i| {
-                let ry: f64 = (i..n).map(|j| self.r_at(i, j) * y[j]).sum();
+                let ry: f64 = (i..n).map(|j| self.r[(i, j)] * y[j]).sum();
                 ry * (2.0 * self.c[i] - ry)
             })
             .sum()

@@ -20,23 +20,10 @@ impl HouseholderQr {
         let steps = n.min(m);
         let mut tau = vec![0.0; steps];
         let d = a.as_mut_slice();
-        for k in 0..steps {
-            let (head, rest) = d.split_at_mut((k + 1) * m);
-            let col = &mut head[k * m..];
-            let alpha = col[k];
-            let xnorm2 = dot(&col[k + 1..], &col[k + 1..]);
-            if xnorm2 == 0.0 {
-                continue;
-            }
-            let beta = -alpha.signum() * (alpha * alpha + xnorm2).sqrt();
-            tau[k] = (beta - alpha) / beta;
-            let scale = 1.0 / (alpha - beta);
-            col[k + 1..].iter_mut().for_each(|v| *v *= scale);
-            col[k] = beta;
-            for cj in rest.chunks_exact_mut(m) {
-                let w = tau[k] * (cj[k] + dot(&col[k + 1..], &cj[k + 1..]));
-                cj[k] -= w;
-                cj[k + 1..].iter_mut().zip(&col[k + 1..]).for_each(|(c, v)| *c -= w * v);
+        for (k, t) in tau.iter_mut().enumerate() {
+            if let Some((beta, tk)) = householder_step(d, m, k) {
+                d[k * m + k] = beta;
+                *t = tk;
             }
         }
         HouseholderQr { a, tau }
@@ -99,26 +86,35 @@ pub fn pivoted_diagonal(mut a: DMatrix<f64>) -> Vec<f64> {
                 d.swap(k * m + i, p * m + i);
             }
         }
-        let (head, rest) = d.split_at_mut((k + 1) * m);
-        let col = &mut head[k * m..];
-        let alpha = col[k];
-        let xnorm2 = dot(&col[k + 1..], &col[k + 1..]);
-        if xnorm2 == 0.0 {
-            diag.push(alpha.abs());
-            continue;
-        }
-        let beta = -alpha.signum() * (alpha * alpha + xnorm2).sqrt();
-        let tau = (beta - alpha) / beta;
-        let scale = 1.0 / (alpha - beta);
-        col[k + 1..].iter_mut().for_each(|v| *v *= scale);
-        for cj in rest.chunks_exact_mut(m) {
-            let w = tau * (cj[k] + dot(&col[k + 1..], &cj[k + 1..]));
-            cj[k] -= w;
-            cj[k + 1..].iter_mut().zip(&col[k + 1..]).for_each(|(c, v)| *c -= w * v);
-        }
-        diag.push(beta.abs());
+        let r_kk = householder_step(d, m, k).map_or(d[k * m + k], |(beta, _)| beta);
+        diag.push(r_kk.abs());
     }
     diag
+}
+
+/// One step of Householder QR on the column-major m-row matrix `d`: the reflection that
+/// zeroes column k below row k, stored below the diagonal (first entry 1, implicit, as
+/// LAPACK's dgeqr2 keeps it) and applied to the columns after k. Returns `(r_kk, tau)`, or
+/// `None` when the column is zero below the diagonal already (no reflection). The caller
+/// writes r_kk where it wants it.
+fn householder_step(d: &mut [f64], m: usize, k: usize) -> Option<(f64, f64)> {
+    let (head, rest) = d.split_at_mut((k + 1) * m);
+    let col = &mut head[k * m..];
+    let alpha = col[k];
+    let xnorm2 = dot(&col[k + 1..], &col[k + 1..]);
+    if xnorm2 == 0.0 {
+        return None;
+    }
+    let beta = -alpha.signum() * (alpha * alpha + xnorm2).sqrt();
+    let tau = (beta - alpha) / beta;
+    let scale = 1.0 / (alpha - beta);
+    col[k + 1..].iter_mut().for_each(|v| *v *= scale);
+    for cj in rest.chunks_exact_mut(m) {
+        let w = tau * (cj[k] + dot(&col[k + 1..], &cj[k + 1..]));
+        cj[k] -= w;
+        cj[k + 1..].iter_mut().zip(&col[k + 1..]).for_each(|(c, v)| *c -= w * v);
+    }
+    Some((beta, tau))
 }
 
 /// The number of singular values above `tol` times the largest, from the pivoted QR's

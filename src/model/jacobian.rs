@@ -44,8 +44,9 @@ pub fn chain_row(alpha: f64, l3: f64, st: &ChainState) -> ChainRow {
 }
 
 /// J1 (Eq. 7: rows [u(theta_i), l3_i sin(gamma_i - theta_i)]) and the rows A_ii from the
-/// loop's unit vectors (slider coordinates s, e = u(theta_i), ug = u(gamma_i)).
-fn assemble(
+/// loop's unit vectors (slider coordinates s, e = u(theta_i), ug = u(gamma_i), as
+/// [`Prepared::units_at`] gives them).
+pub fn j1_and_rows(
     k: &Prepared,
     s: &[f64; N_CHAINS],
     e: &[[f64; 2]; N_CHAINS],
@@ -78,7 +79,7 @@ impl PoseModel {
     pub fn at_prepared(k: &Prepared, pose: &Pose) -> Result<PoseModel, KinError> {
         let q = k.inverse(pose)?;
         let (states, e, ug) = k.states(pose, &q);
-        let (j1, rows) = assemble(k, &states.map(|st| st.s), &e, &ug);
+        let (j1, rows) = j1_and_rows(k, &states.map(|st| st.s), &e, &ug);
         Ok(PoseModel { pose: *pose, states, j1, rows })
     }
 
@@ -89,7 +90,7 @@ impl PoseModel {
         let trig = Trig::of(pose);
         let q = k.inverse_at(pose, trig)?;
         let (s, e, ug) = k.units_at(pose, &q, trig);
-        let (j1, rows) = assemble(k, &s, &e, &ug);
+        let (j1, rows) = j1_and_rows(k, &s, &e, &ug);
         Ok(error_jacobian_of(&j1, &rows))
     }
 

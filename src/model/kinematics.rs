@@ -145,6 +145,12 @@ impl LoopEval {
 type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
 
+/// Size of a pose step (mm) with theta weighted by 30 mm, about the platform's lever arm.
+#[inline(always)]
+fn step_size(v: &V3) -> f64 {
+    v[0].abs().max(v[1].abs()).max(v[2].abs() * 30.0)
+}
+
 #[inline(always)]
 fn amax3(v: &V3) -> f64 {
     v[0].abs().max(v[1].abs()).max(v[2].abs())
@@ -161,7 +167,7 @@ fn norm2_3(m: &M3) -> f64 {
     m.iter().flatten().map(|v| v * v).sum()
 }
 
-/// Determinant and adjugate of a 3x3 matrix given by rows ([`adj3`] on arrays).
+/// Determinant and adjugate of a 3x3 matrix given by rows (what [`adj3`] computes).
 #[inline(always)]
 fn adj3_rows(m: &M3) -> (f64, M3) {
     let c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
@@ -263,7 +269,7 @@ impl Prepared {
     }
 
     /// [`Prepared::inverse`] with the pose's trigonometry given (`trig` = [`Trig::of`] the
-    /// pose), for callers that start IK and FK from one pose ([`Prepared::round_trip`]).
+    /// pose), for callers that start IK and FK from one pose ([`Prepared::round_trip_at`]).
     #[inline]
     pub fn inverse_at(&self, pose: &Pose, trig: Trig) -> Result<Joints, KinError> {
         if !pose.is_finite() {
@@ -356,9 +362,9 @@ impl Prepared {
             // last bit of any coordinate here, so the Newton step is the last one. So it is
             // when the residual is already below FK_TOL_MM: the step from it costs nothing
             // and takes the residual to its rounding (about 1e-14 mm) rather than leaving it.
-            if norm <= FK_TOL_MM || newton[0].abs().max(newton[1].abs()).max(newton[2].abs() * 30.0) < FK_DONE_STEP_MM {
+            if norm <= FK_TOL_MM || step_size(&newton) < FK_DONE_STEP_MM {
                 let x = Pose::new(x.x + newton[0], x.y + newton[1], x.theta + newton[2]);
-                return self.accept(q, x, &ev.j1, &ev.along, det, &adj, seed_det);
+                return self.accept(q, x, &ev, det, &adj, seed_det);
             }
             // Second-order correction (a Chebyshev-type step): solve G dx = -(r + Q(newton))
             // with the same adjugate, so the residual after the step is O(dx^3), not O(dx^2),
@@ -373,9 +379,9 @@ impl Prepared {
             // take it without another evaluation. The mode and conditioning checks then use
             // J1 from up to 2e-5 mm / 7e-7 rad before the returned pose (a relative 1e-6),
             // which only matters at a singularity's or mode's very boundary.
-            if corrected && step[0].abs().max(step[1].abs()).max(step[2].abs() * 30.0) < FK_LAST_STEP_MM {
+            if corrected && step_size(&step) < FK_LAST_STEP_MM {
                 let x = Pose::new(x.x + step[0], x.y + step[1], x.theta + step[2]);
-                return self.accept(q, x, &ev.j1, &ev.along, det, &adj, seed_det);
+                return self.accept(q, x, &ev, det, &adj, seed_det);
             }
             // Damping: halve the step until the residual decreases (or the step is tiny).
             let mut lambda = 1.0;
@@ -398,16 +404,13 @@ impl Prepared {
         Err(KinError::NoConvergence { joints: *q, seed: *seed, iterations: FK_MAX_ITER, residual: norm })
     }
 
-    /// The assembly-mode and conditioning checks on a converged pose (`det`, `adj`: the
-    /// determinant and adjugate of `j1`, the loop derivative at or next to `x`; `along`:
-    /// the chains' `(C_i - B_i) . u(alpha_i)` at `x`).
-    #[allow(clippy::too_many_arguments)]
+    /// The assembly-mode and conditioning checks on a converged pose (`ev`: the loop
+    /// evaluation at or next to it; `det`, `adj`: the determinant and adjugate of `ev.j1`).
     fn accept(
         &self,
         q: &Joints,
         x: Pose,
-        j1: &M3,
-        along: &V3,
+        ev: &LoopEval,
         det: f64,
         adj: &M3,
         seed_det: f64,
@@ -419,7 +422,7 @@ impl Prepared {
                 why: format!("det J1 changed sign ({seed_det:.3e} at the seed, {det:.3e} here)"),
             });
         }
-        for (i, (mode, along)) in self.modes.iter().zip(along).enumerate() {
+        for (i, (mode, along)) in self.modes.iter().zip(&ev.along).enumerate() {
             let ok = match mode {
                 SliderMode::Trailing => *along > 0.0,
                 SliderMode::Leading => *along < 0.0,
@@ -432,7 +435,7 @@ impl Prepared {
         // Frobenius condition estimate (within a factor 3 of the 2-norm one): cheap, and only
         // compared with a far threshold here.
         // Squared, so that the square roots are only taken for the error message.
-        let cond2 = norm2_3(j1) * norm2_3(adj) / (det * det);
+        let cond2 = norm2_3(&ev.j1) * norm2_3(adj) / (det * det);
         if cond2.is_nan() || cond2 > SINGULAR_COND * SINGULAR_COND {
             return Err(KinError::NearSingular { pose: x, cond: cond2.sqrt() });
         }
@@ -529,22 +532,8 @@ impl Prepared {
 /// Determinant and adjugate (transposed cofactors) of a 3x3 matrix: `inverse = adj / det`.
 #[inline]
 pub fn adj3(m: &Matrix3<f64>) -> (f64, Matrix3<f64>) {
-    let c00 = m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)];
-    let c01 = m[(1, 2)] * m[(2, 0)] - m[(1, 0)] * m[(2, 2)];
-    let c02 = m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)];
-    let det = m[(0, 0)] * c00 + m[(0, 1)] * c01 + m[(0, 2)] * c02;
-    let adj = Matrix3::new(
-        c00,
-        m[(0, 2)] * m[(2, 1)] - m[(0, 1)] * m[(2, 2)],
-        m[(0, 1)] * m[(1, 2)] - m[(0, 2)] * m[(1, 1)],
-        c01,
-        m[(0, 0)] * m[(2, 2)] - m[(0, 2)] * m[(2, 0)],
-        m[(0, 2)] * m[(1, 0)] - m[(0, 0)] * m[(1, 2)],
-        c02,
-        m[(0, 1)] * m[(2, 0)] - m[(0, 0)] * m[(2, 1)],
-        m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)],
-    );
-    (det, adj)
+    let (det, adj) = adj3_rows(&std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])));
+    (det, Matrix3::from_fn(|i, j| adj[i][j]))
 }
 
 /// Determinant and inverse of a 3x3 matrix by cofactors; `None` when singular.
@@ -666,12 +655,7 @@ impl Prepared {
 
     /// The pose `truth` reaches when commanded to `target` with the joints of `self`'s IK:
     /// IK here, then [`forward_robust`] on `truth` seeded at the target, with the target's
-    /// sin_cos computed once for both (what evaluating a calibration does per target).
-    pub fn round_trip(&self, truth: &Prepared, target: &Pose) -> Result<Pose, KinError> {
-        self.round_trip_at(truth, target, Trig::of(target))
-    }
-
-    /// [`Prepared::round_trip`] with the target's trigonometry given.
+    /// sin_cos (`trig`) shared by both (what evaluating a calibration does per target).
     #[inline]
     pub fn round_trip_at(&self, truth: &Prepared, target: &Pose, trig: Trig) -> Result<Pose, KinError> {
         let q = self.inverse_at(target, trig)?;
