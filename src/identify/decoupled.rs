@@ -7,6 +7,12 @@
 //! minimum-norm solution (model.md: why the paper's Fig. 9 finds some errors "near 0").
 //! The matrix is used in the paper's own units (rad, mm), as Eq. 14 has it.
 //!
+//! The ranks come from the matrices at the commanded poses, the solve from those at the
+//! reached poses FK(p, q). When the joints are the plan's own commands at p (bit for bit:
+//! a campaign run from the exported joint table), the two are the same poses, and [`eq14`]
+//! builds and decomposes one set of matrices without FK; any other joints (read back from
+//! encoders, or p not the plan's model) take the FK path.
+//!
 //! `decoupled-iterated` re-linearises at the estimate: the modelled pose is FK(estimate,
 //! q), J1 and A_ii are evaluated there, and the step is added, until it is below 1e-10 mm
 //! (angles times 100 mm). This is Gauss-Newton on the three loop-closure equations, and it
@@ -16,6 +22,7 @@ use super::exact::residual_report;
 use super::identifiability;
 use super::observations::{Usable, grid_model, plan_model, reached_prepared};
 use super::qr::{HouseholderQr, pivoted_diagonal, rank_from_pivots};
+use super::small_svd::SmallSvd;
 use super::uncertainty::{DataModel, predict};
 use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
@@ -57,22 +64,27 @@ pub struct DecoupledReport {
 /// pseudo-inverse `A^+ = V S^+ U^T Q^T` is applied without forming it.
 struct ChainSystem {
     qr: HouseholderQr,
-    svd: nalgebra::linalg::SVD<f64, nalgebra::Const<PER_CHAIN>, nalgebra::Const<PER_CHAIN>>,
+    svd: SmallSvd<PER_CHAIN>,
 }
 
 type Square7 = nalgebra::SMatrix<f64, PER_CHAIN, PER_CHAIN>;
 type Rows7 = DMatrix<f64>;
 
 impl ChainSystem {
-    fn new(a: Rows7, vectors: bool) -> ChainSystem {
+    /// Chain `chain`'s system; an error only for a non-finite matrix (the observations are
+    /// checked finite before) or an SVD that does not converge (never seen).
+    fn new(a: Rows7, chain: usize) -> Result<ChainSystem, KinError> {
         let qr = HouseholderQr::new(a);
         let r: Square7 = qr.r().fixed_view::<PER_CHAIN, PER_CHAIN>(0, 0).into_owned();
-        ChainSystem { qr, svd: r.svd(vectors, vectors) }
+        let svd = SmallSvd::new(&r).ok_or_else(|| KinError::NonFinite {
+            what: format!("the Eq. 14 matrix of chain {} has non-finite entries or no SVD", chain + 1),
+        })?;
+        Ok(ChainSystem { qr, svd })
     }
 
     /// Singular values, descending.
     fn singular_values(&self) -> Vec<f64> {
-        let mut sv: Vec<f64> = self.svd.singular_values.iter().copied().collect();
+        let mut sv = self.svd.s.to_vec();
         sv.sort_by(|x, y| y.total_cmp(x));
         sv
     }
@@ -80,14 +92,14 @@ impl ChainSystem {
     /// `V S^+ U^T` with the `rank` largest singular values kept (7 x 7): the pseudo-inverse
     /// of R, so that `A^+ = R^+ Q^T`.
     fn r_pinv(&self, rank: usize) -> Square7 {
-        let sv = &self.svd.singular_values;
+        let SmallSvd { u, s, v } = &self.svd;
         let mut order: Vec<usize> = (0..PER_CHAIN).collect();
-        order.sort_by(|&x, &y| sv[y].total_cmp(&sv[x]));
-        let (u, vt) = (self.svd.u.as_ref().expect("u requested"), self.svd.v_t.as_ref().expect("v_t requested"));
+        order.sort_by(|&x, &y| s[y].total_cmp(&s[x]));
         let mut out = Square7::zeros();
         for &k in order.iter().take(rank) {
-            if sv[k] > 0.0 {
-                out += vt.row(k).transpose() * (u.column(k).transpose() / sv[k]);
+            if s[k] > 0.0 {
+                let u_s = u[k].map(|x| x / s[k]);
+                out += Square7::from_fn(|i, j| v[k][i] * u_s[j]);
             }
         }
         out
@@ -123,30 +135,52 @@ fn chain_matrices(
     (a, j1s)
 }
 
+/// IK with `kin` at each observation's target: the commanded poses, their joints and
+/// the sin_cos that IK and the matrix rows share.
+fn commanded(kin: &Prepared, obs: &[GridObservation]) -> Result<Vec<(Pose, Joints, Trig)>, KinError> {
+    let mut out = Vec::with_capacity(obs.len());
+    // A plan visits a few orientations, each at many positions: one sin_cos per run of
+    // equal theta (the same bits as computing it per target).
+    let mut last: Option<(f64, Trig)> = None;
+    for o in obs {
+        let trig = match last {
+            Some((theta, trig)) if theta.to_bits() == o.target.theta.to_bits() => trig,
+            _ => Trig::of(&o.target),
+        };
+        last = Some((o.target.theta, trig));
+        out.push((o.target, kin.inverse_at(&o.target, trig)?, trig));
+    }
+    Ok(out)
+}
+
 /// Per-chain rank of Eq. 14 for the plan: A_ii built at the commanded poses with `p`
 /// (the plan decides what is observable; at the reached poses a structural null is
 /// blurred by the errors themselves into a tiny singular value that would amplify noise).
 pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAINS], KinError> {
     let kin = Prepared::new(p);
-    // IK and the matrix rows at each target share its sin_cos.
-    let poses: Vec<(Pose, Joints, Trig)> = obs
-        .iter()
-        .map(|o| {
-            let trig = Trig::of(&o.target);
-            kin.inverse_at(&o.target, trig).map(|q| (o.target, q, trig))
-        })
-        .collect::<Result<_, _>>()?;
-    let (a, _) = chain_matrices(&kin, poses.into_iter(), obs.len());
-    Ok(a.map(|ai| {
+    ranks_at(&kin, &commanded(&kin, obs)?)
+}
+
+/// [`plan_ranks`] at the commanded poses `plan`.
+fn ranks_at(kin: &Prepared, plan: &[(Pose, Joints, Trig)]) -> Result<[usize; N_CHAINS], KinError> {
+    let (a, _) = chain_matrices(kin, plan.iter().copied(), plan.len());
+    let mut ranks = [0; N_CHAINS];
+    for (i, ai) in a.into_iter().enumerate() {
         // The pivoted QR's bounds settle the rank without an SVD unless a singular value
         // lies within a factor of about 500 of the tolerance (the plans here have their
         // weakest kept direction near 1e-5 and their structural nulls near 1e-16).
-        rank_from_pivots(&pivoted_diagonal(ai.clone()), PER_CHAIN, DECOUPLED_RANK_TOL).unwrap_or_else(|| {
-            let sv = ChainSystem::new(ai, false).svd.singular_values;
-            let eps = sv.max() * DECOUPLED_RANK_TOL;
-            sv.iter().filter(|&&s| s > eps).count()
-        })
-    }))
+        ranks[i] = match rank_from_pivots(&pivoted_diagonal(ai.clone()), PER_CHAIN, DECOUPLED_RANK_TOL) {
+            Some(r) => r,
+            None => svd_rank(&ChainSystem::new(ai, i)?.svd.s),
+        };
+    }
+    Ok(ranks)
+}
+
+/// The number of singular values above [`DECOUPLED_RANK_TOL`] times the largest.
+fn svd_rank(sv: &[f64]) -> usize {
+    let eps = sv.iter().copied().fold(0.0, f64::max) * DECOUPLED_RANK_TOL;
+    sv.iter().filter(|&&s| s > eps).count()
 }
 
 /// One linearised Eq. 14 solve: the parameter step, what each chain's matrix showed, and
@@ -184,16 +218,27 @@ impl LinearStep {
 /// right-hand sides `J1 row i . dX_n` (dX the measured minus the modelled pose); solve by
 /// the pseudo-inverse truncated to the plan's ranks ([`plan_ranks`]).
 pub fn eq14(p: &Params, obs: &[GridObservation]) -> Result<LinearStep, KinError> {
+    let kin = Prepared::new(p);
+    let plan = commanded(&kin, obs)?;
+    if plan.iter().zip(obs).all(|((_, q, _), o)| *q == o.q) {
+        // The joints are the plan's own commands at p (IK(p, target), bit for bit: the
+        // usual campaign, where the controller ran the exported joint table). Then FK(p, q)
+        // is the target itself, the matrices at the reached poses are the plan's, and one
+        // SVD per chain gives both the ranks and the solve.
+        let systems = ReachedSystems::at(&kin, plan.iter().map(|&(x, _, trig)| (x, trig)).collect(), obs)?;
+        let ranks = systems.svd_ranks();
+        return Ok(systems.solve(&ranks));
+    }
     // The two halves are independent, but running them side by side (rayon::join) made the
     // 20 us solve slower: waking the second core costs more than its half of the work.
-    let ranks = plan_ranks(p, obs)?;
-    Ok(ReachedSystems::new(p, obs)?.solve(&ranks))
+    let ranks = ranks_at(&kin, &plan)?;
+    Ok(ReachedSystems::new(&kin, obs)?.solve(&ranks))
 }
 
 /// [`eq14`] with the plan's ranks given (decoupled-iterated re-linearises with the ranks
-/// of the first solve).
+/// of the first solve). Always runs FK to the reached poses.
 pub fn linear_step(p: &Params, obs: &[GridObservation], ranks: &[usize; N_CHAINS]) -> Result<LinearStep, KinError> {
-    Ok(ReachedSystems::new(p, obs)?.solve(ranks))
+    Ok(ReachedSystems::new(&Prepared::new(p), obs)?.solve(ranks))
 }
 
 /// What Eq. 14 needs at the reached poses before the ranks are known: per chain the
@@ -204,25 +249,36 @@ struct ReachedSystems {
 }
 
 impl ReachedSystems {
-    fn new(p: &Params, obs: &[GridObservation]) -> Result<ReachedSystems, KinError> {
+    /// At the poses FK(p, q) of the observations' joints.
+    fn new(kin: &Prepared, obs: &[GridObservation]) -> Result<ReachedSystems, KinError> {
+        let reached =
+            obs.iter().map(|o| reached_prepared(kin, o).map(|x| (x, Trig::of(&x)))).collect::<Result<_, _>>()?;
+        ReachedSystems::at(kin, reached, obs)
+    }
+
+    /// At the given reached poses (with their trig), one per observation.
+    fn at(kin: &Prepared, reached: Vec<(Pose, Trig)>, obs: &[GridObservation]) -> Result<ReachedSystems, KinError> {
         let n = obs.len();
-        let kin = Prepared::new(p);
-        let reached: Vec<Pose> = obs.iter().map(|o| reached_prepared(&kin, o)).collect::<Result<_, _>>()?;
-        let (a, j1s) = chain_matrices(&kin, reached.iter().zip(obs).map(|(x, o)| (*x, o.q, Trig::of(x))), n);
+        let (a, j1s) = chain_matrices(kin, reached.iter().zip(obs).map(|(&(x, trig), o)| (x, o.q, trig)), n);
         let systems = a
             .into_iter()
             .enumerate()
             .map(|(i, ai)| {
                 let mut b = DVector::<f64>::from_fn(n, |k, _| {
-                    let (j1, dx) = (&j1s[k], obs[k].measured.minus(&reached[k]));
+                    let (j1, dx) = (&j1s[k], obs[k].measured.minus(&reached[k].0));
                     j1[(i, 0)] * dx[0] + j1[(i, 1)] * dx[1] + j1[(i, 2)] * dx[2]
                 });
-                let sys = ChainSystem::new(ai, true);
+                let sys = ChainSystem::new(ai, i)?;
                 sys.qr.apply_qt(b.as_mut_slice());
-                (sys, b)
+                Ok((sys, b))
             })
-            .collect();
+            .collect::<Result<_, KinError>>()?;
         Ok(ReachedSystems { systems, j1s })
+    }
+
+    /// The ranks of these matrices themselves (for when they are the plan's).
+    fn svd_ranks(&self) -> [usize; N_CHAINS] {
+        std::array::from_fn(|i| svd_rank(&self.systems[i].0.svd.s))
     }
 
     /// The pseudo-inverse solve truncated to `ranks`.
@@ -464,6 +520,43 @@ mod tests {
         assert_eq!(plan_ranks(&p, &three).unwrap(), [6, 6, 6]);
         let chains = linear_step(&p, &three, &[6, 6, 6]).unwrap().chains;
         assert!(chains.iter().all(|ch| ch.rank == 6 && ch.singular_values.len() == 7), "{chains:?}");
+    }
+
+    #[test]
+    fn the_plans_own_commands_skip_fk_and_agree_with_the_fk_path() {
+        let mut c = Campaign::new(15, 0.05, 0.05);
+        let p = Params::nominal();
+        let obs = c.grid_obs3();
+        let kin = Prepared::new(&p);
+        // The premise of the shortcut: FK(p, IK(p, target)) is the target, to rounding.
+        for o in &obs {
+            let d = reached_prepared(&kin, o).unwrap().minus(&o.target);
+            assert!(d.iter().all(|v| v.abs() < 1e-12), "{d:?}");
+        }
+        let short = eq14(&p, &obs).unwrap();
+        let full = linear_step(&p, &obs, &plan_ranks(&p, &obs).unwrap()).unwrap();
+        assert_eq!(short.chains.iter().map(|ch| ch.rank).collect::<Vec<_>>(), vec![6, 6, 6]);
+        for (a, b) in short.chains.iter().zip(&full.chains) {
+            assert_eq!(a.rank, b.rank);
+            let top = b.singular_values[0];
+            for (x, y) in a.singular_values.iter().zip(&b.singular_values) {
+                assert!((x - y).abs() < 1e-13 * top, "{:?} vs {:?}", a.singular_values, b.singular_values);
+            }
+        }
+        // The step agrees to the conditioning of the weakest kept direction (about 1e5).
+        let (ds, df) = (short.delta, full.delta);
+        assert!((ds - df).amax() < 1e-9 * df.amax(), "{:e} of {:e}", (ds - df).amax(), df.amax());
+        let (ms, mf) = (short.map(), full.map());
+        assert!((&ms - &mf).amax() < 1e-9 * mf.amax());
+        // Joints that are not the commands (an encoder read-back, 1 nm off) take the FK path:
+        // then eq14 is linear_step with the plan's ranks, bit for bit.
+        let mut read = obs.clone();
+        read[7].q.0[1] += 1e-6;
+        let general = eq14(&p, &read).unwrap();
+        let explicit = linear_step(&p, &read, &plan_ranks(&p, &read).unwrap()).unwrap();
+        assert_eq!(general.delta, explicit.delta);
+        assert_eq!(general.chains, explicit.chains);
+        assert!(general.delta != ds, "the 1 nm read-back must move the step");
     }
 
     #[test]

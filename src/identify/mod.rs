@@ -26,6 +26,7 @@ pub mod montecarlo;
 pub mod observations;
 pub mod qr;
 pub mod report;
+pub mod small_svd;
 pub mod uncertainty;
 pub mod validation;
 

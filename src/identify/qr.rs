@@ -109,10 +109,26 @@ fn householder_step(d: &mut [f64], m: usize, k: usize) -> Option<(f64, f64)> {
     let tau = (beta - alpha) / beta;
     let scale = 1.0 / (alpha - beta);
     col[k + 1..].iter_mut().for_each(|v| *v *= scale);
-    for cj in rest.chunks_exact_mut(m) {
-        let w = tau * (cj[k] + dot(&col[k + 1..], &cj[k + 1..]));
-        cj[k] -= w;
-        cj[k + 1..].iter_mut().zip(&col[k + 1..]).for_each(|(c, v)| *c -= w * v);
+    let v = &col[k + 1..];
+    // Two columns at a time: one pass over v serves both, and their two dot products are
+    // independent chains of additions. Each column's arithmetic is the one-column order.
+    let mut pairs = rest.chunks_exact_mut(2 * m);
+    for pair in &mut pairs {
+        let (a, b) = pair.split_at_mut(m);
+        let (da, db) = dot2(v, &a[k + 1..], &b[k + 1..]);
+        let (wa, wb) = (tau * (a[k] + da), tau * (b[k] + db));
+        a[k] -= wa;
+        b[k] -= wb;
+        for ((x, y), v) in a[k + 1..].iter_mut().zip(&mut b[k + 1..]).zip(v) {
+            *x -= wa * v;
+            *y -= wb * v;
+        }
+    }
+    let last = pairs.into_remainder();
+    if !last.is_empty() {
+        let w = tau * (last[k] + dot(v, &last[k + 1..]));
+        last[k] -= w;
+        last[k + 1..].iter_mut().zip(v).for_each(|(c, v)| *c -= w * v);
     }
     Some((beta, tau))
 }
@@ -173,6 +189,23 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
+/// `(dot(v, a), dot(v, b))` in one pass, each summed exactly as [`dot`] sums it.
+fn dot2(v: &[f64], a: &[f64], b: &[f64]) -> (f64, f64) {
+    let n = v.len().min(a.len()).min(b.len());
+    let (v, a, b) = (&v[..n], &a[..n], &b[..n]);
+    let (cv, ca, cb) = (v.as_chunks::<4>(), a.as_chunks::<4>(), b.as_chunks::<4>());
+    let (mut sa, mut sb) = ([0.0; 4], [0.0; 4]);
+    for ((x, y), z) in cv.0.iter().zip(ca.0).zip(cb.0) {
+        for k in 0..4 {
+            sa[k] += x[k] * y[k];
+            sb[k] += x[k] * z[k];
+        }
+    }
+    let ta: f64 = cv.1.iter().zip(ca.1).map(|(x, y)| x * y).sum();
+    let tb: f64 = cv.1.iter().zip(cb.1).map(|(x, z)| x * z).sum();
+    ((sa[0] + sa[1]) + (sa[2] + sa[3]) + ta, (sb[0] + sb[1]) + (sb[2] + sb[3]) + tb)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -218,6 +251,18 @@ mod tests {
         assert_eq!(rank_from_pivots(&[1.0, -f64::NAN], 2, 1e-9), None);
         // wide: 2 rows of 5 columns, the bounds counted in columns
         assert_eq!(rank_from_pivots(&[1.0, 1e-3], 5, 1e-9), Some(2));
+    }
+
+    #[test]
+    fn dot2_sums_each_product_as_dot_does() {
+        let mut rng = crate::rng::seeded(3);
+        for n in 0..23 {
+            let x: Vec<f64> = (0..n).map(|_| crate::rng::normal(&mut rng)).collect();
+            let y: Vec<f64> = (0..n).map(|_| crate::rng::normal(&mut rng) * 1e8).collect();
+            let z: Vec<f64> = (0..n + 2).map(|_| crate::rng::normal(&mut rng) * 1e-8).collect();
+            let (a, b) = dot2(&x, &y, &z);
+            assert_eq!((a.to_bits(), b.to_bits()), (dot(&x, &y).to_bits(), dot(&x, &z[..n]).to_bits()), "n = {n}");
+        }
     }
 
     #[test]
