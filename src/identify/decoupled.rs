@@ -220,7 +220,7 @@ impl LinearStep {
 pub fn eq14(p: &Params, obs: &[GridObservation]) -> Result<LinearStep, KinError> {
     let kin = Prepared::new(p);
     let plan = commanded(&kin, obs)?;
-    if plan.iter().zip(obs).all(|((_, q, _), o)| *q == o.q) {
+    if joints_are_the_commands(&plan, obs) {
         // The joints are the plan's own commands at p (IK(p, target), bit for bit: the
         // usual campaign, where the controller ran the exported joint table). Then FK(p, q)
         // is the target itself, the matrices at the reached poses are the plan's, and one
@@ -233,6 +233,11 @@ pub fn eq14(p: &Params, obs: &[GridObservation]) -> Result<LinearStep, KinError>
     // 20 us solve slower: waking the second core costs more than its half of the work.
     let ranks = ranks_at(&kin, &plan)?;
     Ok(ReachedSystems::new(&kin, obs)?.solve(&ranks))
+}
+
+/// Whether every observation's joints are, bit for bit, the plan's IK at its target.
+fn joints_are_the_commands(plan: &[(Pose, Joints, Trig)], obs: &[GridObservation]) -> bool {
+    plan.len() == obs.len() && plan.iter().zip(obs).all(|((_, q, _), o)| *q == o.q)
 }
 
 /// [`eq14`] with the plan's ranks given (decoupled-iterated re-linearises with the ranks
@@ -533,6 +538,7 @@ mod tests {
             let d = reached_prepared(&kin, o).unwrap().minus(&o.target);
             assert!(d.iter().all(|v| v.abs() < 1e-12), "{d:?}");
         }
+        assert!(joints_are_the_commands(&commanded(&kin, &obs).unwrap(), &obs));
         let short = eq14(&p, &obs).unwrap();
         let full = linear_step(&p, &obs, &plan_ranks(&p, &obs).unwrap()).unwrap();
         assert_eq!(short.chains.iter().map(|ch| ch.rank).collect::<Vec<_>>(), vec![6, 6, 6]);
@@ -552,6 +558,7 @@ mod tests {
         // then eq14 is linear_step with the plan's ranks, bit for bit.
         let mut read = obs.clone();
         read[7].q.0[1] += 1e-6;
+        assert!(!joints_are_the_commands(&commanded(&kin, &read).unwrap(), &read));
         let general = eq14(&p, &read).unwrap();
         let explicit = linear_step(&p, &read, &plan_ranks(&p, &read).unwrap()).unwrap();
         assert_eq!(general.delta, explicit.delta);
