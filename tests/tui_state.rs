@@ -139,6 +139,38 @@ fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
 }
 
 #[test]
+fn a_resumed_session_keeps_the_grid_plan_and_checks_it() {
+    use prrcal::tui::app::plan_fields;
+    use prrcal::tui::session_store::{SessionFile, resume};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.ron");
+    let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
+    let mut app = App::new(config.clone(), Box::new(SessionFile::create(&path).unwrap()));
+    // The plan at three orientations instead of the default one, then a capture (which saves).
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Down, Action::Down, Action::Confirm]);
+    act(&mut app, &[Action::DeleteChar, Action::DeleteChar]);
+    act(&mut app, &"57,60,63".chars().map(Action::Input).collect::<Vec<_>>());
+    act(&mut app, &[Action::Confirm]);
+    let targets = app.plan.view.as_ref().unwrap().accepted.len();
+    assert!(targets > 100, "three orientations: {targets} targets");
+    act(&mut app, &[Action::GoTo(Step::WorldFrame), Action::Confirm]);
+    let on_disk = prrcal::session::read_session(&path).unwrap();
+    let plan = on_disk.choices.plan.clone().expect("the plan settings are saved");
+    assert_eq!((plan.radius_mm, plan.step_mm, plan.orientations_deg.clone()), (10.0, 2.5, vec![57.0, 60.0, 63.0]));
+    drop(app);
+    let back = resume(&path, config.clone()).unwrap();
+    assert_eq!(back.plan.form.get(plan_fields::THETAS).text, "57,60,63");
+    assert_eq!(back.plan.view.as_ref().unwrap().accepted.len(), targets, "the same moves are offered");
+    // A value the plan step would refuse is refused on resume too, naming the field.
+    let mut bad = on_disk;
+    bad.choices.plan.as_mut().unwrap().radius_mm = 99.0;
+    let bad_path = dir.path().join("bad.ron");
+    std::fs::write(&bad_path, prrcal::session::session_ron(&bad)).unwrap();
+    let err = format!("{:#}", resume(&bad_path, config).err().expect("a 99 mm radius is refused"));
+    assert!(err.contains("choices.plan.radius_mm") && err.contains("outside"), "{err}");
+}
+
+#[test]
 fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
     use prrcal::sim::{EvalSet, Scenario, evaluate, stream_seed};
     let dir = tempfile::tempdir().unwrap();

@@ -216,6 +216,20 @@ pub struct Choices {
     /// Parameters that take their assistant-measured value, by label (`alpha_1`, `beta_3`, ...).
     #[serde(default)]
     pub assist_params: Vec<String>,
+    /// The grid plan's settings, so that a resumed session offers the same moves
+    /// (`None`: written by a tool without a plan step; the TUI then starts from its defaults).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan: Option<PlanChoice>,
+}
+
+/// The settings of the grid plan (the TUI's plan step): a square lattice of `step_mm` inside
+/// the circle of `radius_mm`, at each of `orientations_deg`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanChoice {
+    pub radius_mm: f64,
+    pub step_mm: f64,
+    pub orientations_deg: Vec<f64>,
 }
 
 /// One chain's standard uncertainties; `None` where not determined.

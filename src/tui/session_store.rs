@@ -2,14 +2,14 @@
 //! number and time; each save writes the whole session atomically through the session
 //! store, and resuming rebuilds the App from the file's raw captures.
 
-use super::app::{App, CheckItem, MoveTarget, Phase, RunConfig, Stamp, WORLD_LABELS, session_fields};
+use super::app::{App, CheckItem, MoveTarget, Phase, RunConfig, Stamp, WORLD_LABELS, plan_fields, session_fields};
 use super::bench::BenchKind;
 use super::store::Store;
 use super::update;
 use crate::export::params_file::StageFile;
 use crate::measure::{GridObservation, TrackerPoint};
 use crate::model::{Joints, Pose};
-use crate::session::schema::{AssistJointsCapture, Withdrawn};
+use crate::session::schema::{AssistJointsCapture, PlanChoice, Withdrawn};
 use crate::session::{self, AssistPointCapture, Bench, Capture, Measured, PoseCapture, Session};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -82,6 +82,12 @@ pub fn to_session(app: &App) -> Session {
     c.next_seq = app.next_seq;
     s.choices.method = Some(super::derive::METHODS[app.identify.method].name().to_string());
     s.choices.assist_params = app.identify.take_assist.iter().map(|&j| crate::model::param_label(j)).collect();
+    let plan = &app.plan.form;
+    s.choices.plan = Some(PlanChoice {
+        radius_mm: plan.get(plan_fields::RADIUS).value().unwrap_or(10.0),
+        step_mm: plan.get(plan_fields::STEP).value().unwrap_or(2.5),
+        orientations_deg: plan.get(plan_fields::THETAS).values(),
+    });
     s.results = app.results.clone();
     s
 }
@@ -143,6 +149,24 @@ fn set_text(app: &mut App, label: &str, value: String) {
     }
 }
 
+/// The plan step's settings from the session into its form, each checked as the form checks
+/// a typed value.
+fn set_plan(app: &mut App, plan: &PlanChoice) -> anyhow::Result<()> {
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",");
+    let values = [
+        (plan_fields::RADIUS, "radius_mm", format!("{}", plan.radius_mm)),
+        (plan_fields::STEP, "step_mm", format!("{}", plan.step_mm)),
+        (plan_fields::THETAS, "orientations_deg", list(&plan.orientations_deg)),
+    ];
+    for (label, name, text) in values {
+        let field =
+            app.plan.form.fields.iter_mut().find(|f| f.label == label).context("the plan form has the field")?;
+        field.text = field.validate(&text).map_err(|why| anyhow::anyhow!("choices.plan.{name}: {why}"))?;
+    }
+    // The plan itself is derived from these by apply_session_settings.
+    Ok(())
+}
+
 fn stamp(seq: u64, at: Option<session::Timestamp>) -> Stamp {
     Stamp { seq, at }
 }
@@ -178,6 +202,9 @@ pub fn from_session(app: &mut App, s: &Session) -> anyhow::Result<()> {
         if let Some(j) = (0..crate::model::N_PARAMS).find(|&j| crate::model::param_label(j) == *label) {
             app.identify.take_assist.insert(j);
         }
+    }
+    if let Some(plan) = &s.choices.plan {
+        set_plan(app, plan)?;
     }
     if !update::apply_session_settings(app) {
         anyhow::bail!("{}", app.status.as_ref().map(|s| s.text.clone()).unwrap_or_default());
