@@ -82,12 +82,7 @@ pub fn to_session(app: &App) -> Session {
     c.next_seq = app.next_seq;
     s.choices.method = Some(super::derive::METHODS[app.identify.method].name().to_string());
     s.choices.assist_params = app.identify.take_assist.iter().map(|&j| crate::model::param_label(j)).collect();
-    let plan = &app.plan.form;
-    s.choices.plan = Some(PlanChoice {
-        radius_mm: plan.get(plan_fields::RADIUS).value().unwrap_or(10.0),
-        step_mm: plan.get(plan_fields::STEP).value().unwrap_or(2.5),
-        orientations_deg: plan.get(plan_fields::THETAS).values(),
-    });
+    s.choices.plan = Some(update::plan_choice(app));
     s.results = app.results.clone();
     s
 }

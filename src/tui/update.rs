@@ -466,14 +466,20 @@ fn plan_step(app: &mut App, action: Action) {
     }
 }
 
+/// The plan step's settings (what the session saves as `choices.plan`).
+pub fn plan_choice(app: &App) -> crate::session::schema::PlanChoice {
+    let f = &app.plan.form;
+    crate::session::schema::PlanChoice {
+        radius_mm: f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
+        step_mm: f.get(plan_fields::STEP).value().unwrap_or(2.5),
+        orientations_deg: f.get(plan_fields::THETAS).values(),
+    }
+}
+
 /// The plan the step's settings describe.
 fn current_plan(app: &App) -> crate::measure::grid_plan::GridPlan {
-    let f = &app.plan.form;
-    derive::grid_plan(
-        f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
-        f.get(plan_fields::STEP).value().unwrap_or(2.5),
-        &f.get(plan_fields::THETAS).values(),
-    )
+    let c = plan_choice(app);
+    derive::grid_plan(c.radius_mm, c.step_mm, &c.orientations_deg)
 }
 
 /// Recheck the plan from its settings.
@@ -539,13 +545,7 @@ fn prepare_validation(app: &mut App) {
         return app.say(Tone::Warn, "identify first (step 6): the validation set is commanded with the result");
     };
     let chosen = id.chosen;
-    let f = &app.plan.form;
-    let plan = derive::grid_plan(
-        f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
-        f.get(plan_fields::STEP).value().unwrap_or(2.5),
-        &f.get(plan_fields::THETAS).values(),
-    )
-    .interleaved();
+    let plan = current_plan(app).interleaved();
     let v = derive::plan_view(&plan, &chosen);
     let cmds: Vec<(Pose, Joints)> =
         v.accepted.iter().filter_map(|&i| Some((v.targets[i].pose, v.targets[i].q?))).collect();
@@ -855,13 +855,7 @@ fn export_all(app: &mut App) {
         return;
     }
     app.export.written.push(("stage file (RON)".into(), ron));
-    let f = &app.plan.form;
-    let plan = derive::grid_plan(
-        f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
-        f.get(plan_fields::STEP).value().unwrap_or(2.5),
-        &f.get(plan_fields::THETAS).values(),
-    );
-    let v = derive::plan_view(&plan, &id.chosen);
+    let v = derive::plan_view(&current_plan(app), &id.chosen);
     let joints = beside_session(app, "joints.csv");
     match std::fs::write(&joints, joints_table_csv(&v.moves)) {
         Ok(()) => app.export.written.push(("joint-command table (calibrated)".into(), joints)),
