@@ -13,6 +13,14 @@ fn new_app(dir: &std::path::Path) -> App {
     App::new(config, Box::new(MemoryStore::default()))
 }
 
+/// An App that saves to a real session file `s.ron` in `dir`, with the config to resume it.
+fn saved_app(dir: &std::path::Path) -> (App, std::path::PathBuf, RunConfig) {
+    let path = dir.join("s.ron");
+    let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
+    let store = prrcal::tui::session_store::SessionFile::create(&path).unwrap();
+    (App::new(config.clone(), Box::new(store)), path, config)
+}
+
 fn act(app: &mut App, actions: &[Action]) {
     for a in actions {
         update(app, a.clone());
@@ -113,11 +121,9 @@ fn plan_fields_validate_inline_and_replan() {
 
 #[test]
 fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
-    use prrcal::tui::session_store::{SessionFile, resume};
+    use prrcal::tui::session_store::resume;
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("s.ron");
-    let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
-    let mut app = App::new(config.clone(), Box::new(SessionFile::create(&path).unwrap()));
+    let (mut app, path, config) = saved_app(dir.path());
     act(&mut app, &[Action::Confirm, Action::Confirm]);
     let on_disk = prrcal::session::read_session(&path).unwrap();
     assert_eq!(on_disk.captures.assist_points.len(), app.world.captured(), "saved after each capture");
@@ -141,11 +147,9 @@ fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
 #[test]
 fn a_resumed_session_keeps_the_grid_plan_and_checks_it() {
     use prrcal::tui::app::plan_fields;
-    use prrcal::tui::session_store::{SessionFile, resume};
+    use prrcal::tui::session_store::resume;
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("s.ron");
-    let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
-    let mut app = App::new(config.clone(), Box::new(SessionFile::create(&path).unwrap()));
+    let (mut app, path, config) = saved_app(dir.path());
     // The plan at three orientations instead of the default one, then a capture (which saves).
     act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Down, Action::Down, Action::Confirm]);
     act(&mut app, &[Action::DeleteChar, Action::DeleteChar]);

@@ -458,13 +458,9 @@ impl Prepared {
         (states, v.e, v.ug)
     }
 
-    /// What Eq. 7's rows need at `pose` with joints `q`: per chain the slider coordinate
-    /// s_i, u(theta_i) and u(gamma_i) ([`Prepared::states`] without the atan2 of theta_i).
-    pub fn units(&self, pose: &Pose, q: &Joints) -> ([f64; N_CHAINS], [[f64; 2]; N_CHAINS], [[f64; 2]; N_CHAINS]) {
-        self.units_at(pose, q, Trig::of(pose))
-    }
-
-    /// [`Prepared::units`] with the pose's trigonometry given.
+    /// What Eq. 7's rows need at `pose` with joints `q`, the pose's trigonometry given
+    /// (`trig` = [`Trig::of`] the pose): per chain the slider coordinate s_i, u(theta_i) and
+    /// u(gamma_i) ([`Prepared::states`] without the atan2 of theta_i).
     #[allow(clippy::type_complexity)]
     pub fn units_at(
         &self,
