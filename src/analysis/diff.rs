@@ -4,7 +4,7 @@
 //! Both parameter sets are first put into model.md's gauges (A_i on the guide-line
 //! intersections, platform x axis C1 -> C2) so that equal stages give equal numbers.
 
-use crate::model::gauge::to_gauge;
+use crate::model::gauge::guide_gauge;
 use crate::model::params::wrap_pi;
 use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_label};
 
@@ -49,7 +49,7 @@ impl ParamDiff {
 /// Compare two calibrations (parameters in internal units, sigma in internal units with
 /// non-finite meaning "not determined").
 pub fn compare(a: &Params, sigma_a: &ParamVector, b: &Params, sigma_b: &ParamVector) -> Vec<ParamDiff> {
-    let (va, vb) = (to_gauge(a).to_vector(), to_gauge(b).to_vector());
+    let (va, vb) = (guide_gauge(a).to_vector(), guide_gauge(b).to_vector());
     let known = |s: f64, k: ParamKind| (s.is_finite() && s >= 0.0).then(|| k.to_display(s));
     (0..N_PARAMS)
         .map(|j| {

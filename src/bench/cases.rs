@@ -295,7 +295,7 @@ pub fn monte_carlo(effort: Effort, method: Method, how: McIdentify) -> BenchResu
                         let obs =
                             observations::usable(&input.nominal, input.grid).expect("the paper campaign is usable");
                         let f = exact::fit(&input, &obs, method).expect("the paper campaign fits");
-                        gauge::to_gauge(&f.fitted)
+                        gauge::guide_gauge(&f.fitted)
                     }
                     McIdentify::Whole => identify(&input, method).expect("the paper campaign identifies").params,
                 };

@@ -1,4 +1,4 @@
-//! `prrcal accuracy [--campaigns N] [--scenario fig3|fig4|fig5|all] [--methods LIST]`: the
+//! `prrcal accuracy [--campaigns N] [--scenario fig3|fig4|fig5|all] [--methods LIST] [--plan fig7|fig7x3]`: the
 //! Monte Carlo accuracy study of the identification methods on simulated campaigns.
 
 use super::BadInput;
@@ -28,6 +28,9 @@ pub struct AccuracyArgs {
     /// Lattice step of each method's predicted figure (mm)
     #[arg(long, default_value_t = 1.0)]
     pub predict_step: f64,
+    /// Grid plan of every campaign
+    #[arg(long, value_enum, default_value_t)]
+    pub plan: super::simulate::PlanArg,
 }
 
 pub fn run(a: &AccuracyArgs) -> Result<()> {
@@ -53,7 +56,12 @@ pub fn run(a: &AccuracyArgs) -> Result<()> {
             return Err(BadInput(format!("{name} is {v}; expected at least 0.05 mm")).into());
         }
     }
-    let opts = StudyOptions { first_seed: a.seed, eval_step_mm: a.step, predict_step_mm: a.predict_step };
+    let opts = StudyOptions {
+        first_seed: a.seed,
+        eval_step_mm: a.step,
+        predict_step_mm: a.predict_step,
+        plan: a.plan.grid_plan(),
+    };
     for (k, s) in scenarios.iter().enumerate() {
         if k > 0 {
             println!();

@@ -6,7 +6,7 @@ use crate::export::params_file::params_csv;
 use crate::measure::grid_csv::grid_csv;
 use crate::measure::grid_plan::GridPlan;
 use crate::measure::tracker_csv::{joints_csv, tracker_csv};
-use crate::model::gauge::to_gauge;
+use crate::model::gauge::guide_gauge;
 use crate::sim::{CampaignConfig, Scenario, simulate};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
@@ -39,6 +39,15 @@ pub enum PlanArg {
     Fig7,
     /// Fig. 7 at theta0 and theta0 -/+ 3 deg (147 targets; beta and l3 observable)
     Fig7x3,
+}
+
+impl PlanArg {
+    pub fn grid_plan(self) -> GridPlan {
+        match self {
+            PlanArg::Fig7 => GridPlan::paper(),
+            PlanArg::Fig7x3 => GridPlan::paper_three_orientations(),
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -81,10 +90,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         return Err(BadInput("--rounds is 0; expected at least 1".into()).into());
     }
     let mut cfg = CampaignConfig::paper(a.scenario.into(), a.seed);
-    cfg.plan = match a.plan {
-        PlanArg::Fig7 => GridPlan::paper(),
-        PlanArg::Fig7x3 => GridPlan::paper_three_orientations(),
-    };
+    cfg.plan = a.plan.grid_plan();
     cfg.validation = cfg.plan.interleaved();
     cfg.rounds = a.rounds;
     cfg.tracker_sd_um = a.tracker_sd_um;
@@ -104,7 +110,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         // frame built from the measured W points (and the platform frame of the measured
         // template). The truth in those frames is what a calibration from this data set is
         // compared with, number by number and by `evaluate`.
-        ("truth.csv", params_csv(&to_gauge(&c.floor_params()))),
+        ("truth.csv", params_csv(&guide_gauge(&c.floor_params()))),
         // The same stage in the frame of the W marks' true positions: the difference to
         // truth.csv is the floor that measuring the W points at the tracker's noise sets.
         ("truth_design_frame.csv", params_csv(&c.truth)),

@@ -16,6 +16,7 @@
 use super::identifiability::{self, Direction, preferred_order, select_free};
 use super::lm::{self, LmSettings};
 use super::observations::{Usable, grid_model, plan_model, residuals, weighted_residuals, weighted_sensitivity};
+use super::prior::{AssistPrior, Correlations};
 use super::uncertainty::{DataModel, predict};
 use super::validation::ErrorStats;
 use super::{
@@ -35,12 +36,15 @@ pub struct ExactFit {
     pub fitted: Params,
     /// Fitted parameters (indices into the 21), ascending.
     pub free: Vec<usize>,
-    /// Candidates the rank test rejected (held at the start point).
+    /// Candidates the rank test rejected (held at the start point). Held at nominal, the
+    /// parameters they trade against absorb their error; measured against the simulated
+    /// truth this beats settling them at the tolerance prior's most likely point (the
+    /// truth in the measured frame carries the world frame's rotation in every A_i).
     pub rejected: Vec<usize>,
     /// Parameters taken from the assistant and held (combined's alpha, beta).
-    pub z: Vec<usize>,
-    /// Assistant values used as priors: (index, value, sigma).
-    pub priors: Vec<(usize, f64, f64)>,
+    pub from_assist: Vec<usize>,
+    /// The assistant values used as priors (fused: every measured one, correlations kept).
+    pub prior: Option<AssistPrior>,
     pub lm: lm::LmOutcome,
 }
 
@@ -49,17 +53,16 @@ pub struct ExactFit {
 pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactFit, IdentifyError> {
     let nominal = input.nominal;
     let sigma = input.precision;
-    let assist = input.assist;
     let kin = IdentifyError::kinematics;
-    // Start point, parameters taken from the assistant (z), priors, candidates.
+    // Start point, parameters taken from the assistant, the prior, candidates.
     let mut base = nominal;
-    let mut z: Vec<usize> = Vec::new();
-    let mut priors: Vec<(usize, f64, f64)> = Vec::new(); // (index, value, sigma)
+    let mut from_assist: Vec<usize> = Vec::new();
+    let mut prior = None;
     let mut candidates: Vec<usize> = (0..N_PARAMS).collect();
     match method {
         Method::Nonlinear => {}
         Method::Combined => {
-            let a = assist.ok_or(IdentifyError::NeedsAssist { method })?;
+            let a = input.assist.ok_or(IdentifyError::NeedsAssist { method })?;
             for j in 0..N_PARAMS {
                 if ParamKind::ALL[j % PER_CHAIN].is_angle() {
                     if !a.sigma[j].is_finite() {
@@ -70,26 +73,24 @@ pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactF
                             ),
                         });
                     }
-                    z.push(j);
+                    from_assist.push(j);
                 }
             }
             let v = a.params.to_vector();
             let mut bv = base.to_vector();
-            for &j in &z {
+            for &j in &from_assist {
                 bv[j] = v[j];
             }
             base = base.with_vector(&bv);
-            candidates.retain(|j| !z.contains(j));
+            candidates.retain(|j| !from_assist.contains(j));
         }
         Method::Fused => {
-            let a = assist.ok_or(IdentifyError::NeedsAssist { method })?;
+            let a = input.assist.ok_or(IdentifyError::NeedsAssist { method })?;
+            let p = AssistPrior::measured(a, Correlations::Kept);
             let v = a.params.to_vector();
             let mut bv = base.to_vector();
-            for j in 0..N_PARAMS {
-                if a.sigma[j].is_finite() {
-                    priors.push((j, v[j], a.sigma[j]));
-                    bv[j] = v[j];
-                }
+            for &j in &p.index {
+                bv[j] = v[j];
             }
             // Start from the assistant's stage if it reaches every pose, else from nominal.
             let start = base.with_vector(&bv);
@@ -97,62 +98,74 @@ pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactF
             if obs.obs.iter().all(|o| super::observations::reached_prepared(&k, o).is_ok()) {
                 base = start;
             }
+            prior = Some(p);
         }
         _ => return Err(IdentifyError::Failed { method, why: "not an exact-model method".into() }),
     }
 
     // Which parameters the data identify, at the start point.
     let plan0 = plan_model(&base, &obs.obs, &sigma).map_err(kin("evaluating the plan at the start point"))?;
-    let with_priors = stack_priors(&plan0, &priors, N_PARAMS);
-    let (free, rejected) = select_free(&with_priors, &preferred_order(&candidates));
-    let min_rows = free.len();
-    if 3 * obs.obs.len() + priors.len() < min_rows {
+    let (free, rejected) = select_free(&stack_prior(&plan0, prior.as_ref()), &preferred_order(&candidates));
+    let rows = 3 * obs.obs.len() + prior.as_ref().map_or(0, AssistPrior::len);
+    if rows < free.len() {
         return Err(IdentifyError::TooFewPoses {
             usable: obs.obs.len(),
-            needed: min_rows.div_ceil(3),
+            needed: free.len().div_ceil(3),
             why: format!("{} parameters to fit, 3 equations per pose", free.len()),
             skipped: obs.skipped.clone(),
         });
     }
 
-    // LM over the free parameters.
-    let v0 = base.to_vector();
+    let (fitted, outcome) = levenberg_marquardt(&base, &free, obs, &sigma, prior.as_ref())?;
+    Ok(ExactFit { base, fitted, free, rejected, from_assist, prior, lm: outcome })
+}
+
+/// Levenberg-Marquardt over `free`, the other parameters held at their values in `start`.
+fn levenberg_marquardt(
+    start: &Params,
+    free: &[usize],
+    obs: &Usable,
+    sigma: &super::PoseSigma,
+    prior: Option<&AssistPrior>,
+) -> Result<(Params, lm::LmOutcome), IdentifyError> {
+    let v0 = start.to_vector();
     let x0 = DVector::from_iterator(free.len(), free.iter().map(|&j| v0[j]));
     let set = |x: &DVector<f64>| {
         let mut v = v0;
         for (k, &j) in free.iter().enumerate() {
             v[j] = x[k];
         }
-        base.with_vector(&v)
+        v
     };
-    let free_priors: Vec<(usize, usize, f64, f64)> =
-        priors.iter().filter_map(|&(j, val, s)| free.iter().position(|&f| f == j).map(|k| (k, j, val, s))).collect();
+    let prior_rows = prior.map(|p| p.rows(free));
+    let n_prior = prior.map_or(0, AssistPrior::len);
     // The residual evaluation keeps the reached poses: the sensitivity is only needed where
     // a step is accepted.
     let residual = |x: &DVector<f64>| {
-        let k = Prepared::new(&set(x));
-        let (gr, reached) = weighted_residuals(&k, &obs.obs, &sigma)?;
+        let v = set(x);
+        let k = Prepared::new(&start.with_vector(&v));
+        let (gr, reached) = weighted_residuals(&k, &obs.obs, sigma)?;
         let g = gr.len();
-        let mut r = DVector::zeros(g + free_priors.len());
+        let mut r = DVector::zeros(g + n_prior);
         r.rows_mut(0, g).copy_from(&gr);
-        for (row, &(k, _, val, s)) in free_priors.iter().enumerate() {
-            r[g + row] = (val - x[k]) / s;
+        if let Some(p) = prior {
+            r.rows_mut(g, n_prior).copy_from(&p.residuals(&v));
         }
         Ok::<_, crate::model::KinError>((r, (k, reached)))
     };
     let jacobian = |_: &DVector<f64>, (k, reached): &(Prepared, Vec<Pose>)| {
-        let gh = weighted_sensitivity(k, reached, &sigma, &free)?;
+        let gh = weighted_sensitivity(k, reached, sigma, free)?;
         let g = gh.nrows();
-        let mut h = DMatrix::zeros(g + free_priors.len(), free.len());
+        let mut h = DMatrix::zeros(g + n_prior, free.len());
         h.view_mut((0, 0), (g, free.len())).copy_from(&gh);
-        for (row, &(k, _, _, s)) in free_priors.iter().enumerate() {
-            h[(g + row, k)] = 1.0 / s;
+        if let Some(rows) = &prior_rows {
+            h.view_mut((g, 0), (n_prior, free.len())).copy_from(rows);
         }
         Ok(h)
     };
-    let out = lm::solve_lazy(x0, &LmSettings::default(), residual, jacobian).map_err(kin("Levenberg-Marquardt"))?;
-    let fitted = set(&out.x);
-    Ok(ExactFit { base, fitted, free, rejected, z, priors, lm: out })
+    let out = lm::solve_lazy(x0, &LmSettings::default(), residual, jacobian)
+        .map_err(IdentifyError::kinematics("Levenberg-Marquardt"))?;
+    Ok((start.with_vector(&set(&out.x)), out))
 }
 
 /// Run nonlinear, combined or fused: [`fit`], then the covariance, the identifiability and
@@ -162,49 +175,55 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     let sigma = input.precision;
     let assist = input.assist;
     let kin = IdentifyError::kinematics;
-    let ExactFit { base, fitted, free, rejected, z, priors, lm: out } = fit(input, obs, method)?;
+    let ExactFit { base, fitted, free, rejected, from_assist, prior, lm: out } = fit(input, obs, method)?;
 
-    // Covariance and prediction at the solution.
+    // Covariance and prediction at the solution. Combined's prior rows are its held angles.
     let gm = grid_model(&fitted, &obs.obs, &sigma).map_err(kin("evaluating the model at the solution"))?;
-    let assist_sigma = assist.map(|a| &a.sigma);
-    let dm = DataModel::new(&gm.h, if method == Method::Nonlinear { None } else { assist_sigma });
+    let held_prior = assist.map(|a| AssistPrior::new(a, &from_assist, Correlations::Dropped));
+    let model_prior = if method == Method::Fused { prior.as_ref() } else { held_prior.as_ref() };
+    let dm = DataModel::new(&gm.h, model_prior);
     let mut fit_rows: Vec<usize> = (0..dm.grid_rows).collect();
     if method == Method::Fused {
-        fit_rows.extend(free.iter().filter_map(|&j| dm.prior_row(j)));
+        fit_rows.extend(dm.prior_rows());
     }
-    let k = dm.exact_estimator(&free, &fit_rows, &z);
+    let k = dm.exact_estimator(&free, &fit_rows, &from_assist);
     let cov = dm.error_covariance(&k, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
     let predicted = input.regions.iter().map(|r| predict(&fitted, &cov, r)).collect();
 
     // Identifiability of what this method uses (the plan, at the solution).
     let plan = plan_model(&fitted, &obs.obs, &sigma).map_err(kin("evaluating the plan at the solution"))?;
-    let used = match method {
-        Method::Nonlinear => stack_priors(&plan, &[], N_PARAMS),
-        Method::Combined => stack_priors(&plan, &priors_of(assist, &z), N_PARAMS),
-        _ => stack_priors(&plan, &priors, N_PARAMS),
-    };
+    let used = stack_prior(&plan, model_prior);
     let what = match method {
         Method::Nonlinear => format!("grid only: {} poses at {} orientation(s)", obs.obs.len(), obs.orientations),
         Method::Combined => {
             format!("grid ({} poses at {} orientation(s)) + assistant alpha, beta", obs.obs.len(), obs.orientations)
         }
         _ => format!(
-            "grid ({} poses at {} orientation(s)) + {} assistant priors",
+            "grid ({} poses at {} orientation(s)) + {} assistant priors (correlated)",
             obs.obs.len(),
             obs.orientations,
-            priors.len()
+            prior.as_ref().map_or(0, AssistPrior::len)
         ),
     };
     let (params, cov_g) = gauge_with_covariance(&fitted, Some(&cov));
     let ident = identifiability::analyse(&what, &used, &params, &nominal, cov_g.as_ref(), assist.map(|a| &a.params));
-    let held = held_params(&base, &z, &rejected, &ident.directions, method);
-    let residuals = residual_report(&nominal, obs, &gm.residuals, &sigma, free.len())?;
+    let held = held_params(&base, &from_assist, &rejected, &ident.directions, method);
+    let prior_chi2 = prior.as_ref().filter(|_| method == Method::Fused).map(|p| p.chi2(&fitted.to_vector()));
+    let prior_rows = prior.as_ref().filter(|_| method == Method::Fused).map_or(0, AssistPrior::len);
+    let residuals = residual_report(
+        &nominal,
+        obs,
+        &gm.residuals,
+        &sigma,
+        Chi2Terms { fitted: free.len(), prior_rows, prior_chi2: prior_chi2.unwrap_or(0.0) },
+    )?;
     let mut notes = Vec::new();
     if !out.converged {
         notes.push(format!("Levenberg-Marquardt did not converge: {}", out.stop));
     }
     Ok(Identification {
         method,
+        platform_axis: super::PlatformAxis::of(&params, cov_g.as_ref()),
         params,
         fitted,
         covariance: cov_g,
@@ -220,37 +239,27 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     })
 }
 
-fn priors_of(assist: Option<&crate::measure::AssistParams>, z: &[usize]) -> Vec<(usize, f64, f64)> {
-    match assist {
-        Some(a) => {
-            let v = a.params.to_vector();
-            z.iter().map(|&j| (j, v[j], a.sigma[j])).collect()
-        }
-        None => Vec::new(),
-    }
-}
-
-/// Grid sensitivity with one row e_j / sigma per prior appended.
-pub fn stack_priors(h: &DMatrix<f64>, priors: &[(usize, f64, f64)], n: usize) -> DMatrix<f64> {
-    let g = h.nrows();
-    let mut out = DMatrix::zeros(g + priors.len(), n);
+/// Grid sensitivity (rows over the 21) with the prior's whitened rows below it.
+pub fn stack_prior(h: &DMatrix<f64>, prior: Option<&AssistPrior>) -> DMatrix<f64> {
+    let Some(p) = prior else { return h.clone() };
+    let (g, n) = (h.nrows(), h.ncols());
+    let all: Vec<usize> = (0..n).collect();
+    let mut out = DMatrix::zeros(g + p.len(), n);
     out.view_mut((0, 0), (g, n)).copy_from(h);
-    for (k, &(j, _, s)) in priors.iter().enumerate() {
-        out[(g + k, j)] = 1.0 / s;
-    }
+    out.view_mut((g, 0), (p.len(), n)).copy_from(&p.rows(&all));
     out
 }
 
 /// What was held, at which value and why (the reason from the identifiability report).
 pub fn held_params(
     base: &Params,
-    z: &[usize],
+    from_assist: &[usize],
     rejected: &[usize],
     dirs: &[Direction],
     method: Method,
 ) -> Vec<HeldParam> {
     let v = base.to_vector();
-    let mut held: Vec<HeldParam> = z
+    let mut held: Vec<HeldParam> = from_assist
         .iter()
         .map(|&j| HeldParam {
             index: j,
@@ -270,28 +279,41 @@ pub fn held_params(
     held
 }
 
-/// Residuals before (nominal) and after (fitted), weighted chi^2 per degree of freedom.
+/// What a chi^2 per degree of freedom counts beside the grid residuals.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Chi2Terms {
+    /// Parameters estimated (the rank the fit used).
+    pub fitted: usize,
+    /// Prior rows in the fit (fused: one per assistant value).
+    pub prior_rows: usize,
+    /// Their whitened squared residual.
+    pub prior_chi2: f64,
+}
+
+/// Residuals before (nominal) and after (fitted), weighted chi^2 per degree of freedom:
+/// (grid chi^2 + prior chi^2) / (3 N + prior rows - fitted parameters).
 pub fn residual_report(
     nominal: &Params,
     obs: &Usable,
     after: &[[f64; 3]],
     sigma: &super::PoseSigma,
-    n_fitted: usize,
+    terms: Chi2Terms,
 ) -> Result<Residuals, IdentifyError> {
     let before = residuals(nominal, &obs.obs)
         .map_err(|source| IdentifyError::Kinematics { during: "residuals at nominal".into(), source })?;
     let after = after.to_vec();
-    let chi2: f64 = after
+    let grid_chi2: f64 = after
         .iter()
         .map(|d| (d[0] / sigma.xy_mm).powi(2) + (d[1] / sigma.xy_mm).powi(2) + (d[2] / sigma.theta_rad).powi(2))
         .sum();
-    let dof = (3 * after.len()).saturating_sub(n_fitted).max(1);
+    let dof = (3 * after.len() + terms.prior_rows).saturating_sub(terms.fitted).max(1);
     Ok(Residuals {
         before_stats: ErrorStats::from_errors(&before),
         after_stats: ErrorStats::from_errors(&after),
         before,
         after,
-        chi2_per_dof: chi2 / dof as f64,
+        chi2_per_dof: (grid_chi2 + terms.prior_chi2) / dof as f64,
+        dof,
     })
 }
 

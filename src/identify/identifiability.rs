@@ -652,11 +652,13 @@ mod tests {
         let mut cases: Vec<(String, DMatrix<f64>)> = Vec::new();
         for thetas in [vec![THETA0_DEG], vec![THETA0_DEG - 3.0, THETA0_DEG, THETA0_DEG + 3.0]] {
             let h = plan_model(&p, &plan_obs(&thetas), &sigma).unwrap();
-            let priors: Vec<(usize, f64, f64)> = (0..N_PARAMS).map(|j| (j, 0.0, 1e-3)).collect();
+            let priors = DMatrix::<f64>::identity(N_PARAMS, N_PARAMS) * 1e3;
             cases.push((format!("plan at {} orientation(s)", thetas.len()), h.clone()));
             cases.push((
                 format!("plan at {} orientation(s) + 21 priors", thetas.len()),
-                crate::identify::exact::stack_priors(&h, &priors, N_PARAMS),
+                DMatrix::from_fn(h.nrows() + N_PARAMS, N_PARAMS, |r, c| {
+                    if r < h.nrows() { h[(r, c)] } else { priors[(r - h.nrows(), c)] }
+                }),
             ));
         }
         // Random matrices made rank deficient: a duplicate, a combination, a zero column,

@@ -24,6 +24,7 @@ pub mod identifiability;
 pub mod lm;
 pub mod montecarlo;
 pub mod observations;
+pub mod prior;
 pub mod qr;
 pub mod report;
 pub mod small_svd;
@@ -227,9 +228,11 @@ pub struct Residuals {
     pub after: Vec<[f64; 3]>,
     pub before_stats: ErrorStats,
     pub after_stats: ErrorStats,
-    /// Weighted sum of squares after, divided by its degrees of freedom (about 1 when the
-    /// model explains the data down to the tracker's noise).
+    /// Weighted sum of squares after (grid, and the prior rows of a fused fit), divided by
+    /// its degrees of freedom (about 1 when the model explains the data down to the noise).
     pub chi2_per_dof: f64,
+    /// Those degrees of freedom: 3 per pose, plus prior rows, less the parameters estimated.
+    pub dof: usize,
 }
 
 /// Solver facts.
@@ -245,9 +248,10 @@ pub struct SolverReport {
 #[derive(Debug, Clone)]
 pub struct Identification {
     pub method: Method,
-    /// Identified parameters in model.md's gauges (A_i on guide intersections, theta the
-    /// angle of C1C2).
+    /// Identified parameters in the guide gauge (A_i on guide intersections); beta as fitted.
     pub params: Params,
+    /// The identified platform's C1 -> C2 axis angle with its uncertainty (zero for the truth).
+    pub platform_axis: PlatformAxis,
     /// The same stage as the fit produced it, before the gauges were applied.
     pub fitted: Params,
     /// Covariance of `params` (gauge coordinates): measurement noise propagated through the
@@ -348,26 +352,82 @@ fn check_input(input: &IdentifyInput, method: Method) -> Result<(), IdentifyErro
     Ok(())
 }
 
-/// Apply model.md's gauges to a fitted stage and carry a covariance along (first order,
-/// the gauge map differentiated numerically).
+/// Put a fitted stage into the guide gauge (A_i on the guide intersections, d0_i moved with
+/// them: the joints-to-pose map is unchanged) and carry a covariance along (first order, the
+/// gauge map differentiated numerically). The platform axis is NOT rotated: the measured
+/// theta is the angle of C1C2, so the fit's beta already predict theta in that sense, and
+/// rotating them would shift every predicted theta (model.md, "Gauges").
 pub fn gauge_with_covariance(p: &Params, cov: Option<&ParamCovariance>) -> (Params, Option<ParamCovariance>) {
-    let g = gauge::to_gauge(p);
-    let cov = cov.map(|c| {
-        let v = p.to_vector();
-        let mut jac = ParamCovariance::zeros();
-        for k in 0..N_PARAMS {
-            let h = if ParamKind::ALL[k % 7].is_angle() { 1e-7 } else { 1e-6 };
-            let (mut vp, mut vm) = (v, v);
-            vp[k] += h;
-            vm[k] -= h;
-            let d = (gauge::to_gauge(&p.with_vector(&vp)).to_vector()
-                - gauge::to_gauge(&p.with_vector(&vm)).to_vector())
-                / (2.0 * h);
-            jac.set_column(k, &d);
+    (gauge::guide_gauge(p), cov.map(|c| carry_covariance(p, c, gauge::guide_gauge)))
+}
+
+/// `G C G^T` with G the numerical derivative of `map` at `p`.
+pub(crate) fn carry_covariance(p: &Params, c: &ParamCovariance, map: fn(&Params) -> Params) -> ParamCovariance {
+    let v = p.to_vector();
+    let mut jac = ParamCovariance::zeros();
+    for k in 0..N_PARAMS {
+        let h = if ParamKind::ALL[k % 7].is_angle() { 1e-7 } else { 1e-6 };
+        let (mut vp, mut vm) = (v, v);
+        vp[k] += h;
+        vm[k] -= h;
+        let d = (map(&p.with_vector(&vp)).to_vector() - map(&p.with_vector(&vm)).to_vector()) / (2.0 * h);
+        jac.set_column(k, &d);
+    }
+    jac * c * jac.transpose()
+}
+
+/// The angle of the identified platform's C1 -> C2 axis in its own frame (model.md,
+/// "Gauges"): zero for the true stage, so a consistency figure for the fit. Near zero with
+/// a small sigma where the data determine beta and l3; where they do not (one orientation),
+/// its sigma is large and its value says nothing about the stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlatformAxis {
+    pub phi_rad: f64,
+    /// Standard uncertainty of phi from the parameter covariance (`None` without one).
+    pub sigma_rad: Option<f64>,
+}
+
+impl PlatformAxis {
+    pub fn of(p: &Params, cov: Option<&ParamCovariance>) -> PlatformAxis {
+        let phi_rad = gauge::platform_axis_angle(p);
+        let sigma_rad = cov.map(|c| {
+            let v = p.to_vector();
+            let grad = ParamVector::from_fn(|k, _| {
+                let h = 1e-7;
+                let (mut vp, mut vm) = (v, v);
+                vp[k] += h;
+                vm[k] -= h;
+                let d =
+                    gauge::platform_axis_angle(&p.with_vector(&vp)) - gauge::platform_axis_angle(&p.with_vector(&vm));
+                crate::model::params::wrap_pi(d) / (2.0 * h)
+            });
+            (grad.transpose() * c * grad)[(0, 0)].max(0.0).sqrt()
+        });
+        PlatformAxis { phi_rad, sigma_rad }
+    }
+
+    /// Is phi within `k` of its sigma of zero (true without a sigma only when phi is ~0)?
+    pub fn consistent(&self, k: f64) -> bool {
+        match self.sigma_rad {
+            Some(s) => self.phi_rad.abs() <= k * s.max(1e-12),
+            None => self.phi_rad.abs() < 1e-9,
         }
-        jac * c * jac.transpose()
-    });
-    (g, cov)
+    }
+
+    /// One line for reports: "platform axis angle phi = 1.2 +- 3.4 arcsec (consistent with 0)".
+    pub fn describe(&self) -> String {
+        let arcsec = |r: f64| r.to_degrees() * 3600.0;
+        let value = match self.sigma_rad {
+            Some(s) => format!("{:.1} +- {:.1} arcsec", arcsec(self.phi_rad), arcsec(s)),
+            None => format!("{:.1} arcsec", arcsec(self.phi_rad)),
+        };
+        let verdict = if self.consistent(3.0) {
+            "consistent with 0, as the definition of theta (C1 -> C2) requires"
+        } else {
+            "NOT consistent with 0: the identified beta, l3 disagree with theta = angle of C1C2; check the platform points C1, C2"
+        };
+        format!("platform axis angle phi (C1 -> C2 in the platform frame) = {value}: {verdict}")
+    }
 }
 
 #[cfg(test)]

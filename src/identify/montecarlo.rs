@@ -16,6 +16,7 @@
 use super::{IdentifyError, IdentifyInput, Method, PoseSigma, identify};
 use crate::measure::AssistParams;
 use crate::measure::assist::{AssistInput, AssistOptions, assist};
+use crate::measure::grid_plan::GridPlan;
 use crate::model::Params;
 use crate::sim::{Campaign, CampaignConfig, EvalSet, Evaluation, Scenario, evaluate, simulate};
 use rayon::prelude::*;
@@ -30,21 +31,64 @@ pub struct StudyOptions {
     pub eval_step_mm: f64,
     /// Lattice step of each method's prediction (mm); 1 by default.
     pub predict_step_mm: f64,
+    /// The grid plan of every campaign (validation on its interleaved lattice).
+    pub plan: GridPlan,
 }
 
 impl Default for StudyOptions {
     fn default() -> StudyOptions {
-        StudyOptions { first_seed: 0, eval_step_mm: crate::sim::evaluate::EVAL_STEP_MM, predict_step_mm: 1.0 }
+        StudyOptions {
+            first_seed: 0,
+            eval_step_mm: crate::sim::evaluate::EVAL_STEP_MM,
+            predict_step_mm: 1.0,
+            plan: GridPlan::paper(),
+        }
     }
 }
 
-/// RMS and max of |dp| (um) inside r10 at theta0 and inside r15 at theta0 -3/0/+3 deg.
+/// Position and orientation error over one region: RMS and max of |dp| (um) and of
+/// |dtheta| (arcsec).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ErrorFigure {
+    pub rms_um: f64,
+    pub max_um: f64,
+    pub rms_arcsec: f64,
+    pub max_arcsec: f64,
+}
+
+impl ErrorFigure {
+    fn add(&mut self, o: &ErrorFigure) {
+        self.rms_um += o.rms_um;
+        self.max_um += o.max_um;
+        self.rms_arcsec += o.rms_arcsec;
+        self.max_arcsec += o.max_arcsec;
+    }
+
+    fn scaled(&self, k: f64) -> ErrorFigure {
+        ErrorFigure {
+            rms_um: self.rms_um * k,
+            max_um: self.max_um * k,
+            rms_arcsec: self.rms_arcsec * k,
+            max_arcsec: self.max_arcsec * k,
+        }
+    }
+
+    /// A method's own prediction over one region.
+    pub fn predicted(p: &super::PredictedError) -> ErrorFigure {
+        ErrorFigure {
+            rms_um: p.rms_um,
+            max_um: p.max_um,
+            rms_arcsec: p.theta_rms_arcsec,
+            max_arcsec: p.theta_max_arcsec,
+        }
+    }
+}
+
+/// The error inside r10 at theta0 and inside r15 at theta0 -3/0/+3 deg.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RegionFigures {
-    pub r10_rms_um: f64,
-    pub r10_max_um: f64,
-    pub r15_rms_um: f64,
-    pub r15_max_um: f64,
+    pub r10: ErrorFigure,
+    pub r15: ErrorFigure,
 }
 
 impl RegionFigures {
@@ -52,38 +96,44 @@ impl RegionFigures {
     /// "r15 theta0-3", "r15 theta0+3"): r15 pooled over its three orientations.
     pub fn from_evaluation(e: &Evaluation) -> Option<RegionFigures> {
         let r10 = e.region("r10 theta0")?;
-        let mut s2 = 0.0;
-        let mut n = 0usize;
-        let mut mx: f64 = 0.0;
+        let (mut s2p, mut s2t, mut n) = (0.0, 0.0, 0usize);
+        let (mut max_um, mut max_arcsec) = (0.0f64, 0.0f64);
         for name in ["r15 theta0", "r15 theta0-3", "r15 theta0+3"] {
             let r = e.region(name)?;
             let ok = r.n - r.failed;
-            s2 += r.rms_um?.powi(2) * ok as f64;
+            s2p += r.rms_um?.powi(2) * ok as f64;
+            s2t += r.rms_arcsec?.powi(2) * ok as f64;
             n += ok;
-            mx = mx.max(r.max_um?);
+            max_um = max_um.max(r.max_um?);
+            max_arcsec = max_arcsec.max(r.max_arcsec?);
         }
+        let n = n.max(1) as f64;
         Some(RegionFigures {
-            r10_rms_um: r10.rms_um?,
-            r10_max_um: r10.max_um?,
-            r15_rms_um: (s2 / n.max(1) as f64).sqrt(),
-            r15_max_um: mx,
+            r10: ErrorFigure {
+                rms_um: r10.rms_um?,
+                max_um: r10.max_um?,
+                rms_arcsec: r10.rms_arcsec?,
+                max_arcsec: r10.max_arcsec?,
+            },
+            r15: ErrorFigure { rms_um: (s2p / n).sqrt(), max_um, rms_arcsec: (s2t / n).sqrt(), max_arcsec },
         })
     }
 
+    /// A method's prediction over `Region::standard()` (r10 at theta0, r15 at theta0 +- 3).
+    pub fn predicted(p: &[super::PredictedError]) -> RegionFigures {
+        RegionFigures {
+            r10: p.first().map(ErrorFigure::predicted).unwrap_or_default(),
+            r15: p.get(1).map(ErrorFigure::predicted).unwrap_or_default(),
+        }
+    }
+
     fn add(&mut self, o: &RegionFigures) {
-        self.r10_rms_um += o.r10_rms_um;
-        self.r10_max_um += o.r10_max_um;
-        self.r15_rms_um += o.r15_rms_um;
-        self.r15_max_um += o.r15_max_um;
+        self.r10.add(&o.r10);
+        self.r15.add(&o.r15);
     }
 
     fn scaled(&self, k: f64) -> RegionFigures {
-        RegionFigures {
-            r10_rms_um: self.r10_rms_um * k,
-            r10_max_um: self.r10_max_um * k,
-            r15_rms_um: self.r15_rms_um * k,
-            r15_max_um: self.r15_max_um * k,
-        }
+        RegionFigures { r10: self.r10.scaled(k), r15: self.r15.scaled(k) }
     }
 }
 
@@ -146,9 +196,12 @@ fn score_campaign(
     seed: u64,
     methods: &[Method],
     set: &EvalSet,
-    predict_step_mm: f64,
+    options: &StudyOptions,
 ) -> Result<CampaignScore, String> {
-    let c = simulate(&CampaignConfig::paper(scenario, seed)).map_err(|e| format!("campaign {seed}: {e}"))?;
+    let mut config = CampaignConfig::paper(scenario, seed);
+    config.validation = options.plan.interleaved();
+    config.plan = options.plan.clone();
+    let c = simulate(&config).map_err(|e| format!("campaign {seed}: {e}"))?;
     let a = campaign_assist(&c).map_err(|e| format!("campaign {seed}: assistant points: {e}"))?;
     let floor_params = c.floor_params();
     let figs = |truth: &Params, p: &Params| {
@@ -164,15 +217,10 @@ fn score_campaign(
             let mut input = IdentifyInput::new(nominal, &c.grid, Some(&a), precision);
             input.tolerance = scenario.sd();
             for r in &mut input.regions {
-                r.step_mm = predict_step_mm;
+                r.step_mm = options.predict_step_mm;
             }
             let id = identify(&input, m).map_err(|e: IdentifyError| e.to_string())?;
-            let pred = RegionFigures {
-                r10_rms_um: id.predicted[0].rms_um,
-                r10_max_um: id.predicted[0].max_um,
-                r15_rms_um: id.predicted[1].rms_um,
-                r15_max_um: id.predicted[1].max_um,
-            };
+            let pred = RegionFigures::predicted(&id.predicted);
             Ok((figs(&floor_params, &id.params)?, figs(&c.truth, &id.params)?, pred))
         })
         .collect();
@@ -190,7 +238,7 @@ pub fn accuracy_study(
     let set = EvalSet::with_step(options.eval_step_mm);
     let scores: Vec<Result<CampaignScore, String>> = (0..n_campaigns)
         .into_par_iter()
-        .map(|k| score_campaign(scenario, options.first_seed + k as u64, methods, &set, options.predict_step_mm))
+        .map(|k| score_campaign(scenario, options.first_seed + k as u64, methods, &set, options))
         .collect();
     // Serial reduction in index order.
     let mut floor = RegionFigures::default();
@@ -261,57 +309,67 @@ pub fn accuracy_study(
 
 impl fmt::Display for AccuracyTable {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let plan = &self.options.plan;
         writeln!(
             f,
-            "accuracy study: {}, {} campaigns (seeds {}..), paper campaign (49-point plan, 10 um tracker, 4 assistant rounds), lattice {} mm",
-            self.scenario, self.campaigns, self.options.first_seed, self.options.eval_step_mm
+            "accuracy study: {}, {} campaigns (seeds {}..), plan of {} targets at {} orientation(s), 10 um tracker, 4 assistant rounds, lattice {} mm",
+            self.scenario,
+            self.campaigns,
+            self.options.first_seed,
+            plan.targets().len(),
+            plan.layers.len(),
+            self.options.eval_step_mm
         )?;
         writeln!(
             f,
-            "true residual |dp| (um), mean over campaigns; r10 at theta0, r15 at theta0 -3/0/+3 deg; measured frame (true stage in the measured world frame)"
+            "true residual after calibration, mean over campaigns, measured frame (the true stage in the measured world frame): |dp| RMS um and dtheta RMS arcsec; r10 at theta0, r15 at theta0 -3/0/+3 deg; pred = the method's own covariance-propagated prediction"
         )?;
         writeln!(
             f,
-            "{:<20} {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} {:>9} {:>9} | {:>9} {:>9} | {:>5}",
+            "{:<20} {:>8} {:>8} {:>8} {:>8} | {:>8} {:>8} {:>8} {:>8} | {:>8} {:>8} | {:>4}",
             "method",
-            "r10 rms",
-            "r10 max",
-            "r15 rms",
-            "r15 max",
-            "pred r10",
-            "pred max",
-            "pred r15",
-            "pred max",
-            "true r10",
-            "true r15",
+            "r10 um",
+            "r10 \"",
+            "r15 um",
+            "r15 \"",
+            "pred um",
+            "pred \"",
+            "pred um",
+            "pred \"",
+            "true um",
+            "true \"",
             "fail"
         )?;
+        writeln!(f, "{:<20} {:>35} | {:>35} | {:>17} |", "", "after (truth)", "predicted r10 | r15", "true frame r10")?;
         for r in &self.rows {
             let m = &r.measured_frame;
             let p = r
                 .predicted
                 .map(|p| {
-                    format!("{:>9.2} {:>9.2} {:>9.2} {:>9.2}", p.r10_rms_um, p.r10_max_um, p.r15_rms_um, p.r15_max_um)
+                    format!(
+                        "{:>8.2} {:>8.1} {:>8.2} {:>8.1}",
+                        p.r10.rms_um, p.r10.rms_arcsec, p.r15.rms_um, p.r15.rms_arcsec
+                    )
                 })
-                .unwrap_or_else(|| format!("{:>9} {:>9} {:>9} {:>9}", "-", "-", "-", "-"));
+                .unwrap_or_else(|| format!("{:>8} {:>8} {:>8} {:>8}", "-", "-", "-", "-"));
             writeln!(
                 f,
-                "{:<20} {:>9.2} {:>9.2} {:>9.2} {:>9.2} | {p} | {:>9.2} {:>9.2} | {:>5}",
+                "{:<20} {:>8.2} {:>8.1} {:>8.2} {:>8.1} | {p} | {:>8.2} {:>8.1} | {:>4}",
                 r.label,
-                m.r10_rms_um,
-                m.r10_max_um,
-                m.r15_rms_um,
-                m.r15_max_um,
-                r.true_frame.r10_rms_um,
-                r.true_frame.r15_rms_um,
+                m.r10.rms_um,
+                m.r10.rms_arcsec,
+                m.r15.rms_um,
+                m.r15.rms_arcsec,
+                r.true_frame.r10.rms_um,
+                r.true_frame.r10.rms_arcsec,
                 r.failures
             )?;
         }
         let fl = &self.frame_floor;
         writeln!(
             f,
-            "frame floor (truth vs the true stage in the measured frame): r10 rms {:.2} max {:.2}, r15 rms {:.2} max {:.2} um: in every 'true' column",
-            fl.r10_rms_um, fl.r10_max_um, fl.r15_rms_um, fl.r15_max_um
+            "frame floor (truth vs the true stage in the measured frame): r10 {:.2} um {:.1} arcsec, r15 {:.2} um {:.1} arcsec RMS: in every 'true frame' column",
+            fl.r10.rms_um, fl.r10.rms_arcsec, fl.r15.rms_um, fl.r15.rms_arcsec
         )?;
         for r in self.rows.iter().filter(|r| r.failures > 0) {
             writeln!(
@@ -335,7 +393,7 @@ mod tests {
 
     #[test]
     fn parallel_study_is_bit_identical_to_serial_and_fused_beats_uncalibrated() {
-        let opts = StudyOptions { first_seed: 3, eval_step_mm: 2.5, predict_step_mm: 2.5 };
+        let opts = StudyOptions { first_seed: 3, eval_step_mm: 2.5, predict_step_mm: 2.5, ..StudyOptions::default() };
         let methods = [Method::Nonlinear, Method::Fused];
         let par = accuracy_study(Scenario::Fig4, 2, &methods, &opts);
         let serial = rayon::ThreadPoolBuilder::new()
@@ -347,7 +405,8 @@ mod tests {
         assert_eq!(par.rows.len(), 3);
         let (uncal, fused) = (&par.rows[0], &par.rows[2]);
         assert_eq!(fused.failures, 0, "{:?}", fused.first_failure);
-        assert!(fused.measured_frame.r10_rms_um < uncal.measured_frame.r10_rms_um / 5.0, "{par}");
+        assert!(fused.measured_frame.r10.rms_um < uncal.measured_frame.r10.rms_um / 5.0, "{par}");
+        assert!(fused.measured_frame.r10.rms_arcsec < uncal.measured_frame.r10.rms_arcsec, "{par}");
         let text = par.to_string();
         assert!(text.contains("fused") && text.contains("uncalibrated") && text.contains("frame floor"), "{text}");
     }

@@ -49,7 +49,7 @@ impl Campaign {
             let u = crate::rng::uniform(&mut rng, -1.0, 1.0);
             if ParamKind::ALL[j % PER_CHAIN].is_angle() { u * angle_deg.to_radians() } else { u * length_mm }
         });
-        let truth = gauge::to_gauge(&Params::nominal().perturbed(&dq));
+        let truth = gauge::truth_gauge(&Params::nominal().perturbed(&dq));
         Campaign { truth, rng, sigma: PoseSigma::tracker_um(10.0, 28.0) }
     }
 
@@ -90,7 +90,7 @@ impl Campaign {
         let sigma = assist_sigma();
         let v = self.truth.to_vector();
         let noisy = ParamVector::from_fn(|j, _| v[j] + sigma[j] * normal(&mut self.rng));
-        AssistParams { params: self.truth.with_vector(&noisy), sigma }
+        AssistParams::independent(self.truth.with_vector(&noisy), sigma)
     }
 
     /// Largest position error over a lattice (mm) when commanding with `p`.

@@ -14,6 +14,7 @@
 //! expected maximum by drawing parameter errors from N(0, Sigma) (seeded, reproducible).
 
 use super::ParamCovariance;
+use super::prior::AssistPrior;
 use crate::model::{N_PARAMS, ParamVector, Params, Pose, PoseModel, THETA0_DEG};
 use crate::rng::{normal, seeded};
 use nalgebra::{DMatrix, SMatrix};
@@ -81,8 +82,10 @@ pub struct PredictedError {
     pub rms_of_mean_square_um: f64,
     /// Expected largest |dp| over the lattice (um), from draws of the parameter error.
     pub max_um: f64,
-    /// Expected RMS of dtheta (arcsec).
+    /// Expected RMS of dtheta (arcsec): sqrt(mean trace of the theta row's covariance).
     pub theta_rms_arcsec: f64,
+    /// Expected largest |dtheta| over the lattice (arcsec), from the same draws as `max_um`.
+    pub theta_max_arcsec: f64,
     /// Lattice poses used (those the identified stage can reach).
     pub poses: usize,
 }
@@ -113,19 +116,21 @@ pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, nam
     // Draws e = L z with cov = L L^T (symmetric square root: cov may be singular).
     let l = sqrt_psd(cov);
     let mut rng = seeded(0x005e_ed0f_e770);
-    let (mut max_sum, mut rms_sum) = (0.0, 0.0);
+    let (mut max_sum, mut rms_sum, mut theta_max_sum) = (0.0, 0.0, 0.0);
     for _ in 0..MAX_DRAWS {
         let z = ParamVector::from_fn(|_, _| normal(&mut rng));
         let e = l * z;
-        let (mut worst, mut s2) = (0.0f64, 0.0);
+        let (mut worst, mut s2, mut worst_theta) = (0.0f64, 0.0, 0.0f64);
         for j in js {
             let d = j * e;
             let dp2 = d[0] * d[0] + d[1] * d[1];
             worst = worst.max(dp2);
             s2 += dp2;
+            worst_theta = worst_theta.max(d[2].abs());
         }
         max_sum += worst.sqrt();
         rms_sum += (s2 / n).sqrt();
+        theta_max_sum += worst_theta;
     }
     PredictedError {
         region: name.to_string(),
@@ -133,6 +138,7 @@ pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, nam
         rms_of_mean_square_um: (tr_xy / n).max(0.0).sqrt() * 1e3,
         max_um: max_sum / MAX_DRAWS as f64 * 1e3,
         theta_rms_arcsec: (tr_t / n).max(0.0).sqrt().to_degrees() * 3600.0,
+        theta_max_arcsec: (theta_max_sum / MAX_DRAWS as f64).to_degrees() * 3600.0,
         poses: js.len(),
     }
 }
@@ -145,38 +151,49 @@ pub fn sqrt_psd(c: &ParamCovariance) -> ParamCovariance {
     eig.eigenvectors * ParamCovariance::from_diagonal(&d) * eig.eigenvectors.transpose()
 }
 
-/// The weighted first-order data model of a campaign: rows of H (grid rows, then one row
-/// per assistant value with a finite sigma) over the 21 parameters.
+/// The weighted first-order data model of a campaign: rows of H (grid rows, then the
+/// assistant prior's whitened rows) over the 21 parameters.
 #[derive(Debug, Clone)]
 pub struct DataModel {
     /// M x 21.
     pub h: DMatrix<f64>,
     /// Number of grid rows (3 per pose), first in `h`.
     pub grid_rows: usize,
-    /// For each prior row (after the grid rows): parameter index and sigma.
+    /// For each prior row (after the grid rows): parameter index and sigma. With the
+    /// correlations kept a row mixes parameters; `prior_row` is then not defined.
     pub priors: Vec<(usize, f64)>,
+    /// Are the prior rows one parameter each (whitening diagonal)?
+    diagonal: bool,
 }
 
 impl DataModel {
-    /// From the weighted grid sensitivity (3N x 21) and the assistant sigma (infinite:
-    /// not measured, no row).
-    pub fn new(grid_h: &DMatrix<f64>, assist_sigma: Option<&ParamVector>) -> DataModel {
-        let priors: Vec<(usize, f64)> = match assist_sigma {
-            Some(s) => (0..N_PARAMS).filter(|&j| s[j].is_finite()).map(|j| (j, s[j])).collect(),
-            None => Vec::new(),
-        };
+    /// From the weighted grid sensitivity (3N x 21) and the assistant prior, if any.
+    pub fn new(grid_h: &DMatrix<f64>, prior: Option<&AssistPrior>) -> DataModel {
         let g = grid_h.nrows();
-        let mut h = DMatrix::zeros(g + priors.len(), N_PARAMS);
+        let m = prior.map_or(0, AssistPrior::len);
+        let mut h = DMatrix::zeros(g + m, N_PARAMS);
         h.view_mut((0, 0), (g, N_PARAMS)).copy_from(grid_h);
-        for (k, &(j, s)) in priors.iter().enumerate() {
-            h[(g + k, j)] = 1.0 / s;
+        let (mut priors, mut diagonal) = (Vec::new(), true);
+        if let Some(p) = prior {
+            let all: Vec<usize> = (0..N_PARAMS).collect();
+            h.view_mut((g, 0), (m, N_PARAMS)).copy_from(&p.rows(&all));
+            priors = p.index.iter().copied().zip(p.sigma.iter().copied()).collect();
+            diagonal = p.whitening.iter().enumerate().all(|(k, v)| *v == 0.0 || k % (m + 1) == 0);
         }
-        DataModel { h, grid_rows: g, priors }
+        DataModel { h, grid_rows: g, priors, diagonal }
     }
 
-    /// Row of the prior on parameter `j`, if there is one.
+    /// Row of the prior on parameter `j`, if there is one and it is that parameter's alone.
     pub fn prior_row(&self, j: usize) -> Option<usize> {
+        if !self.diagonal {
+            return None;
+        }
         self.priors.iter().position(|&(k, _)| k == j).map(|k| self.grid_rows + k)
+    }
+
+    /// Every prior row.
+    pub fn prior_rows(&self) -> std::ops::Range<usize> {
+        self.grid_rows..self.rows()
     }
 
     pub fn rows(&self) -> usize {
@@ -231,13 +248,14 @@ impl DataModel {
     }
 }
 
-/// The covariance of the true parameters in model.md's gauges when each raw parameter
-/// deviates from `nominal` with standard deviation `tolerance`: T = G diag(t^2) G^T, G the
-/// derivative of the gauge map. Needed because the truth is compared in the gauge: moving
-/// A_i onto the guide intersection turns 0.1 deg of alpha into tenths of a millimetre of A.
+/// The covariance of the true parameters in the convention a true stage is written in
+/// (`gauge::truth_gauge`: platform axis C1 -> C2, A_i on the guide intersections) when each
+/// raw parameter deviates from `nominal` with standard deviation `tolerance`:
+/// T = G diag(t^2) G^T, G the derivative of that map. Moving A_i onto the guide intersection
+/// turns 0.1 deg of alpha into tenths of a millimetre of A.
 pub fn gauge_prior(nominal: &Params, tolerance: &ParamVector) -> ParamCovariance {
     let t = ParamCovariance::from_diagonal(&tolerance.map(|v| v * v));
-    super::gauge_with_covariance(nominal, Some(&t)).1.unwrap_or(t)
+    super::carry_covariance(nominal, &t, crate::model::gauge::truth_gauge)
 }
 
 /// Moore-Penrose pseudo-inverse by SVD, relative tolerance [`super::identifiability::RANK_TOL`]
@@ -301,7 +319,9 @@ mod tests {
         let mut rng = crate::rng::seeded(8);
         let grid = DMatrix::from_fn(30, N_PARAMS, |_, _| crate::rng::normal(&mut rng));
         let sig = ParamVector::from_fn(|j, _| if j % 3 == 0 { f64::INFINITY } else { 0.01 + 0.001 * j as f64 });
-        let dm = DataModel::new(&grid, Some(&sig));
+        let assist = crate::measure::AssistParams::independent(Params::nominal(), sig);
+        let prior = AssistPrior::measured(&assist, super::super::prior::Correlations::Dropped);
+        let dm = DataModel::new(&grid, Some(&prior));
         let z = [1, 2, 8];
         let free: Vec<usize> = (0..N_PARAMS).filter(|j| !z.contains(j) && j % 5 != 4).collect();
         let fit_rows: Vec<usize> = (0..dm.grid_rows).chain(dm.prior_row(5)).collect();
@@ -331,8 +351,9 @@ mod tests {
     fn full_rank_fit_has_no_bias_term() {
         // H = identity prior rows: K = pinv(H) restricted, K H = I, Sigma = sigma^2.
         let grid = DMatrix::zeros(0, N_PARAMS);
-        let sig = ParamVector::from_element(0.01);
-        let dm = DataModel::new(&grid, Some(&sig));
+        let assist = crate::measure::AssistParams::independent(Params::nominal(), ParamVector::from_element(0.01));
+        let prior = AssistPrior::measured(&assist, super::super::prior::Correlations::Dropped);
+        let dm = DataModel::new(&grid, Some(&prior));
         let all: Vec<usize> = (0..N_PARAMS).collect();
         let rows: Vec<usize> = (0..N_PARAMS).collect();
         let k = dm.exact_estimator(&all, &rows, &[]);

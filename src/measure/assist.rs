@@ -9,7 +9,7 @@ use super::{AssistParams, TrackerPoint};
 use crate::model::gauge::line_intersection_t;
 use crate::model::kinematics::u;
 use crate::model::params::wrap_pi;
-use crate::model::{Joints, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, param_index};
+use crate::model::{Joints, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamMatrix, ParamVector, Params, param_index};
 use thiserror::Error;
 
 /// Guide prefixes of chains 1, 2, 3 (the paper's joints X, Y, Z).
@@ -603,6 +603,8 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     // point and grid pose is measured in it, so its error is common to all of them.
     let mut var = vec![0.0; N_DERIVED];
     let mut var_frame = vec![0.0; N_DERIVED];
+    // The 21 parameters' covariance from the same derivatives: shared points correlate them.
+    let mut cov_params = ParamMatrix::zeros();
     let h = 1e-4;
     // One coordinate is moved in place and put back. Moving a point that does not build the
     // frame leaves the frame and every other point's world (x, y) as they are: only its own
@@ -638,12 +640,19 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
                 continue;
             };
             let (fp, fm) = (dp.flat(), dm.flat());
+            let mut grad = ParamVector::zeros();
             for j in 0..N_DERIVED {
                 if let (Some(a), Some(b)) = (fp[j], fm[j]) {
                     let dj = (a - b) / (2.0 * h);
                     let v = if is_w { &mut var_frame[j] } else { &mut var[j] };
                     *v += (dj * sd_mean).powi(2);
+                    if j % PER_DERIVED < PER_CHAIN {
+                        grad[j / PER_DERIVED * PER_CHAIN + j % PER_DERIVED] = dj * sd_mean;
+                    }
                 }
+            }
+            if !is_w {
+                cov_params += grad * grad.transpose();
             }
         }
     }
@@ -712,7 +721,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         zs.iter().map(|(z, l)| (z.abs(), l.to_string())).max_by(|a, b| a.0.total_cmp(&b.0)).unwrap_or_default();
 
     let mut report = AssistReport {
-        assist: AssistParams { params: opt.nominal, sigma: ParamVector::from_element(f64::INFINITY) },
+        assist: AssistParams::independent(opt.nominal, ParamVector::from_element(f64::INFINITY)),
         derived,
         sigma_propagated,
         sigma_world_frame,
@@ -740,8 +749,24 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         }
     }
     debug_assert_eq!(sigma.len(), N_PARAMS);
-    report.assist = AssistParams { params, sigma };
+    report.assist = AssistParams { params, sigma, correlation: correlation_of(&cov_params, &sigma) };
     Ok(report)
+}
+
+/// The correlation of the propagated covariance, for the parameters that were measured:
+/// the rounds' spread may raise a sigma (the combined sigma is the larger), the correlation
+/// the shared points give stays.
+fn correlation_of(cov: &ParamMatrix, sigma: &ParamVector) -> ParamMatrix {
+    let sd = ParamVector::from_fn(|j, _| cov[(j, j)].max(0.0).sqrt());
+    ParamMatrix::from_fn(|i, j| {
+        if i == j {
+            1.0
+        } else if sigma[i].is_finite() && sigma[j].is_finite() && sd[i] > 0.0 && sd[j] > 0.0 {
+            (cov[(i, j)] / (sd[i] * sd[j])).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    })
 }
 
 #[allow(clippy::too_many_arguments)]

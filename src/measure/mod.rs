@@ -49,4 +49,25 @@ pub struct AssistParams {
     /// Standard uncertainty of each parameter (rad, mm), propagated from the point noise
     /// and the spread over rounds; `f64::INFINITY` where the parameter was not measured.
     pub sigma: ParamVector,
+    /// Correlation of the derived values' errors: all 21 come from shared points (A_i from
+    /// two guide fits, beta from C1, C2 and P, ...). Unit diagonal; zero rows and columns
+    /// for parameters not measured. The covariance is `diag(sigma) R diag(sigma)`.
+    #[serde(default = "identity_correlation")]
+    pub correlation: crate::model::ParamMatrix,
+}
+
+fn identity_correlation() -> crate::model::ParamMatrix {
+    crate::model::ParamMatrix::identity()
+}
+
+impl AssistParams {
+    /// Values with independent errors (a diagonal covariance).
+    pub fn independent(params: Params, sigma: ParamVector) -> AssistParams {
+        AssistParams { params, sigma, correlation: identity_correlation() }
+    }
+
+    /// Indices of the measured parameters (finite sigma), ascending.
+    pub fn measured(&self) -> Vec<usize> {
+        (0..crate::model::N_PARAMS).filter(|&j| self.sigma[j].is_finite()).collect()
+    }
 }

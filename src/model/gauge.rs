@@ -36,16 +36,19 @@ pub fn guide_gauge(p: &Params) -> Params {
 }
 
 /// Angle of the platform's C1 -> C2 axis in the platform frame:
-/// `angle(l3_1 u(beta_1) - l3_2 u(beta_2))`. Zero in the gauge where theta is the angle of C1C2.
+/// `angle(l3_1 u(beta_1) - l3_2 u(beta_2))`. Zero for a stage whose theta is the angle of C1C2.
 pub fn platform_axis_angle(p: &Params) -> f64 {
     let (c1, c2) = (&p.chains[0], &p.chains[1]);
     let (u1, u2) = (u(c1.beta), u(c2.beta));
     let v = [c1.l3 * u1[0] - c2.l3 * u2[0], c1.l3 * u1[1] - c2.l3 * u2[1]];
-    v[1].atan2(v[0])
+    wrap_pi(v[1].atan2(v[0]))
 }
 
-/// Rotate the platform frame so that its x axis is C1 -> C2 (subtract the axis angle
-/// from every beta). The pose's theta then reads `theta + axis angle` for the same stage.
+/// Rotate the platform frame so that its x axis is C1 -> C2 (subtract the axis angle from
+/// every beta). This CHANGES the joints-to-pose map (theta reads the axis angle more for the
+/// same joints), so it only puts a stage's truth into the convention (the simulator's hidden
+/// stage, a prior over true stages). Never apply it to a fit: the measured theta already is
+/// the angle of C1C2 (model.md, "Gauges"); see [`align_platform_axis`] for displays.
 pub fn platform_gauge(p: &Params) -> Params {
     let phi = platform_axis_angle(p);
     let mut out = *p;
@@ -55,14 +58,28 @@ pub fn platform_gauge(p: &Params) -> Params {
     out
 }
 
-/// Both gauges.
-pub fn to_gauge(p: &Params) -> Params {
+/// The convention a true stage is written in: platform x axis C1 -> C2, then A_i on the
+/// guide intersections. For the simulator's truth and priors over true stages only.
+pub fn truth_gauge(p: &Params) -> Params {
     guide_gauge(&platform_gauge(p))
 }
 
-/// The largest difference between `beta` and the same angle in the platform gauge, wrapped.
-pub fn platform_gauge_offset(p: &Params) -> f64 {
-    wrap_pi(platform_axis_angle(p))
+/// Bring the axis angle to zero along the directions a one-orientation plan cannot see:
+/// each beta_i turns by -phi and A_i moves with its vertex C_i, so every pose at
+/// `theta_rad` keeps its joints exactly (model.md, "null directions": beta_i against A_i
+/// shifted by l3 (sin gamma, -cos gamma)). Poses at other orientations do change. For
+/// displays of fits whose beta the data do not determine; the guide gauge is re-applied.
+pub fn align_platform_axis(p: &Params, theta_rad: f64) -> Params {
+    let phi = platform_axis_angle(p);
+    let mut out = *p;
+    for ch in &mut out.chains {
+        let (before, after) = (u(ch.beta + theta_rad), u(ch.beta - phi + theta_rad));
+        // C = P - l3 u(beta + theta): C moves by l3 (before - after); A follows it.
+        ch.xa += ch.l3 * (before[0] - after[0]);
+        ch.ya += ch.l3 * (before[1] - after[1]);
+        ch.beta -= phi;
+    }
+    guide_gauge(&out)
 }
 
 #[cfg(test)]
@@ -75,7 +92,7 @@ mod tests {
     #[test]
     fn nominal_is_already_in_gauge() {
         let p = Params::nominal();
-        let g = to_gauge(&p);
+        let g = truth_gauge(&p);
         assert!((g.to_vector() - p.to_vector()).amax() < 1e-9);
         assert!(platform_axis_angle(&p).abs() < 1e-12);
     }
@@ -112,11 +129,44 @@ mod tests {
     }
 
     #[test]
-    fn platform_gauge_zeroes_axis_angle() {
+    fn platform_gauge_zeroes_axis_angle_and_changes_theta_by_it() {
         let mut p = Params::nominal();
         p.chains[0].beta += 0.01;
         p.chains[1].l3 += 0.2;
+        let phi = platform_axis_angle(&p);
+        assert!(phi.abs() > 1e-3, "{phi}");
         let g = platform_gauge(&p);
         assert!(platform_axis_angle(&g).abs() < 1e-12);
+        // The same joints reach a pose whose theta differs by phi: why a fit is never put
+        // into this gauge (the measured theta is the angle of C1C2 already).
+        let target = Pose::from_deg(3.0, -2.0, 60.0);
+        let q = inverse(&p, &target).unwrap();
+        let x = forward(&g, &q, &target).unwrap();
+        assert!((x.theta - (target.theta + phi)).abs() < 1e-9, "{} vs {}", x.theta - target.theta, phi);
+        assert!((x.x - target.x).hypot(x.y - target.y) < 1e-9);
+    }
+
+    #[test]
+    fn align_platform_axis_keeps_every_pose_at_its_orientation() {
+        let mut p = Params::nominal();
+        p.chains[0].beta += 0.004;
+        p.chains[1].beta += 0.002;
+        p.chains[2].l3 += 0.05;
+        p.chains[0].xa += 0.03;
+        let theta0 = 60f64.to_radians();
+        let g = align_platform_axis(&p, theta0);
+        assert!(platform_axis_angle(&p).abs() > 1e-3);
+        assert!(platform_axis_angle(&g).abs() < 1e-12);
+        for (x, y) in [(0.0, 0.0), (7.0, -3.0), (-5.0, 8.0)] {
+            let pose = Pose::new(x, y, theta0);
+            let (q1, q2) = (inverse(&p, &pose).unwrap(), inverse(&g, &pose).unwrap());
+            for k in 0..3 {
+                assert!((q1.0[k] - q2.0[k]).abs() < 1e-10, "{q1} vs {q2}");
+            }
+        }
+        // ... but not at another orientation: the direction is null only for one orientation.
+        let tilted = Pose::new(2.0, 1.0, theta0 + 3f64.to_radians());
+        let (q1, q2) = (inverse(&p, &tilted).unwrap(), inverse(&g, &tilted).unwrap());
+        assert!((0..3).any(|k| (q1.0[k] - q2.0[k]).abs() > 1e-5), "{q1} vs {q2}");
     }
 }

@@ -11,6 +11,7 @@ pub mod workspace;
 pub use jacobian::{ErrorJacobian, PoseModel};
 pub use kinematics::{KinError, forward, forward_continuation, forward_robust, inverse};
 pub use params::{
-    Chain, Design, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, SliderMode, param_index, param_label,
+    Chain, Design, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamMatrix, ParamVector, Params, SliderMode, param_index,
+    param_label,
 };
 pub use pose::{Joints, Pose, THETA0_DEG, home};

@@ -2,7 +2,7 @@
 //! `[alpha, d0, beta, l3, xa, ya, l2]`. Radians and millimetres inside; files a
 //! person reads carry degrees and millimetres in their field names.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -15,6 +15,9 @@ pub const N_PARAMS: usize = N_CHAINS * PER_CHAIN;
 
 /// A vector of all 21 parameters (or of their errors), chain-major.
 pub type ParamVector = SVector<f64, N_PARAMS>;
+
+/// A 21 x 21 matrix over the parameters (a covariance, a correlation, a gauge map's derivative).
+pub type ParamMatrix = SMatrix<f64, N_PARAMS, N_PARAMS>;
 
 /// One of the seven per-chain parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -1,6 +1,6 @@
 //! The paper's error scenarios (Figs. 3-5): seeded normal errors on all 21 parameters.
 
-use crate::model::gauge::to_gauge;
+use crate::model::gauge::truth_gauge;
 use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params};
 use crate::rng::{normal, seeded};
 use serde::{Deserialize, Serialize};
@@ -73,7 +73,7 @@ impl Scenario {
 
     /// The hidden true parameters: nominal + seeded errors, expressed in model.md's gauges.
     pub fn truth(self, seed: u64) -> Params {
-        to_gauge(&Params::nominal().perturbed(&self.draw_errors(seed)))
+        truth_gauge(&Params::nominal().perturbed(&self.draw_errors(seed)))
     }
 }
 
@@ -86,7 +86,7 @@ impl std::fmt::Display for Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::gauge::{platform_axis_angle, to_gauge};
+    use crate::model::gauge::{platform_axis_angle, truth_gauge};
 
     #[test]
     fn truth_is_reproducible_and_in_gauge() {
@@ -94,7 +94,7 @@ mod tests {
         assert_eq!(a, Scenario::Fig3.truth(11));
         assert_ne!(a, Scenario::Fig3.truth(12));
         assert!(platform_axis_angle(&a).abs() < 1e-12);
-        assert!((to_gauge(&a).to_vector() - a.to_vector()).amax() < 1e-9);
+        assert!((truth_gauge(&a).to_vector() - a.to_vector()).amax() < 1e-9);
     }
 
     #[test]
