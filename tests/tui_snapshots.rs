@@ -3,10 +3,8 @@
 //! paths are filtered.
 
 use prrcal::tui::action::Action;
-use prrcal::tui::app::{App, RunConfig};
 use prrcal::tui::run_jobs_inline;
-use prrcal::tui::step::Step;
-use prrcal::tui::store::MemoryStore;
+use prrcal::tui::state::{App, MemoryStore, RunConfig, Step};
 use prrcal::tui::update::update;
 use prrcal::tui::view::{self, Theme};
 use ratatui::Terminal;
@@ -88,7 +86,7 @@ fn manual_entry_shows_each_number_checked_in_place() {
     // Bench: manual entry.
     act(&mut app, &vec![Action::Up; 6]);
     act(&mut app, &[Action::Right]);
-    assert_eq!(app.bench_kind(), prrcal::tui::bench::BenchKind::Manual);
+    assert_eq!(app.bench_kind(), prrcal::tui::state::BenchKind::Manual);
     act(&mut app, &vec![Action::Down; 6]);
     act(&mut app, &[Action::Confirm]);
     assert_eq!(app.step, Step::WorldFrame);

@@ -1,9 +1,7 @@
 //! The wizard as a state machine: actions in, state out, no rendering, no terminal.
 
 use prrcal::tui::action::Action;
-use prrcal::tui::app::{App, RunConfig};
-use prrcal::tui::step::{Step, StepState};
-use prrcal::tui::store::MemoryStore;
+use prrcal::tui::state::{App, MemoryStore, RunConfig, Step, StepState};
 use prrcal::tui::update::update;
 use prrcal::tui::{keys, run_jobs_inline};
 use std::time::Duration;
@@ -17,7 +15,7 @@ fn new_app(dir: &std::path::Path) -> App {
 fn saved_app(dir: &std::path::Path) -> (App, std::path::PathBuf, RunConfig) {
     let path = dir.join("s.ron");
     let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
-    let store = prrcal::tui::session_store::SessionFile::create(&path).unwrap();
+    let store = prrcal::tui::session_file::SessionFile::create(&path).unwrap();
     (App::new(config.clone(), Box::new(store)), path, config)
 }
 
@@ -121,7 +119,7 @@ fn plan_fields_validate_inline_and_replan() {
 
 #[test]
 fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
-    use prrcal::tui::session_store::resume;
+    use prrcal::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
     act(&mut app, &[Action::Confirm, Action::Confirm]);
@@ -146,8 +144,8 @@ fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
 
 #[test]
 fn a_resumed_session_keeps_the_grid_plan_and_checks_it() {
-    use prrcal::tui::app::plan_fields;
-    use prrcal::tui::session_store::resume;
+    use prrcal::tui::state::plan_fields;
+    use prrcal::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
     // The plan at three orientations instead of the default one, then a capture (which saves).
@@ -193,7 +191,7 @@ fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
     let v = app.identify.view.clone().unwrap();
     assert_eq!(v.rows[0].chosen_from, "assistant");
     assert_eq!(Some(v.rows[0].chosen), v.rows[0].assist);
-    assert_eq!(prrcal::tui::session_store::to_session(&app).choices.assist_params, vec!["alpha_1".to_string()]);
+    assert_eq!(prrcal::tui::session_file::to_session(&app).choices.assist_params, vec!["alpha_1".to_string()]);
     act(&mut app, &[Action::NextStep, Action::Confirm]);
     assert_eq!(app.step, Step::Validate);
     assert!(app.validate.complete(), "{:?}", app.status);
@@ -249,7 +247,7 @@ fn the_watched_tracker_file_captures_each_new_row_into_the_current_step() {
     let mut app = new_app(dir.path());
     act(&mut app, &vec![Action::Up; 6]);
     act(&mut app, &[Action::Right, Action::Right]);
-    assert_eq!(app.bench_kind(), prrcal::tui::bench::BenchKind::Watched);
+    assert_eq!(app.bench_kind(), prrcal::tui::state::BenchKind::Watched);
     act(&mut app, &[Action::Down, Action::Down, Action::Confirm]);
     assert!(app.editing());
     act(&mut app, &vec![Action::DeleteChar; "tracker.csv".len()]);
@@ -274,7 +272,7 @@ fn the_watched_tracker_file_captures_each_new_row_into_the_current_step() {
 fn a_worker_panic_is_caught_reported_and_ends_the_run() {
     use prrcal::measure::TrackerPoint;
     use prrcal::model::{Joints, Pose};
-    use prrcal::tui::bench::BenchPort;
+    use prrcal::tui::state::BenchPort;
     use prrcal::tui::worker::{self, WorkerMsg};
     struct Broken;
     impl BenchPort for Broken {

@@ -370,8 +370,7 @@ pub fn replay(effort: Effort) -> Option<BenchResult> {
 /// walked through a whole simulated calibration first, so every step has its data).
 pub fn tui_frames(effort: Effort) -> Vec<BenchResult> {
     use crate::tui::action::Action;
-    use crate::tui::app::{App, RunConfig};
-    use crate::tui::store::MemoryStore;
+    use crate::tui::state::{App, MemoryStore, RunConfig};
     use crate::tui::{run_jobs_inline, update::update, view};
     use ratatui::{Terminal, backend::TestBackend};
     let config = RunConfig {

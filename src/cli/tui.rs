@@ -1,7 +1,8 @@
 //! `prrcal` (no arguments) and `prrcal tui [SESSION.ron]`: the step-by-step workbench.
 
-use crate::tui::app::{App, RunConfig};
-use crate::tui::session_store;
+use crate::tui::session_file::SessionFile;
+use crate::tui::state::{App, RunConfig};
+use crate::tui::update::resume;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -32,9 +33,9 @@ pub fn run(args: &TuiArgs) -> anyhow::Result<()> {
     let session_path = args.session.clone().unwrap_or_else(|| fresh_session_path(Path::new(".")));
     let config = RunConfig { session_path, move_delay: Duration::from_millis(args.delay_ms), seed: args.seed };
     let app = if config.session_path.exists() {
-        session_store::resume(&config.session_path.clone(), config)?
+        resume(&config.session_path.clone(), config)?
     } else {
-        let file = session_store::SessionFile::create(&config.session_path)?;
+        let file = SessionFile::create(&config.session_path)?;
         App::new(config, Box::new(file))
     };
     crate::tui::run(app)

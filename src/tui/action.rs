@@ -1,11 +1,11 @@
 //! Everything that can change the App: key actions (from the key table) and messages
 //! (ticks, worker results, rows from a watched tracker file).
 
-use super::step::Step;
+use super::state::Step;
 use super::worker::WorkerMsg;
 use crate::measure::TrackerPoint;
 
-/// One input to [`super::update::update`].
+/// One input to `update`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Action {
     /// Tab: the next step.

@@ -1,10 +1,9 @@
 //! The TUI's bridge to the core: from the raw captures to what the screens show. Every
 //! number on screen is computed here (or in the core it calls), never in a view.
 
-use super::app::Tone;
-use super::app::{MoveStep, PointStep};
-use super::view_model::{AnglePreview, IdRow, IdentifyView};
-use super::view_model::{AssistView, ErrStats, HeatCell, HeatMap, ParamRow, PlanFlag, PlanTarget, PlanView, WorldView};
+use super::state::{Advice, AdviseInput, IdentifyInput, MoveStep, PointStep, Tone, WORLD_LABELS};
+use super::state::{AnglePreview, IdRow, IdentifyView};
+use super::state::{AssistView, ErrStats, HeatCell, HeatMap, ParamRow, PlanFlag, PlanTarget, PlanView, WorldView};
 use crate::analysis::colormap;
 use crate::identify::exact::marginal_sigma;
 use crate::identify::{Identification, Method};
@@ -40,7 +39,7 @@ fn spread_um(points: &[TrackerPoint], label: &str, mean: [f64; 3]) -> f64 {
 pub fn world_view(step: &PointStep) -> (WorldView, Option<WorldFrame>) {
     let pts = step.points();
     let mut points = Vec::new();
-    for l in super::app::WORLD_LABELS {
+    for l in WORLD_LABELS {
         if let Some(m) = mean_point(&pts, l) {
             points.push((l.to_string(), m, spread_um(&pts, l, m), pts.iter().filter(|p| p.label == l).count()));
         }
@@ -129,11 +128,6 @@ pub fn measured_pose(
     near: &Pose,
 ) -> anyhow::Result<Pose> {
     Ok(template.fit_near(platform_xy(points, world), near.theta)?)
-}
-
-/// The plan from the step's settings.
-pub fn grid_plan(radius_mm: f64, step_mm: f64, thetas_deg: &[f64]) -> GridPlan {
-    GridPlan::new(radius_mm, step_mm, thetas_deg)
 }
 
 /// Step 4: every target checked for reach and conditioning, with its joint command.
@@ -261,69 +255,28 @@ pub fn err_stats(obs: &[GridObservation]) -> Option<ErrStats> {
     })
 }
 
-/// What an identification needs: the session as it stands (raw captures) and the method.
-/// The session's own replay does the work, so that what the TUI stores is exactly what
-/// `prrcal replay --check` recomputes.
-#[derive(Debug, Clone)]
-pub struct IdentifyInput {
-    pub session: crate::session::Session,
-    pub method: Method,
-}
-
-/// The methods in the order the Identify step offers them (the default first).
-pub const METHODS: [Method; 6] = [
-    Method::Fused,
-    Method::Combined,
-    Method::Nonlinear,
-    Method::DecoupledIterated,
-    Method::Decoupled,
-    Method::PaperReplace,
-];
-
-/// What the plan advisor needs: the plan, the stage's scenario and the tracker.
-#[derive(Debug, Clone)]
-pub struct AdviseInput {
-    pub plan: GridPlan,
-    pub nominal: Params,
-    pub scenario: crate::sim::Scenario,
-    pub tracker_um: f64,
-    pub seed: u64,
-    pub methods: Vec<Method>,
-}
-
-/// One method's predicted accuracy with the plan, for the Grid plan step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Advice {
-    pub method: &'static str,
-    /// Predicted RMS |dp| (um) at the plan's targets and over the reachable workspace.
-    pub inside_rms_um: Option<f64>,
-    pub workspace_rms_um: Option<f64>,
-    /// What stays unobservable or weak, and what the method holds, in words.
-    pub weak: Vec<String>,
-    pub failure: Option<String>,
-}
-
 /// The plan advisor (analysis::advisor): each method's covariance-propagated accuracy for
 /// the plan on a simulated stage of the scenario, inside the plan and over the workspace.
-pub fn advise(a: &AdviseInput) -> anyhow::Result<Vec<Advice>> {
+pub fn advise(input: &AdviseInput) -> anyhow::Result<Vec<Advice>> {
     use crate::analysis::advisor::{Scoring, predict_methods};
     use crate::analysis::design::jacobian;
     use crate::analysis::region::Region;
-    let p = &a.nominal;
+    let nominal = &input.nominal;
     let theta0 = crate::model::THETA0_DEG.to_radians();
-    let ws_poses: Vec<Pose> =
-        Region::workspace_with_step(theta0, 2.0)?.nodes(p).into_iter().map(|(_, _, q)| q).collect();
-    let inside: Vec<Pose> = a.plan.commands(p).accepted.iter().map(|m| m.target).collect();
+    let workspace: Vec<Pose> =
+        Region::workspace_with_step(theta0, 2.0)?.nodes(nominal).into_iter().map(|(_, _, q)| q).collect();
+    let inside: Vec<Pose> = input.plan.commands(nominal).accepted.iter().map(|m| m.target).collect();
     let scoring = Scoring {
-        inside_js: inside.iter().filter_map(|t| jacobian(p, t)).collect(),
-        workspace_js: ws_poses.iter().filter_map(|t| jacobian(p, t)).collect(),
+        inside_js: inside.iter().filter_map(|t| jacobian(nominal, t)).collect(),
+        workspace_js: workspace.iter().filter_map(|t| jacobian(nominal, t)).collect(),
         inside,
-        workspace: ws_poses,
+        workspace,
     };
-    let tol = crate::identify::tolerance(a.scenario.angle_sd_deg(), a.scenario.length_sd_mm());
-    let preds = predict_methods(&a.plan, a.scenario, a.tracker_um, &tol, a.seed, &a.methods, &scoring)
-        .map_err(|e| anyhow::anyhow!("simulating a campaign with the plan: {e}"))?;
-    Ok(preds
+    let tol = crate::identify::tolerance(input.scenario.angle_sd_deg(), input.scenario.length_sd_mm());
+    let predictions =
+        predict_methods(&input.plan, input.scenario, input.tracker_um, &tol, input.seed, &input.methods, &scoring)
+            .map_err(|e| anyhow::anyhow!("simulating a campaign with the plan: {e}"))?;
+    Ok(predictions
         .into_iter()
         .map(|m| {
             let mut weak = m.direction_labels.clone();

@@ -2,7 +2,8 @@
 //! overlay, so that help can never drift from behaviour.
 
 use super::action::Action;
-use super::step::Step;
+pub use super::state::Mode;
+use super::state::Step;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 /// Where a binding applies.
@@ -14,17 +15,6 @@ pub enum Scope {
     Steps(&'static [Step]),
     /// While a field is being edited (typed characters go into it).
     Editing,
-}
-
-/// The input mode the dispatch needs to know.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// Keys act on the current step.
-    Normal(Step),
-    /// A field is being edited.
-    Editing,
-    /// The help overlay is open: any bound key closes it first.
-    Help,
 }
 
 /// One key (code + modifiers) of a binding.

@@ -5,26 +5,21 @@
 //! This is the only module that touches the terminal.
 
 pub mod action;
-pub mod app;
-pub mod bench;
 pub mod derive;
-pub mod form;
 pub mod keys;
-pub mod session_store;
-pub mod step;
-pub mod store;
+pub mod session_file;
+pub mod state;
 pub mod update;
 pub mod view;
-pub mod view_model;
 pub mod watch;
 pub mod worker;
 
 use action::Action;
 use anyhow::Context;
-use app::App;
 use crossterm::event::{self, Event, KeyEventKind};
 use ratatui::Terminal;
 use ratatui::backend::Backend;
+use state::App;
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::time::{Duration, Instant};
 use view::Theme;

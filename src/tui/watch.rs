@@ -2,7 +2,7 @@
 //! captures. The file is re-read with the core CSV reader (files are small) and only
 //! complete lines count, so a row the tracker is still writing waits for the next tick.
 
-use super::app::WatchState;
+use super::state::WatchState;
 use crate::files::CsvTable;
 use crate::measure::TrackerPoint;
 

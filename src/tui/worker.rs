@@ -1,89 +1,15 @@
-//! Work that must not block the UI: simulated moves and measurements (with their visible
-//! delay) and identification. A job runs on its own thread and reports by messages; the
-//! same `execute` runs inline in tests.
+//! Work that must not block the UI: jobs in, messages out. Simulated moves and measurements
+//! (with their visible delay), identification and the plan advisor run on their own thread
+//! and report by messages; the same `execute` runs inline in tests.
 
-use super::app::Phase;
-use super::bench::SharedBench;
-use super::derive::{self, IdentifyInput};
-use super::view_model::IdentifyView;
+use super::derive;
+use super::state::{Advice, BenchPort, IdentifyView, Job, JobKind, PLATFORM_LABELS, Phase, SharedBench, Work};
 use crate::measure::TrackerPoint;
-use crate::model::{Joints, Pose};
+use crate::model::Joints;
 use crate::session::Results;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::MutexGuard;
+use std::sync::atomic::Ordering;
 use std::time::Duration;
-
-/// What a job does (one runs at a time).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JobKind {
-    WorldPoints,
-    AssistPoints,
-    GridMoves,
-    ValidationMoves,
-    Identify,
-    Recompute,
-    Advise,
-}
-
-impl JobKind {
-    /// A few words for the sidebar.
-    pub fn short(self) -> &'static str {
-        match self {
-            JobKind::WorldPoints => "W points",
-            JobKind::AssistPoints => "assistant points",
-            JobKind::GridMoves => "grid moves",
-            JobKind::ValidationMoves => "validation",
-            JobKind::Identify => "identifying",
-            JobKind::Recompute => "results",
-            JobKind::Advise => "plan advisor",
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            JobKind::WorldPoints => "measuring the world-frame points",
-            JobKind::AssistPoints => "measuring the assistant points",
-            JobKind::GridMoves => "moving over the grid",
-            JobKind::ValidationMoves => "measuring the validation set",
-            JobKind::Identify => "identifying",
-            JobKind::Recompute => "recomputing the results",
-            JobKind::Advise => "predicting the plan's accuracy",
-        }
-    }
-}
-
-/// The labels measured on the platform at each target (the pose is fitted from them).
-pub const PLATFORM_LABELS: [&str; 4] = ["P", "C1", "C2", "C3"];
-
-/// The work itself.
-pub enum Work {
-    /// Measure labelled points: (checklist item, label). With `park`, first move there
-    /// (the assistant pose) and report the joint readings.
-    Points { bench: SharedBench, phase: Phase, items: Vec<(usize, String)>, park: Option<(Joints, Pose)> },
-    /// Move to each target and measure the platform points: (target index, target, joints).
-    Moves { bench: SharedBench, phase: Phase, items: Vec<(usize, Pose, Joints)> },
-    /// Run an identification.
-    Identify(Box<IdentifyInput>),
-    /// Recompute the session's derived results.
-    Recompute(Box<IdentifyInput>),
-    /// Predict each method's accuracy with a plan.
-    Advise(Box<derive::AdviseInput>),
-}
-
-/// A job for the worker.
-pub struct Job {
-    pub kind: JobKind,
-    pub cancel: Arc<AtomicBool>,
-    pub work: Work,
-    /// Steps it will report (for the progress gauge).
-    pub total: usize,
-}
-
-impl std::fmt::Debug for Job {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Job({:?}, {} steps)", self.kind, self.total)
-    }
-}
 
 /// What a job reports.
 #[derive(Debug, Clone, PartialEq)]
@@ -113,7 +39,7 @@ pub enum WorkerMsg {
     },
     Identified(Result<Box<(IdentifyView, Results)>, String>),
     /// The plan advisor's figures.
-    Advised(Result<Vec<derive::Advice>, String>),
+    Advised(Result<Vec<Advice>, String>),
     /// The session's results recomputed (after validation captures).
     Recomputed(Result<Box<Results>, String>),
     /// The job ended (by itself or cancelled).
@@ -128,7 +54,7 @@ pub enum WorkerMsg {
     },
 }
 
-fn lock(bench: &SharedBench) -> std::sync::MutexGuard<'_, Box<dyn super::bench::BenchPort>> {
+fn lock(bench: &SharedBench) -> MutexGuard<'_, Box<dyn BenchPort>> {
     // A poisoned bench only means an earlier job panicked mid-move; the stage state is
     // still what it last reported.
     bench.lock().unwrap_or_else(|p| p.into_inner())

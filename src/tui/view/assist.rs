@@ -1,9 +1,8 @@
 //! Step 3: the assistant points (labels x rounds) and what they give, live.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::{panel, pm};
-use crate::tui::app::App;
-use crate::tui::bench::BenchKind;
+use crate::tui::state::{App, BenchKind};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;

@@ -1,26 +1,23 @@
 //! The frame around the steps: header, sidebar, status line, footer, help overlay and
 //! the "terminal too small" notice.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::panel;
-use crate::tui::app::App;
 use crate::tui::keys;
-use crate::tui::step::Step;
+use crate::tui::state::{App, Step};
 use ratatui::Frame;
 use ratatui::layout::{Alignment, Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Clear, Paragraph, Row, Table, Wrap};
 
+/// The smallest terminal the workbench lays out in.
+pub const MIN_WIDTH: u16 = 80;
+pub const MIN_HEIGHT: u16 = 24;
+
 pub fn too_small(frame: &mut Frame, area: Rect, theme: &Theme) {
     let text = vec![
         Line::styled("terminal too small", theme.bad),
-        Line::raw(format!(
-            "prrcal needs {}x{}; this one is {}x{}",
-            super::MIN_WIDTH,
-            super::MIN_HEIGHT,
-            area.width,
-            area.height
-        )),
+        Line::raw(format!("prrcal needs {}x{}; this one is {}x{}", MIN_WIDTH, MIN_HEIGHT, area.width, area.height)),
         Line::styled("enlarge the window (q quits)", theme.dim),
     ];
     let h = (text.len() as u16).min(area.height);

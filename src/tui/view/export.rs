@@ -1,8 +1,8 @@
 //! Step 8: save the session and export the controller's files.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::panel;
-use crate::tui::app::App;
+use crate::tui::state::App;
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::text::Line;

@@ -1,10 +1,8 @@
 //! Step 6: method, parameter table, identifiability, and the angle preview.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::{num, panel, pm};
-use crate::tui::app::App;
-use crate::tui::derive;
-use crate::tui::view_model::IdentifyView;
+use crate::tui::state::{App, IdentifyView, JobKind};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
@@ -12,7 +10,7 @@ use ratatui::widgets::{Paragraph, Row, Table, Wrap};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let [top, rest] = Layout::vertical([Constraint::Length(4), Constraint::Fill(1)]).areas(area);
-    let m = derive::METHODS[app.identify.method];
+    let m = app.identify.method();
     let (name, what) = (m.name(), m.description());
     let mut head = vec![
         Line::from(vec![
@@ -27,7 +25,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     frame.render_widget(Paragraph::new(head).wrap(Wrap { trim: true }).block(panel("Identify", theme)), top);
     let Some(v) = &app.identify.view else {
-        let msg = if app.is_running(crate::tui::worker::JobKind::Identify) {
+        let msg = if app.is_running(JobKind::Identify) {
             "identifying (off the UI thread)..."
         } else {
             "Left/Right choose the method, Enter runs it on the grid moves of step 5."

@@ -13,15 +13,12 @@ mod validate;
 mod widgets;
 mod world;
 
-use crate::tui::app::App;
-use crate::tui::step::Step;
+use crate::tui::state::{App, Step};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 pub use theme::Theme;
 
-/// The smallest terminal the workbench lays out in.
-pub const MIN_WIDTH: u16 = 80;
-pub const MIN_HEIGHT: u16 = 24;
+pub use chrome::{MIN_HEIGHT, MIN_WIDTH};
 
 /// Draw the whole screen.
 pub fn render(frame: &mut Frame, app: &App, theme: &Theme) {

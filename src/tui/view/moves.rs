@@ -1,8 +1,8 @@
 //! Step 5 (and the capture half of step 7): move to each target, measure, record.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::{form_lines, heatmap, panel};
-use crate::tui::app::MoveStep;
+use crate::tui::state::MoveStep;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;

@@ -1,9 +1,8 @@
 //! Step 4: the grid plan: settings, checks, and a canvas of the targets in the workspace.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::{form_lines, panel};
-use crate::tui::app::App;
-use crate::tui::view_model::{PlanFlag, PlanView};
+use crate::tui::state::{App, JobKind, PlanFlag, PlanView};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Color;
@@ -53,7 +52,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 }
             }
         }
-        None if app.is_running(crate::tui::worker::JobKind::Advise) => {
+        None if app.is_running(JobKind::Advise) => {
             lines.push(Line::styled("predicting each method's accuracy...", theme.dim))
         }
         None => lines.push(Line::styled("v predicts each method's accuracy with this plan", theme.dim)),

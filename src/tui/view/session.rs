@@ -1,9 +1,8 @@
 //! Step 1: the session's settings.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::{form_lines, panel};
-use crate::tui::app::App;
-use crate::tui::bench::BenchKind;
+use crate::tui::state::{App, BenchKind};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;

@@ -1,8 +1,7 @@
 //! Semantic colour roles. With `NO_COLOR` set every role is the terminal's default
 //! colour and meaning is carried by text and modifiers (bold, reversed) alone.
 
-use crate::tui::app::Tone;
-use crate::tui::step::StepState;
+use crate::tui::state::{StepState, Tone};
 use ratatui::style::{Color, Modifier, Style};
 
 /// The colours of the workbench, by what they mean.

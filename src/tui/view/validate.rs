@@ -1,9 +1,8 @@
 //! Step 7: the validation set, before/after statistics and error plots (Figs. 15-18).
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::{heatmap, panel};
-use crate::tui::app::App;
-use crate::tui::view_model::ErrStats;
+use crate::tui::state::{App, ErrStats};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;

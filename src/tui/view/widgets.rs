@@ -1,8 +1,7 @@
 //! Pieces the step views share: panels, forms, heat maps, number formatting.
 
-use super::Theme;
-use crate::tui::form::{FieldKind, Form};
-use crate::tui::view_model::HeatMap;
+use super::theme::Theme;
+use crate::tui::state::{FieldKind, Form, HeatMap};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};

@@ -1,9 +1,8 @@
 //! Step 2: the world frame from W_cso, W_csx, W_csy.
 
-use super::Theme;
+use super::theme::Theme;
 use super::widgets::{form_lines, num, panel};
-use crate::tui::app::{App, PointStep};
-use crate::tui::bench::BenchKind;
+use crate::tui::state::{App, BenchKind, PointStep};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};

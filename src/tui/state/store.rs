@@ -1,13 +1,13 @@
-//! Where captures go the moment they are made. The App calls `save` after every capture
-//! and on Ctrl-S / quit; the session file is the record (a memory store serves tests).
+//! Where captures go the moment they are made. `update` saves after every capture and on
+//! Ctrl-S / quit; the session file is the record (a memory store serves tests).
 
-use super::app::App;
+use crate::session::Session;
 use std::path::PathBuf;
 
-/// A place the App's session is written to.
+/// A place the session is written to.
 pub trait Store: Send {
     /// Write the whole session (atomically: a crash leaves the previous version).
-    fn save(&mut self, app: &App) -> anyhow::Result<()>;
+    fn save(&mut self, session: &Session) -> anyhow::Result<()>;
     /// Where it goes (for the screen).
     fn path(&self) -> Option<PathBuf>;
 }
@@ -19,7 +19,7 @@ pub struct MemoryStore {
 }
 
 impl Store for MemoryStore {
-    fn save(&mut self, _app: &App) -> anyhow::Result<()> {
+    fn save(&mut self, _session: &Session) -> anyhow::Result<()> {
         self.saves += 1;
         Ok(())
     }

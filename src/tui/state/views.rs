@@ -1,7 +1,7 @@
 //! What the screens show, already computed: `update` fills these from the core (through
 //! `derive`), views only lay them out. No view computes a number.
 
-use super::app::Tone;
+use super::status::Tone;
 use crate::model::{Joints, Params, Pose};
 
 /// Step 2: the world-frame points and their checks.
@@ -83,6 +83,13 @@ pub struct PlanView {
     pub extent_mm: f64,
     /// The commandable moves in visiting order (what the joint table and motion program hold).
     pub moves: Vec<crate::measure::grid_plan::PlannedMove>,
+}
+
+impl PlanView {
+    /// The commandable targets' (pose, joints), in visiting order.
+    pub fn commands(&self) -> Vec<(Pose, Joints)> {
+        self.accepted.iter().filter_map(|&i| Some((self.targets[i].pose, self.targets[i].q?))).collect()
+    }
 }
 
 /// A heat map with a numeric legend.
@@ -195,4 +202,16 @@ pub struct ValidateView {
     pub curve_after_bars: Vec<u64>,
     /// Common top of both curves (0.1 um).
     pub curve_max: u64,
+}
+
+/// One method's predicted accuracy with the plan, for the Grid plan step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Advice {
+    pub method: &'static str,
+    /// Predicted RMS |dp| (um) at the plan's targets and over the reachable workspace.
+    pub inside_rms_um: Option<f64>,
+    pub workspace_rms_um: Option<f64>,
+    /// What stays unobservable or weak, and what the method holds, in words.
+    pub weak: Vec<String>,
+    pub failure: Option<String>,
 }

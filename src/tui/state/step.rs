@@ -1,4 +1,5 @@
-//! The wizard's eight steps, in the order the issue lists them, and their states.
+//! The wizard's eight steps, in the order the issue lists them, their states, and the input
+//! mode.
 
 /// One step of the calibration wizard.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -54,6 +55,17 @@ impl Step {
             Step::Export => "Save & export",
         }
     }
+}
+
+/// The input mode: what the key table dispatches on and the footer shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Keys act on the current step.
+    Normal(Step),
+    /// A field is being edited.
+    Editing,
+    /// The help overlay is open: any bound key closes it first.
+    Help,
 }
 
 /// What the sidebar says of a step.

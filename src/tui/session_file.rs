@@ -1,0 +1,118 @@
+//! The App as a session file (`crate::session`): the App holds every capture with its
+//! number and time, and each save writes the whole session atomically. Resuming, the way
+//! back, is `update::resume`.
+
+use super::state::{App, BenchKind, CheckItem, MoveTarget, Phase, Store, session_fields};
+use crate::export::params_file::StageFile;
+use crate::model::param_label;
+use crate::session::schema::{AssistJointsCapture, Withdrawn};
+use crate::session::{self, AssistPointCapture, Bench, Capture, Measured, PoseCapture, Session};
+use std::path::{Path, PathBuf};
+
+fn point_capture(it: &CheckItem) -> Option<AssistPointCapture> {
+    Some(AssistPointCapture { seq: it.stamp.seq, at: it.stamp.at, round: it.round as u32, point: it.point.clone()? })
+}
+
+/// A target's capture: every target with a sequence number holds one (its raw points are
+/// kept even when no pose could be fitted from them).
+fn pose_capture(t: &MoveTarget) -> Option<PoseCapture> {
+    if t.stamp.seq == 0 {
+        return None;
+    }
+    let measured =
+        if t.points.is_empty() { Measured::Pose(t.obs?.measured.into()) } else { Measured::Points(t.points.clone()) };
+    let q = t.obs.map_or(t.q, |o| o.q);
+    Some(PoseCapture { seq: t.stamp.seq, at: t.stamp.at, target: t.target.into(), q_mm: q.0, measured })
+}
+
+/// The capture an undo of this checklist item withdraws.
+pub fn withdrawn_point(it: &CheckItem) -> Option<Withdrawn> {
+    Some(Withdrawn { at: Some(session::Timestamp::now()), capture: Capture::AssistPoint(point_capture(it)?) })
+}
+
+/// The capture an undo or redo of this target withdraws.
+pub fn withdrawn_move(phase: Phase, t: &MoveTarget) -> Option<Withdrawn> {
+    let c = pose_capture(t)?;
+    let capture = if phase == Phase::Validation { Capture::Validation(c) } else { Capture::Grid(c) };
+    Some(Withdrawn { at: Some(session::Timestamp::now()), capture })
+}
+
+/// The session file's bench description of the App's settings.
+fn bench_of(app: &App) -> Bench {
+    let f = &app.session.form;
+    match app.bench_kind() {
+        BenchKind::Simulated => {
+            Bench::Simulated { scenario: f.get(session_fields::SCENARIO).text.clone(), seed: app.config.seed }
+        }
+        BenchKind::Manual => Bench::Manual,
+        BenchKind::Watched => Bench::TrackerFile { path: f.get(session_fields::WATCH).text.clone() },
+    }
+}
+
+/// The whole session as the App holds it.
+pub fn to_session(app: &App) -> Session {
+    let mut s = Session::new(
+        StageFile::from_params("nominal", &app.nominal),
+        bench_of(app),
+        app.session.tracker_um(),
+        &app.session.form.get(session_fields::OPERATOR).text,
+        app.created,
+    );
+    let c = &mut s.captures;
+    for step in [&app.world, &app.assist] {
+        c.assist_points.extend(step.order.iter().filter_map(|&i| point_capture(&step.items[i])));
+    }
+    if let Some(q) = app.assist_joints {
+        let st = app.assist_joints_stamp;
+        // The stage stays parked at the assistant pose for every round.
+        c.assist_joints.push(AssistJointsCapture { seq: st.seq, at: st.at, round: 1, q_mm: q.0 });
+    }
+    c.grid.extend(app.moves.targets.iter().filter_map(pose_capture));
+    c.validation.extend(app.validate.targets.iter().filter_map(pose_capture));
+    c.grid.sort_by_key(|p| p.seq);
+    c.validation.sort_by_key(|p| p.seq);
+    c.assist_points.sort_by_key(|p| p.seq);
+    c.withdrawn = app.withdrawn.clone();
+    c.next_seq = app.next_seq;
+    s.choices.method = Some(app.identify.method().name().to_string());
+    s.choices.assist_params = app.identify.take_assist.iter().map(|&j| param_label(j)).collect();
+    s.choices.plan = Some(app.plan.choice());
+    s.results = app.results.clone();
+    s
+}
+
+/// The session file behind the App.
+pub struct SessionFile {
+    path: PathBuf,
+    store: Option<session::Store>,
+}
+
+impl SessionFile {
+    /// A new session file at `path`, created at the first save (it must not exist).
+    pub fn create(path: &Path) -> anyhow::Result<SessionFile> {
+        if path.exists() {
+            anyhow::bail!("{}: already exists; `prrcal tui {}` resumes it", path.display(), path.display());
+        }
+        Ok(SessionFile { path: path.to_path_buf(), store: None })
+    }
+
+    /// An existing session file and what it holds.
+    pub fn open(path: &Path) -> anyhow::Result<(SessionFile, Session)> {
+        let (store, s) = session::Store::open(path)?;
+        Ok((SessionFile { path: path.to_path_buf(), store: Some(store) }, s))
+    }
+}
+
+impl Store for SessionFile {
+    fn save(&mut self, s: &Session) -> anyhow::Result<()> {
+        match &mut self.store {
+            Some(st) => st.save(s)?,
+            None => self.store = Some(session::Store::create(&self.path, s)?),
+        }
+        Ok(())
+    }
+
+    fn path(&self) -> Option<PathBuf> {
+        Some(self.path.clone())
+    }
+}

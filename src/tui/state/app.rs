@@ -1,0 +1,298 @@
+//! The App: the whole state of the workbench, one struct per step. Views read it; only
+//! `update` changes it.
+
+use super::bench::{BenchKind, SharedBench};
+use super::capture::{Phase, Stamp};
+use super::export::ExportStep;
+use super::form::Form;
+use super::identify::IdentifyStep;
+use super::job::{Job, JobKind, Running};
+use super::moves::{MoveStep, ValidateResults};
+use super::plan::PlanStep;
+use super::points::{ASSIST_LABELS, PointStep, WORLD_LABELS};
+use super::session::{DEFAULT_ROUNDS, SessionStep};
+use super::status::{Status, Tone};
+use super::step::{Mode, Step, StepState};
+use super::store::Store;
+use super::views::{AssistView, WorldView};
+use crate::measure::platform_fit::PlatformTemplate;
+use crate::measure::world_frame::WorldFrame;
+use crate::measure::{AssistParams, TrackerPoint};
+use crate::model::{Joints, Params};
+use crate::session::schema::Withdrawn;
+use crate::session::{Results, Timestamp};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// How the TUI is started (what `prrcal` with no arguments or `prrcal tui FILE` chose).
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Where the session is saved (and exports go beside it).
+    pub session_path: PathBuf,
+    /// The simulated stage's visible delay per move or measurement.
+    pub move_delay: Duration,
+    /// Seed of the simulated stage (hidden errors, tracker frame, noise).
+    pub seed: u64,
+}
+
+impl RunConfig {
+    /// An export file beside the session: `NAME.ron` gives `NAME.{suffix}`.
+    pub fn beside_session(&self, suffix: &str) -> PathBuf {
+        let p = &self.session_path;
+        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "session".into());
+        p.with_file_name(format!("{stem}.{suffix}"))
+    }
+}
+
+/// The watched tracker file: where we are in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WatchState {
+    pub path: PathBuf,
+    /// Bytes already read.
+    pub offset: u64,
+    /// Rows already read (1 = the header).
+    pub lines: usize,
+    /// Column positions of label, x_mm, y_mm, z_mm (z optional), from the header.
+    pub columns: Option<[Option<usize>; 4]>,
+}
+
+/// The whole state of the workbench.
+pub struct App {
+    pub config: RunConfig,
+    pub step: Step,
+    pub help: bool,
+    pub quit: bool,
+    pub status: Option<Status>,
+    pub nominal: Params,
+    pub session: SessionStep,
+    pub world: PointStep,
+    pub world_view: Option<WorldView>,
+    pub assist: PointStep,
+    /// Joint readings when the assistant points were measured (for d0).
+    pub assist_joints: Option<Joints>,
+    pub assist_joints_stamp: Stamp,
+    pub assist_view: Option<AssistView>,
+    /// The parameters derived from the assistant points (priors for the fused method).
+    pub assist_params: Option<AssistParams>,
+    pub plan: PlanStep,
+    pub moves: MoveStep,
+    pub identify: IdentifyStep,
+    pub validate: MoveStep,
+    pub validate_results: ValidateResults,
+    pub export: ExportStep,
+    pub bench: Option<SharedBench>,
+    /// Jobs `update` asked for; the run loop (or a test) starts them.
+    pub pending: Vec<Job>,
+    pub running: Option<Running>,
+    /// An automatic run was paused by the operator.
+    pub paused: bool,
+    pub store: Box<dyn Store>,
+    /// Unsaved changes (a save failed or none was asked for yet).
+    pub dirty: bool,
+    /// The world frame built from the W points.
+    pub world_frame: Option<WorldFrame>,
+    /// The as-built platform template from the assistant points.
+    pub template: Option<PlatformTemplate>,
+    /// The watched tracker file, when that is the bench.
+    pub watch: Option<WatchState>,
+    /// Platform points from the watched file not yet assigned to a target.
+    pub watch_pending: Vec<TrackerPoint>,
+    /// A failure that ends the run (a worker panicked).
+    pub fatal: Option<String>,
+    /// When the session was started.
+    pub created: Timestamp,
+    /// The sequence number the next capture gets.
+    pub next_seq: u64,
+    /// Captures the operator undid or redid: kept in the session, never deleted.
+    pub withdrawn: Vec<Withdrawn>,
+    /// The derived results as the session's replay computes them (stored with the session).
+    pub results: Results,
+}
+
+impl App {
+    /// A new session with default settings.
+    pub fn new(config: RunConfig, store: Box<dyn Store>) -> App {
+        App {
+            config,
+            step: Step::Session,
+            help: false,
+            quit: false,
+            status: None,
+            nominal: Params::nominal(),
+            session: SessionStep::new(),
+            world: PointStep::new(&WORLD_LABELS, DEFAULT_ROUNDS),
+            world_view: None,
+            assist: PointStep::new(&ASSIST_LABELS, DEFAULT_ROUNDS),
+            assist_joints: None,
+            assist_joints_stamp: Stamp::default(),
+            assist_view: None,
+            assist_params: None,
+            plan: PlanStep::new(),
+            moves: MoveStep::default(),
+            identify: IdentifyStep::default(),
+            validate: MoveStep::default(),
+            validate_results: ValidateResults::default(),
+            export: ExportStep::default(),
+            bench: None,
+            pending: Vec::new(),
+            running: None,
+            paused: false,
+            store,
+            dirty: false,
+            world_frame: None,
+            template: None,
+            watch: None,
+            watch_pending: Vec::new(),
+            fatal: None,
+            created: Timestamp::now(),
+            next_seq: 1,
+            withdrawn: Vec::new(),
+            results: Results::default(),
+        }
+    }
+
+    /// The chosen bench.
+    pub fn bench_kind(&self) -> BenchKind {
+        self.session.bench_kind()
+    }
+
+    /// The input mode (for the key dispatch and the footer).
+    pub fn mode(&self) -> Mode {
+        if self.help {
+            Mode::Help
+        } else if self.editing() {
+            Mode::Editing
+        } else {
+            Mode::Normal(self.step)
+        }
+    }
+
+    /// Is a field of the current step being edited?
+    pub fn editing(&self) -> bool {
+        match self.step {
+            Step::Session => self.session.form.is_editing(),
+            Step::WorldFrame => self.world.manual.is_editing(),
+            Step::Assist => self.assist.manual.is_editing(),
+            Step::Plan => self.plan.form.is_editing(),
+            Step::Moves => self.moves.is_editing(),
+            Step::Validate => self.validate.is_editing(),
+            _ => false,
+        }
+    }
+
+    /// Every form of the App, for cancelling an edit wherever it is.
+    pub fn forms_mut(&mut self) -> impl Iterator<Item = &mut Form> {
+        [&mut self.session.form, &mut self.world.manual, &mut self.assist.manual, &mut self.plan.form]
+            .into_iter()
+            .chain([self.moves.manual.as_mut(), self.validate.manual.as_mut()].into_iter().flatten())
+    }
+
+    /// The checklist of a point phase (world or assistant).
+    pub fn point_step_mut(&mut self, phase: Phase) -> &mut PointStep {
+        if phase == Phase::World { &mut self.world } else { &mut self.assist }
+    }
+
+    /// The targets of a move phase (grid or validation).
+    pub fn move_step(&self, phase: Phase) -> &MoveStep {
+        if phase == Phase::Validation { &self.validate } else { &self.moves }
+    }
+
+    pub fn move_step_mut(&mut self, phase: Phase) -> &mut MoveStep {
+        if phase == Phase::Validation { &mut self.validate } else { &mut self.moves }
+    }
+
+    /// Is a job of this kind running?
+    pub fn is_running(&self, kind: JobKind) -> bool {
+        self.running.as_ref().is_some_and(|r| r.kind == kind)
+    }
+
+    /// What the sidebar says of a step.
+    pub fn step_state(&self, step: Step) -> StepState {
+        match step {
+            Step::Session => {
+                if self.session.confirmed {
+                    StepState::Done
+                } else if step == self.step {
+                    StepState::InProgress
+                } else {
+                    StepState::ToDo
+                }
+            }
+            Step::WorldFrame => {
+                point_state(&self.world, self.world_view.as_ref().is_some_and(|v| !v.warnings.is_empty()))
+            }
+            Step::Assist => {
+                point_state(&self.assist, self.assist_view.as_ref().is_some_and(|v| !v.warnings.is_empty()))
+            }
+            Step::Plan => match &self.plan.view {
+                _ if !self.plan.visited && self.moves.measured() == 0 => StepState::ToDo,
+                None => StepState::ToDo,
+                Some(v) if v.accepted.is_empty() => StepState::NeedsAttention,
+                Some(v) if !v.rejected.is_empty() => StepState::NeedsAttention,
+                Some(_) => StepState::Done,
+            },
+            Step::Moves => move_state(&self.moves, self.is_running(JobKind::GridMoves)),
+            Step::Identify => {
+                if self.is_running(JobKind::Identify) {
+                    StepState::InProgress
+                } else if self.identify.error.is_some() {
+                    StepState::NeedsAttention
+                } else {
+                    match &self.identify.view {
+                        None => StepState::ToDo,
+                        Some(v) if v.needs_attention() => StepState::NeedsAttention,
+                        Some(_) => StepState::Done,
+                    }
+                }
+            }
+            Step::Validate => move_state(&self.validate, self.is_running(JobKind::ValidationMoves)),
+            Step::Export => {
+                if self.export.error.is_some() {
+                    StepState::NeedsAttention
+                } else if self.export.written.is_empty() {
+                    StepState::ToDo
+                } else {
+                    StepState::Done
+                }
+            }
+        }
+    }
+
+    /// Number the next capture.
+    pub fn stamp(&mut self) -> Stamp {
+        let seq = self.next_seq.max(1);
+        self.next_seq = seq + 1;
+        Stamp { seq, at: Some(Timestamp::now()) }
+    }
+
+    /// Set the status line.
+    pub fn say(&mut self, tone: Tone, text: impl Into<String>) {
+        self.status = Some(Status { text: text.into(), tone });
+    }
+}
+
+fn point_state(s: &PointStep, warned: bool) -> StepState {
+    if s.captured() == 0 {
+        StepState::ToDo
+    } else if warned {
+        StepState::NeedsAttention
+    } else if s.complete() {
+        StepState::Done
+    } else {
+        StepState::InProgress
+    }
+}
+
+fn move_state(s: &MoveStep, running: bool) -> StepState {
+    if running {
+        StepState::InProgress
+    } else if s.targets.iter().any(|t| t.failed.is_some()) {
+        StepState::NeedsAttention
+    } else if s.complete() {
+        StepState::Done
+    } else if s.measured() > 0 {
+        StepState::InProgress
+    } else {
+        StepState::ToDo
+    }
+}

@@ -1,0 +1,36 @@
+//! Step 6's state: the chosen method, the result, and the operator's overrides.
+
+use super::views::IdentifyView;
+use crate::identify::Method;
+use std::collections::BTreeSet;
+
+/// The methods in the order the Identify step offers them (the default first).
+pub const METHODS: [Method; 6] = [
+    Method::Fused,
+    Method::Combined,
+    Method::Nonlinear,
+    Method::DecoupledIterated,
+    Method::Decoupled,
+    Method::PaperReplace,
+];
+
+/// Step 6.
+#[derive(Debug, Clone, Default)]
+pub struct IdentifyStep {
+    /// Index into [`METHODS`].
+    pub method_index: usize,
+    pub view: Option<IdentifyView>,
+    pub error: Option<String>,
+    /// The selected row of the parameter table (a parameter index, 0..21).
+    pub cursor: usize,
+    /// Parameters the operator takes from the assistant measurement instead of the
+    /// identification (the session's `choices.assist_params`).
+    pub take_assist: BTreeSet<usize>,
+}
+
+impl IdentifyStep {
+    /// The chosen method.
+    pub fn method(&self) -> Method {
+        METHODS[self.method_index]
+    }
+}

@@ -1,0 +1,34 @@
+//! The workbench's state: plain data that only `update` changes and `derive` and the views
+//! read. A leaf: nothing here imports the rest of the TUI, so each file reads alone.
+
+pub mod app;
+pub mod bench;
+pub mod capture;
+pub mod export;
+pub mod form;
+pub mod identify;
+pub mod job;
+pub mod moves;
+pub mod plan;
+pub mod points;
+pub mod session;
+pub mod status;
+pub mod step;
+pub mod store;
+pub mod views;
+
+pub use app::{App, RunConfig, WatchState};
+pub use bench::{BenchKind, BenchPort, SharedBench};
+pub use capture::{Phase, Stamp};
+pub use export::ExportStep;
+pub use form::{Field, FieldKind, Form, FormEvent};
+pub use identify::{IdentifyStep, METHODS};
+pub use job::{AdviseInput, IdentifyInput, Job, JobKind, Running, Work};
+pub use moves::{MoveStep, MoveTarget, PLATFORM_LABELS, PoseErr, ValidateResults};
+pub use plan::{PlanStep, plan_fields};
+pub use points::{ASSIST_LABELS, CheckItem, PointStep, WORLD_LABELS};
+pub use session::{SessionStep, session_fields};
+pub use status::{Status, Tone};
+pub use step::{Mode, Step, StepState};
+pub use store::{MemoryStore, Store};
+pub use views::*;

@@ -1,0 +1,70 @@
+//! Step 4's state: the grid plan's settings and the checked plan.
+
+use super::form::{Field, Form};
+use super::views::{Advice, PlanView};
+use crate::identify::Method;
+use crate::measure::grid_plan::GridPlan;
+use crate::session::schema::PlanChoice;
+use std::path::PathBuf;
+
+/// Step 4: the plan settings and the checked plan.
+#[derive(Debug, Clone)]
+pub struct PlanStep {
+    pub form: Form,
+    pub view: Option<PlanView>,
+    /// Where the joint-command table was written.
+    pub exported: Option<PathBuf>,
+    /// The operator has looked at the plan (it is checked before, but not "done").
+    pub visited: bool,
+    /// The plan advisor's figures for the current settings (cleared when they change).
+    pub advice: Option<Vec<Advice>>,
+    /// The methods the advisor compares.
+    pub advice_methods: Vec<Method>,
+}
+
+/// The labels of the plan form's fields.
+pub mod plan_fields {
+    pub const RADIUS: &str = "radius";
+    pub const STEP: &str = "step";
+    pub const THETAS: &str = "orientations";
+}
+
+impl PlanStep {
+    pub fn new() -> PlanStep {
+        PlanStep {
+            form: Form::new(vec![
+                Field::number(plan_fields::RADIUS, 10.0, "mm", 0.5, 30.0),
+                Field::number(plan_fields::STEP, 2.5, "mm", 0.25, 20.0),
+                Field::number_list(plan_fields::THETAS, "60", "deg", -180.0, 180.0),
+            ]),
+            view: None,
+            exported: None,
+            visited: false,
+            advice: None,
+            advice_methods: vec![Method::Fused, Method::Combined, Method::Nonlinear, Method::Decoupled],
+        }
+    }
+
+    /// The settings as the session saves them (`choices.plan`); the session save, the plan,
+    /// the validation set and the export all read them here.
+    pub fn choice(&self) -> PlanChoice {
+        let f = &self.form;
+        PlanChoice {
+            radius_mm: f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
+            step_mm: f.get(plan_fields::STEP).value().unwrap_or(2.5),
+            orientations_deg: f.get(plan_fields::THETAS).values(),
+        }
+    }
+
+    /// The plan the settings describe.
+    pub fn grid_plan(&self) -> GridPlan {
+        let c = self.choice();
+        GridPlan::new(c.radius_mm, c.step_mm, &c.orientations_deg)
+    }
+}
+
+impl Default for PlanStep {
+    fn default() -> PlanStep {
+        PlanStep::new()
+    }
+}

@@ -1,0 +1,68 @@
+//! Step 1's state: the session's settings form.
+
+use super::bench::BenchKind;
+use super::form::{Field, Form};
+use crate::sim::Scenario;
+
+/// The checklists' rounds before the operator changes them.
+pub const DEFAULT_ROUNDS: usize = 4;
+
+/// Step 1: the session's settings.
+#[derive(Debug, Clone)]
+pub struct SessionStep {
+    pub form: Form,
+    /// Confirmed: the bench is built and captures may start.
+    pub confirmed: bool,
+}
+
+/// The labels of the session form's fields.
+pub mod session_fields {
+    pub const STAGE: &str = "stage file";
+    pub const BENCH: &str = "bench";
+    pub const SCENARIO: &str = "scenario";
+    pub const WATCH: &str = "tracker file";
+    pub const TRACKER: &str = "tracker precision";
+    pub const ROUNDS: &str = "rounds";
+    pub const OPERATOR: &str = "operator";
+    pub const START: &str = ">>";
+}
+
+impl SessionStep {
+    /// The default settings, with the cursor on "start" so that Enter starts at once.
+    pub fn new() -> SessionStep {
+        use session_fields::*;
+        let mut form = Form::new(vec![
+            Field::text(STAGE, "(paper's stage)"),
+            Field::choice(BENCH, &BenchKind::ALL.map(|b| b.name()), 0),
+            Field::choice(SCENARIO, &["fig3", "fig4", "fig5"], 0),
+            Field::text(WATCH, "tracker.csv"),
+            Field::number(TRACKER, 10.0, "um", 0.1, 1000.0),
+            Field::number(ROUNDS, DEFAULT_ROUNDS as f64, "", 1.0, 10.0),
+            Field::text(OPERATOR, ""),
+            Field::choice(START, &["start the session"], 0),
+        ]);
+        form.cursor = form.fields.len() - 1;
+        SessionStep { form, confirmed: false }
+    }
+
+    /// The chosen bench.
+    pub fn bench_kind(&self) -> BenchKind {
+        BenchKind::ALL[self.form.get(session_fields::BENCH).choice_index()]
+    }
+
+    /// The paper scenario the simulated stage follows.
+    pub fn scenario(&self) -> Scenario {
+        Scenario::ALL[self.form.get(session_fields::SCENARIO).choice_index()]
+    }
+
+    /// The tracker's precision (um).
+    pub fn tracker_um(&self) -> f64 {
+        self.form.get(session_fields::TRACKER).value().unwrap_or(10.0)
+    }
+}
+
+impl Default for SessionStep {
+    fn default() -> SessionStep {
+        SessionStep::new()
+    }
+}

@@ -1,0 +1,43 @@
+//! Step 3's results: the assistant derivation (measure::assist) on every point so far, live.
+
+use crate::measure::assist::{AssistInput, AssistOptions, assist};
+use crate::model::{Joints, Pose, home, inverse};
+use crate::tui::derive;
+use crate::tui::state::{App, AssistView};
+
+/// Where the stage parks for the assistant points, once: at home, commanded by nominal IK
+/// (the joint readings there give d0).
+pub fn park_pose(app: &App) -> Option<(Joints, Pose)> {
+    if app.assist_joints.is_some() {
+        return None;
+    }
+    inverse(&app.nominal, &home()).ok().map(|q| (q, home()))
+}
+
+/// The assistant derivation on every point so far.
+pub fn refresh_assist(app: &mut App) {
+    if app.assist.captured() == 0 {
+        app.assist_view = None;
+        app.assist_params = None;
+        return;
+    }
+    let mut points = app.world.points();
+    points.extend(app.assist.points());
+    let options =
+        AssistOptions { nominal: app.nominal, tracker_sd_um: app.session.tracker_um(), ..AssistOptions::default() };
+    match assist(&AssistInput::from_points(&points, app.assist_joints.into_iter().collect()), &options) {
+        Ok(r) => {
+            app.assist_view = Some(derive::assist_view(&r));
+            app.assist_params = Some(r.assist);
+        }
+        Err(e) => {
+            app.assist_params = None;
+            app.assist_view = Some(AssistView {
+                rows: Vec::new(),
+                internal_beta_deg: [None; 3],
+                warnings: Vec::new(),
+                notes: vec![format!("not derivable yet: {e}")],
+            });
+        }
+    }
+}

@@ -1,0 +1,58 @@
+//! Step 6: choose the method, identify (off the UI thread), and take assistant values for
+//! chosen parameters.
+
+use super::effects::{push_job, save};
+use crate::model::{N_PARAMS, param_label};
+use crate::tui::action::Action;
+use crate::tui::session_file::to_session;
+use crate::tui::state::{App, IdentifyInput, JobKind, METHODS, Tone, Work};
+
+pub fn identify_step(app: &mut App, action: Action) {
+    let n = METHODS.len();
+    let id = &mut app.identify;
+    match action {
+        Action::Left => id.method_index = (id.method_index + n - 1) % n,
+        Action::Right => id.method_index = (id.method_index + 1) % n,
+        Action::Up => id.cursor = id.cursor.saturating_sub(1),
+        Action::Down => id.cursor = (id.cursor + 1).min(N_PARAMS - 1),
+        Action::Assist => toggle_assist_value(app),
+        Action::Confirm => {
+            if app.running.is_some() {
+                return;
+            }
+            if app.moves.measured() == 0 {
+                return app.say(Tone::Warn, "no grid moves yet (step 5)");
+            }
+            app.identify.error = None;
+            reidentify(app);
+        }
+        _ => {}
+    }
+}
+
+/// `a`: the selected parameter takes the assistant value, or the identified one again.
+fn toggle_assist_value(app: &mut App) {
+    let j = app.identify.cursor;
+    let label = param_label(j);
+    if app.identify.take_assist.remove(&j) {
+        app.say(Tone::Info, format!("{label} takes the identified value (re-identifying)"));
+    } else {
+        app.identify.take_assist.insert(j);
+        app.say(Tone::Info, format!("{label} takes the assistant value (re-identifying)"));
+    }
+    save(app);
+    if app.identify.view.is_some() && app.running.is_none() {
+        reidentify(app);
+    }
+}
+
+/// The session as it stands, with the chosen method.
+pub fn identify_input(app: &App) -> Box<IdentifyInput> {
+    Box::new(IdentifyInput { session: to_session(app), method: app.identify.method() })
+}
+
+/// Run the chosen method on the captures (again, for a resumed session's screens).
+pub fn reidentify(app: &mut App) {
+    let input = identify_input(app);
+    push_job(app, JobKind::Identify, 1, Work::Identify(input));
+}

@@ -1,0 +1,129 @@
+//! What arrives without a key: the worker's reports and rows of the watched tracker file.
+
+use super::effects::{push_job, save};
+use super::identify::identify_input;
+use super::moves::{fail_target, on_moved};
+use super::points::record_point;
+use super::validate::refresh_validation;
+use crate::measure::TrackerPoint;
+use crate::tui::state::{App, JobKind, PLATFORM_LABELS, Phase, Step, Tone, Work};
+use crate::tui::worker::WorkerMsg;
+
+pub fn on_worker(app: &mut App, msg: WorkerMsg) {
+    let progress = |app: &mut App| {
+        if let Some(r) = &mut app.running {
+            r.done += 1;
+        }
+    };
+    match msg {
+        WorkerMsg::Point { phase, item, point } => {
+            progress(app);
+            record_point(app, phase, item, point);
+        }
+        WorkerMsg::AssistJoints { q } => {
+            app.assist_joints_stamp = app.stamp();
+            app.assist_joints = Some(q);
+            super::assist::refresh_assist(app);
+            save(app);
+        }
+        WorkerMsg::Moved { phase, index, q, points } => {
+            progress(app);
+            on_moved(app, phase, index, q, points);
+        }
+        WorkerMsg::Failed { phase, item, error } => {
+            progress(app);
+            if matches!(phase, Phase::Grid | Phase::Validation) {
+                fail_target(app, phase, item, error);
+            } else {
+                app.say(Tone::Bad, error);
+            }
+        }
+        WorkerMsg::Identified(r) => match r {
+            Ok(v) => {
+                let (v, results) = *v;
+                app.identify.view = Some(v);
+                app.results = results;
+                app.identify.error = None;
+                save(app);
+                // A new result invalidates a validation commanded with the old one.
+                if app.validate.measured() == 0 {
+                    app.validate.targets.clear();
+                }
+            }
+            Err(e) => app.identify.error = Some(e),
+        },
+        WorkerMsg::Advised(r) => match r {
+            Ok(a) => app.plan.advice = Some(a),
+            Err(e) => app.say(Tone::Bad, format!("plan advisor: {e}")),
+        },
+        WorkerMsg::Recomputed(r) => match r {
+            Ok(results) => {
+                app.results = *results;
+                refresh_validation(app);
+                save(app);
+            }
+            Err(e) => app.say(Tone::Bad, format!("recomputing the results: {e}")),
+        },
+        WorkerMsg::Finished { kind, cancelled: false } => {
+            app.running = None;
+            app.paused = false;
+            app.say(Tone::Good, format!("done {}", kind.name()));
+            if kind == JobKind::ValidationMoves && app.identify.view.is_some() {
+                // The session's validation summary, as replay computes it.
+                let input = identify_input(app);
+                push_job(app, JobKind::Recompute, 1, Work::Recompute(input));
+            }
+        }
+        WorkerMsg::Finished { kind, cancelled: true } => {
+            app.running = None;
+            app.say(Tone::Info, format!("paused {} (p: resume)", kind.name()));
+        }
+        WorkerMsg::Panicked { kind, message } => {
+            app.running = None;
+            app.fatal = Some(format!("the worker {} panicked: {message}", kind.name()));
+            save(app);
+            app.quit = true;
+        }
+    }
+}
+
+/// Rows appended to the watched tracker file: each goes to the current step.
+pub fn on_watched(app: &mut App, points: Vec<TrackerPoint>) {
+    for p in points {
+        match app.step {
+            Step::WorldFrame | Step::Assist => {
+                let phase = Phase::of_step(app.step);
+                let s = app.point_step_mut(phase);
+                match s.outstanding().into_iter().find(|&i| s.items[i].label == p.label) {
+                    Some(i) => record_point(app, phase, i, p),
+                    None => {
+                        app.say(Tone::Warn, format!("row `{}` is not outstanding in this step: kept aside", p.label))
+                    }
+                }
+            }
+            Step::Moves | Step::Validate => {
+                if !PLATFORM_LABELS.contains(&p.label.as_str()) {
+                    app.say(Tone::Warn, format!("row `{}` is not a platform point (P, C1..C3): kept aside", p.label));
+                    continue;
+                }
+                app.watch_pending.retain(|q| q.label != p.label);
+                app.watch_pending.push(p);
+                if app.watch_pending.len() == PLATFORM_LABELS.len() {
+                    let platform_points = std::mem::take(&mut app.watch_pending);
+                    let phase = Phase::of_step(app.step);
+                    let s = app.move_step(phase);
+                    let next = if s.targets[s.cursor].obs.is_none() {
+                        Some(s.cursor)
+                    } else {
+                        s.outstanding().first().copied()
+                    };
+                    if let Some(i) = next {
+                        let q = s.targets[i].q;
+                        on_moved(app, phase, i, q, platform_points);
+                    }
+                }
+            }
+            _ => app.say(Tone::Warn, format!("row `{}` arrived outside a capture step: kept aside", p.label)),
+        }
+    }
+}

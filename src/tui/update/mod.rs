@@ -1,0 +1,92 @@
+//! `update(&mut App, Action)`: the only place the App changes. Each step's handlers have
+//! their own file; side effects are a save through the App's store (after every capture)
+//! and jobs pushed to `app.pending` for the run loop (or a test) to start.
+
+mod assist;
+mod capture;
+mod effects;
+mod export;
+mod identify;
+mod input;
+mod messages;
+mod moves;
+mod plan;
+mod points;
+mod resume;
+mod session;
+mod validate;
+mod world;
+
+pub use resume::{from_session, resume};
+
+use super::action::Action;
+use super::state::{App, Step};
+use std::sync::atomic::Ordering;
+
+/// Apply one action.
+pub fn update(app: &mut App, action: Action) {
+    match action {
+        Action::Tick => {
+            if let Some(r) = &mut app.running {
+                r.ticks += 1;
+            }
+            return;
+        }
+        Action::Worker(msg) => return messages::on_worker(app, msg),
+        Action::Watched(points) => return messages::on_watched(app, points),
+        Action::WatchError(e) => return app.say(super::state::Tone::Bad, e),
+        _ => {}
+    }
+    if app.help {
+        // Any key closes the overlay; Quit still quits.
+        app.help = false;
+        if action != Action::Quit {
+            return;
+        }
+    }
+    match action {
+        Action::Help => app.help = true,
+        Action::Save => effects::save_and_announce(app),
+        Action::Quit => quit(app),
+        Action::NextStep => go_to(app, app.step.next()),
+        Action::PrevStep => go_to(app, app.step.prev()),
+        Action::GoTo(s) => go_to(app, s),
+        other => match app.step {
+            Step::Session => session::session_step(app, other),
+            Step::WorldFrame | Step::Assist => points::point_step(app, other),
+            Step::Plan => plan::plan_step(app, other),
+            Step::Moves | Step::Validate => moves::move_step(app, other),
+            Step::Identify => identify::identify_step(app, other),
+            Step::Export => export::export_step(app, other),
+        },
+    }
+}
+
+fn quit(app: &mut App) {
+    if let Some(r) = &app.running {
+        r.cancel.store(true, Ordering::Relaxed);
+    }
+    effects::save(app);
+    // A failed save keeps the TUI open so that nothing is lost without the operator knowing.
+    if !app.dirty {
+        app.quit = true;
+    }
+}
+
+fn go_to(app: &mut App, step: Step) {
+    if app.editing() {
+        app.forms_mut().for_each(|f| f.cancel());
+    }
+    app.step = step;
+    match step {
+        Step::Moves => moves::prepare_grid_moves(app),
+        Step::Validate => validate::prepare_validation(app),
+        Step::Plan => {
+            app.plan.visited = true;
+            if app.plan.view.is_none() {
+                plan::refresh_plan(app);
+            }
+        }
+        _ => {}
+    }
+}

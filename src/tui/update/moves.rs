@@ -1,0 +1,191 @@
+//! Steps 5 and 7's captures: move to each target, measure the platform points (or type the
+//! pose), fit and record; skip, redo and undo.
+
+use super::capture::{no_run_going, pause, start_capture, stop, withdraw};
+use super::effects::{push_job, save};
+use super::input::{manual_entry, move_cursor};
+use super::validate::refresh_validation;
+use crate::measure::platform_fit::PlatformTemplate;
+use crate::measure::{GridObservation, TrackerPoint};
+use crate::model::{Joints, Pose};
+use crate::tui::action::Action;
+use crate::tui::derive;
+use crate::tui::session_file::withdrawn_move;
+use crate::tui::state::{App, BenchKind, JobKind, MoveStep, Phase, PoseErr, Tone, Work};
+
+pub fn move_step(app: &mut App, action: Action) {
+    let phase = Phase::of_step(app.step);
+    if app.move_step_mut(phase).targets.is_empty() {
+        if action == Action::Confirm {
+            let why = if phase == Phase::Grid {
+                "no targets: check the grid plan (step 4)"
+            } else {
+                "identify first (step 6)"
+            };
+            app.say(Tone::Warn, why);
+        }
+        return;
+    }
+    let s = app.move_step_mut(phase);
+    let (editing, manual) = (s.is_editing(), s.manual.is_some());
+    match action {
+        Action::Up | Action::Down if !editing => {
+            let s = app.move_step_mut(phase);
+            s.cursor = move_cursor(s.cursor, s.targets.len(), &action);
+        }
+        Action::Confirm | Action::Input(_) | Action::DeleteChar | Action::Cancel if manual => {
+            manual_pose(app, phase, action)
+        }
+        Action::Confirm => start_capture(
+            app,
+            |app| start_moves(app, phase),
+            |app| {
+                let s = app.move_step(phase);
+                let q = s.targets[s.cursor].q;
+                format!("command q = {q} and let the tracker append P, C1, C2, C3 to the watched file")
+            },
+        ),
+        Action::Pause => pause(app, |app| start_moves(app, phase)),
+        Action::Cancel => stop(app),
+        Action::Skip => skip_target(app, phase),
+        Action::Redo => redo_target(app, phase),
+        Action::Undo => undo_move(app, phase),
+        _ => {}
+    }
+}
+
+fn skip_target(app: &mut App, phase: Phase) {
+    let s = app.move_step_mut(phase);
+    let i = s.cursor;
+    if s.targets[i].obs.is_none() {
+        s.targets[i].skipped = true;
+        s.cursor = s.outstanding().first().copied().unwrap_or(i);
+        app.say(Tone::Info, format!("skipped target {}", i + 1));
+    }
+}
+
+/// Make the selected target outstanding again (its capture, if any, is withdrawn).
+fn redo_target(app: &mut App, phase: Phase) {
+    if !no_run_going(app, "redoing a target") {
+        return;
+    }
+    let s = app.move_step_mut(phase);
+    let i = s.cursor;
+    let t = &mut s.targets[i];
+    t.skipped = false;
+    t.failed = None;
+    let withdrawn = withdrawn_move(phase, t);
+    if t.obs.is_some() || t.stamp.seq != 0 {
+        t.clear_measurement();
+        s.order.retain(|&k| k != i);
+        withdraw(app, withdrawn, |app| refresh_moves(app, phase));
+    }
+    app.say(Tone::Info, format!("target {} will be measured again (Enter)", i + 1));
+}
+
+/// Withdraw the last capture of the step.
+fn undo_move(app: &mut App, phase: Phase) {
+    if !no_run_going(app, "undoing") {
+        return;
+    }
+    let s = app.move_step_mut(phase);
+    let Some(i) = s.order.pop() else { return };
+    let withdrawn = withdrawn_move(phase, &s.targets[i]);
+    s.targets[i].clear_measurement();
+    s.cursor = i;
+    withdraw(app, withdrawn, |app| refresh_moves(app, phase));
+    app.say(Tone::Info, format!("withdrew target {}", i + 1));
+}
+
+fn start_moves(app: &mut App, phase: Phase) {
+    let Some(bench) = app.bench.clone() else { return };
+    if app.world_frame.is_none() {
+        return app.say(Tone::Warn, "capture the world frame first (step 2): poses are measured in it");
+    }
+    let s = app.move_step_mut(phase);
+    let items: Vec<(usize, Pose, Joints)> =
+        s.outstanding().into_iter().map(|i| (i, s.targets[i].target, s.targets[i].q)).collect();
+    if items.is_empty() {
+        return app.say(Tone::Info, "every target is measured or skipped (r: redo one)");
+    }
+    let total = items.len();
+    push_job(app, JobKind::capturing(phase), total, Work::Moves { bench, phase, items });
+}
+
+fn manual_pose(app: &mut App, phase: Phase, action: Action) {
+    let s = app.move_step_mut(phase);
+    let target = if s.targets[s.cursor].obs.is_none() && !s.targets[s.cursor].skipped {
+        Some(s.cursor)
+    } else {
+        s.outstanding().first().copied()
+    };
+    let Some(i) = target else { return app.say(Tone::Info, "every target is measured or skipped") };
+    s.cursor = i;
+    let Some(form) = s.manual.as_mut() else { return };
+    if let (_, Some(v)) = manual_entry(form, &action) {
+        let t = &s.targets[i];
+        let obs = GridObservation { target: t.target, q: t.q, measured: Pose::from_deg(v[0], v[1], v[2]) };
+        record_move(app, phase, i, obs, Vec::new());
+    }
+}
+
+fn record_move(app: &mut App, phase: Phase, index: usize, obs: GridObservation, points: Vec<TrackerPoint>) {
+    let s = app.move_step_mut(phase);
+    if index >= s.targets.len() || s.targets[index].obs.is_some() {
+        return;
+    }
+    let stamp = app.stamp();
+    let s = app.move_step_mut(phase);
+    let t = &mut s.targets[index];
+    t.stamp = stamp;
+    t.obs = Some(obs);
+    t.err = Some(PoseErr::of(&obs));
+    t.points = points;
+    t.failed = None;
+    s.order.push(index);
+    s.cursor = s.outstanding().first().copied().unwrap_or(index);
+    refresh_moves(app, phase);
+    save(app);
+}
+
+/// Recompute the live map (and the validation results).
+pub fn refresh_moves(app: &mut App, phase: Phase) {
+    if phase == Phase::Validation {
+        app.validate.map = Some(derive::move_map("|dp| after", &app.validate));
+        refresh_validation(app);
+    } else {
+        app.moves.map = Some(derive::move_map("|dp| before", &app.moves));
+    }
+}
+
+/// A target's platform points arrived: fit the pose and record it.
+pub fn on_moved(app: &mut App, phase: Phase, index: usize, q: Joints, points: Vec<TrackerPoint>) {
+    let Some(world) = app.world_frame else {
+        return fail_target(app, phase, index, "no world frame (step 2)".into());
+    };
+    let template = app.template.unwrap_or_else(|| PlatformTemplate::from_params(&app.nominal));
+    let Some(target) = app.move_step_mut(phase).targets.get(index).map(|t| t.target) else { return };
+    match derive::measured_pose(&points, &world, &template, &target) {
+        Ok(measured) => record_move(app, phase, index, GridObservation { target, q, measured }, points),
+        Err(e) => fail_target(app, phase, index, format!("{e:#}")),
+    }
+}
+
+pub fn fail_target(app: &mut App, phase: Phase, index: usize, error: String) {
+    if let Some(t) = app.move_step_mut(phase).targets.get_mut(index) {
+        t.failed = Some(error.clone());
+    }
+    app.say(Tone::Bad, format!("target {}: {error}", index + 1));
+}
+
+/// The grid moves from the checked plan, commanded with the nominal parameters (kept once
+/// any is measured).
+pub fn prepare_grid_moves(app: &mut App) {
+    if app.moves.measured() > 0 {
+        return;
+    }
+    let Some(v) = &app.plan.view else { return };
+    let manual_entry = app.bench_kind() == BenchKind::Manual;
+    app.moves = MoveStep::commanded(&v.commands(), "nominal", manual_entry);
+    app.moves.map = Some(derive::move_map("|dp| before", &app.moves));
+}

@@ -1,0 +1,53 @@
+//! Step 4: the grid plan's settings, the checked plan, its joint table and the advisor.
+
+use super::effects::push_job;
+use super::input::form_key;
+use crate::export::joints_table::joints_table_csv;
+use crate::tui::action::Action;
+use crate::tui::derive;
+use crate::tui::state::{AdviseInput, App, FormEvent, JobKind, Tone, Work};
+
+pub fn plan_step(app: &mut App, action: Action) {
+    match action {
+        Action::Export => export_joint_table(app),
+        Action::Advise => start_advisor(app),
+        other => {
+            if let Some(FormEvent::Changed(_)) = form_key(&mut app.plan.form, &other) {
+                refresh_plan(app);
+            }
+        }
+    }
+}
+
+/// Recheck the plan from its settings (the advisor's figures were for the old ones).
+pub fn refresh_plan(app: &mut App) {
+    app.plan.view = Some(derive::plan_view(&app.plan.grid_plan(), &app.nominal));
+    app.plan.advice = None;
+}
+
+fn start_advisor(app: &mut App) {
+    if app.running.is_some() {
+        return app.say(Tone::Warn, "wait for the running job (or pause it)");
+    }
+    let input = AdviseInput {
+        plan: app.plan.grid_plan(),
+        nominal: app.nominal,
+        scenario: app.session.scenario(),
+        tracker_um: app.session.tracker_um(),
+        seed: app.config.seed,
+        methods: app.plan.advice_methods.clone(),
+    };
+    push_job(app, JobKind::Advise, 1, Work::Advise(Box::new(input)));
+}
+
+fn export_joint_table(app: &mut App) {
+    let Some(v) = &app.plan.view else { return };
+    let path = app.config.beside_session("joints.csv");
+    match std::fs::write(&path, joints_table_csv(&v.moves)) {
+        Ok(()) => {
+            app.say(Tone::Good, format!("joint-command table written to {}", path.display()));
+            app.plan.exported = Some(path);
+        }
+        Err(e) => app.say(Tone::Bad, format!("{}: {e}", path.display())),
+    }
+}

@@ -1,0 +1,205 @@
+//! Resuming: a fresh App rebuilt from a session file's settings and raw captures, then
+//! everything derived from them, as if the captures had just been made.
+
+use super::assist::refresh_assist;
+use super::identify::reidentify;
+use super::moves::{prepare_grid_moves, refresh_moves};
+use super::points::refresh_points;
+use super::session::apply_session_settings;
+use crate::measure::{GridObservation, TrackerPoint};
+use crate::model::{Joints, N_PARAMS, Pose, param_label};
+use crate::session::schema::PlanChoice;
+use crate::session::{Bench, Capture, Measured, PoseCapture, Session};
+use crate::tui::derive;
+use crate::tui::session_file::SessionFile;
+use crate::tui::state::{
+    App, BenchKind, CheckItem, FieldKind, METHODS, MoveTarget, Phase, PoseErr, RunConfig, Stamp, Step, StepState, Tone,
+    WORLD_LABELS, plan_fields, session_fields,
+};
+use anyhow::Context;
+use std::path::Path;
+
+/// Open a session file and rebuild the App from its raw captures.
+pub fn resume(path: &Path, config: RunConfig) -> anyhow::Result<App> {
+    let (file, session) = SessionFile::open(path)?;
+    let mut app = App::new(config, Box::new(file));
+    from_session(&mut app, &session).with_context(|| format!("resuming {}", path.display()))?;
+    Ok(app)
+}
+
+fn set_choice(app: &mut App, label: &str, value: &str) {
+    let form = &mut app.session.form;
+    if let Some(f) = form.fields.iter_mut().find(|f| f.label == label)
+        && let FieldKind::Choice { options, index } = &mut f.kind
+        && let Some(i) = options.iter().position(|o| o == value)
+    {
+        *index = i;
+        f.text = value.to_string();
+    }
+}
+
+fn set_text(app: &mut App, label: &str, value: String) {
+    if let Some(f) = app.session.form.fields.iter_mut().find(|f| f.label == label) {
+        f.text = value;
+    }
+}
+
+/// The plan step's settings from the session into its form, each checked as the form checks
+/// a typed value.
+fn set_plan(app: &mut App, plan: &PlanChoice) -> anyhow::Result<()> {
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",");
+    let values = [
+        (plan_fields::RADIUS, "radius_mm", format!("{}", plan.radius_mm)),
+        (plan_fields::STEP, "step_mm", format!("{}", plan.step_mm)),
+        (plan_fields::THETAS, "orientations_deg", list(&plan.orientations_deg)),
+    ];
+    for (label, name, text) in values {
+        let field =
+            app.plan.form.fields.iter_mut().find(|f| f.label == label).context("the plan form has the field")?;
+        field.text = field.validate(&text).map_err(|why| anyhow::anyhow!("choices.plan.{name}: {why}"))?;
+    }
+    Ok(())
+}
+
+/// Fill a fresh App from a session: settings, then captures in order, then everything
+/// derived from them.
+pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
+    use session_fields::*;
+    app.nominal = session.stage.params(Path::new("session stage"))?;
+    app.created = session.created;
+    let rounds = session.captures.assist_points.iter().map(|p| p.round as usize).max().unwrap_or(4).max(1);
+    set_text(app, TRACKER, format!("{}", session.tracker_sigma_um));
+    set_text(app, OPERATOR, session.operator.clone());
+    set_text(app, ROUNDS, format!("{rounds}"));
+    match &session.bench {
+        Bench::Simulated { scenario, seed } => {
+            set_choice(app, BENCH, BenchKind::Simulated.name());
+            set_choice(app, SCENARIO, scenario);
+            app.config.seed = *seed;
+        }
+        Bench::Manual | Bench::Imported { .. } => set_choice(app, BENCH, BenchKind::Manual.name()),
+        Bench::TrackerFile { path } => {
+            set_choice(app, BENCH, BenchKind::Watched.name());
+            set_text(app, WATCH, path.clone());
+        }
+    }
+    if let Some(m) = &session.choices.method
+        && let Some(i) = METHODS.iter().position(|x| x.name() == m)
+    {
+        app.identify.method_index = i;
+    }
+    for label in &session.choices.assist_params {
+        if let Some(j) = (0..N_PARAMS).find(|&j| param_label(j) == *label) {
+            app.identify.take_assist.insert(j);
+        }
+    }
+    if let Some(plan) = &session.choices.plan {
+        set_plan(app, plan)?;
+    }
+    if !apply_session_settings(app) {
+        anyhow::bail!("{}", app.status.as_ref().map(|status| status.text.clone()).unwrap_or_default());
+    }
+    // Assistant and W points, into their checklists by label and round (an unexpected
+    // label gets its own row: nothing in the file is dropped).
+    for c in &session.captures.assist_points {
+        let step = if WORLD_LABELS.contains(&c.point.label.as_str()) { &mut app.world } else { &mut app.assist };
+        let r = c.round as usize;
+        let i = match step.items.iter().position(|it| it.label == c.point.label && it.round == r && it.point.is_none())
+        {
+            Some(i) => i,
+            None => {
+                step.items.push(CheckItem {
+                    label: c.point.label.clone(),
+                    round: r,
+                    point: None,
+                    stamp: Stamp::default(),
+                });
+                step.items.len() - 1
+            }
+        };
+        step.items[i].point = Some(c.point.clone());
+        step.items[i].stamp = Stamp { seq: c.seq, at: c.at };
+        step.order.push(i);
+    }
+    for step in [&mut app.world, &mut app.assist] {
+        step.cursor = step.outstanding().first().copied().unwrap_or(0);
+    }
+    if let Some(j) = session.captures.assist_joints.first() {
+        app.assist_joints = Some(Joints(j.q_mm));
+        app.assist_joints_stamp = Stamp { seq: j.seq, at: j.at };
+    }
+    refresh_points(app, Phase::Assist);
+    refresh_assist(app);
+    // Grid moves onto the plan's targets (a capture at a target the plan lacks is added).
+    prepare_grid_moves(app);
+    place_moves(app, Phase::Grid, &session.captures.grid);
+    place_moves(app, Phase::Validation, &session.captures.validation);
+    app.withdrawn = session.captures.withdrawn.clone();
+    app.next_seq =
+        session.captures.next_seq.max(session.all_captures().iter().map(Capture::seq).max().unwrap_or(0) + 1);
+    app.results = session.results.clone();
+    refresh_moves(app, Phase::Grid);
+    refresh_moves(app, Phase::Validation);
+    // The identification is derived, not stored whole: run it again (off the UI thread)
+    // for the screens; the resumed step counts it done when the file has its result.
+    let identified = app.results.identification.is_some();
+    if identified && app.moves.measured() > 0 {
+        reidentify(app);
+    }
+    app.plan.visited = app.moves.measured() > 0;
+    app.step = Step::ALL
+        .into_iter()
+        .find(|&st| {
+            let done = app.step_state(st) == StepState::Done;
+            !(done || (st == Step::Identify && identified))
+        })
+        .unwrap_or(Step::Export);
+    app.dirty = false;
+    app.say(Tone::Good, format!("resumed: {} captures", session.capture_count()));
+    Ok(())
+}
+
+fn place_moves(app: &mut App, phase: Phase, caps: &[PoseCapture]) {
+    let world = app.world_frame;
+    let template = app.template;
+    for c in caps {
+        let target: Pose = c.target.into();
+        let q = Joints(c.q_mm);
+        let (measured, points): (Option<Pose>, Vec<TrackerPoint>) = match &c.measured {
+            Measured::Pose(p) => (Some((*p).into()), Vec::new()),
+            Measured::Points(pts) => {
+                let m = match (world, template) {
+                    (Some(w), Some(t)) => derive::measured_pose(pts, &w, &t, &target).ok(),
+                    _ => None,
+                };
+                (m, pts.clone())
+            }
+        };
+        let step = app.move_step_mut(phase);
+        let close = |t: &MoveTarget| {
+            let d = t.target.minus(&target);
+            d.iter().all(|v| v.abs() < 1e-9) && t.obs.is_none()
+        };
+        let i = match step.targets.iter().position(close) {
+            Some(i) => i,
+            None => {
+                step.targets.push(MoveTarget::new(target, q));
+                step.targets.len() - 1
+            }
+        };
+        let t = &mut step.targets[i];
+        t.q = q;
+        t.points = points;
+        t.stamp = Stamp { seq: c.seq, at: c.at };
+        match measured {
+            Some(m) => {
+                let obs = GridObservation { target, q, measured: m };
+                t.err = Some(PoseErr::of(&obs));
+                t.obs = Some(obs);
+                step.order.push(i);
+            }
+            None => t.failed = Some("its platform points could not be fitted (world frame or template missing)".into()),
+        }
+        step.cursor = step.outstanding().first().copied().unwrap_or(0);
+    }
+}

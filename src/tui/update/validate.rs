@@ -1,0 +1,44 @@
+//! Step 7: the validation set, commanded with the identified parameters, and how the
+//! calibrated stage compares with the uncalibrated one.
+
+use crate::tui::derive;
+use crate::tui::state::{App, BenchKind, MoveStep, Tone, ValidateView};
+
+/// The validation targets: the plan interleaved, commanded with the identification's
+/// chosen parameters (kept once any is measured).
+pub fn prepare_validation(app: &mut App) {
+    if app.validate.measured() > 0 {
+        return;
+    }
+    let Some(id) = &app.identify.view else {
+        app.validate.targets.clear();
+        return app.say(Tone::Warn, "identify first (step 6): the validation set is commanded with the result");
+    };
+    let plan = derive::plan_view(&app.plan.grid_plan().interleaved(), &id.chosen);
+    let manual_entry = app.bench_kind() == BenchKind::Manual;
+    app.validate = MoveStep::commanded(&plan.commands(), &id.method, manual_entry);
+    app.validate.map = Some(derive::move_map("|dp| after", &app.validate));
+}
+
+/// Recompute the before/after statistics, maps and curves.
+pub fn refresh_validation(app: &mut App) {
+    let after_obs = app.validate.observations();
+    let Some(after) = derive::err_stats(&after_obs) else {
+        app.validate_results.view = None;
+        return;
+    };
+    let before_obs = app.moves.observations();
+    let (curve_before_bars, curve_after_bars) = (derive::bars(&before_obs), derive::bars(&after_obs));
+    let curve_max = curve_before_bars.iter().chain(&curve_after_bars).copied().max().unwrap_or(1).max(1);
+    app.validate_results.view = Some(ValidateView {
+        before: derive::err_stats(&before_obs),
+        after,
+        predicted_rms_um: app.identify.view.as_ref().and_then(|v| v.predicted_rms_um),
+        predicted_measured_rms_um: app.results.validation.as_ref().and_then(|v| v.predicted_dp_rms_um),
+        map_before: app.moves.map.clone(),
+        map_after: derive::move_map("|dp| after", &app.validate),
+        curve_before_bars,
+        curve_after_bars,
+        curve_max,
+    });
+}
