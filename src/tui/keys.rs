@@ -24,12 +24,12 @@ pub struct Key {
     pub mods: KeyModifiers,
 }
 
-const fn k(code: KeyCode) -> Key {
+const fn key(code: KeyCode) -> Key {
     Key { code, mods: KeyModifiers::NONE }
 }
 
-const fn c(ch: char) -> Key {
-    k(KeyCode::Char(ch))
+const fn typed(ch: char) -> Key {
+    key(KeyCode::Char(ch))
 }
 
 const fn ctrl(ch: char) -> Key {
@@ -61,7 +61,7 @@ const CHOICE_STEPS: &[Step] = &[Step::Session, Step::Plan, Step::Identify];
 pub static BINDINGS: &[Binding] = &[
     // While editing a field.
     Binding {
-        keys: &[k(KeyCode::Enter)],
+        keys: &[key(KeyCode::Enter)],
         label: "Enter",
         action: Action::Confirm,
         what: "accept value",
@@ -69,7 +69,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[k(KeyCode::Esc)],
+        keys: &[key(KeyCode::Esc)],
         label: "Esc",
         action: Action::Cancel,
         what: "cancel edit",
@@ -77,7 +77,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[k(KeyCode::Backspace)],
+        keys: &[key(KeyCode::Backspace)],
         label: "Bksp",
         action: Action::DeleteChar,
         what: "delete character",
@@ -86,7 +86,7 @@ pub static BINDINGS: &[Binding] = &[
     },
     // Steps.
     Binding {
-        keys: &[k(KeyCode::Enter)],
+        keys: &[key(KeyCode::Enter)],
         label: "Enter",
         action: Action::Confirm,
         what: "capture / ok",
@@ -94,7 +94,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[k(KeyCode::Backspace), c('u')],
+        keys: &[key(KeyCode::Backspace), typed('u')],
         label: "u",
         action: Action::Undo,
         what: "undo capture",
@@ -102,7 +102,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[c('p')],
+        keys: &[typed('p')],
         label: "p",
         action: Action::Pause,
         what: "pause / resume",
@@ -110,7 +110,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[c('s')],
+        keys: &[typed('s')],
         label: "s",
         action: Action::Skip,
         what: "skip target",
@@ -118,7 +118,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[c('r')],
+        keys: &[typed('r')],
         label: "r",
         action: Action::Redo,
         what: "redo target",
@@ -126,7 +126,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[c('e')],
+        keys: &[typed('e')],
         label: "e",
         action: Action::Export,
         what: "export",
@@ -134,7 +134,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[c('v')],
+        keys: &[typed('v')],
         label: "v",
         action: Action::Advise,
         what: "advise",
@@ -142,7 +142,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[c('a')],
+        keys: &[typed('a')],
         label: "a",
         action: Action::Assist,
         what: "use assistant value",
@@ -150,7 +150,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[k(KeyCode::Up), k(KeyCode::Down)],
+        keys: &[key(KeyCode::Up), key(KeyCode::Down)],
         label: "Up/Dn",
         action: Action::Down,
         what: "select",
@@ -158,7 +158,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: false,
     },
     Binding {
-        keys: &[k(KeyCode::Left), k(KeyCode::Right)],
+        keys: &[key(KeyCode::Left), key(KeyCode::Right)],
         label: "Lt/Rt",
         action: Action::Right,
         what: "change choice",
@@ -166,7 +166,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: false,
     },
     Binding {
-        keys: &[k(KeyCode::Tab)],
+        keys: &[key(KeyCode::Tab)],
         label: "Tab",
         action: Action::NextStep,
         what: "next step",
@@ -174,7 +174,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[k(KeyCode::BackTab)],
+        keys: &[key(KeyCode::BackTab)],
         label: "S-Tab",
         action: Action::PrevStep,
         what: "previous step",
@@ -182,14 +182,21 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: false,
     },
     Binding {
-        keys: &[c('1'), c('2'), c('3'), c('4'), c('5'), c('6'), c('7'), c('8')],
+        keys: &[typed('1'), typed('2'), typed('3'), typed('4'), typed('5'), typed('6'), typed('7'), typed('8')],
         label: "1-8",
         action: Action::GoTo(Step::Session),
         what: "go to step",
         scope: Scope::Global,
         in_footer: false,
     },
-    Binding { keys: &[c('?')], label: "?", action: Action::Help, what: "help", scope: Scope::Global, in_footer: true },
+    Binding {
+        keys: &[typed('?')],
+        label: "?",
+        action: Action::Help,
+        what: "help",
+        scope: Scope::Global,
+        in_footer: true,
+    },
     Binding {
         keys: &[ctrl('s')],
         label: "C-s",
@@ -199,7 +206,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: true,
     },
     Binding {
-        keys: &[k(KeyCode::Esc)],
+        keys: &[key(KeyCode::Esc)],
         label: "Esc",
         action: Action::Cancel,
         what: "close / stop",
@@ -207,7 +214,7 @@ pub static BINDINGS: &[Binding] = &[
         in_footer: false,
     },
     Binding {
-        keys: &[c('q'), ctrl('c')],
+        keys: &[typed('q'), ctrl('c')],
         label: "q",
         action: Action::Quit,
         what: "save & quit",

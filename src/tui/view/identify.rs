@@ -1,7 +1,7 @@
 //! Step 6: method, parameter table, identifiability, and the angle preview.
 
 use super::theme::Theme;
-use super::widgets::{num, panel, pm};
+use super::widgets::{Width, num, panel, pm};
 use crate::tui::state::{App, IdentifyView, JobKind};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -33,7 +33,8 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         frame.render_widget(Paragraph::new(Line::styled(msg, theme.dim)).block(panel("Parameters", theme)), rest);
         return;
     };
-    let wide = rest.width >= 120;
+    let width = if rest.width >= 120 { Width::Wide } else { Width::Narrow };
+    let wide = width == Width::Wide;
     let (table_area, side) = if wide {
         let [a, b] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(60)]).areas(rest);
         (a, b)
@@ -41,19 +42,20 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         let [a, b] = Layout::vertical([Constraint::Fill(1), Constraint::Length(8)]).areas(rest);
         (a, b)
     };
-    params_table(frame, table_area, app, v, theme, wide);
+    params_table(frame, table_area, app, v, theme, width);
     if wide {
         let [ident, preview] = Layout::vertical([Constraint::Fill(1), Constraint::Length(9)]).areas(side);
         identifiability(frame, ident, v, theme);
-        angle_preview(frame, preview, v, theme, true);
+        angle_preview(frame, preview, v, theme, width);
     } else {
         let [ident, preview] = Layout::horizontal([Constraint::Percentage(40), Constraint::Percentage(60)]).areas(side);
         identifiability(frame, ident, v, theme);
-        angle_preview(frame, preview, v, theme, false);
+        angle_preview(frame, preview, v, theme, width);
     }
 }
 
-fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, theme: &Theme, wide: bool) {
+fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, theme: &Theme, width: Width) {
+    let wide = width == Width::Wide;
     let h = area.height.saturating_sub(3) as usize;
     let cur = app.identify.cursor.min(v.rows.len().saturating_sub(1));
     // Keep the selected row in view.
@@ -132,7 +134,8 @@ fn identifiability(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Them
     frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: true }).block(panel("Identifiability", theme)), area);
 }
 
-fn angle_preview(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Theme, wide: bool) {
+fn angle_preview(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Theme, width: Width) {
+    let wide = width == Width::Wide;
     let rows: Vec<Row> = v
         .preview
         .iter()

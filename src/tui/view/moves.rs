@@ -1,7 +1,7 @@
 //! Step 5 (and the capture half of step 7): move to each target, measure, record.
 
 use super::theme::Theme;
-use super::widgets::{form_lines, heatmap, panel};
+use super::widgets::{Cursor, form_lines, heatmap, panel};
 use crate::tui::state::MoveStep;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -61,7 +61,7 @@ pub fn render(frame: &mut Frame, area: Rect, s: &MoveStep, theme: &Theme) {
     );
     if let Some(f) = &s.manual {
         let mut l = vec![Line::styled("measured pose of the current target", theme.title)];
-        l.extend(form_lines(f, theme, true));
+        l.extend(form_lines(f, theme, Cursor::Shown));
         frame.render_widget(Paragraph::new(l).block(panel("Manual entry", theme)), entry);
     }
     let block = panel("Targets", theme);

@@ -1,7 +1,7 @@
 //! Step 4: the grid plan: settings, checks, and a canvas of the targets in the workspace.
 
 use super::theme::Theme;
-use super::widgets::{form_lines, panel};
+use super::widgets::{Cursor, form_lines, panel};
 use crate::tui::state::{App, JobKind, PlanFlag, PlanView};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -17,7 +17,10 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let [left, right] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(canvas_w)]).areas(area);
     let n = app.plan.form.fields.len() as u16 + 3;
     let [settings, summary] = Layout::vertical([Constraint::Length(n), Constraint::Fill(1)]).areas(left);
-    frame.render_widget(Paragraph::new(form_lines(&app.plan.form, theme, true)).block(panel("Plan", theme)), settings);
+    frame.render_widget(
+        Paragraph::new(form_lines(&app.plan.form, theme, Cursor::Shown)).block(panel("Plan", theme)),
+        settings,
+    );
     let mut lines = Vec::new();
     if let Some(v) = &app.plan.view {
         lines.push(Line::raw(format!("{} targets, {} commandable", v.targets.len(), v.accepted.len())));

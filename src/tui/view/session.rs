@@ -1,7 +1,7 @@
 //! Step 1: the session's settings.
 
 use super::theme::Theme;
-use super::widgets::{form_lines, panel};
+use super::widgets::{Cursor, form_lines, panel};
 use crate::tui::state::{App, BenchKind};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -13,7 +13,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let [top, bottom] = Layout::vertical([Constraint::Length(n), Constraint::Fill(1)]).areas(area);
     let title = if app.session.confirmed { "Session (started)" } else { "Session" };
     let block = panel(title, theme);
-    frame.render_widget(Paragraph::new(form_lines(&app.session.form, theme, !app.session.confirmed)).block(block), top);
+    // Once started the settings are fixed: no cursor invites editing them.
+    let cursor = if app.session.confirmed { Cursor::Hidden } else { Cursor::Shown };
+    frame.render_widget(Paragraph::new(form_lines(&app.session.form, theme, cursor)).block(block), top);
     let bench = match app.bench_kind() {
         BenchKind::Simulated => {
             "The simulated stage has hidden manufacturing errors drawn for the chosen paper scenario \

@@ -57,21 +57,10 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         }
         heatmap(frame, m2, &v.map_after, theme);
         let [c1, c2] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(curves);
-        frame.render_widget(
-            Sparkline::default()
-                .block(panel("|dp| along the grid, before", theme))
-                .data(&v.curve_before_bars)
-                .max(v.curve_max)
-                .style(theme.warn),
-            c1,
-        );
-        frame.render_widget(
-            Sparkline::default()
-                .block(panel("|dp| along the grid, after", theme))
-                .data(&v.curve_after_bars)
-                .max(v.curve_max)
-                .style(theme.good),
-            c2,
-        );
+        let curve = |title, bars, style| {
+            Sparkline::default().block(panel(title, theme)).data(bars).max(v.curve_max).style(style)
+        };
+        frame.render_widget(curve("|dp| along the grid, before", &v.curve_before_bars, theme.warn), c1);
+        frame.render_widget(curve("|dp| along the grid, after", &v.curve_after_bars, theme.good), c2);
     }
 }

@@ -7,6 +7,20 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph};
 
+/// How much room a view has: the wide layout shows more columns and decimals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Width {
+    Wide,
+    Narrow,
+}
+
+/// Whether a form shows its cursor (a form that takes no keys does not).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cursor {
+    Shown,
+    Hidden,
+}
+
 /// A bordered panel with a title.
 pub fn panel<'a>(title: &'a str, theme: &Theme) -> Block<'a> {
     Block::bordered().border_style(theme.border).title(Span::styled(format!(" {title} "), theme.title))
@@ -30,7 +44,8 @@ pub fn pm(v: f64, sigma: Option<f64>, dec: usize, sdec: usize) -> String {
 
 /// The lines of a form: `label  value unit`, the cursor row selected, the edited value
 /// with a caret, and the validation message in place under its field.
-pub fn form_lines<'a>(form: &'a Form, theme: &Theme, active: bool) -> Vec<Line<'a>> {
+pub fn form_lines<'a>(form: &'a Form, theme: &Theme, cursor: Cursor) -> Vec<Line<'a>> {
+    let active = cursor == Cursor::Shown;
     let mut out = Vec::new();
     let w = form.fields.iter().map(|f| f.label.len()).max().unwrap_or(0);
     for (i, f) in form.fields.iter().enumerate() {

@@ -1,7 +1,7 @@
 //! Step 2: the world frame from W_cso, W_csx, W_csy.
 
 use super::theme::Theme;
-use super::widgets::{form_lines, num, panel};
+use super::widgets::{Cursor, form_lines, num, panel};
 use crate::tui::state::{App, BenchKind, PointStep};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -41,7 +41,7 @@ pub fn checklist<'a>(s: &'a PointStep, theme: &Theme, height: usize) -> Table<'a
 pub fn manual_box(frame: &mut Frame, area: Rect, s: &PointStep, theme: &Theme) {
     let label = s.items.get(s.cursor).map(|i| format!("{} round {}", i.label, i.round)).unwrap_or_default();
     let mut lines = vec![Line::styled(format!("next: {label}"), theme.title)];
-    lines.extend(form_lines(&s.manual, theme, true));
+    lines.extend(form_lines(&s.manual, theme, Cursor::Shown));
     frame.render_widget(Paragraph::new(lines).block(panel("Manual entry", theme)), area);
 }
 
