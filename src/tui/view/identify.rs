@@ -1,10 +1,8 @@
 //! Step 6: method, parameter table, identifiability, and the angle preview.
 
-use super::Theme;
-use super::widgets::{num, panel, pm};
-use crate::tui::app::App;
-use crate::tui::derive;
-use crate::tui::view_model::IdentifyView;
+use super::theme::Theme;
+use super::widgets::{Width, num, panel, pm};
+use crate::tui::state::{App, IdentifyView, JobKind};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
@@ -12,7 +10,7 @@ use ratatui::widgets::{Paragraph, Row, Table, Wrap};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let [top, rest] = Layout::vertical([Constraint::Length(4), Constraint::Fill(1)]).areas(area);
-    let m = derive::METHODS[app.identify.method];
+    let m = app.identify.method();
     let (name, what) = (m.name(), m.description());
     let mut head = vec![
         Line::from(vec![
@@ -27,7 +25,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     frame.render_widget(Paragraph::new(head).wrap(Wrap { trim: true }).block(panel("Identify", theme)), top);
     let Some(v) = &app.identify.view else {
-        let msg = if app.is_running(crate::tui::worker::JobKind::Identify) {
+        let msg = if app.is_running(JobKind::Identify) {
             "identifying (off the UI thread)..."
         } else {
             "Left/Right choose the method, Enter runs it on the grid moves of step 5."
@@ -35,7 +33,8 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         frame.render_widget(Paragraph::new(Line::styled(msg, theme.dim)).block(panel("Parameters", theme)), rest);
         return;
     };
-    let wide = rest.width >= 120;
+    let width = if rest.width >= 120 { Width::Wide } else { Width::Narrow };
+    let wide = width == Width::Wide;
     let (table_area, side) = if wide {
         let [a, b] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(60)]).areas(rest);
         (a, b)
@@ -43,19 +42,20 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         let [a, b] = Layout::vertical([Constraint::Fill(1), Constraint::Length(8)]).areas(rest);
         (a, b)
     };
-    params_table(frame, table_area, app, v, theme, wide);
+    params_table(frame, table_area, app, v, theme, width);
     if wide {
         let [ident, preview] = Layout::vertical([Constraint::Fill(1), Constraint::Length(9)]).areas(side);
         identifiability(frame, ident, v, theme);
-        angle_preview(frame, preview, v, theme, true);
+        angle_preview(frame, preview, v, theme, width);
     } else {
         let [ident, preview] = Layout::horizontal([Constraint::Percentage(40), Constraint::Percentage(60)]).areas(side);
         identifiability(frame, ident, v, theme);
-        angle_preview(frame, preview, v, theme, false);
+        angle_preview(frame, preview, v, theme, width);
     }
 }
 
-fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, theme: &Theme, wide: bool) {
+fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, theme: &Theme, width: Width) {
+    let wide = width == Width::Wide;
     let h = area.height.saturating_sub(3) as usize;
     let cur = app.identify.cursor.min(v.rows.len().saturating_sub(1));
     // Keep the selected row in view.
@@ -134,7 +134,8 @@ fn identifiability(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Them
     frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: true }).block(panel("Identifiability", theme)), area);
 }
 
-fn angle_preview(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Theme, wide: bool) {
+fn angle_preview(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Theme, width: Width) {
+    let wide = width == Width::Wide;
     let rows: Vec<Row> = v
         .preview
         .iter()

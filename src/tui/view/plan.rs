@@ -1,9 +1,8 @@
 //! Step 4: the grid plan: settings, checks, and a canvas of the targets in the workspace.
 
-use super::Theme;
-use super::widgets::{form_lines, panel};
-use crate::tui::app::App;
-use crate::tui::view_model::{PlanFlag, PlanView};
+use super::theme::Theme;
+use super::widgets::{Cursor, form_lines, panel};
+use crate::tui::state::{App, JobKind, PlanFlag, PlanView};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Color;
@@ -18,7 +17,10 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let [left, right] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(canvas_w)]).areas(area);
     let n = app.plan.form.fields.len() as u16 + 3;
     let [settings, summary] = Layout::vertical([Constraint::Length(n), Constraint::Fill(1)]).areas(left);
-    frame.render_widget(Paragraph::new(form_lines(&app.plan.form, theme, true)).block(panel("Plan", theme)), settings);
+    frame.render_widget(
+        Paragraph::new(form_lines(&app.plan.form, theme, Cursor::Shown)).block(panel("Plan", theme)),
+        settings,
+    );
     let mut lines = Vec::new();
     if let Some(v) = &app.plan.view {
         lines.push(Line::raw(format!("{} targets, {} commandable", v.targets.len(), v.accepted.len())));
@@ -53,7 +55,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 }
             }
         }
-        None if app.is_running(crate::tui::worker::JobKind::Advise) => {
+        None if app.is_running(JobKind::Advise) => {
             lines.push(Line::styled("predicting each method's accuracy...", theme.dim))
         }
         None => lines.push(Line::styled("v predicts each method's accuracy with this plan", theme.dim)),
