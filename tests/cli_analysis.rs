@@ -222,6 +222,8 @@ mod sessions {
             residuals_before: stats(30.0),
             residuals_after: stats(residual_um),
             chi2_per_dof: 1.1,
+            platform_axis_arcsec: Some(1.0),
+            platform_axis_sigma_arcsec: Some(2.0),
             predicted: vec![],
             notes: vec![],
         });
@@ -235,9 +237,12 @@ mod sessions {
         });
         s.results.validation = Some(ValidationSummary {
             moves: 40,
+            commanded_with: "calibrated".into(),
             before: stats(30.0),
-            after: stats(after_um),
+            measured_after: Some(stats(after_um)),
+            model_residual: stats(after_um * 0.9),
             predicted_dp_rms_um: Some(8.0),
+            predicted_dtheta_rms_arcsec: Some(20.0),
             skipped: vec![],
         });
         s
@@ -256,8 +261,9 @@ mod sessions {
         let path = write(dir.path(), "s.ron", &session(1, &truth, 4.0, 9.0));
         let out = dir.path().join("rep");
         let text = stdout(prrcal().arg("report").arg(&path).arg("-o").arg(&out));
-        // After 9 um <= 1.5 x sqrt(2) x 10 um: at the noise floor.
-        assert!(text.contains("At the tracker's noise floor"), "{text}");
+        // Measured after 9 um <= 1.5 x sqrt(2) x 5 um and 3 arcsec <= 1.5 x 42.5: at the floor.
+        assert!(text.contains("At the tracker's noise floor in position and orientation"), "{text}");
+        assert!(text.contains("measured after") && text.contains("model residual"), "{text}");
         let html = std::fs::read_to_string(out.join("report.html")).unwrap();
         for section in [
             "Stage",
@@ -278,6 +284,7 @@ mod sessions {
         assert!(md.contains("![") && md.contains("grid.png"), "{md}");
         // Pipes in cells are escaped so the table keeps its columns.
         assert!(md.contains("| RMS \\|dp\\| | 30.0 | 9.0 | um |"), "{md}");
+        assert!(md.contains("| statistic | before | measured after | unit |"), "{md}");
         for f in ["grid.png", "grid.svg", "grid_curves.png", "identified_workspace.svg"] {
             assert!(out.join(f).exists(), "{f}");
         }
@@ -293,6 +300,14 @@ mod sessions {
         let plan = write(dir.path(), "p.ron", &session(2, &truth, 5.0, 45.0));
         let text = stdout(prrcal().arg("report").arg(&plan).arg("-o").arg(dir.path().join("p")));
         assert!(text.contains("Limited by the plan") && text.contains("rank 12 of 21"), "{text}");
+        // Validation moves commanded with the nominal parameters: never a verdict from them.
+        let mut nominal_moves = session(2, &truth, 5.0, 9.0);
+        let v = nominal_moves.results.validation.as_mut().unwrap();
+        v.commanded_with = "nominal".into();
+        v.measured_after = None;
+        let path = write(dir.path(), "n.ron", &nominal_moves);
+        let text = stdout(prrcal().arg("report").arg(&path).arg("-o").arg(dir.path().join("n")));
+        assert!(text.contains("No verdict") && text.contains("no measured after"), "{text}");
     }
 
     #[test]

@@ -46,17 +46,22 @@ pub enum Verdict {
     Undecided,
 }
 
-/// RMS |dp| (um) that tracker noise alone gives one measured point: sqrt(2) sigma.
-pub fn noise_floor_dp_um(tracker_sigma_um: f64) -> f64 {
-    std::f64::consts::SQRT_2 * tracker_sigma_um
+/// What tracker noise alone puts on one measured pose (P and C1..C3 fitted to the
+/// template, paper set-up): RMS |dp| sqrt(2) sigma_xy (um) and RMS dtheta (arcsec).
+pub fn noise_floor(tracker_sigma_um: f64, l3_mm: f64) -> (f64, f64) {
+    let p = crate::identify::PoseSigma::tracker_um(tracker_sigma_um, l3_mm);
+    (std::f64::consts::SQRT_2 * p.xy_mm * 1e3, p.theta_rad.to_degrees() * 3600.0)
 }
 
 /// A result is "at" the floor within this factor.
 pub const FLOOR_FACTOR: f64 = 1.5;
 
-/// The verdict and its sentence.
+/// The verdict and its sentence. It judges the MEASURED AFTER (validation moves commanded
+/// with the calibrated parameters, measured - target) in position and orientation; the
+/// model residuals are named as such and never called "after".
 pub fn verdict(s: &Session) -> (Verdict, String) {
-    let floor = noise_floor_dp_um(s.tracker_sigma_um);
+    let l3 = s.stage.params(std::path::Path::new("")).map_or(28.0, |p| p.chains[0].l3);
+    let (floor_um, floor_arcsec) = noise_floor(s.tracker_sigma_um, l3);
     let r = &s.results;
     let (Some(id), Some(v)) = (&r.identification, &r.validation) else {
         let missing = match (&r.identification, &r.validation) {
@@ -65,22 +70,42 @@ pub fn verdict(s: &Session) -> (Verdict, String) {
         };
         return (Verdict::Undecided, format!("No verdict: {missing}."));
     };
-    let after = v.after.rms_dp_um;
-    let limit = FLOOR_FACTOR * floor;
-    let nums = format!(
-        "validation RMS |dp| {after:.1} um after ({:.1} um before) on {} moves; identification residual RMS |dp| \
-         {:.1} um on {} poses (chi2/dof {:.2}); tracker noise floor sqrt(2) x {:.1} = {floor:.1} um",
-        v.before.rms_dp_um, v.moves, id.residuals_after.rms_dp_um, id.poses, id.chi2_per_dof, s.tracker_sigma_um
+    let residual = format!(
+        "grid model residual (measured - FK(calibrated, q)) RMS |dp| {:.1} um, dtheta {:.1} arcsec on {} poses (chi2/dof {:.2})",
+        id.residuals_after.rms_dp_um, id.residuals_after.rms_dtheta_arcsec, id.poses, id.chi2_per_dof
     );
-    if after <= limit {
-        (Verdict::NoiseFloor, format!("At the tracker's noise floor: {nums}."))
-    } else if id.residuals_after.rms_dp_um > limit {
+    let floors = format!(
+        "tracker noise floor of a measured pose RMS |dp| {floor_um:.1} um, dtheta {floor_arcsec:.1} arcsec ({} um tracker)",
+        s.tracker_sigma_um
+    );
+    let Some(after) = &v.measured_after else {
+        return (
+            Verdict::Undecided,
+            format!(
+                "No verdict: the {} validation moves were commanded with the {} parameters, so there is no measured after                  (their model residual is RMS |dp| {:.1} um, dtheta {:.1} arcsec); run the validation moves with the                  calibrated parameters. {residual}; {floors}.",
+                v.moves, v.commanded_with, v.model_residual.rms_dp_um, v.model_residual.rms_dtheta_arcsec
+            ),
+        );
+    };
+    let (limit_um, limit_arcsec) = (FLOOR_FACTOR * floor_um, FLOOR_FACTOR * floor_arcsec);
+    let nums = format!(
+        "measured after (validation moves commanded with the calibrated parameters, measured - target) RMS |dp|          {:.1} um (max {:.1}), dtheta {:.1} arcsec (max {:.1}) on {} moves, uncalibrated {:.1} um, {:.1} arcsec;          {residual}; {floors}",
+        after.rms_dp_um,
+        after.max_dp_um,
+        after.rms_dtheta_arcsec,
+        after.max_dtheta_arcsec,
+        v.moves,
+        v.before.rms_dp_um,
+        v.before.rms_dtheta_arcsec
+    );
+    let model_over = id.residuals_after.rms_dp_um > limit_um || id.residuals_after.rms_dtheta_arcsec > limit_arcsec;
+    if after.rms_dp_um <= limit_um && after.rms_dtheta_arcsec <= limit_arcsec {
+        (Verdict::NoiseFloor, format!("At the tracker's noise floor in position and orientation: {nums}."))
+    } else if model_over {
         (
             Verdict::ModelLimited,
             format!(
-                "Limited by the model: the fit leaves {:.1} um on its own grid, above {FLOOR_FACTOR} x the floor; \
-                 {nums}. Look for unmodelled effects or bad captures.",
-                id.residuals_after.rms_dp_um
+                "Limited by the model: the fit leaves more than {FLOOR_FACTOR} x the floor on its own grid; {nums}.                  Look for unmodelled effects or bad captures."
             ),
         )
     } else {
@@ -90,9 +115,9 @@ pub fn verdict(s: &Session) -> (Verdict, String) {
         (
             Verdict::PlanLimited,
             format!(
-                "Limited by the plan: the fit explains the grid but validation is {:.1}x the floor; {nums}.{weak} \
-                 Add orientations or a larger radius (prrcal advise).",
-                after / floor
+                "Limited by the plan: the fit explains the grid but the measured after is {:.1}x the floor in position,                  {:.1}x in orientation; {nums}.{weak} Add orientations or a larger radius (prrcal advise).",
+                after.rms_dp_um / floor_um,
+                after.rms_dtheta_arcsec / floor_arcsec
             ),
         )
     }
@@ -374,13 +399,29 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
     d.h(2, "Before and after");
     match &s.results.validation {
         Some(v) => {
-            d.p(&format!("Validation on {} moves: nominal parameters (before) and calibrated (after).", v.moves));
-            d.table(&["statistic", "before", "after", "unit"], &stats_rows(&v.before, &v.after));
-            if let Some(pred) = v.predicted_dp_rms_um {
+            match &v.measured_after {
+                Some(after) => {
+                    d.p(&format!(
+                        "Validation on {} moves commanded with the calibrated parameters. Before: the uncalibrated                          stage at these moves (measured - FK(nominal, q)). Measured after: measured - target, what                          the bench sees of the calibrated stage.",
+                        v.moves
+                    ));
+                    d.table(&["statistic", "before", "measured after", "unit"], &stats_rows(&v.before, after));
+                }
+                None => d.p(&format!(
+                    "Validation on {} moves commanded with the {} parameters: no measured after (drive the moves with                      the calibrated parameters).",
+                    v.moves, v.commanded_with
+                )),
+            }
+            d.p("Model residual (measured - FK(calibrated, q)): a cross-check of the model, not an accuracy figure.");
+            d.table(&["statistic", "before", "model residual", "unit"], &stats_rows(&v.before, &v.model_residual));
+            if let (Some(pred), Some(pred_t)) = (v.predicted_dp_rms_um, v.predicted_dtheta_rms_arcsec) {
+                let (what, shown) = match &v.measured_after {
+                    Some(a) => ("measured after", a),
+                    None => ("model residual", &v.model_residual),
+                };
                 d.p(&format!(
-                    "The identification predicted RMS |dp| {pred:.1} um at these moves from its covariance; measured \
-                     {:.1} um.",
-                    v.after.rms_dp_um
+                    "The identification predicted RMS |dp| {pred:.1} um and dtheta {pred_t:.1} arcsec at these moves                      from its covariance (tracker noise included); {what} {:.1} um, {:.1} arcsec.",
+                    shown.rms_dp_um, shown.rms_dtheta_arcsec
                 ));
             }
             d.list(&v.skipped);
@@ -398,7 +439,9 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
         figures.extend(f);
     }
     if !val.is_empty() {
-        let (f, lines) = maps_of(&val, "validation", "Measured errors at the validation moves (calibrated)")?;
+        let commanded = s.results.validation.as_ref().map_or("other", |v| v.commanded_with.as_str());
+        let what = format!("Measured errors at the validation moves (commanded with the {commanded} parameters)");
+        let (f, lines) = maps_of(&val, "validation", &what)?;
         d.list(&lines);
         for x in &f {
             d.figure(x);
@@ -454,7 +497,11 @@ mod tests {
     }
 
     #[test]
-    fn noise_floor_is_sqrt2_sigma() {
-        assert!((noise_floor_dp_um(10.0) - 14.142135623730951).abs() < 1e-12);
+    fn noise_floor_of_a_pose_from_four_points() {
+        // P, C1..C3 at 10 um fitted rigidly: 5 um per coordinate, |dp| sqrt(2) x 5 um;
+        // dtheta 10 um / sqrt(3 x 28^2) = 42.5 arcsec (an independent formula).
+        let (um, arcsec) = noise_floor(10.0, 28.0);
+        assert!((um - 50f64.sqrt()).abs() < 1e-9, "{um}");
+        assert!((arcsec - (0.01 / (3.0f64 * 784.0).sqrt()).to_degrees() * 3600.0).abs() < 1e-9, "{arcsec}");
     }
 }

@@ -126,7 +126,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     print!("{}", identifiability_text(&id.identifiability));
     if let Some(vpath) = &a.validation {
         let vfile = read_grid_csv(vpath, a.skip_bad_rows)?;
-        let v = validate(&id, &nominal, &vfile.observations, &precision)
+        let v = validate(&id.params, id.covariance.as_ref(), &nominal, &vfile.observations, &precision)
             .map_err(|e| map_identify_error(e, vpath))
             .with_context(|| format!("validating on {}", vpath.display()))?;
         println!();

@@ -173,10 +173,20 @@ pub fn report(path: &Path, s: &Session, r: &Recomputed) -> String {
         }
     }
     if let Some(v) = &res.validation {
-        let _ =
-            writeln!(out, "validation on {} moves (predicted |dp| rms {} um):", v.moves, opt(v.predicted_dp_rms_um, 3));
-        out += &stats_line("before", &v.before);
-        out += &stats_line("after", &v.after);
+        let _ = writeln!(
+            out,
+            "validation on {} moves commanded with the {} parameters (predicted |dp| rms {} um, dtheta rms {} arcsec):",
+            v.moves,
+            v.commanded_with,
+            opt(v.predicted_dp_rms_um, 3),
+            opt(v.predicted_dtheta_rms_arcsec, 1)
+        );
+        out += &stats_line("before (uncalibrated)", &v.before);
+        match &v.measured_after {
+            Some(a) => out += &stats_line("measured after", a),
+            None => out += "  measured after: none (moves not commanded with the calibrated parameters)\n",
+        }
+        out += &stats_line("model residual", &v.model_residual);
     }
     for n in &res.notes {
         let _ = writeln!(out, "note: {n}");

@@ -2,12 +2,16 @@
 //! simulated campaign as the files a real bench would give, plus the truth.
 
 use super::BadInput;
+use crate::export::params_file::load_params;
 use crate::export::params_file::params_csv;
 use crate::measure::grid_csv::grid_csv;
 use crate::measure::grid_plan::GridPlan;
 use crate::measure::tracker_csv::{joints_csv, tracker_csv};
+use crate::model::Params;
 use crate::model::gauge::guide_gauge;
-use crate::sim::{CampaignConfig, Scenario, simulate};
+use crate::session::Timestamp;
+use crate::session::record::from_campaign;
+use crate::sim::{Campaign, CampaignConfig, Scenario, simulate};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -77,6 +81,12 @@ pub struct SimulateArgs {
     /// With --session: record only the first N captures (a calibration interrupted there)
     #[arg(long, requires = "session")]
     pub stop_after: Option<u64>,
+    /// Command the validation moves with these calibrated parameters (.csv or .ron, e.g. what
+    /// `prrcal calibrate --export` wrote from this campaign): same hidden stage, same noise.
+    /// Without it, --out's validation.csv is commanded with the nominal parameters (no
+    /// measured after), and --session's with the session's own calibration, as the TUI does.
+    #[arg(long)]
+    pub validate_with: Option<PathBuf>,
 }
 
 pub fn run(a: &SimulateArgs) -> Result<()> {
@@ -90,22 +100,42 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         return Err(BadInput("--rounds is 0; expected at least 1".into()).into());
     }
     let mut cfg = CampaignConfig::paper(a.scenario.into(), a.seed);
+    cfg.validate_with = None;
     cfg.plan = a.plan.grid_plan();
     cfg.validation = cfg.plan.interleaved();
     cfg.rounds = a.rounds;
     cfg.tracker_sd_um = a.tracker_sd_um;
     cfg.w_axis_mm = a.w_axis_mm;
-    let c = simulate(&cfg).context("simulating the campaign")?;
+    if let Some(p) = &a.validate_with {
+        let params = load_params(p).with_context(|| format!("reading --validate-with {}", p.display()))?;
+        cfg.validate_with = Some(params);
+    }
+    let mut c = simulate(&cfg).context("simulating the campaign")?;
+    let mut commanded_with = a.validate_with.as_ref().map(|p| format!("the calibrated parameters of {}", p.display()));
     if let Some(path) = &a.session {
+        if cfg.validate_with.is_none() {
+            // The session's validation moves are commanded with its own calibration (from its
+            // assistant points and grid moves), as the TUI's step 7 does.
+            cfg.validate_with = Some(session_calibration(&c, path)?);
+            c = simulate(&cfg).context("simulating the campaign's validation moves")?;
+            commanded_with = Some(format!("the calibration of session {}", path.display()));
+        }
         super::import::write_campaign_session(&c, path, a.stop_after)?;
     }
     let Some(out) = &a.out else { return Ok(()) };
+    if commanded_with.is_none() {
+        eprintln!(
+            "note: validation.csv is commanded with the NOMINAL parameters: it has no measured after. Calibrate, then \
+             run this command again with --validate-with PARAMS to drive the validation moves with the calibration."
+        );
+    }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let files = [
         ("assistant_points.csv", tracker_csv(&c.assistant_points)),
         ("assistant_joints.csv", joints_csv(&[c.assistant_joints])),
         ("grid.csv", grid_csv(&c.grid)),
         ("validation.csv", grid_csv(&c.validation)),
+        ("validation_commanded_with.txt", validation_note(commanded_with.as_deref())),
         // model.md's gauges include the frames: poses and points are expressed in the world
         // frame built from the measured W points (and the platform frame of the measured
         // template). The truth in those frames is what a calibration from this data set is
@@ -131,4 +161,23 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// The parameters a session of this campaign would export (its chosen method, fused by
+/// default), from its assistant points and grid moves alone.
+fn session_calibration(c: &Campaign, path: &std::path::Path) -> Result<Params> {
+    let mut s = from_campaign(c, "simulate", Timestamp::from_unix_ms(0), || None);
+    s.captures.validation.clear();
+    let r = super::replay::recompute_session(&s, None, path)?;
+    r.chosen
+        .ok_or_else(|| anyhow::anyhow!("the simulated campaign gives no calibration: {}", r.results.notes.join("; ")))
+}
+
+/// What validation.csv's joints were commanded with, for a reader of the folder.
+fn validation_note(commanded_with: Option<&str>) -> String {
+    match commanded_with {
+        Some(w) => format!("validation.csv: moves commanded with {w}; measured - target is the measured after\n"),
+        None => "validation.csv: moves commanded with the NOMINAL parameters; no measured after (use --validate-with PARAMS)\n"
+            .to_string(),
+    }
 }

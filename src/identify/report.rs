@@ -40,7 +40,7 @@ pub fn identification_text(id: &Identification, nominal: &Params) -> String {
         if id.solver.converged { "converged" } else { "NOT converged" },
         format_args!(" ({})", id.solver.stop)
     );
-    let _ = writeln!(s, "parameters in model.md's gauges (A_i on guide intersections, theta the angle of C1C2):");
+    let _ = writeln!(s, "parameters in the guide gauge (A_i on guide intersections; beta as fitted):");
     let _ = writeln!(
         s,
         "  {:<8} {:>16} {:>16} {:>12} {:>12} {:>5}  source",
@@ -82,12 +82,20 @@ pub fn identification_text(id: &Identification, nominal: &Params) -> String {
             let _ = writeln!(s, "  chain {}: rank {} of 7, singular values {}", c.chain, c.rank, sv.join(" "));
         }
     }
+    let _ = writeln!(s, "{}", id.platform_axis.describe());
     let r = &id.residuals;
-    let _ = writeln!(s, "grid residuals (measured - FK(params, q)), chi^2 per dof {:.3}:", r.chi2_per_dof);
-    let _ = writeln!(s, "  {}", stats_line("before (nominal)", &r.before_stats));
-    let _ = writeln!(s, "  {}", stats_line("after (identified)", &r.after_stats));
+    let _ = writeln!(
+        s,
+        "grid model residuals (measured - FK(params, q); not an accuracy figure), chi^2 per dof {:.3} ({} dof):",
+        r.chi2_per_dof, r.dof
+    );
+    let _ = writeln!(s, "  {}", stats_line("nominal model", &r.before_stats));
+    let _ = writeln!(s, "  {}", stats_line("identified model", &r.after_stats));
     if !id.predicted.is_empty() {
-        let _ = writeln!(s, "predicted error of the calibrated stage (covariance propagated through J):");
+        let _ = writeln!(
+            s,
+            "predicted error of the calibrated stage (covariance propagated through J; position and orientation):"
+        );
         for p in &id.predicted {
             let _ = writeln!(
                 s,
@@ -143,21 +151,31 @@ pub fn identifiability_text(r: &Identifiability) -> String {
     s
 }
 
-/// The validation report.
+/// The validation report: measured after (calibrated moves only) and model residual,
+/// named as such.
 pub fn validation_text(v: &Validation) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "validation ({} poses): measured - FK(params, q)", v.after.n);
-    let _ = writeln!(s, "  {}", stats_line("before (nominal)", &v.before));
-    let _ = writeln!(s, "  {}", stats_line("after (identified)", &v.after));
-    match v.predicted_dp_rms_um {
-        Some(p) => {
-            let _ = writeln!(
-                s,
-                "  |dp| rms after: measured {:.2} um, predicted {:.2} um (of which tracker noise {:.2} um)",
-                v.after.dp.rms, p, v.noise_dp_rms_um
-            );
+    let _ = writeln!(s, "validation ({} poses; {}):", v.model_residual.n, v.commanded_with.describe());
+    let _ = writeln!(s, "  {}", stats_line("before (uncalibrated)", &v.before));
+    match v.measured_after() {
+        Some(after) => {
+            let _ = writeln!(s, "  {}", stats_line("measured after", after));
         }
         None => {
+            let _ = writeln!(s, "  measured after: none (the moves were not commanded with the calibrated parameters)");
+        }
+    }
+    let _ = writeln!(s, "  {}", stats_line("model residual", &v.model_residual));
+    let shown = v.measured_after().map(|a| ("measured after", a)).unwrap_or(("model residual", &v.model_residual));
+    match (v.predicted_dp_rms_um, v.predicted_dtheta_rms_arcsec) {
+        (Some(p), Some(pt)) => {
+            let _ = writeln!(
+                s,
+                "  {}: |dp| rms {:.2} um, predicted {:.2} um (tracker noise alone {:.2} um); dtheta rms {:.1} arcsec, predicted {:.1} arcsec",
+                shown.0, shown.1.dp.rms, p, v.noise_dp_rms_um, shown.1.dtheta.rms, pt
+            );
+        }
+        _ => {
             let _ = writeln!(s, "  no prediction: the method gives no covariance");
         }
     }
@@ -187,9 +205,20 @@ mod tests {
         let id = identify(&input, Method::Nonlinear).unwrap();
         let t = identifiability_text(&id.identifiability);
         assert!(t.contains("numerical rank 12 of 21") && t.contains("d0_1 and A_1 along guide X"), "{t}");
-        let val = c.observe(&crate::identify::testdata::grid_plan(&[61.0]));
-        let v = validate(&id, &p, &val, &c.sigma).unwrap();
+        let val = c.observe_commanded(&id.params, &crate::identify::testdata::grid_plan(&[61.0]));
+        let v = validate(&id.params, id.covariance.as_ref(), &p, &val, &c.sigma).unwrap();
         let t = validation_text(&v);
-        assert!(t.contains("validation (49 poses)") && t.contains("predicted"), "{t}");
+        assert!(
+            t.contains("validation (49 poses; moves commanded with the calibrated") && t.contains("predicted"),
+            "{t}"
+        );
+        assert!(t.contains("measured after") && t.contains("model residual") && t.contains("arcsec"), "{t}");
+        let t = validation_text(
+            &validate(&id.params, None, &p, &c.observe(&val.iter().map(|o| o.target).collect::<Vec<_>>()), &c.sigma)
+                .unwrap(),
+        );
+        assert!(t.contains("NOMINAL") && t.contains("measured after: none"), "{t}");
+        let t = identification_text(&id, &p);
+        assert!(t.contains("platform axis angle phi") && t.contains("model residuals"), "{t}");
     }
 }

@@ -59,11 +59,16 @@ impl Campaign {
         self
     }
 
+    /// Moves to every target commanded by the nominal IK, measured.
     pub fn observe(&mut self, plan: &[Pose]) -> Vec<GridObservation> {
-        let nominal = Params::nominal();
+        self.observe_commanded(&Params::nominal(), plan)
+    }
+
+    /// Moves to every target commanded by the IK of `commanded` (a calibration), measured.
+    pub fn observe_commanded(&mut self, commanded: &Params, plan: &[Pose]) -> Vec<GridObservation> {
         plan.iter()
             .map(|t| {
-                let q = inverse(&nominal, t).unwrap();
+                let q = inverse(commanded, t).unwrap();
                 let x = forward_robust(&self.truth, &q, t).unwrap();
                 let s = self.sigma;
                 let measured = Pose::new(

@@ -180,6 +180,8 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
             residuals_before: stats(&id.residuals.before_stats),
             residuals_after: stats(&id.residuals.after_stats),
             chi2_per_dof: id.residuals.chi2_per_dof,
+            platform_axis_arcsec: Some(crate::sim::evaluate::arcsec(id.platform_axis.phi_rad)),
+            platform_axis_sigma_arcsec: id.platform_axis.sigma_rad.map(crate::sim::evaluate::arcsec),
             predicted: id
                 .predicted
                 .iter()
@@ -189,6 +191,7 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
                     rms_dp_um: p.rms_um,
                     max_dp_um: p.max_um,
                     rms_dtheta_arcsec: p.theta_rms_arcsec,
+                    max_dtheta_arcsec: p.theta_max_arcsec,
                 })
                 .collect(),
             notes: id.notes.clone(),
@@ -201,22 +204,6 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
             weak: ident.directions.iter().map(|d| d.text.clone()).collect(),
             implausible: ident.implausible.iter().map(|d| d.text.clone()).collect(),
         });
-        if obs.validation.is_empty() {
-            results.notes.push("validation: no validation moves captured".into());
-        } else {
-            match identify::validate(id, &obs.nominal, &obs.validation, &precision) {
-                Ok(v) => {
-                    results.validation = Some(ValidationSummary {
-                        moves: v.after.n,
-                        before: stats(&v.before),
-                        after: stats(&v.after),
-                        predicted_dp_rms_um: v.predicted_dp_rms_um,
-                        skipped: v.skipped.clone(),
-                    })
-                }
-                Err(e) => results.notes.push(format!("validation: {e}")),
-            }
-        }
         let mut p = id.params;
         let mut sig = sigma;
         for &j in &take_assist {
@@ -234,6 +221,26 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
         }
         results.chosen = Some(ParamTable::new(&p, &sig));
         chosen = Some(p);
+        // The chosen parameters are what the validation moves are commanded with.
+        if obs.validation.is_empty() {
+            results.notes.push("validation: no validation moves captured".into());
+        } else {
+            match identify::validate(&p, id.covariance.as_ref(), &obs.nominal, &obs.validation, &precision) {
+                Ok(v) => {
+                    results.validation = Some(ValidationSummary {
+                        moves: v.model_residual.n,
+                        commanded_with: v.commanded_with.name().to_string(),
+                        before: stats(&v.before),
+                        measured_after: v.measured_after().map(stats),
+                        model_residual: stats(&v.model_residual),
+                        predicted_dp_rms_um: v.predicted_dp_rms_um,
+                        predicted_dtheta_rms_arcsec: v.predicted_dtheta_rms_arcsec,
+                        skipped: v.skipped.clone(),
+                    })
+                }
+                Err(e) => results.notes.push(format!("validation: {e}")),
+            }
+        }
     }
     Ok(Recomputed { results, observations: obs, method, assist: assist_report, identification, chosen })
 }

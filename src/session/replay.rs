@@ -274,23 +274,29 @@ mod tests {
         let a = Results {
             validation: Some(ValidationSummary {
                 moves: 10,
+                commanded_with: "calibrated".into(),
                 before: stats(30.0),
-                after: stats(1.5),
+                measured_after: Some(stats(2.0)),
+                model_residual: stats(1.5),
                 predicted_dp_rms_um: Some(1.4),
+                predicted_dtheta_rms_arcsec: Some(9.0),
                 skipped: vec![],
             }),
             ..Results::default()
         };
         assert!(compare(&a, &a.clone()).is_empty());
         let mut b = a.clone();
-        b.validation.as_mut().unwrap().after.rms_dx_um = 1.5 + 1e-8; // within 1e-6 um
+        b.validation.as_mut().unwrap().model_residual.rms_dx_um = 1.5 + 1e-8; // within 1e-6 um
         assert!(compare(&a, &b).is_empty());
-        b.validation.as_mut().unwrap().after.rms_dx_um = 1.6;
+        b.validation.as_mut().unwrap().model_residual.rms_dx_um = 1.6;
         b.validation.as_mut().unwrap().moves = 11;
         let d = compare(&a, &b);
         assert_eq!(d.len(), 2, "{d:?}");
         let fields: Vec<&str> = d.iter().map(|x| x.field.as_str()).collect();
-        assert!(fields.contains(&"validation.moves") && fields.contains(&"validation.after.rms_dx_um"), "{fields:?}");
+        assert!(
+            fields.contains(&"validation.moves") && fields.contains(&"validation.model_residual.rms_dx_um"),
+            "{fields:?}"
+        );
         let rms = d.iter().find(|x| x.field.ends_with("rms_dx_um")).unwrap();
         assert!(rms.to_string().contains("stored 1.5, recomputed 1.6"), "{rms}");
         let d = compare(&a, &Results::default());
@@ -301,7 +307,7 @@ mod tests {
     #[test]
     fn tolerances_follow_units() {
         assert_eq!(abs_tolerance("identification.params.chains[0].alpha_deg"), 1e-9);
-        assert_eq!(abs_tolerance("validation.after.rms_dp_um"), 1e-6);
+        assert_eq!(abs_tolerance("validation.model_residual.rms_dp_um"), 1e-6);
         assert_eq!(abs_tolerance("identifiability.singular_values[3]"), 0.0);
     }
 }

@@ -364,6 +364,12 @@ pub struct IdentificationSummary {
     pub residuals_after: ErrorStats,
     /// Weighted residual sum of squares per degree of freedom (about 1 at the noise floor).
     pub chi2_per_dof: f64,
+    /// The identified platform's C1 -> C2 axis angle in its own frame (0 for the true
+    /// stage) and its standard uncertainty (arcsec): a consistency figure.
+    #[serde(default)]
+    pub platform_axis_arcsec: Option<f64>,
+    #[serde(default)]
+    pub platform_axis_sigma_arcsec: Option<f64>,
     /// The error the method predicts for the calibrated stage over workspace regions.
     #[serde(default)]
     pub predicted: Vec<PredictedSummary>,
@@ -384,6 +390,9 @@ pub struct PredictedSummary {
     /// Expected largest |dp|.
     pub max_dp_um: f64,
     pub rms_dtheta_arcsec: f64,
+    /// Expected largest |dtheta|.
+    #[serde(default)]
+    pub max_dtheta_arcsec: f64,
 }
 
 /// Identifiability in numbers and words.
@@ -417,17 +426,36 @@ pub struct ErrorStats {
     pub max_dtheta_arcsec: f64,
 }
 
-/// Validation before (nominal parameters) and after (calibrated).
+/// Validation figures (identify::validation): before, measured after and model residual.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ValidationSummary {
     pub moves: usize,
+    /// Which parameters the moves were commanded with, told from their joints: `calibrated`
+    /// (the chosen parameters), `nominal` or `other`.
+    #[serde(default = "commanded_other")]
+    pub commanded_with: String,
+    /// measured - FK(nominal, q): the uncalibrated stage at these moves.
     pub before: ErrorStats,
-    pub after: ErrorStats,
+    /// measured - target of moves commanded with the calibrated parameters: what the bench
+    /// sees. `None` when the moves were commanded otherwise.
+    #[serde(default)]
+    pub measured_after: Option<ErrorStats>,
+    /// measured - FK(calibrated, q): how well the model explains the moves (a cross-check).
+    /// Files before schema 2.1 called it `after`.
+    #[serde(alias = "after")]
+    pub model_residual: ErrorStats,
     /// The identification's predicted RMS of |dp| at these moves (um), when it has a covariance.
     pub predicted_dp_rms_um: Option<f64>,
+    /// The same for dtheta (arcsec).
+    #[serde(default)]
+    pub predicted_dtheta_rms_arcsec: Option<f64>,
     #[serde(default)]
     pub skipped: Vec<String>,
+}
+
+fn commanded_other() -> String {
+    "other".into()
 }
 
 /// Where a capture landed: its sequence number.

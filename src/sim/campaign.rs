@@ -2,7 +2,8 @@
 //! assistant points over several rounds at home (with the joint readings there), then the
 //! grid moves of a plan commanded by nominal IK, each pose measured by the tracker (P,
 //! C1..C3), brought into the world frame built from the measured W points and fitted to
-//! the as-built platform template (model.md, "Measured poses"), then a validation set.
+//! the as-built platform template (model.md, "Measured poses"), then a validation set
+//! commanded with the calibration under test (`CampaignConfig::validate_with`).
 
 use super::stage::{SimStage, assistant_labels};
 use super::{Bench, BenchError, Scenario, stream_seed};
@@ -40,6 +41,10 @@ pub struct CampaignConfig {
     pub plan: GridPlan,
     /// A different set of targets, for validation.
     pub validation: GridPlan,
+    /// The parameters the validation moves are commanded with: the calibration to
+    /// validate (the paper's Figs. 15-18 measure the stage driven with it). `None`: the
+    /// nominal ones, which validate nothing (there is no measured after).
+    pub validate_with: Option<Params>,
     /// Tracker readings of each platform point per grid target (averaged).
     pub grid_rounds: usize,
     /// Distance of W_csx and W_csy from W_cso (mm; the paper's 20).
@@ -57,6 +62,7 @@ impl CampaignConfig {
             rounds: 4,
             tracker_sd_um: super::stage::TRACKER_SD_UM,
             validation: plan.interleaved(),
+            validate_with: None,
             plan,
             grid_rounds: 1,
             w_axis_mm: super::stage::W_AXIS_MM,
@@ -231,8 +237,8 @@ pub fn simulate(cfg: &CampaignConfig) -> Result<Campaign, CampaignError> {
     let frame_error = PlanarTransform { angle: (x[1] - o[1]).atan2(x[0] - o[0]), shift_mm: o };
     let template = PlatformTemplate::from_world(platform_xy(&assistant_points, &world))?;
 
-    let run = |stage: &mut SimStage, plan: &GridPlan| -> Result<_, CampaignError> {
-        let report = plan.commands(&nominal);
+    let run = |stage: &mut SimStage, plan: &GridPlan, commanded: &Params| -> Result<_, CampaignError> {
+        let report = plan.commands(commanded);
         let mut truths = Vec::with_capacity(report.accepted.len());
         let mut obs = Vec::with_capacity(report.accepted.len());
         let mut raw = Vec::with_capacity(report.accepted.len());
@@ -244,8 +250,9 @@ pub fn simulate(cfg: &CampaignConfig) -> Result<Campaign, CampaignError> {
         }
         Ok((obs, truths, raw, report.rejected))
     };
-    let (grid, grid_true, grid_points, grid_rejected) = run(&mut stage, &cfg.plan)?;
-    let (validation, validation_true, _, validation_rejected) = run(&mut stage, &cfg.validation)?;
+    let (grid, grid_true, grid_points, grid_rejected) = run(&mut stage, &cfg.plan, &nominal)?;
+    let (validation, validation_true, _, validation_rejected) =
+        run(&mut stage, &cfg.validation, cfg.validate_with.as_ref().unwrap_or(&nominal))?;
     Ok(Campaign {
         config: cfg.clone(),
         truth,
