@@ -172,39 +172,13 @@ pub fn identification(effort: Effort) -> Vec<BenchResult> {
     out.push(BenchResult {
         name: "identify_eq14",
         what: format!(
-            "paper Eq. 14 alone: three {}x7 systems at the plan's commanded joints, SVD pseudo-inverse",
+            "paper Eq. 14 alone: FK to the reached poses, three {}x7 systems, SVD pseudo-inverse",
             obs.obs.len()
         ),
         items: 1,
         times_s: times,
         reference_s: Some(0.6e-3),
         target_speedup: Some(50.0),
-        budget_s: None,
-        checksum,
-    });
-    // The same solve when the joints are read back from 1 nm encoders instead of being the
-    // plan's commands: then FK(p, q) is not the target, and Eq. 14 runs FK to each reached
-    // pose and decomposes the plan's matrices separately for the ranks.
-    let read_back: Vec<_> = obs
-        .obs
-        .iter()
-        .map(|o| {
-            let mut o = *o;
-            o.q.0.iter_mut().for_each(|q| *q = (*q * 1e6).round() / 1e6);
-            o
-        })
-        .collect();
-    let (times, checksum) = time_runs(effort.warmup, effort.repeats * 10, || {
-        let step = decoupled::eq14(&input.nominal, &read_back).expect("Eq. 14 solves the read-back campaign");
-        step.delta.sum()
-    });
-    out.push(BenchResult {
-        name: "identify_eq14_readback",
-        what: "Eq. 14 with joints read back at 1 nm, not the commands: FK to every reached pose (no target)".into(),
-        items: 1,
-        times_s: times,
-        reference_s: Some(0.6e-3),
-        target_speedup: None,
         budget_s: None,
         checksum,
     });

@@ -7,11 +7,8 @@
 //! minimum-norm solution (model.md: why the paper's Fig. 9 finds some errors "near 0").
 //! The matrix is used in the paper's own units (rad, mm), as Eq. 14 has it.
 //!
-//! The ranks come from the matrices at the commanded poses, the solve from those at the
-//! reached poses FK(p, q). When the joints are the plan's own commands at p (bit for bit:
-//! a campaign run from the exported joint table), the two are the same poses, and [`eq14`]
-//! builds and decomposes one set of matrices without FK; any other joints (read back from
-//! encoders, or p not the plan's model) take the FK path.
+//! The ranks come from the matrices at the commanded poses (the plan decides what is
+//! observable), the solve from those at the poses FK(p, q) reached with the observed joints.
 //!
 //! `decoupled-iterated` re-linearises at the estimate: the modelled pose is FK(estimate,
 //! q), J1 and A_ii are evaluated there, and the step is added, until it is below 1e-10 mm
@@ -21,17 +18,15 @@
 use super::exact::residual_report;
 use super::identifiability;
 use super::observations::{Usable, grid_model, plan_model, reached_prepared};
-use super::qr::{HouseholderQr, pivoted_diagonal, rank_from_pivots};
-use super::small_svd::SmallSvd;
 use super::uncertainty::{DataModel, predict};
 use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
-use crate::model::jacobian::{ChainRow, j1_and_rows};
+use crate::model::jacobian::j1_and_rows;
 use crate::model::kinematics::{Prepared, Trig};
 use crate::model::{
     Joints, KinError, N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, param_label,
 };
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3, SVD};
 
 /// Relative rank tolerance of the Eq. 14 pseudo-inverse (singular values below this
 /// fraction of the largest are dropped). The structural nulls sit at 1e-16..1e-13 of the
@@ -59,128 +54,41 @@ pub struct DecoupledReport {
     pub iterations: usize,
 }
 
-/// One chain's Eq. 14 matrix in the paper's units, solved: `A = Q R` (Householder, N x 7),
-/// `R = U S V^T` (7 x 7). The singular values of R are those of A, and the truncated
-/// pseudo-inverse `A^+ = V S^+ U^T Q^T` is applied without forming it.
-struct ChainSystem {
-    qr: HouseholderQr,
-    svd: SmallSvd<PER_CHAIN>,
-}
-
-type Square7 = nalgebra::SMatrix<f64, PER_CHAIN, PER_CHAIN>;
-type Rows7 = DMatrix<f64>;
-
-impl ChainSystem {
-    /// Chain `chain`'s system; an error only for a non-finite matrix (the observations are
-    /// checked finite before) or an SVD that does not converge (never seen).
-    fn new(a: Rows7, chain: usize) -> Result<ChainSystem, KinError> {
-        let qr = HouseholderQr::new(a);
-        let r: Square7 = qr.r().fixed_view::<PER_CHAIN, PER_CHAIN>(0, 0).into_owned();
-        let svd = SmallSvd::new(&r).ok_or_else(|| KinError::NonFinite {
-            what: format!("the Eq. 14 matrix of chain {} has non-finite entries or no SVD", chain + 1),
-        })?;
-        Ok(ChainSystem { qr, svd })
-    }
-
-    /// Singular values, descending.
-    fn singular_values(&self) -> Vec<f64> {
-        let mut sv = self.svd.s.to_vec();
-        sv.sort_by(|x, y| y.total_cmp(x));
-        sv
-    }
-
-    /// `V S^+ U^T` with the `rank` largest singular values kept (7 x 7): the pseudo-inverse
-    /// of R, so that `A^+ = R^+ Q^T`.
-    fn r_pinv(&self, rank: usize) -> Square7 {
-        let SmallSvd { u, s, v } = &self.svd;
-        let mut order: Vec<usize> = (0..PER_CHAIN).collect();
-        order.sort_by(|&x, &y| s[y].total_cmp(&s[x]));
-        let mut out = Square7::zeros();
-        for &k in order.iter().take(rank) {
-            if s[k] > 0.0 {
-                let u_s = u[k].map(|x| x / s[k]);
-                out += Square7::from_fn(|i, j| v[k][i] * u_s[j]);
-            }
-        }
-        out
-    }
-}
-
-/// The three per-chain Eq. 14 matrices `A_ii` (Eq. 7) at the poses `at` with joints `q`,
-/// rows from the loop's unit vectors (no trigonometry), and J1 at each pose.
-fn chain_matrices(
-    kin: &Prepared,
-    poses: impl Iterator<Item = (Pose, Joints, Trig)>,
-    n: usize,
-) -> ([Rows7; N_CHAINS], Vec<nalgebra::Matrix3<f64>>) {
-    // Rows first, then each matrix written once (column-major) with no zero-fill: at
-    // 49 x 7 the allocator's zeroing cost as much as the rows.
-    let mut rows: [Vec<ChainRow>; N_CHAINS] = std::array::from_fn(|_| Vec::with_capacity(n));
-    let mut j1s = Vec::with_capacity(n);
-    for (x, q, trig) in poses {
-        let (s, e, ug) = kin.units_at(&x, &q, trig);
-        let (j1, chain_rows) = j1_and_rows(kin, &s, &e, &ug);
-        for (r, row) in rows.iter_mut().zip(chain_rows) {
-            r.push(row);
-        }
-        j1s.push(j1);
-    }
-    let a = rows.map(|r| {
-        let mut data = Vec::with_capacity(r.len() * PER_CHAIN);
-        for c in 0..PER_CHAIN {
-            data.extend(r.iter().map(|row| row[c]));
-        }
-        Rows7::from_vec(r.len(), PER_CHAIN, data)
-    });
+/// The three per-chain Eq. 14 matrices `A_ii` (Eq. 7, N x 7) at the poses `at` with their
+/// joints, and J1 at each pose.
+fn chain_matrices(kin: &Prepared, at: &[(Pose, Joints)]) -> ([DMatrix<f64>; N_CHAINS], Vec<Matrix3<f64>>) {
+    let (j1s, rows): (Vec<_>, Vec<_>) = at
+        .iter()
+        .map(|(x, q)| {
+            let (s, e, ug) = kin.units_at(x, q, Trig::of(x));
+            j1_and_rows(kin, &s, &e, &ug)
+        })
+        .unzip();
+    let a = std::array::from_fn(|i| DMatrix::from_fn(at.len(), PER_CHAIN, |k, c| rows[k][i][c]));
     (a, j1s)
 }
 
-/// IK with `kin` at each observation's target: the commanded poses, their joints and
-/// the sin_cos that IK and the matrix rows share.
-fn commanded(kin: &Prepared, obs: &[GridObservation]) -> Result<Vec<(Pose, Joints, Trig)>, KinError> {
-    let mut out = Vec::with_capacity(obs.len());
-    // A plan visits a few orientations, each at many positions: one sin_cos per run of
-    // equal theta (the same bits as computing it per target).
-    let mut last: Option<(f64, Trig)> = None;
-    for o in obs {
-        let trig = match last {
-            Some((theta, trig)) if theta.to_bits() == o.target.theta.to_bits() => trig,
-            _ => Trig::of(&o.target),
-        };
-        last = Some((o.target.theta, trig));
-        out.push((o.target, kin.inverse_at(&o.target, trig)?, trig));
-    }
-    Ok(out)
+/// The SVD of chain `chain`'s matrix; an error only for one that does not converge (the
+/// observations are checked finite before).
+fn chain_svd(a: DMatrix<f64>, chain: usize, vectors: bool) -> Result<SVD<f64, nalgebra::Dyn, nalgebra::Dyn>, KinError> {
+    SVD::try_new(a, vectors, vectors, f64::EPSILON, 1000)
+        .ok_or_else(|| KinError::NonFinite { what: format!("the Eq. 14 matrix of chain {} has no SVD", chain + 1) })
 }
 
-/// Per-chain rank of Eq. 14 for the plan: A_ii built at the commanded poses with `p`
-/// (the plan decides what is observable; at the reached poses a structural null is
-/// blurred by the errors themselves into a tiny singular value that would amplify noise).
+/// Per-chain rank of Eq. 14 for the plan: A_ii built at the commanded poses IK(p, target)
+/// (at the reached poses a structural null is blurred by the errors themselves into a tiny
+/// singular value that would amplify noise).
 pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAINS], KinError> {
     let kin = Prepared::new(p);
-    ranks_at(&kin, &commanded(&kin, obs)?)
-}
-
-/// [`plan_ranks`] at the commanded poses `plan`.
-fn ranks_at(kin: &Prepared, plan: &[(Pose, Joints, Trig)]) -> Result<[usize; N_CHAINS], KinError> {
-    let (a, _) = chain_matrices(kin, plan.iter().copied(), plan.len());
+    let plan = obs.iter().map(|o| Ok((o.target, kin.inverse(&o.target)?))).collect::<Result<Vec<_>, KinError>>()?;
+    let (a, _) = chain_matrices(&kin, &plan);
     let mut ranks = [0; N_CHAINS];
     for (i, ai) in a.into_iter().enumerate() {
-        // The pivoted QR's bounds settle the rank without an SVD unless a singular value
-        // lies within a factor of about 500 of the tolerance (the plans here have their
-        // weakest kept direction near 1e-5 and their structural nulls near 1e-16).
-        ranks[i] = match rank_from_pivots(&pivoted_diagonal(ai.clone()), PER_CHAIN, DECOUPLED_RANK_TOL) {
-            Some(r) => r,
-            None => svd_rank(&ChainSystem::new(ai, i)?.svd.s),
-        };
+        let sv = chain_svd(ai, i, false)?.singular_values;
+        let eps = sv.max() * DECOUPLED_RANK_TOL;
+        ranks[i] = sv.iter().filter(|&&s| s > eps).count();
     }
     Ok(ranks)
-}
-
-/// The number of singular values above [`DECOUPLED_RANK_TOL`] times the largest.
-fn svd_rank(sv: &[f64]) -> usize {
-    let eps = sv.iter().copied().fold(0.0, f64::max) * DECOUPLED_RANK_TOL;
-    sv.iter().filter(|&&s| s > eps).count()
 }
 
 /// One linearised Eq. 14 solve: the parameter step, what each chain's matrix showed, and
@@ -188,28 +96,19 @@ fn svd_rank(sv: &[f64]) -> usize {
 pub struct LinearStep {
     pub delta: ParamVector,
     pub chains: Vec<ChainSolve>,
-    /// Per chain `R^+` and the QR of its matrix (`A^+ = R^+ Q^T`).
-    systems: Vec<(Square7, ChainSystem)>,
-    j1s: Vec<nalgebra::Matrix3<f64>>,
+    /// Per chain the truncated pseudo-inverse `A_i^+` (7 x N).
+    pinvs: Vec<DMatrix<f64>>,
+    j1s: Vec<Matrix3<f64>>,
 }
 
 impl LinearStep {
     /// The linear map (21 x 3N) from the unweighted pose residuals to the step:
     /// `delta_i = A_i^+ (J1 row i . dX)`.
     pub fn map(&self) -> DMatrix<f64> {
-        let n = self.j1s.len();
-        let mut map = DMatrix::zeros(N_PARAMS, 3 * n);
-        for (i, (r_pinv, sys)) in self.systems.iter().enumerate() {
-            let pinv = r_pinv * sys.qr.q().transpose();
-            for c in 0..PER_CHAIN {
-                for (k, j1) in self.j1s.iter().enumerate() {
-                    for m in 0..3 {
-                        map[(i * PER_CHAIN + c, 3 * k + m)] = pinv[(c, k)] * j1[(i, m)];
-                    }
-                }
-            }
-        }
-        map
+        DMatrix::from_fn(N_PARAMS, 3 * self.j1s.len(), |row, col| {
+            let (i, c, k, m) = (row / PER_CHAIN, row % PER_CHAIN, col / 3, col % 3);
+            self.pinvs[i][(c, k)] * self.j1s[k][(i, m)]
+        })
     }
 }
 
@@ -218,92 +117,44 @@ impl LinearStep {
 /// right-hand sides `J1 row i . dX_n` (dX the measured minus the modelled pose); solve by
 /// the pseudo-inverse truncated to the plan's ranks ([`plan_ranks`]).
 pub fn eq14(p: &Params, obs: &[GridObservation]) -> Result<LinearStep, KinError> {
-    let kin = Prepared::new(p);
-    let plan = commanded(&kin, obs)?;
-    if joints_are_the_commands(&plan, obs) {
-        // The joints are the plan's own commands at p (IK(p, target), bit for bit: the
-        // usual campaign, where the controller ran the exported joint table). Then FK(p, q)
-        // is the target itself, the matrices at the reached poses are the plan's, and one
-        // SVD per chain gives both the ranks and the solve.
-        let systems = ReachedSystems::at(&kin, plan.iter().map(|&(x, _, trig)| (x, trig)).collect(), obs)?;
-        let ranks = systems.svd_ranks();
-        return Ok(systems.solve(&ranks));
-    }
-    // The two halves are independent, but running them side by side (rayon::join) made the
-    // 20 us solve slower: waking the second core costs more than its half of the work.
-    let ranks = ranks_at(&kin, &plan)?;
-    Ok(ReachedSystems::new(&kin, obs)?.solve(&ranks))
-}
-
-/// Whether every observation's joints are, bit for bit, the plan's IK at its target.
-fn joints_are_the_commands(plan: &[(Pose, Joints, Trig)], obs: &[GridObservation]) -> bool {
-    plan.len() == obs.len() && plan.iter().zip(obs).all(|((_, q, _), o)| *q == o.q)
+    linear_step(p, obs, &plan_ranks(p, obs)?)
 }
 
 /// [`eq14`] with the plan's ranks given (decoupled-iterated re-linearises with the ranks
-/// of the first solve). Always runs FK to the reached poses.
+/// of the first solve).
 pub fn linear_step(p: &Params, obs: &[GridObservation], ranks: &[usize; N_CHAINS]) -> Result<LinearStep, KinError> {
-    Ok(ReachedSystems::new(&Prepared::new(p), obs)?.solve(ranks))
-}
-
-/// What Eq. 14 needs at the reached poses before the ranks are known: per chain the
-/// decomposed matrix and the right-hand side `Q^T b`, and J1 at each pose.
-struct ReachedSystems {
-    systems: Vec<(ChainSystem, DVector<f64>)>,
-    j1s: Vec<nalgebra::Matrix3<f64>>,
-}
-
-impl ReachedSystems {
-    /// At the poses FK(p, q) of the observations' joints.
-    fn new(kin: &Prepared, obs: &[GridObservation]) -> Result<ReachedSystems, KinError> {
-        let reached =
-            obs.iter().map(|o| reached_prepared(kin, o).map(|x| (x, Trig::of(&x)))).collect::<Result<_, _>>()?;
-        ReachedSystems::at(kin, reached, obs)
-    }
-
-    /// At the given reached poses (with their trig), one per observation.
-    fn at(kin: &Prepared, reached: Vec<(Pose, Trig)>, obs: &[GridObservation]) -> Result<ReachedSystems, KinError> {
-        let n = obs.len();
-        let (a, j1s) = chain_matrices(kin, reached.iter().zip(obs).map(|(&(x, trig), o)| (x, o.q, trig)), n);
-        let systems = a
-            .into_iter()
-            .enumerate()
-            .map(|(i, ai)| {
-                let mut b = DVector::<f64>::from_fn(n, |k, _| {
-                    let (j1, dx) = (&j1s[k], obs[k].measured.minus(&reached[k].0));
-                    j1[(i, 0)] * dx[0] + j1[(i, 1)] * dx[1] + j1[(i, 2)] * dx[2]
-                });
-                let sys = ChainSystem::new(ai, i)?;
-                sys.qr.apply_qt(b.as_mut_slice());
-                Ok((sys, b))
-            })
-            .collect::<Result<_, KinError>>()?;
-        Ok(ReachedSystems { systems, j1s })
-    }
-
-    /// The ranks of these matrices themselves (for when they are the plan's).
-    fn svd_ranks(&self) -> [usize; N_CHAINS] {
-        std::array::from_fn(|i| svd_rank(&self.systems[i].0.svd.s))
-    }
-
-    /// The pseudo-inverse solve truncated to `ranks`.
-    fn solve(self, ranks: &[usize; N_CHAINS]) -> LinearStep {
-        let mut delta = ParamVector::zeros();
-        let mut chains = Vec::with_capacity(N_CHAINS);
-        let mut systems = Vec::with_capacity(N_CHAINS);
-        for (i, (sys, qtb)) in self.systems.into_iter().enumerate() {
-            let sv = sys.singular_values();
-            let rank = ranks[i].min(sv.len());
-            let r_pinv = sys.r_pinv(rank);
-            let d = r_pinv * qtb.fixed_rows::<PER_CHAIN>(0);
-            for c in 0..PER_CHAIN {
-                delta[i * PER_CHAIN + c] = d[c];
-            }
-            chains.push(ChainSolve { chain: i + 1, rank, singular_values: sv });
-            systems.push((r_pinv, sys));
+    let kin = Prepared::new(p);
+    let reached = obs.iter().map(|o| Ok((reached_prepared(&kin, o)?, o.q))).collect::<Result<Vec<_>, KinError>>()?;
+    let (a, j1s) = chain_matrices(&kin, &reached);
+    let mut delta = ParamVector::zeros();
+    let mut chains = Vec::with_capacity(N_CHAINS);
+    let mut pinvs = Vec::with_capacity(N_CHAINS);
+    for (i, ai) in a.into_iter().enumerate() {
+        let b = DVector::from_fn(obs.len(), |k, _| {
+            let dx = obs[k].measured.minus(&reached[k].0);
+            (0..3).map(|m| j1s[k][(i, m)] * dx[m]).sum::<f64>()
+        });
+        let svd = chain_svd(ai, i, true)?;
+        let rank = ranks[i].min(svd.singular_values.len());
+        let pinv = truncated_pinv(&svd, rank);
+        let d = &pinv * b;
+        for c in 0..PER_CHAIN {
+            delta[i * PER_CHAIN + c] = d[c];
         }
-        LinearStep { delta, chains, systems, j1s: self.j1s }
+        chains.push(ChainSolve { chain: i + 1, rank, singular_values: svd.singular_values.iter().copied().collect() });
+        pinvs.push(pinv);
     }
+    Ok(LinearStep { delta, chains, pinvs, j1s })
+}
+
+/// `V S^+ U^T` with the `rank` largest singular values kept (nalgebra orders them).
+fn truncated_pinv(svd: &SVD<f64, nalgebra::Dyn, nalgebra::Dyn>, rank: usize) -> DMatrix<f64> {
+    let (u, v_t) = (svd.u.as_ref().expect("U requested"), svd.v_t.as_ref().expect("V requested"));
+    let mut out = DMatrix::zeros(v_t.ncols(), u.nrows());
+    for k in (0..rank).filter(|&k| svd.singular_values[k] > 0.0) {
+        out += v_t.row(k).transpose() * u.column(k).transpose() / svd.singular_values[k];
+    }
+    out
 }
 
 /// Size of a parameter step in mm (angles times 100 mm).
@@ -528,42 +379,25 @@ mod tests {
     }
 
     #[test]
-    fn the_plans_own_commands_skip_fk_and_agree_with_the_fk_path() {
+    fn eq14_solves_the_least_squares_problem_at_the_plan_s_ranks() {
+        // Three orientations: rank 6 per chain (the d0-A null); the step is the map of the
+        // pose residuals.
         let mut c = Campaign::new(15, 0.05, 0.05);
         let p = Params::nominal();
         let obs = c.grid_obs3();
+        let step = eq14(&p, &obs).unwrap();
+        assert_eq!(step.chains.iter().map(|ch| ch.rank).collect::<Vec<_>>(), vec![6, 6, 6]);
+        let explicit = linear_step(&p, &obs, &plan_ranks(&p, &obs).unwrap()).unwrap();
+        assert_eq!(step.delta, explicit.delta);
+        // The map applied to the pose residuals gives the step.
         let kin = Prepared::new(&p);
-        // The premise of the shortcut: FK(p, IK(p, target)) is the target, to rounding.
-        for o in &obs {
-            let d = reached_prepared(&kin, o).unwrap().minus(&o.target);
-            assert!(d.iter().all(|v| v.abs() < 1e-12), "{d:?}");
-        }
-        assert!(joints_are_the_commands(&commanded(&kin, &obs).unwrap(), &obs));
-        let short = eq14(&p, &obs).unwrap();
-        let full = linear_step(&p, &obs, &plan_ranks(&p, &obs).unwrap()).unwrap();
-        assert_eq!(short.chains.iter().map(|ch| ch.rank).collect::<Vec<_>>(), vec![6, 6, 6]);
-        for (a, b) in short.chains.iter().zip(&full.chains) {
-            assert_eq!(a.rank, b.rank);
-            let top = b.singular_values[0];
-            for (x, y) in a.singular_values.iter().zip(&b.singular_values) {
-                assert!((x - y).abs() < 1e-13 * top, "{:?} vs {:?}", a.singular_values, b.singular_values);
-            }
-        }
-        // The step agrees to the conditioning of the weakest kept direction (about 1e5).
-        let (ds, df) = (short.delta, full.delta);
-        assert!((ds - df).amax() < 1e-9 * df.amax(), "{:e} of {:e}", (ds - df).amax(), df.amax());
-        let (ms, mf) = (short.map(), full.map());
-        assert!((&ms - &mf).amax() < 1e-9 * mf.amax());
-        // Joints that are not the commands (an encoder read-back, 1 nm off) take the FK path:
-        // then eq14 is linear_step with the plan's ranks, bit for bit.
-        let mut read = obs.clone();
-        read[7].q.0[1] += 1e-6;
-        assert!(!joints_are_the_commands(&commanded(&kin, &read).unwrap(), &read));
-        let general = eq14(&p, &read).unwrap();
-        let explicit = linear_step(&p, &read, &plan_ranks(&p, &read).unwrap()).unwrap();
-        assert_eq!(general.delta, explicit.delta);
-        assert_eq!(general.chains, explicit.chains);
-        assert!(general.delta != ds, "the 1 nm read-back must move the step");
+        let dx = DVector::from_iterator(
+            3 * obs.len(),
+            obs.iter().flat_map(|o| o.measured.minus(&reached_prepared(&kin, o).unwrap())),
+        );
+        let from_map = step.map() * dx;
+        let d = DVector::from_column_slice(step.delta.as_slice());
+        assert!((&from_map - &d).amax() < 1e-12 * d.amax(), "{:e}", (&from_map - &d).amax());
     }
 
     #[test]

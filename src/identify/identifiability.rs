@@ -94,105 +94,26 @@ pub fn relative_singular_values(h: &DMatrix<f64>, cols: &[usize]) -> Vec<f64> {
     sv.iter().map(|s| s / mx).collect()
 }
 
+/// The triangular factor R of `h = Q R` when h is tall, else h: every subset of its columns
+/// has the singular values and right singular vectors of the same columns of h, in n rows
+/// instead of hundreds.
+pub fn triangular_factor(h: &DMatrix<f64>) -> DMatrix<f64> {
+    if h.nrows() > h.ncols() { h.clone().qr().r() } else { h.clone() }
+}
+
 /// Greedy choice of the parameters the data identify: go through `candidates` in order
-/// and keep each one that raises the numerical rank of the kept columns (relative
-/// tolerance [`RANK_TOL`]: the smallest singular value of the column-normalised trial
-/// set over its largest). Returns (kept, rejected).
-///
-/// Incremental, so the 21 tests cost one QR of `h` instead of 21 SVDs: with `h D^-1 = Q R`
-/// every subset of columns has the singular values of the same columns of R, and the kept
-/// columns of R are kept as a triangular factor T (Gram-Schmidt, twice) with its inverse.
-/// Unit columns bound the largest singular value of a trial set of k columns to [1, sqrt k]
-/// and the smallest to [1, sqrt k] / |T^-1|_F, so the ratio is known within a factor k;
-/// only when that window straddles the tolerance is the trial set's SVD taken, as the
-/// direct test does. The decisions are those of the SVD of every trial set.
+/// and keep each one that raises the numerical rank of the kept columns: the smallest
+/// singular value of the column-normalised trial set above [`RANK_TOL`] times its largest
+/// (one SVD per candidate). Returns (kept, rejected).
 pub fn select_free(h: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let norms: Vec<f64> = (0..h.ncols()).map(|j| h.column(j).norm()).collect();
-    let nonzero = |c: usize| norms[c] > 0.0;
-    let big = candidates.iter().map(|&c| norms[c]).fold(0.0, f64::max);
-    // The direct test floors column norms at 1e-12 of the largest: with a column that
-    // small in the matrix, unit columns are not what it compares; do as it does.
-    // A wide matrix: the direct test compares the trial set's min(rows, k) singular values.
-    let tiny = candidates.iter().any(|&c| nonzero(c) && norms[c] <= 1e-10 * big);
-    if tiny || !big.is_finite() || h.nrows() < h.ncols() {
-        return select_free_direct(h, candidates);
-    }
-    let mut hn = h.clone();
-    for (j, &d) in norms.iter().enumerate() {
-        if d > 0.0 {
-            hn.column_mut(j).unscale_mut(d);
-        }
-    }
-    let r = super::qr::HouseholderQr::new(hn).r();
-    // Orthonormal basis of the kept columns of R and the inverse of their triangular factor T.
-    let mut basis: Vec<DVector<f64>> = Vec::new();
-    let mut t_inv = DMatrix::<f64>::zeros(h.ncols(), h.ncols());
-    let mut inv_frob2 = 0.0;
-    let mut kept: Vec<usize> = Vec::new();
-    let mut rejected = Vec::new();
-    for &c in candidates {
-        if !nonzero(c) {
-            rejected.push(c);
-            continue;
-        }
-        let k = kept.len();
-        let a = r.column(c).into_owned();
-        let mut w = a.clone();
-        let mut coef = vec![0.0; k];
-        for _ in 0..2 {
-            for (i, b) in basis.iter().enumerate() {
-                let x = b.dot(&w);
-                coef[i] += x;
-                w.axpy(-x, b, 1.0);
-            }
-        }
-        let rho = w.norm();
-        // T' = [[T, coef], [0, rho]]: T'^-1 = [[T^-1, -T^-1 coef / rho], [0, 1 / rho]].
-        let tc: Vec<f64> = (0..k).map(|i| (i..k).map(|l| t_inv[(i, l)] * coef[l]).sum::<f64>()).collect();
-        let new_frob2 = inv_frob2 + (tc.iter().map(|v| v * v).sum::<f64>() + 1.0) / (rho * rho);
-        let f = new_frob2.sqrt();
-        let sk = ((k + 1) as f64).sqrt();
-        let (lower, upper) = (1.0 / (sk * f), sk / f);
-        let keep = if rho > 0.0 && lower > 2.0 * RANK_TOL {
-            true
-        } else if !(rho > 0.0 && upper >= 0.5 * RANK_TOL) {
-            false
-        } else {
-            let mut trial = kept.clone();
-            trial.push(c);
-            trial_raises_rank(h, &trial)
-        };
-        if !keep {
-            rejected.push(c);
-            continue;
-        }
-        for i in 0..k {
-            t_inv[(i, k)] = -tc[i] / rho;
-        }
-        t_inv[(k, k)] = 1.0 / rho;
-        inv_frob2 = new_frob2;
-        basis.push(w / rho);
-        kept.push(c);
-    }
-    kept.sort_unstable();
-    (kept, rejected)
-}
-
-/// The rank test of one trial set, directly: SVD of its column-normalised columns.
-fn trial_raises_rank(h: &DMatrix<f64>, trial: &[usize]) -> bool {
-    let sv = relative_singular_values(h, trial);
-    sv.last().is_some_and(|&s| s > RANK_TOL)
-}
-
-/// [`select_free`] by one SVD per candidate (the definition; used for matrices with
-/// columns too small for the incremental bounds).
-fn select_free_direct(h: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let r = triangular_factor(h);
     let mut kept: Vec<usize> = Vec::new();
     let mut rejected = Vec::new();
     for &c in candidates {
         let mut trial = kept.clone();
         trial.push(c);
-        if h.column(c).norm() > 0.0 && trial_raises_rank(h, &trial) {
+        let raises_rank = relative_singular_values(&r, &trial).last().is_some_and(|&s| s > RANK_TOL);
+        if h.column(c).norm() > 0.0 && raises_rank {
             kept.push(c);
         } else {
             rejected.push(c);
@@ -232,9 +153,7 @@ pub fn analyse(
     assist: Option<&Params>,
 ) -> Identifiability {
     let (hs, d) = normalised(h);
-    // A tall hs = Q R: R (21 x 21) has its singular values and right vectors, and so has
-    // every subset of its columns: the SVDs below work on R.
-    let hs = if hs.nrows() > hs.ncols() { super::qr::HouseholderQr::new(hs).r() } else { hs };
+    let hs = triangular_factor(&hs);
     let svd = hs.clone().svd(false, true);
     let vt = svd.v_t.as_ref().expect("v_t requested");
     let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
@@ -625,70 +544,28 @@ mod tests {
         assert!(analyse("t", &h, &c.truth, &p, None, None).implausible.is_empty());
     }
 
-    /// The selection as it was defined before it was made incremental: one SVD per trial set.
-    fn select_free_svd_reference(h: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, Vec<usize>) {
-        let mut kept: Vec<usize> = Vec::new();
-        let mut rejected = Vec::new();
-        for &c in candidates {
-            let mut trial = kept.clone();
-            trial.push(c);
-            let sv = relative_singular_values(h, &trial);
-            let nonzero_column = h.column(c).norm() > 0.0;
-            if nonzero_column && sv.last().is_some_and(|&s| s > RANK_TOL) {
-                kept.push(c);
-            } else {
-                rejected.push(c);
-            }
-        }
-        kept.sort_unstable();
-        (kept, rejected)
-    }
-
     #[test]
-    fn incremental_selection_decides_as_one_svd_per_trial_set() {
-        let sigma = PoseSigma::tracker_um(10.0, 28.0);
-        let p = Params::nominal();
-        let all: Vec<usize> = (0..N_PARAMS).collect();
-        let mut cases: Vec<(String, DMatrix<f64>)> = Vec::new();
-        for thetas in [vec![THETA0_DEG], vec![THETA0_DEG - 3.0, THETA0_DEG, THETA0_DEG + 3.0]] {
-            let h = plan_model(&p, &plan_obs(&thetas), &sigma).unwrap();
-            let priors: Vec<(usize, f64, f64)> = (0..N_PARAMS).map(|j| (j, 0.0, 1e-3)).collect();
-            cases.push((format!("plan at {} orientation(s)", thetas.len()), h.clone()));
-            cases.push((
-                format!("plan at {} orientation(s) + 21 priors", thetas.len()),
-                crate::identify::exact::stack_priors(&h, &priors, N_PARAMS),
-            ));
-        }
-        // Random matrices made rank deficient: a duplicate, a combination, a zero column,
-        // columns a relative 1e-12, 3e-10, 2e-9 and 1e-7 off another (around the tolerance).
+    fn selection_drops_dependent_columns_and_keeps_near_dependent_ones() {
+        // A duplicate, a combination, a zero column, and columns a relative 1e-12 and
+        // 1e-7 off another (either side of the tolerance).
         let mut rng = crate::rng::seeded(77);
-        for (rows, seed_cols) in [(60, 21), (30, 21), (21, 21), (10, 21)] {
-            let mut m = DMatrix::from_fn(rows, seed_cols, |_, _| crate::rng::normal(&mut rng));
-            let noise = DMatrix::from_fn(rows, 1, |_, _| crate::rng::normal(&mut rng));
-            let col = |m: &DMatrix<f64>, j: usize| m.column(j).into_owned();
-            m.set_column(5, &col(&m, 2));
-            let comb = col(&m, 1) * 0.3 - col(&m, 4) * 2.0;
-            m.set_column(9, &comb);
-            m.column_mut(12).fill(0.0);
-            for (j, from, eps) in [(14, 0, 1e-12), (15, 3, 3e-10), (17, 6, 2e-9), (19, 7, 1e-7)] {
-                let c = col(&m, from) + noise.column(0) * eps;
-                m.set_column(j, &c);
-            }
-            cases.push((format!("random {rows} x 21"), m.clone()));
-            // One column at 1e-13 of the others: the direct test's norm floor decides.
-            m.column_mut(20).scale_mut(1e-13);
-            cases.push((format!("random {rows} x 21 with a 1e-13 column"), m));
+        let mut m = DMatrix::from_fn(60, N_PARAMS, |_, _| crate::rng::normal(&mut rng));
+        let noise = DMatrix::from_fn(60, 1, |_, _| crate::rng::normal(&mut rng));
+        let col = |m: &DMatrix<f64>, j: usize| m.column(j).into_owned();
+        m.set_column(5, &col(&m, 2));
+        let comb = col(&m, 1) * 0.3 - col(&m, 4) * 2.0;
+        m.set_column(9, &comb);
+        m.column_mut(12).fill(0.0);
+        for (j, from, eps) in [(14, 0, 1e-12), (19, 7, 1e-7)] {
+            let c = col(&m, from) + noise.column(0) * eps;
+            m.set_column(j, &c);
         }
-        let orders = [preferred_order(&all), all.clone(), all.iter().rev().copied().collect::<Vec<_>>(), vec![3, 3, 8]];
-        for (name, h) in &cases {
-            for order in &orders {
-                let want = select_free_svd_reference(h, order);
-                assert_eq!(select_free(h, order), want, "{name}, order {order:?}");
-            }
-        }
-        // The cases do reach both sides of the tolerance.
-        let (kept, rejected) = select_free(&cases[4].1, &all);
-        assert!(kept.contains(&19) && rejected.contains(&14) && rejected.contains(&5), "{kept:?} {rejected:?}");
+        let all: Vec<usize> = (0..N_PARAMS).collect();
+        let (kept, rejected) = select_free(&m, &all);
+        assert_eq!(rejected, vec![5, 9, 12, 14], "{kept:?}");
+        assert!(kept.contains(&19));
+        // A repeated candidate is rejected the second time.
+        assert_eq!(select_free(&m, &[3, 3, 8]), (vec![3, 8], vec![3]));
     }
 
     #[test]

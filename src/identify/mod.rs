@@ -24,9 +24,7 @@ pub mod identifiability;
 pub mod lm;
 pub mod montecarlo;
 pub mod observations;
-pub mod qr;
 pub mod report;
-pub mod small_svd;
 pub mod uncertainty;
 pub mod validation;
 

@@ -245,18 +245,9 @@ pub fn gauge_prior(nominal: &Params, tolerance: &ParamVector) -> ParamCovariance
 pub fn pinv(a: &DMatrix<f64>) -> DMatrix<f64> {
     let d = super::lm::column_norms(a);
     let an = DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] / d[j]);
-    let p = if an.nrows() >= an.ncols() {
-        // an = Q R: an^+ = R^+ Q^T, and R (n x n) has the singular values of an.
-        let qr = super::qr::HouseholderQr::new(an);
-        let svd = qr.r().svd(true, true);
-        let eps = svd.singular_values.max() * super::identifiability::RANK_TOL;
-        let rp = svd.pseudo_inverse(eps).unwrap_or_else(|_| DMatrix::zeros(a.ncols(), a.ncols()));
-        rp * qr.q().transpose()
-    } else {
-        let svd = an.svd(true, true);
-        let eps = svd.singular_values.max() * super::identifiability::RANK_TOL;
-        svd.pseudo_inverse(eps).unwrap_or_else(|_| DMatrix::zeros(a.ncols(), a.nrows()))
-    };
+    let svd = an.svd(true, true);
+    let eps = svd.singular_values.max() * super::identifiability::RANK_TOL;
+    let p = svd.pseudo_inverse(eps).unwrap_or_else(|_| DMatrix::zeros(a.ncols(), a.nrows()));
     DMatrix::from_fn(a.ncols(), a.nrows(), |i, j| p[(i, j)] / d[i])
 }
 
