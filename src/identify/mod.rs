@@ -25,9 +25,7 @@ pub mod lm;
 pub mod montecarlo;
 pub mod observations;
 pub mod prior;
-pub mod qr;
 pub mod report;
-pub mod small_svd;
 pub mod uncertainty;
 pub mod validation;
 
