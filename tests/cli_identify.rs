@@ -69,7 +69,8 @@ fn fused_calibration_prints_the_three_reports_and_exports_parameters_that_work()
     for want in [
         "identification: fused",
         "alpha_1",
-        "grid residuals",
+        "grid model residuals",
+        "platform axis angle phi",
         "predicted error of the calibrated stage",
         "identifiability (grid (49 poses at 1 orientation(s)) + 21 assistant priors)",
         "numerical rank 21 of 21",
@@ -116,7 +117,84 @@ fn too_few_poses_is_bad_input_saying_how_many() {
     calibrate(dir.path(), "fused", "out.csv")
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("5 usable pose(s)").and(predicate::str::contains("at least 7")));
+        .stderr(predicate::str::contains("5 usable poses, at least 7 needed"));
+}
+
+/// The grid file with line `line` (1-based, the header is line 1) changed by `edit`.
+fn edit_line(path: &Path, line: usize, edit: impl Fn(&mut Vec<String>)) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[line - 1].split(',').map(str::to_string).collect();
+    edit(&mut cells);
+    lines[line - 1] = cells.join(",");
+    std::fs::write(path, lines.join("\n") + "\n").unwrap();
+}
+
+#[test]
+fn every_fault_of_a_grid_file_is_named_in_one_run() {
+    let dir = campaign("fig4", "1");
+    let grid = dir.path().join("grid.csv");
+    let text = std::fs::read_to_string(&grid).unwrap();
+    let short: String = text.lines().take(8).map(|l| format!("{l}\n")).collect(); // 7 poses
+    std::fs::write(&grid, short).unwrap();
+    edit_line(&grid, 4, |c| c[7] = "NaN".into()); // meas_y_mm
+    edit_line(&grid, 6, |c| c[3] = "400".into()); // q1: out of the stage's reach
+    let out = calibrate(dir.path(), "fused", "out.csv").assert().code(2).get_output().stderr.clone();
+    let err = String::from_utf8(out).unwrap();
+    for want in ["grid.csv, line 4, field `meas_y_mm`", "grid.csv, line 6: target", "5 usable poses, at least 7 needed"]
+    {
+        assert!(err.contains(want), "missing `{want}` in\n{err}");
+    }
+    assert_eq!(err.matches("line 4").count(), 1, "{err}");
+    // The full grid with the same two faults: --skip-bad-rows proceeds and lists both, with why.
+    let dir = campaign("fig4", "1");
+    let grid = dir.path().join("grid.csv");
+    edit_line(&grid, 4, |c| c[7] = "NaN".into());
+    edit_line(&grid, 6, |c| c[3] = "400".into());
+    calibrate(dir.path(), "fused", "out.csv").assert().code(2).stderr(predicate::str::contains("--skip-bad-rows"));
+    let out = calibrate(dir.path(), "fused", "out.csv").arg("--skip-bad-rows").assert().success().get_output().clone();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("left out grid.csv, line 4, field `meas_y_mm`"), "{err}");
+    assert!(err.contains("left out grid.csv, line 6: target") && err.contains("forward kinematics fails"), "{err}");
+}
+
+/// |dp| rms (um) of the stats line of a report that starts with `label`.
+fn dp_rms(text: &str, label: &str) -> f64 {
+    let line =
+        text.lines().find(|l| l.trim_start().starts_with(label)).unwrap_or_else(|| panic!("no {label} in\n{text}"));
+    let after = line.split("|dp| mean").nth(1).unwrap();
+    after.split_whitespace().nth(2).unwrap().parse().unwrap()
+}
+
+#[test]
+fn validation_moves_driven_with_the_calibration_give_the_measured_after() {
+    // The paper's Figs. 15-18: calibrate, drive the validation moves with the result on the
+    // same (simulated) stage, measure. The measured after is the truth plus tracker noise.
+    let dir = campaign("fig4", "7");
+    let d = dir.path();
+    let first = stdout(&mut calibrate(d, "fused", "fused.csv"));
+    assert!(first.contains("NOMINAL") && first.contains("measured after: none"), "{first}");
+    stdout(
+        prrcal()
+            .args(["simulate", "--scenario", "fig4", "--seed", "7", "--validate-with"])
+            .arg(d.join("fused.csv"))
+            .arg("--out")
+            .arg(d),
+    );
+    let note = std::fs::read_to_string(d.join("validation_commanded_with.txt")).unwrap();
+    assert!(note.contains("calibrated parameters of"), "{note}");
+    let text = stdout(&mut calibrate(d, "fused", "again.csv"));
+    assert!(text.contains("moves commanded with the calibrated parameters"), "{text}");
+    let after = dp_rms(&text, "measured after");
+    let (truth_r10, _) = evaluate_r10(d, "fused.csv");
+    let noise = 50f64.sqrt(); // sqrt(2) x 5 um: a measured pose of P, C1..C3 at 10 um
+    let expect = truth_r10.hypot(noise);
+    assert!((after / expect - 1.0).abs() < 0.25, "measured after {after} um, truth {truth_r10} + noise = {expect} um");
+    // the identification itself is the same: the grid did not change
+    assert_eq!(
+        std::fs::read_to_string(d.join("fused.csv")).unwrap(),
+        std::fs::read_to_string(d.join("again.csv")).unwrap()
+    );
 }
 
 #[test]
@@ -161,10 +239,10 @@ fn bad_inputs_exit_2_naming_the_fault() {
     cells[6] = "abc".into();
     lines[3] = cells.join(",");
     std::fs::write(d.join("grid.csv"), lines.join("\n") + "\n").unwrap();
-    calibrate(d, "fused", "out.csv")
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains("grid.csv, line 4, field `meas_x_mm`"));
+    calibrate(d, "fused", "out.csv").assert().code(2).stderr(
+        predicate::str::contains("grid.csv, line 4, field `meas_x_mm`")
+            .and(predicate::str::contains("--skip-bad-rows")),
+    );
     // with --skip-bad-rows it proceeds on the other 48 poses
     calibrate(d, "fused", "out.csv").arg("--skip-bad-rows").assert().success();
     assert!(!d.join("out.txt").exists());

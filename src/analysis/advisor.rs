@@ -3,7 +3,7 @@
 //! with that plan that confirms it (parallel, seeded, reduced in campaign order so the
 //! result is bit-identical whatever the thread count).
 
-use super::design::predicted_dp_um;
+use super::design::{predicted_dp_um, predicted_dtheta_arcsec};
 use super::uncertainty::Covariance;
 use crate::identify::identifiability::DirectionKind;
 use crate::identify::montecarlo::{campaign_assist, campaign_precision};
@@ -34,6 +34,9 @@ pub struct MethodPrediction {
     /// `None` when the method gives no covariance.
     pub inside: Option<(f64, f64)>,
     pub workspace: Option<(f64, f64)>,
+    /// Predicted RMS dtheta (arcsec) at the plan's targets and over the workspace.
+    pub inside_arcsec: Option<f64>,
+    pub workspace_arcsec: Option<f64>,
     /// Parameters the method does not estimate, with why.
     pub held: Vec<String>,
     /// Labels of the parameters it does not estimate.
@@ -80,6 +83,8 @@ pub fn predict_methods(
                     method: m,
                     inside: id.covariance.as_ref().map(|cov| predicted_dp_um(&s.inside_js, cov)),
                     workspace: id.covariance.as_ref().map(|cov| predicted_dp_um(&s.workspace_js, cov)),
+                    inside_arcsec: id.covariance.as_ref().map(|cov| predicted_dtheta_arcsec(&s.inside_js, cov)),
+                    workspace_arcsec: id.covariance.as_ref().map(|cov| predicted_dtheta_arcsec(&s.workspace_js, cov)),
                     held: id.held.iter().map(|h| format!("{} ({})", h.label(), h.why)).collect(),
                     held_labels: id.held.iter().map(|h| h.label()).collect(),
                     directions: id.identifiability.directions.iter().map(|d| d.text.clone()).collect(),
@@ -106,6 +111,8 @@ pub fn predict_methods(
                     method: m,
                     inside: None,
                     workspace: None,
+                    inside_arcsec: None,
+                    workspace_arcsec: None,
                     held: vec![],
                     held_labels: vec![],
                     directions: vec![],
@@ -132,13 +139,18 @@ pub struct MethodMonteCarlo {
     /// The same averaged prediction of the method's covariance (um), `None` without one.
     pub predicted_inside_rms_um: Option<f64>,
     pub predicted_workspace_rms_um: Option<f64>,
+    /// RMS dtheta over campaigns and workspace poses (arcsec), and its prediction.
+    pub workspace_theta_rms_arcsec: f64,
+    pub predicted_workspace_theta_rms_arcsec: Option<f64>,
 }
 
-/// Mean square |dp| (mm^2) over poses of the stage `truth` driven with `params`.
-fn mean_sq(truth: &Prepared, params: &Prepared, poses: &[Pose]) -> Option<f64> {
-    let v: Vec<f64> =
-        poses.iter().filter_map(|t| target_error_prepared(truth, params, t)).map(|(dp, _)| dp * dp).collect();
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+/// Mean squares of |dp| (mm^2) and of dtheta (rad^2) over poses of the stage `truth`
+/// driven with `params`.
+fn mean_sq(truth: &Prepared, params: &Prepared, poses: &[Pose]) -> Option<(f64, f64)> {
+    let v: Vec<(f64, f64)> = poses.iter().filter_map(|t| target_error_prepared(truth, params, t)).collect();
+    let n = v.len() as f64;
+    (!v.is_empty())
+        .then(|| (v.iter().map(|e| e.0 * e.0).sum::<f64>() / n, v.iter().map(|e| e.1 * e.1).sum::<f64>() / n))
 }
 
 /// `n` simulated calibrations with the plan, campaign k seeded `stream_seed(seed, k)`.
@@ -153,7 +165,9 @@ pub fn monte_carlo_methods(
     methods: &[Method],
     s: &Scoring,
 ) -> Vec<MethodMonteCarlo> {
-    type Score = Option<(f64, f64, Option<(f64, f64)>)>;
+    // Per method: mean squares at the targets (|dp|) and over the workspace (|dp|, dtheta),
+    // and the predicted ones.
+    type Score = Option<(f64, (f64, f64), Option<(f64, f64, f64)>)>;
     let per_campaign: Vec<Vec<Score>> = (0..n)
         .into_par_iter()
         .map(|k| {
@@ -175,9 +189,10 @@ pub fn monte_carlo_methods(
                     let pred = id.covariance.as_ref().map(|cov| {
                         let (a, _) = predicted_dp_um(&s.inside_js, cov);
                         let (b, _) = predicted_dp_um(&s.workspace_js, cov);
-                        (a * a, b * b)
+                        let t = predicted_dtheta_arcsec(&s.workspace_js, cov);
+                        (a * a, b * b, t * t)
                     });
-                    Some((mean_sq(&floor, &est, &s.inside)?, mean_sq(&floor, &est, &s.workspace)?, pred))
+                    Some((mean_sq(&floor, &est, &s.inside)?.0, mean_sq(&floor, &est, &s.workspace)?, pred))
                 })
                 .collect()
         })
@@ -188,15 +203,18 @@ pub fn monte_carlo_methods(
         .enumerate()
         .map(|(i, &m)| {
             let (mut a, mut b, mut pa, mut pb, mut ok, mut npred, mut fail) = (0.0, 0.0, 0.0, 0.0, 0usize, 0usize, 0);
+            let (mut t, mut pt) = (0.0, 0.0);
             for camp in &per_campaign {
                 match camp[i] {
-                    Some((x, y, p)) => {
+                    Some((x, (y, theta), p)) => {
                         a += x;
                         b += y;
+                        t += theta;
                         ok += 1;
-                        if let Some((u, v)) = p {
+                        if let Some((u, v, w)) = p {
                             pa += u;
                             pb += v;
+                            pt += w;
                             npred += 1;
                         }
                     }
@@ -212,6 +230,8 @@ pub fn monte_carlo_methods(
                 workspace_rms_um: 1000.0 * rms(b, ok),
                 predicted_inside_rms_um: (npred > 0).then(|| rms(pa, npred)),
                 predicted_workspace_rms_um: (npred > 0).then(|| rms(pb, npred)),
+                workspace_theta_rms_arcsec: rms(t, ok).to_degrees() * 3600.0,
+                predicted_workspace_theta_rms_arcsec: (npred > 0).then(|| rms(pt, npred)),
             }
         })
         .collect()

@@ -83,6 +83,12 @@ pub fn predicted_dp_um(js: &[ErrorJacobian], cov: &Covariance) -> (f64, f64) {
     (rms, v.iter().fold(0.0, |m, a| m.max(*a)))
 }
 
+/// Predicted RMS of dtheta (arcsec) over the poses of `js` for the parameter covariance.
+pub fn predicted_dtheta_arcsec(js: &[ErrorJacobian], cov: &Covariance) -> f64 {
+    let s: f64 = js.iter().map(|j| (j * cov * j.transpose())[(2, 2)].max(0.0)).sum();
+    (s / js.len().max(1) as f64).sqrt().to_degrees() * 3600.0
+}
+
 /// Parameters the plan leaves at their prior: posterior sd above `fraction` of the prior sd.
 /// Returns `(index, posterior sd / prior sd)`.
 pub fn unobservable(cov: &Covariance, tolerance: &ParamVector, fraction: f64) -> Vec<(usize, f64)> {

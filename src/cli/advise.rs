@@ -9,8 +9,8 @@ use super::kin::params_arg;
 use super::map::{ImageFormat, write_figure};
 use crate::analysis::advisor::{Scoring, monte_carlo_methods, predict_methods};
 use crate::analysis::design::{
-    PoseNoise, d_optimal, information, jacobian, monte_carlo, pose_noise, posterior, predicted_dp_um, tolerance_prior,
-    unobservable, weak_directions,
+    PoseNoise, d_optimal, information, jacobian, monte_carlo, pose_noise, posterior, predicted_dp_um,
+    predicted_dtheta_arcsec, tolerance_prior, unobservable, weak_directions,
 };
 use crate::analysis::figures::{DEFAULT_SIZE, Figure, Overlay};
 use crate::analysis::region::Region;
@@ -90,6 +90,9 @@ struct Prediction {
     cov: Covariance,
     inside: (f64, f64),
     workspace: (f64, f64),
+    /// RMS dtheta (arcsec) at the targets and over the workspace.
+    inside_arcsec: f64,
+    workspace_arcsec: f64,
 }
 
 fn check_positive(vals: &[(&str, f64)]) -> Result<()> {
@@ -122,6 +125,8 @@ fn predict(
             rejected: report.rejected.len(),
             inside: predicted_dp_um(&inside_js, &cov),
             workspace: predicted_dp_um(ws, &cov),
+            inside_arcsec: predicted_dtheta_arcsec(&inside_js, &cov),
+            workspace_arcsec: predicted_dtheta_arcsec(ws, &cov),
             cov,
         },
         targets,
@@ -179,13 +184,20 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
         "prediction: exact model, first order at the nominal stage, prior = tolerance {} deg / {} mm (1 sigma)",
         a.tolerance_deg, a.tolerance_mm
     );
-    println!("{:<44} {:>13} {:>13}", "predicted position error after calibration", "RMS |dp| um", "max |dp| um");
-    println!("{:<44} {:>13.2} {:>13.2}", "  at the plan's targets", base.inside.0, base.inside.1);
     println!(
-        "{:<44} {:>13.2} {:>13.2}",
+        "{:<44} {:>13} {:>13} {:>17}",
+        "predicted error after calibration", "RMS |dp| um", "max |dp| um", "RMS dtheta arcsec"
+    );
+    println!(
+        "{:<44} {:>13.2} {:>13.2} {:>17.1}",
+        "  at the plan's targets", base.inside.0, base.inside.1, base.inside_arcsec
+    );
+    println!(
+        "{:<44} {:>13.2} {:>13.2} {:>17.1}",
         format!("  reachable workspace at theta0 ({} nodes)", ws.len()),
         base.workspace.0,
-        base.workspace.1
+        base.workspace.1,
+        base.workspace_arcsec
     );
 
     let weak = weak_directions(&information(&p, &targets, &noise)?, &tol);
@@ -231,8 +243,8 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
     for (name, alt) in &alts {
         match predict(&p, alt, &noise, &tol, &ws) {
             Ok((pr, _)) => println!(
-                "  {:<34} {:>4} targets: RMS {:>6.2} um at targets, {:>6.2} um over the workspace (max {:.2})",
-                name, pr.targets, pr.inside.0, pr.workspace.0, pr.workspace.1
+                "  {:<34} {:>4} targets: RMS {:>6.2} um / {:>5.1} arcsec at targets, {:>6.2} um / {:>5.1} arcsec over the workspace (max {:.2} um)",
+                name, pr.targets, pr.inside.0, pr.inside_arcsec, pr.workspace.0, pr.workspace_arcsec, pr.workspace.1
             ),
             Err(e) => println!("  {name:<34} not possible: {e:#}"),
         }
@@ -316,13 +328,22 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
             "per method (each one's own covariance; a simulated {scenario} stage measured with the plan, seed {}):",
             a.seed
         );
-        println!("  {:<20} {:>16} {:>16} {:>16}", "method", "RMS at targets", "RMS workspace", "max workspace");
+        println!(
+            "  {:<20} {:>16} {:>16} {:>16} {:>18} {:>18}",
+            "method", "RMS at targets", "RMS workspace", "max workspace", "dtheta at targets", "dtheta workspace"
+        );
         for m in &preds {
             match (&m.failure, m.inside, m.workspace) {
                 (Some(e), _, _) => println!("  {:<20} failed: {e}", m.method.name()),
-                (None, Some(i), Some(w)) => {
-                    println!("  {:<20} {:>13.2} um {:>13.2} um {:>13.2} um", m.method.name(), i.0, w.0, w.1)
-                }
+                (None, Some(i), Some(w)) => println!(
+                    "  {:<20} {:>13.2} um {:>13.2} um {:>13.2} um {:>11.1} arcsec {:>11.1} arcsec",
+                    m.method.name(),
+                    i.0,
+                    w.0,
+                    w.1,
+                    m.inside_arcsec.unwrap_or(f64::NAN),
+                    m.workspace_arcsec.unwrap_or(f64::NAN)
+                ),
                 _ => println!("  {:<20} no covariance", m.method.name()),
             }
             if !m.held_labels.is_empty() {
@@ -348,19 +369,25 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
                 a.monte_carlo, a.seed
             );
             println!(
-                "  {:<20} {:>9} {:>22} {:>22}",
-                "method", "campaigns", "RMS at targets (pred)", "RMS workspace (pred)"
+                "  {:<20} {:>9} {:>22} {:>22} {:>26}",
+                "method",
+                "campaigns",
+                "RMS um at targets (pred)",
+                "RMS um workspace (pred)",
+                "dtheta arcsec wksp (pred)"
             );
             let o = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
             for r in &mc {
                 println!(
-                    "  {:<20} {:>9} {:>13.2} ({:>6}) {:>13.2} ({:>6}){}",
+                    "  {:<20} {:>9} {:>15.2} ({:>6}) {:>15.2} ({:>6}) {:>17.1} ({:>6}){}",
                     r.method.name(),
                     r.campaigns,
                     r.inside_rms_um,
                     o(r.predicted_inside_rms_um),
                     r.workspace_rms_um,
                     o(r.predicted_workspace_rms_um),
+                    r.workspace_theta_rms_arcsec,
+                    o(r.predicted_workspace_theta_rms_arcsec),
                     if r.failures > 0 { format!("  {} failed", r.failures) } else { String::new() }
                 );
             }

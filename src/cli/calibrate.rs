@@ -4,11 +4,15 @@
 
 use super::BadInput;
 use crate::export::params_file::{load_params, save_params};
+use crate::files::FileError;
+use crate::identify::observations::pose_problem;
 use crate::identify::report::{identifiability_text, identification_text, validation_text};
 use crate::identify::{IdentifyError, IdentifyInput, MIN_POSES, Method, PoseSigma, identify, tolerance, validate};
 use crate::measure::assist::{AssistInput, AssistOptions, assist};
-use crate::measure::grid_csv::{read_grid_csv, require_poses};
+use crate::measure::grid_csv::{GridFile, read_grid_csv};
 use crate::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use crate::model::Params;
+use crate::model::kinematics::Prepared;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -79,6 +83,49 @@ fn map_identify_error(e: IdentifyError, grid: &Path) -> anyhow::Error {
     }
 }
 
+/// A grid file with every fault named at once: bad cells, rows the nominal stage cannot
+/// reach from their joints, and, because of them, too few poses left. Without
+/// `skip_bad_rows` bad cells are refused; unusable rows are left out either way, and each
+/// left-out row is listed with its line and why.
+fn checked_grid(path: &Path, nominal: &Params, skip_bad_rows: bool) -> Result<GridFile> {
+    let mut file = read_grid_csv(path, true)?;
+    let kinematics = Prepared::new(nominal);
+    let mut unusable = Vec::new();
+    let mut kept = GridFile { observations: Vec::new(), lines: Vec::new(), skipped: Vec::new() };
+    for (o, &line) in file.observations.iter().zip(&file.lines) {
+        match pose_problem(&kinematics, o) {
+            Some(why) => unusable.push(FileError::bad(path, Some(line), None, format!("target {}: {why}", o.target))),
+            None => {
+                kept.observations.push(*o);
+                kept.lines.push(line);
+            }
+        }
+    }
+    let cells = std::mem::take(&mut file.skipped);
+    let n = kept.observations.len();
+    let too_few = n < MIN_POSES;
+    if too_few || (!skip_bad_rows && !cells.is_empty()) {
+        let mut all: Vec<FileError> = cells.into_iter().chain(unusable).collect();
+        let left_out = all.len();
+        let summary = if too_few {
+            format!(
+                "{n} usable poses, at least {MIN_POSES} needed (each chain has seven parameters, paper Eq. 14); {left_out} fault(s) above"
+            )
+        } else {
+            format!(
+                "{left_out} fault(s) above; fix the bad cells or pass --skip-bad-rows to proceed without those rows"
+            )
+        };
+        all.push(FileError::bad(path, None, None, summary));
+        return Err(BadInput(FileError::Many(all).to_string()).into());
+    }
+    for e in cells.iter().chain(&unusable) {
+        eprintln!("warning: left out {e}");
+    }
+    kept.skipped = cells.into_iter().chain(unusable).collect();
+    Ok(kept)
+}
+
 pub fn run(a: &CalibrateArgs) -> Result<()> {
     positive("--tracker-sd-um", a.tracker_sd_um)?;
     positive("--tolerance-deg", a.tolerance_deg)?;
@@ -86,11 +133,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     export_kind(&a.export)?;
     let nominal =
         load_params(&a.nominal).with_context(|| format!("reading the nominal stage from {}", a.nominal.display()))?;
-    let grid = read_grid_csv(&a.grid, a.skip_bad_rows)?;
-    for e in &grid.skipped {
-        eprintln!("warning: skipped {e}");
-    }
-    require_poses(&a.grid, &grid, MIN_POSES, "each chain has seven parameters (paper Eq. 14)")?;
+    let grid = checked_grid(&a.grid, &nominal, a.skip_bad_rows)?;
     let report = match &a.assist {
         Some(points) => {
             let file = read_tracker_csv(points)?;
@@ -125,7 +168,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     println!();
     print!("{}", identifiability_text(&id.identifiability));
     if let Some(vpath) = &a.validation {
-        let vfile = read_grid_csv(vpath, a.skip_bad_rows)?;
+        let vfile = checked_grid(vpath, &nominal, a.skip_bad_rows)?;
         let v = validate(&id.params, id.covariance.as_ref(), &nominal, &vfile.observations, &precision)
             .map_err(|e| map_identify_error(e, vpath))
             .with_context(|| format!("validating on {}", vpath.display()))?;

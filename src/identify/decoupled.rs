@@ -308,6 +308,7 @@ fn finish(
         &input.nominal,
         cov_g.as_ref(),
         input.assist.map(|a| &a.params),
+        replaced,
     );
     let terms = super::exact::Chi2Terms { fitted: N_PARAMS - nullity(&f.step.chains), ..Default::default() };
     let residuals = residual_report(&input.nominal, obs, &gm.residuals, &sigma, terms)?;

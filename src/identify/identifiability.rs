@@ -151,6 +151,7 @@ pub fn analyse(
     nominal: &Params,
     cov: Option<&ParamCovariance>,
     assist: Option<&Params>,
+    held: &[usize],
 ) -> Identifiability {
     let (hs, d) = normalised(h);
     let hs = triangular_factor(&hs);
@@ -179,7 +180,7 @@ pub fn analyse(
         let text = describe_weak(&dominant, s, cov);
         directions.push(Direction { kind: DirectionKind::Weak, relative_sv: s, dominant, text });
     }
-    let implausible = implausible_values(p, nominal, &directions, assist);
+    let implausible = implausible_values(p, nominal, &directions, assist, held);
     let sigma = cov.map(|c| (0..N_PARAMS).map(|j| c[(j, j)].max(0.0).sqrt()).collect());
     Identifiability {
         what: what.to_string(),
@@ -380,7 +381,13 @@ pub fn plausible_limit(kind: ParamKind) -> f64 {
     }
 }
 
-fn implausible_values(p: &Params, nominal: &Params, dirs: &[Direction], assist: Option<&Params>) -> Vec<Implausible> {
+fn implausible_values(
+    p: &Params,
+    nominal: &Params,
+    dirs: &[Direction],
+    assist: Option<&Params>,
+    held: &[usize],
+) -> Vec<Implausible> {
     let (v, v0) = (p.to_vector(), nominal.to_vector());
     let mut out = Vec::new();
     for j in 0..N_PARAMS {
@@ -397,8 +404,14 @@ fn implausible_values(p: &Params, nominal: &Params, dirs: &[Direction], assist: 
             .min_by(|a, b| a.relative_sv.total_cmp(&b.relative_sv))
             .map(|d| d.dominant.iter().map(|(k, _)| *k).filter(|k| *k != j).collect())
             .unwrap_or_default();
-        let from = if absorbed_from.is_empty() {
-            "no weak direction of the data contains it: it absorbed the error of what the method held fixed".to_string()
+        let held_names = || held.iter().map(|k| param_label(*k)).collect::<Vec<_>>().join(", ");
+        let from = if absorbed_from.is_empty() && !held.is_empty() {
+            format!(
+                "no weak direction of the data contains it: it absorbed the error of what the method held fixed ({})",
+                held_names()
+            )
+        } else if absorbed_from.is_empty() {
+            "no weak direction of the data contains it and the method held nothing fixed: the data put it there (check the nominal stage file against the stage, and the assistant points that locate it)".to_string()
         } else {
             format!(
                 "it trades against {} in a weak direction of the data and absorbed their error",
@@ -451,7 +464,7 @@ mod tests {
     fn report(thetas: &[f64]) -> Identifiability {
         let p = Params::nominal();
         let h = plan_model(&p, &plan_obs(thetas), &PoseSigma::tracker_um(10.0, 28.0)).unwrap();
-        analyse("test", &h, &p, &p, None, None)
+        analyse("test", &h, &p, &p, None, None, &[])
     }
 
     #[test]
@@ -529,7 +542,7 @@ mod tests {
         let mut bad = p;
         bad.chains[0].l2 = 92.07273;
         let h = plan_model(&p, &plan_obs(&[THETA0_DEG]), &PoseSigma::tracker_um(10.0, 28.0)).unwrap();
-        let r = analyse("test", &h, &bad, &p, None, Some(&p));
+        let r = analyse("test", &h, &bad, &p, None, Some(&p), &[]);
         assert_eq!(r.implausible.len(), 1, "{:?}", r.implausible);
         let f = &r.implausible[0];
         assert_eq!(f.index, param_index(0, ParamKind::L2));
@@ -539,9 +552,18 @@ mod tests {
             "{}",
             f.text
         );
+        // Only a method that held something is said to have absorbed it.
+        assert!(f.text.contains("held nothing fixed") && !f.text.contains("held fixed ("), "{}", f.text);
+        let held = [param_index(0, ParamKind::Beta)];
+        let r = analyse("test", &h, &bad, &p, None, Some(&p), &held);
+        assert!(
+            r.implausible[0].text.contains("absorbed") || r.implausible[0].text.contains("trades against"),
+            "{}",
+            f.text
+        );
         // nothing flagged on a campaign's truth
         let c = Campaign::new(1, 0.1, 0.1);
-        assert!(analyse("t", &h, &c.truth, &p, None, None).implausible.is_empty());
+        assert!(analyse("t", &h, &c.truth, &p, None, None, &[]).implausible.is_empty());
     }
 
     #[test]

@@ -45,12 +45,7 @@ pub fn usable(nominal: &Params, grid: &[GridObservation]) -> Result<Usable, Iden
     let mut skipped = Vec::new();
     let kin = Prepared::new(nominal);
     for (k, o) in grid.iter().enumerate() {
-        let why = if !o.target.is_finite() || !o.q.is_finite() || !o.measured.is_finite() {
-            Some("non-finite target, joints or measured pose".to_string())
-        } else {
-            reached_prepared(&kin, o).err().map(|e| format!("nominal forward kinematics fails: {e}"))
-        };
-        match why {
+        match pose_problem(&kin, o) {
             Some(w) => skipped.push(format!("pose {} (target {}): {w}", k + 1, o.target)),
             None => obs.push(*o),
         }
@@ -67,6 +62,16 @@ pub fn usable(nominal: &Params, grid: &[GridObservation]) -> Result<Usable, Iden
     thetas.sort_unstable();
     thetas.dedup();
     Ok(Usable { obs, skipped, orientations: thetas.len() })
+}
+
+/// Why a pose cannot be used (non-finite, or the nominal stage's FK from its joints fails),
+/// `None` if it can.
+pub fn pose_problem(nominal: &Prepared, o: &GridObservation) -> Option<String> {
+    if !o.target.is_finite() || !o.q.is_finite() || !o.measured.is_finite() {
+        Some("non-finite target, joints or measured pose".to_string())
+    } else {
+        reached_prepared(nominal, o).err().map(|e| format!("nominal forward kinematics fails: {e}"))
+    }
 }
 
 /// The weighted output-error model at `p`: `r = W (measured - FK(p, q))` (3 per pose:

@@ -146,7 +146,7 @@ pub struct LabelSummary {
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssistReport {
     /// Derived parameters (nominal where not measured) and their standard uncertainty in
-    /// the measured world frame (the larger of the propagated and the rounds' one;
+    /// the measured world frame (the propagated one, or the rounds' where they disagree;
     /// infinite where not measured). The frame's own uncertainty is `sigma_world_frame`.
     pub assist: AssistParams,
     /// The derived values (mean points).
@@ -179,11 +179,21 @@ pub struct AssistReport {
     pub notes: Vec<String>,
 }
 
+/// The rounds' standard error of a derived value over its propagated sigma beyond which the
+/// rounds' figure is taken (and a warning given): with 4 rounds (3 degrees of freedom) a
+/// ratio above 2 happens by chance in 0.7 % of the values.
+pub const ROUNDS_DISAGREE: f64 = 2.0;
+
 impl AssistReport {
-    /// Sigma of one flat derived value: the combined standard uncertainty.
+    /// Sigma of one flat derived value: the propagated one (from the point noise pooled
+    /// over every repeated reading: many degrees of freedom), unless the rounds' own spread
+    /// (a few degrees of freedom) is more than [`ROUNDS_DISAGREE`] times larger, which says
+    /// the rounds differ by more than tracker noise. Taking the larger of the two always
+    /// overstated the sigma by 15-25 % and made the fused prediction pessimistic.
     fn combined(&self, j: usize) -> f64 {
         let r = self.sigma_rounds.as_ref().map(|v| v[j]).unwrap_or(0.0);
-        self.sigma_propagated[j].max(r)
+        let p = self.sigma_propagated[j];
+        if r > ROUNDS_DISAGREE * p { r } else { p }
     }
 
     /// The as-built platform template (P, C1..C3 in the world frame at the assistant pose),
@@ -680,7 +690,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     let n_rounds = groups.iter().map(|g| g.values.len()).max().unwrap_or(0);
     let same = groups.iter().all(|g| g.values.len() == n_rounds);
     let mut per_round = Vec::new();
-    let mut sigma_rounds = None;
+    let mut sigma_rounds: Option<Vec<f64>> = None;
     if n_rounds >= 2 && same {
         for r in 0..n_rounds {
             for (gk, g) in groups.iter().enumerate() {
@@ -711,6 +721,23 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         }
     } else if n_rounds >= 2 {
         notes.push("labels were measured different numbers of times: no per-round derivation".to_string());
+    }
+
+    if let Some(rounds) = &sigma_rounds {
+        for (j, (&r, &p)) in rounds.iter().zip(&sigma_propagated).enumerate() {
+            let (chain, k) = (j / PER_DERIVED, j % PER_DERIVED);
+            if k < PER_CHAIN && r.is_finite() && p.is_finite() && r > ROUNDS_DISAGREE * p {
+                let kind = ParamKind::ALL[k];
+                warnings.push(format!(
+                    "{}_{}: its rounds scatter more than the tracker noise explains (standard error {:.4} {u} over the rounds, {:.4} {u} from the point noise): the rounds' figure is used; check the points of that chain round by round",
+                    kind.name(),
+                    chain + 1,
+                    kind.to_display(r),
+                    kind.to_display(p),
+                    u = kind.display_unit()
+                ));
+            }
+        }
     }
 
     // Consistency checks.

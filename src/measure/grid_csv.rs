@@ -74,18 +74,6 @@ pub fn read_grid_csv(path: &Path, skip_bad_rows: bool) -> Result<GridFile, FileE
     parse_grid_csv(path, &crate::files::read_text(path)?, skip_bad_rows)
 }
 
-/// An error unless at least `needed` poses remain: says how many there are, how many bad
-/// rows were skipped, and why the method needs that many.
-pub fn require_poses(path: &Path, f: &GridFile, needed: usize, why: &str) -> Result<(), FileError> {
-    let n = f.observations.len();
-    if n >= needed {
-        return Ok(());
-    }
-    let skipped =
-        if f.skipped.is_empty() { String::new() } else { format!(" ({} bad cell(s) skipped)", f.skipped.len()) };
-    Err(FileError::bad(path, None, None, format!("{n} usable pose(s){skipped}; at least {needed} are needed: {why}")))
-}
-
 /// An angle (rad) in degrees with the fewest decimals that read back (via `to_radians`)
 /// to the same bits: 60 deg prints `60`, not `59.99999999999999`.
 pub fn deg_exact(rad: f64) -> String {
@@ -162,8 +150,5 @@ mod tests {
         assert_eq!(f.observations.len(), 2);
         assert_eq!(f.lines, vec![2, 4]);
         assert_eq!(f.skipped.len(), 2);
-        let e = require_poses(Path::new("g.csv"), &f, 7, "Eq. 14 solves 7 unknowns per chain").unwrap_err().to_string();
-        assert!(e.contains("2 usable pose(s) (2 bad cell(s) skipped); at least 7 are needed: Eq. 14"), "{e}");
-        assert!(require_poses(Path::new("g.csv"), &f, 2, "x").is_ok());
     }
 }

@@ -1,0 +1,126 @@
+//! Every identification method judged against the truth of simulated stages, in position AND
+//! orientation: the calibrated stage must beat the uncalibrated one, and each method's own
+//! covariance-propagated prediction must describe what it reaches. These are the tests that
+//! would have caught a calibration that made the orientation worse (issue 14).
+
+use prrcal::identify::Method;
+use prrcal::identify::montecarlo::{AccuracyRow, AccuracyTable, ErrorFigure, StudyOptions, accuracy_study};
+use prrcal::measure::grid_plan::GridPlan;
+use prrcal::sim::Scenario;
+
+const METHODS: [Method; 5] =
+    [Method::Decoupled, Method::DecoupledIterated, Method::Nonlinear, Method::Combined, Method::Fused];
+
+/// Stated factor between a method's true error, averaged over a few campaigns, and its
+/// prediction (either way). Over 100 campaigns the exact methods meet their prediction
+/// within 10 % (the Monte Carlo test below holds them to 20 %); the mean of 4 campaigns
+/// scatters by up to about 1.6x in orientation, which few parameters dominate. The
+/// decoupled method linearises once at nominal: with 0.1 deg or 0.1 mm errors its
+/// first-order floor (not in its covariance) adds up to 1.7x in orientation (measured over
+/// 20 campaigns: 20.7 against 14.7 arcsec in fig3, 23.6 against 14.2 in fig5).
+fn stated_factor(m: Method) -> f64 {
+    match m {
+        Method::Decoupled => 2.5,
+        _ => 2.0,
+    }
+}
+
+fn study(scenario: Scenario, plan: GridPlan, campaigns: usize) -> AccuracyTable {
+    let opts = StudyOptions { first_seed: 40, eval_step_mm: 1.0, predict_step_mm: 2.0, plan };
+    accuracy_study(scenario, campaigns, &METHODS, &opts)
+}
+
+fn check_row(t: &AccuracyTable, row: &AccuracyRow, uncal: &AccuracyRow) {
+    let m = row.method.unwrap();
+    let name = format!("{} {} ({} orientation(s))", t.scenario, m, t.options.plan.layers.len());
+    assert_eq!(row.failures, 0, "{name}: {:?}", row.first_failure);
+    let pairs: [(&str, &ErrorFigure, &ErrorFigure, &ErrorFigure); 2] = [
+        ("r10", &row.measured_frame.r10, &uncal.measured_frame.r10, &row.predicted.unwrap().r10),
+        ("r15", &row.measured_frame.r15, &uncal.measured_frame.r15, &row.predicted.unwrap().r15),
+    ];
+    for (region, after, before, predicted) in pairs {
+        // Better than uncalibrated in both, by a margin.
+        assert!(
+            after.rms_um < before.rms_um / 3.0,
+            "{name} {region}: {} um vs uncalibrated {} um",
+            after.rms_um,
+            before.rms_um
+        );
+        assert!(
+            after.rms_arcsec < before.rms_arcsec / 2.0,
+            "{name} {region}: {} arcsec vs uncalibrated {} arcsec",
+            after.rms_arcsec,
+            before.rms_arcsec
+        );
+        // Within the stated factor of its own prediction.
+        let k = stated_factor(m);
+        for (what, got, want) in
+            [("position", after.rms_um, predicted.rms_um), ("orientation", after.rms_arcsec, predicted.rms_arcsec)]
+        {
+            let r = got / want;
+            assert!(
+                r < k && r > 1.0 / k,
+                "{name} {region} {what}: true {got:.3}, predicted {want:.3} ({r:.2}x, stated {k}x)"
+            );
+        }
+    }
+}
+
+fn check(t: &AccuracyTable) {
+    let uncal = &t.rows[0];
+    assert_eq!(uncal.label, "uncalibrated");
+    for row in &t.rows[1..] {
+        check_row(t, row, uncal);
+    }
+}
+
+#[test]
+fn every_method_beats_the_uncalibrated_stage_in_position_and_orientation_one_orientation_plan() {
+    for s in Scenario::ALL {
+        check(&study(s, GridPlan::paper(), 4));
+    }
+}
+
+#[test]
+fn every_method_beats_the_uncalibrated_stage_in_position_and_orientation_three_orientation_plan() {
+    for s in Scenario::ALL {
+        check(&study(s, GridPlan::paper_three_orientations(), 3));
+    }
+}
+
+#[test]
+fn over_a_monte_carlo_the_exact_methods_meet_their_prediction_within_20_percent() {
+    // Averaged over campaigns the sampling error of the mean shrinks: the prediction (mean
+    // over draws of the parameter error of the lattice RMS) must then hold within 20 %, in
+    // position and in orientation, inside r10 and r15.
+    let opts = StudyOptions { first_seed: 100, eval_step_mm: 1.0, predict_step_mm: 2.0, plan: GridPlan::paper() };
+    let t = accuracy_study(Scenario::Fig4, 40, &[Method::Nonlinear, Method::Combined, Method::Fused], &opts);
+    for row in &t.rows[1..] {
+        let p = row.predicted.unwrap();
+        for (region, got, want) in [("r10", row.measured_frame.r10, p.r10), ("r15", row.measured_frame.r15, p.r15)] {
+            for (what, a, b) in
+                [("position", got.rms_um, want.rms_um), ("orientation", got.rms_arcsec, want.rms_arcsec)]
+            {
+                assert!(
+                    (a / b - 1.0).abs() < 0.2,
+                    "{} {region} {what}: Monte Carlo {a:.3}, predicted {b:.3}\n{t}",
+                    row.label
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn fused_reaches_the_reference_figures_in_every_scenario() {
+    // The independent reference's MAP figures (issue 4): 1.2 um inside r10 at theta0 and 1.5
+    // um inside r15 at theta0 +- 3 deg; fused within 10 % of them or better, orientation at
+    // most 8.5 arcsec inside r10 (issue 14's target range for fused, 0.8 - 8.5).
+    for s in Scenario::ALL {
+        let opts = StudyOptions { first_seed: 0, eval_step_mm: 1.0, predict_step_mm: 2.0, plan: GridPlan::paper() };
+        let t = accuracy_study(s, 40, &[Method::Fused], &opts);
+        let f = &t.rows[1].measured_frame;
+        assert!(f.r10.rms_um < 1.2 * 1.1 && f.r15.rms_um < 1.5 * 1.1, "{s}: {:?}\n{t}", f);
+        assert!(f.r10.rms_arcsec < 8.5, "{s}: {:?}\n{t}", f);
+    }
+}
