@@ -1,0 +1,177 @@
+//! Consistency checks of the assistant points against the design: W points, linkage and
+//! platform lengths, straight guides, an equilateral platform, points in the world plane.
+
+use super::derive::{Guide, Layout, worst_point};
+use super::readings::dist3;
+use super::report::{Derived, LabelSummary};
+use super::{AssistOptions, GUIDES};
+use crate::model::N_CHAINS;
+
+/// The warnings of every check, each naming the labels and numbers involved (`means`: tracker
+/// frame, `xy`: world frame, by slot).
+pub(super) fn checks(
+    layout: &Layout,
+    means: &[[f64; 3]],
+    xy: &[[f64; 2]],
+    derived: &Derived,
+    guides: &[Option<Guide>],
+    labels: &[LabelSummary],
+    opt: &AssistOptions,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if let [Some(o), Some(x), Some(y)] = layout.w.map(|s| s.map(|s| means[s])) {
+        for (name, p) in [("W_csx", x), ("W_csy", y)] {
+            let dist = dist3(o, p);
+            if (dist - opt.w_axis_mm).abs() > opt.w_tol_mm {
+                warnings.push(format!(
+                    "W_cso-{name} = {dist:.3} mm, expected {:.3} +- {:.3} mm",
+                    opt.w_axis_mm, opt.w_tol_mm
+                ));
+            }
+        }
+        let (a, b) = ([x[0] - o[0], x[1] - o[1], x[2] - o[2]], [y[0] - o[0], y[1] - o[1], y[2] - o[2]]);
+        let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let na = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        let nb = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+        if na > 0.0 && nb > 0.0 {
+            let ang = (dot / (na * nb)).clamp(-1.0, 1.0).acos().to_degrees();
+            if (ang - 90.0).abs() > opt.w_orth_tol_deg {
+                warnings.push(format!(
+                    "angle W_csx-W_cso-W_csy = {ang:.3} deg, expected 90 +- {:.3} deg",
+                    opt.w_orth_tol_deg
+                ));
+            }
+        }
+    }
+    for i in 0..N_CHAINS {
+        let ch = &opt.nominal.chains[i];
+        let n = i + 1;
+        let (l2, l3) = (derived.chains[i].l2, derived.chains[i].l3);
+        warnings.extend(length_warning(l2, ch.l2, opt, &format!("linkage B{n}-C{n}"), &format!("B{n} and C{n}")));
+        warnings.extend(length_warning(l3, ch.l3, opt, &format!("platform radius P-C{n}"), &format!("P and C{n}")));
+        if let Some(g) = &guides[i]
+            && g.resid > opt.line_tol_mm
+        {
+            warnings.push(format!(
+                "guide {}: {} is {:.3} mm off the fitted line (tolerance {:.3} mm)",
+                GUIDES[i],
+                worst_point(layout, xy, i, g),
+                g.resid,
+                opt.line_tol_mm
+            ));
+        }
+    }
+    let c: Vec<Option<[f64; 3]>> = ["C1", "C2", "C3"].iter().map(|l| labels_world(labels, l)).collect();
+    if let (Some(a), Some(b), Some(e)) = (c[0], c[1], c[2]) {
+        let s = [dist2(a, b), dist2(b, e), dist2(e, a)];
+        let (mx, mn) = (s[0].max(s[1]).max(s[2]), s[0].min(s[1]).min(s[2]));
+        if mx - mn > opt.triangle_tol_mm {
+            warnings.push(format!(
+                "platform triangle not equilateral: C1-C2 {:.3}, C2-C3 {:.3}, C3-C1 {:.3} mm (sides differ by {:.3} mm, tolerance {:.3} mm)",
+                s[0],
+                s[1],
+                s[2],
+                mx - mn,
+                opt.triangle_tol_mm
+            ));
+        }
+    }
+    for l in labels {
+        if l.world[2].abs() > opt.plane_tol_mm {
+            warnings.push(format!(
+                "{} is {:.3} mm out of the world plane (tolerance {:.3} mm)",
+                l.label, l.world[2], opt.plane_tol_mm
+            ));
+        }
+    }
+    warnings
+}
+
+/// A derived length (`what`) farther from its nominal than the tolerance, naming the points
+/// to check.
+fn length_warning(value: Option<f64>, nominal: f64, opt: &AssistOptions, what: &str, check: &str) -> Option<String> {
+    let value = value?;
+    ((value - nominal).abs() > opt.length_tol_mm).then(|| {
+        format!("{what} = {value:.3} mm, expected {nominal:.3} +- {:.3} mm (check {check})", opt.length_tol_mm)
+    })
+}
+
+fn labels_world(labels: &[LabelSummary], l: &str) -> Option<[f64; 3]> {
+    labels.iter().find(|s| s.label == l).map(|s| s.world)
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// How far the points lie out of the world plane: rms and largest |z| (mm), and the label of
+/// the largest.
+pub(super) struct PlaneStats {
+    pub(super) rms_mm: f64,
+    pub(super) max_mm: f64,
+    pub(super) max_label: String,
+}
+
+impl PlaneStats {
+    pub(super) fn of(labels: &[LabelSummary]) -> PlaneStats {
+        let zs: Vec<(f64, &str)> = labels.iter().map(|l| (l.world[2], l.label.as_str())).collect();
+        let rms_mm = (zs.iter().map(|(z, _)| z * z).sum::<f64>() / zs.len().max(1) as f64).sqrt();
+        let (max_mm, max_label) =
+            zs.iter().map(|(z, l)| (z.abs(), l.to_string())).max_by(|a, b| a.0.total_cmp(&b.0)).unwrap_or_default();
+        PlaneStats { rms_mm, max_mm, max_label }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::measure::assist::{AssistInput, AssistOptions, assist, paper_fixture as fixture};
+    use crate::sim::{CampaignConfig, Scenario, simulate};
+
+    #[test]
+    fn printed_c3_is_flagged() {
+        let r = assist(&fixture("table5_printed_c3.csv"), &AssistOptions::default()).unwrap();
+        let w = r.warnings.join("\n");
+        assert!(w.contains("linkage B3-C3 = 125.0"), "{w}");
+        assert!(w.contains("platform triangle not equilateral"), "{w}");
+        assert!(w.contains("C2-C3 11.0"), "{w}");
+        // the corrected table raises none of these
+        assert!(assist(&fixture("table5.csv"), &AssistOptions::default()).unwrap().warnings.is_empty());
+    }
+
+    #[test]
+    fn w_points_out_of_tolerance_are_flagged() {
+        let mut pts = simulate(&CampaignConfig::paper(Scenario::Fig4, 2)).unwrap().assistant_points;
+        for p in pts.iter_mut().filter(|p| p.label == "W_csx") {
+            p.x_mm += 1.0;
+            p.y_mm += 1.0;
+        }
+        let r = assist(&AssistInput::from_points(&pts, vec![]), &AssistOptions::default()).unwrap();
+        let w = r.warnings.join("\n");
+        assert!(w.contains("W_cso-W_csx = "), "{w}");
+    }
+
+    #[test]
+    fn a_bent_guide_names_the_point_that_was_moved() {
+        // X_2 moved 0.3 mm across guide X (along y), Y_3 0.3 mm along x (0.26 mm across guide
+        // Y at 120 deg): each guide's warning names the moved point, and guide Z none.
+        let c = simulate(&CampaignConfig::paper(Scenario::Fig3, 3)).unwrap();
+        // The tracker frame is turned against the world: move the points in the world frame.
+        let world = crate::sim::campaign::world_from_points(&c.assistant_points).unwrap();
+        let mut pts = c.assistant_points.clone();
+        for p in pts.iter_mut() {
+            let shift = match p.label.as_str() {
+                "X_2" => [0.0, 0.3],
+                "Y_3" => [0.3, 0.0],
+                _ => continue,
+            };
+            let w = world.to_world([p.x_mm, p.y_mm, p.z_mm]);
+            let t = world.to_tracker([w[0] + shift[0], w[1] + shift[1], w[2]]);
+            (p.x_mm, p.y_mm, p.z_mm) = (t[0], t[1], t[2]);
+        }
+        let r = assist(&AssistInput::from_points(&pts, vec![]), &AssistOptions::default()).unwrap();
+        let named: Vec<&str> = r.warnings.iter().filter(|w| w.starts_with("guide ")).map(String::as_str).collect();
+        assert_eq!(named.len(), 2, "{named:?}");
+        assert!(named[0].starts_with("guide X: X_2 is "), "{named:?}");
+        assert!(named[1].starts_with("guide Y: Y_3 is "), "{named:?}");
+    }
+}

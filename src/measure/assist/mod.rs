@@ -1,0 +1,180 @@
+//! Assistant measurements (paper Tables 3-5, model.md "Assistant measurements"): from tracker
+//! points to alpha, A_i, l2, l3, beta and d0 per chain, with uncertainty and consistency checks.
+
+mod checks;
+mod derive;
+mod propagate;
+mod readings;
+mod report;
+mod rounds;
+
+pub use report::{AssistReport, Derived, DerivedChain, LabelSummary};
+
+use super::tracker_csv::{TrackerFile, TrackerReading};
+use super::world_frame::FrameError;
+use super::{AssistParams, TrackerPoint};
+use crate::model::{Joints, N_CHAINS, ParamKind, ParamVector, Params, param_index};
+use checks::{PlaneStats, checks};
+use derive::{Layout, derive, frame, world_xy};
+use propagate::{correlation_of, propagate, world_frame_note};
+use readings::Readings;
+use report::PER_DERIVED;
+use thiserror::Error;
+
+/// Guide prefixes of chains 1, 2, 3 (the paper's joints X, Y, Z).
+pub const GUIDES: [&str; 3] = ["X", "Y", "Z"];
+
+/// Why the assistant points cannot be used at all.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum AssistError {
+    #[error("world frame: {present} given but {missing} missing; give all three W points or none")]
+    PartialWorld { present: String, missing: String },
+    #[error("world frame: {0}")]
+    Frame(#[from] FrameError),
+}
+
+/// Tolerances and defaults of the derivation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AssistOptions {
+    /// Design values the consistency checks compare with (and the branch of the angles).
+    pub nominal: Params,
+    /// Tracker noise per coordinate (um), used when the rounds cannot estimate it.
+    pub tracker_sd_um: f64,
+    /// A reading farther than `max(outlier_factor * median distance, outlier_floor_mm)` from
+    /// its label's median is excluded (needs three readings or more).
+    pub outlier_factor: f64,
+    pub outlier_floor_mm: f64,
+    /// W_csx and W_csy distance from W_cso (mm) and its tolerance.
+    pub w_axis_mm: f64,
+    pub w_tol_mm: f64,
+    /// Tolerance on the right angle at W_cso (deg).
+    pub w_orth_tol_deg: f64,
+    /// Tolerance of l2 and l3 against nominal (mm).
+    pub length_tol_mm: f64,
+    /// Largest difference between the platform triangle's sides (mm).
+    pub triangle_tol_mm: f64,
+    /// Largest |z| of a point in the world frame (mm).
+    pub plane_tol_mm: f64,
+    /// Largest distance of a guide point from its fitted line (mm).
+    pub line_tol_mm: f64,
+    /// Largest rms spread of a label's repeated readings (mm).
+    pub spread_tol_mm: f64,
+}
+
+impl Default for AssistOptions {
+    fn default() -> Self {
+        AssistOptions {
+            nominal: Params::nominal(),
+            tracker_sd_um: 10.0,
+            outlier_factor: 6.0,
+            outlier_floor_mm: 0.1,
+            w_axis_mm: 20.0,
+            w_tol_mm: 0.5,
+            w_orth_tol_deg: 0.5,
+            length_tol_mm: 0.5,
+            triangle_tol_mm: 0.5,
+            plane_tol_mm: 0.5,
+            line_tol_mm: 0.1,
+            spread_tol_mm: 0.1,
+        }
+    }
+}
+
+/// The input: readings (with file lines when known) and joint readings at the assistant
+/// pose (one row per round; averaged).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AssistInput {
+    pub readings: Vec<TrackerReading>,
+    pub joints: Vec<Joints>,
+}
+
+impl AssistInput {
+    pub fn from_file(f: &TrackerFile, joints: Vec<Joints>) -> AssistInput {
+        AssistInput { readings: f.readings.clone(), joints }
+    }
+
+    /// Points without line numbers (a simulated bench).
+    pub fn from_points(points: &[TrackerPoint], joints: Vec<Joints>) -> AssistInput {
+        AssistInput { readings: points.iter().map(|p| TrackerReading { point: p.clone(), line: 0 }).collect(), joints }
+    }
+}
+
+/// Derive the assistant parameters from tracker readings.
+pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, AssistError> {
+    let mut warnings = Vec::new();
+    let mut notes = Vec::new();
+    let readings = Readings::new(&input.readings, opt);
+    let layout = Layout::new(readings.sorted_labels());
+    let joints = mean_joints(&input.joints);
+    if joints.is_none() {
+        notes.push("no joint readings at the assistant pose: d0 not derived (give --joints)".to_string());
+    }
+    let (world, world_from_w_points) = frame(&layout, &readings.means)?;
+    let xy = world_xy(&world, &readings.means);
+    let (derived, guides) = derive(&layout, &xy, joints, &opt.nominal);
+    if !world_from_w_points {
+        notes.push("no W points (W_cso, W_csx, W_csy): the points are taken as already in the world frame".to_string());
+    }
+
+    let (labels, noise) = readings.summaries(&world, opt, &mut warnings);
+    if !noise.from_rounds {
+        notes.push(format!(
+            "too few repeated readings to estimate the point noise: {} um per coordinate assumed",
+            opt.tracker_sd_um
+        ));
+    }
+    let propagated = propagate(&readings, &layout, &derived, joints, &opt.nominal, noise.sd_um);
+    if world_from_w_points {
+        notes.extend(world_frame_note(&propagated, opt.w_axis_mm));
+    }
+    let (per_round, sigma_rounds) = rounds::per_round(&readings, &layout, &world, joints, &opt.nominal, &mut notes);
+    warnings.extend(checks(&layout, &readings.means, &xy, &derived, &guides, &labels, opt));
+    let plane = PlaneStats::of(&labels);
+
+    let mut report = AssistReport {
+        assist: AssistParams::independent(opt.nominal, ParamVector::from_element(f64::INFINITY)),
+        derived,
+        sigma_propagated: propagated.sigma_points,
+        sigma_world_frame: propagated.sigma_world_frame,
+        sigma_rounds,
+        per_round,
+        point_sd_um: noise.sd_um,
+        point_sd_from_rounds: noise.from_rounds,
+        labels,
+        world,
+        world_from_w_points,
+        z_rms_mm: plane.rms_mm,
+        z_max_mm: plane.max_mm,
+        z_max_label: plane.max_label,
+        warnings,
+        notes,
+    };
+    let mut params = opt.nominal;
+    let mut sigma = ParamVector::from_element(f64::INFINITY);
+    for i in 0..N_CHAINS {
+        for kind in ParamKind::ALL {
+            if let Some(v) = derived.chains[i].param(kind) {
+                *params.chains[i].get_mut(kind) = v;
+                sigma[param_index(i, kind)] = report.combined(i * PER_DERIVED + kind.offset());
+            }
+        }
+    }
+    report.assist = AssistParams { params, sigma, correlation: correlation_of(&propagated.covariance, &sigma) };
+    Ok(report)
+}
+
+/// The mean of the joint readings at the assistant pose; `None` without any.
+fn mean_joints(joints: &[Joints]) -> Option<Joints> {
+    if joints.is_empty() {
+        return None;
+    }
+    let n = joints.len() as f64;
+    Some(Joints(std::array::from_fn(|k| joints.iter().map(|q| q.0[k]).sum::<f64>() / n)))
+}
+
+/// A paper table as assistant input (tests).
+#[cfg(test)]
+fn paper_fixture(name: &str) -> AssistInput {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/paper").join(name);
+    AssistInput::from_file(&super::tracker_csv::read_tracker_csv(&p).unwrap(), vec![])
+}
