@@ -5,8 +5,8 @@
 //! the gain of each pose, and a Monte Carlo that confirms the prediction.
 
 use super::BadInput;
-use super::kin::params_arg;
-use super::map::{ImageFormat, write_figure};
+use super::args::{ImageFormat, params_arg};
+use super::output::write_figure;
 use crate::analysis::advisor::{Scoring, monte_carlo_methods, predict_methods};
 use crate::analysis::design::{
     PoseNoise, d_optimal, information, jacobian, monte_carlo, pose_noise, posterior, predicted_dp_um, tolerance_prior,

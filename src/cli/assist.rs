@@ -2,7 +2,7 @@
 //! assistant measurements give, with their uncertainty and every consistency warning.
 
 use super::Format;
-use super::kin::fixed;
+use super::output::fixed;
 use crate::files::exact;
 use crate::measure::assist::{AssistInput, AssistOptions, AssistReport, assist};
 use crate::measure::tracker_csv::{read_joints_csv, read_tracker_csv};

@@ -1,7 +1,7 @@
 //! `prrcal evaluate --params P.csv --truth T.csv`: the true residual error of a stage
 //! calibrated with P, beside the nominal parameters, on dense lattices.
 
-use super::kin::fixed;
+use super::output::fixed;
 use super::{BadInput, Format};
 use crate::export::params_file::load_params;
 use crate::files::exact;

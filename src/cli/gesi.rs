@@ -1,7 +1,7 @@
 //! `prrcal gesi`: which error source moves which output (paper Eq. 8, Figs. 3-5, Table 2).
 
-use super::kin::params_arg;
-use super::map::{ImageFormat, region_arg, write_figure};
+use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
+use super::output::write_figure;
 use super::{BadInput, Format};
 use crate::analysis::figures::{DEFAULT_SIZE, Figure};
 use crate::analysis::gesi::{DEFAULT_SIGNED_MIN_FRACTION, Gesi, Output, gesi_with};
@@ -47,26 +47,6 @@ pub struct GesiArgs {
     pub image: ImageFormat,
 }
 
-/// A scenario named on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PaperScenarioArg(pub PaperScenario);
-
-impl std::str::FromStr for PaperScenarioArg {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        s.parse().map(PaperScenarioArg)
-    }
-}
-
-/// Where an analysis looks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum RegionArg {
-    /// Every commandable node of a lattice over the reachable workspace at theta0.
-    Workspace,
-    /// The paper's Fig. 7 mapping: circle of radius 10 mm, step 2.5 mm (49 points).
-    Grid,
-}
-
 fn kind_title(k: ParamKind) -> &'static str {
     match k {
         ParamKind::Alpha => "guideway angle error (delta alpha_i)",
@@ -93,21 +73,22 @@ pub fn run(a: &GesiArgs) -> Result<()> {
             .map(|s| (s.name().to_string(), s.scenario()))
             .collect(),
     };
+    let signed = if a.signed { SignedRatio::Shown } else { SignedRatio::Omitted };
     if a.format == Format::Csv {
-        print_csv_header(a.signed);
+        print_csv_header(signed);
     }
     for (key, s) in &scenarios {
         let g = gesi_with(&p, &region, &s.dq, DEFAULT_SIGNED_MIN_FRACTION)
             .map_err(|e| BadInput(format!("GESI of {}: {e}", s.name)))?;
         match a.format {
-            Format::Table => print_table(s, &g, a.signed, &region.describe()),
-            Format::Csv => print_csv(key, s, &g, a.signed),
+            Format::Table => print_table(s, &g, signed, &region.describe()),
+            Format::Csv => print_csv(key, s, &g, signed),
         }
         if let Some(dir) = &a.out {
             let title = format!("GESI of each error source, {} ({})", s.name, region.describe());
             let fig = Figure::GesiBars { gesi: &g, signed: false, title };
             write_figure(dir, &format!("gesi_{key}"), &fig, a.image, DEFAULT_SIZE)?;
-            if a.signed {
+            if signed == SignedRatio::Shown {
                 let title = format!("Paper's signed ratio (Eq. 8), {}", s.name);
                 let fig = Figure::GesiBars { gesi: &g, signed: true, title };
                 write_figure(dir, &format!("gesi_{key}_signed"), &fig, a.image, DEFAULT_SIZE)?;
@@ -120,22 +101,29 @@ pub fn run(a: &GesiArgs) -> Result<()> {
     Ok(())
 }
 
-fn dq_display(s: &ErrorScenario, j: usize) -> (f64, &'static str) {
-    let k = ParamKind::ALL[j % PER_CHAIN];
-    (k.to_display(s.dq[j]), k.display_unit())
+/// Whether the tables carry the paper's signed ratio (Eq. 8) beside the robust shares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SignedRatio {
+    Omitted,
+    Shown,
 }
 
-fn print_table(s: &ErrorScenario, g: &Gesi, signed: bool, region: &str) {
+fn dq_display(s: &ErrorScenario, j: usize) -> (f64, &'static str) {
+    let kind = ParamKind::ALL[j % PER_CHAIN];
+    (kind.to_display(s.dq[j]), kind.display_unit())
+}
+
+fn print_table(s: &ErrorScenario, g: &Gesi, signed: SignedRatio, region: &str) {
     println!("GESI, {} over {} ({} points)", s.name, region, g.n_points);
     println!("robust share: mean over the region of |J_ij dq_j| / sum_k |J_ik dq_k| (model.md)");
-    if signed {
+    if signed == SignedRatio::Shown {
         println!(
             "signed: the paper's ratio mean of J_ij dq_j / dX_i (Eq. 8); points with |dX_i| < {} sum_k |J_ik dq_k| skipped: dx {}, dy {}, dtheta {}",
             g.signed_min_fraction, g.signed_skipped[0], g.signed_skipped[1], g.signed_skipped[2]
         );
     }
     let mut head = format!("{:<9} {:>12} {:>8} {:>8} {:>8}", "param", "dq", "dx", "dy", "dtheta");
-    if signed {
+    if signed == SignedRatio::Shown {
         head.push_str(&format!(" {:>10} {:>10} {:>10}", "signed_dx", "signed_dy", "signed_dth"));
     }
     println!("{head}");
@@ -150,15 +138,16 @@ fn print_table(s: &ErrorScenario, g: &Gesi, signed: bool, region: &str) {
             g.share[1][j],
             g.share[2][j]
         );
-        if signed {
+        if signed == SignedRatio::Shown {
             line.push_str(&format!(" {:>10.4} {:>10.4} {:>10.4}", g.signed[0][j], g.signed[1][j], g.signed[2][j]));
         }
         println!("{line}");
     }
     println!("by kind (summed over the three chains):");
-    for (k, share) in g.kind_ranking() {
-        let per: Vec<String> = Output::ALL.iter().map(|&o| format!("{} {:.3}", o.name(), g.kind_share(o, k))).collect();
-        println!("  {:<6} mean {:.3}  ({})", k.name(), share, per.join(", "));
+    for (kind, share) in g.kind_ranking() {
+        let per: Vec<String> =
+            Output::ALL.iter().map(|&o| format!("{} {:.3}", o.name(), g.kind_share(o, kind))).collect();
+        println!("  {:<6} mean {:.3}  ({})", kind.name(), share, per.join(", "));
     }
     let main = g.main_kind();
     let angles: f64 = Output::ALL.iter().map(|&o| g.angle_share(o)).sum::<f64>() / 3.0;
@@ -173,15 +162,15 @@ fn print_table(s: &ErrorScenario, g: &Gesi, signed: bool, region: &str) {
     println!();
 }
 
-fn print_csv_header(signed: bool) {
+fn print_csv_header(signed: SignedRatio) {
     let mut h = String::from("scenario,param,dq,unit,share_dx,share_dy,share_dtheta");
-    if signed {
+    if signed == SignedRatio::Shown {
         h.push_str(",signed_dx,signed_dy,signed_dtheta,signed_points_dx,signed_points_dy,signed_points_dtheta");
     }
     println!("{h}");
 }
 
-fn print_csv(key: &str, s: &ErrorScenario, g: &Gesi, signed: bool) {
+fn print_csv(key: &str, s: &ErrorScenario, g: &Gesi, signed: SignedRatio) {
     for j in 0..N_PARAMS {
         let (v, unit) = dq_display(s, j);
         let mut line = format!(
@@ -192,7 +181,7 @@ fn print_csv(key: &str, s: &ErrorScenario, g: &Gesi, signed: bool) {
             exact(g.share[1][j]),
             exact(g.share[2][j])
         );
-        if signed {
+        if signed == SignedRatio::Shown {
             line.push_str(&format!(
                 ",{},{},{},{},{},{}",
                 exact(g.signed[0][j]),

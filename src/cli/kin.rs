@@ -1,10 +1,11 @@
 //! `prrcal ik` and `prrcal fk`.
 
+use super::args::params_arg;
+use super::output::fixed;
 use super::{BadInput, Format};
-use crate::export::params_file::load_params;
 use crate::files::exact;
-use crate::model::{Joints, Params, Pose, forward, forward_robust, home, inverse};
-use anyhow::{Context, Result};
+use crate::model::{Joints, Pose, forward, forward_robust, home, inverse};
+use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -53,14 +54,6 @@ fn parse_seed(s: &str) -> Result<Pose, String> {
     }
 }
 
-/// The parameters named on the command line, or the paper's stage.
-pub fn params_arg(path: &Option<PathBuf>) -> Result<Params> {
-    match path {
-        Some(p) => load_params(p).with_context(|| format!("reading parameters from {}", p.display())),
-        None => Ok(Params::nominal()),
-    }
-}
-
 fn check_finite(vals: &[(&str, f64)]) -> Result<()> {
     for (name, v) in vals {
         if !v.is_finite() {
@@ -82,12 +75,6 @@ fn print_row(format: Format, header: [&str; 3], vals: [f64; 3], decimals: [usize
             println!("{:>12} {:>12} {:>12}", cells[0], cells[1], cells[2]);
         }
     }
-}
-
-/// Fixed decimals without a "-0.000" for values that round to zero.
-pub fn fixed(v: f64, decimals: usize) -> String {
-    let s = format!("{v:.decimals$}");
-    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
 }
 
 pub fn ik(a: &IkArgs) -> Result<()> {

@@ -2,20 +2,18 @@
 //! as PNG and SVG files with a CSV of the values.
 
 use super::BadInput;
-use super::gesi::{PaperScenarioArg, RegionArg};
-use super::kin::{fixed, params_arg};
-use crate::analysis::figures::{DEFAULT_SIZE, Figure, render_png, render_svg};
+use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
+use super::output::{fixed, write_atomic, write_figure};
+use crate::analysis::figures::{DEFAULT_SIZE, Figure};
 use crate::analysis::maps::orientations;
-use crate::analysis::{ErrorCurves, ErrorMap, ErrorScenario, MapQuantity, PaperScenario, Region};
+use crate::analysis::{ErrorCurves, ErrorMap, ErrorScenario, MapQuantity, PaperScenario};
 use crate::files::exact;
 use crate::measure::GridObservation;
 use crate::measure::grid_csv::read_grid_csv;
-use crate::model::THETA0_DEG;
 use crate::sim::Scenario;
 use crate::sim::campaign::{CampaignConfig, simulate};
 use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
-use std::io::Write;
+use clap::Args;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
@@ -53,58 +51,6 @@ pub struct MapArgs {
     pub out: PathBuf,
     #[arg(long, value_enum, default_value_t)]
     pub image: ImageFormat,
-}
-
-/// Which picture files to write.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
-pub enum ImageFormat {
-    /// Both PNG and SVG.
-    #[default]
-    Both,
-    Png,
-    Svg,
-}
-
-/// The region of an analysis from the command line.
-pub fn region_arg(r: RegionArg, step_mm: f64) -> Result<Region> {
-    if !(step_mm.is_finite() && step_mm >= 0.1) {
-        return Err(BadInput(format!("--step-mm {step_mm}; expected a step of at least 0.1 mm")).into());
-    }
-    Ok(match r {
-        RegionArg::Grid => Region::paper_grid(),
-        RegionArg::Workspace => Region::workspace_with_step(THETA0_DEG.to_radians(), step_mm)
-            .map_err(|e| BadInput(format!("--step-mm: {e}")))?,
-    })
-}
-
-/// Write bytes to `path` by a temporary file in the same folder, synced, then renamed:
-/// a crash never leaves half a file where a good one was.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut tmp =
-        tempfile::NamedTempFile::new_in(dir).with_context(|| format!("creating a file in {}", dir.display()))?;
-    tmp.write_all(bytes).with_context(|| format!("writing {}", path.display()))?;
-    tmp.as_file().sync_all().with_context(|| format!("writing {}", path.display()))?;
-    tmp.persist(path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
-}
-
-fn ensure_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating the output folder {}", dir.display()))
-}
-
-/// Render a figure into `dir/stem.png` and/or `dir/stem.svg`.
-pub fn write_figure(dir: &Path, stem: &str, fig: &Figure, image: ImageFormat, size: (u32, u32)) -> Result<()> {
-    ensure_dir(dir)?;
-    if matches!(image, ImageFormat::Both | ImageFormat::Png) {
-        let png = render_png(fig, size).with_context(|| format!("drawing {stem}.png"))?;
-        write_atomic(&dir.join(format!("{stem}.png")), &png)?;
-    }
-    if matches!(image, ImageFormat::Both | ImageFormat::Svg) {
-        let svg = render_svg(fig, size).with_context(|| format!("drawing {stem}.svg"))?;
-        write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
-    }
-    Ok(())
 }
 
 /// The values of a map as CSV: one row per node that holds a value.

@@ -3,6 +3,7 @@
 
 mod accuracy;
 mod advise;
+mod args;
 mod assist;
 mod bench;
 mod calibrate;
@@ -13,6 +14,7 @@ mod gesi;
 mod import;
 mod kin;
 mod map;
+mod output;
 mod plan;
 mod replay;
 mod report;

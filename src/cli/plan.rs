@@ -2,7 +2,7 @@
 //! a checked grid plan as a joint-command table (and a Galil DMC program on request).
 
 use super::BadInput;
-use super::kin::params_arg;
+use super::args::params_arg;
 use crate::export::galil::{GalilOptions, galil_program};
 use crate::export::joints_table::joints_table_csv;
 use crate::measure::grid_plan::GridPlan;

@@ -1,7 +1,7 @@
 //! `prrcal report SESSION.ron -o DIR`: the calibration report as HTML (self-contained) and
 //! markdown, with every figure as PNG and SVG beside them.
 
-use super::map::write_atomic;
+use super::output::write_atomic;
 use crate::analysis::report::build;
 use crate::session::read_session;
 use anyhow::{Context, Result};
