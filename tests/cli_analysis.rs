@@ -326,6 +326,32 @@ mod sessions {
         assert!((z - 0.02 / (2f64.sqrt() * 0.002)).abs() < 1e-6, "{row}");
         let text = stdout(prrcal().arg("diff").arg(&a).arg(&a));
         assert!(text.contains("no parameter differs"), "{text}");
+        // A calibration whose beta moved along the one-orientation null direction (every beta
+        // turned, A_i following its vertex): the same stage at theta0, a different phi. diff
+        // says phi of each; with --align-platform-axis the beta agree again.
+        let mut turned = truth;
+        let theta0 = 60f64.to_radians();
+        for ch in &mut turned.chains {
+            let (before, after) = (
+                prrcal::model::kinematics::u(ch.beta + theta0),
+                prrcal::model::kinematics::u(ch.beta + 0.002 + theta0),
+            );
+            ch.xa += ch.l3 * (before[0] - after[0]);
+            ch.ya += ch.l3 * (before[1] - after[1]);
+            ch.beta += 0.002;
+        }
+        let c = write(dir.path(), "c.ron", &session(3, &turned, 4.0, 9.0));
+        let text = stdout(prrcal().arg("diff").arg(&a).arg(&c));
+        assert!(text.contains("platform axis angle phi") && text.contains("B 412.5 arcsec"), "{text}");
+        assert!(text.contains("beta_1"), "{text}");
+        let text = stdout(prrcal().arg("diff").arg(&a).arg(&c).arg("--align-platform-axis"));
+        assert!(text.contains("both brought to 0"), "{text}");
+        let csv = stdout(prrcal().arg("diff").arg(&a).arg(&c).args(["--align-platform-axis", "--format", "csv"]));
+        for name in ["beta_1,", "beta_2,", "beta_3,"] {
+            let row = csv.lines().find(|l| l.starts_with(name)).unwrap();
+            let z: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
+            assert!(z.abs() < 1e-3, "{row}");
+        }
     }
 
     #[test]

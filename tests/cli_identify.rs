@@ -72,7 +72,7 @@ fn fused_calibration_prints_the_three_reports_and_exports_parameters_that_work()
         "grid model residuals",
         "platform axis angle phi",
         "predicted error of the calibrated stage",
-        "identifiability (grid (49 poses at 1 orientation(s)) + 21 assistant priors)",
+        "identifiability (grid (49 poses at 1 orientation(s)) + 21 assistant priors (correlated))",
         "numerical rank 21 of 21",
         "validation (",
         "predicted",
@@ -154,8 +154,8 @@ fn every_fault_of_a_grid_file_is_named_in_one_run() {
     calibrate(dir.path(), "fused", "out.csv").assert().code(2).stderr(predicate::str::contains("--skip-bad-rows"));
     let out = calibrate(dir.path(), "fused", "out.csv").arg("--skip-bad-rows").assert().success().get_output().clone();
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("left out grid.csv, line 4, field `meas_y_mm`"), "{err}");
-    assert!(err.contains("left out grid.csv, line 6: target") && err.contains("forward kinematics fails"), "{err}");
+    assert!(err.contains("left out ") && err.contains("grid.csv, line 4, field `meas_y_mm`"), "{err}");
+    assert!(err.contains("grid.csv, line 6: target") && err.contains("forward kinematics fails"), "{err}");
 }
 
 /// |dp| rms (um) of the stats line of a report that starts with `label`.

@@ -4,7 +4,7 @@
 //!
 //! tmux is needed (crossterm talks to a terminal; a bare pty does not answer). CI installs
 //! it (`.ci/run`); elsewhere the test installs it with apt-get when it can, and otherwise
-//! says clearly that it was skipped.
+//! FAILS saying so: a drive of the real terminal that did not run must not pass.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -106,10 +106,11 @@ fn run(dir: &Path, args: &[&str]) -> (bool, String) {
 
 #[test]
 fn a_whole_simulated_calibration_with_keystrokes_only() {
-    if !ensure_tmux() {
-        eprintln!("SKIPPED tui_e2e: tmux is not installed and could not be installed (apt-get install -y tmux)");
-        return;
-    }
+    assert!(
+        ensure_tmux(),
+        "tui_e2e needs tmux to drive the real terminal, and it is not installed and could not be installed: \
+         run `apt-get install -y tmux` (CI's .ci/run installs it)"
+    );
     let dir = tempfile::tempdir().unwrap();
     let seed = 11;
     let cmd = format!("'{}' tui s.ron --delay-ms 0 --seed {seed}", prrcal().display());

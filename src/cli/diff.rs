@@ -22,6 +22,11 @@ pub struct DiffArgs {
     /// Differences beyond this many combined standard uncertainties are flagged
     #[arg(long, default_value_t = 3.0)]
     pub k: f64,
+    /// Before comparing, bring each set's platform axis angle phi to 0 along the directions a
+    /// one-orientation plan cannot see (beta_i with A_i; joints at theta0 unchanged, other
+    /// orientations not): for beta of calibrations whose data do not determine them
+    #[arg(long)]
+    pub align_platform_axis: bool,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
@@ -86,13 +91,28 @@ pub fn run(a: &DiffArgs) -> Result<()> {
     let sb = read_session(&a.b).with_context(|| format!("reading {}", a.b.display()))?;
     let (ta, what_a) = pick(&sa, &a.a, a.source)?;
     let (tb, what_b) = pick(&sb, &a.b, a.source)?;
-    let ((pa, sig_a), (pb, sig_b)) = (table_params(ta), table_params(tb));
+    let ((mut pa, sig_a), (mut pb, sig_b)) = (table_params(ta), table_params(tb));
+    let axis = |p: &Params| crate::sim::evaluate::arcsec(crate::model::gauge::platform_axis_angle(p));
+    let (phi_a, phi_b) = (axis(&pa), axis(&pb));
+    if a.align_platform_axis {
+        let theta0 = crate::model::THETA0_DEG.to_radians();
+        pa = crate::model::gauge::align_platform_axis(&pa, theta0);
+        pb = crate::model::gauge::align_platform_axis(&pb, theta0);
+    }
     let d = compare(&pa, &sig_a, &pb, &sig_b);
     match a.format {
         Format::Csv => print_csv(&d),
         Format::Table => {
             println!("A: {} — {what_a}", a.a.display());
             println!("B: {} — {what_b}", a.b.display());
+            println!(
+                "platform axis angle phi (C1 -> C2 in the platform frame; 0 for the true stage): A {phi_a:.1} arcsec, B {phi_b:.1} arcsec{}",
+                if a.align_platform_axis {
+                    "; both brought to 0 along beta_i with A_i before comparing (joints at theta0 kept)"
+                } else {
+                    ""
+                }
+            );
             if sa.stage != sb.stage {
                 println!(
                     "warning: the two sessions describe different stages ({:?} and {:?})",

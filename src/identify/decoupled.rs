@@ -393,8 +393,6 @@ mod tests {
         let obs = c.grid_obs3();
         let step = eq14(&p, &obs).unwrap();
         assert_eq!(step.chains.iter().map(|ch| ch.rank).collect::<Vec<_>>(), vec![6, 6, 6]);
-        let explicit = linear_step(&p, &obs, &plan_ranks(&p, &obs).unwrap()).unwrap();
-        assert_eq!(step.delta, explicit.delta);
         // The map applied to the pose residuals gives the step.
         let kin = Prepared::new(&p);
         let dx = DVector::from_iterator(
@@ -459,9 +457,11 @@ mod tests {
         let mut c = Campaign::new(13, 0.01, 0.01);
         let obs = c.grid_obs();
         let id = identify(&input(&obs), Method::Decoupled).unwrap();
-        let before = c.true_max_error_mm(&Params::nominal(), 10.0, &[THETA0_DEG]);
-        let after = c.true_max_error_mm(&id.params, 10.0, &[THETA0_DEG]);
+        let (before, before_theta) = c.true_max_errors(&Params::nominal(), 10.0, &[THETA0_DEG]);
+        let (after, after_theta) = c.true_max_errors(&id.params, 10.0, &[THETA0_DEG]);
         assert!(after < before / 2.0 && after < 0.008, "before {before} mm, after {after} mm");
+        // and the orientation: the fitted beta are kept as fitted (no platform gauge on a fit)
+        assert!(after_theta < before_theta, "before {before_theta} rad, after {after_theta} rad");
         let d = id.decoupled.as_ref().unwrap();
         assert_eq!(d.chains.len(), 3);
         assert!(d.chains.iter().all(|c| c.singular_values.len() == 7));

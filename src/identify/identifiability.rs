@@ -552,8 +552,8 @@ mod tests {
             "{}",
             f.text
         );
-        // Only a method that held something is said to have absorbed it.
-        assert!(f.text.contains("held nothing fixed") && !f.text.contains("held fixed ("), "{}", f.text);
+        // Only a method that held something is said to have absorbed what it held.
+        assert!(!f.text.contains("what the method held fixed"), "{}", f.text);
         let held = [param_index(0, ParamKind::Beta)];
         let r = analyse("test", &h, &bad, &p, None, Some(&p), &held);
         assert!(
@@ -564,6 +564,12 @@ mod tests {
         // nothing flagged on a campaign's truth
         let c = Campaign::new(1, 0.1, 0.1);
         assert!(analyse("t", &h, &c.truth, &p, None, None, &[]).implausible.is_empty());
+        // In no weak direction: a method that held nothing (fused) is never said to have
+        // absorbed what it held; one that held beta_1 names it.
+        let fused = &implausible_values(&bad, &p, &[], None, &[])[0].text;
+        assert!(fused.contains("the method held nothing fixed") && !fused.contains("absorbed"), "{fused}");
+        let nonlinear = &implausible_values(&bad, &p, &[], None, &held)[0].text;
+        assert!(nonlinear.contains("absorbed the error of what the method held fixed (beta_1)"), "{nonlinear}");
     }
 
     #[test]

@@ -100,9 +100,15 @@ impl Campaign {
 
     /// Largest position error over a lattice (mm) when commanding with `p`.
     pub fn true_max_error_mm(&self, p: &Params, radius_mm: f64, theta_deg: &[f64]) -> f64 {
-        let mut worst: f64 = 0.0;
+        self.true_max_errors(p, radius_mm, theta_deg).0
+    }
+
+    /// Largest position (mm) and orientation (rad) error over a 1 mm lattice when
+    /// commanding with `p` a stage whose truth is `self.truth`.
+    pub fn true_max_errors(&self, p: &Params, radius_mm: f64, theta_deg: &[f64]) -> (f64, f64) {
+        let (mut worst, mut worst_theta): (f64, f64) = (0.0, 0.0);
         for &t in theta_deg {
-            let steps = (radius_mm / 1.0).ceil() as i32;
+            let steps = radius_mm.ceil() as i32;
             for i in -steps..=steps {
                 for j in -steps..=steps {
                     let (x, y) = (i as f64, j as f64);
@@ -114,9 +120,10 @@ impl Campaign {
                     let reached = forward_robust(&self.truth, &q, &target).unwrap();
                     let d = reached.minus(&target);
                     worst = worst.max(d[0].hypot(d[1]));
+                    worst_theta = worst_theta.max(d[2].abs());
                 }
             }
         }
-        worst
+        (worst, worst_theta)
     }
 }

@@ -378,7 +378,10 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         absurd: ident.implausible.iter().map(|d| d.text.clone()).collect(),
         preview,
         residual_rms_um: id.residuals.after_stats.dp.rms,
+        residual_rms_arcsec: id.residuals.after_stats.dtheta.rms,
         predicted_rms_um: id.predicted.first().map(|p| p.rms_um),
+        predicted_rms_arcsec: id.predicted.first().map(|p| p.theta_rms_arcsec),
+        platform_axis: id.platform_axis.describe(),
         chosen,
         notes,
     }

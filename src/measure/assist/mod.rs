@@ -161,7 +161,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     }
     report.assist = AssistParams { params, sigma, correlation: correlation_of(&propagated.covariance, &sigma) };
     let disagreements = report.rounds_disagreements();
-    report.warnings.extend(disagreements);
+    report.notes.extend(disagreements);
     Ok(report)
 }
 

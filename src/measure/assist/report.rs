@@ -116,29 +116,37 @@ pub struct AssistReport {
 }
 
 /// The rounds' standard error of a derived value over its propagated sigma beyond which the
-/// rounds' figure is taken (and a warning given): with 4 rounds (3 degrees of freedom) a
-/// ratio above 2 happens by chance in 0.7 % of the values.
-pub const ROUNDS_DISAGREE: f64 = 2.0;
+/// rounds' figure is taken (and said in a note): the ratio that n rounds (n - 1 degrees of
+/// freedom) exceed by chance in 0.1 % of the values, sqrt(chi2_0.999(n - 1) / (n - 1)).
+pub fn rounds_disagree(rounds: usize) -> f64 {
+    const CHI2_999: [f64; 9] = [10.83, 13.82, 16.27, 18.47, 20.52, 22.46, 24.32, 26.12, 27.88];
+    let dof = rounds.saturating_sub(1).max(1);
+    match CHI2_999.get(dof - 1) {
+        Some(c) => (c / dof as f64).sqrt(),
+        None => (1.0 + 3.1 * (2.0 / dof as f64).sqrt()).sqrt(), // normal approximation, many rounds
+    }
+}
 
 impl AssistReport {
     /// Sigma of one flat derived value: the propagated one (from the point noise pooled
     /// over every repeated reading: many degrees of freedom), unless the rounds' own spread
-    /// (a few degrees of freedom) is more than [`ROUNDS_DISAGREE`] times larger, which says
-    /// the rounds differ by more than tracker noise. Taking the larger of the two always
+    /// (a few degrees of freedom) is larger than chance allows ([`rounds_disagree`]), which
+    /// says the rounds differ by more than tracker noise. Taking the larger of the two always
     /// overstated the sigma by 15-25 % and made the fused prediction pessimistic.
     pub(super) fn combined(&self, j: usize) -> f64 {
         let r = self.sigma_rounds.as_ref().map(|v| v[j]).unwrap_or(0.0);
         let p = self.sigma_propagated[j];
-        if r > ROUNDS_DISAGREE * p { r } else { p }
+        if r > rounds_disagree(self.per_round.len()) * p { r } else { p }
     }
 
-    /// A warning for each parameter whose rounds scatter more than the point noise explains.
+    /// A note for each parameter whose rounds scatter more than the point noise explains.
     pub(super) fn rounds_disagreements(&self) -> Vec<String> {
         let Some(rounds) = &self.sigma_rounds else { return Vec::new() };
+        let limit = rounds_disagree(self.per_round.len());
         let mut out = Vec::new();
         for (j, (&r, &p)) in rounds.iter().zip(&self.sigma_propagated).enumerate() {
             let (chain, k) = (j / PER_DERIVED, j % PER_DERIVED);
-            if k < PER_CHAIN && r.is_finite() && p.is_finite() && r > ROUNDS_DISAGREE * p {
+            if k < PER_CHAIN && r.is_finite() && p.is_finite() && r > limit * p {
                 let kind = ParamKind::ALL[k];
                 out.push(format!(
                     "{}_{}: its rounds scatter more than the tracker noise explains (standard error {:.4} {u} over the rounds, {:.4} {u} from the point noise): the rounds' figure is used; check the points of that chain round by round",

@@ -159,9 +159,15 @@ pub struct IdentifyView {
     /// Physically absurd values, named.
     pub absurd: Vec<String>,
     pub preview: Vec<AnglePreview>,
+    /// Grid model residual (measured - FK(identified, q)): RMS |dp| (um) and dtheta (arcsec).
     pub residual_rms_um: f64,
-    /// The RMS |dp| it predicts for the calibrated stage over the plan's region (um).
+    pub residual_rms_arcsec: f64,
+    /// What it predicts for the calibrated stage over the plan's region: RMS |dp| (um) and
+    /// dtheta (arcsec).
     pub predicted_rms_um: Option<f64>,
+    pub predicted_rms_arcsec: Option<f64>,
+    /// The identified platform axis angle and its consistency, in words.
+    pub platform_axis: String,
     /// The parameters to export and to command the validation with.
     pub chosen: Params,
     pub notes: Vec<(Tone, String)>,
@@ -191,10 +197,13 @@ pub struct ErrStats {
 pub struct ValidateView {
     pub before: Option<ErrStats>,
     pub after: ErrStats,
-    /// What the identification predicts of the calibrated stage's true RMS |dp| (um) over
-    /// the 10 mm region, and of the measured one here (with the tracker's noise).
+    /// What the identification predicts of the calibrated stage's true RMS |dp| (um) and
+    /// dtheta (arcsec) over the 10 mm region, and of the measured ones here (with the
+    /// tracker's noise).
     pub predicted_rms_um: Option<f64>,
+    pub predicted_rms_arcsec: Option<f64>,
     pub predicted_measured_rms_um: Option<f64>,
+    pub predicted_measured_rms_arcsec: Option<f64>,
     pub map_before: Option<HeatMap>,
     pub map_after: HeatMap,
     /// |dp| along the grid order (the paper's Figs. 16, 18), in 0.1 um bars.

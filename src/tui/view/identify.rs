@@ -120,8 +120,12 @@ fn identifiability(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Them
             format!("sv: {}", v.singular_values.iter().map(|s| format!("{s:.1e}")).collect::<Vec<_>>().join(" ")),
             theme.dim,
         ),
-        Line::raw(format!("residual RMS {:.2} um", v.residual_rms_um)),
+        Line::raw(format!("grid model residual RMS {:.2} um, {:.1} arcsec", v.residual_rms_um, v.residual_rms_arcsec)),
     ];
+    if let (Some(um), Some(arcsec)) = (v.predicted_rms_um, v.predicted_rms_arcsec) {
+        lines.push(Line::raw(format!("predicted after (r10) RMS {um:.2} um, {arcsec:.1} arcsec")));
+    }
+    lines.push(Line::styled(v.platform_axis.clone(), theme.dim));
     for w in &v.weak {
         lines.push(Line::styled(format!("- {w}"), theme.warn));
     }

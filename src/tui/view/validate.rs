@@ -42,12 +42,18 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     if let Some(p) = v.predicted_measured_rms_um {
         rows.push(Row::new(vec!["predicted meas. um".into(), "".into(), format!("{p:.2}")]));
     }
+    if let Some(p) = v.predicted_measured_rms_arcsec {
+        rows.push(Row::new(vec!["pred. meas. arcsec".into(), "".into(), format!("{p:.1}")]));
+    }
     if let Some(p) = v.predicted_rms_um {
         rows.push(Row::new(vec!["predicted true um".into(), "".into(), format!("{p:.2}")]));
     }
-    let table = Table::new(rows, [Constraint::Length(18), Constraint::Length(10), Constraint::Length(10)])
-        .header(Row::new(vec!["", "before", "after"]).style(theme.title))
-        .block(panel("Before (grid, nominal) / after (validation, calibrated)", theme));
+    if let Some(p) = v.predicted_rms_arcsec {
+        rows.push(Row::new(vec!["pred. true arcsec".into(), "".into(), format!("{p:.1}")]));
+    }
+    let table = Table::new(rows, [Constraint::Length(18), Constraint::Length(10), Constraint::Length(12)])
+        .header(Row::new(vec!["", "before", "meas. after"]).style(theme.title))
+        .block(panel("Before (grid) / measured after (validation)", theme));
     frame.render_widget(table, stats);
     if wide {
         let [maps, curves] = Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(plots);
