@@ -31,8 +31,20 @@ impl std::fmt::Display for Location {
 /// A bad input file. Every variant says where and what was expected.
 #[derive(Debug, Error)]
 pub enum FileError {
-    #[error("{path}: cannot read: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    /// The OS error is said in the message and is not also the error's `source()`, so that a
+    /// chain printed with `{:#}` says it once.
+    #[error("{}: cannot read: {error}", path.display())]
+    Io { path: PathBuf, error: std::io::Error },
+    /// Not a regular file (a FIFO, a folder, a device): refused before it is opened, so that
+    /// nothing waits on a pipe.
+    #[error("{}: {what}, not a regular file; expected {expected}", path.display())]
+    NotAFile { path: PathBuf, what: &'static str, expected: &'static str },
+    /// Bytes that are not UTF-8 text, where the first one is.
+    #[error(
+        "{}, line {line}, byte {byte} (column {col}): not UTF-8 text (byte 0x{found:02x}); save the file as UTF-8",
+        path.display()
+    )]
+    NotUtf8 { path: PathBuf, line: usize, col: usize, byte: usize, found: u8 },
     #[error("{at}: {msg}")]
     Bad { at: Location, msg: String },
     #[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
@@ -47,14 +59,98 @@ impl FileError {
         }
     }
 
-    pub fn io(path: &Path, source: std::io::Error) -> FileError {
-        FileError::Io { path: path.to_path_buf(), source }
+    pub fn io(path: &Path, error: std::io::Error) -> FileError {
+        FileError::Io { path: path.to_path_buf(), error }
+    }
+
+    /// Where a non-UTF-8 byte is in `bytes`, as the error naming it.
+    pub fn not_utf8(path: &Path, bytes: &[u8], e: std::str::Utf8Error) -> FileError {
+        let at = e.valid_up_to();
+        let before = &bytes[..at];
+        let line_start = before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        FileError::NotUtf8 {
+            path: path.to_path_buf(),
+            line: 1 + before.iter().filter(|&&b| b == b'\n').count(),
+            // Characters before it on its line (valid text, so they count as characters).
+            col: 1 + String::from_utf8_lossy(&before[line_start..]).chars().count(),
+            byte: at + 1,
+            found: bytes.get(at).copied().unwrap_or(0),
+        }
     }
 }
 
-/// Read a whole text file.
+/// What kind of thing a non-regular file is, in words.
+fn kind_of(ft: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if ft.is_socket() {
+            return "a socket";
+        }
+        if ft.is_block_device() || ft.is_char_device() {
+            return "a device";
+        }
+    }
+    if ft.is_dir() { "a folder" } else { "not a file" }
+}
+
+/// Refuse anything but a regular file (following symbolic links) before it is opened: a
+/// FIFO would block the reader forever, a folder gives an OS error that names no input.
+/// `expected` says what the file should be ("a session file", "a CSV file").
+pub fn require_regular_file(path: &Path, expected: &'static str) -> Result<(), FileError> {
+    let meta = std::fs::metadata(path).map_err(|e| FileError::io(path, e))?;
+    if meta.is_file() {
+        Ok(())
+    } else {
+        Err(FileError::NotAFile { path: path.to_path_buf(), what: kind_of(meta.file_type()), expected })
+    }
+}
+
+/// Read a whole file as bytes, refusing what is not a regular file.
+pub fn read_bytes(path: &Path, expected: &'static str) -> Result<Vec<u8>, FileError> {
+    require_regular_file(path, expected)?;
+    std::fs::read(path).map_err(|e| FileError::io(path, e))
+}
+
+/// Read a whole text file (a regular file of UTF-8 text; the error names the first bad byte).
 pub fn read_text(path: &Path) -> Result<String, FileError> {
-    std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))
+    read_text_as(path, "a text file")
+}
+
+/// [`read_text`], saying what the file should be when it is not a file at all.
+pub fn read_text_as(path: &Path, expected: &'static str) -> Result<String, FileError> {
+    let bytes = read_bytes(path, expected)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let err = e.utf8_error();
+        FileError::not_utf8(path, e.as_bytes(), err)
+    })
+}
+
+/// An error and its causes in one line, each said once: a cause whose text the message
+/// before it already holds (a variant that displays its source) is not repeated, and a
+/// cause that starts with the path the context ended with (`reading P` then `P, line 3: ..`)
+/// does not name the path again.
+pub fn error_chain_text(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let t = c.to_string();
+        if !t.is_empty() && !text.contains(&t) {
+            let head_end = [t.find(": "), t.find(", ")].into_iter().flatten().min();
+            match head_end {
+                Some(i) if i > 0 && text.ends_with(&t[..i]) => text.push_str(&t[i..]),
+                _ => {
+                    text.push_str(": ");
+                    text.push_str(&t);
+                }
+            }
+        }
+        cause = c.source();
+    }
+    text
 }
 
 /// One CSV data record with its 1-based line number and header lookup.
@@ -185,6 +281,11 @@ impl CsvTable {
     }
 }
 
+/// [`error_chain_text`] of an `anyhow` error (its contexts and causes).
+pub fn chain_text(e: &anyhow::Error) -> String {
+    error_chain_text(e.as_ref())
+}
+
 /// Format a float so that reading it back gives the same bits (Rust's shortest repr).
 pub fn exact(v: f64) -> String {
     format!("{v:?}")
@@ -213,6 +314,25 @@ mod tests {
         assert!(r.number("b").unwrap_err().to_string().contains("finite"));
         let e = CsvTable::parse(p, "a\n1\n", &["a", "b"]).err().unwrap().to_string();
         assert!(e.contains("missing column(s) b"), "{e}");
+    }
+
+    #[test]
+    fn an_error_chain_says_each_cause_and_path_once() {
+        let io = FileError::io(Path::new("d"), std::io::Error::from_raw_os_error(21));
+        let e = anyhow::Error::new(io).context("writing the table");
+        let text = chain_text(&e);
+        assert_eq!(text.matches("os error 21").count(), 1, "{text}");
+        let bad = FileError::bad(Path::new("p.csv"), Some(3), Some("x_mm"), "not a number");
+        let e = anyhow::Error::new(bad).context("reading p.csv");
+        assert_eq!(chain_text(&e), "reading p.csv, line 3, field `x_mm`: not a number");
+    }
+
+    #[test]
+    fn not_utf8_names_line_byte_and_column() {
+        let bytes = b"ab\ncd\xffe";
+        let e = std::str::from_utf8(bytes).unwrap_err();
+        let text = FileError::not_utf8(Path::new("f"), bytes, e).to_string();
+        assert_eq!(text, "f, line 2, byte 6 (column 3): not UTF-8 text (byte 0xff); save the file as UTF-8");
     }
 
     #[test]

@@ -70,12 +70,16 @@ fn export_kind(p: &Path) -> Result<()> {
 }
 
 /// An identification error as the CLI reports it: the input's fault (exit 2) or not (1).
-fn map_identify_error(e: IdentifyError, grid: &Path) -> anyhow::Error {
+fn map_identify_error(e: IdentifyError, grid: &Path, assist: Option<&Path>) -> anyhow::Error {
     match e {
         IdentifyError::TooFewPoses { .. } => BadInput(format!("{}: {e}", grid.display())).into(),
         IdentifyError::NeedsAssist { .. } => BadInput(format!("{e}: give --assist POINTS.csv")).into(),
+        // A bad assistant value comes from the --assist file: name it (issue 18).
+        IdentifyError::BadInput { ref what } if what.starts_with("assistant") && assist.is_some() => {
+            BadInput(format!("{}: {e}", assist.unwrap_or(grid).display())).into()
+        }
         IdentifyError::BadInput { .. } => BadInput(e.to_string()).into(),
-        other => anyhow::Error::new(other),
+        other => anyhow::Error::new(other).context(format!("identifying from {}", grid.display())),
     }
 }
 
@@ -119,7 +123,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let precision = PoseSigma::tracker_um(a.tracker_sd_um, nominal.chains[0].l3);
     let mut input = IdentifyInput::new(nominal, &grid.observations, report.as_ref().map(|r| &r.assist), precision);
     input.tolerance = tolerance(a.tolerance_deg, a.tolerance_mm);
-    let id = identify(&input, a.method).map_err(|e| map_identify_error(e, &a.grid))?;
+    let id = identify(&input, a.method).map_err(|e| map_identify_error(e, &a.grid, a.assist.as_deref()))?;
 
     print!("{}", identification_text(&id, &nominal));
     println!();
@@ -127,7 +131,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     if let Some(vpath) = &a.validation {
         let vfile = read_grid_csv(vpath, a.skip_bad_rows)?;
         let v = validate(&id, &nominal, &vfile.observations, &precision)
-            .map_err(|e| map_identify_error(e, vpath))
+            .map_err(|e| map_identify_error(e, vpath, None))
             .with_context(|| format!("validating on {}", vpath.display()))?;
         println!();
         print!("{}", validation_text(&v));

@@ -130,7 +130,7 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", crate::files::chain_text(&e));
             if is_bad_input(&e) { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }

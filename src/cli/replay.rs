@@ -42,11 +42,12 @@ fn parse_method(s: &str) -> Result<Method, String> {
 pub fn recompute_session(s: &Session, method: Option<Method>, path: &Path) -> Result<Recomputed> {
     recompute(s, method)
         .with_context(|| format!("replaying {}", path.display()))
-        .map_err(|e| BadInput(format!("{e:#}")).into())
+        .map_err(|e| BadInput(crate::files::chain_text(&e)).into())
 }
 
 pub fn run(a: &ReplayArgs) -> Result<()> {
-    let session = read_session(&a.session).with_context(|| format!("reading session {}", a.session.display()))?;
+    // The error names the file (and line, field or byte) itself.
+    let session = read_session(&a.session)?;
     let r = recompute_session(&session, a.method, &a.session)?;
     print!("{}", report(&a.session, &session, &r));
     if let Some(path) = &a.export {

@@ -107,7 +107,14 @@ pub fn parse_joints_csv(path: &Path, text: &str) -> Result<Vec<Joints>, FileErro
     }
     match errors.len() {
         0 if out.is_empty() => {
-            Err(FileError::bad(path, None, None, "no joint readings; expected a q1_mm,q2_mm,q3_mm row"))
+            // The line where the first reading was expected: after the header and anything else.
+            let line = text.lines().count() + 1;
+            Err(FileError::bad(
+                path,
+                Some(line),
+                None,
+                "no joint readings; expected a q1_mm,q2_mm,q3_mm row after the header",
+            ))
         }
         0 => Ok(out),
         1 => Err(errors.remove(0)),

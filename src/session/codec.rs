@@ -71,7 +71,7 @@ pub fn parse_session(path: &Path, text: &str) -> Result<Session, SessionError> {
 
 /// Read and parse a session file.
 pub fn read_session(path: &Path) -> Result<Session, SessionError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SessionError::io(path, e))?;
+    let text = crate::files::read_text_as(path, "a session file (RON)")?;
     parse_session(path, &text)
 }
 

@@ -11,7 +11,7 @@ use super::schema::{
 };
 use crate::identify::{self, Identification, IdentifyError, IdentifyInput, Method, PoseSigma};
 use crate::measure::TrackerPoint;
-use crate::measure::assist::{AssistInput, AssistOptions, AssistReport, assist};
+use crate::measure::assist::{AssistError, AssistInput, AssistOptions, AssistReport, assist};
 use crate::measure::rounds::AngleRounds;
 use crate::measure::tracker_csv::is_known_label;
 use crate::model::{ParamKind, ParamVector, Params, param_index};
@@ -140,12 +140,22 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
             ));
         }
         let input = AssistInput::from_points(&known, obs.assist_joints.clone());
-        let r = assist(&input, &opt).map_err(|e| ReplayError::Derive { what: format!("assistant points: {e}") })?;
-        results.assist = Some(AssistSummary {
-            params: ParamTable::new(&r.assist.params, &r.assist.sigma),
-            warnings: r.warnings.clone(),
-        });
-        Some(r)
+        match assist(&input, &opt) {
+            Ok(r) => {
+                results.assist = Some(AssistSummary {
+                    params: ParamTable::new(&r.assist.params, &r.assist.sigma),
+                    warnings: r.warnings.clone(),
+                });
+                Some(r)
+            }
+            // A session stopped between the W points (the TUI saves after each one): a note,
+            // not a refusal; the assistant points wait for the rest of the world frame.
+            Err(e @ AssistError::PartialWorld { .. }) => {
+                results.notes.push(format!("assistant points not used yet: {e}"));
+                None
+            }
+            Err(e) => return Err(ReplayError::Derive { what: format!("assistant points: {e}") }),
+        }
     };
 
     let precision = pose_sigma(s, &obs.nominal);

@@ -6,8 +6,13 @@ use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum SessionError {
-    #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    /// The OS error is said in the message and is not also the `source()`, so that a chain
+    /// printed with `{:#}` says it once.
+    #[error("{}: {error}", path.display())]
+    Io { path: PathBuf, error: std::io::Error },
+    /// Not a regular file, or not UTF-8 text (the line and byte named).
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
     /// RON that does not parse, or a field missing or of the wrong type.
     #[error("{}, line {line}, column {col}{}: {msg}", path.display(), field_suffix(field))]
     Malformed { path: PathBuf, line: usize, col: usize, field: Option<String>, msg: String },
@@ -39,7 +44,7 @@ fn field_suffix(field: &Option<String>) -> String {
 }
 
 impl SessionError {
-    pub fn io(path: &std::path::Path, source: std::io::Error) -> SessionError {
-        SessionError::Io { path: path.to_path_buf(), source }
+    pub fn io(path: &std::path::Path, error: std::io::Error) -> SessionError {
+        SessionError::Io { path: path.to_path_buf(), error }
     }
 }

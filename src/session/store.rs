@@ -48,14 +48,9 @@ impl Store {
     /// rewritten in the current version at the next save, the old text kept as
     /// `NAME.ron.vN`). Leftover temporary files of an interrupted save are removed.
     pub fn open(path: &Path) -> Result<(Store, Session), SessionError> {
-        let bytes = fs::read(path).map_err(|e| SessionError::io(path, e))?;
-        let text = String::from_utf8(bytes.clone()).map_err(|e| SessionError::Malformed {
-            path: path.to_path_buf(),
-            line: 1 + bytes[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count(),
-            col: 1,
-            field: None,
-            msg: "not UTF-8 text".into(),
-        })?;
+        let bytes = crate::files::read_bytes(path, "a session file (RON)")?;
+        let text = String::from_utf8(bytes.clone())
+            .map_err(|e| crate::files::FileError::not_utf8(path, &bytes, e.utf8_error()))?;
         let session = parse_session(path, &text)?;
         let migrated_from = (!text_declares_current_version(&text)).then(|| detected_version(&text)).flatten();
         remove_stale_temporaries(path);
@@ -84,6 +79,10 @@ impl Store {
     /// Save `session` atomically; the previous version becomes `NAME.ron.bak`.
     pub fn save(&mut self, session: &Session) -> Result<(), SessionError> {
         let text = session_ron(session);
+        // Something not a file put where the session was (a FIFO would block the read).
+        if fs::metadata(&self.path).is_ok_and(|m| !m.is_file()) {
+            crate::files::require_regular_file(&self.path, "the session file")?;
+        }
         let current = match fs::read(&self.path) {
             Ok(b) => Some(b),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,

@@ -10,13 +10,18 @@ use crate::measure::TrackerPoint;
 /// A file that does not exist yet is not an error: the tracker has not started.
 pub fn poll(w: &mut WatchState) -> Result<Vec<TrackerPoint>, String> {
     let len = match std::fs::metadata(&w.path) {
+        Ok(m) if !m.is_file() => {
+            return Err(crate::files::require_regular_file(&w.path, "the tracker's CSV file")
+                .err()
+                .map_or_else(|| format!("{}: not a regular file", w.path.display()), |e| e.to_string()));
+        }
         Ok(m) => m.len(),
         Err(_) => return Ok(Vec::new()),
     };
     if len == w.offset {
         return Ok(Vec::new());
     }
-    let text = std::fs::read_to_string(&w.path).map_err(|e| format!("{}: {e}", w.path.display()))?;
+    let text = crate::files::read_text_as(&w.path, "the tracker's CSV file").map_err(|e| e.to_string())?;
     let complete = match text.rfind('\n') {
         Some(i) => &text[..=i],
         None => return Ok(Vec::new()),

@@ -167,7 +167,7 @@ pub fn on_moved(app: &mut App, phase: Phase, index: usize, q: Joints, points: Ve
     let Some(target) = app.move_step_mut(phase).targets.get(index).map(|t| t.target) else { return };
     match derive::measured_pose(&points, &world, &template, &target) {
         Ok(measured) => record_move(app, phase, index, GridObservation { target, q, measured }, points),
-        Err(e) => fail_target(app, phase, index, format!("{e:#}")),
+        Err(e) => fail_target(app, phase, index, crate::files::chain_text(&e)),
     }
 }
 

@@ -1,0 +1,181 @@
+//! Issue 18: every bad input is named where it is, once; nothing prrcal writes is refused by
+//! another prrcal command; nothing waits on a FIFO. Run as the real binary.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+fn prrcal() -> Command {
+    let mut c = Command::cargo_bin("prrcal").unwrap();
+    c.env("NO_COLOR", "1");
+    // Nothing here may wait: a FIFO read would block forever.
+    c.timeout(Duration::from_secs(60));
+    c
+}
+
+fn fixture(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+/// The stderr of a refused command (exit code 2: bad input).
+fn refused(c: &mut Command) -> String {
+    let out = c.assert().code(2).get_output().clone();
+    String::from_utf8(out.stderr).unwrap()
+}
+
+fn once(text: &str, needle: &str) {
+    assert_eq!(text.matches(needle).count(), 1, "`{needle}` said exactly once in:\n{text}");
+}
+
+fn mkfifo(path: &Path) {
+    let ok = std::process::Command::new("mkfifo").arg(path).status().expect("mkfifo runs").success();
+    assert!(ok, "mkfifo {}", path.display());
+}
+
+#[test]
+fn a_fifo_or_a_folder_is_refused_at_once_by_every_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.ron");
+    mkfifo(&fifo);
+    let folder = dir.path().join("folder.csv");
+    std::fs::create_dir(&folder).unwrap();
+    for (what, path) in [("a FIFO", &fifo), ("a folder", &folder)] {
+        let p = path.display().to_string();
+        let commands: Vec<Vec<&str>> = vec![
+            vec!["replay", &p],
+            vec!["replay", &p, "--check"],
+            vec!["report", &p, "-o", "out"],
+            vec!["tui", &p],
+            vec!["assist", &p],
+            vec!["ik", "0", "0", "60", "--params", &p],
+        ];
+        for args in commands {
+            let err = refused(prrcal().current_dir(dir.path()).args(&args));
+            assert!(err.contains(what) && err.contains("not a regular file"), "{args:?}: {err}");
+            once(&err, &p);
+            assert!(!err.contains("os error"), "{args:?}: {err}");
+        }
+    }
+}
+
+#[test]
+fn invalid_utf8_names_the_file_line_and_byte_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("points.csv");
+    std::fs::write(&csv, b"label,x_mm,y_mm,z_mm\nW_cso,1,2,3\nW_csx,2\xff,0,0\n").unwrap();
+    let err = refused(prrcal().arg("assist").arg(&csv));
+    assert!(err.contains("line 3, byte 41 (column 8)") && err.contains("not UTF-8"), "{err}");
+    once(&err, &csv.display().to_string());
+    once(&err, "UTF-8 text");
+    let ron = dir.path().join("s.ron");
+    std::fs::write(&ron, b"// prrcal\n(version: 2,\n  notes: \"caf\xe9\",\n)\n").unwrap();
+    let report = dir.path().join("r").display().to_string();
+    for args in [vec!["replay"], vec!["report", "-o", &report], vec!["diff", "x"]] {
+        let cmd = args[0];
+        let err = refused(prrcal().arg(cmd).arg(&ron).args(&args[1..]));
+        assert!(err.contains("line 3, byte 37 (column 14)") && err.contains("not UTF-8"), "{cmd}: {err}");
+        once(&err, &ron.display().to_string());
+    }
+}
+
+#[test]
+fn every_os_error_is_said_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.ron");
+    let err = refused(prrcal().arg("replay").arg(&missing));
+    once(&err, "os error 2");
+    once(&err, &missing.display().to_string());
+    let csv = dir.path().join("missing.csv");
+    let err = refused(prrcal().arg("assist").arg(&csv));
+    once(&err, "os error 2");
+    once(&err, &csv.display().to_string());
+    // Writing over a folder: the OS error once (this was "Is a directory (os error 21): Is a
+    // directory (os error 21)").
+    let folder = dir.path().join("joints.csv");
+    std::fs::create_dir(&folder).unwrap();
+    let out = prrcal().arg("plan").arg("-o").arg(&folder).assert().failure().get_output().clone();
+    let err = String::from_utf8(out.stderr).unwrap();
+    once(&err, "os error 21");
+    once(&err, &folder.display().to_string());
+}
+
+#[test]
+fn no_joint_readings_names_the_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("q.csv");
+    std::fs::write(&q, "q1_mm,q2_mm,q3_mm\n").unwrap();
+    let err = refused(prrcal().arg("assist").arg(fixture("fixtures/paper/table5.csv")).arg("--joints").arg(&q));
+    assert!(err.contains(&format!("{}, line 2:", q.display())) && err.contains("no joint readings"), "{err}");
+    once(&err, &q.display().to_string());
+}
+
+#[test]
+fn an_unusable_assistant_sigma_names_the_assistant_file() {
+    let dir = tempfile::tempdir().unwrap();
+    prrcal().args(["simulate", "--scenario", "fig3", "--seed", "1", "--out"]).arg(dir.path()).assert().success();
+    // Every label read twice, identically: the rounds give a spread of zero.
+    let text = std::fs::read_to_string(dir.path().join("assistant_points.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    let first: Vec<&str> = lines.filter(|l| seen.insert(l.split(',').next().unwrap().to_string())).collect();
+    let twice = dir.path().join("twice.csv");
+    std::fs::write(&twice, format!("{header}\n{}\n{}\n", first.join("\n"), first.join("\n"))).unwrap();
+    let out = dir.path().join("out.csv");
+    let err = refused(
+        prrcal()
+            .arg("calibrate")
+            .arg("--nominal")
+            .arg(fixture("fixtures/nominal.ron"))
+            .arg("--assist")
+            .arg(&twice)
+            .arg("--assist-joints")
+            .arg(dir.path().join("assistant_joints.csv"))
+            .arg("--grid")
+            .arg(dir.path().join("grid.csv"))
+            .arg("--export")
+            .arg(&out),
+    );
+    assert!(err.contains("assistant sigma of"), "{err}");
+    once(&err, &twice.display().to_string());
+}
+
+/// A session the TUI saved after one or two W points (W_cso given, W_csx and W_csy not yet):
+/// the TUI resumes it, and `replay` reads it too, with a note (docs/session.md).
+#[test]
+fn a_session_killed_between_the_w_points_replays_with_a_note() {
+    use prrcal::tui::action::Action;
+    use prrcal::tui::session_file::SessionFile;
+    use prrcal::tui::state::{App, RunConfig};
+    use prrcal::tui::update::{resume, update};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.ron");
+    let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
+    let mut app = App::new(config.clone(), Box::new(SessionFile::create(&path).unwrap()));
+    // Manual bench: type the W points.
+    let act = |app: &mut App, actions: &[Action]| actions.iter().for_each(|a| update(app, a.clone()));
+    act(&mut app, &vec![Action::Up; 6]);
+    act(&mut app, &[Action::Right]);
+    act(&mut app, &vec![Action::Down; 6]);
+    act(&mut app, &[Action::Confirm]);
+    for (k, xyz) in [[0.0, 0.0, 0.0], [20.0, 0.0, 0.0]].iter().enumerate() {
+        for v in xyz {
+            act(&mut app, &[Action::Confirm]);
+            act(&mut app, &v.to_string().chars().map(Action::Input).collect::<Vec<_>>());
+            act(&mut app, &[Action::Confirm]);
+        }
+        assert_eq!(app.world.captured(), k + 1);
+        let copy = dir.path().join(format!("after-{}.ron", k + 1));
+        std::fs::copy(&path, &copy).unwrap();
+        let missing = if k == 0 { "W_cso given but W_csx, W_csy missing" } else { "W_csx given but W_csy missing" };
+        for f in [copy.clone(), PathBuf::from(format!("{}.bak", path.display()))] {
+            if !f.exists() {
+                continue;
+            }
+            prrcal().arg("replay").arg(&f).assert().success().stdout(predicate::str::contains("note:"));
+        }
+        prrcal().arg("replay").arg(&copy).assert().success().stdout(predicate::str::contains(missing));
+        resume(&copy, config.clone()).expect("the TUI resumes it");
+    }
+}
