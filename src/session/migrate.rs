@@ -128,7 +128,7 @@ impl SessionV1 {
                 validation,
                 withdrawn: Vec::new(),
             },
-            choices: Choices { method: self.method, assist_params: Vec::new(), plan: None },
+            choices: Choices { method: self.method, assist_params: Vec::new(), plan: None, rounds: None },
             results: Results::default(),
         }
     }

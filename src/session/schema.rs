@@ -220,6 +220,11 @@ pub struct Choices {
     /// (`None`: written by a tool without a plan step; the TUI then starts from its defaults).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan: Option<PlanChoice>,
+    /// Measurement rounds of the W and assistant points the operator chose (the TUI's
+    /// session step), saved when the session starts so that a resumed session offers them
+    /// (`None`: written without a session step; the captured rounds then decide).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rounds: Option<u32>,
 }
 
 /// The settings of the grid plan (the TUI's plan step): a square lattice of `step_mm` inside

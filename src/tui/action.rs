@@ -38,6 +38,10 @@ pub enum Action {
     Help,
     /// Ctrl-S.
     Save,
+    /// `r` after a failed save: try the save again.
+    RetrySave,
+    /// `w` after a failed save: type another path and save the session there.
+    SaveElsewhere,
     /// `q`: save, then quit.
     Quit,
     /// Esc: close the overlay, cancel an edit.

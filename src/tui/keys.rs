@@ -15,6 +15,8 @@ pub enum Scope {
     Steps(&'static [Step]),
     /// While a field is being edited (typed characters go into it).
     Editing,
+    /// After a failed save, until a save succeeds (captures are stopped).
+    SaveFailed,
 }
 
 /// One key (code + modifiers) of a binding.
@@ -82,6 +84,23 @@ pub static BINDINGS: &[Binding] = &[
         action: Action::DeleteChar,
         what: "delete character",
         scope: Scope::Editing,
+        in_footer: true,
+    },
+    // After a failed save.
+    Binding {
+        keys: &[typed('r')],
+        label: "r",
+        action: Action::RetrySave,
+        what: "retry the save",
+        scope: Scope::SaveFailed,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[typed('w')],
+        label: "w",
+        action: Action::SaveElsewhere,
+        what: "save elsewhere",
+        scope: Scope::SaveFailed,
         in_footer: true,
     },
     // Steps.
@@ -231,7 +250,8 @@ impl Binding {
             (Scope::Editing, _) | (_, Mode::Editing) => false,
             (Scope::Global, _) => true,
             (Scope::Steps(steps), Mode::Normal(s)) => steps.contains(&s),
-            (Scope::Steps(_), Mode::Help) => true,
+            (Scope::Steps(_), Mode::Help) | (Scope::SaveFailed, Mode::Help | Mode::SaveFailed) => true,
+            (Scope::Steps(_), Mode::SaveFailed) | (Scope::SaveFailed, Mode::Normal(_)) => false,
         }
     }
 
@@ -282,6 +302,7 @@ pub fn help_rows() -> Vec<(String, &'static str, &'static str)> {
             let scope = match b.scope {
                 Scope::Global => "any step".to_string(),
                 Scope::Editing => "editing".to_string(),
+                Scope::SaveFailed => "save failed".to_string(),
                 Scope::Steps(s) => {
                     format!("step {}", s.iter().map(|s| (s.index() + 1).to_string()).collect::<Vec<_>>().join(", "))
                 }
@@ -306,6 +327,7 @@ mod tests {
                 Scope::Global => Mode::Normal(Step::Session),
                 Scope::Steps(s) => Mode::Normal(s[0]),
                 Scope::Editing => Mode::Editing,
+                Scope::SaveFailed => Mode::SaveFailed,
             };
             for key in b.keys {
                 let got = dispatch(mode, &KeyEvent::new(key.code, key.mods)).expect("bound key dispatches");

@@ -77,6 +77,7 @@ pub fn to_session(app: &App) -> Session {
     s.choices.method = Some(app.identify.method().name().to_string());
     s.choices.assist_params = app.identify.take_assist.iter().map(|&j| param_label(j)).collect();
     s.choices.plan = Some(app.plan.choice());
+    s.choices.rounds = Some(app.session.rounds() as u32);
     s.results = app.results.clone();
     s
 }

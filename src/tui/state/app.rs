@@ -13,7 +13,7 @@ use super::points::{ASSIST_LABELS, PointStep, WORLD_LABELS};
 use super::session::{DEFAULT_ROUNDS, SessionStep};
 use super::status::{Status, Tone};
 use super::step::{Mode, Step, StepState};
-use super::store::Store;
+use super::store::{SaveFailure, Store};
 use super::views::{AssistView, WorldView};
 use crate::measure::platform_fit::PlatformTemplate;
 use crate::measure::world_frame::WorldFrame;
@@ -89,6 +89,11 @@ pub struct App {
     pub store: Box<dyn Store>,
     /// Unsaved changes (a save failed or none was asked for yet).
     pub dirty: bool,
+    /// The last save failed: captures stop until a save succeeds.
+    pub save_failure: Option<SaveFailure>,
+    /// `next_seq` at the last save that reached the file (captures numbered from here on
+    /// are in memory only while a save fails).
+    pub saved_seq: u64,
     /// The world frame built from the W points.
     pub world_frame: Option<WorldFrame>,
     /// The as-built platform template from the assistant points.
@@ -139,6 +144,8 @@ impl App {
             paused: false,
             store,
             dirty: false,
+            save_failure: None,
+            saved_seq: 1,
             world_frame: None,
             template: None,
             watch: None,
@@ -162,6 +169,8 @@ impl App {
             Mode::Help
         } else if self.editing() {
             Mode::Editing
+        } else if self.save_failure.is_some() {
+            Mode::SaveFailed
         } else {
             Mode::Normal(self.step)
         }
@@ -169,6 +178,9 @@ impl App {
 
     /// Is a field of the current step being edited?
     pub fn editing(&self) -> bool {
+        if let Some(f) = &self.save_failure {
+            return f.prompt.is_some();
+        }
         match self.step {
             Step::Session => self.session.form.is_editing(),
             Step::WorldFrame => self.world.manual.is_editing(),

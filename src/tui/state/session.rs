@@ -55,6 +55,11 @@ impl SessionStep {
         Scenario::ALL[self.form.get(session_fields::SCENARIO).choice_index()]
     }
 
+    /// The measurement rounds of the W and assistant points.
+    pub fn rounds(&self) -> usize {
+        self.form.get(session_fields::ROUNDS).value().unwrap_or(DEFAULT_ROUNDS as f64).round().max(1.0) as usize
+    }
+
     /// The tracker's precision (um).
     pub fn tracker_um(&self) -> f64 {
         self.form.get(session_fields::TRACKER).value().unwrap_or(10.0)

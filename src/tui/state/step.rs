@@ -66,6 +66,8 @@ pub enum Mode {
     Editing,
     /// The help overlay is open: any bound key closes it first.
     Help,
+    /// A save failed: captures are stopped until a retry or a save elsewhere succeeds.
+    SaveFailed,
 }
 
 /// What the sidebar says of a step.

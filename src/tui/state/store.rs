@@ -12,6 +12,21 @@ pub trait Store: Send {
     fn path(&self) -> Option<PathBuf>;
 }
 
+/// A save that failed: until one succeeds, nothing more is captured (a capture that cannot
+/// be saved must not look captured), and the screen says why, where, and what to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SaveFailure {
+    /// The error, each cause once (the OS error, the path).
+    pub error: String,
+    /// The file the save was for.
+    pub path: Option<PathBuf>,
+    /// Captures made since the last save that reached the file: in memory only.
+    pub unsaved: u64,
+    /// The "save elsewhere" path being typed (`w`), and why the last one was refused.
+    pub prompt: Option<String>,
+    pub prompt_error: Option<String>,
+}
+
 /// Keeps nothing on disk; counts saves (tests check that every capture saved).
 #[derive(Debug, Default)]
 pub struct MemoryStore {

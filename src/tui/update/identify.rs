@@ -11,8 +11,13 @@ pub fn identify_step(app: &mut App, action: Action) {
     let n = METHODS.len();
     let id = &mut app.identify;
     match action {
-        Action::Left => id.method_index = (id.method_index + n - 1) % n,
-        Action::Right => id.method_index = (id.method_index + 1) % n,
+        Action::Left | Action::Right => {
+            let step = if action == Action::Left { n - 1 } else { 1 };
+            id.method_index = (id.method_index + step) % n;
+            if app.session.confirmed {
+                save(app);
+            }
+        }
         Action::Up => id.cursor = id.cursor.saturating_sub(1),
         Action::Down => id.cursor = (id.cursor + 1).min(N_PARAMS - 1),
         Action::Assist => toggle_assist_value(app),

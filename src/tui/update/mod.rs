@@ -44,9 +44,20 @@ pub fn update(app: &mut App, action: Action) {
             return;
         }
     }
+    if app.save_failure.is_some() {
+        match action {
+            Action::Help => app.help = true,
+            Action::Quit => quit(app),
+            Action::NextStep if !app.editing() => go_to(app, app.step.next()),
+            Action::PrevStep if !app.editing() => go_to(app, app.step.prev()),
+            Action::GoTo(s) if !app.editing() => go_to(app, s),
+            other => effects::while_save_failed(app, other),
+        }
+        return;
+    }
     match action {
         Action::Help => app.help = true,
-        Action::Save => effects::save_and_announce(app),
+        Action::Save | Action::RetrySave => effects::save_and_announce(app),
         Action::Quit => quit(app),
         Action::NextStep => go_to(app, app.step.next()),
         Action::PrevStep => go_to(app, app.step.prev()),

@@ -1,6 +1,6 @@
 //! Step 4: the grid plan's settings, the checked plan, its joint table and the advisor.
 
-use super::effects::push_job;
+use super::effects::{push_job, save};
 use super::input::form_key;
 use crate::export::joints_table::joints_table_csv;
 use crate::tui::action::Action;
@@ -14,6 +14,10 @@ pub fn plan_step(app: &mut App, action: Action) {
         other => {
             if let Some(FormEvent::Changed(_)) = form_key(&mut app.plan.form, &other) {
                 refresh_plan(app);
+                // A choice is in the file from the moment it is made (once there is a file).
+                if app.session.confirmed {
+                    save(app);
+                }
             }
         }
     }

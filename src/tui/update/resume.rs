@@ -13,8 +13,8 @@ use crate::session::{Bench, Capture, Measured, PoseCapture, Session};
 use crate::tui::derive;
 use crate::tui::session_file::SessionFile;
 use crate::tui::state::{
-    App, BenchKind, CheckItem, FieldKind, METHODS, MoveTarget, Phase, PoseErr, RunConfig, Stamp, Step, StepState, Tone,
-    WORLD_LABELS, plan_fields, session_fields,
+    App, BenchKind, CheckItem, DEFAULT_ROUNDS, FieldKind, METHODS, MoveTarget, Phase, PoseErr, RunConfig, Stamp, Step,
+    StepState, Tone, WORLD_LABELS, plan_fields, session_fields,
 };
 use anyhow::Context;
 use std::path::Path;
@@ -67,7 +67,17 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
     use session_fields::*;
     app.nominal = session.stage.params(Path::new("session stage"))?;
     app.created = session.created;
-    let rounds = session.captures.assist_points.iter().map(|p| p.round as usize).max().unwrap_or(4).max(1);
+    // The operator's choice, or (a file without it) the rounds captured; never fewer than
+    // a capture's round.
+    let captured = session.captures.assist_points.iter().map(|p| p.round as usize).max();
+    let rounds = match session.choices.rounds {
+        Some(r) => {
+            let field = app.session.form.get(ROUNDS);
+            field.validate(&r.to_string()).map_err(|why| anyhow::anyhow!("choices.rounds: {why}"))?;
+            (r as usize).max(captured.unwrap_or(0))
+        }
+        None => captured.unwrap_or(DEFAULT_ROUNDS).max(1),
+    };
     set_text(app, TRACKER, format!("{}", session.tracker_sigma_um));
     set_text(app, OPERATOR, session.operator.clone());
     set_text(app, ROUNDS, format!("{rounds}"));

@@ -75,7 +75,7 @@ pub fn apply_session_settings(app: &mut App) -> bool {
             }
         }
     }
-    let rounds = f.get(ROUNDS).value().unwrap_or(4.0).round().max(1.0) as usize;
+    let rounds = app.session.rounds();
     let watch = PathBuf::from(&f.get(WATCH).text);
     if app.world.captured() == 0 && app.assist.captured() == 0 {
         app.world = PointStep::new(&WORLD_LABELS, rounds);
@@ -86,7 +86,7 @@ pub fn apply_session_settings(app: &mut App) -> bool {
             match simulated_stage(app.session.scenario(), app.config.seed, app.session.tracker_um()) {
                 Ok(s) => app.bench = Some(Arc::new(Mutex::new(Box::new(SimBench(s))))),
                 Err(e) => {
-                    app.say(Tone::Bad, format!("simulated stage: {e:#}"));
+                    app.say(Tone::Bad, format!("simulated stage: {}", crate::files::chain_text(&e)));
                     return false;
                 }
             }

@@ -116,3 +116,52 @@ pub fn help(frame: &mut Frame, area: Rect, theme: &Theme) {
         .block(block);
     frame.render_widget(table, r);
 }
+
+/// The failed-save notice over the step: why (the error once, the path), what is in memory
+/// only, that captures are stopped, and the keys that get out of it.
+pub fn save_failed(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
+    let Some(f) = &app.save_failure else { return };
+    let path = f.path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "(no file)".into());
+    let mut text = vec![
+        Line::styled(format!("The session could not be saved to {path}:"), theme.bad),
+        Line::styled(f.error.clone(), theme.text),
+        Line::raw(""),
+        Line::styled(
+            format!(
+                "{} capture(s) since the last save are in memory only. Captures are stopped until a save \
+                 succeeds: free space or fix the folder, then retry, or save the session to another file.",
+                f.unsaved
+            ),
+            theme.warn,
+        ),
+        Line::raw(""),
+    ];
+    match &f.prompt {
+        Some(p) => {
+            text.push(Line::from(vec![
+                Span::styled("save to: ", theme.key),
+                Span::styled(format!("{p}_"), theme.editing),
+            ]));
+            if let Some(e) = &f.prompt_error {
+                text.push(Line::styled(e.clone(), theme.bad));
+            }
+            text.push(Line::styled("Enter: save there   Esc: back", theme.dim));
+        }
+        None => text.push(Line::from(vec![
+            Span::styled("r", theme.key),
+            Span::styled(" / ", theme.dim),
+            Span::styled("C-s", theme.key),
+            Span::styled(" retry the save   ", theme.dim),
+            Span::styled("w", theme.key),
+            Span::styled(" save to another file   ", theme.dim),
+            Span::styled("q", theme.key),
+            Span::styled(" quits once saved", theme.dim),
+        ])),
+    }
+    let w = 78.min(area.width);
+    let h = 14.min(area.height);
+    let r = Rect { x: area.x + (area.width - w) / 2, y: area.y + (area.height - h) / 2, width: w, height: h };
+    frame.render_widget(Clear, r);
+    let block = panel("NOT SAVED: captures stopped", theme);
+    frame.render_widget(Paragraph::new(text).wrap(Wrap { trim: false }).block(block), r);
+}

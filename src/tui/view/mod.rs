@@ -36,6 +36,7 @@ pub fn render(frame: &mut Frame, app: &App, theme: &Theme) {
     render_step(frame, main, app, theme);
     chrome::status(frame, status, app, theme);
     chrome::footer(frame, footer, app, theme);
+    chrome::save_failed(frame, body, app, theme);
     if app.help {
         chrome::help(frame, area, theme);
     }
