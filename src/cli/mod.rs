@@ -26,10 +26,17 @@ use std::process::ExitCode;
 
 /// prrcal: calibration workbench for a 3PRR planar parallel stage.
 #[derive(Debug, Parser)]
-#[command(name = "prrcal", version, about, long_about = None)]
+#[command(name = "prrcal", version, about, long_about = None, args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// With no subcommand (the workbench on a new session): the simulated stage's visible
+    /// delay per move or measurement (ms), as `prrcal tui --delay-ms N`.
+    #[arg(long, default_value_t = 120)]
+    pub delay_ms: u64,
+    /// With no subcommand: the seed of the simulated stage, as `prrcal tui --seed N`.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 #[derive(Debug, Subcommand)]
@@ -125,7 +132,7 @@ pub fn main() -> ExitCode {
         Some(Command::Import(a)) => import::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
         Some(Command::Tui(a)) => tui::run(&a),
-        None => tui::run(&tui::TuiArgs { delay_ms: 120, seed: 1, session: None }),
+        None => tui::run(&tui::TuiArgs { delay_ms: cli.delay_ms, seed: cli.seed, session: None }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
