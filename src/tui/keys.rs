@@ -86,23 +86,6 @@ pub static BINDINGS: &[Binding] = &[
         scope: Scope::Editing,
         in_footer: true,
     },
-    // After a failed save.
-    Binding {
-        keys: &[typed('r')],
-        label: "r",
-        action: Action::RetrySave,
-        what: "retry the save",
-        scope: Scope::SaveFailed,
-        in_footer: true,
-    },
-    Binding {
-        keys: &[typed('w')],
-        label: "w",
-        action: Action::SaveElsewhere,
-        what: "save elsewhere",
-        scope: Scope::SaveFailed,
-        in_footer: true,
-    },
     // Steps.
     Binding {
         keys: &[key(KeyCode::Enter)],
@@ -240,6 +223,24 @@ pub static BINDINGS: &[Binding] = &[
         scope: Scope::Global,
         in_footer: true,
     },
+    // After a failed save (no other binding of these modes takes r or w; last, so that
+    // the help overlay lists the everyday keys first).
+    Binding {
+        keys: &[typed('r')],
+        label: "r",
+        action: Action::RetrySave,
+        what: "retry the save",
+        scope: Scope::SaveFailed,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[typed('w')],
+        label: "w",
+        action: Action::SaveElsewhere,
+        what: "save elsewhere",
+        scope: Scope::SaveFailed,
+        in_footer: true,
+    },
 ];
 
 impl Binding {
@@ -250,8 +251,8 @@ impl Binding {
             (Scope::Editing, _) | (_, Mode::Editing) => false,
             (Scope::Global, _) => true,
             (Scope::Steps(steps), Mode::Normal(s)) => steps.contains(&s),
-            (Scope::Steps(_), Mode::Help) | (Scope::SaveFailed, Mode::Help | Mode::SaveFailed) => true,
-            (Scope::Steps(_), Mode::SaveFailed) | (Scope::SaveFailed, Mode::Normal(_)) => false,
+            (Scope::Steps(_), Mode::Help) | (Scope::SaveFailed, Mode::SaveFailed) => true,
+            (Scope::Steps(_), Mode::SaveFailed) | (Scope::SaveFailed, Mode::Normal(_) | Mode::Help) => false,
         }
     }
 
