@@ -329,9 +329,9 @@ mod tests {
 
     #[test]
     fn not_utf8_names_line_byte_and_column() {
-        let bytes = b"ab\ncd\xffe";
-        let e = std::str::from_utf8(bytes).unwrap_err();
-        let text = FileError::not_utf8(Path::new("f"), bytes, e).to_string();
+        let bytes: Vec<u8> = [&b"ab\ncd"[..], &[0xff], b"e"].concat();
+        let e = std::str::from_utf8(&bytes).unwrap_err();
+        let text = FileError::not_utf8(Path::new("f"), &bytes, e).to_string();
         assert_eq!(text, "f, line 2, byte 6 (column 3): not UTF-8 text (byte 0xff); save the file as UTF-8");
     }
 

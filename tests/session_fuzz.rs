@@ -204,3 +204,133 @@ fn csv_readers_survive_arbitrary_bytes_and_mutations() {
     });
     assert_eq!(n + m + t + r, 4 * CASES);
 }
+
+/// The long soak of every reader (issue 18), not in CI: `PRRCAL_FUZZ_INPUTS` inputs
+/// (default 1,000,000) of mutated valid files and random bytes over the session, stage,
+/// parameter-CSV, tracker-CSV (3D and planar), joint, angle-round and grid readers. Counts
+/// panics (caught) and refusals whose message names no position (line, byte, column or
+/// field); both must be zero. Run with
+/// `cargo test --release --test session_fuzz -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn every_reader_soak_counts_panics_and_messages_without_a_position() {
+    let inputs: u64 = std::env::var("PRRCAL_FUZZ_INPUTS").ok().and_then(|v| v.parse().ok()).unwrap_or(1_000_000);
+    let planar = "label,x_mm,y_mm\nW_cso,0,0\nW_csx,20,0.001\nW_csy,0.002,20\nP,1,2\n";
+    let joints = "q1_mm,q2_mm,q3_mm\n126.224,126.224,126.224\n126.3,126.1,126.2\n";
+    let grid = "target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm,meas_x_mm,meas_y_mm,meas_theta_deg\n\
+                0,0,60,126.224,126.224,126.224,0.001,-0.002,60.0001\n2.5,0,60,124.1,128.3,126.2,2.501,0.001,59.9999\n";
+    let bases: Vec<(&str, Vec<u8>)> = vec![
+        ("session", valid_session_text().into_bytes()),
+        ("stage", include_bytes!("../fixtures/nominal.ron").to_vec()),
+        ("params", params_csv(&Params::nominal()).into_bytes()),
+        ("tracker", include_bytes!("../fixtures/paper/table5.csv").to_vec()),
+        ("tracker", planar.as_bytes().to_vec()),
+        ("joints", joints.as_bytes().to_vec()),
+        ("rounds", include_bytes!("../fixtures/paper/table7_rounds.csv").to_vec()),
+        ("grid", grid.as_bytes().to_vec()),
+    ];
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let (mut panics, mut refused, mut loaded, mut unpositioned) = (0u64, 0u64, 0u64, 0u64);
+    // Refusals without a position, by the shape of the message (digits dropped).
+    let mut examples: std::collections::BTreeMap<String, (u64, String)> = Default::default();
+    let mut note = |msg: String| {
+        let shape: String = msg.chars().filter(|c| !c.is_ascii_digit()).take(90).collect();
+        examples.entry(shape).or_insert((0, msg)).0 += 1;
+    };
+    let positioned =
+        |m: &str| [", line ", ", byte ", "column", "field `", "schema version"].iter().any(|p| m.contains(p));
+    std::panic::set_hook(Box::new(|_| {}));
+    for i in 0..inputs {
+        let (kind, base) = &bases[(i % bases.len() as u64) as usize];
+        let bytes = if next() % 10 == 0 {
+            (0..next() % 300).map(|_| next() as u8).collect::<Vec<u8>>()
+        } else {
+            let edits: Vec<Edit> = (0..1 + next() % 5)
+                .map(|_| match next() % 5 {
+                    0 => Edit::Flip(next() as usize, next() as u8),
+                    1 => Edit::Delete(next() as usize, 1 + (next() % 40) as usize),
+                    2 => Edit::Insert(next() as usize, (next() % TOKENS.len() as u64) as usize),
+                    3 => Edit::Truncate(next() as usize),
+                    _ => Edit::Duplicate(next() as usize, 1 + (next() % 200) as usize),
+                })
+                .collect();
+            mutate(base, &edits)
+        };
+        let outcome = std::panic::catch_unwind(|| read_any(kind, &bytes));
+        match outcome {
+            Err(_) => {
+                panics += 1;
+                note(format!("PANIC in {kind}: {:?}", String::from_utf8_lossy(&bytes)));
+            }
+            Ok(None) => loaded += 1,
+            Ok(Some(msg)) => {
+                refused += 1;
+                if !positioned(&msg) {
+                    unpositioned += 1;
+                    note(format!("{kind}: {msg}"));
+                }
+            }
+        }
+    }
+    let _ = std::panic::take_hook();
+    eprintln!(
+        "reader soak: {inputs} inputs, {loaded} loaded, {refused} refused, {panics} panics, {unpositioned} \
+         refusals without a position"
+    );
+    for (n, e) in examples.values() {
+        eprintln!("  {n} x {e}");
+    }
+    assert_eq!((panics, unpositioned), (0, 0), "{examples:#?}");
+}
+
+/// Inputs that found bugs (issue 18), named `KIND-what.EXT`: each is refused with a message
+/// that names its position, without a panic.
+#[test]
+fn the_fuzz_regressions_are_refused_with_a_position() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/fuzz");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let kind = name.split('-').next().unwrap();
+        let msg = read_any(kind, &std::fs::read(&path).unwrap()).unwrap_or_else(|| panic!("{name} is refused"));
+        assert!([", line ", ", byte ", "field `"].iter().any(|p| msg.contains(p)), "{name}: {msg}");
+        n += 1;
+    }
+    assert!(n >= 3, "{n} regression inputs");
+}
+
+/// Read `bytes` as a file of `kind` the way the commands do (bytes checked as UTF-8 with
+/// the position of a bad byte): `None` when it loads, the error message when refused.
+fn read_any(kind: &str, bytes: &[u8]) -> Option<String> {
+    use prrcal::files::FileError;
+    use prrcal::measure::grid_csv::parse_grid_csv;
+    let p = Path::new(if kind == "session" || kind == "stage" { "f.ron" } else { "f.csv" });
+    let text = match std::str::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => return Some(FileError::not_utf8(p, bytes, e).to_string()),
+    };
+    let err: Option<String> = match kind {
+        "session" => parse_session(p, text).err().map(|e| e.to_string()),
+        "stage" => match parse_stage_ron(p, text) {
+            Ok(sf) => sf.params(p).err().map(|e| e.to_string()),
+            Err(e) => Some(e.to_string()),
+        },
+        "params" => parse_params_csv(p, text, &Params::nominal()).err().map(|e| e.to_string()),
+        "tracker" => parse_tracker_csv(p, text).err().map(|e| e.to_string()),
+        "joints" => parse_joints_csv(p, text).err().map(|e| e.to_string()),
+        "rounds" => parse_angle_rounds(p, text).err().map(|e| e.to_string()),
+        "grid" => parse_grid_csv(p, text, false).err().map(|e| e.to_string()),
+        _ => unreachable!(),
+    };
+    if let Some(m) = &err {
+        assert!(m.starts_with("f."), "a refusal names the file: {m}");
+    }
+    err
+}

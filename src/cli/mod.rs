@@ -52,6 +52,10 @@ pub enum Command {
     /// A long synthetic capture run saving after every capture (for the kill test).
     #[command(hide = true)]
     CaptureRun(capture_run::CaptureRunArgs),
+    /// A whole simulated calibration through the workbench's state machine, acknowledging
+    /// each save (for the TUI kill soak).
+    #[command(hide = true)]
+    TuiRun(TuiRunArgs),
     /// Which error source moves which output: GESI per parameter (paper Eq. 8, Figs. 3-5).
     Gesi(gesi::GesiArgs),
     /// Error distribution maps and curves (paper Figs. 6, 8, 15, 16) as PNG, SVG and CSV.
@@ -82,6 +86,16 @@ pub enum Command {
     /// The step-by-step workbench (also what `prrcal` with no arguments opens): resume
     /// SESSION.ron, or start it on the simulated stage.
     Tui(tui::TuiArgs),
+}
+
+/// `prrcal tui-run SESSION [--seed N]` (hidden).
+#[derive(Debug, clap::Args)]
+pub struct TuiRunArgs {
+    /// Session file (created, or resumed when it exists)
+    pub session: std::path::PathBuf,
+    /// Seed of the simulated stage
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
 }
 
 /// Output format of tables.
@@ -118,6 +132,7 @@ pub fn main() -> ExitCode {
         Some(Command::Fk(a)) => kin::fk(&a),
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::CaptureRun(a)) => capture_run::run(&a),
+        Some(Command::TuiRun(a)) => crate::tui::soak::run(&a.session, a.seed),
         Some(Command::Gesi(a)) => gesi::run(&a),
         Some(Command::Map(a)) => map::run(&a),
         Some(Command::Diff(a)) => diff::run(&a),

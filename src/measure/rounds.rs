@@ -69,7 +69,12 @@ pub fn parse_angle_rounds(path: &Path, text: &str) -> Result<AngleRounds, FileEr
         }
     }
     match errors.len() {
-        0 if rounds.is_empty() => Err(FileError::bad(path, None, None, "no rounds given")),
+        0 if rounds.is_empty() => Err(FileError::bad(
+            path,
+            Some(text.lines().count() + 1),
+            None,
+            format!("no rounds given; expected a row of {} after the header", names.join(",")),
+        )),
         0 => Ok(AngleRounds { names, rounds }),
         1 => Err(errors.remove(0)),
         _ => Err(FileError::Many(errors)),

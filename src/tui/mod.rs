@@ -8,6 +8,7 @@ pub mod action;
 pub mod derive;
 pub mod keys;
 pub mod session_file;
+pub mod soak;
 pub mod state;
 pub mod update;
 pub mod view;
