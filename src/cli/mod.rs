@@ -28,10 +28,17 @@ use std::process::ExitCode;
 
 /// prrcal: calibration workbench for a 3PRR planar parallel stage.
 #[derive(Debug, Parser)]
-#[command(name = "prrcal", version, about, long_about = None)]
+#[command(name = "prrcal", version, about, long_about = None, args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// With no subcommand (the workbench on a new session): the simulated stage's visible
+    /// delay per move or measurement (ms), as `prrcal tui --delay-ms N`.
+    #[arg(long, default_value_t = 120)]
+    pub delay_ms: u64,
+    /// With no subcommand: the seed of the simulated stage, as `prrcal tui --seed N`.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 #[derive(Debug, Subcommand)]
@@ -47,6 +54,10 @@ pub enum Command {
     /// A long synthetic capture run saving after every capture (for the kill test).
     #[command(hide = true)]
     CaptureRun(capture_run::CaptureRunArgs),
+    /// A whole simulated calibration through the workbench's state machine, acknowledging
+    /// each save (for the TUI kill soak).
+    #[command(hide = true)]
+    TuiRun(TuiRunArgs),
     /// Which error source moves which output: GESI per parameter (paper Eq. 8, Figs. 3-5).
     Gesi(gesi::GesiArgs),
     /// Error distribution maps and curves (paper Figs. 6, 8, 15, 16) as PNG, SVG and CSV.
@@ -77,6 +88,16 @@ pub enum Command {
     /// The step-by-step workbench (also what `prrcal` with no arguments opens): resume
     /// SESSION.ron, or start it on the simulated stage.
     Tui(tui::TuiArgs),
+}
+
+/// `prrcal tui-run SESSION [--seed N]` (hidden).
+#[derive(Debug, clap::Args)]
+pub struct TuiRunArgs {
+    /// Session file (created, or resumed when it exists)
+    pub session: std::path::PathBuf,
+    /// Seed of the simulated stage
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
 }
 
 /// Output format of tables.
@@ -113,6 +134,7 @@ pub fn main() -> ExitCode {
         Some(Command::Fk(a)) => kin::fk(&a),
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::CaptureRun(a)) => capture_run::run(&a),
+        Some(Command::TuiRun(a)) => crate::tui::soak::run(&a.session, a.seed),
         Some(Command::Gesi(a)) => gesi::run(&a),
         Some(Command::Map(a)) => map::run(&a),
         Some(Command::Diff(a)) => diff::run(&a),
@@ -127,12 +149,12 @@ pub fn main() -> ExitCode {
         Some(Command::Import(a)) => import::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
         Some(Command::Tui(a)) => tui::run(&a),
-        None => tui::run(&tui::TuiArgs { delay_ms: 120, seed: 1, session: None }),
+        None => tui::run(&tui::TuiArgs { delay_ms: cli.delay_ms, seed: cli.seed, session: None }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", crate::files::chain_text(&e));
             if is_bad_input(&e) { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }

@@ -15,6 +15,8 @@ pub enum Scope {
     Steps(&'static [Step]),
     /// While a field is being edited (typed characters go into it).
     Editing,
+    /// After a failed save, until a save succeeds (captures are stopped).
+    SaveFailed,
 }
 
 /// One key (code + modifiers) of a binding.
@@ -221,6 +223,24 @@ pub static BINDINGS: &[Binding] = &[
         scope: Scope::Global,
         in_footer: true,
     },
+    // After a failed save (no other binding of these modes takes r or w; last, so that
+    // the help overlay lists the everyday keys first).
+    Binding {
+        keys: &[typed('r')],
+        label: "r",
+        action: Action::RetrySave,
+        what: "retry the save",
+        scope: Scope::SaveFailed,
+        in_footer: true,
+    },
+    Binding {
+        keys: &[typed('w')],
+        label: "w",
+        action: Action::SaveElsewhere,
+        what: "save elsewhere",
+        scope: Scope::SaveFailed,
+        in_footer: true,
+    },
 ];
 
 impl Binding {
@@ -231,7 +251,8 @@ impl Binding {
             (Scope::Editing, _) | (_, Mode::Editing) => false,
             (Scope::Global, _) => true,
             (Scope::Steps(steps), Mode::Normal(s)) => steps.contains(&s),
-            (Scope::Steps(_), Mode::Help) => true,
+            (Scope::Steps(_), Mode::Help) | (Scope::SaveFailed, Mode::SaveFailed) => true,
+            (Scope::Steps(_), Mode::SaveFailed) | (Scope::SaveFailed, Mode::Normal(_) | Mode::Help) => false,
         }
     }
 
@@ -282,6 +303,7 @@ pub fn help_rows() -> Vec<(String, &'static str, &'static str)> {
             let scope = match b.scope {
                 Scope::Global => "any step".to_string(),
                 Scope::Editing => "editing".to_string(),
+                Scope::SaveFailed => "save failed".to_string(),
                 Scope::Steps(s) => {
                     format!("step {}", s.iter().map(|s| (s.index() + 1).to_string()).collect::<Vec<_>>().join(", "))
                 }
@@ -306,6 +328,7 @@ mod tests {
                 Scope::Global => Mode::Normal(Step::Session),
                 Scope::Steps(s) => Mode::Normal(s[0]),
                 Scope::Editing => Mode::Editing,
+                Scope::SaveFailed => Mode::SaveFailed,
             };
             for key in b.keys {
                 let got = dispatch(mode, &KeyEvent::new(key.code, key.mods)).expect("bound key dispatches");
