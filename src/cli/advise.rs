@@ -333,16 +333,16 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
             "method", "RMS at targets", "RMS workspace", "max workspace", "dtheta at targets", "dtheta workspace"
         );
         for m in &preds {
-            match (&m.failure, m.inside, m.workspace) {
+            match (&m.failure, m.inside.zip(m.inside_arcsec), m.workspace.zip(m.workspace_arcsec)) {
                 (Some(e), _, _) => println!("  {:<20} failed: {e}", m.method.name()),
-                (None, Some(i), Some(w)) => println!(
+                (None, Some((i, ia)), Some((w, wa))) => println!(
                     "  {:<20} {:>13.2} um {:>13.2} um {:>13.2} um {:>11.1} arcsec {:>11.1} arcsec",
                     m.method.name(),
                     i.0,
                     w.0,
                     w.1,
-                    m.inside_arcsec.unwrap_or(f64::NAN),
-                    m.workspace_arcsec.unwrap_or(f64::NAN)
+                    ia,
+                    wa
                 ),
                 _ => println!("  {:<20} no covariance", m.method.name()),
             }

@@ -100,7 +100,6 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         return Err(BadInput("--rounds is 0; expected at least 1".into()).into());
     }
     let mut cfg = CampaignConfig::paper(a.scenario.into(), a.seed);
-    cfg.validate_with = None;
     cfg.plan = a.plan.grid_plan();
     cfg.validation = cfg.plan.interleaved();
     cfg.rounds = a.rounds;

@@ -179,7 +179,8 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
 
     // Covariance and prediction at the solution. Combined's prior rows are its held angles.
     let gm = grid_model(&fitted, &obs.obs, &sigma).map_err(kin("evaluating the model at the solution"))?;
-    let held_prior = assist.map(|a| AssistPrior::new(a, &from_assist, Correlations::Dropped));
+    let held_prior =
+        assist.filter(|_| !from_assist.is_empty()).map(|a| AssistPrior::new(a, &from_assist, Correlations::Dropped));
     let model_prior = if method == Method::Fused { prior.as_ref() } else { held_prior.as_ref() };
     let dm = DataModel::new(&gm.h, model_prior);
     let mut fit_rows: Vec<usize> = (0..dm.grid_rows).collect();
