@@ -10,8 +10,6 @@
 #![forbid(unsafe_code)]
 
 pub mod analysis;
-pub mod bench;
-pub mod cli;
 pub mod export;
 pub mod files;
 pub mod identify;
@@ -20,4 +18,3 @@ pub mod model;
 pub mod rng;
 pub mod session;
 pub mod sim;
-pub mod tui;

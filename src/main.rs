@@ -1,4 +1,9 @@
-//! The `prrcal` binary: the headless CLI (and, with no arguments, the TUI).
+//! The `prrcal` binary: the headless CLI (and, with no arguments, the TUI). Both are thin
+//! shells over the library, the pure core.
+
+mod bench;
+mod cli;
+mod tui;
 
 #[global_allocator]
 static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
@@ -12,7 +17,7 @@ fn main() -> std::process::ExitCode {
         );
         return std::process::ExitCode::from(2);
     }
-    prrcal::cli::main()
+    cli::main()
 }
 
 /// .cargo/config.toml builds for x86-64-v3. `is_x86_feature_detected!` answers `true` at

@@ -2,7 +2,6 @@
 //! another prrcal command; nothing waits on a FIFO. Run as the real binary.
 
 use assert_cmd::Command;
-use predicates::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -141,41 +140,3 @@ fn an_unusable_assistant_sigma_names_the_assistant_file() {
     once(&err, &twice.display().to_string());
 }
 
-/// A session the TUI saved after one or two W points (W_cso given, W_csx and W_csy not yet):
-/// the TUI resumes it, and `replay` reads it too, with a note (docs/session.md).
-#[test]
-fn a_session_killed_between_the_w_points_replays_with_a_note() {
-    use prrcal::tui::action::Action;
-    use prrcal::tui::session_file::SessionFile;
-    use prrcal::tui::state::{App, RunConfig};
-    use prrcal::tui::update::{resume, update};
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("s.ron");
-    let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
-    let mut app = App::new(config.clone(), Box::new(SessionFile::create(&path).unwrap()));
-    // Manual bench: type the W points.
-    let act = |app: &mut App, actions: &[Action]| actions.iter().for_each(|a| update(app, a.clone()));
-    act(&mut app, &vec![Action::Up; 6]);
-    act(&mut app, &[Action::Right]);
-    act(&mut app, &vec![Action::Down; 6]);
-    act(&mut app, &[Action::Confirm]);
-    for (k, xyz) in [[0.0, 0.0, 0.0], [20.0, 0.0, 0.0]].iter().enumerate() {
-        for v in xyz {
-            act(&mut app, &[Action::Confirm]);
-            act(&mut app, &v.to_string().chars().map(Action::Input).collect::<Vec<_>>());
-            act(&mut app, &[Action::Confirm]);
-        }
-        assert_eq!(app.world.captured(), k + 1);
-        let copy = dir.path().join(format!("after-{}.ron", k + 1));
-        std::fs::copy(&path, &copy).unwrap();
-        let missing = if k == 0 { "W_cso given but W_csx, W_csy missing" } else { "W_csx given but W_csy missing" };
-        for f in [copy.clone(), PathBuf::from(format!("{}.bak", path.display()))] {
-            if !f.exists() {
-                continue;
-            }
-            prrcal().arg("replay").arg(&f).assert().success().stdout(predicate::str::contains("note:"));
-        }
-        prrcal().arg("replay").arg(&copy).assert().success().stdout(predicate::str::contains(missing));
-        resume(&copy, config.clone()).expect("the TUI resumes it");
-    }
-}

@@ -80,7 +80,7 @@ fn sigkill_at_random_moments_never_loses_an_acknowledged_capture() {
 #[test]
 #[ignore]
 fn tui_sigkill_soak_never_loses_an_acknowledged_capture() {
-    use prrcal::tui::soak::captures_digest;
+    use prrcal::session::soak::captures_digest;
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
     let kills = env("PRRCAL_SOAK_KILLS", 1000) as usize;
     let max_ms = env("PRRCAL_SOAK_MAX_MS", 1500) as f64;

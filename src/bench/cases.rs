@@ -1,18 +1,18 @@
 //! The benchmark cases of issue 8, each a function returning a [`BenchResult`].
 
 use super::{BenchResult, time_runs};
-use crate::analysis::maps::ErrorMap;
-use crate::analysis::region::Region;
-use crate::identify::montecarlo::{campaign_assist, campaign_precision};
-use crate::identify::{IdentifyInput, Method, PoseSigma, identify};
-use crate::measure::AssistParams;
-use crate::model::kinematics::Prepared;
-use crate::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG, gauge};
-use crate::rng::{normal, seeded, uniform};
-use crate::session::derive::recompute;
-use crate::session::read_session;
-use crate::session::replay::compare;
-use crate::sim::{Campaign, CampaignConfig, EvalSet, Scenario, evaluate, simulate};
+use prrcal::analysis::maps::ErrorMap;
+use prrcal::analysis::region::Region;
+use prrcal::identify::montecarlo::{campaign_assist, campaign_precision};
+use prrcal::identify::{IdentifyInput, Method, PoseSigma, identify};
+use prrcal::measure::AssistParams;
+use prrcal::model::kinematics::Prepared;
+use prrcal::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG, gauge};
+use prrcal::rng::{normal, seeded, uniform};
+use prrcal::session::derive::recompute;
+use prrcal::session::read_session;
+use prrcal::session::replay::compare;
+use prrcal::sim::{Campaign, CampaignConfig, EvalSet, Scenario, evaluate, simulate};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -124,7 +124,7 @@ pub fn error_map(effort: Effort) -> BenchResult {
     let side = if effort.scale >= 1.0 { 201 } else { 61 };
     let step = 80.0 / (side - 1) as f64;
     let region = Region::workspace_with_step(THETA0_DEG.to_radians(), step).expect("valid lattice");
-    let dq = crate::identify::tolerance(0.01, 0.01);
+    let dq = prrcal::identify::tolerance(0.01, 0.01);
     let p = Params::nominal();
     let (times, checksum) = time_runs(effort.warmup, effort.repeats, || {
         let m = ErrorMap::predicted(&p, &region, &dq).expect("the workspace is not empty");
@@ -157,7 +157,7 @@ fn paper_campaign(seed: u64) -> (Campaign, AssistParams, PoseSigma) {
 /// `identify` call (fit, covariance, identifiability and residual reports), which does more
 /// than the references and so is reported without one.
 pub fn identification(effort: Effort) -> Vec<BenchResult> {
-    use crate::identify::{decoupled, exact, observations};
+    use prrcal::identify::{decoupled, exact, observations};
     let (c, a, precision) = paper_campaign(11);
     let mut input = IdentifyInput::new(Params::nominal(), &c.grid, Some(&a), precision);
     // The fit, its covariance and the identifiability report: what the operator waits for
@@ -249,7 +249,7 @@ pub enum McIdentify {
 /// residual on the standard regions), parallel over campaigns with one seed per campaign
 /// index, reduced in index order.
 pub fn monte_carlo(effort: Effort, method: Method, how: McIdentify) -> BenchResult {
-    use crate::identify::{exact, observations};
+    use prrcal::identify::{exact, observations};
     let n = effort.size(200);
     let set = EvalSet::with_step(MC_EVAL_STEP_MM);
     let (times, checksum) = time_runs(effort.warmup.min(1), effort.repeats.min(5), || {

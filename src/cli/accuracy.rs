@@ -2,9 +2,9 @@
 //! Monte Carlo accuracy study of the identification methods on simulated campaigns.
 
 use super::BadInput;
-use crate::identify::Method;
-use crate::identify::montecarlo::{StudyOptions, accuracy_study};
-use crate::sim::Scenario;
+use prrcal::identify::Method;
+use prrcal::identify::montecarlo::{StudyOptions, accuracy_study};
+use prrcal::sim::Scenario;
 use anyhow::Result;
 use clap::Args;
 
@@ -23,7 +23,7 @@ pub struct AccuracyArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Evaluation lattice step (mm)
-    #[arg(long, default_value_t = crate::sim::evaluate::EVAL_STEP_MM)]
+    #[arg(long, default_value_t = prrcal::sim::evaluate::EVAL_STEP_MM)]
     pub step: f64,
     /// Lattice step of each method's predicted figure (mm)
     #[arg(long, default_value_t = 1.0)]

@@ -7,19 +7,19 @@
 use super::BadInput;
 use super::args::{ImageFormat, params_arg};
 use super::output::write_figure;
-use crate::analysis::advisor::{Scoring, monte_carlo_methods, predict_methods};
-use crate::analysis::design::{
+use prrcal::analysis::advisor::{Scoring, monte_carlo_methods, predict_methods};
+use prrcal::analysis::design::{
     PoseNoise, d_optimal, information, jacobian, monte_carlo, pose_noise, posterior, predicted_dp_um,
     predicted_dtheta_arcsec, tolerance_prior, unobservable, weak_directions,
 };
-use crate::analysis::figures::{DEFAULT_SIZE, Figure, Overlay};
-use crate::analysis::region::Region;
-use crate::analysis::uncertainty::{Covariance, UncertaintyMap};
-use crate::identify::Method;
-use crate::measure::grid_plan::GridPlan;
-use crate::model::workspace::reach_margin_mm;
-use crate::model::{ErrorJacobian, PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, param_label};
-use crate::sim::Scenario;
+use prrcal::analysis::figures::{DEFAULT_SIZE, Figure, Overlay};
+use prrcal::analysis::region::Region;
+use prrcal::analysis::uncertainty::{Covariance, UncertaintyMap};
+use prrcal::identify::Method;
+use prrcal::measure::grid_plan::GridPlan;
+use prrcal::model::workspace::reach_margin_mm;
+use prrcal::model::{ErrorJacobian, PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, param_label};
+use prrcal::sim::Scenario;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;

@@ -2,9 +2,9 @@
 //! paper's scenarios, the region of an analysis and the picture formats.
 
 use super::BadInput;
-use crate::analysis::{PaperScenario, Region};
-use crate::export::params_file::load_params;
-use crate::model::{Params, THETA0_DEG};
+use prrcal::analysis::{PaperScenario, Region};
+use prrcal::export::params_file::load_params;
+use prrcal::model::{Params, THETA0_DEG};
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 use std::path::PathBuf;

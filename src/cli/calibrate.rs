@@ -3,16 +3,16 @@
 //! and print the identification, identifiability and validation reports.
 
 use super::BadInput;
-use crate::export::params_file::{load_params, save_params};
-use crate::files::FileError;
-use crate::identify::observations::pose_problem;
-use crate::identify::report::{identifiability_text, identification_text, validation_text};
-use crate::identify::{IdentifyError, IdentifyInput, MIN_POSES, Method, PoseSigma, identify, tolerance, validate};
-use crate::measure::assist::{AssistInput, AssistOptions, assist};
-use crate::measure::grid_csv::{GridFile, read_grid_csv};
-use crate::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
-use crate::model::Params;
-use crate::model::kinematics::Prepared;
+use prrcal::export::params_file::{load_params, save_params};
+use prrcal::files::FileError;
+use prrcal::identify::observations::pose_problem;
+use prrcal::identify::report::{identifiability_text, identification_text, validation_text};
+use prrcal::identify::{IdentifyError, IdentifyInput, MIN_POSES, Method, PoseSigma, identify, tolerance, validate};
+use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
+use prrcal::measure::grid_csv::{GridFile, read_grid_csv};
+use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use prrcal::model::Params;
+use prrcal::model::kinematics::Prepared;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! prints `saved SEQ` once each save has returned. The workload of the kill test
 //! (`tests/session_kill.rs`); resumes the file when it exists.
 
-use crate::session::{Store, soak};
+use prrcal::session::{Store, soak};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;

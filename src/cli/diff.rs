@@ -1,11 +1,11 @@
 //! `prrcal diff A.ron B.ron`: two calibrations of one stage side by side.
 
 use super::{BadInput, Format};
-use crate::analysis::diff::{ParamDiff, compare, significant};
-use crate::files::exact;
-use crate::model::{PER_CHAIN, ParamKind, ParamVector, Params};
-use crate::session::schema::ParamTable;
-use crate::session::{Session, read_session};
+use prrcal::analysis::diff::{ParamDiff, compare, significant};
+use prrcal::files::exact;
+use prrcal::model::{PER_CHAIN, ParamKind, ParamVector, Params};
+use prrcal::session::schema::ParamTable;
+use prrcal::session::{Session, read_session};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -92,12 +92,12 @@ pub fn run(a: &DiffArgs) -> Result<()> {
     let (ta, what_a) = pick(&sa, &a.a, a.source)?;
     let (tb, what_b) = pick(&sb, &a.b, a.source)?;
     let ((mut pa, sig_a), (mut pb, sig_b)) = (table_params(ta), table_params(tb));
-    let axis = |p: &Params| crate::sim::evaluate::arcsec(crate::model::gauge::platform_axis_angle(p));
+    let axis = |p: &Params| prrcal::sim::evaluate::arcsec(prrcal::model::gauge::platform_axis_angle(p));
     let (phi_a, phi_b) = (axis(&pa), axis(&pb));
     if a.align_platform_axis {
-        let theta0 = crate::model::THETA0_DEG.to_radians();
-        pa = crate::model::gauge::align_platform_axis(&pa, theta0);
-        pb = crate::model::gauge::align_platform_axis(&pb, theta0);
+        let theta0 = prrcal::model::THETA0_DEG.to_radians();
+        pa = prrcal::model::gauge::align_platform_axis(&pa, theta0);
+        pb = prrcal::model::gauge::align_platform_axis(&pb, theta0);
     }
     let d = compare(&pa, &sig_a, &pb, &sig_b);
     match a.format {

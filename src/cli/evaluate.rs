@@ -3,10 +3,10 @@
 
 use super::output::fixed;
 use super::{BadInput, Format};
-use crate::export::params_file::load_params;
-use crate::files::exact;
-use crate::sim::evaluate::{EVAL_STEP_MM, RegionError};
-use crate::sim::{EvalSet, evaluate_against_nominal};
+use prrcal::export::params_file::load_params;
+use prrcal::files::exact;
+use prrcal::sim::evaluate::{EVAL_STEP_MM, RegionError};
+use prrcal::sim::{EvalSet, evaluate_against_nominal};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;

@@ -5,16 +5,16 @@
 //! The files carry no capture times, so the captures have none (`at: None`).
 
 use super::replay::{recompute_session, report};
-use crate::export::params_file::{StageFile, parse_params_csv, parse_stage_ron};
-use crate::files::read_text;
-use crate::identify::Method;
-use crate::measure::grid_csv::read_grid_csv;
-use crate::measure::rounds::read_angle_rounds;
-use crate::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
-use crate::model::Params;
-use crate::session::record::{first_captures, from_campaign, record_assist, record_poses};
-use crate::session::{Bench, Session, Store, Timestamp};
-use crate::sim::Campaign;
+use prrcal::export::params_file::{StageFile, parse_params_csv, parse_stage_ron};
+use prrcal::files::read_text;
+use prrcal::identify::Method;
+use prrcal::measure::grid_csv::read_grid_csv;
+use prrcal::measure::rounds::read_angle_rounds;
+use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use prrcal::model::Params;
+use prrcal::session::record::{first_captures, from_campaign, record_assist, record_poses};
+use prrcal::session::{Bench, Session, Store, Timestamp};
+use prrcal::sim::Campaign;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};

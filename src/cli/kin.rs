@@ -3,8 +3,8 @@
 use super::args::params_arg;
 use super::output::fixed;
 use super::{BadInput, Format};
-use crate::files::exact;
-use crate::model::{Joints, Pose, forward, forward_robust, home, inverse};
+use prrcal::files::exact;
+use prrcal::model::{Joints, Pose, forward, forward_robust, home, inverse};
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -45,7 +45,7 @@ pub struct FkArgs {
 fn parse_seed(s: &str) -> Result<Pose, String> {
     let v: Vec<f64> = s
         .split(',')
-        .map(crate::files::parse_finite)
+        .map(prrcal::files::parse_finite)
         .collect::<Result<_, _>>()
         .map_err(|e| format!("{e}; expected X_MM,Y_MM,THETA_DEG"))?;
     match v[..] {

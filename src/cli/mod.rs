@@ -16,13 +16,13 @@ mod kin;
 mod map;
 mod output;
 mod plan;
-mod replay;
+pub(crate) mod replay;
 mod report;
 mod simulate;
 mod tui;
 
-use crate::files::FileError;
-use crate::model::KinError;
+use prrcal::files::FileError;
+use prrcal::model::KinError;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
 
@@ -120,8 +120,8 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<BadInput>()
             || c.is::<FileError>()
-            || c.is::<crate::session::SessionError>()
-            || c.downcast_ref::<crate::analysis::AnalysisError>().is_some_and(|a| a.is_input_fault())
+            || c.is::<prrcal::session::SessionError>()
+            || c.downcast_ref::<prrcal::analysis::AnalysisError>().is_some_and(|a| a.is_input_fault())
             || matches!(c.downcast_ref::<KinError>(), Some(KinError::Unreachable { .. } | KinError::NonFinite { .. }))
     })
 }
@@ -154,7 +154,7 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", crate::files::chain_text(&e));
+            eprintln!("error: {}", prrcal::files::chain_text(&e));
             if is_bad_input(&e) { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }

@@ -2,7 +2,7 @@
 //! atomically, figures as PNG and SVG.
 
 use super::args::ImageFormat;
-use crate::analysis::figures::{Figure, render_png, render_svg};
+use prrcal::analysis::figures::{Figure, render_png, render_svg};
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;

@@ -3,10 +3,10 @@
 
 use super::BadInput;
 use super::args::params_arg;
-use crate::export::galil::{GalilOptions, galil_program};
-use crate::export::joints_table::joints_table_csv;
-use crate::measure::grid_plan::GridPlan;
-use crate::model::workspace::DEFAULT_MAX_COND;
+use prrcal::export::galil::{GalilOptions, galil_program};
+use prrcal::export::joints_table::joints_table_csv;
+use prrcal::measure::grid_plan::GridPlan;
+use prrcal::model::workspace::DEFAULT_MAX_COND;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;

@@ -4,13 +4,13 @@
 //! 1 listing each difference; `--update` stores the recomputed results in the session.
 
 use super::BadInput;
-use crate::export::params_file::save_params;
-use crate::files::exact;
-use crate::identify::Method;
-use crate::session::derive::{Recomputed, recompute};
-use crate::session::replay::{REL_TOL, compare};
-use crate::session::schema::{ErrorStats, ParamTable, Results};
-use crate::session::{Session, Store, read_session};
+use prrcal::export::params_file::save_params;
+use prrcal::files::exact;
+use prrcal::identify::Method;
+use prrcal::session::derive::{Recomputed, recompute};
+use prrcal::session::replay::{REL_TOL, compare};
+use prrcal::session::schema::{ErrorStats, ParamTable, Results};
+use prrcal::session::{Session, Store, read_session};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::fmt::Write as _;
@@ -42,7 +42,7 @@ fn parse_method(s: &str) -> Result<Method, String> {
 pub fn recompute_session(s: &Session, method: Option<Method>, path: &Path) -> Result<Recomputed> {
     recompute(s, method)
         .with_context(|| format!("replaying {}", path.display()))
-        .map_err(|e| BadInput(crate::files::chain_text(&e)).into())
+        .map_err(|e| BadInput(prrcal::files::chain_text(&e)).into())
 }
 
 pub fn run(a: &ReplayArgs) -> Result<()> {

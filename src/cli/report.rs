@@ -2,8 +2,8 @@
 //! markdown, with every figure as PNG and SVG beside them.
 
 use super::output::write_atomic;
-use crate::analysis::report::build;
-use crate::session::read_session;
+use prrcal::analysis::report::build;
+use prrcal::session::read_session;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;

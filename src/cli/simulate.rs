@@ -2,16 +2,16 @@
 //! simulated campaign as the files a real bench would give, plus the truth.
 
 use super::BadInput;
-use crate::export::params_file::load_params;
-use crate::export::params_file::params_csv;
-use crate::measure::grid_csv::grid_csv;
-use crate::measure::grid_plan::GridPlan;
-use crate::measure::tracker_csv::{joints_csv, tracker_csv};
-use crate::model::Params;
-use crate::model::gauge::guide_gauge;
-use crate::session::Timestamp;
-use crate::session::record::from_campaign;
-use crate::sim::{Campaign, CampaignConfig, Scenario, simulate};
+use prrcal::export::params_file::load_params;
+use prrcal::export::params_file::params_csv;
+use prrcal::measure::grid_csv::grid_csv;
+use prrcal::measure::grid_plan::GridPlan;
+use prrcal::measure::tracker_csv::{joints_csv, tracker_csv};
+use prrcal::model::Params;
+use prrcal::model::gauge::guide_gauge;
+use prrcal::session::Timestamp;
+use prrcal::session::record::from_campaign;
+use prrcal::sim::{Campaign, CampaignConfig, Scenario, simulate};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;

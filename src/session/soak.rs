@@ -93,6 +93,18 @@ pub fn record(session: &mut Session, seq: u64) {
     }
 }
 
+/// A digest of captures (FNV-1a over their exact text, which writes floats round-trip), the
+/// same in every process.
+pub fn captures_digest(captures: &[Capture]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for c in captures {
+        for b in format!("{c:?}").bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

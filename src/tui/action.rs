@@ -3,7 +3,7 @@
 
 use super::state::Step;
 use super::worker::WorkerMsg;
-use crate::measure::TrackerPoint;
+use prrcal::measure::TrackerPoint;
 
 /// One input to `update`.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,21 +4,21 @@
 use super::state::{Advice, AdviseInput, IdentifyInput, MoveStep, PointStep, Tone, WORLD_LABELS};
 use super::state::{AnglePreview, IdRow, IdentifyView};
 use super::state::{AssistView, ErrStats, HeatCell, HeatMap, ParamRow, PlanFlag, PlanTarget, PlanView, WorldView};
-use crate::analysis::colormap;
-use crate::identify::exact::marginal_sigma;
-use crate::identify::{Identification, Method};
-use crate::measure::assist::AssistReport;
-use crate::measure::grid_plan::GridPlan;
-use crate::measure::platform_fit::PlatformTemplate;
-use crate::measure::world_frame::WorldFrame;
-use crate::measure::{GridObservation, TrackerPoint};
-use crate::model::params::wrap_pi;
-use crate::model::workspace::reachable_radius;
-use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, param_index, param_label};
-use crate::model::{Params, Pose};
-use crate::session::Results;
-use crate::session::derive::{Recomputed, recompute};
-use crate::sim::campaign::{mean_point, platform_xy};
+use prrcal::analysis::colormap;
+use prrcal::identify::exact::marginal_sigma;
+use prrcal::identify::{Identification, Method};
+use prrcal::measure::assist::AssistReport;
+use prrcal::measure::grid_plan::GridPlan;
+use prrcal::measure::platform_fit::PlatformTemplate;
+use prrcal::measure::world_frame::WorldFrame;
+use prrcal::measure::{GridObservation, TrackerPoint};
+use prrcal::model::params::wrap_pi;
+use prrcal::model::workspace::reachable_radius;
+use prrcal::model::{N_PARAMS, PER_CHAIN, ParamKind, param_index, param_label};
+use prrcal::model::{Params, Pose};
+use prrcal::session::Results;
+use prrcal::session::derive::{Recomputed, recompute};
+use prrcal::sim::campaign::{mean_point, platform_xy};
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -57,7 +57,7 @@ pub fn world_view(step: &PointStep) -> (WorldView, Option<WorldFrame>) {
         _ => None,
     };
     // The same tolerances as the assistant derivation's consistency checks.
-    let opt = crate::measure::assist::AssistOptions::default();
+    let opt = prrcal::measure::assist::AssistOptions::default();
     let (w_axis, w_tol, w_orth) = (opt.w_axis_mm, opt.w_tol_mm, opt.w_orth_tol_deg);
     let mut warnings = Vec::new();
     for (name, d) in [("W_csx", dist_x_mm), ("W_csy", dist_y_mm)] {
@@ -100,7 +100,7 @@ pub fn assist_view(r: &AssistReport) -> AssistView {
                     ParamKind::Beta => c.beta,
                     ParamKind::D0 => c.d0,
                 }?;
-                let sigma = r.assist.sigma[crate::model::param_index(i, k)];
+                let sigma = r.assist.sigma[prrcal::model::param_index(i, k)];
                 Some((k.to_display(v), sigma.is_finite().then(|| k.to_display(sigma))))
             });
             ParamRow { label: k.name(), unit: k.display_unit(), cells }
@@ -258,11 +258,11 @@ pub fn err_stats(obs: &[GridObservation]) -> Option<ErrStats> {
 /// The plan advisor (analysis::advisor): each method's covariance-propagated accuracy for
 /// the plan on a simulated stage of the scenario, inside the plan and over the workspace.
 pub fn advise(input: &AdviseInput) -> anyhow::Result<Vec<Advice>> {
-    use crate::analysis::advisor::{Scoring, predict_methods};
-    use crate::analysis::design::jacobian;
-    use crate::analysis::region::Region;
+    use prrcal::analysis::advisor::{Scoring, predict_methods};
+    use prrcal::analysis::design::jacobian;
+    use prrcal::analysis::region::Region;
     let nominal = &input.nominal;
-    let theta0 = crate::model::THETA0_DEG.to_radians();
+    let theta0 = prrcal::model::THETA0_DEG.to_radians();
     let workspace: Vec<Pose> =
         Region::workspace_with_step(theta0, 2.0)?.nodes(nominal).into_iter().map(|(_, _, q)| q).collect();
     let inside: Vec<Pose> = input.plan.commands(nominal).accepted.iter().map(|m| m.target).collect();
@@ -272,7 +272,7 @@ pub fn advise(input: &AdviseInput) -> anyhow::Result<Vec<Advice>> {
         inside,
         workspace,
     };
-    let tol = crate::identify::tolerance(input.scenario.angle_sd_deg(), input.scenario.length_sd_mm());
+    let tol = prrcal::identify::tolerance(input.scenario.angle_sd_deg(), input.scenario.length_sd_mm());
     let predictions =
         predict_methods(&input.plan, input.scenario, input.tracker_um, &tol, input.seed, &input.methods, &scoring)
             .map_err(|e| anyhow::anyhow!("simulating a campaign with the plan: {e}"))?;
@@ -303,7 +303,7 @@ pub fn identify(input: &IdentifyInput) -> anyhow::Result<(IdentifyView, Results)
 }
 
 /// Recompute the session's results (after validation captures): the stored summaries.
-pub fn recompute_results(session: &crate::session::Session, method: Method) -> anyhow::Result<Results> {
+pub fn recompute_results(session: &prrcal::session::Session, method: Method) -> anyhow::Result<Results> {
     Ok(recompute(session, Some(method))?.results)
 }
 

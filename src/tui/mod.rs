@@ -15,6 +15,9 @@ pub mod view;
 pub mod watch;
 pub mod worker;
 
+#[cfg(test)]
+mod tests;
+
 use action::Action;
 use anyhow::Context;
 use crossterm::event::{self, Event, KeyEventKind};

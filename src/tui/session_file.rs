@@ -1,12 +1,12 @@
-//! The App as a session file (`crate::session`): the App holds every capture with its
+//! The App as a session file (`prrcal::session`): the App holds every capture with its
 //! number and time, and each save writes the whole session atomically. Resuming, the way
 //! back, is `update::resume`.
 
 use super::state::{App, BenchKind, CheckItem, MoveTarget, Phase, Store, session_fields};
-use crate::export::params_file::StageFile;
-use crate::model::param_label;
-use crate::session::schema::{AssistJointsCapture, Withdrawn};
-use crate::session::{self, AssistPointCapture, Bench, Capture, Measured, PoseCapture, Session};
+use prrcal::export::params_file::StageFile;
+use prrcal::model::param_label;
+use prrcal::session::schema::{AssistJointsCapture, Withdrawn};
+use prrcal::session::{self, AssistPointCapture, Bench, Capture, Measured, PoseCapture, Session};
 use std::path::{Path, PathBuf};
 
 fn point_capture(it: &CheckItem) -> Option<AssistPointCapture> {

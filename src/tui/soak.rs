@@ -10,22 +10,11 @@ use super::run_jobs_inline;
 use super::session_file::SessionFile;
 use super::state::{App, RunConfig, Step, Store};
 use super::update::{resume, update};
-use crate::session::{Capture, Session};
+use prrcal::session::Session;
+use prrcal::session::soak::captures_digest;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
-
-/// A digest of captures (FNV-1a over their exact text, which writes floats round-trip), the
-/// same in every process.
-pub fn captures_digest(captures: &[Capture]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for c in captures {
-        for b in format!("{c:?}").bytes() {
-            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    h
-}
 
 /// The session file, acknowledging each save that returned.
 struct Acking(Box<dyn Store>);

@@ -3,15 +3,15 @@
 //! complete lines count, so a row the tracker is still writing waits for the next tick.
 
 use super::state::WatchState;
-use crate::files::CsvTable;
-use crate::measure::TrackerPoint;
+use prrcal::files::CsvTable;
+use prrcal::measure::TrackerPoint;
 
 /// New complete rows since the last call, or an error naming the file, line and field.
 /// A file that does not exist yet is not an error: the tracker has not started.
 pub fn poll(w: &mut WatchState) -> Result<Vec<TrackerPoint>, String> {
     let len = match std::fs::metadata(&w.path) {
         Ok(m) if !m.is_file() => {
-            return Err(crate::files::require_regular_file(&w.path, "the tracker's CSV file")
+            return Err(prrcal::files::require_regular_file(&w.path, "the tracker's CSV file")
                 .err()
                 .map_or_else(|| format!("{}: not a regular file", w.path.display()), |e| e.to_string()));
         }
@@ -21,7 +21,7 @@ pub fn poll(w: &mut WatchState) -> Result<Vec<TrackerPoint>, String> {
     if len == w.offset {
         return Ok(Vec::new());
     }
-    let text = crate::files::read_text_as(&w.path, "the tracker's CSV file").map_err(|e| e.to_string())?;
+    let text = prrcal::files::read_text_as(&w.path, "the tracker's CSV file").map_err(|e| e.to_string())?;
     let complete = match text.rfind('\n') {
         Some(i) => &text[..=i],
         None => return Ok(Vec::new()),
@@ -30,7 +30,7 @@ pub fn poll(w: &mut WatchState) -> Result<Vec<TrackerPoint>, String> {
     let mut out = Vec::new();
     for row in table.rows().skip(w.lines) {
         let point = (|| {
-            Ok::<_, crate::files::FileError>(TrackerPoint {
+            Ok::<_, prrcal::files::FileError>(TrackerPoint {
                 label: row.required_text("label")?.to_string(),
                 x_mm: row.number("x_mm")?,
                 y_mm: row.number("y_mm")?,

@@ -4,9 +4,9 @@
 
 use super::derive;
 use super::state::{Advice, BenchPort, IdentifyView, Job, JobKind, PLATFORM_LABELS, Phase, SharedBench, Work};
-use crate::measure::TrackerPoint;
-use crate::model::Joints;
-use crate::session::Results;
+use prrcal::measure::TrackerPoint;
+use prrcal::model::Joints;
+use prrcal::session::Results;
 use std::sync::MutexGuard;
 use std::sync::atomic::Ordering;
 use std::time::Duration;

@@ -15,12 +15,12 @@ use super::status::{Status, Tone};
 use super::step::{Mode, Step, StepState};
 use super::store::{SaveFailure, Store};
 use super::views::{AssistView, WorldView};
-use crate::measure::platform_fit::PlatformTemplate;
-use crate::measure::world_frame::WorldFrame;
-use crate::measure::{AssistParams, TrackerPoint};
-use crate::model::{Joints, Params};
-use crate::session::schema::Withdrawn;
-use crate::session::{Results, Timestamp};
+use prrcal::measure::platform_fit::PlatformTemplate;
+use prrcal::measure::world_frame::WorldFrame;
+use prrcal::measure::{AssistParams, TrackerPoint};
+use prrcal::model::{Joints, Params};
+use prrcal::session::schema::Withdrawn;
+use prrcal::session::{Results, Timestamp};
 use std::path::PathBuf;
 use std::time::Duration;
 

@@ -2,8 +2,8 @@
 //! Only the simulated stage moves and measures by itself; the others are fed by the
 //! operator (manual) or by the tracker software appending rows (watched).
 
-use crate::measure::TrackerPoint;
-use crate::model::{Joints, Pose};
+use prrcal::measure::TrackerPoint;
+use prrcal::model::{Joints, Pose};
 use std::sync::{Arc, Mutex};
 
 /// Which bench a session uses.

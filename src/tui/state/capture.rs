@@ -1,7 +1,7 @@
 //! What every capture carries: the phase it belongs to and its stamp (number and time).
 
 use super::step::Step;
-use crate::session::Timestamp;
+use prrcal::session::Timestamp;
 
 /// Which capture phase a point or move belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -1,7 +1,7 @@
 //! A small form: labelled fields that are choices, text, or numbers validated inline.
 //! Used by the session step, the grid plan and manual entry.
 
-use crate::files::parse_finite;
+use prrcal::files::parse_finite;
 
 /// What a field holds.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,7 +1,7 @@
 //! Step 6's state: the chosen method, the result, and the operator's overrides.
 
 use super::views::IdentifyView;
-use crate::identify::Method;
+use prrcal::identify::Method;
 use std::collections::BTreeSet;
 
 /// The methods in the order the Identify step offers them (the default first).

@@ -2,11 +2,11 @@
 
 use super::bench::SharedBench;
 use super::capture::Phase;
-use crate::identify::Method;
-use crate::measure::grid_plan::GridPlan;
-use crate::model::{Joints, Params, Pose};
-use crate::session::Session;
-use crate::sim::Scenario;
+use prrcal::identify::Method;
+use prrcal::measure::grid_plan::GridPlan;
+use prrcal::model::{Joints, Params, Pose};
+use prrcal::session::Session;
+use prrcal::sim::Scenario;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 

@@ -3,8 +3,8 @@
 use super::capture::Stamp;
 use super::form::{Field, Form};
 use super::views::{HeatMap, ValidateView};
-use crate::measure::{GridObservation, TrackerPoint};
-use crate::model::{Joints, Pose};
+use prrcal::measure::{GridObservation, TrackerPoint};
+use prrcal::model::{Joints, Pose};
 
 /// The labels measured on the platform at each target (the pose is fitted from them).
 pub const PLATFORM_LABELS: [&str; 4] = ["P", "C1", "C2", "C3"];

@@ -2,9 +2,9 @@
 
 use super::form::{Field, Form};
 use super::views::{Advice, PlanView};
-use crate::identify::Method;
-use crate::measure::grid_plan::GridPlan;
-use crate::session::schema::PlanChoice;
+use prrcal::identify::Method;
+use prrcal::measure::grid_plan::GridPlan;
+use prrcal::session::schema::PlanChoice;
 use std::path::PathBuf;
 
 /// Step 4: the plan settings and the checked plan.

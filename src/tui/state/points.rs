@@ -2,7 +2,7 @@
 
 use super::capture::Stamp;
 use super::form::{Field, Form};
-use crate::measure::TrackerPoint;
+use prrcal::measure::TrackerPoint;
 
 /// The world-frame labels.
 pub const WORLD_LABELS: [&str; 3] = ["W_cso", "W_csx", "W_csy"];

@@ -2,7 +2,7 @@
 
 use super::bench::BenchKind;
 use super::form::{Field, Form};
-use crate::sim::Scenario;
+use prrcal::sim::Scenario;
 
 /// The checklists' rounds before the operator changes them.
 pub const DEFAULT_ROUNDS: usize = 4;

@@ -1,7 +1,7 @@
 //! Where captures go the moment they are made. `update` saves after every capture and on
 //! Ctrl-S / quit; the session file is the record (a memory store serves tests).
 
-use crate::session::Session;
+use prrcal::session::Session;
 use std::path::PathBuf;
 
 /// A place the session is written to.

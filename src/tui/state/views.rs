@@ -2,7 +2,7 @@
 //! `derive`), views only lay them out. No view computes a number.
 
 use super::status::Tone;
-use crate::model::{Joints, Params, Pose};
+use prrcal::model::{Joints, Params, Pose};
 
 /// Step 2: the world-frame points and their checks.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,7 +82,7 @@ pub struct PlanView {
     /// Plot bounds (mm), symmetric about the origin.
     pub extent_mm: f64,
     /// The commandable moves in visiting order (what the joint table and motion program hold).
-    pub moves: Vec<crate::measure::grid_plan::PlannedMove>,
+    pub moves: Vec<prrcal::measure::grid_plan::PlannedMove>,
 }
 
 impl PlanView {

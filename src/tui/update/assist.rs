@@ -1,7 +1,7 @@
 //! Step 3's results: the assistant derivation (measure::assist) on every point so far, live.
 
-use crate::measure::assist::{AssistInput, AssistOptions, assist};
-use crate::model::{Joints, Pose, home, inverse};
+use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
+use prrcal::model::{Joints, Pose, home, inverse};
 use crate::tui::derive;
 use crate::tui::state::{App, AssistView};
 

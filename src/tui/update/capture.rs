@@ -3,7 +3,7 @@
 
 use super::effects::save;
 use super::session::ensure_session_started;
-use crate::session::schema::Withdrawn;
+use prrcal::session::schema::Withdrawn;
 use crate::tui::state::{App, BenchKind, Tone};
 use std::sync::atomic::Ordering;
 

@@ -7,7 +7,7 @@
 //! Ctrl-S) and a save to another file (`w`). Every later save (a capture still in flight, a
 //! retry) that succeeds makes everything durable again and lifts the stop.
 
-use crate::session::Session;
+use prrcal::session::Session;
 use crate::tui::action::Action;
 use crate::tui::session_file::{SessionFile, to_session};
 use crate::tui::state::{App, Job, JobKind, Running, SaveFailure, Tone, Work};
@@ -36,7 +36,7 @@ pub fn save_and_announce(app: &mut App) {
 fn try_save(app: &mut App) -> bool {
     let session = to_session(app);
     let result = app.store.save(&session);
-    after_save(app, result.map_err(|e| crate::files::chain_text(&e)), &session)
+    after_save(app, result.map_err(|e| prrcal::files::chain_text(&e)), &session)
 }
 
 fn after_save(app: &mut App, result: Result<(), String>, session: &Session) -> bool {
@@ -138,7 +138,7 @@ fn save_elsewhere(app: &mut App, path: PathBuf) {
     }
     let mut file = match SessionFile::create(&path) {
         Ok(f) => f,
-        Err(e) => return refuse(app, crate::files::chain_text(&e)),
+        Err(e) => return refuse(app, prrcal::files::chain_text(&e)),
     };
     let session = to_session(app);
     match crate::tui::state::Store::save(&mut file, &session) {
@@ -147,7 +147,7 @@ fn save_elsewhere(app: &mut App, path: PathBuf) {
             app.config.session_path = path;
             after_save(app, Ok(()), &session);
         }
-        Err(e) => refuse(app, crate::files::chain_text(&e)),
+        Err(e) => refuse(app, prrcal::files::chain_text(&e)),
     }
 }
 

@@ -2,7 +2,7 @@
 //! chosen parameters.
 
 use super::effects::{push_job, save};
-use crate::model::{N_PARAMS, param_label};
+use prrcal::model::{N_PARAMS, param_label};
 use crate::tui::action::Action;
 use crate::tui::session_file::to_session;
 use crate::tui::state::{App, IdentifyInput, JobKind, METHODS, Tone, Work};

@@ -5,7 +5,7 @@ use super::identify::identify_input;
 use super::moves::{fail_target, on_moved};
 use super::points::record_point;
 use super::validate::refresh_validation;
-use crate::measure::TrackerPoint;
+use prrcal::measure::TrackerPoint;
 use crate::tui::state::{App, JobKind, PLATFORM_LABELS, Phase, Step, Tone, Work};
 use crate::tui::worker::WorkerMsg;
 

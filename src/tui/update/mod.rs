@@ -17,7 +17,7 @@ mod session;
 mod validate;
 mod world;
 
-pub use resume::{from_session, resume};
+pub use resume::resume;
 
 use super::action::Action;
 use super::state::{App, Step};

@@ -5,9 +5,9 @@ use super::capture::{no_run_going, pause, start_capture, stop, withdraw};
 use super::effects::{push_job, save};
 use super::input::{manual_entry, move_cursor};
 use super::validate::refresh_validation;
-use crate::measure::platform_fit::PlatformTemplate;
-use crate::measure::{GridObservation, TrackerPoint};
-use crate::model::{Joints, Pose};
+use prrcal::measure::platform_fit::PlatformTemplate;
+use prrcal::measure::{GridObservation, TrackerPoint};
+use prrcal::model::{Joints, Pose};
 use crate::tui::action::Action;
 use crate::tui::derive;
 use crate::tui::session_file::withdrawn_move;
@@ -167,7 +167,7 @@ pub fn on_moved(app: &mut App, phase: Phase, index: usize, q: Joints, points: Ve
     let Some(target) = app.move_step_mut(phase).targets.get(index).map(|t| t.target) else { return };
     match derive::measured_pose(&points, &world, &template, &target) {
         Ok(measured) => record_move(app, phase, index, GridObservation { target, q, measured }, points),
-        Err(e) => fail_target(app, phase, index, crate::files::chain_text(&e)),
+        Err(e) => fail_target(app, phase, index, prrcal::files::chain_text(&e)),
     }
 }
 

@@ -2,7 +2,7 @@
 
 use super::effects::{push_job, save};
 use super::input::form_key;
-use crate::export::joints_table::joints_table_csv;
+use prrcal::export::joints_table::joints_table_csv;
 use crate::tui::action::Action;
 use crate::tui::derive;
 use crate::tui::state::{AdviseInput, App, FormEvent, JobKind, Tone, Work};

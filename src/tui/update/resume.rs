@@ -6,10 +6,10 @@ use super::identify::reidentify;
 use super::moves::{prepare_grid_moves, refresh_moves};
 use super::points::refresh_points;
 use super::session::apply_session_settings;
-use crate::measure::{GridObservation, TrackerPoint};
-use crate::model::{Joints, N_PARAMS, Pose, param_label};
-use crate::session::schema::PlanChoice;
-use crate::session::{Bench, Capture, Measured, PoseCapture, Session};
+use prrcal::measure::{GridObservation, TrackerPoint};
+use prrcal::model::{Joints, N_PARAMS, Pose, param_label};
+use prrcal::session::schema::PlanChoice;
+use prrcal::session::{Bench, Capture, Measured, PoseCapture, Session};
 use crate::tui::derive;
 use crate::tui::session_file::SessionFile;
 use crate::tui::state::{

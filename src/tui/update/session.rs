@@ -3,10 +3,10 @@
 use super::effects::save;
 use super::input::form_key;
 use super::plan::refresh_plan;
-use crate::export::params_file::load_params;
-use crate::measure::TrackerPoint;
-use crate::model::{Joints, Pose};
-use crate::sim::{Bench, Scenario, SimStage, stream_seed};
+use prrcal::export::params_file::load_params;
+use prrcal::measure::TrackerPoint;
+use prrcal::model::{Joints, Pose};
+use prrcal::sim::{Bench, Scenario, SimStage, stream_seed};
 use crate::tui::action::Action;
 use crate::tui::state::{
     ASSIST_LABELS, App, BenchKind, BenchPort, FormEvent, PointStep, Step, Tone, WORLD_LABELS, WatchState,
@@ -86,7 +86,7 @@ pub fn apply_session_settings(app: &mut App) -> bool {
             match simulated_stage(app.session.scenario(), app.config.seed, app.session.tracker_um()) {
                 Ok(s) => app.bench = Some(Arc::new(Mutex::new(Box::new(SimBench(s))))),
                 Err(e) => {
-                    app.say(Tone::Bad, format!("simulated stage: {}", crate::files::chain_text(&e)));
+                    app.say(Tone::Bad, format!("simulated stage: {}", prrcal::files::chain_text(&e)));
                     return false;
                 }
             }

@@ -1,9 +1,9 @@
 //! The wizard as a state machine: actions in, state out, no rendering, no terminal.
 
-use prrcal::tui::action::Action;
-use prrcal::tui::state::{App, MemoryStore, RunConfig, Step, StepState};
-use prrcal::tui::update::update;
-use prrcal::tui::{keys, run_jobs_inline};
+use crate::tui::action::Action;
+use crate::tui::state::{App, MemoryStore, RunConfig, Step, StepState};
+use crate::tui::update::update;
+use crate::tui::{keys, run_jobs_inline};
 use std::time::Duration;
 
 fn new_app(dir: &std::path::Path) -> App {
@@ -15,7 +15,7 @@ fn new_app(dir: &std::path::Path) -> App {
 fn saved_app(dir: &std::path::Path) -> (App, std::path::PathBuf, RunConfig) {
     let path = dir.join("s.ron");
     let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
-    let store = prrcal::tui::session_file::SessionFile::create(&path).unwrap();
+    let store = crate::tui::session_file::SessionFile::create(&path).unwrap();
     (App::new(config.clone(), Box::new(store)), path, config)
 }
 
@@ -119,7 +119,7 @@ fn plan_fields_validate_inline_and_replan() {
 
 #[test]
 fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
-    use prrcal::tui::update::resume;
+    use crate::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
     act(&mut app, &[Action::Confirm, Action::Confirm]);
@@ -144,8 +144,8 @@ fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
 
 #[test]
 fn a_resumed_session_keeps_the_grid_plan_and_checks_it() {
-    use prrcal::tui::state::plan_fields;
-    use prrcal::tui::update::resume;
+    use crate::tui::state::plan_fields;
+    use crate::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
     // The plan at three orientations instead of the default one, then a capture (which saves).
@@ -191,7 +191,7 @@ fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
     let v = app.identify.view.clone().unwrap();
     assert_eq!(v.rows[0].chosen_from, "assistant");
     assert_eq!(Some(v.rows[0].chosen), v.rows[0].assist);
-    assert_eq!(prrcal::tui::session_file::to_session(&app).choices.assist_params, vec!["alpha_1".to_string()]);
+    assert_eq!(crate::tui::session_file::to_session(&app).choices.assist_params, vec!["alpha_1".to_string()]);
     act(&mut app, &[Action::NextStep, Action::Confirm]);
     assert_eq!(app.step, Step::Validate);
     assert!(app.validate.complete(), "{:?}", app.status);
@@ -241,13 +241,13 @@ fn manual_entry_captures_after_the_third_number() {
 
 #[test]
 fn the_watched_tracker_file_captures_each_new_row_into_the_current_step() {
-    use prrcal::tui::watch;
+    use crate::tui::watch;
     use std::io::Write;
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
     act(&mut app, &vec![Action::Up; 6]);
     act(&mut app, &[Action::Right, Action::Right]);
-    assert_eq!(app.bench_kind(), prrcal::tui::state::BenchKind::Watched);
+    assert_eq!(app.bench_kind(), crate::tui::state::BenchKind::Watched);
     act(&mut app, &[Action::Down, Action::Down, Action::Confirm]);
     assert!(app.editing());
     act(&mut app, &vec![Action::DeleteChar; "tracker.csv".len()]);
@@ -272,8 +272,8 @@ fn the_watched_tracker_file_captures_each_new_row_into_the_current_step() {
 fn a_worker_panic_is_caught_reported_and_ends_the_run() {
     use prrcal::measure::TrackerPoint;
     use prrcal::model::{Joints, Pose};
-    use prrcal::tui::state::BenchPort;
-    use prrcal::tui::worker::{self, WorkerMsg};
+    use crate::tui::state::BenchPort;
+    use crate::tui::worker::{self, WorkerMsg};
     struct Broken;
     impl BenchPort for Broken {
         fn move_to(&mut self, _: &Joints, _: &Pose) -> anyhow::Result<Joints> {
@@ -341,7 +341,7 @@ impl Disk {
     }
 }
 
-impl prrcal::tui::state::Store for Disk {
+impl crate::tui::state::Store for Disk {
     fn save(&mut self, s: &prrcal::session::Session) -> anyhow::Result<()> {
         let mut d = self.0.lock().unwrap();
         if d.full {
@@ -360,7 +360,7 @@ impl prrcal::tui::state::Store for Disk {
 fn screen(app: &App) -> String {
     use ratatui::{Terminal, backend::TestBackend};
     let mut t = Terminal::new(TestBackend::new(160, 48)).unwrap();
-    t.draw(|f| prrcal::tui::view::render(f, app, &prrcal::tui::view::Theme::plain())).unwrap();
+    t.draw(|f| crate::tui::view::render(f, app, &crate::tui::view::Theme::plain())).unwrap();
     let buf = t.backend().buffer();
     let w = buf.area.width as usize;
     let cells: Vec<&str> = buf.content.iter().map(|c| c.symbol()).collect();
@@ -409,7 +409,7 @@ fn a_failed_save_stops_the_captures_says_why_and_a_retry_resumes_them() {
     // Nothing the screen acknowledged is missing from the stored session.
     let stored = disk.stored();
     assert_eq!(stored.captures.assist_points.len(), app.world.captured() + app.assist.captured());
-    assert_eq!(stored, prrcal::tui::session_file::to_session(&app));
+    assert_eq!(stored, crate::tui::session_file::to_session(&app));
 }
 
 #[test]
@@ -450,8 +450,8 @@ fn after_a_failed_save_the_session_can_be_saved_elsewhere() {
 
 #[test]
 fn the_rounds_chosen_are_in_the_file_before_the_first_round_completes() {
-    use prrcal::tui::state::session_fields;
-    use prrcal::tui::update::resume;
+    use crate::tui::state::session_fields;
+    use crate::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
     // Manual bench (one key per point), 4 rounds: the session form's rounds field is 3 up

@@ -2,11 +2,11 @@
 //! snapshotted with insta. The simulated stage is seeded, so the screens are stable; temp
 //! paths are filtered.
 
-use prrcal::tui::action::Action;
-use prrcal::tui::run_jobs_inline;
-use prrcal::tui::state::{App, MemoryStore, RunConfig, Step};
-use prrcal::tui::update::update;
-use prrcal::tui::view::{self, Theme};
+use crate::tui::action::Action;
+use crate::tui::run_jobs_inline;
+use crate::tui::state::{App, MemoryStore, RunConfig, Step};
+use crate::tui::update::update;
+use crate::tui::view::{self, Theme};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use std::time::Duration;
@@ -29,6 +29,7 @@ fn snap(app: &App, name: &str, dir: &std::path::Path) {
     let d = dir.display().to_string();
     settings.add_filter(&regex_escape(&d), "[TMP]");
     settings.set_snapshot_path("snapshots");
+    settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| {
         for (w, h) in [(80, 24), (160, 48)] {
             insta::assert_snapshot!(format!("{name}_{w}x{h}"), screen(app, w, h));
@@ -76,7 +77,9 @@ fn below_80x24_says_terminal_too_small() {
     assert!(s.contains("terminal too small") && s.contains("79x24"), "{s}");
     assert!(screen(&app, 80, 23).contains("terminal too small"));
     assert!(!screen(&app, 80, 24).contains("terminal too small"));
-    insta::assert_snapshot!("too_small_60x10", screen(&app, 60, 10));
+    let mut settings = insta::Settings::clone_current();
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("too_small_60x10", screen(&app, 60, 10)));
 }
 
 #[test]
@@ -86,10 +89,12 @@ fn manual_entry_shows_each_number_checked_in_place() {
     // Bench: manual entry.
     act(&mut app, &vec![Action::Up; 6]);
     act(&mut app, &[Action::Right]);
-    assert_eq!(app.bench_kind(), prrcal::tui::state::BenchKind::Manual);
+    assert_eq!(app.bench_kind(), crate::tui::state::BenchKind::Manual);
     act(&mut app, &vec![Action::Down; 6]);
     act(&mut app, &[Action::Confirm]);
     assert_eq!(app.step, Step::WorldFrame);
     act(&mut app, &[Action::Confirm, Action::Input('1'), Action::Input('x'), Action::Confirm]);
-    insta::assert_snapshot!("manual_entry_error_80x24", screen(&app, 80, 24));
+    let mut settings = insta::Settings::clone_current();
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("manual_entry_error_80x24", screen(&app, 80, 24)));
 }
