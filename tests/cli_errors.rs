@@ -139,4 +139,3 @@ fn an_unusable_assistant_sigma_names_the_assistant_file() {
     assert!(err.contains("assistant sigma of"), "{err}");
     once(&err, &twice.display().to_string());
 }
-

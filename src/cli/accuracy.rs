@@ -2,11 +2,11 @@
 //! Monte Carlo accuracy study of the identification methods on simulated campaigns.
 
 use super::BadInput;
+use anyhow::Result;
+use clap::Args;
 use prrcal::identify::Method;
 use prrcal::identify::montecarlo::{StudyOptions, accuracy_study};
 use prrcal::sim::Scenario;
-use anyhow::Result;
-use clap::Args;
 
 #[derive(Debug, Args)]
 pub struct AccuracyArgs {

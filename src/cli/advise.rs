@@ -7,6 +7,8 @@
 use super::BadInput;
 use super::args::{ImageFormat, params_arg};
 use super::output::write_figure;
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
 use prrcal::analysis::advisor::{Scoring, monte_carlo_methods, predict_methods};
 use prrcal::analysis::design::{
     PoseNoise, d_optimal, information, jacobian, monte_carlo, pose_noise, posterior, predicted_dp_um,
@@ -20,8 +22,6 @@ use prrcal::measure::grid_plan::GridPlan;
 use prrcal::model::workspace::reach_margin_mm;
 use prrcal::model::{ErrorJacobian, PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, param_label};
 use prrcal::sim::Scenario;
-use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]

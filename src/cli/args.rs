@@ -2,11 +2,11 @@
 //! paper's scenarios, the region of an analysis and the picture formats.
 
 use super::BadInput;
+use anyhow::{Context, Result};
+use clap::ValueEnum;
 use prrcal::analysis::{PaperScenario, Region};
 use prrcal::export::params_file::load_params;
 use prrcal::model::{Params, THETA0_DEG};
-use anyhow::{Context, Result};
-use clap::ValueEnum;
 use std::path::PathBuf;
 
 /// The parameters named on the command line, or the paper's stage.

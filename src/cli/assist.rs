@@ -3,12 +3,12 @@
 
 use super::Format;
 use super::output::fixed;
+use anyhow::{Context, Result};
+use clap::Args;
 use prrcal::files::exact;
 use prrcal::measure::assist::{AssistInput, AssistOptions, AssistReport, assist};
 use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
 use prrcal::model::{N_CHAINS, ParamKind, param_index};
-use anyhow::{Context, Result};
-use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]

@@ -3,6 +3,8 @@
 //! and print the identification, identifiability and validation reports.
 
 use super::BadInput;
+use anyhow::{Context, Result};
+use clap::Args;
 use prrcal::export::params_file::{load_params, save_params};
 use prrcal::files::FileError;
 use prrcal::identify::observations::pose_problem;
@@ -13,8 +15,6 @@ use prrcal::measure::grid_csv::{GridFile, read_grid_csv};
 use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
 use prrcal::model::Params;
 use prrcal::model::kinematics::Prepared;
-use anyhow::{Context, Result};
-use clap::Args;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]

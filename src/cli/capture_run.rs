@@ -2,9 +2,9 @@
 //! prints `saved SEQ` once each save has returned. The workload of the kill test
 //! (`tests/session_kill.rs`); resumes the file when it exists.
 
-use prrcal::session::{Store, soak};
 use anyhow::{Context, Result};
 use clap::Args;
+use prrcal::session::{Store, soak};
 use std::io::Write;
 use std::path::PathBuf;
 

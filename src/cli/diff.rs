@@ -1,13 +1,13 @@
 //! `prrcal diff A.ron B.ron`: two calibrations of one stage side by side.
 
 use super::{BadInput, Format};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
 use prrcal::analysis::diff::{ParamDiff, compare, significant};
 use prrcal::files::exact;
 use prrcal::model::{PER_CHAIN, ParamKind, ParamVector, Params};
 use prrcal::session::schema::ParamTable;
 use prrcal::session::{Session, read_session};
-use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]

@@ -3,12 +3,12 @@
 
 use super::output::fixed;
 use super::{BadInput, Format};
+use anyhow::{Context, Result};
+use clap::Args;
 use prrcal::export::params_file::load_params;
 use prrcal::files::exact;
 use prrcal::sim::evaluate::{EVAL_STEP_MM, RegionError};
 use prrcal::sim::{EvalSet, evaluate_against_nominal};
-use anyhow::{Context, Result};
-use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]

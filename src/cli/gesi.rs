@@ -3,13 +3,13 @@
 use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
 use super::output::write_figure;
 use super::{BadInput, Format};
+use anyhow::Result;
+use clap::Args;
 use prrcal::analysis::figures::{DEFAULT_SIZE, Figure};
 use prrcal::analysis::gesi::{DEFAULT_SIGNED_MIN_FRACTION, Gesi, Output, gesi_with};
 use prrcal::analysis::{ErrorScenario, PaperScenario};
 use prrcal::files::exact;
 use prrcal::model::{N_PARAMS, PER_CHAIN, ParamKind, param_label};
-use anyhow::Result;
-use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]

@@ -5,6 +5,8 @@
 //! The files carry no capture times, so the captures have none (`at: None`).
 
 use super::replay::{recompute_session, report};
+use anyhow::{Context, Result};
+use clap::Args;
 use prrcal::export::params_file::{StageFile, parse_params_csv, parse_stage_ron};
 use prrcal::files::read_text;
 use prrcal::identify::Method;
@@ -15,8 +17,6 @@ use prrcal::model::Params;
 use prrcal::session::record::{first_captures, from_campaign, record_assist, record_poses};
 use prrcal::session::{Bench, Session, Store, Timestamp};
 use prrcal::sim::Campaign;
-use anyhow::{Context, Result};
-use clap::Args;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]

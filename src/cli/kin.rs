@@ -3,10 +3,10 @@
 use super::args::params_arg;
 use super::output::fixed;
 use super::{BadInput, Format};
-use prrcal::files::exact;
-use prrcal::model::{Joints, Pose, forward, forward_robust, home, inverse};
 use anyhow::Result;
 use clap::Args;
+use prrcal::files::exact;
+use prrcal::model::{Joints, Pose, forward, forward_robust, home, inverse};
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]

@@ -4,6 +4,8 @@
 use super::BadInput;
 use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
 use super::output::{fixed, write_atomic, write_figure};
+use anyhow::{Context, Result};
+use clap::Args;
 use prrcal::analysis::figures::{DEFAULT_SIZE, Figure};
 use prrcal::analysis::maps::orientations;
 use prrcal::analysis::{ErrorCurves, ErrorMap, ErrorScenario, MapQuantity, PaperScenario};
@@ -12,8 +14,6 @@ use prrcal::measure::GridObservation;
 use prrcal::measure::grid_csv::read_grid_csv;
 use prrcal::sim::Scenario;
 use prrcal::sim::campaign::{CampaignConfig, simulate};
-use anyhow::{Context, Result};
-use clap::Args;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]

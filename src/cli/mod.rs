@@ -21,9 +21,9 @@ mod report;
 mod simulate;
 mod tui;
 
+use clap::{Parser, Subcommand, ValueEnum};
 use prrcal::files::FileError;
 use prrcal::model::KinError;
-use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
 
 /// prrcal: calibration workbench for a 3PRR planar parallel stage.

@@ -2,8 +2,8 @@
 //! atomically, figures as PNG and SVG.
 
 use super::args::ImageFormat;
-use prrcal::analysis::figures::{Figure, render_png, render_svg};
 use anyhow::{Context, Result};
+use prrcal::analysis::figures::{Figure, render_png, render_svg};
 use std::io::Write;
 use std::path::Path;
 

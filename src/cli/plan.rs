@@ -3,12 +3,12 @@
 
 use super::BadInput;
 use super::args::params_arg;
+use anyhow::{Context, Result};
+use clap::Args;
 use prrcal::export::galil::{GalilOptions, galil_program};
 use prrcal::export::joints_table::joints_table_csv;
 use prrcal::measure::grid_plan::GridPlan;
 use prrcal::model::workspace::DEFAULT_MAX_COND;
-use anyhow::{Context, Result};
-use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]

@@ -4,6 +4,8 @@
 //! 1 listing each difference; `--update` stores the recomputed results in the session.
 
 use super::BadInput;
+use anyhow::{Context, Result};
+use clap::Args;
 use prrcal::export::params_file::save_params;
 use prrcal::files::exact;
 use prrcal::identify::Method;
@@ -11,8 +13,6 @@ use prrcal::session::derive::{Recomputed, recompute};
 use prrcal::session::replay::{REL_TOL, compare};
 use prrcal::session::schema::{ErrorStats, ParamTable, Results};
 use prrcal::session::{Session, Store, read_session};
-use anyhow::{Context, Result};
-use clap::Args;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

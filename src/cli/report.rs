@@ -2,10 +2,10 @@
 //! markdown, with every figure as PNG and SVG beside them.
 
 use super::output::write_atomic;
-use prrcal::analysis::report::build;
-use prrcal::session::read_session;
 use anyhow::{Context, Result};
 use clap::Args;
+use prrcal::analysis::report::build;
+use prrcal::session::read_session;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]

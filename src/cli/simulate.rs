@@ -2,6 +2,8 @@
 //! simulated campaign as the files a real bench would give, plus the truth.
 
 use super::BadInput;
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
 use prrcal::export::params_file::load_params;
 use prrcal::export::params_file::params_csv;
 use prrcal::measure::grid_csv::grid_csv;
@@ -12,8 +14,6 @@ use prrcal::model::gauge::guide_gauge;
 use prrcal::session::Timestamp;
 use prrcal::session::record::from_campaign;
 use prrcal::sim::{Campaign, CampaignConfig, Scenario, simulate};
-use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -1,9 +1,9 @@
 //! Step 3's results: the assistant derivation (measure::assist) on every point so far, live.
 
-use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
-use prrcal::model::{Joints, Pose, home, inverse};
 use crate::tui::derive;
 use crate::tui::state::{App, AssistView};
+use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
+use prrcal::model::{Joints, Pose, home, inverse};
 
 /// Where the stage parks for the assistant points, once: at home, commanded by nominal IK
 /// (the joint readings there give d0).

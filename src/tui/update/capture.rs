@@ -3,8 +3,8 @@
 
 use super::effects::save;
 use super::session::ensure_session_started;
-use prrcal::session::schema::Withdrawn;
 use crate::tui::state::{App, BenchKind, Tone};
+use prrcal::session::schema::Withdrawn;
 use std::sync::atomic::Ordering;
 
 /// Enter on a capture step: the simulated stage starts its run; a bench that does not move

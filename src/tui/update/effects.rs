@@ -7,10 +7,10 @@
 //! Ctrl-S) and a save to another file (`w`). Every later save (a capture still in flight, a
 //! retry) that succeeds makes everything durable again and lifts the stop.
 
-use prrcal::session::Session;
 use crate::tui::action::Action;
 use crate::tui::session_file::{SessionFile, to_session};
 use crate::tui::state::{App, Job, JobKind, Running, SaveFailure, Tone, Work};
+use prrcal::session::Session;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

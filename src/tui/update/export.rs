@@ -1,12 +1,12 @@
 //! Step 8: save the session and write the controller's files beside it.
 
 use super::effects::save;
-use prrcal::export::galil::{GalilOptions, galil_program};
-use prrcal::export::joints_table::joints_table_csv;
-use prrcal::export::params_file::save_params;
 use crate::tui::action::Action;
 use crate::tui::derive;
 use crate::tui::state::{App, Tone};
+use prrcal::export::galil::{GalilOptions, galil_program};
+use prrcal::export::joints_table::joints_table_csv;
+use prrcal::export::params_file::save_params;
 
 pub fn export_step(app: &mut App, action: Action) {
     match action {

@@ -2,10 +2,10 @@
 //! chosen parameters.
 
 use super::effects::{push_job, save};
-use prrcal::model::{N_PARAMS, param_label};
 use crate::tui::action::Action;
 use crate::tui::session_file::to_session;
 use crate::tui::state::{App, IdentifyInput, JobKind, METHODS, Tone, Work};
+use prrcal::model::{N_PARAMS, param_label};
 
 pub fn identify_step(app: &mut App, action: Action) {
     let n = METHODS.len();

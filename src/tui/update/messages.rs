@@ -5,9 +5,9 @@ use super::identify::identify_input;
 use super::moves::{fail_target, on_moved};
 use super::points::record_point;
 use super::validate::refresh_validation;
-use prrcal::measure::TrackerPoint;
 use crate::tui::state::{App, JobKind, PLATFORM_LABELS, Phase, Step, Tone, Work};
 use crate::tui::worker::WorkerMsg;
+use prrcal::measure::TrackerPoint;
 
 pub fn on_worker(app: &mut App, msg: WorkerMsg) {
     let progress = |app: &mut App| {

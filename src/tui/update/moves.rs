@@ -5,13 +5,13 @@ use super::capture::{no_run_going, pause, start_capture, stop, withdraw};
 use super::effects::{push_job, save};
 use super::input::{manual_entry, move_cursor};
 use super::validate::refresh_validation;
-use prrcal::measure::platform_fit::PlatformTemplate;
-use prrcal::measure::{GridObservation, TrackerPoint};
-use prrcal::model::{Joints, Pose};
 use crate::tui::action::Action;
 use crate::tui::derive;
 use crate::tui::session_file::withdrawn_move;
 use crate::tui::state::{App, BenchKind, JobKind, MoveStep, Phase, PoseErr, Tone, Work};
+use prrcal::measure::platform_fit::PlatformTemplate;
+use prrcal::measure::{GridObservation, TrackerPoint};
+use prrcal::model::{Joints, Pose};
 
 pub fn move_step(app: &mut App, action: Action) {
     let phase = Phase::of_step(app.step);

@@ -2,10 +2,10 @@
 
 use super::effects::{push_job, save};
 use super::input::form_key;
-use prrcal::export::joints_table::joints_table_csv;
 use crate::tui::action::Action;
 use crate::tui::derive;
 use crate::tui::state::{AdviseInput, App, FormEvent, JobKind, Tone, Work};
+use prrcal::export::joints_table::joints_table_csv;
 
 pub fn plan_step(app: &mut App, action: Action) {
     match action {

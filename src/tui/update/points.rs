@@ -6,10 +6,10 @@ use super::effects::{push_job, save};
 use super::input::{manual_entry, move_cursor};
 use super::session::ensure_session_started;
 use super::{assist, world};
-use prrcal::measure::TrackerPoint;
 use crate::tui::action::Action;
 use crate::tui::session_file::withdrawn_point;
 use crate::tui::state::{App, BenchKind, FormEvent, JobKind, Phase, Stamp, Tone, Work};
+use prrcal::measure::TrackerPoint;
 
 pub fn point_step(app: &mut App, action: Action) {
     let phase = Phase::of_step(app.step);

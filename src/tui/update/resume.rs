@@ -6,10 +6,6 @@ use super::identify::reidentify;
 use super::moves::{prepare_grid_moves, refresh_moves};
 use super::points::refresh_points;
 use super::session::apply_session_settings;
-use prrcal::measure::{GridObservation, TrackerPoint};
-use prrcal::model::{Joints, N_PARAMS, Pose, param_label};
-use prrcal::session::schema::PlanChoice;
-use prrcal::session::{Bench, Capture, Measured, PoseCapture, Session};
 use crate::tui::derive;
 use crate::tui::session_file::SessionFile;
 use crate::tui::state::{
@@ -17,6 +13,10 @@ use crate::tui::state::{
     StepState, Tone, WORLD_LABELS, plan_fields, session_fields,
 };
 use anyhow::Context;
+use prrcal::measure::{GridObservation, TrackerPoint};
+use prrcal::model::{Joints, N_PARAMS, Pose, param_label};
+use prrcal::session::schema::PlanChoice;
+use prrcal::session::{Bench, Capture, Measured, PoseCapture, Session};
 use std::path::Path;
 
 /// Open a session file and rebuild the App from its raw captures.

@@ -3,15 +3,15 @@
 use super::effects::save;
 use super::input::form_key;
 use super::plan::refresh_plan;
-use prrcal::export::params_file::load_params;
-use prrcal::measure::TrackerPoint;
-use prrcal::model::{Joints, Pose};
-use prrcal::sim::{Bench, Scenario, SimStage, stream_seed};
 use crate::tui::action::Action;
 use crate::tui::state::{
     ASSIST_LABELS, App, BenchKind, BenchPort, FormEvent, PointStep, Step, Tone, WORLD_LABELS, WatchState,
     session_fields,
 };
+use prrcal::export::params_file::load_params;
+use prrcal::measure::TrackerPoint;
+use prrcal::model::{Joints, Pose};
+use prrcal::sim::{Bench, Scenario, SimStage, stream_seed};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
