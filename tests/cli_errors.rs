@@ -139,3 +139,21 @@ fn an_unusable_assistant_sigma_names_the_assistant_file() {
     assert!(err.contains("assistant sigma of"), "{err}");
     once(&err, &twice.display().to_string());
 }
+
+/// One name for the tracker's precision on every command (`--tracker-um`; the older
+/// `--tracker-sd-um` still accepted), refused the same way when it is not positive.
+#[test]
+fn the_tracker_precision_is_one_flag_checked_the_same_everywhere() {
+    let nominal = fixture("fixtures/nominal.ron").display().to_string();
+    let commands: Vec<Vec<&str>> = vec![
+        vec!["calibrate", "--nominal", &nominal, "--grid", "g.csv", "--export", "o.csv"],
+        vec!["import", "--nominal", &nominal, "-o", "s.ron"],
+        vec!["assist", "p.csv"],
+    ];
+    for args in commands {
+        for flag in ["--tracker-um", "--tracker-sd-um"] {
+            let err = refused(prrcal().args(&args).args([flag, "0"]));
+            assert!(err.contains("--tracker-um is 0; expected a positive number"), "{args:?} {flag}: {err}");
+        }
+    }
+}

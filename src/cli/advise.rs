@@ -96,12 +96,7 @@ struct Prediction {
 }
 
 fn check_positive(vals: &[(&str, f64)]) -> Result<()> {
-    for (n, v) in vals {
-        if !(v.is_finite() && *v > 0.0) {
-            return Err(BadInput(format!("{n} is {v}; expected a positive number")).into());
-        }
-    }
-    Ok(())
+    vals.iter().try_for_each(|&(flag, v)| super::args::positive(flag, v).map(drop))
 }
 
 fn predict(

@@ -1,5 +1,5 @@
-//! Command-line arguments shared by several subcommands: the stage's parameter file, the
-//! paper's scenarios, the region of an analysis and the picture formats.
+//! Command-line arguments shared by several subcommands: the stage's parameter file, a
+//! campaign's files, the paper's scenarios, the region of an analysis and the picture formats.
 
 use super::BadInput;
 use anyhow::{Context, Result};
@@ -14,6 +14,46 @@ pub fn params_arg(path: &Option<PathBuf>) -> Result<Params> {
     match path {
         Some(p) => load_params(p).with_context(|| format!("reading parameters from {}", p.display())),
         None => Ok(Params::nominal()),
+    }
+}
+
+/// The files of one campaign and how precise its tracker is, as `calibrate` and `import` read
+/// them (each command adds its own `--grid` and outputs).
+#[derive(Debug, clap::Args)]
+pub struct CampaignFiles {
+    /// The stage as designed (.ron stage file or .csv parameter table)
+    #[arg(long)]
+    pub nominal: PathBuf,
+    /// Assistant tracker points `label,x_mm,y_mm[,z_mm]` (a label read n times: n rounds)
+    #[arg(long)]
+    pub assist: Option<PathBuf>,
+    /// Joint readings at the assistant pose `q1_mm,q2_mm,q3_mm`, one row per round (gives d0)
+    #[arg(long)]
+    pub assist_joints: Option<PathBuf>,
+    /// Validation moves, the grid's columns: held out for before/after statistics
+    #[arg(long)]
+    pub validation: Option<PathBuf>,
+    /// Leave out grid rows with bad cells (each is listed) instead of refusing the file
+    #[arg(long)]
+    pub skip_bad_rows: bool,
+    /// Tracker precision per coordinate (um): weights of the residuals and assistant values
+    #[arg(long, alias = "tracker-sd-um", default_value_t = 10.0)]
+    pub tracker_um: f64,
+}
+
+impl CampaignFiles {
+    /// The tracker precision, refused unless it is a positive number of um.
+    pub fn tracker_um(&self) -> Result<f64> {
+        positive("--tracker-um", self.tracker_um)
+    }
+}
+
+/// `value` when it is a positive finite number; otherwise a bad-input error naming `flag`.
+pub fn positive(flag: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(BadInput(format!("{flag} is {value}; expected a positive number")).into())
     }
 }
 

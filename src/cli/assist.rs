@@ -19,8 +19,8 @@ pub struct AssistArgs {
     #[arg(long)]
     pub joints: Option<PathBuf>,
     /// Tracker noise per coordinate (um), used when the rounds cannot estimate it
-    #[arg(long, default_value_t = 10.0)]
-    pub tracker_sd_um: f64,
+    #[arg(long, alias = "tracker-sd-um", default_value_t = 10.0)]
+    pub tracker_um: f64,
     /// Distance of W_csx and W_csy from W_cso the set-up was built with (mm)
     #[arg(long, default_value_t = 20.0)]
     pub w_axis_mm: f64,
@@ -29,11 +29,7 @@ pub struct AssistArgs {
 }
 
 pub fn run(a: &AssistArgs) -> Result<()> {
-    if !(a.tracker_sd_um.is_finite() && a.tracker_sd_um > 0.0) {
-        return Err(
-            super::BadInput(format!("--tracker-sd-um is {}; expected a positive number", a.tracker_sd_um)).into()
-        );
-    }
+    super::args::positive("--tracker-um", a.tracker_um)?;
     let file = read_tracker_csv(&a.points)?;
     let joints = match &a.joints {
         Some(p) => read_joints_csv(p)?,
@@ -42,7 +38,7 @@ pub fn run(a: &AssistArgs) -> Result<()> {
     if !(a.w_axis_mm.is_finite() && a.w_axis_mm > 0.0) {
         return Err(super::BadInput(format!("--w-axis-mm is {}; expected a positive distance", a.w_axis_mm)).into());
     }
-    let opt = AssistOptions { tracker_sd_um: a.tracker_sd_um, w_axis_mm: a.w_axis_mm, ..Default::default() };
+    let opt = AssistOptions { tracker_sd_um: a.tracker_um, w_axis_mm: a.w_axis_mm, ..Default::default() };
     let r = assist(&AssistInput::from_file(&file, joints), &opt)
         .map_err(|e| super::BadInput(format!("{}: {e}", a.points.display())))
         .context("deriving the assistant parameters")?;

@@ -3,6 +3,7 @@
 //! and print the identification, identifiability and validation reports.
 
 use super::BadInput;
+use super::args::{CampaignFiles, positive};
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::export::params_file::{load_params, save_params};
@@ -19,51 +20,27 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
-    /// The stage as designed (.ron stage file or .csv parameter table)
-    #[arg(long)]
-    pub nominal: PathBuf,
-    /// Assistant tracker points `label,x_mm,y_mm[,z_mm]` (needed by combined, paper-replace, fused)
-    #[arg(long)]
-    pub assist: Option<PathBuf>,
-    /// Joint readings at the assistant pose `q1_mm,q2_mm,q3_mm` (gives d0)
-    #[arg(long)]
-    pub assist_joints: Option<PathBuf>,
+    #[command(flatten)]
+    pub files: CampaignFiles,
     /// Grid measurements (target, joints commanded, measured pose)
     #[arg(long)]
     pub grid: PathBuf,
-    /// A held-out set of grid measurements for before/after statistics
-    #[arg(long)]
-    pub validation: Option<PathBuf>,
     /// decoupled, decoupled-iterated, nonlinear, combined, paper-replace or fused
     #[arg(long, default_value = "fused", value_parser = parse_method)]
     pub method: Method,
     /// Where to write the identified parameters (.csv or .ron)
     #[arg(long)]
     pub export: PathBuf,
-    /// Tracker noise per coordinate (um): weights of the residuals and of the assistant values
-    #[arg(long, default_value_t = 10.0)]
-    pub tracker_sd_um: f64,
     /// Manufacturing tolerance (1 sigma) of the angles, for the predicted error (deg)
     #[arg(long, default_value_t = 0.1)]
     pub tolerance_deg: f64,
     /// Manufacturing tolerance (1 sigma) of the lengths, for the predicted error (mm)
     #[arg(long, default_value_t = 0.1)]
     pub tolerance_mm: f64,
-    /// Leave out grid rows with bad cells (listed) instead of refusing the file
-    #[arg(long)]
-    pub skip_bad_rows: bool,
 }
 
 fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
-}
-
-fn positive(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(BadInput(format!("{name} is {v}; expected a positive number")).into())
-    }
 }
 
 fn export_kind(p: &Path) -> Result<()> {
@@ -131,24 +108,25 @@ fn checked_grid(path: &Path, nominal: &Params, skip_bad_rows: bool) -> Result<Gr
 }
 
 pub fn run(a: &CalibrateArgs) -> Result<()> {
-    positive("--tracker-sd-um", a.tracker_sd_um)?;
+    let f = &a.files;
+    let tracker_um = f.tracker_um()?;
     positive("--tolerance-deg", a.tolerance_deg)?;
     positive("--tolerance-mm", a.tolerance_mm)?;
     export_kind(&a.export)?;
     let nominal =
-        load_params(&a.nominal).with_context(|| format!("reading the nominal stage from {}", a.nominal.display()))?;
-    let grid = checked_grid(&a.grid, &nominal, a.skip_bad_rows)?;
-    let report = match &a.assist {
+        load_params(&f.nominal).with_context(|| format!("reading the nominal stage from {}", f.nominal.display()))?;
+    let grid = checked_grid(&a.grid, &nominal, f.skip_bad_rows)?;
+    let report = match &f.assist {
         Some(points) => {
             let file = read_tracker_csv(points)?;
             for w in &file.warnings {
                 eprintln!("warning: {w}");
             }
-            let joints = match &a.assist_joints {
+            let joints = match &f.assist_joints {
                 Some(p) => read_joints_csv(p)?,
                 None => Vec::new(),
             };
-            let opt = AssistOptions { nominal, tracker_sd_um: a.tracker_sd_um, ..AssistOptions::default() };
+            let opt = AssistOptions { nominal, tracker_sd_um: tracker_um, ..AssistOptions::default() };
             let r = assist(&AssistInput::from_file(&file, joints), &opt)
                 .map_err(|e| BadInput(format!("{}: {e}", points.display())))?;
             for w in &r.warnings {
@@ -157,22 +135,22 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             Some(r)
         }
         None => {
-            if a.assist_joints.is_some() {
+            if f.assist_joints.is_some() {
                 return Err(BadInput("--assist-joints given without --assist POINTS.csv".into()).into());
             }
             None
         }
     };
-    let precision = PoseSigma::tracker_um(a.tracker_sd_um, nominal.chains[0].l3);
+    let precision = PoseSigma::tracker_um(tracker_um, nominal.chains[0].l3);
     let mut input = IdentifyInput::new(nominal, &grid.observations, report.as_ref().map(|r| &r.assist), precision);
     input.tolerance = tolerance(a.tolerance_deg, a.tolerance_mm);
-    let id = identify(&input, a.method).map_err(|e| map_identify_error(e, &a.grid, a.assist.as_deref()))?;
+    let id = identify(&input, a.method).map_err(|e| map_identify_error(e, &a.grid, f.assist.as_deref()))?;
 
     print!("{}", identification_text(&id, &nominal));
     println!();
     print!("{}", identifiability_text(&id.identifiability));
-    if let Some(vpath) = &a.validation {
-        let vfile = checked_grid(vpath, &nominal, a.skip_bad_rows)?;
+    if let Some(vpath) = &f.validation {
+        let vfile = checked_grid(vpath, &nominal, f.skip_bad_rows)?;
         let v = validate(&id.params, id.covariance.as_ref(), &nominal, &vfile.observations, &precision)
             .map_err(|e| map_identify_error(e, vpath, None))
             .with_context(|| format!("validating on {}", vpath.display()))?;

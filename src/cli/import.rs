@@ -4,6 +4,7 @@
 //! prrcal does not know too: kept, not used); the derived results are computed and stored.
 //! The files carry no capture times, so the captures have none (`at: None`).
 
+use super::args::CampaignFiles;
 use super::replay::{recompute_session, report};
 use anyhow::{Context, Result};
 use clap::Args;
@@ -21,30 +22,14 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct ImportArgs {
-    /// The stage as designed (.ron stage file or .csv parameter table)
-    #[arg(long)]
-    pub nominal: PathBuf,
-    /// Assistant points, `label,x_mm,y_mm[,z_mm]` (a label read n times: n rounds)
-    #[arg(long)]
-    pub assist: Option<PathBuf>,
-    /// Joint readings at the assistant pose, `q1_mm,q2_mm,q3_mm`, one row per round
-    #[arg(long)]
-    pub assist_joints: Option<PathBuf>,
+    #[command(flatten)]
+    pub files: CampaignFiles,
     /// Directly measured angles per round (`round,alpha_1_deg,...`, like the paper's Table 7)
     #[arg(long)]
     pub assist_angles: Option<PathBuf>,
     /// Grid moves `target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm,meas_x_mm,meas_y_mm,meas_theta_deg`
     #[arg(long)]
     pub grid: Option<PathBuf>,
-    /// Validation moves (same columns as the grid)
-    #[arg(long)]
-    pub validation: Option<PathBuf>,
-    /// Proceed without grid rows that do not parse (each is listed)
-    #[arg(long)]
-    pub skip_bad_rows: bool,
-    /// Tracker precision per coordinate (um)
-    #[arg(long, default_value_t = 10.0)]
-    pub tracker_um: f64,
     #[arg(long, default_value = "")]
     pub operator: String,
     /// Identification method to record as the session's choice
@@ -74,22 +59,21 @@ fn stage_file(path: &Path) -> Result<StageFile> {
 }
 
 pub fn run(a: &ImportArgs) -> Result<()> {
-    if !(a.tracker_um.is_finite() && a.tracker_um > 0.0) {
-        return Err(super::BadInput(format!("--tracker-um {}: expected a positive number of um", a.tracker_um)).into());
-    }
-    let stage = stage_file(&a.nominal).with_context(|| format!("reading the stage {}", a.nominal.display()))?;
-    let files: Vec<String> = [Some(&a.nominal), a.assist.as_ref(), a.assist_joints.as_ref(), a.assist_angles.as_ref()]
+    let f = &a.files;
+    let tracker_um = f.tracker_um()?;
+    let stage = stage_file(&f.nominal).with_context(|| format!("reading the stage {}", f.nominal.display()))?;
+    let files: Vec<String> = [Some(&f.nominal), f.assist.as_ref(), f.assist_joints.as_ref(), a.assist_angles.as_ref()]
         .into_iter()
-        .chain([a.grid.as_ref(), a.validation.as_ref()])
+        .chain([a.grid.as_ref(), f.validation.as_ref()])
         .flatten()
         .map(|p| p.display().to_string())
         .collect();
-    let mut s = Session::new(stage, Bench::Imported { files }, a.tracker_um, &a.operator, Timestamp::now());
+    let mut s = Session::new(stage, Bench::Imported { files }, tracker_um, &a.operator, Timestamp::now());
     s.notes = a.notes.clone();
     s.choices.method = a.method.map(|m| m.name().to_string());
     s.choices.assist_params = a.assist_params.iter().map(|p| p.trim().to_string()).collect();
     let mut no_time = || None;
-    let points = match &a.assist {
+    let points = match &f.assist {
         Some(p) => {
             let f = read_tracker_csv(p)?;
             for w in &f.warnings {
@@ -102,7 +86,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
         }
         None => Vec::new(),
     };
-    let joints = match &a.assist_joints {
+    let joints = match &f.assist_joints {
         Some(p) => read_joints_csv(p)?,
         None => Vec::new(),
     };
@@ -114,9 +98,9 @@ pub fn run(a: &ImportArgs) -> Result<()> {
             s.record_assist_angles(k as u32 + 1, values, None);
         }
     }
-    for (file, validation) in [(&a.grid, false), (&a.validation, true)] {
+    for (file, validation) in [(&a.grid, false), (&f.validation, true)] {
         if let Some(p) = file {
-            let g = read_grid_csv(p, a.skip_bad_rows)?;
+            let g = read_grid_csv(p, f.skip_bad_rows)?;
             for e in &g.skipped {
                 eprintln!("skipped: {e}");
             }

@@ -67,8 +67,8 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 4)]
     pub rounds: usize,
     /// Tracker noise per coordinate (um)
-    #[arg(long, default_value_t = 10.0)]
-    pub tracker_sd_um: f64,
+    #[arg(long, alias = "tracker-sd-um", default_value_t = 10.0)]
+    pub tracker_um: f64,
     /// Distance of W_csx and W_csy from W_cso (mm); the paper's 20
     #[arg(long, default_value_t = 20.0)]
     pub w_axis_mm: f64,
@@ -90,8 +90,8 @@ pub struct SimulateArgs {
 }
 
 pub fn run(a: &SimulateArgs) -> Result<()> {
-    if !(a.tracker_sd_um.is_finite() && a.tracker_sd_um >= 0.0) {
-        return Err(BadInput(format!("--tracker-sd-um is {}; expected a number >= 0", a.tracker_sd_um)).into());
+    if !(a.tracker_um.is_finite() && a.tracker_um >= 0.0) {
+        return Err(BadInput(format!("--tracker-um is {}; expected a number >= 0", a.tracker_um)).into());
     }
     if !(a.w_axis_mm.is_finite() && a.w_axis_mm > 0.0) {
         return Err(BadInput(format!("--w-axis-mm is {}; expected a positive distance", a.w_axis_mm)).into());
@@ -103,7 +103,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     cfg.plan = a.plan.grid_plan();
     cfg.validation = cfg.plan.interleaved();
     cfg.rounds = a.rounds;
-    cfg.tracker_sd_um = a.tracker_sd_um;
+    cfg.tracker_sd_um = a.tracker_um;
     cfg.w_axis_mm = a.w_axis_mm;
     if let Some(p) = &a.validate_with {
         let params = load_params(p).with_context(|| format!("reading --validate-with {}", p.display()))?;
