@@ -15,11 +15,15 @@
 //! (angles times 100 mm). This is Gauss-Newton on the three loop-closure equations, and it
 //! removes the floor the first-order model leaves at 0.1 deg angle errors.
 
+use super::covariance::gauge_with_covariance;
+use super::error::IdentifyError;
 use super::exact::residual_report;
 use super::identifiability;
+use super::identification::{ChainSolve, DecoupledReport, Identification, SolverReport};
+use super::input::IdentifyInput;
+use super::method::Method;
 use super::observations::{Usable, grid_model, plan_model, reached_prepared};
 use super::uncertainty::{DataModel, predict};
-use super::{Identification, IdentifyError, IdentifyInput, Method, SolverReport, gauge_with_covariance};
 use crate::measure::GridObservation;
 use crate::model::jacobian::j1_and_rows;
 use crate::model::kinematics::{Prepared, Trig};
@@ -34,25 +38,6 @@ use nalgebra::{DMatrix, DVector, Matrix3, SVD};
 pub const DECOUPLED_RANK_TOL: f64 = 1e-9;
 /// Iterations of decoupled-iterated before it gives up.
 pub const MAX_ITERATIONS: usize = 50;
-
-/// Rank and singular values of one chain's Eq. 14 matrix.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ChainSolve {
-    /// 1-based chain number.
-    pub chain: usize,
-    pub rank: usize,
-    /// Singular values, descending (units of the paper's Eq. 14: mixed mm and mm/rad).
-    pub singular_values: Vec<f64>,
-}
-
-/// What Eq. 14 saw.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DecoupledReport {
-    pub rank_tol: f64,
-    /// At the last linearisation.
-    pub chains: Vec<ChainSolve>,
-    pub iterations: usize,
-}
 
 /// The three per-chain Eq. 14 matrices `A_ii` (Eq. 7, N x 7) at the poses `at` with their
 /// joints, and J1 at each pose.
@@ -325,7 +310,7 @@ fn finish(
     }
     let held = replaced
         .iter()
-        .map(|&j| super::HeldParam {
+        .map(|&j| super::identification::HeldParam {
             index: j,
             value: f.fitted.to_vector()[j],
             why: "replaced by the assistant's value after the Eq. 14 solve (paper section 4.2)".into(),
@@ -333,7 +318,7 @@ fn finish(
         .collect();
     Ok(Identification {
         method,
-        platform_axis: super::PlatformAxis::of(&params, cov_g.as_ref()),
+        platform_axis: super::identification::PlatformAxis::of(&params, cov_g.as_ref()),
         params,
         fitted: f.fitted,
         covariance: cov_g,

@@ -13,16 +13,17 @@
 //!   re-identified from the grid with them fixed (those the grid cannot see stay nominal).
 //! - fused: all 21, each assistant value a prior row (value - assistant)/sigma.
 
+use super::covariance::{ParamCovariance, gauge_with_covariance};
+use super::error::IdentifyError;
 use super::identifiability::{self, Direction, preferred_order, select_free};
+use super::identification::{HeldParam, Identification, Residuals, SolverReport};
+use super::input::IdentifyInput;
 use super::lm::{self, LmSettings};
+use super::method::Method;
 use super::observations::{Usable, grid_model, plan_model, residuals, weighted_residuals, weighted_sensitivity};
 use super::prior::{AssistPrior, Correlations};
 use super::uncertainty::{DataModel, predict};
 use super::validation::ErrorStats;
-use super::{
-    HeldParam, Identification, IdentifyError, IdentifyInput, Method, ParamCovariance, Residuals, SolverReport,
-    gauge_with_covariance,
-};
 use crate::model::kinematics::Prepared;
 use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, param_label};
 use nalgebra::{DMatrix, DVector};
@@ -125,7 +126,7 @@ fn levenberg_marquardt(
     start: &Params,
     free: &[usize],
     obs: &Usable,
-    sigma: &super::PoseSigma,
+    sigma: &super::input::PoseSigma,
     prior: Option<&AssistPrior>,
 ) -> Result<(Params, lm::LmOutcome), IdentifyError> {
     let v0 = start.to_vector();
@@ -233,7 +234,7 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     }
     Ok(Identification {
         method,
-        platform_axis: super::PlatformAxis::of(&params, cov_g.as_ref()),
+        platform_axis: super::identification::PlatformAxis::of(&params, cov_g.as_ref()),
         params,
         fitted,
         covariance: cov_g,
@@ -306,7 +307,7 @@ pub fn residual_report(
     nominal: &Params,
     obs: &Usable,
     after: &[[f64; 3]],
-    sigma: &super::PoseSigma,
+    sigma: &super::input::PoseSigma,
     terms: Chi2Terms,
 ) -> Result<Residuals, IdentifyError> {
     let before = residuals(nominal, &obs.obs)

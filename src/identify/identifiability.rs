@@ -9,7 +9,7 @@
 //! and millimetres are compared on an equal footing; the tolerances below are relative
 //! to the largest one.
 
-use super::ParamCovariance;
+use super::covariance::ParamCovariance;
 use crate::model::kinematics::u;
 use crate::model::params::wrap_pi;
 use crate::model::{N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, Params, param_index, param_label};

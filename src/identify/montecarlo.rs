@@ -13,7 +13,10 @@
 //! - "true frame": the truth itself; it adds the error of building the world frame from
 //!   three noisy W points 20 mm apart, common to every method (the "frame floor" row).
 
-use super::{IdentifyError, IdentifyInput, Method, PoseSigma, identify};
+use super::error::IdentifyError;
+use super::identify;
+use super::input::{IdentifyInput, PoseSigma};
+use super::method::Method;
 use crate::measure::AssistParams;
 use crate::measure::assist::{AssistInput, AssistOptions, assist};
 use crate::measure::grid_plan::GridPlan;

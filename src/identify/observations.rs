@@ -3,7 +3,8 @@
 //! J = J1^-1 J2 at the reached pose (core's `PoseModel`, checked against finite
 //! differences in tests/kinematics.rs).
 
-use super::{IdentifyError, MIN_POSES, PoseSigma};
+use super::error::IdentifyError;
+use super::input::{MIN_POSES, PoseSigma};
 use crate::measure::GridObservation;
 use crate::model::kinematics::Prepared;
 use crate::model::{KinError, N_PARAMS, Params, Pose, PoseModel};

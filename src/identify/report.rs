@@ -2,8 +2,9 @@
 //! `prrcal calibrate` prints; the TUI and the session report can show the same text).
 
 use super::identifiability::{DirectionKind, Identifiability};
+use super::identification::Identification;
+use super::method::Method;
 use super::validation::{ErrorStats, Validation};
-use super::{Identification, Method};
 use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, Params, param_label};
 use std::fmt::Write;
 

@@ -6,7 +6,7 @@ use crate::measure::{AssistParams, GridObservation};
 use crate::model::{PER_CHAIN, ParamKind, ParamVector, Params, Pose, THETA0_DEG, forward_robust, gauge, inverse};
 use crate::rng::{Rng, normal, seeded};
 
-use super::PoseSigma;
+use super::input::PoseSigma;
 
 pub struct Campaign {
     pub truth: Params,

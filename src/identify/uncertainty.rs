@@ -13,7 +13,7 @@
 //! expected RMS of |dp| = sqrt(mean over the lattice of trace(J_xy Sigma J_xy^T)), and the
 //! expected maximum by drawing parameter errors from N(0, Sigma) (seeded, reproducible).
 
-use super::ParamCovariance;
+use super::covariance::ParamCovariance;
 use super::prior::AssistPrior;
 use crate::model::{N_PARAMS, ParamVector, Params, Pose, PoseModel, THETA0_DEG};
 use crate::rng::{normal, seeded};
@@ -255,7 +255,7 @@ impl DataModel {
 /// turns 0.1 deg of alpha into tenths of a millimetre of A.
 pub fn gauge_prior(nominal: &Params, tolerance: &ParamVector) -> ParamCovariance {
     let t = ParamCovariance::from_diagonal(&tolerance.map(|v| v * v));
-    super::carry_covariance(nominal, &t, crate::model::gauge::truth_gauge)
+    super::covariance::carry_covariance(nominal, &t, crate::model::gauge::truth_gauge)
 }
 
 /// Moore-Penrose pseudo-inverse by SVD, relative tolerance [`super::identifiability::RANK_TOL`]

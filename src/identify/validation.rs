@@ -10,8 +10,10 @@
 //! "Before" is measured - FK(nominal, q): the error of the uncalibrated stage at the
 //! same moves (for nominally commanded moves it is measured - target).
 
+use super::covariance::ParamCovariance;
+use super::error::IdentifyError;
+use super::input::PoseSigma;
 use super::observations::{reached_prepared, usable};
-use super::{IdentifyError, ParamCovariance, PoseSigma};
 use crate::measure::GridObservation;
 use crate::model::kinematics::Prepared;
 use crate::model::{Params, PoseModel};

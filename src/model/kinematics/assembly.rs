@@ -1,9 +1,10 @@
 //! Assembly and working modes: the checks a converged FK pose must pass, and the robust
 //! FK that stays in home's assembly mode (continuation from home when Newton jumps).
 
+use super::error::KinError;
 use super::matrix3::{M3, adj3_rows, norm2_3};
 use super::newton::LoopEval;
-use super::{KinError, Prepared, Trig};
+use super::prepared::{Prepared, Trig};
 use crate::model::params::{Params, SliderMode};
 use crate::model::pose::{Joints, Pose, home};
 
@@ -63,8 +64,11 @@ fn in_working_mode(mode: SliderMode, along: f64) -> bool {
 /// Does the configuration satisfy each chain's working mode?
 /// Trailing: `(C_i - B_i) . u(alpha_i) > 0`.
 #[cfg(test)]
-pub(super) fn mode_violation(p: &Params, st: &[super::ChainState; crate::model::N_CHAINS]) -> Option<String> {
-    use super::{dot, sub, u};
+pub(super) fn mode_violation(
+    p: &Params,
+    st: &[super::geometry::ChainState; crate::model::params::N_CHAINS],
+) -> Option<String> {
+    use super::vec2::{dot, sub, u};
     for (i, (ch, s)) in p.chains.iter().zip(st).enumerate() {
         if !in_working_mode(ch.mode, dot(sub(s.c, s.b), u(ch.alpha))) {
             return Some(format!("chain {} left its {:?} working mode", i + 1, ch.mode));

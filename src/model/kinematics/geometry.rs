@@ -2,7 +2,8 @@
 //! the three chains, and J1 (Eq. 7) from them, for the error model and the checks.
 
 use super::prepared::rotate;
-use super::{Prepared, Trig, dot, sub, u};
+use super::prepared::{Prepared, Trig};
+use super::vec2::{dot, sub, u};
 use crate::model::params::{Chain, N_CHAINS, Params};
 use crate::model::pose::{Joints, Pose};
 use nalgebra::Matrix3;

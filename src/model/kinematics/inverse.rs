@@ -1,7 +1,9 @@
 //! Inverse kinematics in closed form: the slider coordinate of each chain for a platform
 //! pose (model.md, "Geometry"), or how far out of reach the pose is.
 
-use super::{KinError, Prepared, Trig, dot, sub};
+use super::error::KinError;
+use super::prepared::{Prepared, Trig};
+use super::vec2::{dot, sub};
 use crate::model::params::Params;
 use crate::model::pose::{Joints, Pose};
 

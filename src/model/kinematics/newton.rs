@@ -1,9 +1,10 @@
 //! Forward kinematics by damped Newton on the squared loop equations, with a second-order
 //! correction near the root and the seed's assembly mode kept (model.md, "Geometry").
 
+use super::error::KinError;
 use super::matrix3::{M3, V3, adj3_rows, amax3, mul3};
 use super::prepared::rotate;
-use super::{KinError, Prepared, Trig};
+use super::prepared::{Prepared, Trig};
 use crate::model::params::{N_CHAINS, Params};
 use crate::model::pose::{Joints, Pose};
 

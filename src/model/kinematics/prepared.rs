@@ -1,7 +1,7 @@
 //! The kinematics kernel: one stage's parameters with the trigonometry of the fixed angles
 //! done once, shared by IK, FK and the error model over many poses.
 
-use super::u;
+use super::vec2::u;
 use crate::model::params::{N_CHAINS, Params, SliderMode};
 use crate::model::pose::{Pose, home};
 
