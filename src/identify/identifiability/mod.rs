@@ -8,12 +8,20 @@
 //! Singular values are those of the sensitivity with unit-norm columns, so that radians
 //! and millimetres are compared on an equal footing; the tolerances below are relative
 //! to the largest one.
+//!
+//! `rank` holds the numerics (scaling, rank, free-parameter choice, the null space split into
+//! directions); `wording` turns each direction and implausible value into words.
+
+mod rank;
+mod wording;
+
+pub use rank::{preferred_order, relative_singular_values, select_free, triangular_factor};
 
 use super::covariance::ParamCovariance;
-use crate::model::kinematics::u;
 use crate::model::params::wrap_pi;
-use crate::model::{N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, Params, param_index, param_label};
+use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, Params};
 use nalgebra::{DMatrix, DVector};
+use rank::{complete_basis, dominant, normalised, null_directions};
 
 /// Relative singular value below which a direction counts as unobservable (numerical
 /// rank). Exact structural nulls (d0 vs A along the guide) sit at 1e-15 to 1e-13; the
@@ -75,72 +83,6 @@ pub struct Identifiability {
     pub sigma: Option<Vec<f64>>,
 }
 
-/// Column-normalised copy of `h` and the column norms (floored).
-fn normalised(h: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
-    let d = super::lm::column_norms(h);
-    (DMatrix::from_fn(h.nrows(), h.ncols(), |i, j| h[(i, j)] / d[j]), d)
-}
-
-/// Relative singular values of the columns `cols` of `h` (column-normalised), descending.
-pub fn relative_singular_values(h: &DMatrix<f64>, cols: &[usize]) -> Vec<f64> {
-    if cols.is_empty() {
-        return Vec::new();
-    }
-    let sub = h.select_columns(cols.iter());
-    let (hs, _) = normalised(&sub);
-    let mut sv: Vec<f64> = hs.singular_values().iter().copied().collect();
-    sv.sort_by(|a, b| b.total_cmp(a));
-    let mx = sv[0].max(f64::MIN_POSITIVE);
-    sv.iter().map(|s| s / mx).collect()
-}
-
-/// The triangular factor R of `h = Q R` when h is tall, else h: every subset of its columns
-/// has the singular values and right singular vectors of the same columns of h, in n rows
-/// instead of hundreds.
-pub fn triangular_factor(h: &DMatrix<f64>) -> DMatrix<f64> {
-    if h.nrows() > h.ncols() { h.clone().qr().r() } else { h.clone() }
-}
-
-/// Greedy choice of the parameters the data identify: go through `candidates` in order
-/// and keep each one that raises the numerical rank of the kept columns: the smallest
-/// singular value of the column-normalised trial set above [`RANK_TOL`] times its largest
-/// (one SVD per candidate). Returns (kept, rejected).
-pub fn select_free(h: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let r = triangular_factor(h);
-    let mut kept: Vec<usize> = Vec::new();
-    let mut rejected = Vec::new();
-    for &c in candidates {
-        let mut trial = kept.clone();
-        trial.push(c);
-        let raises_rank = relative_singular_values(&r, &trial).last().is_some_and(|&s| s > RANK_TOL);
-        if h.column(c).norm() > 0.0 && raises_rank {
-            kept.push(c);
-        } else {
-            rejected.push(c);
-        }
-    }
-    kept.sort_unstable();
-    (kept, rejected)
-}
-
-/// Candidates in the order a fit should prefer them: per kind alpha, l2, xa, ya, beta, l3,
-/// d0 (the A-pair parameters last, so that what is held is the parameter A absorbs), chains
-/// interleaved; only those in `allowed`.
-pub fn preferred_order(allowed: &[usize]) -> Vec<usize> {
-    let kinds =
-        [ParamKind::Alpha, ParamKind::L2, ParamKind::Xa, ParamKind::Ya, ParamKind::Beta, ParamKind::L3, ParamKind::D0];
-    let mut out = Vec::new();
-    for k in kinds {
-        for i in 0..N_CHAINS {
-            let j = param_index(i, k);
-            if allowed.contains(&j) {
-                out.push(j);
-            }
-        }
-    }
-    out
-}
-
 /// Analyse the weighted sensitivity `h` (rows: data, columns: the 21 parameters) at
 /// parameters `p`. `cov` (if any) gives the marginal sigmas; `assist` (if any) is quoted
 /// beside implausible values.
@@ -174,10 +116,11 @@ pub fn analyse(
     let weak: Vec<(DVector<f64>, f64)> =
         (0..rank).filter(|&k| rel[k] <= WEAK_TOL).map(|k| (vt.row(order[k]).transpose(), rel[k])).collect();
 
-    let mut directions = explain_null(&hs, &d, &null, p);
+    let mut directions: Vec<Direction> =
+        null_directions(&hs, &d, &null).into_iter().map(|n| wording::null_direction(n, p)).collect();
     for (v, s) in weak {
         let dominant = dominant(&v);
-        let text = describe_weak(&dominant, s, cov);
+        let text = wording::describe_weak(&dominant, s, cov);
         directions.push(Direction { kind: DirectionKind::Weak, relative_sv: s, dominant, text });
     }
     let implausible = implausible_values(p, nominal, &directions, assist, held);
@@ -193,180 +136,6 @@ pub fn analyse(
         implausible,
         sigma,
     }
-}
-
-/// Right singular vectors ordered by descending singular value, completed to an
-/// orthonormal basis of R^21 when the SVD returned fewer (wide matrices).
-fn complete_basis(vt: &DMatrix<f64>, order: &[usize]) -> Vec<DVector<f64>> {
-    let mut basis: Vec<DVector<f64>> = order.iter().map(|&k| vt.row(k).transpose()).collect();
-    for e in 0..N_PARAMS {
-        if basis.len() == N_PARAMS {
-            break;
-        }
-        let mut v = DVector::from_fn(N_PARAMS, |j, _| if j == e { 1.0 } else { 0.0 });
-        for b in &basis {
-            let c = b.dot(&v);
-            v -= c * b;
-        }
-        if v.norm() > 1e-6 {
-            basis.push(v.normalize());
-        }
-    }
-    basis
-}
-
-/// Dominant entries of a direction: those at least 20 % of the largest, largest first.
-fn dominant(v: &DVector<f64>) -> Vec<(usize, f64)> {
-    let m = v.amax().max(f64::MIN_POSITIVE);
-    let mut out: Vec<(usize, f64)> = (0..v.len()).filter(|&j| v[j].abs() >= 0.2 * m).map(|j| (j, v[j] / m)).collect();
-    out.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
-    out
-}
-
-fn labels(ix: &[(usize, f64)]) -> String {
-    ix.iter().map(|(j, _)| param_label(*j)).collect::<Vec<_>>().join(", ")
-}
-
-/// Explain the null space: first every direction that pairs one parameter of a chain with
-/// that chain's A_i (found by testing the null space of those three columns), then what
-/// is left by its dominant parameters.
-fn explain_null(hs: &DMatrix<f64>, d: &DVector<f64>, null: &[DVector<f64>], p: &Params) -> Vec<Direction> {
-    let mut out = Vec::new();
-    let mut explained: Vec<DVector<f64>> = Vec::new();
-    if null.is_empty() {
-        return out;
-    }
-    for i in 0..N_CHAINS {
-        for kind in [ParamKind::D0, ParamKind::Beta, ParamKind::L3, ParamKind::Alpha, ParamKind::L2] {
-            let cols = [param_index(i, kind), param_index(i, ParamKind::Xa), param_index(i, ParamKind::Ya)];
-            let sub = hs.select_columns(cols.iter());
-            let svd = sub.svd(false, true);
-            let vt = svd.v_t.as_ref().expect("v_t requested");
-            let (kmin, smin) = svd
-                .singular_values
-                .iter()
-                .enumerate()
-                .fold((0, f64::INFINITY), |a, (k, &s)| if s < a.1 { (k, s) } else { a });
-            let smax = svd.singular_values.max().max(f64::MIN_POSITIVE);
-            if smin / smax > RANK_TOL || svd.singular_values.len() < 3 {
-                continue;
-            }
-            let v3 = vt.row(kmin).transpose();
-            let mut v = DVector::zeros(N_PARAMS);
-            for (c, &col) in cols.iter().enumerate() {
-                v[col] = v3[c];
-            }
-            // Keep it only if it adds to what is explained (the null space is a subspace).
-            let mut w = v.clone();
-            for e in &explained {
-                let c = e.dot(&w);
-                w -= c * e;
-            }
-            if w.norm() < 1e-6 {
-                continue;
-            }
-            explained.push(w.normalize());
-            // Physical units: change of the parameter by one unit <-> shift of A_i.
-            let phys: Vec<f64> = (0..3).map(|c| v3[c] / d[cols[c]]).collect();
-            if phys[0].abs() < f64::MIN_POSITIVE {
-                continue;
-            }
-            let shift = [-phys[1] / phys[0], -phys[2] / phys[0]];
-            let text = describe_pair(i, kind, shift, p);
-            out.push(Direction {
-                kind: DirectionKind::Unobservable,
-                relative_sv: smin / smax,
-                dominant: dominant(&v),
-                text,
-            });
-        }
-    }
-    // What the pairs do not cover: describe by dominant parameters.
-    for n in null {
-        let mut w = n.clone();
-        for e in &explained {
-            let c = e.dot(&w);
-            w -= c * e;
-        }
-        if w.norm() < 1e-6 {
-            continue;
-        }
-        let w = w.normalize();
-        explained.push(w.clone());
-        let dom = dominant(&w);
-        out.push(Direction {
-            kind: DirectionKind::Unobservable,
-            relative_sv: 0.0,
-            text: format!("the combination of {} is not seen by the data at all", labels(&dom)),
-            dominant: dom,
-        });
-    }
-    out
-}
-
-/// Words for a pair (parameter of chain i, A_i) that the data cannot separate. `shift` is
-/// the move of A_i (mm per unit of the parameter: mm/mm or mm/rad) that the data confuse
-/// with it.
-fn describe_pair(i: usize, kind: ParamKind, shift: [f64; 2], p: &Params) -> String {
-    let ch = &p.chains[i];
-    let g = GUIDE[i];
-    let n = i + 1;
-    let ua = u(ch.alpha);
-    let norm = shift[0].hypot(shift[1]);
-    let along = norm > 0.0 && (shift[0] * ua[1] - shift[1] * ua[0]).abs() < 1e-3 * norm;
-    match kind {
-        ParamKind::D0 if along => format!(
-            "d0_{n} and A_{n} along guide {g} cannot be told apart: +1 mm of d0_{n} is A_{n} moved ({:+.3}, {:+.3}) mm along the guide; the gauge (A_{n} on the guide intersection) fixes it",
-            shift[0], shift[1]
-        ),
-        ParamKind::Beta => format!(
-            "beta_{n} cannot be told from a shift of A_{n} (+0.01 deg of beta_{n} = A_{n} moved ({:+.4}, {:+.4}) mm, {:.2} um): at one orientation the vertex offset l3 u(beta + theta) is a constant vector; beta_{n} needs poses at a second orientation or the assistant points C{n}, P",
-            shift[0] * 1e-2f64.to_radians(),
-            shift[1] * 1e-2f64.to_radians(),
-            norm * 1e-2f64.to_radians() * 1e3
-        ),
-        ParamKind::L3 => format!(
-            "l3_{n} cannot be told from a shift of A_{n} (+1 mm of l3_{n} = A_{n} moved ({:+.3}, {:+.3}) mm): at one orientation the vertex offset is constant; l3_{n} needs poses at a second orientation or the assistant points C{n}, P",
-            shift[0], shift[1]
-        ),
-        _ => format!(
-            "{}_{n} cannot be told from a shift of A_{n} by ({:+.4}, {:+.4}) {} per {}{}",
-            kind.name(),
-            shift[0],
-            shift[1],
-            "mm",
-            kind.display_unit(),
-            if kind == ParamKind::Alpha {
-                " (the alpha column is collinear with the A columns: s_i constant over the poses)"
-            } else {
-                ""
-            }
-        ),
-    }
-}
-
-fn describe_weak(dom: &[(usize, f64)], s: f64, cov: Option<&ParamCovariance>) -> String {
-    let lead = dom[0].0;
-    let kind = ParamKind::ALL[lead % PER_CHAIN];
-    let n = lead / PER_CHAIN + 1;
-    // The four strongest partners say enough.
-    let others: Vec<(usize, f64)> = dom[1..].iter().take(4).copied().collect();
-    let with = if others.is_empty() { String::new() } else { format!(" against {}", labels(&others)) };
-    let sig = cov
-        .map(|c| {
-            let sd = c[(lead, lead)].max(0.0).sqrt();
-            format!("; {} known to +-{:.4} {}", param_label(lead), kind.to_display(sd), kind.display_unit())
-        })
-        .unwrap_or_default();
-    let why = if kind == ParamKind::Alpha {
-        format!(
-            " (over the grid s_{n} hardly varies, so the alpha_{n} column is close to the A_{n} columns; the assistant's line fit of guide {} pins it)",
-            GUIDE[n - 1]
-        )
-    } else {
-        String::new()
-    };
-    format!("{} is weak{with} (relative singular value {s:.1e}){why}{sig}", param_label(lead))
 }
 
 /// Largest credible |identified - nominal| per kind (rad, mm): beyond it a value is what
@@ -404,42 +173,8 @@ fn implausible_values(
             .min_by(|a, b| a.relative_sv.total_cmp(&b.relative_sv))
             .map(|d| d.dominant.iter().map(|(k, _)| *k).filter(|k| *k != j).collect())
             .unwrap_or_default();
-        let held_names = || held.iter().map(|k| param_label(*k)).collect::<Vec<_>>().join(", ");
-        let from = if absorbed_from.is_empty() && !held.is_empty() {
-            format!(
-                "no weak direction of the data contains it: it absorbed the error of what the method held fixed ({})",
-                held_names()
-            )
-        } else if absorbed_from.is_empty() {
-            "no weak direction of the data contains it and the method held nothing fixed: the data put it there (check the nominal stage file against the stage, and the assistant points that locate it)".to_string()
-        } else {
-            format!(
-                "it trades against {} in a weak direction of the data and absorbed their error",
-                absorbed_from.iter().map(|k| param_label(*k)).collect::<Vec<_>>().join(", ")
-            )
-        };
-        let a = assist
-            .map(|a| {
-                format!("; the assistant measured {:.4} {}", kind.to_display(a.to_vector()[j]), kind.display_unit())
-            })
-            .unwrap_or_default();
-        out.push(Implausible {
-            index: j,
-            value: v[j],
-            nominal: v0[j],
-            limit,
-            text: format!(
-                "{} = {:.4} {} is {:.3} {} off nominal (more than the {:.2} {} a manufacturing error can be): physically implausible; {from}{a}",
-                param_label(j),
-                kind.to_display(v[j]),
-                kind.display_unit(),
-                kind.to_display(dev.abs()),
-                kind.display_unit(),
-                kind.to_display(limit),
-                kind.display_unit()
-            ),
-            absorbed_from,
-        });
+        let text = wording::implausible(j, v[j], dev, limit, &absorbed_from, held, assist);
+        out.push(Implausible { index: j, value: v[j], nominal: v0[j], limit, absorbed_from, text });
     }
     out
 }
@@ -448,6 +183,7 @@ fn implausible_values(
 mod tests {
     use super::*;
     use crate::identify::PoseSigma;
+    use crate::model::param_index;
     use crate::identify::observations::plan_model;
     use crate::identify::testdata::{Campaign, grid_plan};
     use crate::measure::GridObservation;
