@@ -1,7 +1,7 @@
 //! The numerics of identifiability: column scaling, rank, the greedy choice of free
 //! parameters, and the null space split into directions (words are in `wording`).
 
-use super::RANK_TOL;
+use super::types::RANK_TOL;
 use crate::model::{N_CHAINS, N_PARAMS, ParamKind, param_index};
 use nalgebra::{DMatrix, DVector};
 

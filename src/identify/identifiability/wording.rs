@@ -2,7 +2,7 @@
 //! physically, and why an identified value is implausible.
 
 use super::rank::{NullDirection, dominant};
-use super::{Direction, DirectionKind, GUIDE};
+use super::types::{Direction, DirectionKind, GUIDE};
 use crate::identify::covariance::ParamCovariance;
 use crate::model::kinematics::u;
 use crate::model::{PER_CHAIN, ParamKind, Params, param_label};

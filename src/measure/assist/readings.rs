@@ -1,7 +1,7 @@
 //! The readings of each label: grouped, outliers rejected against the label's median, the
 //! mean point kept, and the point noise pooled over the repeated readings.
 
-use super::AssistOptions;
+use super::options::AssistOptions;
 use super::report::LabelSummary;
 use crate::measure::tracker_csv::TrackerReading;
 use crate::measure::world_frame::WorldFrame;
