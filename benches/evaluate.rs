@@ -5,6 +5,7 @@
 //! Run: `cargo bench --bench evaluate` (plain harness: prints a table).
 
 use prrcal::model::Params;
+use prrcal::sim::campaign::FloorShare;
 use prrcal::sim::{Campaign, CampaignConfig, EvalSet, Scenario, evaluate, simulate};
 use std::time::Instant;
 
@@ -55,8 +56,8 @@ fn main() {
         print_rows(sc.name(), "floor", &set, &study(&set, paper, |c| c.floor_params()));
     }
     let paper = |seed| CampaignConfig::paper(Scenario::Fig4, seed);
-    print_rows("fig4", "frame", &set, &study(&set, paper, |c| c.floor_params_with(true, false)));
-    print_rows("fig4", "template", &set, &study(&set, paper, |c| c.floor_params_with(false, true)));
+    print_rows("fig4", "frame", &set, &study(&set, paper, |c| c.floor_params_with(FloorShare::WorldFrame)));
+    print_rows("fig4", "template", &set, &study(&set, paper, |c| c.floor_params_with(FloorShare::Template)));
     let w100 = |seed| CampaignConfig { w_axis_mm: 100.0, ..CampaignConfig::paper(Scenario::Fig4, seed) };
     print_rows("fig4", "floor w100", &set, &study(&set, w100, |c| c.floor_params()));
 }

@@ -36,17 +36,25 @@ use nalgebra::{DMatrix, DVector, Matrix3, SVD};
 /// fraction of the largest are dropped). The structural nulls sit at 1e-16..1e-13 of the
 /// largest; alpha, the weakest real direction, near 1e-4 on a 10 mm grid.
 pub const DECOUPLED_RANK_TOL: f64 = 1e-9;
+/// How often Eq. 14 is solved: once, linearised at nominal (the paper's `decoupled`), or
+/// re-linearised at each estimate until the step is negligible (`decoupled-iterated`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solves {
+    Once,
+    UntilConverged,
+}
+
 /// Iterations of decoupled-iterated before it gives up.
 pub const MAX_ITERATIONS: usize = 50;
 
 /// The three per-chain Eq. 14 matrices `A_ii` (Eq. 7, N x 7) at the poses `at` with their
 /// joints, and J1 at each pose.
-fn chain_matrices(kin: &Prepared, at: &[(Pose, Joints)]) -> ([DMatrix<f64>; N_CHAINS], Vec<Matrix3<f64>>) {
+fn chain_matrices(stage: &Prepared, at: &[(Pose, Joints)]) -> ([DMatrix<f64>; N_CHAINS], Vec<Matrix3<f64>>) {
     let (j1s, rows): (Vec<_>, Vec<_>) = at
         .iter()
         .map(|(x, q)| {
-            let (s, e, ug) = kin.units_at(x, q, Trig::of(x));
-            j1_and_rows(kin, &s, &e, &ug)
+            let (s, e, ug) = stage.units_at(x, q, Trig::of(x));
+            j1_and_rows(stage, &s, &e, &ug)
         })
         .unzip();
     let a = std::array::from_fn(|i| DMatrix::from_fn(at.len(), PER_CHAIN, |k, c| rows[k][i][c]));
@@ -64,9 +72,9 @@ fn chain_svd(a: DMatrix<f64>, chain: usize, vectors: bool) -> Result<SVD<f64, na
 /// (at the reached poses a structural null is blurred by the errors themselves into a tiny
 /// singular value that would amplify noise).
 pub fn plan_ranks(p: &Params, obs: &[GridObservation]) -> Result<[usize; N_CHAINS], KinError> {
-    let kin = Prepared::new(p);
-    let plan = obs.iter().map(|o| Ok((o.target, kin.inverse(&o.target)?))).collect::<Result<Vec<_>, KinError>>()?;
-    let (a, _) = chain_matrices(&kin, &plan);
+    let stage = Prepared::new(p);
+    let plan = obs.iter().map(|o| Ok((o.target, stage.inverse(&o.target)?))).collect::<Result<Vec<_>, KinError>>()?;
+    let (a, _) = chain_matrices(&stage, &plan);
     let mut ranks = [0; N_CHAINS];
     for (i, ai) in a.into_iter().enumerate() {
         let sv = chain_svd(ai, i, false)?.singular_values;
@@ -108,9 +116,9 @@ pub fn eq14(p: &Params, obs: &[GridObservation]) -> Result<LinearStep, KinError>
 /// [`eq14`] with the plan's ranks given (decoupled-iterated re-linearises with the ranks
 /// of the first solve).
 pub fn linear_step(p: &Params, obs: &[GridObservation], ranks: &[usize; N_CHAINS]) -> Result<LinearStep, KinError> {
-    let kin = Prepared::new(p);
-    let reached = obs.iter().map(|o| Ok((reached_prepared(&kin, o)?, o.q))).collect::<Result<Vec<_>, KinError>>()?;
-    let (a, j1s) = chain_matrices(&kin, &reached);
+    let stage = Prepared::new(p);
+    let reached = obs.iter().map(|o| Ok((reached_prepared(&stage, o)?, o.q))).collect::<Result<Vec<_>, KinError>>()?;
+    let (a, j1s) = chain_matrices(&stage, &reached);
     let mut delta = ParamVector::zeros();
     let mut chains = Vec::with_capacity(N_CHAINS);
     let mut pinvs = Vec::with_capacity(N_CHAINS);
@@ -160,8 +168,9 @@ struct Fit {
     stop: String,
 }
 
-fn fit(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Fit, IdentifyError> {
-    let kin = |source| IdentifyError::Kinematics { during: "Eq. 14".into(), source };
+fn fit(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Fit, IdentifyError> {
+    let iterate = solves == Solves::UntilConverged;
+    let kinematic_error = |source| IdentifyError::Kinematics { during: "Eq. 14".into(), source };
     let mut p = input.nominal;
     let max = if iterate { MAX_ITERATIONS } else { 1 };
     let mut last = None;
@@ -177,7 +186,7 @@ fn fit(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Fit, Identi
             None => eq14(&p, &obs.obs),
             Some(r) => linear_step(&p, &obs.obs, &r),
         }
-        .map_err(kin)?;
+        .map_err(kinematic_error)?;
         ranks = Some(std::array::from_fn(|i| step.chains[i].rank));
         let delta = step.delta;
         let at = p;
@@ -207,9 +216,12 @@ fn fit(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Fit, Identi
 }
 
 /// Run `decoupled` (one solve) or `decoupled-iterated`.
-pub fn run(input: &IdentifyInput, obs: &Usable, iterate: bool) -> Result<Identification, IdentifyError> {
-    let method = if iterate { Method::DecoupledIterated } else { Method::Decoupled };
-    let f = fit(input, obs, iterate)?;
+pub fn run(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Identification, IdentifyError> {
+    let method = match solves {
+        Solves::Once => Method::Decoupled,
+        Solves::UntilConverged => Method::DecoupledIterated,
+    };
+    let f = fit(input, obs, solves)?;
     finish(input, obs, method, f, &[])
 }
 
@@ -226,7 +238,7 @@ pub fn paper_replace(input: &IdentifyInput, obs: &Usable) -> Result<Identificati
             ),
         });
     }
-    let mut f = fit(input, obs, false)?;
+    let mut f = fit(input, obs, Solves::Once)?;
     let decoupled_after = super::observations::residuals(&f.fitted, &obs.obs)
         .map_err(|source| IdentifyError::Kinematics { during: "decoupled residuals".into(), source })?;
     let before = super::validation::ErrorStats::from_errors(&decoupled_after);
@@ -257,10 +269,10 @@ fn finish(
     replaced: &[usize],
 ) -> Result<Identification, IdentifyError> {
     let sigma = input.precision;
-    let kin = IdentifyError::kinematics;
+    let kinematic_error = IdentifyError::kinematics;
     // Covariance: K = map * diag(sigma) on the grid rows (the data are weighted by 1/sigma),
     // replaced rows take the assistant value as it is.
-    let gm_at = grid_model(&f.at, &obs.obs, &sigma).map_err(kin("linearising at the estimate"))?;
+    let gm_at = grid_model(&f.at, &obs.obs, &sigma).map_err(kinematic_error("linearising at the estimate"))?;
     let replaced_prior = input
         .assist
         .filter(|_| !replaced.is_empty())
@@ -268,24 +280,25 @@ fn finish(
     let dm = DataModel::new(&gm_at.h, replaced_prior.as_ref());
     let w = [sigma.xy_mm, sigma.xy_mm, sigma.theta_rad];
     let map = f.step.map();
-    let mut k = DMatrix::zeros(N_PARAMS, dm.rows());
+    let mut estimator = DMatrix::zeros(N_PARAMS, dm.rows());
     for r in 0..N_PARAMS {
         for c in 0..dm.grid_rows {
-            k[(r, c)] = map[(r, c)] * w[c % 3];
+            estimator[(r, c)] = map[(r, c)] * w[c % 3];
         }
     }
     for &j in replaced {
-        k.row_mut(j).fill(0.0);
+        estimator.row_mut(j).fill(0.0);
         if let Some(row) = dm.prior_row(j) {
-            k[(j, row)] = dm.priors[row - dm.grid_rows].1;
+            estimator[(j, row)] = dm.priors[row - dm.grid_rows].sigma;
         }
     }
-    let cov = dm.error_covariance(&k, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
+    let cov = dm.error_covariance(&estimator, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
     let predicted = input.regions.iter().map(|r| predict(&f.fitted, &cov, r)).collect();
-    let gm = grid_model(&f.fitted, &obs.obs, &sigma).map_err(kin("residuals at the estimate"))?;
+    let gm = grid_model(&f.fitted, &obs.obs, &sigma).map_err(kinematic_error("residuals at the estimate"))?;
     let (params, cov_g) = gauge_with_covariance(&f.fitted, Some(&cov));
     let what = format!("grid only: {} poses at {} orientation(s)", obs.obs.len(), obs.orientations);
-    let plan = plan_model(&f.fitted, &obs.obs, &sigma).map_err(kin("evaluating the plan at the estimate"))?;
+    let plan =
+        plan_model(&f.fitted, &obs.obs, &sigma).map_err(kinematic_error("evaluating the plan at the estimate"))?;
     let ident = identifiability::analyse(
         &what,
         &plan,
@@ -379,10 +392,10 @@ mod tests {
         let step = eq14(&p, &obs).unwrap();
         assert_eq!(step.chains.iter().map(|ch| ch.rank).collect::<Vec<_>>(), vec![6, 6, 6]);
         // The map applied to the pose residuals gives the step.
-        let kin = Prepared::new(&p);
+        let stage = Prepared::new(&p);
         let dx = DVector::from_iterator(
             3 * obs.len(),
-            obs.iter().flat_map(|o| o.measured.minus(&reached_prepared(&kin, o).unwrap())),
+            obs.iter().flat_map(|o| o.measured.minus(&reached_prepared(&stage, o).unwrap())),
         );
         let from_map = step.map() * dx;
         let d = DVector::from_column_slice(step.delta.as_slice());

@@ -54,7 +54,7 @@ pub struct ExactFit {
 pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactFit, IdentifyError> {
     let nominal = input.nominal;
     let sigma = input.precision;
-    let kin = IdentifyError::kinematics;
+    let kinematic_error = IdentifyError::kinematics;
     // Start point, parameters taken from the assistant, the prior, candidates.
     let mut base = nominal;
     let mut from_assist: Vec<usize> = Vec::new();
@@ -95,8 +95,8 @@ pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactF
             }
             // Start from the assistant's stage if it reaches every pose, else from nominal.
             let start = base.with_vector(&bv);
-            let k = Prepared::new(&start);
-            if obs.obs.iter().all(|o| super::observations::reached_prepared(&k, o).is_ok()) {
+            let stage = Prepared::new(&start);
+            if obs.obs.iter().all(|o| super::observations::reached_prepared(&stage, o).is_ok()) {
                 base = start;
             }
             prior = Some(p);
@@ -105,7 +105,8 @@ pub fn fit(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<ExactF
     }
 
     // Which parameters the data identify, at the start point.
-    let plan0 = plan_model(&base, &obs.obs, &sigma).map_err(kin("evaluating the plan at the start point"))?;
+    let plan0 =
+        plan_model(&base, &obs.obs, &sigma).map_err(kinematic_error("evaluating the plan at the start point"))?;
     let (free, rejected) = select_free(&stack_prior(&plan0, prior.as_ref()), &preferred_order(&candidates));
     let rows = 3 * obs.obs.len() + prior.as_ref().map_or(0, AssistPrior::len);
     if rows < free.len() {
@@ -144,18 +145,18 @@ fn levenberg_marquardt(
     // a step is accepted.
     let residual = |x: &DVector<f64>| {
         let v = set(x);
-        let k = Prepared::new(&start.with_vector(&v));
-        let (gr, reached) = weighted_residuals(&k, &obs.obs, sigma)?;
+        let stage = Prepared::new(&start.with_vector(&v));
+        let (gr, reached) = weighted_residuals(&stage, &obs.obs, sigma)?;
         let g = gr.len();
         let mut r = DVector::zeros(g + n_prior);
         r.rows_mut(0, g).copy_from(&gr);
         if let Some(p) = prior {
             r.rows_mut(g, n_prior).copy_from(&p.residuals(&v));
         }
-        Ok::<_, crate::model::KinError>((r, (k, reached)))
+        Ok::<_, crate::model::KinError>((r, (stage, reached)))
     };
-    let jacobian = |_: &DVector<f64>, (k, reached): &(Prepared, Vec<Pose>)| {
-        let gh = weighted_sensitivity(k, reached, sigma, free)?;
+    let jacobian = |_: &DVector<f64>, (stage, reached): &(Prepared, Vec<Pose>)| {
+        let gh = weighted_sensitivity(stage, reached, sigma, free)?;
         let g = gh.nrows();
         let mut h = DMatrix::zeros(g + n_prior, free.len());
         h.view_mut((0, 0), (g, free.len())).copy_from(&gh);
@@ -175,11 +176,11 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     let nominal = input.nominal;
     let sigma = input.precision;
     let assist = input.assist;
-    let kin = IdentifyError::kinematics;
+    let kinematic_error = IdentifyError::kinematics;
     let ExactFit { base, fitted, free, rejected, from_assist, prior, lm: out } = fit(input, obs, method)?;
 
     // Covariance and prediction at the solution. Combined's prior rows are its held angles.
-    let gm = grid_model(&fitted, &obs.obs, &sigma).map_err(kin("evaluating the model at the solution"))?;
+    let gm = grid_model(&fitted, &obs.obs, &sigma).map_err(kinematic_error("evaluating the model at the solution"))?;
     let held_prior =
         assist.filter(|_| !from_assist.is_empty()).map(|a| AssistPrior::new(a, &from_assist, Correlations::Dropped));
     let model_prior = if method == Method::Fused { prior.as_ref() } else { held_prior.as_ref() };
@@ -188,12 +189,12 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
     if method == Method::Fused {
         fit_rows.extend(dm.prior_rows());
     }
-    let k = dm.exact_estimator(&free, &fit_rows, &from_assist);
-    let cov = dm.error_covariance(&k, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
+    let estimator = dm.exact_estimator(&free, &fit_rows, &from_assist);
+    let cov = dm.error_covariance(&estimator, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
     let predicted = input.regions.iter().map(|r| predict(&fitted, &cov, r)).collect();
 
     // Identifiability of what this method uses (the plan, at the solution).
-    let plan = plan_model(&fitted, &obs.obs, &sigma).map_err(kin("evaluating the plan at the solution"))?;
+    let plan = plan_model(&fitted, &obs.obs, &sigma).map_err(kinematic_error("evaluating the plan at the solution"))?;
     let used = stack_prior(&plan, model_prior);
     let what = match method {
         Method::Nonlinear => format!("grid only: {} poses at {} orientation(s)", obs.obs.len(), obs.orientations),

@@ -51,8 +51,8 @@ pub fn identify(input: &IdentifyInput, method: Method) -> Result<Identification,
     input::check_input(input, method)?;
     let obs = observations::usable(&input.nominal, input.grid)?;
     let mut id = match method {
-        Method::Decoupled => decoupled::run(input, &obs, false)?,
-        Method::DecoupledIterated => decoupled::run(input, &obs, true)?,
+        Method::Decoupled => decoupled::run(input, &obs, decoupled::Solves::Once)?,
+        Method::DecoupledIterated => decoupled::run(input, &obs, decoupled::Solves::UntilConverged)?,
         Method::PaperReplace => decoupled::paper_replace(input, &obs)?,
         Method::Nonlinear | Method::Combined | Method::Fused => exact::run(input, &obs, method)?,
     };

@@ -44,9 +44,9 @@ fn weighted_jacobian(k: &Prepared, pose: &Pose, w: &[f64; 3]) -> Result<[[f64; N
 pub fn usable(nominal: &Params, grid: &[GridObservation]) -> Result<Usable, IdentifyError> {
     let mut obs = Vec::new();
     let mut skipped = Vec::new();
-    let kin = Prepared::new(nominal);
+    let stage = Prepared::new(nominal);
     for (k, o) in grid.iter().enumerate() {
-        match pose_problem(&kin, o) {
+        match pose_problem(&stage, o) {
             Some(w) => skipped.push(format!("pose {} (target {}): {w}", k + 1, o.target)),
             None => obs.push(*o),
         }
@@ -88,11 +88,11 @@ pub struct GridModel {
 
 /// Evaluate the output-error model.
 pub fn grid_model(p: &Params, obs: &[GridObservation], sigma: &PoseSigma) -> Result<GridModel, KinError> {
-    let kin = Prepared::new(p);
-    let (r, reached) = weighted_residuals(&kin, obs, sigma)?;
+    let stage = Prepared::new(p);
+    let (r, reached) = weighted_residuals(&stage, obs, sigma)?;
     let residuals = obs.iter().zip(&reached).map(|(o, x)| o.measured.minus(x)).collect();
     let all: Vec<usize> = (0..N_PARAMS).collect();
-    let h = weighted_sensitivity(&kin, &reached, sigma, &all)?;
+    let h = weighted_sensitivity(&stage, &reached, sigma, &all)?;
     Ok(GridModel { r, h, residuals })
 }
 
@@ -143,8 +143,8 @@ pub fn weighted_sensitivity(
 
 /// Unweighted residuals measured - FK(p, q) per pose.
 pub fn residuals(p: &Params, obs: &[GridObservation]) -> Result<Vec<[f64; 3]>, KinError> {
-    let kin = Prepared::new(p);
-    obs.iter().map(|o| reached_prepared(&kin, o).map(|x| o.measured.minus(&x))).collect()
+    let stage = Prepared::new(p);
+    obs.iter().map(|o| reached_prepared(&stage, o).map(|x| o.measured.minus(&x))).collect()
 }
 
 /// The weighted sensitivity (3N x 21) of the plan: J at the commanded poses (targets) with

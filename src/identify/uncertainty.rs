@@ -151,6 +151,13 @@ pub fn sqrt_psd(c: &ParamCovariance) -> ParamCovariance {
     eig.eigenvectors * ParamCovariance::from_diagonal(&d) * eig.eigenvectors.transpose()
 }
 
+/// One prior row of a [`DataModel`]: the parameter it is on and its sigma (rad, mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PriorRow {
+    pub param: usize,
+    pub sigma: f64,
+}
+
 /// The weighted first-order data model of a campaign: rows of H (grid rows, then the
 /// assistant prior's whitened rows) over the 21 parameters.
 #[derive(Debug, Clone)]
@@ -159,9 +166,9 @@ pub struct DataModel {
     pub h: DMatrix<f64>,
     /// Number of grid rows (3 per pose), first in `h`.
     pub grid_rows: usize,
-    /// For each prior row (after the grid rows): parameter index and sigma. With the
-    /// correlations kept a row mixes parameters; `prior_row` is then not defined.
-    pub priors: Vec<(usize, f64)>,
+    /// The prior rows, after the grid rows. With the correlations kept a row mixes
+    /// parameters; `prior_row` is then not defined.
+    pub priors: Vec<PriorRow>,
     /// Are the prior rows one parameter each (whitening diagonal)?
     diagonal: bool,
 }
@@ -177,7 +184,7 @@ impl DataModel {
         if let Some(p) = prior {
             let all: Vec<usize> = (0..N_PARAMS).collect();
             h.view_mut((g, 0), (m, N_PARAMS)).copy_from(&p.rows(&all));
-            priors = p.index.iter().copied().zip(p.sigma.iter().copied()).collect();
+            priors = p.index.iter().zip(&p.sigma).map(|(&param, &sigma)| PriorRow { param, sigma }).collect();
             diagonal = p.whitening.iter().enumerate().all(|(k, v)| *v == 0.0 || k % (m + 1) == 0);
         }
         DataModel { h, grid_rows: g, priors, diagonal }
@@ -188,7 +195,7 @@ impl DataModel {
         if !self.diagonal {
             return None;
         }
-        self.priors.iter().position(|&(k, _)| k == j).map(|k| self.grid_rows + k)
+        self.priors.iter().position(|row| row.param == j).map(|k| self.grid_rows + k)
     }
 
     /// Every prior row.
@@ -208,7 +215,7 @@ impl DataModel {
         let mut k = DMatrix::zeros(N_PARAMS, m);
         for &j in z {
             if let Some(r) = self.prior_row(j) {
-                let s = self.priors[r - self.grid_rows].1;
+                let s = self.priors[r - self.grid_rows].sigma;
                 k[(j, r)] = s;
             }
         }
@@ -220,8 +227,10 @@ impl DataModel {
         // K_F = G (S_R - H_RZ K_Z): S_R selects the fit rows, and K_Z has one entry per held
         // parameter (its prior row), so the product is G's columns put in place, less one
         // column per held parameter.
-        let kz: Vec<(usize, usize, f64)> =
-            z.iter().filter_map(|&j| self.prior_row(j).map(|r| (j, r, self.priors[r - self.grid_rows].1))).collect();
+        let kz: Vec<(usize, usize, f64)> = z
+            .iter()
+            .filter_map(|&j| self.prior_row(j).map(|r| (j, r, self.priors[r - self.grid_rows].sigma)))
+            .collect();
         for (b, &jf) in free.iter().enumerate() {
             for (a, &r) in fit_rows.iter().enumerate() {
                 k[(jf, r)] = g[(b, a)];
@@ -321,7 +330,7 @@ mod tests {
         let mut kz = DMatrix::zeros(N_PARAMS, m);
         for &j in &z {
             let r = dm.prior_row(j).unwrap();
-            kz[(j, r)] = dm.priors[r - dm.grid_rows].1;
+            kz[(j, r)] = dm.priors[r - dm.grid_rows].sigma;
         }
         let hrf = DMatrix::from_fn(fit_rows.len(), free.len(), |a, b| dm.h[(fit_rows[a], free[b])]);
         let hrz = DMatrix::from_fn(fit_rows.len(), N_PARAMS, |a, j| dm.h[(fit_rows[a], j)]);

@@ -115,18 +115,29 @@ impl PlanarTransform {
     }
 }
 
+/// Which measured-frame errors [`Campaign::floor_params_with`] applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FloorShare {
+    /// The world frame's and the platform template's.
+    Both,
+    WorldFrame,
+    Template,
+}
+
 impl Campaign {
     /// The true stage described in the frames this data set measures in: the world frame
     /// built from the noisy W points and the platform frame of the noisy template. No
     /// identification from this data can do better; `evaluate(truth, floor_params())` is
     /// the accuracy floor the world frame and the template set.
     pub fn floor_params(&self) -> Params {
-        self.floor_params_with(true, true)
+        self.floor_params_with(FloorShare::Both)
     }
 
-    /// [`Campaign::floor_params`] with only the world frame's error (`frame`), only the
-    /// template's (`template`), or both: which of the two sets the floor.
-    pub fn floor_params_with(&self, frame: bool, template: bool) -> Params {
+    /// [`Campaign::floor_params`] with only the world frame's error, only the template's, or
+    /// both: which of the two sets the floor.
+    pub fn floor_params_with(&self, share: FloorShare) -> Params {
+        let frame = matches!(share, FloorShare::Both | FloorShare::WorldFrame);
+        let template = matches!(share, FloorShare::Both | FloorShare::Template);
         let t = if frame { self.frame_error } else { PlanarTransform { angle: 0.0, shift_mm: [0.0, 0.0] } };
         // Template frame inside the true platform frame: fit the template to the true
         // local points (origin P, x axis C1 -> C2 of the truth).

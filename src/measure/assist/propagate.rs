@@ -130,7 +130,7 @@ mod tests {
                     let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 1000 + seed)).unwrap();
                     let input = AssistInput::from_points(&c.assistant_points, vec![c.assistant_joints]);
                     let r = assist(&input, &AssistOptions::default()).unwrap();
-                    let floor = c.floor_params_with(true, false).to_vector();
+                    let floor = c.floor_params_with(crate::sim::campaign::FloorShare::WorldFrame).to_vector();
                     (c, r, floor)
                 })
                 .collect()
@@ -148,7 +148,7 @@ mod tests {
         assert!(r.warnings.is_empty(), "{:?}", r.warnings);
         // The measurement happens in the measured world frame: compare with the truth
         // expressed in it (beta and l3 against the true platform axis), in sigmas.
-        let floor = c.floor_params_with(true, false);
+        let floor = c.floor_params_with(crate::sim::campaign::FloorShare::WorldFrame);
         for i in 0..3 {
             for kind in ParamKind::ALL {
                 let j = param_index(i, kind);
