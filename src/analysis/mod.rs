@@ -17,6 +17,7 @@ pub mod region;
 pub mod report;
 pub mod scenario;
 pub mod uncertainty;
+pub mod verdict;
 
 pub use error::AnalysisError;
 pub use gesi::{Gesi, Output, gesi};

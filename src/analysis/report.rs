@@ -33,94 +33,30 @@ pub struct Report {
     pub verdict: String,
 }
 
-/// What decides the verdict, with its numbers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    /// After calibration the validation error is at the tracker's noise floor.
-    NoiseFloor,
-    /// The fit cannot explain its own grid data: the model (or the data) limits.
-    ModelLimited,
-    /// The fit explains the grid, but validation moves elsewhere are worse: the plan limits.
-    PlanLimited,
-    /// Not enough results to judge.
-    Undecided,
-}
-
 /// What tracker noise alone puts on one measured pose (P and C1..C3 fitted to the
 /// template, paper set-up): RMS |dp| sqrt(2) sigma_xy (um) and RMS dtheta (arcsec).
 pub fn noise_floor(tracker_sigma_um: f64, l3_mm: f64) -> (f64, f64) {
-    let p = crate::identify::PoseSigma::tracker_um(tracker_sigma_um, l3_mm);
-    (std::f64::consts::SQRT_2 * p.xy_mm * 1e3, p.theta_rad.to_degrees() * 3600.0)
+    let f = super::verdict::noise_floor(tracker_sigma_um, l3_mm);
+    (f.rms_um, f.rms_arcsec)
 }
 
-/// A result is "at" the floor within this factor.
-pub const FLOOR_FACTOR: f64 = 1.5;
-
-/// The verdict and its sentence. It judges the MEASURED AFTER (validation moves commanded
-/// with the calibrated parameters, measured - target) in position and orientation; the
-/// model residuals are named as such and never called "after".
-pub fn verdict(s: &Session) -> (Verdict, String) {
+/// The verdict (analysis::verdict, the same judgement and wording as the workbench's) and
+/// its sentence. The poses are numbered in capture order.
+pub fn verdict(s: &Session) -> (Result<super::verdict::Verdict, super::verdict::NoVerdict>, String) {
+    use super::verdict::{NumberedPose, VerdictInput, judge, outcome_wording};
     let l3 = s.stage.params(std::path::Path::new("")).map_or(28.0, |p| p.chains[0].l3);
-    let (floor_um, floor_arcsec) = noise_floor(s.tracker_sigma_um, l3);
-    let r = &s.results;
-    let (Some(id), Some(v)) = (&r.identification, &r.validation) else {
-        let missing = match (&r.identification, &r.validation) {
-            (None, _) => "no identification yet",
-            _ => "no validation moves with the calibrated parameters yet",
-        };
-        return (Verdict::Undecided, format!("No verdict: {missing}."));
+    let (grid, validation) = observations(s).map(|o| (o.grid, o.validation)).unwrap_or_default();
+    let (grid, validation) = (NumberedPose::numbered(&grid), NumberedPose::numbered(&validation));
+    let input = VerdictInput {
+        results: &s.results,
+        tracker_sigma_um: s.tracker_sigma_um,
+        l3_mm: l3,
+        grid: &grid,
+        validation: &validation,
     };
-    let residual = format!(
-        "grid model residual (measured - FK(calibrated, q)) RMS |dp| {:.1} um, dtheta {:.1} arcsec on {} poses (chi2/dof {:.2})",
-        id.residuals_after.rms_dp_um, id.residuals_after.rms_dtheta_arcsec, id.poses, id.chi2_per_dof
-    );
-    let floors = format!(
-        "tracker noise floor of a measured pose RMS |dp| {floor_um:.1} um, dtheta {floor_arcsec:.1} arcsec ({} um tracker)",
-        s.tracker_sigma_um
-    );
-    let Some(after) = &v.measured_after else {
-        return (
-            Verdict::Undecided,
-            format!(
-                "No verdict: the {} validation moves were commanded with the {} parameters, so there is no measured after                  (their model residual is RMS |dp| {:.1} um, dtheta {:.1} arcsec); run the validation moves with the                  calibrated parameters. {residual}; {floors}.",
-                v.moves, v.commanded_with, v.model_residual.rms_dp_um, v.model_residual.rms_dtheta_arcsec
-            ),
-        );
-    };
-    let (limit_um, limit_arcsec) = (FLOOR_FACTOR * floor_um, FLOOR_FACTOR * floor_arcsec);
-    let nums = format!(
-        "measured after (validation moves commanded with the calibrated parameters, measured - target) RMS |dp|          {:.1} um (max {:.1}), dtheta {:.1} arcsec (max {:.1}) on {} moves, uncalibrated {:.1} um, {:.1} arcsec;          {residual}; {floors}",
-        after.rms_dp_um,
-        after.max_dp_um,
-        after.rms_dtheta_arcsec,
-        after.max_dtheta_arcsec,
-        v.moves,
-        v.before.rms_dp_um,
-        v.before.rms_dtheta_arcsec
-    );
-    let model_over = id.residuals_after.rms_dp_um > limit_um || id.residuals_after.rms_dtheta_arcsec > limit_arcsec;
-    if after.rms_dp_um <= limit_um && after.rms_dtheta_arcsec <= limit_arcsec {
-        (Verdict::NoiseFloor, format!("At the tracker's noise floor in position and orientation: {nums}."))
-    } else if model_over {
-        (
-            Verdict::ModelLimited,
-            format!(
-                "Limited by the model: the fit leaves more than {FLOOR_FACTOR} x the floor on its own grid; {nums}.                  Look for unmodelled effects or bad captures."
-            ),
-        )
-    } else {
-        let weak = r.identifiability.as_ref().map_or(String::new(), |i| {
-            format!(" Identifiability: rank {} of {}, condition {:.3e}.", i.rank, i.unknowns, i.condition)
-        });
-        (
-            Verdict::PlanLimited,
-            format!(
-                "Limited by the plan: the fit explains the grid but the measured after is {:.1}x the floor in position,                  {:.1}x in orientation; {nums}.{weak} Add orientations or a larger radius (prrcal advise).",
-                after.rms_dp_um / floor_um,
-                after.rms_dtheta_arcsec / floor_arcsec
-            ),
-        )
-    }
+    let v = judge(&input);
+    let text = outcome_wording(&v);
+    (v, text)
 }
 
 fn esc(s: &str) -> String {

@@ -1,0 +1,721 @@
+//! The operator's verdict: is the calibrated stage good, and if not, what to do. One pure
+//! judgement and one wording, used by the workbench (steps 6-8) and the report alike.
+//!
+//! The figure judged is named for what it is: the identification's *predicted after* (its
+//! covariance over a region, before any validation), the *measured after* (validation moves
+//! commanded with the calibrated parameters, measured - target), or, when the validation
+//! moves were commanded with other parameters, their *model residual* (measured -
+//! FK(calibrated, q)), which is never called "after". Beside it: the tracker's noise floor
+//! on one measured pose and the plan's predicted floor (what a measured pose of the
+//! calibrated stage should show with this plan: the identification's uncertainty and the
+//! tracker's noise together).
+
+use crate::identify::PoseSigma;
+use crate::identify::observations::reached_prepared;
+use crate::measure::GridObservation;
+use crate::model::kinematics::Prepared;
+use crate::model::params::wrap_pi;
+use crate::model::{N_CHAINS, PER_CHAIN, ParamKind, Params, param_index, param_label};
+use crate::session::schema::{ParamTable, Results};
+
+/// A result is "at" a floor within this factor.
+pub const FLOOR_FACTOR: f64 = 1.5;
+
+/// A single pose is far off beyond this many floors in |dp| (a Rayleigh |dp| exceeds 3 x its
+/// RMS with probability exp(-9) = 1.2e-4: about once in 8000 poses of pure noise).
+pub const OUTLIER_DP: f64 = 3.0;
+/// ... or this many floors in dtheta (normal: 6e-5 beyond 4 sigma).
+pub const OUTLIER_DTHETA: f64 = 4.0;
+
+/// What tracker noise alone puts on one measured pose (P and C1..C3 fitted to the
+/// template, paper set-up): RMS |dp| sqrt(2) sigma_xy (um) and RMS dtheta (arcsec).
+pub fn noise_floor(tracker_sigma_um: f64, l3_mm: f64) -> Floor {
+    let p = PoseSigma::tracker_um(tracker_sigma_um, l3_mm);
+    Floor { rms_um: std::f64::consts::SQRT_2 * p.xy_mm * 1e3, rms_arcsec: p.theta_rad.to_degrees() * 3600.0 }
+}
+
+/// Which figure the verdict judges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Figure {
+    /// The identification's covariance propagated over a region (no validation yet).
+    PredictedAfter,
+    /// Validation moves commanded with the calibrated parameters: measured - target.
+    MeasuredAfter,
+    /// Validation moves commanded with other parameters: measured - FK(calibrated, q).
+    ModelResidual,
+}
+
+impl Figure {
+    pub fn name(self) -> &'static str {
+        match self {
+            Figure::PredictedAfter => "predicted after",
+            Figure::MeasuredAfter => "measured after",
+            Figure::ModelResidual => "model residual",
+        }
+    }
+}
+
+/// An RMS floor in position (|dp|, um) and orientation (dtheta, arcsec).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Floor {
+    pub rms_um: f64,
+    pub rms_arcsec: f64,
+}
+
+/// The judged figure: position and orientation over a named region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Accuracy {
+    pub figure: Figure,
+    /// Where: "r10 (...)" for a prediction, "the validation set" for measurements.
+    pub region: String,
+    pub poses: usize,
+    pub rms_um: f64,
+    pub max_um: f64,
+    pub rms_arcsec: f64,
+    pub max_arcsec: f64,
+}
+
+/// What the operator should do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Action {
+    /// The stage is good: export and use it.
+    Accept,
+    /// Measure these poses again (named).
+    RemeasurePoses(Vec<String>),
+    /// Add orientation layers to the plan (the plan limits, often orientation).
+    AddOrientationLayers,
+    /// Check these assistant points (labels).
+    CheckAssistPoints(Vec<String>),
+}
+
+/// The verdict with its numbers and its reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    pub accuracy: Accuracy,
+    pub tracker_floor: Floor,
+    pub plan_floor: Option<Floor>,
+    pub action: Action,
+    /// Why, in a sentence or two (names the figures it compared).
+    pub why: String,
+}
+
+/// A pose of a capture list with the number the operator sees it by (1-based).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NumberedPose {
+    pub number: usize,
+    pub obs: GridObservation,
+}
+
+impl NumberedPose {
+    /// Number the poses of a list in order.
+    pub fn numbered(obs: &[GridObservation]) -> Vec<NumberedPose> {
+        obs.iter().enumerate().map(|(i, o)| NumberedPose { number: i + 1, obs: *o }).collect()
+    }
+}
+
+/// What the verdict is judged from.
+#[derive(Debug, Clone, Copy)]
+pub struct VerdictInput<'a> {
+    pub results: &'a Results,
+    pub tracker_sigma_um: f64,
+    /// Platform radius (for the orientation floor).
+    pub l3_mm: f64,
+    /// The grid moves (their model residuals name the grid poses the fit cannot explain).
+    pub grid: &'a [NumberedPose],
+    /// The validation moves (their errors name the poses far off).
+    pub validation: &'a [NumberedPose],
+}
+
+/// A pose as the operator finds it: its number and target.
+pub fn pose_name(set: &str, p: &NumberedPose) -> String {
+    let t = &p.obs.target;
+    format!("{set} #{} (x {:.2}, y {:.2} mm)", p.number, t.x, t.y)
+}
+
+/// The assistant points a parameter is derived from (model.md, "Assistant measurements").
+pub fn assist_labels_of(j: usize) -> Vec<&'static str> {
+    const GUIDES: [[&str; 2]; 3] = [["X_L", "X_R"], ["Y_L", "Y_R"], ["Z_L", "Z_R"]];
+    const B: [&str; 3] = ["B1", "B2", "B3"];
+    const C: [&str; 3] = ["C1", "C2", "C3"];
+    let (c, k) = (j / PER_CHAIN, ParamKind::ALL[j % PER_CHAIN]);
+    let prev = (c + N_CHAINS - 1) % N_CHAINS;
+    match k {
+        ParamKind::Alpha => GUIDES[c].to_vec(),
+        ParamKind::Xa | ParamKind::Ya => [GUIDES[prev], GUIDES[c]].concat(),
+        ParamKind::D0 => [B[c], GUIDES[c][0], GUIDES[c][1]].to_vec(),
+        ParamKind::L2 => vec![B[c], C[c]],
+        ParamKind::L3 => vec!["P", C[c]],
+        ParamKind::Beta => in_checklist_order(vec!["P", C[c], "C1", "C2"]),
+    }
+}
+
+/// The assistant-point labels in the checklist's order.
+pub const ASSIST_ORDER: [&str; 13] =
+    ["X_L", "X_R", "Y_L", "Y_R", "Z_L", "Z_R", "B1", "B2", "B3", "C1", "C2", "C3", "P"];
+
+/// Labels in the checklist's order, once each.
+fn in_checklist_order(mut labels: Vec<&'static str>) -> Vec<&'static str> {
+    labels.sort_by_key(|l| ASSIST_ORDER.iter().position(|o| o == l).unwrap_or(ASSIST_ORDER.len()));
+    labels.dedup();
+    labels
+}
+
+/// The assistant-point labels a warning names (whole words only: `P` is a label).
+pub fn labels_in(text: &str) -> Vec<&'static str> {
+    let words: Vec<&str> = text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).collect();
+    ASSIST_ORDER.into_iter().filter(|l| words.contains(l)).collect()
+}
+
+/// Identified alpha and beta that differ from the assistant's by more than two combined
+/// standard uncertainties (the Identify step's "DIFFER"), as parameter indices.
+pub fn disagreeing_angles(identified: &ParamTable, assist: &ParamTable) -> Vec<usize> {
+    let (pi, pa) = (identified.params().to_vector(), assist.params().to_vector());
+    let sigma = |t: &ParamTable, j: usize| t.sigma[j / PER_CHAIN].values()[j % PER_CHAIN];
+    (0..N_CHAINS)
+        .flat_map(|c| [ParamKind::Alpha, ParamKind::Beta].map(|k| param_index(c, k)))
+        .filter(|&j| match (sigma(identified, j), sigma(assist, j)) {
+            (Some(s1), Some(s2)) if s1.is_finite() && s2.is_finite() => {
+                wrap_pi(pi[j] - pa[j]).to_degrees().abs() > 2.0 * s1.hypot(s2)
+            }
+            _ => false,
+        })
+        .collect()
+}
+
+/// Per-pose error in um and arcsec.
+fn dp_dtheta(e: [f64; 3]) -> (f64, f64) {
+    (e[0].hypot(e[1]) * 1e3, e[2].to_degrees() * 3600.0)
+}
+
+/// Poses whose error is beyond the outlier limits of `floor`, worst first.
+fn far_off(errors: &[(String, [f64; 3])], floor: &Floor) -> Vec<String> {
+    let mut out: Vec<(f64, String)> = errors
+        .iter()
+        .filter_map(|(name, e)| {
+            let (dp, dth) = dp_dtheta(*e);
+            let score = (dp / (OUTLIER_DP * floor.rms_um)).max(dth.abs() / (OUTLIER_DTHETA * floor.rms_arcsec));
+            (score > 1.0).then(|| (score, name.clone()))
+        })
+        .collect();
+    out.sort_by(|a, b| b.0.total_cmp(&a.0));
+    out.into_iter().map(|(_, n)| n).collect()
+}
+
+/// At most this many far-off poses are "a few" (more is not a pose problem).
+fn few(n: usize) -> usize {
+    (n / 10).max(2)
+}
+
+/// Distinct orientations of the grid's targets.
+pub fn orientation_layers(grid: &[NumberedPose]) -> usize {
+    let mut t: Vec<i64> = grid.iter().map(|p| (p.obs.target.theta * 1e6).round() as i64).collect();
+    t.sort_unstable();
+    t.dedup();
+    t.len()
+}
+
+/// The grid's model residuals with the identified parameters (measured - FK(p, q)).
+fn grid_residuals(p: &Params, grid: &[NumberedPose]) -> Vec<(String, [f64; 3])> {
+    let k = Prepared::new(p);
+    grid.iter()
+        .filter_map(|g| {
+            let reached = reached_prepared(&k, &g.obs).ok()?;
+            Some((pose_name("grid", g), g.obs.measured.minus(&reached)))
+        })
+        .collect()
+}
+
+/// The assistant points to check: those named by the assistant's consistency warnings and
+/// those behind identified angles that disagree with the assistant's; sorted, once each.
+fn assist_suspects(r: &Results) -> Vec<String> {
+    let mut labels: Vec<&'static str> = Vec::new();
+    if let Some(a) = &r.assist {
+        for w in &a.warnings {
+            labels.extend(labels_in(w));
+        }
+        if let Some(id) = &r.identification {
+            for j in disagreeing_angles(&id.params, &a.params) {
+                labels.extend(assist_labels_of(j));
+            }
+        }
+    }
+    in_checklist_order(labels).into_iter().map(str::to_string).collect()
+}
+
+/// The platform points the measured poses are fitted to (a bad template is wrong everywhere).
+fn platform_points() -> Vec<String> {
+    ["C1", "C2", "C3", "P"].map(String::from).to_vec()
+}
+
+/// Why there is no verdict yet.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NoVerdict(pub String);
+
+/// The verdict on a session's results.
+pub fn judge(input: &VerdictInput) -> Result<Verdict, NoVerdict> {
+    let r = input.results;
+    let Some(id) = &r.identification else { return Err(NoVerdict("no identification yet".into())) };
+    let tracker = noise_floor(input.tracker_sigma_um, input.l3_mm);
+    let layers = orientation_layers(input.grid);
+    let identified = id.params.params();
+    let grid_res = grid_residuals(&identified, input.grid);
+    let fit = &id.residuals_after;
+    let model_over =
+        fit.rms_dp_um > FLOOR_FACTOR * tracker.rms_um || fit.rms_dtheta_arcsec > FLOOR_FACTOR * tracker.rms_arcsec;
+    let fit_words = format!(
+        "the grid model residual (measured - FK(calibrated, q)) is RMS {:.1} um, {:.1} arcsec on {} poses (chi2/dof {:.2})",
+        fit.rms_dp_um, fit.rms_dtheta_arcsec, id.poses, id.chi2_per_dof
+    );
+    let suspects = assist_suspects(r);
+    let ident_words = r.identifiability.as_ref().map_or(String::new(), |i| {
+        format!(" Identifiability: rank {} of {}, condition {:.3e}.", i.rank, i.unknowns, i.condition)
+    });
+    // The model cannot explain its own grid: a few bad grid poses, or the template.
+    let model_limited = |why_prefix: String| {
+        let bad = far_off(&grid_res, &tracker);
+        let action = if !bad.is_empty() && bad.len() <= few(grid_res.len()) {
+            Action::RemeasurePoses(bad)
+        } else if !suspects.is_empty() {
+            Action::CheckAssistPoints(suspects.clone())
+        } else {
+            Action::CheckAssistPoints(platform_points())
+        };
+        let how = match &action {
+            Action::RemeasurePoses(_) => "a few grid poses are far off: measure them again (redo)",
+            _ => "look for bad captures or unmodelled effects; the platform template comes from these points",
+        };
+        (
+            action,
+            format!(
+                "{why_prefix}Limited by the model: {fit_words}, more than {FLOOR_FACTOR} x the tracker floor; {how}."
+            ),
+        )
+    };
+
+    let validation = r.validation.as_ref();
+    let (accuracy, plan_floor) = match validation {
+        Some(v) => {
+            let (figure, s) = match &v.measured_after {
+                Some(a) => (Figure::MeasuredAfter, a),
+                None => (Figure::ModelResidual, &v.model_residual),
+            };
+            let plan = v
+                .predicted_dp_rms_um
+                .zip(v.predicted_dtheta_rms_arcsec)
+                .map(|(u, a)| Floor { rms_um: u, rms_arcsec: a });
+            let acc = Accuracy {
+                figure,
+                region: "the validation set".into(),
+                poses: v.moves,
+                rms_um: s.rms_dp_um,
+                max_um: s.max_dp_um,
+                rms_arcsec: s.rms_dtheta_arcsec,
+                max_arcsec: s.max_dtheta_arcsec,
+            };
+            (acc, plan)
+        }
+        None => {
+            let Some(p) = id.predicted.first() else {
+                return Err(NoVerdict(format!(
+                    "the {} identification gives no covariance to predict from; measure the validation set (step 7)",
+                    id.method
+                )));
+            };
+            let acc = Accuracy {
+                figure: Figure::PredictedAfter,
+                region: p.region.clone(),
+                poses: p.poses,
+                rms_um: p.rms_dp_um,
+                max_um: p.max_dp_um,
+                rms_arcsec: p.rms_dtheta_arcsec,
+                max_arcsec: p.max_dtheta_arcsec,
+            };
+            let plan = Floor {
+                rms_um: p.rms_dp_um.hypot(tracker.rms_um),
+                rms_arcsec: p.rms_dtheta_arcsec.hypot(tracker.rms_arcsec),
+            };
+            (acc, Some(plan))
+        }
+    };
+    let finish = |action: Action, why: String| Verdict {
+        accuracy: accuracy.clone(),
+        tracker_floor: tracker,
+        plan_floor,
+        action,
+        why,
+    };
+
+    match accuracy.figure {
+        Figure::ModelResidual => {
+            let v = validation.expect("a model residual comes from a validation");
+            Ok(finish(
+                Action::RemeasurePoses(vec![format!("the validation set ({} moves)", v.moves)]),
+                format!(
+                    "No verdict on accuracy from a model residual: the {} validation moves were commanded with the {} \
+                     parameters, so there is no measured after; measure them again with the calibrated parameters.",
+                    v.moves, v.commanded_with
+                ),
+            ))
+        }
+        Figure::PredictedAfter => {
+            if model_over {
+                let (a, why) = model_limited(String::new());
+                return Ok(finish(a, why));
+            }
+            if !suspects.is_empty() {
+                return Ok(finish(
+                    Action::CheckAssistPoints(suspects.clone()),
+                    format!(
+                        "The identification and the assistant measurement disagree (or the assistant points warn); \
+                         {fit_words}."
+                    ),
+                ));
+            }
+            // The prediction is of the true error: it should stay below what the tracker sees.
+            let (pos_weak, theta_weak) = (accuracy.rms_um > tracker.rms_um, accuracy.rms_arcsec > tracker.rms_arcsec);
+            if pos_weak || theta_weak {
+                let what = match (pos_weak, theta_weak) {
+                    (true, true) => "position and orientation",
+                    (true, false) => "position",
+                    _ => "orientation",
+                };
+                return Ok(finish(
+                    Action::AddOrientationLayers,
+                    format!(
+                        "Limited by the plan: the predicted after in {what} is above the tracker floor with {layers} \
+                         orientation layer(s); add orientations (or a larger radius: prrcal advise).{ident_words}"
+                    ),
+                ));
+            }
+            Ok(finish(
+                Action::Accept,
+                format!(
+                    "The fit explains its grid at the tracker's noise ({fit_words}); this is a prediction: measure the \
+                     validation set (step 7) to confirm it."
+                ),
+            ))
+        }
+        Figure::MeasuredAfter => {
+            let floor = plan_floor.map_or(tracker, |p| Floor {
+                rms_um: p.rms_um.max(tracker.rms_um),
+                rms_arcsec: p.rms_arcsec.max(tracker.rms_arcsec),
+            });
+            let val_errors: Vec<(String, [f64; 3])> =
+                input.validation.iter().map(|p| (pose_name("validation", p), p.obs.error())).collect();
+            let bad = far_off(&val_errors, &floor);
+            let pos_ok = accuracy.rms_um <= FLOOR_FACTOR * floor.rms_um;
+            let theta_ok = accuracy.rms_arcsec <= FLOOR_FACTOR * floor.rms_arcsec;
+            let times = format!(
+                "{:.1}x the floor in position, {:.1}x in orientation",
+                accuracy.rms_um / floor.rms_um,
+                accuracy.rms_arcsec / floor.rms_arcsec
+            );
+            if !bad.is_empty() && bad.len() <= few(val_errors.len()) {
+                let n = bad.len();
+                return Ok(finish(
+                    Action::RemeasurePoses(bad),
+                    format!(
+                        "{n} validation pose(s) far off (beyond {OUTLIER_DP} x the floor in |dp| or {OUTLIER_DTHETA} \
+                         x in dtheta) while the rest is {}: measure them again (r: redo).",
+                        if pos_ok && theta_ok { "at the floor" } else { "not either" }
+                    ),
+                ));
+            }
+            if pos_ok && theta_ok {
+                return Ok(finish(
+                    Action::Accept,
+                    "At the tracker's noise floor in position and orientation: the measured after is within \
+                     1.5 x the floors."
+                        .to_string(),
+                ));
+            }
+            if model_over {
+                let (a, why) = model_limited(format!("The measured after is {times}. "));
+                return Ok(finish(a, why));
+            }
+            if !suspects.is_empty() {
+                return Ok(finish(
+                    Action::CheckAssistPoints(suspects.clone()),
+                    format!(
+                        "The measured after is {times} while the fit explains its grid, and the identification \
+                         disagrees with the assistant measurement (or its points warn)."
+                    ),
+                ));
+            }
+            if pos_ok && layers > 1 {
+                // Orientation alone, with several layers: theta is measured through the platform template.
+                return Ok(finish(
+                    Action::CheckAssistPoints(platform_points()),
+                    format!(
+                        "The measured after is {times}: orientation alone is off with {layers} orientation layers; \
+                         the orientation is measured through the platform template (C1, C2, C3, P)."
+                    ),
+                ));
+            }
+            Ok(finish(
+                Action::AddOrientationLayers,
+                format!(
+                    "Limited by the plan: the fit explains the grid but the measured after is {times} with {layers} \
+                     orientation layer(s); add orientations (or a larger radius: prrcal advise).{ident_words}"
+                ),
+            ))
+        }
+    }
+}
+
+/// The action in a few words.
+pub fn action_words(a: &Action) -> String {
+    match a {
+        Action::Accept => "accept".into(),
+        Action::RemeasurePoses(p) => format!("re-measure {}", list(p, 4)),
+        Action::AddOrientationLayers => "add orientation layers to the plan".into(),
+        Action::CheckAssistPoints(p) => format!("check the assistant points {}", list(p, 13)),
+    }
+}
+
+fn list(items: &[String], at_most: usize) -> String {
+    if items.len() <= at_most {
+        items.join(", ")
+    } else {
+        format!("{} and {} more", items[..at_most].join(", "), items.len() - at_most)
+    }
+}
+
+/// The verdict in words, the same on the workbench and in the report: the action, the
+/// judged figure over its region beside both floors, and why.
+pub fn wording(v: &Verdict) -> String {
+    let a = &v.accuracy;
+    let plan =
+        v.plan_floor.map_or(String::new(), |p| format!(", plan floor {:.1} um, {:.1} arcsec", p.rms_um, p.rms_arcsec));
+    format!(
+        "{}: {} over {} ({} poses) RMS {:.1} um (max {:.1}), {:.1} arcsec (max {:.1}); tracker floor {:.1} um, \
+         {:.1} arcsec{plan}. {}",
+        action_words(&v.action),
+        a.figure.name(),
+        a.region,
+        a.poses,
+        a.rms_um,
+        a.max_um,
+        a.rms_arcsec,
+        a.max_arcsec,
+        v.tracker_floor.rms_um,
+        v.tracker_floor.rms_arcsec,
+        v.why
+    )
+}
+
+/// The text for a judgement that may not exist yet (the report's and the screen's).
+pub fn outcome_wording(o: &Result<Verdict, NoVerdict>) -> String {
+    match o {
+        Ok(v) => wording(v),
+        Err(NoVerdict(why)) => format!("No verdict: {why}."),
+    }
+}
+
+/// Names of the parameters behind a list of indices (for messages).
+pub fn param_names(js: &[usize]) -> Vec<String> {
+    js.iter().map(|&j| param_label(j)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Params, Pose, inverse};
+    use crate::session::schema::{ErrorStats, IdentificationSummary, PredictedSummary, ValidationSummary};
+
+    const TRACKER_UM: f64 = 10.0;
+
+    /// A deterministic spread in [-1, 1] (no RNG needed for a fixed test set).
+    fn wobble(k: usize, axis: usize) -> f64 {
+        ((k * 3 + axis) as f64 * 1.618_034).sin()
+    }
+
+    /// Targets on a 5 x 5 grid (2.5 mm) at each orientation, joints by nominal IK, measured =
+    /// target + `err(k)` (dx mm, dy mm, dtheta rad).
+    fn poses(thetas: &[f64], err: &dyn Fn(usize) -> [f64; 3]) -> Vec<NumberedPose> {
+        let p = Params::nominal();
+        let mut out = Vec::new();
+        for &t in thetas {
+            for i in 0..5 {
+                for j in 0..5 {
+                    let target = Pose::from_deg(-5.0 + 2.5 * i as f64, -5.0 + 2.5 * j as f64, t);
+                    let q = inverse(&p, &target).unwrap();
+                    let e = err(out.len());
+                    let measured = Pose { x: target.x + e[0], y: target.y + e[1], theta: target.theta + e[2] };
+                    out.push(GridObservation { target, q, measured });
+                }
+            }
+        }
+        NumberedPose::numbered(&out)
+    }
+
+    /// Noise of about `um` per axis and `arcsec` in theta.
+    fn noise(um: f64, arcsec: f64) -> impl Fn(usize) -> [f64; 3] {
+        move |k| [wobble(k, 0) * um * 1e-3, wobble(k, 1) * um * 1e-3, (wobble(k, 2) * arcsec / 3600.0).to_radians()]
+    }
+
+    /// Statistics by the plain formulas (not the code under test).
+    fn stats(ps: &[NumberedPose]) -> ErrorStats {
+        let n = ps.len() as f64;
+        let e: Vec<[f64; 3]> = ps.iter().map(|p| p.obs.error()).collect();
+        let dp: Vec<f64> = e.iter().map(|e| (e[0] * e[0] + e[1] * e[1]).sqrt() * 1e3).collect();
+        let th: Vec<f64> = e.iter().map(|e| e[2] * 180.0 / std::f64::consts::PI * 3600.0).collect();
+        let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+        ErrorStats {
+            moves: ps.len(),
+            mean_dx_um: 0.0,
+            mean_dy_um: 0.0,
+            rms_dx_um: rms(&e.iter().map(|e| e[0] * 1e3).collect::<Vec<_>>()),
+            rms_dy_um: rms(&e.iter().map(|e| e[1] * 1e3).collect::<Vec<_>>()),
+            rms_dp_um: rms(&dp),
+            max_dp_um: dp.iter().cloned().fold(0.0, f64::max),
+            rms_dtheta_arcsec: rms(&th),
+            max_dtheta_arcsec: th.iter().map(|t| t.abs()).fold(0.0, f64::max),
+        }
+    }
+
+    /// Results of an identification (the nominal stage, so the grid's model residual is its
+    /// measured - target) with a prediction over r10, and optionally a validation.
+    fn results(grid: &[NumberedPose], validation: Option<(&[NumberedPose], &str)>) -> Results {
+        let sigma = crate::model::ParamVector::repeat(1e-4);
+        let fit = stats(grid);
+        let mut r = Results::default();
+        r.identification = Some(IdentificationSummary {
+            method: "fused".into(),
+            poses: grid.len(),
+            skipped: vec![],
+            params: ParamTable::new(&Params::nominal(), &sigma),
+            held: vec![],
+            residuals_before: fit,
+            residuals_after: fit,
+            chi2_per_dof: 1.0,
+            platform_axis_arcsec: None,
+            platform_axis_sigma_arcsec: None,
+            predicted: vec![PredictedSummary {
+                region: "r10".into(),
+                poses: 100,
+                rms_dp_um: 1.0,
+                max_dp_um: 2.5,
+                rms_dtheta_arcsec: 5.0,
+                max_dtheta_arcsec: 12.0,
+            }],
+            notes: vec![],
+        });
+        if let Some((v, with)) = validation {
+            let s = stats(v);
+            r.validation = Some(ValidationSummary {
+                moves: v.len(),
+                commanded_with: with.into(),
+                before: s,
+                measured_after: (with == "calibrated").then_some(s),
+                model_residual: s,
+                predicted_dp_rms_um: Some(7.2),
+                predicted_dtheta_rms_arcsec: Some(43.0),
+                skipped: vec![],
+            });
+        }
+        r
+    }
+
+    fn judged(r: &Results, grid: &[NumberedPose], validation: &[NumberedPose]) -> Result<Verdict, NoVerdict> {
+        judge(&VerdictInput { results: r, tracker_sigma_um: TRACKER_UM, l3_mm: 28.0, grid, validation })
+    }
+
+    // The floor of a 10 um tracker: |dp| sqrt(2) x 5 um = 7.07 um, so noise of 4 um per axis
+    // (RMS |dp| about 4 um) is well within it.
+    #[test]
+    fn measured_after_within_the_floor_is_accepted() {
+        let grid = poses(&[60.0], &noise(4.0, 20.0));
+        let val = poses(&[60.0], &noise(4.0, 20.0));
+        let r = results(&grid, Some((&val, "calibrated")));
+        let v = judged(&r, &grid, &val).unwrap();
+        assert_eq!(v.action, Action::Accept, "{}", wording(&v));
+        assert_eq!(v.accuracy.figure, Figure::MeasuredAfter);
+        let w = wording(&v);
+        assert!(w.starts_with("accept: measured after over the validation set (25 poses)"), "{w}");
+        assert!(w.contains("tracker floor 7.1 um") && w.contains("plan floor 7.2 um"), "{w}");
+    }
+
+    #[test]
+    fn one_pose_far_off_is_named_for_remeasuring() {
+        let grid = poses(&[60.0], &noise(4.0, 20.0));
+        let base = noise(4.0, 20.0);
+        // Pose 8 of the validation set 60 um off in x: beyond 3 x 7.2 um.
+        let val = poses(&[60.0], &|k| if k == 7 { [0.060, 0.0, 0.0] } else { base(k) });
+        let r = results(&grid, Some((&val, "calibrated")));
+        let v = judged(&r, &grid, &val).unwrap();
+        let t = val[7].obs.target;
+        let name = format!("validation #8 (x {:.2}, y {:.2} mm)", t.x, t.y);
+        assert_eq!(v.action, Action::RemeasurePoses(vec![name.clone()]), "{}", wording(&v));
+        assert!(wording(&v).starts_with(&format!("re-measure {name}")), "{}", wording(&v));
+    }
+
+    #[test]
+    fn orientation_off_with_one_layer_adds_layers_with_three_checks_the_template() {
+        // Position at 4 um, orientation about 0.7 x 200 arcsec RMS: beyond 1.5 x 43 arcsec.
+        let grid = poses(&[60.0], &noise(4.0, 20.0));
+        let val = poses(&[60.0], &noise(4.0, 200.0));
+        let r = results(&grid, Some((&val, "calibrated")));
+        let v = judged(&r, &grid, &val).unwrap();
+        assert_eq!(v.action, Action::AddOrientationLayers, "{}", wording(&v));
+        assert!(v.accuracy.rms_um <= FLOOR_FACTOR * 7.2, "position is fine: {}", v.accuracy.rms_um);
+        let grid3 = poses(&[57.0, 60.0, 63.0], &noise(4.0, 20.0));
+        let r = results(&grid3, Some((&val, "calibrated")));
+        let v = judged(&r, &grid3, &val).unwrap();
+        assert_eq!(v.action, Action::CheckAssistPoints(platform_points()), "{}", wording(&v));
+    }
+
+    #[test]
+    fn a_grid_the_fit_cannot_explain_names_its_bad_pose() {
+        let base = noise(4.0, 20.0);
+        // Grid pose 3 is 80 um off: the fit residual is above 1.5 x the floor.
+        let grid = poses(&[60.0], &|k| if k == 2 { [0.0, 0.080, 0.0] } else { base(k) });
+        let r = results(&grid, None);
+        let v = judged(&r, &grid, &[]).unwrap();
+        assert_eq!(v.accuracy.figure, Figure::PredictedAfter);
+        let t = grid[2].obs.target;
+        assert_eq!(v.action, Action::RemeasurePoses(vec![format!("grid #3 (x {:.2}, y {:.2} mm)", t.x, t.y)]));
+        assert!(v.why.contains("Limited by the model"), "{}", v.why);
+    }
+
+    #[test]
+    fn predicted_after_and_model_residual_are_named_as_such() {
+        let grid = poses(&[60.0], &noise(4.0, 20.0));
+        let r = results(&grid, None);
+        let v = judged(&r, &grid, &[]).unwrap();
+        let w = wording(&v);
+        assert_eq!(v.action, Action::Accept, "{w}");
+        assert!(w.contains("predicted after over r10 (100 poses) RMS 1.0 um (max 2.5)"), "{w}");
+        assert!(!w.contains("measured after"), "{w}");
+        // Plan floor: the prediction and the tracker floor together.
+        let p = v.plan_floor.unwrap();
+        assert!((p.rms_um - (1.0f64 + 50.0).sqrt()).abs() < 1e-9, "{p:?}");
+        // Validation moves commanded with the nominal parameters: a model residual, never an "after".
+        let val = poses(&[60.0], &noise(4.0, 20.0));
+        let r = results(&grid, Some((&val, "nominal")));
+        let v = judged(&r, &grid, &val).unwrap();
+        let w = wording(&v);
+        assert_eq!(v.accuracy.figure, Figure::ModelResidual);
+        assert!(w.contains("model residual over the validation set") && w.contains("no measured after"), "{w}");
+        assert!(matches!(v.action, Action::RemeasurePoses(ref p) if p[0].starts_with("the validation set")));
+        assert_eq!(judged(&Results::default(), &grid, &[]), Err(NoVerdict("no identification yet".into())));
+    }
+
+    #[test]
+    fn a_disagreeing_angle_names_its_assistant_points() {
+        use crate::session::schema::AssistSummary;
+        let grid = poses(&[60.0], &noise(4.0, 20.0));
+        let val = poses(&[60.0], &noise(12.0, 20.0));
+        let mut r = results(&grid, Some((&val, "calibrated")));
+        // The assistant's alpha_2 0.05 deg off, both known to 1e-4 rad (0.0057 deg).
+        let mut a = Params::nominal();
+        a.chains[1].alpha += 0.05f64.to_radians();
+        let sigma = crate::model::ParamVector::repeat(1e-4);
+        r.assist = Some(AssistSummary { params: ParamTable::new(&a, &sigma), warnings: vec![] });
+        let v = judged(&r, &grid, &val).unwrap();
+        assert_eq!(v.action, Action::CheckAssistPoints(vec!["Y_L".into(), "Y_R".into()]), "{}", wording(&v));
+        // A consistency warning names its labels (whole words: the `P` in `Pose` is not P).
+        assert_eq!(labels_in("Pose: |B3 C3| is 95.4 mm, P far"), vec!["B3", "C3", "P"]);
+        assert_eq!(assist_labels_of(param_index(0, ParamKind::Beta)), vec!["C1", "C2", "P"]);
+    }
+}
