@@ -270,13 +270,67 @@ pub fn load_params(path: &Path) -> Result<Params, FileError> {
     }
 }
 
+/// What an exported parameter file is: written as comment lines at its top (`#` in CSV,
+/// `//` in RON), which every reader skips, so a file with or without them loads alike.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamsAbout {
+    /// The identification method (or "nominal").
+    pub method: String,
+    /// When the file was written (ISO 8601).
+    pub date: String,
+    /// The session file it comes from.
+    pub session: String,
+    /// The fit's residual in words (named as a model residual, with its units).
+    pub residual: String,
+    /// Standard uncertainty per parameter in display units (deg, mm), `None`: not determined.
+    pub sigma: [Option<f64>; crate::model::N_PARAMS],
+    /// The prrcal version that wrote it.
+    pub version: String,
+}
+
+impl ParamsAbout {
+    /// The comment lines, each after `mark` (`#` or `//`).
+    pub fn lines(&self, mark: &str) -> String {
+        let mut s = format!("{mark} prrcal calibrated parameters\n");
+        for (k, v) in [
+            ("method", &self.method),
+            ("date", &self.date),
+            ("session", &self.session),
+            ("residual", &self.residual),
+            ("prrcal version", &self.version),
+        ] {
+            s += &format!("{mark} {k}: {v}\n");
+        }
+        s += &format!("{mark} sigma (standard uncertainty) per parameter:\n");
+        for (j, sg) in self.sigma.iter().enumerate() {
+            let k = ParamKind::ALL[j % crate::model::PER_CHAIN];
+            let v = sg
+                .filter(|v| v.is_finite())
+                .map_or("not determined".to_string(), |v| format!("{} {}", exact(v), k.display_unit()));
+            s += &format!("{mark}   {} {v}\n", crate::model::param_label(j));
+        }
+        s
+    }
+}
+
+/// The text of a parameter file in the format the extension names, with what it is at
+/// its top when `about` is given.
+pub fn params_text(path: &Path, name: &str, p: &Params, about: Option<&ParamsAbout>) -> String {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        about.map_or(String::new(), |a| a.lines("#")) + &params_csv(p)
+    } else {
+        about.map_or(String::new(), |a| a.lines("//")) + &stage_ron(&StageFile::from_params(name, p))
+    }
+}
+
 /// Write parameters in the format the extension names (`.csv` or `.ron`).
 pub fn save_params(path: &Path, name: &str, p: &Params) -> Result<(), FileError> {
-    let text = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
-        params_csv(p)
-    } else {
-        stage_ron(&StageFile::from_params(name, p))
-    };
+    save_params_about(path, name, p, None)
+}
+
+/// [`save_params`], saying what the file is (method, date, session, residual, sigma, version).
+pub fn save_params_about(path: &Path, name: &str, p: &Params, about: Option<&ParamsAbout>) -> Result<(), FileError> {
+    let text = params_text(path, name, p, about);
     std::fs::write(path, text).map_err(|e| FileError::io(path, e))
 }
 
@@ -343,6 +397,38 @@ mod tests {
         let dup = format!("{text}1,alpha,0.0,deg\n");
         let e = parse_params_csv(Path::new("p.csv"), &dup, &Params::nominal()).unwrap_err().to_string();
         assert!(e.contains("given twice"), "{e}");
+    }
+
+    #[test]
+    fn files_saying_what_they_are_load_like_older_ones() {
+        let p = odd_params();
+        let mut sigma = [Some(0.0012); crate::model::N_PARAMS];
+        sigma[5] = None;
+        let about = ParamsAbout {
+            method: "fused".into(),
+            date: "2026-12-17T18:00:00Z".into(),
+            session: "bench/s.ron".into(),
+            residual: "grid model residual RMS |dp| 3.1 um, dtheta 30.2 arcsec on 49 poses".into(),
+            sigma,
+            version: "9.9.9".into(),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        for ext in ["csv", "ron"] {
+            let (with, without) = (dir.path().join(format!("a.{ext}")), dir.path().join(format!("b.{ext}")));
+            save_params_about(&with, "t", &p, Some(&about)).unwrap();
+            save_params(&without, "t", &p).unwrap();
+            let text = read_text(&with).unwrap();
+            for needle in
+                ["method: fused", "date: 2026-12-17T18:00:00Z", "session: bench/s.ron", "prrcal version: 9.9.9"]
+            {
+                assert!(text.contains(needle), "{ext}: {needle} missing in\n{text}");
+            }
+            assert!(text.contains("alpha_1 0.0012 deg") && text.contains("ya_1 not determined"), "{text}");
+            assert!(text.contains("grid model residual RMS"), "{text}");
+            assert!(!read_text(&without).unwrap().contains("method:"), "older form: no header");
+            let (a, b) = (load_params(&with).unwrap(), load_params(&without).unwrap());
+            assert_eq!(a.to_vector(), b.to_vector(), "{ext}: the header changes nothing read");
+        }
     }
 
     #[test]
