@@ -389,10 +389,7 @@ pub fn judge(input: &VerdictInput) -> Result<Verdict, NoVerdict> {
             }
             Ok(finish(
                 Action::Accept,
-                format!(
-                    "The fit explains its grid at the tracker's noise ({fit_words}); this is a prediction: measure the \
-                     validation set (step 7) to confirm it."
-                ),
+                "A prediction from the fit's uncertainty: measure the validation set to confirm it.".to_string(),
             ))
         }
         Figure::MeasuredAfter => {

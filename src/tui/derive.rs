@@ -3,8 +3,10 @@
 
 use super::state::{Advice, AdviseInput, IdentifyInput, MoveStep, PointStep, Tone, WORLD_LABELS};
 use super::state::{AnglePreview, IdRow, IdentifyView};
+use super::state::{App, Staleness};
 use super::state::{AssistView, ErrStats, HeatCell, HeatMap, ParamRow, PlanFlag, PlanTarget, PlanView, WorldView};
 use prrcal::analysis::colormap;
+use prrcal::analysis::verdict::{NoVerdict, NumberedPose, Verdict, VerdictInput, judge};
 use prrcal::identify::exact::marginal_sigma;
 use prrcal::identify::{Identification, Method};
 use prrcal::measure::assist::AssistReport;
@@ -181,8 +183,9 @@ fn scale(value: f64, lo: f64, hi: f64) -> HeatCell {
 }
 
 /// A map of |dp| (um) over the grid of `targets` (several orientations at one (x, y):
-/// the largest). `values[i]` belongs to `targets[i]`.
-pub fn dp_map(title: &str, targets: &[Pose], values: &[Option<f64>]) -> HeatMap {
+/// the largest), on the colour scale 0..`top` (default: the largest value). `values[i]`
+/// belongs to `targets[i]`.
+pub fn dp_map_on(title: &str, targets: &[Pose], values: &[Option<f64>], top: Option<f64>) -> HeatMap {
     let key = |v: f64| (v * 1e6).round() as i64;
     let mut xs: Vec<i64> = targets.iter().map(|t| key(t.x)).collect();
     let mut ys: Vec<i64> = targets.iter().map(|t| key(t.y)).collect();
@@ -199,7 +202,7 @@ pub fn dp_map(title: &str, targets: &[Pose], values: &[Option<f64>]) -> HeatMap 
             *cell = Some(cell.map_or(*v, |o: f64| o.max(*v)));
         }
     }
-    let max = vals.iter().flatten().fold(0.0, |a: f64, b| a.max(*b));
+    let max = top.unwrap_or_else(|| vals.iter().flatten().fold(0.0, |a: f64, b| a.max(*b)));
     let tick_values = colormap::legend_ticks(0.0, max, 4);
     let ticks: Vec<(f64, String)> = tick_values
         .iter()
@@ -227,9 +230,22 @@ pub fn dp_um(o: &GridObservation) -> f64 {
 
 /// The live |dp| map of a move step.
 pub fn move_map(title: &str, step: &MoveStep) -> HeatMap {
+    move_map_on(title, step, None)
+}
+
+/// [`move_map`] on the colour scale 0..`top`.
+pub fn move_map_on(title: &str, step: &MoveStep, top: Option<f64>) -> HeatMap {
     let targets: Vec<Pose> = step.targets.iter().map(|t| t.target).collect();
     let values: Vec<Option<f64>> = step.targets.iter().map(|t| t.obs.as_ref().map(dp_um)).collect();
-    dp_map(title, &targets, &values)
+    dp_map_on(title, &targets, &values, top)
+}
+
+/// Before and after maps on one colour scale (the larger of the two maxima), so that the
+/// same colour means the same |dp| in both.
+pub fn before_after_maps(before: &MoveStep, after: &MoveStep) -> (HeatMap, HeatMap) {
+    let largest = |s: &MoveStep| s.targets.iter().filter_map(|t| t.obs.as_ref().map(dp_um)).fold(0.0, f64::max);
+    let top = largest(before).max(largest(after));
+    (move_map_on("|dp| before", before, Some(top)), move_map_on("|dp| after", after, Some(top)))
 }
 
 /// |dp| along the capture order as sparkline bars of 0.1 um.
@@ -377,6 +393,7 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         weak: ident.directions.iter().map(|d| d.text.clone()).collect(),
         absurd: ident.implausible.iter().map(|d| d.text.clone()).collect(),
         preview,
+        chi2_per_dof: id.residuals.chi2_per_dof,
         residual_rms_um: id.residuals.after_stats.dp.rms,
         residual_rms_arcsec: id.residuals.after_stats.dtheta.rms,
         predicted_rms_um: id.predicted.first().map(|p| p.rms_um),
@@ -385,4 +402,82 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         chosen,
         notes,
     }
+}
+
+/// The poses of a move step numbered as the screen numbers them (target index + 1).
+fn numbered(step: &MoveStep) -> Vec<NumberedPose> {
+    step.targets.iter().enumerate().filter_map(|(i, t)| Some(NumberedPose { number: i + 1, obs: t.obs? })).collect()
+}
+
+/// The operator's verdict on the App's results (the report's judgement and wording).
+pub fn verdict(app: &App) -> Result<Verdict, NoVerdict> {
+    let (grid, validation) = (numbered(&app.moves), numbered(&app.validate));
+    judge(&VerdictInput {
+        results: &app.results,
+        tracker_sigma_um: app.session.tracker_um(),
+        l3_mm: app.nominal.chains[0].l3,
+        grid: &grid,
+        validation: &validation,
+    })
+}
+
+/// What an identification is computed from: the live grid and assistant captures, the
+/// method and the operator's assistant choices. Equal keys: the same result.
+pub fn identify_inputs(app: &App) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    let seqs = |s: &PointStep| s.order.iter().map(|&i| s.items[i].stamp.seq).collect::<Vec<_>>();
+    (seqs(&app.world), seqs(&app.assist), app.assist_joints_stamp.seq).hash(&mut h);
+    app.moves.targets.iter().filter(|t| t.obs.is_some()).map(|t| t.stamp.seq).collect::<Vec<_>>().hash(&mut h);
+    app.identify.method().name().hash(&mut h);
+    app.identify.take_assist.hash(&mut h);
+    h.finish()
+}
+
+/// The live validation captures (their sequence numbers).
+pub fn validation_seqs(app: &App) -> Vec<u64> {
+    app.validate.targets.iter().filter(|t| t.obs.is_some()).map(|t| t.stamp.seq).collect()
+}
+
+/// Which results no longer match what they were computed from, and why, in words.
+pub fn staleness(app: &App) -> Staleness {
+    let mut s = Staleness::default();
+    let Some(v) = &app.identify.view else { return s };
+    let method = app.identify.method().name();
+    let now = identify_inputs(app);
+    if v.method != method {
+        s.identify = Some(format!("the table shows the {} result; Enter identifies with {method}", v.method));
+    } else if app.identify.view_inputs.is_some_and(|k| k != now) {
+        s.identify = Some(format!(
+            "captures or choices changed since this {} identification (a capture, an undo, `a`); Enter identifies again",
+            v.method
+        ));
+    }
+    if app.validate.measured() > 0
+        && let Some(p) = &app.validate.commanded_params
+        && *p != v.chosen
+    {
+        s.validate = Some(format!(
+            "these {} moves were commanded with an earlier identification ({}); the current one ({}) differs: \
+             u / r measure them again",
+            app.validate.measured(),
+            app.validate.commanded_with,
+            v.method
+        ));
+    } else if let Some(why) = &s.identify {
+        s.validate = Some(format!("the identification is stale: {why}"));
+    }
+    if let Some(b) = &app.export.based_on {
+        let why = if b.chosen.as_ref() != Some(&v.chosen) {
+            Some("the identification changed since they were written")
+        } else if b.inputs != app.identify.view_inputs || s.identify.is_some() {
+            Some("captures or choices changed since they were written")
+        } else if b.validation_seqs != validation_seqs(app) {
+            Some("the validation changed since they were written")
+        } else {
+            None
+        };
+        s.export = why.map(|w| format!("the files written are stale: {w}; Enter writes them again"));
+    }
+    s
 }

@@ -290,9 +290,30 @@ pub fn dispatch(mode: Mode, ev: &KeyEvent) -> Option<Action> {
     }
 }
 
-/// The key hints for the footer in `mode`: (label, what), in table order.
+/// The key hints for the footer in `mode`: (label, what), in table order; Enter says
+/// what it does on the step.
 pub fn footer_hints(mode: Mode) -> Vec<(&'static str, &'static str)> {
-    BINDINGS.iter().filter(|b| b.in_footer && b.applies(mode)).map(|b| (b.label, b.what)).collect()
+    BINDINGS
+        .iter()
+        .filter(|b| b.in_footer && b.applies(mode))
+        .map(|b| match (b.action.clone(), mode) {
+            (Action::Confirm, Mode::Normal(s)) => (b.label, enter_what(s)),
+            _ => (b.label, b.what),
+        })
+        .collect()
+}
+
+/// What Enter does on a step (outside editing).
+pub fn enter_what(step: Step) -> &'static str {
+    match step {
+        Step::Session => "start",
+        Step::WorldFrame | Step::Assist => "measure",
+        Step::Plan => "edit",
+        Step::Moves => "run the moves",
+        Step::Identify => "identify",
+        Step::Validate => "measure",
+        Step::Export => "save & export",
+    }
 }
 
 /// Every binding for the help overlay: (scope in words, label, what).

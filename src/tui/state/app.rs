@@ -15,6 +15,7 @@ use super::status::{Status, Tone};
 use super::step::{Mode, Step, StepState};
 use super::store::{SaveFailure, Store};
 use super::views::{AssistView, WorldView};
+use prrcal::analysis::verdict::{NoVerdict, Verdict};
 use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::measure::world_frame::WorldFrame;
 use prrcal::measure::{AssistParams, TrackerPoint};
@@ -112,6 +113,21 @@ pub struct App {
     pub withdrawn: Vec<Withdrawn>,
     /// The derived results as the session's replay computes them (stored with the session).
     pub results: Results,
+    /// The operator's verdict on those results (analysis::verdict), refreshed after every
+    /// change; with why there is none yet.
+    pub verdict: Result<Verdict, NoVerdict>,
+    /// Why the identification, the validation and the export are stale (empty: current).
+    pub stale: Staleness,
+    /// The session file exists on disk (the title says "saved" only then).
+    pub on_disk: bool,
+}
+
+/// Which results no longer match what they were computed from, and why.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Staleness {
+    pub identify: Option<String>,
+    pub validate: Option<String>,
+    pub export: Option<String>,
 }
 
 impl App {
@@ -137,7 +153,7 @@ impl App {
             identify: IdentifyStep::default(),
             validate: MoveStep::default(),
             validate_results: ValidateResults::default(),
-            export: ExportStep::default(),
+            export: ExportStep::new(prrcal::export::galil::PAPER_COUNTS_PER_MM),
             bench: None,
             pending: Vec::new(),
             running: None,
@@ -155,6 +171,9 @@ impl App {
             next_seq: 1,
             withdrawn: Vec::new(),
             results: Results::default(),
+            verdict: Err(NoVerdict("no identification yet".into())),
+            stale: Staleness::default(),
+            on_disk: false,
         }
     }
 
@@ -188,15 +207,22 @@ impl App {
             Step::Plan => self.plan.form.is_editing(),
             Step::Moves => self.moves.is_editing(),
             Step::Validate => self.validate.is_editing(),
+            Step::Export => self.export.form.is_editing(),
             _ => false,
         }
     }
 
     /// Every form of the App, for cancelling an edit wherever it is.
     pub fn forms_mut(&mut self) -> impl Iterator<Item = &mut Form> {
-        [&mut self.session.form, &mut self.world.manual, &mut self.assist.manual, &mut self.plan.form]
-            .into_iter()
-            .chain([self.moves.manual.as_mut(), self.validate.manual.as_mut()].into_iter().flatten())
+        [
+            &mut self.session.form,
+            &mut self.world.manual,
+            &mut self.assist.manual,
+            &mut self.plan.form,
+            &mut self.export.form,
+        ]
+        .into_iter()
+        .chain([self.moves.manual.as_mut(), self.validate.manual.as_mut()].into_iter().flatten())
     }
 
     /// The checklist of a point phase (world or assistant).
@@ -252,14 +278,17 @@ impl App {
                 } else {
                     match &self.identify.view {
                         None => StepState::ToDo,
-                        Some(v) if v.needs_attention() => StepState::NeedsAttention,
+                        Some(v) if v.needs_attention() || self.stale.identify.is_some() => StepState::NeedsAttention,
                         Some(_) => StepState::Done,
                     }
                 }
             }
-            Step::Validate => move_state(&self.validate, self.is_running(JobKind::ValidationMoves)),
+            Step::Validate => match move_state(&self.validate, self.is_running(JobKind::ValidationMoves)) {
+                StepState::Done | StepState::InProgress if self.stale.validate.is_some() => StepState::NeedsAttention,
+                s => s,
+            },
             Step::Export => {
-                if self.export.error.is_some() {
+                if self.export.error.is_some() || (self.stale.export.is_some() && !self.export.written.is_empty()) {
                     StepState::NeedsAttention
                 } else if self.export.written.is_empty() {
                     StepState::ToDo

@@ -26,6 +26,10 @@ pub struct IdentifyStep {
     /// Parameters the operator takes from the assistant measurement instead of the
     /// identification (the session's `choices.assist_params`).
     pub take_assist: BTreeSet<usize>,
+    /// The inputs (captures, method, choices) of the queued identification and of the
+    /// shown result: a result whose inputs changed since is stale.
+    pub queued_inputs: Option<u64>,
+    pub view_inputs: Option<u64>,
 }
 
 impl IdentifyStep {

@@ -17,9 +17,10 @@ pub mod step;
 pub mod store;
 pub mod views;
 
-pub use app::{App, RunConfig, WatchState};
+pub use app::{App, RunConfig, Staleness, WatchState};
 pub use bench::{BenchKind, BenchPort, SharedBench};
 pub use capture::{Phase, Stamp};
+pub use export::ExportBasis;
 pub use form::{Field, FieldKind, Form, FormEvent};
 pub use identify::METHODS;
 pub use job::{AdviseInput, IdentifyInput, Job, JobKind, Running, Work};

@@ -84,6 +84,8 @@ pub struct MoveStep {
     pub map: Option<HeatMap>,
     /// The parameter set the joints were commanded with (label for the screen).
     pub commanded_with: String,
+    /// The parameters themselves (validation: the identification's chosen set).
+    pub commanded_params: Option<prrcal::model::Params>,
 }
 
 impl MoveStep {

@@ -159,6 +159,8 @@ pub struct IdentifyView {
     /// Physically absurd values, named.
     pub absurd: Vec<String>,
     pub preview: Vec<AnglePreview>,
+    /// Weighted residual sum of squares per degree of freedom (about 1 at the noise floor).
+    pub chi2_per_dof: f64,
     /// Grid model residual (measured - FK(identified, q)): RMS |dp| (um) and dtheta (arcsec).
     pub residual_rms_um: f64,
     pub residual_rms_arcsec: f64,
@@ -176,7 +178,24 @@ pub struct IdentifyView {
 impl IdentifyView {
     /// Something the operator should look at.
     pub fn needs_attention(&self) -> bool {
-        !self.absurd.is_empty() || self.preview.iter().any(|p| p.agree == Some(false))
+        !self.check_reasons().is_empty()
+    }
+
+    /// Why the step says "check", each reason in full.
+    pub fn check_reasons(&self) -> Vec<String> {
+        let mut out: Vec<String> = self.absurd.iter().map(|a| format!("implausible: {a}")).collect();
+        for p in self.preview.iter().filter(|p| p.agree == Some(false)) {
+            let (d, s1, s2) = (p.diff_deg.unwrap_or(f64::NAN), p.identified_sigma_deg, p.assist_sigma_deg);
+            let comb = s1.zip(s2).map(|(a, b)| a.hypot(b));
+            out.push(match comb {
+                Some(c) => format!(
+                    "{} differs from the assistant's by {d:.4} deg, more than 2 x their combined uncertainty {c:.4} deg",
+                    p.label
+                ),
+                None => format!("{} differs from the assistant's by {d:.4} deg", p.label),
+            });
+        }
+        out
     }
 }
 

@@ -112,7 +112,7 @@ fn plan_fields_validate_inline_and_replan() {
     assert!(!v.rejected.is_empty(), "a 25 mm circle is beyond reach");
     assert_eq!(app.step_state(Step::Plan), StepState::NeedsAttention);
     act(&mut app, &[Action::Export]);
-    let table = std::fs::read_to_string(dir.path().join("s.joints.csv")).unwrap();
+    let table = std::fs::read_to_string(dir.path().join("s.joints-nominal.csv")).unwrap();
     assert!(table.starts_with("target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm\n"));
     assert_eq!(table.lines().count(), v.accepted.len() + 1);
 }

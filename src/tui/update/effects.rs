@@ -43,6 +43,7 @@ fn after_save(app: &mut App, result: Result<(), String>, session: &Session) -> b
     match result {
         Ok(()) => {
             app.dirty = false;
+            app.on_disk = app.store.path().is_some_and(|p| p.exists());
             app.saved_seq = session.captures.next_seq;
             if app.save_failure.take().is_some() {
                 let to = app.store.path().map(|p| format!(" to {}", p.display())).unwrap_or_default();

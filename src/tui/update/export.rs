@@ -1,24 +1,56 @@
 //! Step 8: save the session and write the controller's files beside it.
 
 use super::effects::save;
+use super::input::form_key;
 use crate::tui::action::Action;
 use crate::tui::derive;
-use crate::tui::state::{App, Tone};
+use crate::tui::state::{App, ExportBasis, FormEvent, IdentifyView, Tone};
 use prrcal::export::galil::{GalilOptions, galil_program};
 use prrcal::export::joints_table::joints_table_csv;
-use prrcal::export::params_file::save_params;
+use prrcal::export::params_file::{ParamsAbout, save_params_about};
+use prrcal::model::PER_CHAIN;
+use prrcal::session::Timestamp;
+
+/// The file names beside the session (`NAME.{suffix}`): the calibrated joint table is its
+/// own file, never over the nominal one step 4 writes.
+pub const CALIBRATED_JOINTS: &str = "joints-calibrated.csv";
+pub const NOMINAL_JOINTS: &str = "joints-nominal.csv";
 
 pub fn export_step(app: &mut App, action: Action) {
-    match action {
-        Action::Up => app.export.cursor = app.export.cursor.saturating_sub(1),
-        Action::Down => app.export.cursor = (app.export.cursor + 1).min(2),
-        Action::Confirm | Action::Export => export_all(app),
+    if action == Action::Export {
+        return export_all(app);
+    }
+    match form_key(&mut app.export.form, &action) {
+        Some(FormEvent::Activated) => export_all(app),
+        Some(FormEvent::Changed(_)) => app.say(Tone::Info, "encoder scale set: Down, Enter exports with it"),
         _ => {}
     }
 }
 
-/// Save, then write the calibrated parameters (CSV and RON), the joint table and the Galil
-/// program beside the session; what fails is named on the step.
+/// What the parameter files say of themselves.
+fn about(app: &App, id: &IdentifyView) -> ParamsAbout {
+    let chosen = app.results.chosen.as_ref();
+    let sigma = std::array::from_fn(|j: usize| {
+        let s = chosen.and_then(|t| t.sigma[j / PER_CHAIN].values()[j % PER_CHAIN]);
+        // A chosen table gives display units already; fall back to the identified sigma.
+        s.or_else(|| id.rows.get(j).and_then(|r| r.sigma)).filter(|v| v.is_finite())
+    });
+    ParamsAbout {
+        method: id.method.clone(),
+        date: Timestamp::now().to_string(),
+        session: app.config.session_path.display().to_string(),
+        residual: format!(
+            "grid model residual (measured - FK(calibrated, q)) RMS |dp| {:.2} um, dtheta {:.1} arcsec on {} poses, \
+             chi2/dof {:.2}",
+            id.residual_rms_um, id.residual_rms_arcsec, id.poses, id.chi2_per_dof
+        ),
+        sigma,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    }
+}
+
+/// Save, then write the calibrated parameters (CSV and RON), the calibrated joint table and
+/// the Galil program beside the session; what fails is named on the step.
 fn export_all(app: &mut App) {
     app.export.written.clear();
     app.export.error = None;
@@ -33,27 +65,40 @@ fn export_all(app: &mut App) {
         app.export.error = Some("nothing identified yet (step 6): only the session was saved".into());
         return;
     };
+    let Some(counts) = app.export.counts_per_mm() else {
+        app.export.error = Some("the encoder scale is not a number (Up, Enter to edit it)".into());
+        return;
+    };
+    let about = about(app, &id);
     for (what, suffix) in [("controller parameters", "params.csv"), ("stage file (RON)", "params.ron")] {
         let path = app.config.beside_session(suffix);
-        if let Err(e) = save_params(&path, "calibrated", &id.chosen) {
+        if let Err(e) = save_params_about(&path, "calibrated", &id.chosen, Some(&about)) {
             app.export.error = Some(e.to_string());
             return;
         }
         app.export.written.push((what.into(), path));
     }
     let plan = derive::plan_view(&app.plan.grid_plan(), &id.chosen);
-    let joints = app.config.beside_session("joints.csv");
+    let joints = app.config.beside_session(CALIBRATED_JOINTS);
     match std::fs::write(&joints, joints_table_csv(&plan.moves)) {
         Ok(()) => app.export.written.push(("joint-command table (calibrated)".into(), joints)),
         Err(e) => app.export.error = Some(format!("{}: {e}", joints.display())),
     }
     let dmc = app.config.beside_session("dmc");
-    match galil_program(&plan.moves, &GalilOptions::default()) {
+    let options = GalilOptions { counts_per_mm: counts, ..GalilOptions::default() };
+    match galil_program(&plan.moves, &options) {
         Ok(text) => match std::fs::write(&dmc, text) {
-            Ok(()) => app.export.written.push(("Galil motion program".into(), dmc)),
+            Ok(()) => app.export.written.push((format!("Galil motion program ({counts} counts/mm)"), dmc)),
             Err(e) => app.export.error = Some(format!("{}: {e}", dmc.display())),
         },
         Err(e) => app.export.error = Some(format!("Galil program: {e}")),
     }
-    app.say(Tone::Good, "saved and exported");
+    app.export.based_on = Some(ExportBasis {
+        inputs: app.identify.view_inputs,
+        chosen: Some(id.chosen),
+        validation_seqs: derive::validation_seqs(app),
+    });
+    if app.export.error.is_none() {
+        app.say(Tone::Good, "saved and exported");
+    }
 }

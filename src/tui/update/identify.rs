@@ -17,6 +17,11 @@ pub fn identify_step(app: &mut App, action: Action) {
             if app.session.confirmed {
                 save(app);
             }
+            // The table follows the method at once (identification takes milliseconds), so
+            // that it never shows one method's numbers under another's name for long.
+            if app.identify.view.is_some() && app.running.is_none() {
+                reidentify(app);
+            }
         }
         Action::Up => id.cursor = id.cursor.saturating_sub(1),
         Action::Down => id.cursor = (id.cursor + 1).min(N_PARAMS - 1),
@@ -59,5 +64,6 @@ pub fn identify_input(app: &App) -> Box<IdentifyInput> {
 /// Run the chosen method on the captures (again, for a resumed session's screens).
 pub fn reidentify(app: &mut App) {
     let input = identify_input(app);
+    app.identify.queued_inputs = Some(crate::tui::derive::identify_inputs(app));
     push_job(app, JobKind::Identify, 1, Work::Identify(input));
 }

@@ -42,6 +42,7 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
             Ok(v) => {
                 let (v, results) = *v;
                 app.identify.view = Some(v);
+                app.identify.view_inputs = app.identify.queued_inputs;
                 app.results = results;
                 app.identify.error = None;
                 save(app);

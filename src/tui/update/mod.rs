@@ -5,7 +5,7 @@
 mod assist;
 mod capture;
 mod effects;
-mod export;
+pub mod export;
 mod identify;
 mod input;
 mod messages;
@@ -23,8 +23,22 @@ use super::action::Action;
 use super::state::{App, Step};
 use std::sync::atomic::Ordering;
 
-/// Apply one action.
+/// Apply one action; then the verdict and the stale marks follow what changed.
 pub fn update(app: &mut App, action: Action) {
+    let tick = action == Action::Tick;
+    apply(app, action);
+    if !tick {
+        refresh_judgement(app);
+    }
+}
+
+/// The verdict and the stale marks, from the App as it now is.
+pub fn refresh_judgement(app: &mut App) {
+    app.verdict = super::derive::verdict(app);
+    app.stale = super::derive::staleness(app);
+}
+
+fn apply(app: &mut App, action: Action) {
     match action {
         Action::Tick => {
             if let Some(r) = &mut app.running {

@@ -46,7 +46,7 @@ fn start_advisor(app: &mut App) {
 
 fn export_joint_table(app: &mut App) {
     let Some(v) = &app.plan.view else { return };
-    let path = app.config.beside_session("joints.csv");
+    let path = app.config.beside_session(super::export::NOMINAL_JOINTS);
     match std::fs::write(&path, joints_table_csv(&v.moves)) {
         Ok(()) => {
             app.say(Tone::Good, format!("joint-command table written to {}", path.display()));

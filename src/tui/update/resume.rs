@@ -165,6 +165,7 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
         })
         .unwrap_or(Step::Export);
     app.dirty = false;
+    app.on_disk = true;
     app.say(Tone::Good, format!("resumed: {} captures", session.capture_count()));
     Ok(())
 }

@@ -17,6 +17,7 @@ pub fn prepare_validation(app: &mut App) {
     let plan = derive::plan_view(&app.plan.grid_plan().interleaved(), &id.chosen);
     let manual_entry = app.bench_kind() == BenchKind::Manual;
     app.validate = MoveStep::commanded(&plan.commands(), &id.method, manual_entry);
+    app.validate.commanded_params = Some(id.chosen);
     app.validate.map = Some(derive::move_map("|dp| after", &app.validate));
 }
 
@@ -28,6 +29,7 @@ pub fn refresh_validation(app: &mut App) {
         return;
     };
     let before_obs = app.moves.observations();
+    let maps = derive::before_after_maps(&app.moves, &app.validate);
     let (curve_before_bars, curve_after_bars) = (derive::bars(&before_obs), derive::bars(&after_obs));
     let curve_max = curve_before_bars.iter().chain(&curve_after_bars).copied().max().unwrap_or(1).max(1);
     app.validate_results.view = Some(ValidateView {
@@ -37,8 +39,8 @@ pub fn refresh_validation(app: &mut App) {
         predicted_rms_arcsec: app.identify.view.as_ref().and_then(|v| v.predicted_rms_arcsec),
         predicted_measured_rms_um: app.results.validation.as_ref().and_then(|v| v.predicted_dp_rms_um),
         predicted_measured_rms_arcsec: app.results.validation.as_ref().and_then(|v| v.predicted_dtheta_rms_arcsec),
-        map_before: app.moves.map.clone(),
-        map_after: derive::move_map("|dp| after", &app.validate),
+        map_before: Some(maps.0),
+        map_after: maps.1,
         curve_before_bars,
         curve_after_bars,
         curve_max,

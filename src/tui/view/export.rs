@@ -1,28 +1,36 @@
-//! Step 8: save the session and export the controller's files.
+//! Step 8: the encoder scale, then save the session and export the controller's files.
 
 use super::theme::Theme;
-use super::widgets::panel;
+use super::widgets::{Cursor, form_lines, panel};
 use crate::tui::state::App;
 use ratatui::Frame;
-use ratatui::layout::Rect;
+use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;
 use ratatui::widgets::{Paragraph, Wrap};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
-    let mut lines = vec![
-        Line::raw("Enter (or e) saves the session and writes, beside it:"),
-        Line::styled("  NAME.params.csv   the controller's parameter file (chain,parameter,value,unit)", theme.dim),
-        Line::styled("  NAME.params.ron   the same as a stage file", theme.dim),
-        Line::styled(
-            "  NAME.joints.csv   the joint-command table of the plan, by IK with the calibrated parameters",
-            theme.dim,
-        ),
-        Line::styled("  NAME.dmc          the same moves as a Galil motion program (20,000 counts/mm)", theme.dim),
-        Line::raw(""),
-    ];
+    let verdict = super::verdict::lines(app, app.stale.export.as_deref(), theme);
+    let vh = super::verdict::height(&verdict, area.width);
+    let n = app.export.form.fields.len() as u16 + 3;
+    let [vline, form, rest] =
+        Layout::vertical([Constraint::Length(vh), Constraint::Length(n), Constraint::Fill(1)]).areas(area);
+    super::verdict::render(frame, vline, verdict, theme);
+    frame.render_widget(
+        Paragraph::new(form_lines(&app.export.form, theme, Cursor::Shown)).block(panel("Motion program", theme)),
+        form,
+    );
+    let mut lines = Vec::new();
     match &app.identify.view {
         Some(v) => lines.push(Line::raw(format!("parameters: {} ({} poses)", v.method, v.poses))),
         None => lines.push(Line::styled("nothing identified yet (step 6)", theme.warn)),
+    }
+    if app.export.written.is_empty() {
+        lines.push(Line::styled(
+            "Enter saves the session and writes beside it NAME.params.csv and .params.ron (the calibrated \
+             parameters, saying what they are), NAME.joints-calibrated.csv (the plan by IK with them; step 4's \
+             nominal table is NAME.joints-nominal.csv) and NAME.dmc (Galil).",
+            theme.dim,
+        ));
     }
     for (what, path) in &app.export.written {
         lines.push(Line::styled(format!("wrote {what}: {}", path.display()), theme.good));
@@ -30,5 +38,5 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     if let Some(e) = &app.export.error {
         lines.push(Line::styled(format!("! {e}"), theme.bad));
     }
-    frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: false }).block(panel("Save & export", theme)), area);
+    frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: false }).block(panel("Save & export", theme)), rest);
 }

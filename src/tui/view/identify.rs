@@ -9,48 +9,56 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Row, Table, Wrap};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
-    let [top, rest] = Layout::vertical([Constraint::Length(4), Constraint::Fill(1)]).areas(area);
     let m = app.identify.method();
     let (name, what) = (m.name(), m.description());
-    let mut head = vec![
-        Line::from(vec![
-            Span::styled("method ", theme.dim),
-            Span::styled(format!("< {name} >"), theme.title),
-            Span::styled(format!("  {} grid poses", app.moves.measured()), theme.dim),
-        ]),
-        Line::styled(what, theme.dim),
-    ];
-    if let Some(e) = &app.identify.error {
-        head[1] = Line::styled(format!("! {e}"), theme.bad);
+    let mut head = vec![Line::from(vec![
+        Span::styled("method ", theme.dim),
+        Span::styled(format!("< {name} >"), theme.title),
+        Span::styled(format!("  {} grid poses", app.moves.measured()), theme.dim),
+    ])];
+    match (&app.identify.error, &app.stale.identify) {
+        (Some(e), _) => head.push(Line::styled(format!("! {e}"), theme.bad)),
+        (None, Some(s)) => {
+            head.push(Line::from(vec![Span::styled("STALE: ", theme.bad), Span::styled(s.clone(), theme.warn)]))
+        }
+        // The method's description only where it does not push the quality off screen.
+        (None, None) if area.height >= 30 => head.push(Line::styled(what, theme.dim)),
+        (None, None) => {}
     }
-    frame.render_widget(Paragraph::new(head).wrap(Wrap { trim: true }).block(panel("Identify", theme)), top);
+    let verdict = super::verdict::lines(app, None, theme);
+    let (hh, vh) = (super::verdict::height(&head, area.width), super::verdict::height(&verdict, area.width));
+    let [top, vline, rest] =
+        Layout::vertical([Constraint::Length(hh), Constraint::Length(vh), Constraint::Fill(1)]).areas(area);
+    frame.render_widget(Paragraph::new(head).wrap(Wrap { trim: true }), top);
+    super::verdict::render(frame, vline, verdict, theme);
     let Some(v) = &app.identify.view else {
         let msg = if app.is_running(JobKind::Identify) {
             "identifying (off the UI thread)..."
         } else {
             "Left/Right choose the method, Enter runs it on the grid moves of step 5."
         };
-        frame.render_widget(Paragraph::new(Line::styled(msg, theme.dim)).block(panel("Parameters", theme)), rest);
+        frame.render_widget(
+            Paragraph::new(Line::styled(msg, theme.dim)).wrap(Wrap { trim: true }).block(panel("Parameters", theme)),
+            rest,
+        );
         return;
     };
     let width = if rest.width >= 120 { Width::Wide } else { Width::Narrow };
-    let wide = width == Width::Wide;
-    let (table_area, side) = if wide {
-        let [a, b] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(60)]).areas(rest);
-        (a, b)
-    } else {
-        let [a, b] = Layout::vertical([Constraint::Fill(1), Constraint::Length(8)]).areas(rest);
-        (a, b)
-    };
-    params_table(frame, table_area, app, v, theme, width);
-    if wide {
+    if width == Width::Wide {
+        let [table_area, side] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(60)]).areas(rest);
+        params_table(frame, table_area, app, v, theme, width);
         let [ident, preview] = Layout::vertical([Constraint::Fill(1), Constraint::Length(9)]).areas(side);
-        identifiability(frame, ident, v, theme);
+        identifiability(frame, ident, v, theme, width);
         angle_preview(frame, preview, v, theme, width);
     } else {
-        let [ident, preview] = Layout::horizontal([Constraint::Percentage(40), Constraint::Percentage(60)]).areas(side);
-        identifiability(frame, ident, v, theme);
-        angle_preview(frame, preview, v, theme, width);
+        // The quality first (rank, condition, chi2/dof, why "check"), wrapped; the table
+        // keeps at least a few rows and scrolls.
+        let lines = quality_lines(v, theme, width);
+        let need = super::verdict::height(&lines, rest.width.saturating_sub(2)) + 2;
+        let qh = need.min(rest.height.saturating_sub(5));
+        let [ident, table_area] = Layout::vertical([Constraint::Length(qh), Constraint::Fill(1)]).areas(rest);
+        identifiability(frame, ident, v, theme, width);
+        params_table(frame, table_area, app, v, theme, width);
     }
 }
 
@@ -61,9 +69,9 @@ fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, them
     // Keep the selected row in view.
     let first = cur.saturating_sub(h.saturating_sub(1)).min(v.rows.len().saturating_sub(h));
     let title = if h < v.rows.len() {
-        format!("Parameters {}-{} of {} (Up/Down)", first + 1, (first + h).min(v.rows.len()), v.rows.len())
+        format!("{} parameters {}-{} of {} (Up/Down)", v.method, first + 1, (first + h).min(v.rows.len()), v.rows.len())
     } else {
-        "Parameters: nominal / identified / assistant / chosen".to_string()
+        format!("{} parameters: nominal / identified / assistant / chosen", v.method)
     };
     let block = panel(&title, theme);
     let rows: Vec<Row> = v
@@ -113,28 +121,41 @@ fn params_table(frame: &mut Frame, area: Rect, app: &App, v: &IdentifyView, them
     frame.render_widget(Table::new(rows, widths).header(Row::new(header).style(theme.title)).block(block), area);
 }
 
-fn identifiability(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Theme) {
-    let mut lines = vec![
-        Line::raw(format!("rank {} of {}, condition {:.3e}", v.rank, v.unknowns, v.condition)),
-        Line::styled(
-            format!("sv: {}", v.singular_values.iter().map(|s| format!("{s:.1e}")).collect::<Vec<_>>().join(" ")),
-            theme.dim,
-        ),
-        Line::raw(format!("grid model residual RMS {:.2} um, {:.1} arcsec", v.residual_rms_um, v.residual_rms_arcsec)),
-    ];
+/// Identification quality in words: rank, condition and chi2/dof first, then why the step
+/// says "check" (each reason whole), then the residual, the prediction and the rest.
+fn quality_lines<'a>(v: &'a IdentifyView, theme: &Theme, width: Width) -> Vec<Line<'a>> {
+    let mut lines = vec![Line::raw(format!(
+        "rank {} of {}, condition {:.3e}, chi2/dof {:.2}",
+        v.rank, v.unknowns, v.condition, v.chi2_per_dof
+    ))];
+    for r in v.check_reasons() {
+        lines.push(Line::styled(format!("check: {r}"), theme.bad));
+    }
+    lines.push(Line::raw(format!(
+        "grid model residual RMS {:.2} um, {:.1} arcsec",
+        v.residual_rms_um, v.residual_rms_arcsec
+    )));
     if let (Some(um), Some(arcsec)) = (v.predicted_rms_um, v.predicted_rms_arcsec) {
         lines.push(Line::raw(format!("predicted after (r10) RMS {um:.2} um, {arcsec:.1} arcsec")));
+    }
+    if width == Width::Wide {
+        lines.push(Line::styled(
+            format!("sv: {}", v.singular_values.iter().map(|s| format!("{s:.1e}")).collect::<Vec<_>>().join(" ")),
+            theme.dim,
+        ));
     }
     lines.push(Line::styled(v.platform_axis.clone(), theme.dim));
     for w in &v.weak {
         lines.push(Line::styled(format!("- {w}"), theme.warn));
     }
-    for a in &v.absurd {
-        lines.push(Line::styled(format!("! {a}"), theme.bad));
-    }
     for (tone, n) in &v.notes {
         lines.push(Line::styled(n.clone(), theme.tone(*tone)));
     }
+    lines
+}
+
+fn identifiability(frame: &mut Frame, area: Rect, v: &IdentifyView, theme: &Theme, width: Width) {
+    let lines = quality_lines(v, theme, width);
     frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: true }).block(panel("Identifiability", theme)), area);
 }
 

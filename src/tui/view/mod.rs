@@ -10,6 +10,7 @@ mod plan;
 mod session;
 pub mod theme;
 mod validate;
+mod verdict;
 mod widgets;
 mod world;
 

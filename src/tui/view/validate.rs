@@ -6,20 +6,41 @@ use crate::tui::state::{App, ErrStats};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;
-use ratatui::widgets::{Paragraph, Row, Sparkline, Table};
+use ratatui::widgets::{Paragraph, Row, Sparkline, Table, Wrap};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
-    let [capture, results] = Layout::vertical([Constraint::Percentage(45), Constraint::Percentage(55)]).areas(area);
-    super::moves::render(frame, capture, &app.validate, theme);
+    let verdict = super::verdict::lines(app, app.stale.validate.as_deref(), theme);
+    let vh = super::verdict::height(&verdict, area.width);
+    let [vline, body] = Layout::vertical([Constraint::Length(vh), Constraint::Fill(1)]).areas(area);
+    super::verdict::render(frame, vline, verdict, theme);
+    let capturing = app.is_running(crate::tui::state::JobKind::ValidationMoves);
+    let (capture, results) = if body.height >= 26 {
+        let [c, r] = Layout::vertical([Constraint::Length(12), Constraint::Fill(1)]).areas(body);
+        (Some(c), Some(r))
+    } else if capturing || app.validate_results.view.is_none() {
+        (Some(body), None)
+    } else {
+        (None, Some(body))
+    };
+    if let Some(c) = capture {
+        super::moves::render(frame, c, &app.validate, theme);
+    }
+    let Some(results) = results else { return };
     let Some(v) = &app.validate_results.view else {
         let msg = "Enter measures the validation set (half a step off the grid) with the calibrated parameters.";
-        frame
-            .render_widget(Paragraph::new(Line::styled(msg, theme.dim)).block(panel("Before / after", theme)), results);
+        frame.render_widget(
+            Paragraph::new(Line::styled(msg, theme.dim))
+                .wrap(Wrap { trim: true })
+                .block(panel("Before / after", theme)),
+            results,
+        );
         return;
     };
     let wide = results.width >= 110;
-    let [stats, plots] = if wide {
-        Layout::horizontal([Constraint::Length(52), Constraint::Fill(1)]).areas(results)
+    // The maps share one colour scale (derive): side by side beside the table when there is
+    // room, else the table alone.
+    let [stats, plots] = if results.width >= 80 {
+        Layout::horizontal([Constraint::Length(46), Constraint::Fill(1)]).areas(results)
     } else {
         Layout::horizontal([Constraint::Fill(1), Constraint::Length(0)]).areas(results)
     };
@@ -51,17 +72,25 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     if let Some(p) = v.predicted_rms_arcsec {
         rows.push(Row::new(vec!["pred. true arcsec".into(), "".into(), format!("{p:.1}")]));
     }
-    let table = Table::new(rows, [Constraint::Length(18), Constraint::Length(10), Constraint::Length(12)])
-        .header(Row::new(vec!["", "before", "meas. after"]).style(theme.title))
-        .block(panel("Before (grid) / measured after (validation)", theme));
+    let after_name = if app.stale.validate.is_some() { "meas. (stale)" } else { "meas. after" };
+    let table = Table::new(rows, [Constraint::Length(18), Constraint::Length(10), Constraint::Length(13)])
+        .header(Row::new(vec!["", "before", after_name]).style(theme.title))
+        .block(panel("Before (grid) / measured after", theme));
     frame.render_widget(table, stats);
-    if wide {
-        let [maps, curves] = Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(plots);
+    if plots.width > 0 {
+        let [maps, curves] = if wide {
+            Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(plots)
+        } else {
+            Layout::horizontal([Constraint::Fill(1), Constraint::Length(0)]).areas(plots)
+        };
         let [m1, m2] = Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(maps);
         if let Some(mb) = &v.map_before {
             heatmap(frame, m1, mb, theme);
         }
         heatmap(frame, m2, &v.map_after, theme);
+        if !wide {
+            return;
+        }
         let [c1, c2] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(curves);
         let curve = |title, bars, style| {
             Sparkline::default().block(panel(title, theme)).data(bars).max(v.curve_max).style(style)
