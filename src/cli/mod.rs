@@ -32,6 +32,8 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// With no subcommand: a session file to open, as `prrcal tui SESSION.ron`.
+    pub session: Option<std::path::PathBuf>,
     /// With no subcommand (the workbench on a new session): the simulated stage's visible
     /// delay per move or measurement (ms), as `prrcal tui --delay-ms N`.
     #[arg(long, default_value_t = 120)]
@@ -149,7 +151,16 @@ pub fn main() -> ExitCode {
         Some(Command::Import(a)) => import::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
         Some(Command::Tui(a)) => tui::run(&a),
-        None => tui::run(&tui::TuiArgs { delay_ms: cli.delay_ms, seed: cli.seed, session: None }),
+        // `prrcal FILE.ron` opens that session; any other word is a mistyped command, not a
+        // new file to create.
+        None if cli.session.as_ref().is_some_and(|p| p.extension().is_none_or(|e| e != "ron")) => {
+            Err(BadInput(format!(
+                "`{}` is neither a command nor a session file; expected a command (prrcal --help) or NAME.ron",
+                cli.session.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
+            ))
+            .into())
+        }
+        None => tui::run(&tui::TuiArgs { delay_ms: cli.delay_ms, seed: cli.seed, session: cli.session }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

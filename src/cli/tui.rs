@@ -30,7 +30,23 @@ fn fresh_session_path(dir: &Path) -> PathBuf {
 }
 
 pub fn run(args: &TuiArgs) -> anyhow::Result<()> {
-    let session_path = args.session.clone().unwrap_or_else(|| fresh_session_path(Path::new(".")));
+    let session_path = match &args.session {
+        Some(p) => p.clone(),
+        None => {
+            // Unfinished sessions here: offer to resume one rather than start another file.
+            let found = crate::tui::offer::unfinished_sessions(Path::new("."));
+            if found.is_empty() {
+                fresh_session_path(Path::new("."))
+            } else {
+                use crate::tui::offer::{Choice, ResumeOffer, ask};
+                match ask(ResumeOffer::new(found))? {
+                    Choice::Resume(p) => p,
+                    Choice::New => fresh_session_path(Path::new(".")),
+                    Choice::Quit => return Ok(()),
+                }
+            }
+        }
+    };
     let config = RunConfig { session_path, move_delay: Duration::from_millis(args.delay_ms), seed: args.seed };
     let app = if config.session_path.exists() {
         resume(&config.session_path.clone(), config)?

@@ -7,6 +7,7 @@
 pub mod action;
 pub mod derive;
 pub mod keys;
+pub mod offer;
 pub mod session_file;
 pub mod soak;
 pub mod state;

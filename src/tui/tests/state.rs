@@ -482,3 +482,138 @@ fn the_rounds_chosen_are_in_the_file_before_the_first_round_completes() {
     assert_eq!(back.step_state(Step::Assist), StepState::ToDo);
     assert_eq!(back.step, Step::WorldFrame);
 }
+
+/// A whole calibration through Identify (and optionally Validate), by the actions the keys give.
+fn calibrated(dir: &std::path::Path, validate: bool) -> App {
+    let mut app = new_app(dir);
+    act(&mut app, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm]);
+    act(&mut app, &[Action::GoTo(Step::Moves), Action::Confirm, Action::NextStep, Action::Confirm]);
+    if validate {
+        act(&mut app, &[Action::NextStep, Action::Confirm]);
+    }
+    app
+}
+
+#[test]
+fn a_method_change_reidentifies_and_marks_the_validation_stale() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = calibrated(dir.path(), true);
+    assert!(app.stale.validate.is_none() && app.stale.identify.is_none(), "{:?}", app.stale);
+    assert_eq!(app.step_state(Step::Validate), StepState::Done);
+    act(&mut app, &[Action::GoTo(Step::Export), Action::Confirm]);
+    assert!(app.stale.export.is_none(), "{:?}", app.stale);
+    // Right: the next method; the table follows it (never the old numbers under a new name).
+    act(&mut app, &[Action::GoTo(Step::Identify), Action::Right]);
+    let v = app.identify.view.clone().unwrap();
+    assert_eq!(v.method, app.identify.method().name(), "the table is the chosen method's");
+    let why = app.stale.validate.clone().expect("the validation was commanded with the fused result");
+    assert!(why.contains("earlier identification (fused)"), "{why}");
+    assert_eq!(app.step_state(Step::Validate), StepState::NeedsAttention);
+    assert!(app.stale.export.as_deref().is_some_and(|e| e.contains("identification changed")), "{:?}", app.stale);
+    // Back to fused: the same parameters as the validation was commanded with, nothing stale.
+    act(&mut app, &[Action::Left]);
+    assert!(app.stale.validate.is_none(), "{:?}", app.stale);
+}
+
+#[test]
+fn an_undo_after_identifying_marks_the_identification_stale_until_it_runs_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = calibrated(dir.path(), false);
+    assert!(app.stale.identify.is_none());
+    act(&mut app, &[Action::GoTo(Step::Moves), Action::Undo]);
+    let why = app.stale.identify.clone().expect("a grid capture was withdrawn after identifying");
+    assert!(why.contains("changed since this fused identification"), "{why}");
+    assert!(app.stale.validate.as_deref().is_some_and(|v| v.contains("identification is stale")));
+    assert_eq!(app.step_state(Step::Identify), StepState::NeedsAttention);
+    act(&mut app, &[Action::GoTo(Step::Identify), Action::Confirm]);
+    assert!(app.stale.identify.is_none(), "{:?}", app.stale);
+}
+
+#[test]
+fn the_verdict_is_there_after_identify_and_after_validation() {
+    use prrcal::analysis::verdict::Figure;
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    assert!(app.verdict.is_err());
+    app = calibrated(dir.path(), false);
+    assert_eq!(app.verdict.as_ref().unwrap().accuracy.figure, Figure::PredictedAfter);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    let v = app.verdict.clone().unwrap();
+    assert_eq!(v.accuracy.figure, Figure::MeasuredAfter);
+    assert_eq!(v.accuracy.poses, app.validate.measured());
+}
+
+#[test]
+fn plain_prrcal_offers_the_unfinished_sessions_newest_first() {
+    use crate::tui::offer::{Choice, ResumeOffer, unfinished_sessions};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // An older session with grid moves, a newer one with points only, a finished one
+    // (its parameters exported beside it) and a parameter file: only the first two are offered.
+    let (mut a, pa, _) = saved_app(d);
+    act(&mut a, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm]);
+    act(&mut a, &[Action::GoTo(Step::Moves), Action::Confirm]);
+    drop(a);
+    let older = d.join("older.ron");
+    std::fs::rename(&pa, &older).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    let (mut b, pb, _) = saved_app(d);
+    act(&mut b, &[Action::Confirm, Action::Confirm]);
+    drop(b);
+    let newer = d.join("newer.ron");
+    std::fs::rename(&pb, &newer).unwrap();
+    std::fs::copy(&newer, d.join("done.ron")).unwrap();
+    std::fs::write(d.join("done.params.csv"), "x").unwrap();
+    std::fs::write(d.join("x.params.ron"), "(name: \"p\")").unwrap();
+    let found = unfinished_sessions(d);
+    let names: Vec<String> = found.iter().map(|s| s.path.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["newer.ron", "older.ron"], "{found:?}");
+    assert_eq!(found[1].step, "5 Grid moves");
+    assert!(found[1].counts.contains("49 grid"), "{}", found[1].counts);
+    assert_eq!(found[0].step, "3 Assistant points", "its world frame is complete");
+    assert!(found[0].counts.starts_with("12 W, 0 assistant points"), "{}", found[0].counts);
+    let mut offer = ResumeOffer::new(found);
+    assert_eq!(offer.key(&Action::Confirm), Some(Choice::Resume(newer.clone())), "Enter resumes the newest");
+    offer.key(&Action::Down);
+    assert_eq!(offer.key(&Action::Confirm), Some(Choice::Resume(older)));
+    offer.key(&Action::Down);
+    offer.key(&Action::Down);
+    assert_eq!(offer.key(&Action::Confirm), Some(Choice::New), "the last row starts a new session");
+    assert_eq!(offer.key(&Action::Quit), Some(Choice::Quit));
+}
+
+/// Item 8 of issue 16: a first-time operator's keystrokes, from a fresh start to an exported
+/// result with the defaults, through the key table (every key a real press).
+#[test]
+fn a_default_calibration_takes_under_60_keystrokes() {
+    use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+    let dir = tempfile::tempdir().unwrap();
+    let (mut app, path, _) = saved_app(dir.path());
+    let mut presses = 0usize;
+    let mut press = |app: &mut App, code: KeyCode| {
+        presses += 1;
+        if let Some(a) = keys::dispatch(app.mode(), &KeyEvent::new(code, KeyModifiers::NONE)) {
+            update(app, a);
+            run_jobs_inline(app);
+        }
+    };
+    // Step 1 start, 2 measure, Tab 3 measure, Tab 4 (plan as suggested), Tab 5 run, Tab 6
+    // identify, Tab 7 measure, Tab 8 export.
+    press(&mut app, KeyCode::Enter);
+    press(&mut app, KeyCode::Enter);
+    press(&mut app, KeyCode::Tab);
+    press(&mut app, KeyCode::Enter);
+    press(&mut app, KeyCode::Tab);
+    for _ in 0..3 {
+        press(&mut app, KeyCode::Tab);
+        press(&mut app, KeyCode::Enter);
+    }
+    press(&mut app, KeyCode::Tab);
+    press(&mut app, KeyCode::Enter);
+    drop(press);
+    assert!(app.world.complete() && app.assist.complete() && app.moves.complete() && app.validate.complete());
+    assert!(app.verdict.is_ok(), "{:?}", app.verdict);
+    assert!(path.with_file_name("s.params.csv").exists(), "{:?}", app.export.error);
+    eprintln!("keystrokes from a fresh start to an exported result: {presses}");
+    assert!(presses < 60, "{presses} keystrokes");
+}

@@ -43,6 +43,25 @@ pub fn render(frame: &mut Frame, app: &App, theme: &Theme) {
     }
 }
 
+/// The resume offer (plain `prrcal` in a folder with unfinished sessions).
+pub fn offer(frame: &mut Frame, o: &crate::tui::offer::ResumeOffer, theme: &Theme) {
+    use ratatui::text::Line;
+    use ratatui::widgets::{Paragraph, Wrap};
+    let mut lines =
+        vec![Line::styled("Unfinished sessions in this folder (newest first):", theme.title), Line::raw("")];
+    for (i, s) in o.sessions.iter().enumerate() {
+        let style = if i == o.cursor { theme.selected } else { theme.text };
+        let name = s.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        lines.push(Line::styled(format!("{name}: step {}, {}", s.step, s.counts), style));
+    }
+    let style = if o.cursor == o.sessions.len() { theme.selected } else { theme.text };
+    lines.push(Line::styled("start a new session", style));
+    lines.push(Line::raw(""));
+    lines.push(Line::styled("Up/Down choose, Enter resumes (or starts), q quits", theme.dim));
+    let block = widgets::panel("prrcal: resume a session?", theme);
+    frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: false }).block(block), frame.area());
+}
+
 fn render_step(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     match app.step {
         Step::Session => session::render(frame, area, app, theme),
