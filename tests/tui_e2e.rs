@@ -132,8 +132,14 @@ fn a_whole_simulated_calibration_with_keystrokes_only() {
     t.keys(&["Tab", "Enter"]);
     let s = t.wait_for("done identifying", long);
     assert!(s.contains("< fused >"), "{s}");
+    // The verdict is on screen after identify: a predicted after, named as such.
+    let s = t.wait_for("verdict: ", long);
+    assert!(s.contains("predicted after"), "{s}");
     t.keys(&["Tab", "Enter"]);
-    t.wait_for("done recomputing the results", long);
+    let s = t.wait_for("done recomputing the results", long);
+    // After validation the verdict judges the measured after, beside both floors.
+    assert!(s.contains("verdict: ") && s.contains("measured after"), "{s}");
+    assert!(s.contains("tracker"), "{s}");
     t.keys(&["?"]);
     t.wait_for("Keys (any key closes)", long);
     // Any key closes the overlay (not Escape here: an Escape followed at once by Tab reads
@@ -157,7 +163,7 @@ fn a_whole_simulated_calibration_with_keystrokes_only() {
     drop(t);
 
     let d = dir.path();
-    for f in ["s.ron", "s.params.csv", "s.params.ron", "s.joints.csv", "s.dmc"] {
+    for f in ["s.ron", "s.params.csv", "s.params.ron", "s.joints-nominal.csv", "s.joints-calibrated.csv", "s.dmc"] {
         assert!(d.join(f).exists(), "{f} was not written");
     }
     // The saved session replays: every stored result is what its raw captures give.

@@ -576,28 +576,30 @@ mod tests {
     fn results(grid: &[NumberedPose], validation: Option<(&[NumberedPose], &str)>) -> Results {
         let sigma = crate::model::ParamVector::repeat(1e-4);
         let fit = stats(grid);
-        let mut r = Results::default();
-        r.identification = Some(IdentificationSummary {
-            method: "fused".into(),
-            poses: grid.len(),
-            skipped: vec![],
-            params: ParamTable::new(&Params::nominal(), &sigma),
-            held: vec![],
-            residuals_before: fit,
-            residuals_after: fit,
-            chi2_per_dof: 1.0,
-            platform_axis_arcsec: None,
-            platform_axis_sigma_arcsec: None,
-            predicted: vec![PredictedSummary {
-                region: "r10".into(),
-                poses: 100,
-                rms_dp_um: 1.0,
-                max_dp_um: 2.5,
-                rms_dtheta_arcsec: 5.0,
-                max_dtheta_arcsec: 12.0,
-            }],
-            notes: vec![],
-        });
+        let mut r = Results {
+            identification: Some(IdentificationSummary {
+                method: "fused".into(),
+                poses: grid.len(),
+                skipped: vec![],
+                params: ParamTable::new(&Params::nominal(), &sigma),
+                held: vec![],
+                residuals_before: fit,
+                residuals_after: fit,
+                chi2_per_dof: 1.0,
+                platform_axis_arcsec: None,
+                platform_axis_sigma_arcsec: None,
+                predicted: vec![PredictedSummary {
+                    region: "r10".into(),
+                    poses: 100,
+                    rms_dp_um: 1.0,
+                    max_dp_um: 2.5,
+                    rms_dtheta_arcsec: 5.0,
+                    max_dtheta_arcsec: 12.0,
+                }],
+                notes: vec![],
+            }),
+            ..Results::default()
+        };
         if let Some((v, with)) = validation {
             let s = stats(v);
             r.validation = Some(ValidationSummary {

@@ -37,7 +37,7 @@ impl SessionStep {
             Field::choice(SCENARIO, &["fig3", "fig4", "fig5"], 0),
             Field::text(WATCH, "tracker.csv"),
             Field::number(TRACKER, 10.0, "um", 0.1, 1000.0),
-            Field::number(ROUNDS, DEFAULT_ROUNDS as f64, "", 1.0, 10.0),
+            Field::number(ROUNDS, DEFAULT_ROUNDS as f64, "rounds", 1.0, 10.0),
             Field::text(OPERATOR, ""),
             Field::choice(START, &["start the session"], 0),
         ]);

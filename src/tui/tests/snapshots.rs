@@ -25,13 +25,26 @@ fn screen(app: &App, w: u16, h: u16) -> String {
 }
 
 fn snap(app: &App, name: &str, dir: &std::path::Path) {
+    snap_at(app, name, dir, &[(80, 24), (160, 48)]);
+}
+
+/// Steps 6-8 with their verdict also at 120x40.
+fn snap_verdict(app: &App, name: &str, dir: &std::path::Path) {
+    snap_at(app, name, dir, &[(80, 24), (120, 40), (160, 48)]);
+    for (w, h) in [(80, 24), (120, 40)] {
+        let s = screen(app, w, h);
+        assert!(s.lines().any(|l| l.contains("verdict: ")), "{name} at {w}x{h} shows no verdict line:\n{s}");
+    }
+}
+
+fn snap_at(app: &App, name: &str, dir: &std::path::Path, sizes: &[(u16, u16)]) {
     let mut settings = insta::Settings::clone_current();
     let d = dir.display().to_string();
     settings.add_filter(&regex_escape(&d), "[TMP]");
     settings.set_snapshot_path("snapshots");
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| {
-        for (w, h) in [(80, 24), (160, 48)] {
+        for &(w, h) in sizes {
             insta::assert_snapshot!(format!("{name}_{w}x{h}"), screen(app, w, h));
         }
     });
@@ -60,11 +73,11 @@ fn every_step_at_80x24_and_160x48() {
     act(&mut app, &[Action::NextStep, Action::Confirm]);
     snap(&app, "5_moves", d);
     act(&mut app, &[Action::NextStep, Action::Confirm]);
-    snap(&app, "6_identify", d);
+    snap_verdict(&app, "6_identify", d);
     act(&mut app, &[Action::NextStep, Action::Confirm]);
-    snap(&app, "7_validate", d);
+    snap_verdict(&app, "7_validate", d);
     act(&mut app, &[Action::NextStep, Action::Confirm]);
-    snap(&app, "8_export", d);
+    snap_verdict(&app, "8_export", d);
     act(&mut app, &[Action::Help]);
     snap(&app, "help", d);
 }

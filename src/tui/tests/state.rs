@@ -610,7 +610,6 @@ fn a_default_calibration_takes_under_60_keystrokes() {
     }
     press(&mut app, KeyCode::Tab);
     press(&mut app, KeyCode::Enter);
-    drop(press);
     assert!(app.world.complete() && app.assist.complete() && app.moves.complete() && app.validate.complete());
     assert!(app.verdict.is_ok(), "{:?}", app.verdict);
     assert!(path.with_file_name("s.params.csv").exists(), "{:?}", app.export.error);

@@ -28,7 +28,7 @@ pub fn render(frame: &mut Frame, area: Rect, s: &MoveStep, theme: &Theme) {
     let [q1, q2, q3] = t.q.0;
     let mut lines = vec![
         Line::raw(format!(
-            "#{}/{} x {:.3} y {:.3} mm th {:.2}",
+            "#{}/{} x {:.3} y {:.3} mm th {:.2} deg",
             s.cursor + 1,
             s.targets.len(),
             t.target.x,
@@ -40,9 +40,9 @@ pub fn render(frame: &mut Frame, area: Rect, s: &MoveStep, theme: &Theme) {
     match (&t.obs, &t.err) {
         (Some(o), Some(e)) => {
             let m = &o.measured;
-            lines.push(Line::raw(format!("meas x {:.4} y {:.4} th {:.4}", m.x, m.y, m.theta_deg())));
+            lines.push(Line::raw(format!("meas x {:.4} y {:.4} mm th {:.4} deg", m.x, m.y, m.theta_deg())));
             lines.push(Line::styled(
-                format!("dx {:.1} dy {:.1} um dth {:.1}\"", e.dx_um, e.dy_um, e.dtheta_arcsec),
+                format!("dx {:.1} dy {:.1} um dth {:.1} arcsec", e.dx_um, e.dy_um, e.dtheta_arcsec),
                 theme.title,
             ));
         }
@@ -52,7 +52,11 @@ pub fn render(frame: &mut Frame, area: Rect, s: &MoveStep, theme: &Theme) {
     if let Some(f) = &t.failed {
         lines.push(Line::styled(format!("! {f}"), theme.bad));
     }
-    frame.render_widget(Paragraph::new(lines).block(panel("Current target", theme)), current);
+    // Wrapped, never cut mid-number on a narrow screen.
+    frame.render_widget(
+        Paragraph::new(lines).wrap(ratatui::widgets::Wrap { trim: true }).block(panel("Current target", theme)),
+        current,
+    );
     let ratio = s.progress();
     let label = format!("{} measured, {} skipped of {}", s.measured(), s.skipped(), s.targets.len());
     frame.render_widget(
@@ -101,7 +105,7 @@ pub fn render(frame: &mut Frame, area: Rect, s: &MoveStep, theme: &Theme) {
             Constraint::Fill(1),
         ],
     )
-    .header(Row::new(vec!["#", "x mm", "y mm", "th", "|dp|"]).style(theme.title))
+    .header(Row::new(vec!["#", "x mm", "y mm", "th°", "|dp|"]).style(theme.title))
     .block(block);
     frame.render_widget(table, list);
     if let Some(m) = &s.map {

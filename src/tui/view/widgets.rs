@@ -106,6 +106,6 @@ pub fn heatmap(frame: &mut Frame, area: Rect, map: &HeatMap, theme: &Theme) {
         spans.push(Span::styled(format!("{g}{g}"), theme.heat(cell.rgb)));
         spans.push(Span::styled(format!("{label} "), theme.dim));
     }
-    spans.push(Span::styled(map.unit, theme.dim));
+    // The unit is in the title: a legend cut at the edge must not cut it mid-word.
     frame.render_widget(Paragraph::new(Line::from(spans)), legend);
 }
