@@ -1,7 +1,7 @@
 //! `prrcal accuracy [--campaigns N] [--scenario fig3|fig4|fig5|all] [--methods LIST] [--plan fig7|fig7x3]`: the
 //! Monte Carlo accuracy study of the identification methods on simulated campaigns.
 
-use super::BadInput;
+use super::error::BadInput;
 use anyhow::Result;
 use clap::Args;
 use prrcal::identify::Method;

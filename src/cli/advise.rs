@@ -4,8 +4,8 @@
 //! parameters it leaves unobservable, better plans within reach, D-optimal additions with
 //! the gain of each pose, and a Monte Carlo that confirms the prediction.
 
-use super::BadInput;
 use super::args::{ImageFormat, params_arg};
+use super::error::BadInput;
 use super::output::write_figure;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};

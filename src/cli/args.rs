@@ -1,7 +1,7 @@
 //! Command-line arguments shared by several subcommands: the stage's parameter file, a
 //! campaign's files, the paper's scenarios, the region of an analysis and the picture formats.
 
-use super::BadInput;
+use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 use prrcal::analysis::{PaperScenario, Region};
@@ -87,6 +87,16 @@ pub fn region_arg(r: RegionArg, step_mm: f64) -> Result<Region> {
         RegionArg::Workspace => Region::workspace_with_step(THETA0_DEG.to_radians(), step_mm)
             .map_err(|e| BadInput(format!("--step-mm: {e}")))?,
     })
+}
+
+/// Output format of tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum Format {
+    /// Aligned columns for people (micrometre resolution).
+    #[default]
+    Table,
+    /// CSV with full round-trip precision.
+    Csv,
 }
 
 /// Which picture files to write.

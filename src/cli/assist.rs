@@ -1,7 +1,7 @@
 //! `prrcal assist POINTS.csv [--joints Q.csv] [--format table|csv]`: the parameters the
 //! assistant measurements give, with their uncertainty and every consistency warning.
 
-use super::Format;
+use super::args::Format;
 use super::output::fixed;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -36,11 +36,13 @@ pub fn run(a: &AssistArgs) -> Result<()> {
         None => vec![],
     };
     if !(a.w_axis_mm.is_finite() && a.w_axis_mm > 0.0) {
-        return Err(super::BadInput(format!("--w-axis-mm is {}; expected a positive distance", a.w_axis_mm)).into());
+        return Err(
+            super::error::BadInput(format!("--w-axis-mm is {}; expected a positive distance", a.w_axis_mm)).into()
+        );
     }
     let opt = AssistOptions { tracker_sd_um: a.tracker_um, w_axis_mm: a.w_axis_mm, ..Default::default() };
     let r = assist(&AssistInput::from_file(&file, joints), &opt)
-        .map_err(|e| super::BadInput(format!("{}: {e}", a.points.display())))
+        .map_err(|e| super::error::BadInput(format!("{}: {e}", a.points.display())))
         .context("deriving the assistant parameters")?;
     for w in &file.warnings {
         eprintln!("warning: {w}");

@@ -1,6 +1,6 @@
 //! `prrcal bench`: timings of the work people wait for (issue 8).
 
-use super::BadInput;
+use super::error::BadInput;
 use crate::bench::{self, cases};
 use anyhow::Result;
 use clap::{Args, ValueEnum};

@@ -2,8 +2,8 @@
 //! [--validation V.csv] [--method NAME] --export OUT.csv|OUT.ron`: identify the parameters
 //! and print the identification, identifiability and validation reports.
 
-use super::BadInput;
 use super::args::{CampaignFiles, positive};
+use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::export::params_file::{load_params, save_params};

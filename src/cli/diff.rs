@@ -1,6 +1,7 @@
 //! `prrcal diff A.ron B.ron`: two calibrations of one stage side by side.
 
-use super::{BadInput, Format};
+use super::args::Format;
+use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use prrcal::analysis::diff::{ParamDiff, compare, significant};

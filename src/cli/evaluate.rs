@@ -1,8 +1,9 @@
 //! `prrcal evaluate --params P.csv --truth T.csv`: the true residual error of a stage
 //! calibrated with P, beside the nominal parameters, on dense lattices.
 
+use super::args::Format;
+use super::error::BadInput;
 use super::output::fixed;
-use super::{BadInput, Format};
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::export::params_file::load_params;

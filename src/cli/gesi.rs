@@ -1,8 +1,9 @@
 //! `prrcal gesi`: which error source moves which output (paper Eq. 8, Figs. 3-5, Table 2).
 
+use super::args::Format;
 use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
+use super::error::BadInput;
 use super::output::write_figure;
-use super::{BadInput, Format};
 use anyhow::Result;
 use clap::Args;
 use prrcal::analysis::figures::{DEFAULT_SIZE, Figure};

@@ -108,7 +108,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
         }
     }
     if s.capture_count() == 0 {
-        return Err(super::BadInput(
+        return Err(super::error::BadInput(
             "nothing to import: give at least one of --assist, --assist-angles, --grid, --validation".into(),
         )
         .into());

@@ -1,8 +1,9 @@
 //! `prrcal ik` and `prrcal fk`.
 
+use super::args::Format;
 use super::args::params_arg;
+use super::error::BadInput;
 use super::output::fixed;
-use super::{BadInput, Format};
 use anyhow::Result;
 use clap::Args;
 use prrcal::files::exact;

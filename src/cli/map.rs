@@ -1,8 +1,8 @@
 //! `prrcal map`: error distribution maps (paper Figs. 6, 8, 15) and error curves (Fig. 16),
 //! as PNG and SVG files with a CSV of the values.
 
-use super::BadInput;
 use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
+use super::error::BadInput;
 use super::output::{fixed, write_atomic, write_figure};
 use anyhow::{Context, Result};
 use clap::Args;

@@ -9,6 +9,7 @@ mod bench;
 mod calibrate;
 mod capture_run;
 mod diff;
+mod error;
 mod evaluate;
 mod gesi;
 mod import;
@@ -21,9 +22,8 @@ mod report;
 mod simulate;
 mod tui;
 
-use clap::{Parser, Subcommand, ValueEnum};
-use prrcal::files::FileError;
-use prrcal::model::KinError;
+use clap::{Parser, Subcommand};
+use error::{BadInput, is_bad_input};
 use std::process::ExitCode;
 
 /// prrcal: calibration workbench for a 3PRR planar parallel stage.
@@ -100,32 +100,6 @@ pub struct TuiRunArgs {
     /// Seed of the simulated stage
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
-}
-
-/// Output format of tables.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
-pub enum Format {
-    /// Aligned columns for people (micrometre resolution).
-    #[default]
-    Table,
-    /// CSV with full round-trip precision.
-    Csv,
-}
-
-/// An error caused by what the user gave us (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct BadInput(pub String);
-
-/// Is this failure the input's fault?
-fn is_bad_input(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.is::<BadInput>()
-            || c.is::<FileError>()
-            || c.is::<prrcal::session::SessionError>()
-            || c.downcast_ref::<prrcal::analysis::AnalysisError>().is_some_and(|a| a.is_input_fault())
-            || matches!(c.downcast_ref::<KinError>(), Some(KinError::Unreachable { .. } | KinError::NonFinite { .. }))
-    })
 }
 
 /// Run the CLI with the process arguments.

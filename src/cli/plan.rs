@@ -1,8 +1,8 @@
 //! `prrcal plan [--radius MM] [--step MM] [--orientations DEG,..] [--params FILE] -o JOINTS.csv`:
 //! a checked grid plan as a joint-command table (and a Galil DMC program on request).
 
-use super::BadInput;
 use super::args::params_arg;
+use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::export::galil::{GalilOptions, galil_program};

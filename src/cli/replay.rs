@@ -3,7 +3,7 @@
 //! with the stored results at the tolerances of `session::replay::abs_tolerance` and exits
 //! 1 listing each difference; `--update` stores the recomputed results in the session.
 
-use super::BadInput;
+use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::export::params_file::save_params;

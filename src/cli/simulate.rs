@@ -1,7 +1,7 @@
 //! `prrcal simulate --scenario fig3|fig4|fig5 --seed N [--plan ...] --out DIR`: a whole
 //! simulated campaign as the files a real bench would give, plus the truth.
 
-use super::BadInput;
+use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use prrcal::export::params_file::load_params;
