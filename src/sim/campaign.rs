@@ -5,14 +5,16 @@
 //! the as-built platform template (model.md, "Measured poses"), then a validation set
 //! commanded with the calibration under test (`CampaignConfig::validate_with`).
 
+use super::bench::{Bench, BenchError};
+use super::scenario::Scenario;
 use super::stage::{SimStage, assistant_labels};
-use super::{Bench, BenchError, Scenario, stream_seed};
 use crate::measure::grid_plan::{GridPlan, PlannedMove, RejectedTarget};
 use crate::measure::platform_fit::{FitError, PLATFORM_LABELS, PlatformTemplate};
 use crate::measure::world_frame::{FrameError, WorldFrame};
 use crate::measure::{GridObservation, TrackerPoint};
 use crate::model::params::wrap_pi;
 use crate::model::{Joints, Params, Pose, home, inverse};
+use crate::rng::stream_seed;
 use thiserror::Error;
 
 /// Why a campaign could not run.

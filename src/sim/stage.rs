@@ -2,10 +2,11 @@
 //! The world frame is the model frame: W_cso at the origin, W_csx and W_csy 20 mm along
 //! its axes on the static platform (z = 0).
 
-use super::{Bench, BenchError, stream_seed};
+use super::bench::{Bench, BenchError};
 use crate::measure::TrackerPoint;
 use crate::model::kinematics::{Prepared, u, vertex};
 use crate::model::{Joints, Params, Pose, home, inverse};
+use crate::rng::stream_seed;
 use crate::rng::{Rng, normal, seeded, uniform};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 

@@ -2,9 +2,10 @@
 //! platform lengths, straight guides, an equilateral platform, points in the world plane.
 
 use super::derive::{Guide, Layout, worst_point};
+use super::guides::GUIDES;
+use super::options::AssistOptions;
 use super::readings::dist3;
 use super::report::{Derived, LabelSummary};
-use super::{AssistOptions, GUIDES};
 use crate::model::N_CHAINS;
 
 /// The warnings of every check, each naming the labels and numbers involved (`means`: tracker

@@ -1,8 +1,9 @@
 //! The derivation proper: guide lines fitted to the guide points, A_i where two guides meet,
 //! the linkage and platform lengths and angles, from the mean points in the world frame.
 
+use super::error::AssistError;
+use super::guides::GUIDES;
 use super::report::Derived;
-use super::{AssistError, GUIDES};
 use crate::measure::world_frame::WorldFrame;
 use crate::model::gauge::line_intersection_t;
 use crate::model::kinematics::u;

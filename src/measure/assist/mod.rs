@@ -3,17 +3,20 @@
 
 mod checks;
 mod derive;
+mod error;
+mod guides;
 mod options;
 mod propagate;
 mod readings;
 mod report;
 mod rounds;
 
+pub use error::AssistError;
+pub use guides::GUIDES;
 pub use options::AssistOptions;
 pub use report::{AssistReport, Derived, DerivedChain, LabelSummary};
 
 use super::tracker_csv::{TrackerFile, TrackerReading};
-use super::world_frame::FrameError;
 use super::{AssistParams, TrackerPoint};
 use crate::model::{Joints, N_CHAINS, ParamKind, ParamVector, param_index};
 use checks::{PlaneStats, checks};
@@ -21,19 +24,6 @@ use derive::{Layout, derive, frame, world_xy};
 use propagate::{correlation_of, propagate, world_frame_note};
 use readings::Readings;
 use report::PER_DERIVED;
-use thiserror::Error;
-
-/// Guide prefixes of chains 1, 2, 3 (the paper's joints X, Y, Z).
-pub const GUIDES: [&str; 3] = ["X", "Y", "Z"];
-
-/// Why the assistant points cannot be used at all.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum AssistError {
-    #[error("world frame: {present} given but {missing} missing; give all three W points or none")]
-    PartialWorld { present: String, missing: String },
-    #[error("world frame: {0}")]
-    Frame(#[from] FrameError),
-}
 
 /// The input: readings (with file lines when known) and joint readings at the assistant
 /// pose (one row per round; averaged).
