@@ -1,5 +1,25 @@
-//! Tracker exports: `label,x_mm,y_mm,z_mm` CSV (header required; z optional = planar;
-//! extra columns ignored), and the joint readings `q1_mm,q2_mm,q3_mm` at the assistant pose.
+//! Tracker exports as they come, one reading per line, in any of these dialects:
+//! - delimiters: comma, semicolon, tab, or runs of blanks (SpatialAnalyzer's ASCII export);
+//!   decimal commas where the delimiter is not a comma;
+//! - comment lines starting `//` or `#` (a comment may name the columns or the unit);
+//! - a header naming the point (label, name, target or point) and x, y[, z] with or without
+//!   a unit (`x_mm`, `X [mm]`, `x_in`); SpatialAnalyzer's Collection Group Target X Y Z; or no
+//!   header, the columns told by position (`Name X Y Z`, `Collection Group Target X Y Z`);
+//! - units from the headers or a comment (`// Units: Inches`), converted to mm;
+//! - `::`-qualified names (`A::Assist::W_cso` is W_cso of group `A::Assist`);
+//! - names a tracker numbered (`X_L_1`, `X_L_2`) read as rounds of X_L.
+//!
+//! A label read in several groups (or several times) is a repeated round. Also here: the
+//! joint readings `q1_mm,q2_mm,q3_mm` at the assistant pose.
+
+mod dialect;
+pub mod names;
+mod table;
+pub mod units;
+
+pub use dialect::Delimiter;
+pub use table::{HeaderAt, RawRow, Table, parse_table};
+pub use units::{Unit, UnitSource, check_scale};
 
 use super::TrackerPoint;
 use crate::files::{CsvTable, FileError};
@@ -11,6 +31,79 @@ use std::path::Path;
 pub fn is_known_label(label: &str) -> bool {
     matches!(label, "W_cso" | "W_csx" | "W_csy" | "B1" | "B2" | "B3" | "C1" | "C2" | "C3" | "P")
         || ["X_", "Y_", "Z_"].iter().any(|p| label.strip_prefix(p).is_some_and(|s| !s.is_empty()))
+}
+
+/// What the reader found in a file, said in one line by its `Display`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Detected {
+    pub delimiter: Delimiter,
+    pub decimal_comma: bool,
+    pub comment_lines: usize,
+    pub header: HeaderAt,
+    /// The columns in use, as named (or by position).
+    pub columns: Vec<String>,
+    /// Columns not used.
+    pub ignored: Vec<String>,
+    /// SpatialAnalyzer's Collection/Group/Target layout.
+    pub sa_layout: bool,
+    pub planar: bool,
+    pub units: UnitSource,
+    /// Readings (rows) in the file.
+    pub readings: usize,
+    /// An example of a `::`-qualified name and the name kept, when the file has them.
+    pub qualified: Option<(String, String)>,
+    /// Groups (SpatialAnalyzer's Collection::Group, or the `::` qualifier), in first-seen order.
+    pub groups: Vec<String>,
+    /// Names a tracker numbered, read as rounds: (base, the numbers), in first-seen order.
+    pub numbered: Vec<(String, Vec<u32>)>,
+}
+
+impl std::fmt::Display for Detected {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}, decimal {}", self.delimiter.name(), if self.decimal_comma { "comma" } else { "point" })?;
+        if self.comment_lines > 0 {
+            write!(f, ", {} comment line(s)", self.comment_lines)?;
+        }
+        let cols = self.columns.join(" ");
+        match self.header {
+            HeaderAt::Line(n) => write!(f, "; columns {cols} (header line {n})")?,
+            HeaderAt::Comment(n) => write!(f, "; columns {cols} (named by comment line {n})")?,
+            HeaderAt::Position => write!(f, "; no header, columns by position: {cols}")?,
+        }
+        if self.sa_layout {
+            write!(f, ", SpatialAnalyzer layout")?;
+        }
+        if self.planar {
+            write!(f, ", planar (no z: z = 0)")?;
+        }
+        if !self.ignored.is_empty() {
+            write!(f, ", ignored {}", self.ignored.join(" "))?;
+        }
+        write!(f, "; units: {}; {} reading(s)", self.units, self.readings)?;
+        if let Some((q, l)) = &self.qualified {
+            write!(f, "; `::` names: `{q}` read as {l}")?;
+        }
+        if !self.groups.is_empty() {
+            let shown: Vec<&str> = self.groups.iter().take(4).map(String::as_str).collect();
+            let more = if self.groups.len() > 4 { ", ..." } else { "" };
+            write!(f, "; {} group(s) ({}{more})", self.groups.len(), shown.join(", "))?;
+        }
+        if !self.numbered.is_empty() {
+            let shown: Vec<String> = self
+                .numbered
+                .iter()
+                .take(3)
+                .map(|(b, n)| format!("{b}_{}..{b}_{} as {} round(s) of {b}", n[0], n[n.len() - 1], n.len()))
+                .collect();
+            let more = if self.numbered.len() > 3 {
+                format!(" (and {} more names)", self.numbered.len() - 3)
+            } else {
+                String::new()
+            };
+            write!(f, "; numbered names: {}{more}", shown.join(", "))?;
+        }
+        Ok(())
+    }
 }
 
 /// A reading with the line it came from.
@@ -29,8 +122,10 @@ pub struct TrackerFile {
     pub set_aside: Vec<TrackerReading>,
     /// One warning per unknown label, naming it and its lines.
     pub warnings: Vec<String>,
-    /// No `z_mm` column: a planar export (z = 0).
+    /// No z column: a planar export (z = 0).
     pub planar: bool,
+    /// What the reader found.
+    pub detected: Detected,
 }
 
 impl TrackerFile {
@@ -38,28 +133,95 @@ impl TrackerFile {
     pub fn points(&self) -> Vec<TrackerPoint> {
         self.readings.iter().map(|r| r.point.clone()).collect()
     }
+
+    /// Every reading (known labels or not) in file order.
+    pub fn all_readings(&self) -> Vec<&TrackerReading> {
+        let mut all: Vec<&TrackerReading> = self.readings.iter().chain(&self.set_aside).collect();
+        all.sort_by_key(|r| r.line);
+        all
+    }
 }
 
-/// Parse a tracker CSV. Every bad row is reported (all at once), naming file, line, field.
-pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileError> {
-    let t = CsvTable::parse(path, text, &["label", "x_mm", "y_mm"])?;
-    let planar = !t.has_column("z_mm");
-    let mut out = TrackerFile { planar, ..Default::default() };
-    let mut errors = Vec::new();
-    for row in t.rows() {
-        let res = (|| {
-            let label = row.required_text("label")?.to_string();
-            let x = row.number("x_mm")?;
-            let y = row.number("y_mm")?;
-            let z = if planar { 0.0 } else { row.number("z_mm")? };
-            Ok::<_, FileError>(TrackerReading {
-                point: TrackerPoint { label, x_mm: x, y_mm: y, z_mm: z },
-                line: row.line,
+/// The label a reading counts as: a known name with a number appended (`X_L_2`, `P_3`) is
+/// that name (the number is its round); `None` when the name is not numbered so.
+pub fn unnumbered(label: &str) -> Option<(&str, u32)> {
+    names::numbered(label).filter(|(base, _)| is_known_label(base))
+}
+
+/// Every data row of a tracker export, each parsed on its own (`::` qualifiers removed,
+/// numbered names mapped to their base), with what was detected. For a file that grows (the
+/// TUI's watched file), where a bad row must not hide the rows after it.
+pub fn parse_tracker_rows(
+    path: &Path,
+    text: &str,
+) -> Result<(Detected, Vec<Result<TrackerReading, FileError>>), FileError> {
+    let t = parse_table(path, text)?;
+    let rows = t
+        .rows
+        .into_iter()
+        .map(|r| {
+            r.map(|r| {
+                let label = unnumbered(&r.label).map_or(r.label.as_str(), |(b, _)| b).to_string();
+                TrackerReading {
+                    point: TrackerPoint { label, x_mm: r.xyz[0], y_mm: r.xyz[1], z_mm: r.xyz[2] },
+                    line: r.line,
+                }
             })
-        })();
-        match res {
-            Ok(r) if is_known_label(&r.point.label) => out.readings.push(r),
-            Ok(r) => out.set_aside.push(r),
+        })
+        .collect();
+    Ok((t.detected, rows))
+}
+
+/// Numbered names to rounds: each base's readings take, in the places they hold in the file,
+/// the order of their numbers (round k is the k-th number). A base read both plain and
+/// numbered is refused: which reading is which round cannot be told.
+fn map_numbered(path: &Path, rows: &mut [RawRow], detected: &mut Detected) -> Result<(), FileError> {
+    let mut bases: Vec<(String, Vec<usize>)> = Vec::new();
+    for (k, r) in rows.iter().enumerate() {
+        if let Some((base, _)) = unnumbered(&r.label) {
+            match bases.iter_mut().find(|(b, _)| b == base) {
+                Some((_, v)) => v.push(k),
+                None => bases.push((base.to_string(), vec![k])),
+            }
+        }
+    }
+    for (base, idx) in &bases {
+        if let Some(plain) = rows.iter().find(|r| r.label == *base) {
+            let first = &rows[idx[0]];
+            return Err(FileError::bad(
+                path,
+                Some(plain.line),
+                Some("label"),
+                format!(
+                    "`{base}` is read plain here and numbered as `{}` on line {}: which reading is which round cannot \
+                     be told; name them all `{base}` (a repeated name is a repeated round) or all `{base}_1`, `{base}_2`, ...",
+                    first.label, first.line
+                ),
+            ));
+        }
+        let mut numbered: Vec<(u32, RawRow)> =
+            idx.iter().map(|&k| (unnumbered(&rows[k].label).map_or(0, |(_, n)| n), rows[k].clone())).collect();
+        numbered.sort_by_key(|(n, r)| (*n, r.line));
+        detected.numbered.push((base.clone(), numbered.iter().map(|(n, _)| *n).collect()));
+        for (&k, (_, mut r)) in idx.iter().zip(numbered) {
+            r.label = base.clone();
+            rows[k] = r;
+        }
+    }
+    Ok(())
+}
+
+/// Parse a tracker export (any dialect above). Every bad row is reported (all at once),
+/// naming file, line, field and column.
+pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileError> {
+    let t = parse_table(path, text)?;
+    let mut detected = t.detected;
+    let mut rows = Vec::with_capacity(t.rows.len());
+    let mut errors = Vec::new();
+    for r in t.rows {
+        match r {
+            Ok(r) => rows.push(r),
+            Err(FileError::Many(v)) => errors.extend(v),
             Err(e) => errors.push(e),
         }
     }
@@ -67,6 +229,38 @@ pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileErr
         0 => {}
         1 => return Err(errors.remove(0)),
         _ => return Err(FileError::Many(errors)),
+    }
+    detected.readings = rows.len();
+    detected.qualified = rows.iter().find(|r| r.written != r.label).map(|r| (r.written.clone(), r.label.clone()));
+    for r in &rows {
+        if let Some(g) = &r.group
+            && !detected.groups.contains(g)
+        {
+            detected.groups.push(g.clone());
+        }
+    }
+    map_numbered(path, &mut rows, &mut detected)?;
+    let mut out = TrackerFile { planar: detected.planar, ..Default::default() };
+    // A label read twice in one group: both readings are kept, as rounds by file order.
+    let mut seen: Vec<(&Option<String>, &str, usize)> = Vec::new();
+    for r in rows.iter().filter(|r| r.group.is_some()) {
+        match seen.iter().find(|(g, l, _)| *g == &r.group && *l == r.label) {
+            Some((g, _, first)) => out.warnings.push(format!(
+                "{}: `{}` is read twice in group `{}` (lines {first} and {}); both kept, as rounds in file order",
+                path.display(),
+                r.label,
+                g.as_deref().unwrap_or(""),
+                r.line
+            )),
+            None => seen.push((&r.group, &r.label, r.line)),
+        }
+    }
+    for r in &rows {
+        let reading = TrackerReading {
+            point: TrackerPoint { label: r.label.clone(), x_mm: r.xyz[0], y_mm: r.xyz[1], z_mm: r.xyz[2] },
+            line: r.line,
+        };
+        if is_known_label(&r.label) { out.readings.push(reading) } else { out.set_aside.push(reading) }
     }
     let mut unknown: Vec<(String, Vec<usize>)> = Vec::new();
     for r in &out.set_aside {
@@ -83,13 +277,14 @@ pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileErr
             lines.join(", ")
         ));
     }
+    out.detected = detected;
     if out.readings.is_empty() {
         return Err(FileError::bad(path, None, Some("label"), "no point with a known label; nothing to derive from"));
     }
     Ok(out)
 }
 
-/// Read a tracker CSV file.
+/// Read a tracker export.
 pub fn read_tracker_csv(path: &Path) -> Result<TrackerFile, FileError> {
     parse_tracker_csv(path, &crate::files::read_text(path)?)
 }
@@ -170,7 +365,7 @@ mod tests {
         assert!(e.contains("t.csv, line 3, field `x_mm`") && e.contains("not a number"), "{e}");
         assert!(e.contains("line 4, field `y_mm`") && e.contains("line 5, field `z_mm`"), "{e}");
         let e = parse_tracker_csv(Path::new("t.csv"), "label,x_mm\nP,1\n").unwrap_err().to_string();
-        assert!(e.contains("missing column(s) y_mm"), "{e}");
+        assert!(e.contains("t.csv, line 1, field `y`: no y column"), "{e}");
     }
 
     #[test]
@@ -183,5 +378,203 @@ mod tests {
         let e = parse_joints_csv(Path::new("q.csv"), "q1_mm,q2_mm,q3_mm\n1,x,2\n").unwrap_err().to_string();
         assert!(e.contains("q.csv, line 2, field `q2_mm`"), "{e}");
         assert!(is_known_label("Z_7") && !is_known_label("Z_") && !is_known_label("B4"));
+    }
+
+    fn fixture(name: &str) -> (std::path::PathBuf, String) {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tracker").join(name);
+        let text = std::fs::read_to_string(&p).unwrap();
+        (p, text)
+    }
+
+    fn read(name: &str) -> TrackerFile {
+        let (p, text) = fixture(name);
+        parse_tracker_csv(&p, &text).unwrap_or_else(|e| panic!("{name}: {e}"))
+    }
+
+    /// The readings of `name` are those of the plain reference file, label by label and in
+    /// order, within `tol_mm`.
+    fn same_as_reference(name: &str, tol_mm: f64) -> TrackerFile {
+        let want = read("reference.csv").points();
+        let f = read(name);
+        let got = f.points();
+        assert_eq!(got.len(), want.len(), "{name}");
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(g.label, w.label, "{name}");
+            let d = [(g.x_mm - w.x_mm).abs(), (g.y_mm - w.y_mm).abs(), (g.z_mm - w.z_mm).abs()];
+            assert!(d.iter().all(|d| *d <= tol_mm), "{name}: {g:?} vs {w:?}");
+        }
+        f
+    }
+
+    #[test]
+    fn spatialanalyzer_ascii_export() {
+        let f = same_as_reference("sa_ascii.txt", 0.0);
+        let d = &f.detected;
+        assert_eq!((d.delimiter, d.decimal_comma, d.comment_lines), (Delimiter::Whitespace, false, 3));
+        assert_eq!(d.header, HeaderAt::Comment(3));
+        assert!(d.sa_layout && !d.planar);
+        assert_eq!(d.groups, ["A::Round1", "A::Round2"]);
+        assert_eq!(d.units, UnitSource::Comment { unit: Unit::Mm, line: 2, text: "Units: Millimeters".into() });
+        let line = d.to_string();
+        assert!(line.starts_with("whitespace-separated, decimal point, 3 comment line(s); columns Collection Group Target X Y Z (named by comment line 3), SpatialAnalyzer layout"), "{line}");
+        assert!(line.contains("2 group(s) (A::Round1, A::Round2)") && line.contains("millimetres (line 2"), "{line}");
+        assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+    }
+
+    #[test]
+    fn spatialanalyzer_csv_and_headerless() {
+        let f = same_as_reference("sa_export.csv", 0.0);
+        assert_eq!((f.detected.delimiter, f.detected.header.clone()), (Delimiter::Comma, HeaderAt::Line(1)));
+        assert!(f.detected.sa_layout && f.detected.groups.len() == 2);
+        let f = same_as_reference("sa_headerless.txt", 0.0);
+        assert_eq!(f.detected.header, HeaderAt::Position);
+        assert_eq!(f.detected.columns, ["Collection", "Group", "Target", "X", "Y", "Z"]);
+        assert!(f.detected.to_string().contains("no header, columns by position"), "{}", f.detected);
+    }
+
+    #[test]
+    fn semicolons_with_decimal_commas_and_tabs() {
+        let f = same_as_reference("semicolon_decimal_comma.csv", 0.0);
+        assert_eq!((f.detected.delimiter, f.detected.decimal_comma), (Delimiter::Semicolon, true));
+        assert!(
+            f.detected.to_string().starts_with("semicolon-separated, decimal comma; columns Name X Y Z"),
+            "{}",
+            f.detected
+        );
+        let f = same_as_reference("tab_separated.txt", 0.0);
+        assert_eq!((f.detected.delimiter, f.detected.decimal_comma), (Delimiter::Tab, false));
+        // Blank-separated decimal commas, no header.
+        let f = parse_tracker_csv(Path::new("w.txt"), "P 1,5 -2,25 0,5\nC1 4 5 6\n").unwrap();
+        assert_eq!((f.detected.delimiter, f.detected.decimal_comma), (Delimiter::Whitespace, true));
+        assert_eq!((f.readings[0].point.x_mm, f.readings[0].point.y_mm), (1.5, -2.25));
+    }
+
+    #[test]
+    fn qualified_names_keep_the_point_name() {
+        let f = same_as_reference("sa_qualified_names.csv", 0.0);
+        let d = &f.detected;
+        assert_eq!(d.qualified, Some(("A::Assist1::W_cso".into(), "W_cso".into())));
+        assert_eq!(d.groups, ["A::Assist1", "A::Assist2"]);
+        assert_eq!(d.units, UnitSource::Header(Unit::Mm));
+        assert!(d.to_string().contains("`A::Assist1::W_cso` read as W_cso"), "{d}");
+    }
+
+    #[test]
+    fn inches_are_converted_from_the_header_or_a_comment() {
+        // Seven decimals of an inch: 1.3e-5 mm at most.
+        let f = same_as_reference("inches_header.csv", 2e-5);
+        assert_eq!(f.detected.units, UnitSource::Header(Unit::Inch));
+        assert!(f.detected.to_string().contains("inches (column headers), converted to mm"), "{}", f.detected);
+        let f = same_as_reference("inches_comment.txt", 2e-5);
+        assert!(matches!(f.detected.units, UnitSource::Comment { unit: Unit::Inch, line: 1, .. }));
+        let m = parse_tracker_csv(Path::new("m.csv"), "label,X [m],Y [m]\nP,0.0125,-0.5\n").unwrap();
+        assert_eq!((m.readings[0].point.x_mm, m.readings[0].point.y_mm), (12.5, -500.0));
+        assert!(m.planar);
+    }
+
+    #[test]
+    fn disagreeing_units_are_refused_naming_the_lines() {
+        let e = parse_tracker_csv(Path::new("u.csv"), "// Units: Inches\nlabel,x_mm,y_mm\nP,1,2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("u.csv, line 1") && e.contains("says inches, but the column headers say millimetres"),
+            "{e}"
+        );
+        let e = parse_tracker_csv(Path::new("u.csv"), "label,x_mm,y_in\nP,1,2\n").unwrap_err().to_string();
+        assert!(e.contains("u.csv, line 1, field `y_in`") && e.contains("expected one unit"), "{e}");
+        let e = parse_tracker_csv(Path::new("u.csv"), "# units: mm\n# Units: Inches\nlabel,x,y\nP,1,2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("u.csv, line 2") && e.contains("line 1 `units: mm`"), "{e}");
+    }
+
+    #[test]
+    fn numbered_names_are_rounds_not_guide_points() {
+        let f = same_as_reference("numbered_rounds.csv", 0.0);
+        assert!(f.readings.iter().all(|r| !r.point.label.ends_with("_1") && !r.point.label.ends_with("_2")));
+        let n = &f.detected.numbered;
+        assert_eq!(n.len(), 16);
+        assert_eq!(n.iter().find(|(b, _)| b == "X_L").unwrap().1, [1, 2]);
+        assert!(f.detected.to_string().contains("W_cso_1..W_cso_2 as 2 round(s) of W_cso"), "{}", f.detected);
+        // Numbers out of file order: the rounds follow the numbers.
+        let f = parse_tracker_csv(Path::new("n.csv"), "name,x,y\nP_2,2,0\nC1_1,5,5\nP_1,1,0\nC1_2,6,6\n").unwrap();
+        let p: Vec<f64> = f.readings.iter().filter(|r| r.point.label == "P").map(|r| r.point.x_mm).collect();
+        assert_eq!(p, [1.0, 2.0]);
+        // A guide point's own number is not a round: X_2 is guide point 2 of X.
+        let f = parse_tracker_csv(Path::new("n.csv"), "name,x,y\nX_2,1,0\nX_3,2,0\n").unwrap();
+        assert!(f.detected.numbered.is_empty() && f.readings[0].point.label == "X_2");
+    }
+
+    #[test]
+    fn plain_and_numbered_together_are_refused() {
+        let (p, text) = fixture("numbered_mixed.csv");
+        let e = parse_tracker_csv(&p, &text).unwrap_err().to_string();
+        assert!(e.contains("numbered_mixed.csv, line 2, field `label`: `W_cso` is read plain here and numbered as `W_cso_1` on line 18"), "{e}");
+    }
+
+    #[test]
+    fn errors_name_line_field_and_column() {
+        let e =
+            parse_tracker_csv(Path::new("t.txt"), "Name X Y Z\nP 1 2 3\nC1 1 zz 3\nC2 1 2\n").unwrap_err().to_string();
+        assert!(
+            e.contains("t.txt, line 3, field `Y`: column 6: `zz` is not a number; expected the y coordinate"),
+            "{e}"
+        );
+        assert!(e.contains("t.txt, line 4, field `Z`: column 7: empty; expected the z coordinate"), "{e}");
+        let e = parse_tracker_csv(Path::new("t.csv"), "Name;X;Y\nP;1,5;2.5\n").unwrap_err().to_string();
+        assert!(e.contains("line 2, field `Y`: column 7: `2.5` has a decimal point"), "{e}");
+        let e = parse_tracker_csv(Path::new("t.csv"), "label,x,y\nP,1,5,2\n").unwrap_err().to_string();
+        assert!(e.contains("t.csv, line 2: column 7: 4 cells where the columns are label x y (a decimal comma"), "{e}");
+        let e = parse_tracker_csv(Path::new("t.csv"), "P 1 2 3 4\n").unwrap_err().to_string();
+        assert!(e.contains("t.csv, line 1: no header, and 1 name cell(s) then 4 number(s)"), "{e}");
+        let e = parse_tracker_csv(Path::new("t.csv"), "// only a comment\n").unwrap_err().to_string();
+        assert!(e.contains("t.csv: no data lines"), "{e}");
+        let e = parse_tracker_csv(Path::new("t.csv"), "a,b\n1,2\n").unwrap_err().to_string();
+        assert!(e.contains("t.csv, line 1") && e.contains("no header"), "{e}");
+    }
+
+    #[test]
+    fn inch_numbers_under_a_plain_header_are_refused_naming_inches() {
+        // The reported bug: `label,x,y,z` over inch values was taken as mm.
+        let nominal = crate::model::Params::nominal();
+        let (p, text) = fixture("inches_unnamed.csv");
+        let f = parse_tracker_csv(&p, &text).unwrap();
+        assert_eq!(f.detected.units, UnitSource::Unstated);
+        let e = check_scale(&f, &p, 20.0, &nominal).unwrap_err().to_string();
+        assert!(e.contains("inches_unnamed.csv, field `units`: the numbers look like inches, not millimetres"), "{e}");
+        assert!(e.contains("no unit is named") && e.contains("`x_in`") && e.contains("// Units: inches"), "{e}");
+        // W_cso-W_csx reads 20 / 25.4 = 0.787 where the design has 20 mm.
+        assert!(e.contains("W_cso-W_csx is 0.78") && e.contains("where the design has 20.000 mm"), "{e}");
+        // Named: converted and then agreeing.
+        for name in ["inches_header.csv", "inches_comment.txt", "reference.csv", "sa_ascii.txt"] {
+            let (p, text) = fixture(name);
+            let note = check_scale(&parse_tracker_csv(&p, &text).unwrap(), &p, 20.0, &nominal).unwrap().unwrap();
+            let unit = if name.starts_with("inches") { "inches" } else { "millimetres" };
+            assert!(note.starts_with(&format!("the geometry agrees with {unit}: W_cso-W_csx 20.00")), "{name}: {note}");
+        }
+        // Metres with no unit named; mm under an inch header.
+        let (_, mm) = fixture("reference.csv");
+        let m: String = mm
+            .lines()
+            .skip(3)
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                let v = |k: usize| c[k].parse::<f64>().unwrap() / 1000.0;
+                format!("{},{},{},{}\n", c[0], v(1), v(2), v(3))
+            })
+            .collect();
+        let f = parse_tracker_csv(Path::new("m.csv"), &format!("label,x,y,z\n{m}")).unwrap();
+        let e = check_scale(&f, Path::new("m.csv"), 20.0, &nominal).unwrap_err().to_string();
+        assert!(e.contains("look like metres"), "{e}");
+        let f = parse_tracker_csv(Path::new("i.csv"), &mm.replace("x_mm,y_mm,z_mm", "x_in,y_in,z_in")).unwrap();
+        let e = check_scale(&f, Path::new("i.csv"), 20.0, &nominal).unwrap_err().to_string();
+        assert!(
+            e.contains("look like millimetres, not inches") && e.contains("the file says inches (column headers)"),
+            "{e}"
+        );
+        // Nothing to compare: no verdict.
+        let f = parse_tracker_csv(Path::new("g.csv"), "label,x,y\nX_L,1,2\nX_R,3,4\n").unwrap();
+        assert_eq!(check_scale(&f, Path::new("g.csv"), 20.0, &nominal).unwrap(), None);
     }
 }

@@ -1,0 +1,391 @@
+//! From text to rows of (group, name, x, y, z in mm): the header (a line, a `//` comment, or
+//! none: the columns told by position), the delimiter, the decimal separator and the units.
+
+use super::Detected;
+use super::dialect::{Cell, Delimiter, Line, detect_delimiter, is_decimal_comma_number, lines, parse_number, split};
+use super::names::{Role, role, split_qualified};
+use super::units::{Unit, UnitSource};
+use crate::files::FileError;
+use std::path::Path;
+
+/// Where the column names came from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum HeaderAt {
+    /// A header line (its number).
+    Line(usize),
+    /// A comment line naming the columns (SpatialAnalyzer writes `// Collection Group Target X Y Z`).
+    Comment(usize),
+    /// No header: the columns told by position.
+    #[default]
+    Position,
+}
+
+/// Which cell holds what.
+#[derive(Debug, Clone)]
+struct Columns {
+    label: usize,
+    collection: Option<usize>,
+    group: Option<usize>,
+    coord: [Option<usize>; 3],
+    unit: [Option<Unit>; 3],
+    mov: Option<usize>,
+    /// Header text by cell (or the positional names).
+    names: Vec<String>,
+}
+
+/// One data row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawRow {
+    pub line: usize,
+    /// SpatialAnalyzer's `Collection::Group` (the Group column, or the qualifier of a
+    /// `::`-qualified name).
+    pub group: Option<String>,
+    /// The point's own name (qualifier removed).
+    pub label: String,
+    /// The name as written.
+    pub written: String,
+    /// x, y, z in mm (z = 0 in a planar file).
+    pub xyz: [f64; 3],
+    /// The grid move number of a `move` column.
+    pub move_no: Option<u32>,
+}
+
+/// The rows of a file, each parsed on its own (a bad row does not hide the others), and what
+/// was detected.
+#[derive(Debug)]
+pub struct Table {
+    pub detected: Detected,
+    pub rows: Vec<Result<RawRow, FileError>>,
+}
+
+fn expected_layouts() -> &'static str {
+    "expected a header naming a label column (label, name, target or point) and x, y[, z] (with or without a \
+     unit: x_mm, X [mm], x_in), or rows `Name X Y Z` or `Collection Group Target X Y Z`"
+}
+
+fn is_number(t: &str) -> bool {
+    parse_number(t, is_decimal_comma_number(t)).is_ok()
+}
+
+/// Columns from header cells, or `None` when the cells name no label and x and y columns.
+fn from_header(cells: &[Cell], path: &Path, line: usize) -> Result<Option<Columns>, FileError> {
+    let roles: Vec<Role> = cells.iter().map(|c| role(&c.text)).collect();
+    let labels: Vec<usize> = (0..roles.len()).filter(|&k| roles[k] == Role::Label).collect();
+    let xs: Vec<usize> = (0..roles.len()).filter(|&k| matches!(roles[k], Role::Coord(0, _))).collect();
+    if labels.is_empty() && xs.is_empty() {
+        return Ok(None);
+    }
+    let bad = |field: &str, msg: String| FileError::bad(path, Some(line), Some(field), msg);
+    // A `target` column beside a label column is not the name.
+    let label = labels
+        .iter()
+        .copied()
+        .find(|&k| !cells[k].text.to_ascii_lowercase().starts_with("target"))
+        .or(labels.first().copied())
+        .ok_or_else(|| bad("label", format!("no label column in the header; {}", expected_layouts())))?;
+    let mut coord: [Option<usize>; 3] = [None; 3];
+    let mut unit = [None; 3];
+    for (k, r) in roles.iter().enumerate() {
+        if let Role::Coord(a, u) = *r {
+            if let Some(first) = coord[a] {
+                let first: usize = first;
+                return Err(bad(
+                    &cells[k].text,
+                    format!(
+                        "column {}: a second {} column (the first is `{}`)",
+                        cells[k].col,
+                        ["x", "y", "z"][a],
+                        cells[first].text
+                    ),
+                ));
+            }
+            coord[a] = Some(k);
+            unit[a] = u;
+        }
+    }
+    for (a, name) in ["x", "y"].iter().enumerate() {
+        if coord[a].is_none() {
+            return Err(bad(name, format!("no {name} column in the header; {}", expected_layouts())));
+        }
+    }
+    let find = |r: Role| (0..roles.len()).find(|&k| roles[k] == r);
+    Ok(Some(Columns {
+        label,
+        collection: find(Role::Collection),
+        group: find(Role::Group),
+        coord,
+        unit,
+        mov: find(Role::Move),
+        names: cells.iter().map(|c| c.text.clone()).collect(),
+    }))
+}
+
+/// Columns by position: one to three names, then x y or x y z.
+fn from_position(cells: &[Cell], path: &Path, line: usize) -> Result<Columns, FileError> {
+    let n = cells.len();
+    let numbers = cells.iter().rev().take_while(|c| is_number(&c.text)).count();
+    let texts = n - numbers;
+    if !(2..=3).contains(&numbers) || !(1..=3).contains(&texts) {
+        return Err(FileError::bad(
+            path,
+            Some(line),
+            None,
+            format!(
+                "no header, and {texts} name cell(s) then {numbers} number(s) do not say which column is which; {}",
+                expected_layouts()
+            ),
+        ));
+    }
+    let names: &[&str] = match texts {
+        1 => &["Name"],
+        2 => &["Group", "Target"],
+        _ => &["Collection", "Group", "Target"],
+    };
+    let mut all: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+    all.extend(["X", "Y", "Z"][..numbers].iter().map(|s| s.to_string()));
+    Ok(Columns {
+        label: texts - 1,
+        collection: (texts == 3).then_some(0),
+        group: (texts >= 2).then(|| texts - 2),
+        coord: [Some(texts), Some(texts + 1), (numbers == 3).then_some(texts + 2)],
+        unit: [None; 3],
+        mov: None,
+        names: all,
+    })
+}
+
+/// The file's unit from the headers and the comment lines; disagreement is an error.
+fn units(
+    cols: &Columns,
+    comments: &[super::dialect::Comment<'_>],
+    path: &Path,
+    header_line: Option<usize>,
+) -> Result<UnitSource, FileError> {
+    let named: Vec<(usize, Unit)> = (0..3).filter_map(|a| Some((a, cols.unit[a]?))).collect();
+    if let Some(&(a, u)) = named.iter().find(|(_, u)| *u != named[0].1) {
+        let (a0, u0) = named[0];
+        return Err(FileError::bad(
+            path,
+            header_line,
+            Some(&cols.names[cols.coord[a].unwrap_or(0)]),
+            format!(
+                "{} is in {} but `{}` in {}; expected one unit for x, y and z",
+                ["x", "y", "z"][a],
+                u.name(),
+                cols.names[cols.coord[a0].unwrap_or(0)],
+                u0.name()
+            ),
+        ));
+    }
+    let stated: Vec<(usize, &str, Unit)> =
+        comments.iter().filter_map(|c| Some((c.number, c.text, Unit::from_comment(c.text)?))).collect();
+    if let Some(&(l, t, u)) = stated.iter().find(|s| s.2 != stated[0].2) {
+        return Err(FileError::bad(
+            path,
+            Some(l),
+            None,
+            format!(
+                "`{t}` says {}, but line {} `{}` says {}; expected one unit",
+                u.name(),
+                stated[0].0,
+                stated[0].1,
+                stated[0].2.name()
+            ),
+        ));
+    }
+    match (named.first(), stated.first()) {
+        (Some(&(_, h)), Some(&(l, t, c))) if h != c => Err(FileError::bad(
+            path,
+            Some(l),
+            None,
+            format!("`{t}` says {}, but the column headers say {}; expected one unit", c.name(), h.name()),
+        )),
+        (Some(&(_, h)), _) => Ok(UnitSource::Header(h)),
+        (None, Some(&(line, text, unit))) => Ok(UnitSource::Comment { unit, line, text: text.to_string() }),
+        (None, None) => Ok(UnitSource::Unstated),
+    }
+}
+
+/// Parse a tracker export in any of the dialects (see the module docs of `tracker_csv`).
+pub fn parse_table(path: &Path, text: &str) -> Result<Table, FileError> {
+    let (data, comments) = lines(text);
+    let Some(first) = data.first() else {
+        return Err(FileError::bad(
+            path,
+            None,
+            None,
+            format!("no data lines (only comments or blank); {}", expected_layouts()),
+        ));
+    };
+    let delimiter = detect_delimiter(&data).ok_or_else(|| {
+        FileError::bad(
+            path,
+            Some(first.number),
+            None,
+            format!(
+                "one column only; expected columns separated by commas, semicolons, tabs or blanks; {}",
+                expected_layouts()
+            ),
+        )
+    })?;
+    let first_cells = split(first.text, delimiter);
+    let (cols, header, body): (Columns, HeaderAt, &[Line<'_>]) = match from_header(&first_cells, path, first.number)? {
+        Some(c) => (c, HeaderAt::Line(first.number), &data[1..]),
+        None => {
+            // A comment line before the data that names the columns (SpatialAnalyzer).
+            let named = comments.iter().rev().filter(|c| c.number < first.number).find_map(|c| {
+                let d = if c.text.contains(';') || c.text.contains('\t') || c.text.contains(',') {
+                    delimiter
+                } else {
+                    Delimiter::Whitespace
+                };
+                from_header(&split(c.text, d), path, c.number).ok().flatten().map(|cols| (cols, c.number))
+            });
+            match named {
+                Some((c, n)) => (c, HeaderAt::Comment(n), &data[..]),
+                None => (from_position(&first_cells, path, first.number)?, HeaderAt::Position, &data[..]),
+            }
+        }
+    };
+    let header_line = match header {
+        HeaderAt::Line(n) | HeaderAt::Comment(n) => Some(n),
+        HeaderAt::Position => None,
+    };
+    let unit_source = units(&cols, &comments, path, header_line)?;
+    let factor = unit_source.unit().mm();
+    let split_rows: Vec<(usize, Vec<Cell>)> = body.iter().map(|l| (l.number, split(l.text, delimiter))).collect();
+    let decimal_comma = delimiter != Delimiter::Comma
+        && split_rows.iter().any(|(_, cells)| {
+            cols.coord.iter().flatten().any(|&k| cells.get(k).is_some_and(|c| is_decimal_comma_number(&c.text)))
+        });
+    let unit_name = if unit_source == UnitSource::Unstated {
+        "mm (no unit named)".to_string()
+    } else {
+        unit_source.unit().name().to_string()
+    };
+    let mut rows = Vec::with_capacity(split_rows.len());
+    for (line, cells) in &split_rows {
+        let line = *line;
+        let name_of = |k: usize| cols.names.get(k).cloned().unwrap_or_else(|| format!("column {}", k + 1));
+        let cell = |k: usize| cells.get(k).filter(|c| !c.text.is_empty());
+        let missing = |k: usize, what: &str| {
+            let col =
+                cells.get(k).map_or_else(|| cells.last().map_or(1, |c| c.col + c.text.chars().count()), |c| c.col);
+            FileError::bad(path, Some(line), Some(&name_of(k)), format!("column {col}: empty; expected {what}"))
+        };
+        let row = (|| {
+            // More cells than columns: a decimal comma in a comma-separated file, or a shifted row.
+            if let Some(extra) = cells.iter().skip(cols.names.len()).find(|c| !c.text.is_empty()) {
+                let decimal =
+                    if delimiter == Delimiter::Comma { " (a decimal comma in a comma-separated file?)" } else { "" };
+                return Err(FileError::bad(
+                    path,
+                    Some(line),
+                    None,
+                    format!(
+                        "column {}: {} cells where the columns are {}{decimal}; expected {} cells",
+                        extra.col,
+                        cells.len(),
+                        cols.names.join(" "),
+                        cols.names.len()
+                    ),
+                ));
+            }
+            let mut errs = Vec::new();
+            let mut xyz = [0.0; 3];
+            for a in 0..3 {
+                let Some(k) = cols.coord[a] else { continue };
+                match cell(k) {
+                    None => errs.push(missing(k, &format!("the {} coordinate in {unit_name}", ["x", "y", "z"][a]))),
+                    Some(c) => match parse_number(&c.text, decimal_comma) {
+                        Ok(v) => xyz[a] = v * factor,
+                        Err(msg) => errs.push(FileError::bad(
+                            path,
+                            Some(line),
+                            Some(&name_of(k)),
+                            format!(
+                                "column {}: {msg}; expected the {} coordinate in {unit_name}",
+                                c.col,
+                                ["x", "y", "z"][a]
+                            ),
+                        )),
+                    },
+                }
+            }
+            let written = match cell(cols.label) {
+                Some(c) => c.text.clone(),
+                None => {
+                    errs.push(missing(cols.label, "a point name"));
+                    String::new()
+                }
+            };
+            let move_no = match cols.mov.map(|k| (k, cell(k))) {
+                Some((k, Some(c))) => match c.text.parse::<u32>() {
+                    Ok(n) if n >= 1 => Some(n),
+                    _ => {
+                        errs.push(FileError::bad(
+                            path,
+                            Some(line),
+                            Some(&name_of(k)),
+                            format!("column {}: `{}`; expected a move number 1, 2, ...", c.col, c.text),
+                        ));
+                        None
+                    }
+                },
+                _ => None,
+            };
+            match errs.len() {
+                0 => {}
+                1 => return Err(errs.remove(0)),
+                _ => return Err(FileError::Many(errs)),
+            }
+            let (qualifier, label) = split_qualified(&written);
+            if label.is_empty() {
+                return Err(FileError::bad(
+                    path,
+                    Some(line),
+                    Some(&name_of(cols.label)),
+                    format!("`{written}` has an empty point name after `::`"),
+                ));
+            }
+            let column_group = [cols.collection, cols.group]
+                .iter()
+                .flatten()
+                .filter_map(|&k| cell(k).map(|c| c.text.clone()))
+                .collect::<Vec<_>>();
+            let group = match (column_group.is_empty(), qualifier) {
+                (false, Some(q)) => Some(format!("{}::{q}", column_group.join("::"))),
+                (false, None) => Some(column_group.join("::")),
+                (true, q) => q.map(str::to_string),
+            };
+            Ok(RawRow { line, group, label: label.to_string(), written: written.clone(), xyz, move_no })
+        })();
+        rows.push(row);
+    }
+    let used: Vec<usize> = [Some(cols.label), cols.collection, cols.group, cols.mov]
+        .into_iter()
+        .flatten()
+        .chain(cols.coord.iter().flatten().copied())
+        .collect();
+    let detected = Detected {
+        delimiter,
+        decimal_comma,
+        comment_lines: comments.len(),
+        header,
+        columns: {
+            let mut c: Vec<usize> = used.clone();
+            c.sort_unstable();
+            c.iter().map(|&k| cols.names[k].clone()).collect()
+        },
+        ignored: (0..cols.names.len())
+            .filter(|k| !used.contains(k))
+            .map(|k| cols.names[k].clone())
+            .filter(|n| !n.is_empty())
+            .collect(),
+        sa_layout: cols.group.is_some(),
+        planar: cols.coord[2].is_none(),
+        units: unit_source,
+        ..Detected::default()
+    };
+    Ok(Table { detected, rows })
+}
