@@ -1,6 +1,9 @@
 //! Grid measurement files: `target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm,
 //! meas_x_mm,meas_y_mm,meas_theta_deg` (q = joints actually commanded; measured pose in
-//! the world frame). Bad rows are reported all at once with their lines.
+//! the world frame). Bad rows are reported all at once with their lines. Grid captures as
+//! the bench records them (the platform points of each move) are read by [`points`].
+
+pub mod points;
 
 use super::GridObservation;
 use crate::files::{CsvTable, FileError, exact};

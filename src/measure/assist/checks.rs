@@ -7,8 +7,31 @@ use super::report::{Derived, LabelSummary};
 use super::{AssistOptions, GUIDES};
 use crate::model::N_CHAINS;
 
-/// The warnings of every check, each naming the labels and numbers involved (`means`: tracker
-/// frame, `xy`: world frame, by slot).
+/// How many standard deviations of its own noise a check must fail by, beyond its tolerance,
+/// to be a failure rather than a warning: then no noise explains it (a wrong point, a wrong
+/// label, a wrong unit) and the commands refuse the points unless the operator accepts them.
+pub const GROSS_SIGMAS: f64 = 5.0;
+
+/// One failed check: what it says, and whether it fails far beyond its sigma.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Finding {
+    pub(super) text: String,
+    pub(super) gross: bool,
+}
+
+/// Collects the failed checks; `dev` is how far the value is from what was expected, `tol` the
+/// tolerance and `sigma` the check's own noise (same unit).
+struct Findings(Vec<Finding>);
+
+impl Findings {
+    fn push(&mut self, text: String, dev: f64, tol: f64, sigma: f64) {
+        self.0.push(Finding { text, gross: dev.abs() > tol + GROSS_SIGMAS * sigma });
+    }
+}
+
+/// Every failed check, each naming the labels and numbers involved (`means`: tracker frame,
+/// `xy`: world frame, by slot; `sd_mm`: the point noise per coordinate).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn checks(
     layout: &Layout,
     means: &[[f64; 3]],
@@ -17,16 +40,21 @@ pub(super) fn checks(
     guides: &[Option<Guide>],
     labels: &[LabelSummary],
     opt: &AssistOptions,
-) -> Vec<String> {
-    let mut warnings = Vec::new();
+    sd_mm: f64,
+) -> Vec<Finding> {
+    let mut warnings = Findings(Vec::new());
+    // A distance between two points, a difference of two such, one coordinate.
+    let (sd_dist, sd_diff) = (std::f64::consts::SQRT_2 * sd_mm, 2.0 * sd_mm);
     if let [Some(o), Some(x), Some(y)] = layout.w.map(|s| s.map(|s| means[s])) {
         for (name, p) in [("W_csx", x), ("W_csy", y)] {
             let dist = dist3(o, p);
             if (dist - opt.w_axis_mm).abs() > opt.w_tol_mm {
-                warnings.push(format!(
-                    "W_cso-{name} = {dist:.3} mm, expected {:.3} +- {:.3} mm",
-                    opt.w_axis_mm, opt.w_tol_mm
-                ));
+                warnings.push(
+                    format!("W_cso-{name} = {dist:.3} mm, expected {:.3} +- {:.3} mm", opt.w_axis_mm, opt.w_tol_mm),
+                    dist - opt.w_axis_mm,
+                    opt.w_tol_mm,
+                    sd_dist,
+                );
             }
         }
         let (a, b) = ([x[0] - o[0], x[1] - o[1], x[2] - o[2]], [y[0] - o[0], y[1] - o[1], y[2] - o[2]]);
@@ -36,10 +64,14 @@ pub(super) fn checks(
         if na > 0.0 && nb > 0.0 {
             let ang = (dot / (na * nb)).clamp(-1.0, 1.0).acos().to_degrees();
             if (ang - 90.0).abs() > opt.w_orth_tol_deg {
-                warnings.push(format!(
-                    "angle W_csx-W_cso-W_csy = {ang:.3} deg, expected 90 +- {:.3} deg",
-                    opt.w_orth_tol_deg
-                ));
+                // Each axis's direction from two points: sd sqrt(2) / length (rad).
+                let sigma_deg = (sd_dist * (1.0 / (na * na) + 1.0 / (nb * nb)).sqrt()).to_degrees();
+                warnings.push(
+                    format!("angle W_csx-W_cso-W_csy = {ang:.3} deg, expected 90 +- {:.3} deg", opt.w_orth_tol_deg),
+                    ang - 90.0,
+                    opt.w_orth_tol_deg,
+                    sigma_deg,
+                );
             }
         }
     }
@@ -47,18 +79,29 @@ pub(super) fn checks(
         let ch = &opt.nominal.chains[i];
         let n = i + 1;
         let (l2, l3) = (derived.chains[i].l2, derived.chains[i].l3);
-        warnings.extend(length_warning(l2, ch.l2, opt, &format!("linkage B{n}-C{n}"), &format!("B{n} and C{n}")));
-        warnings.extend(length_warning(l3, ch.l3, opt, &format!("platform radius P-C{n}"), &format!("P and C{n}")));
+        for (v, nom, what, check) in [
+            (l2, ch.l2, format!("linkage B{n}-C{n}"), format!("B{n} and C{n}")),
+            (l3, ch.l3, format!("platform radius P-C{n}"), format!("P and C{n}")),
+        ] {
+            if let Some(text) = length_warning(v, nom, opt, &what, &check) {
+                warnings.push(text, v.unwrap_or(nom) - nom, opt.length_tol_mm, sd_dist);
+            }
+        }
         if let Some(g) = &guides[i]
             && g.resid > opt.line_tol_mm
         {
-            warnings.push(format!(
-                "guide {}: {} is {:.3} mm off the fitted line (tolerance {:.3} mm)",
-                GUIDES[i],
-                worst_point(layout, xy, i, g),
+            warnings.push(
+                format!(
+                    "guide {}: {} is {:.3} mm off the fitted line (tolerance {:.3} mm)",
+                    GUIDES[i],
+                    worst_point(layout, xy, i, g),
+                    g.resid,
+                    opt.line_tol_mm
+                ),
                 g.resid,
-                opt.line_tol_mm
-            ));
+                opt.line_tol_mm,
+                sd_mm,
+            );
         }
     }
     let c: Vec<Option<[f64; 3]>> = ["C1", "C2", "C3"].iter().map(|l| labels_world(labels, l)).collect();
@@ -66,25 +109,35 @@ pub(super) fn checks(
         let s = [dist2(a, b), dist2(b, e), dist2(e, a)];
         let (mx, mn) = (s[0].max(s[1]).max(s[2]), s[0].min(s[1]).min(s[2]));
         if mx - mn > opt.triangle_tol_mm {
-            warnings.push(format!(
-                "platform triangle not equilateral: C1-C2 {:.3}, C2-C3 {:.3}, C3-C1 {:.3} mm (sides differ by {:.3} mm, tolerance {:.3} mm)",
-                s[0],
-                s[1],
-                s[2],
+            warnings.push(
+                format!(
+                    "platform triangle not equilateral: C1-C2 {:.3}, C2-C3 {:.3}, C3-C1 {:.3} mm (sides differ by {:.3} mm, tolerance {:.3} mm)",
+                    s[0],
+                    s[1],
+                    s[2],
+                    mx - mn,
+                    opt.triangle_tol_mm
+                ),
                 mx - mn,
-                opt.triangle_tol_mm
-            ));
+                opt.triangle_tol_mm,
+                sd_diff,
+            );
         }
     }
     for l in labels {
         if l.world[2].abs() > opt.plane_tol_mm {
-            warnings.push(format!(
-                "{} is {:.3} mm out of the world plane (tolerance {:.3} mm)",
-                l.label, l.world[2], opt.plane_tol_mm
-            ));
+            warnings.push(
+                format!(
+                    "{} is {:.3} mm out of the world plane (tolerance {:.3} mm)",
+                    l.label, l.world[2], opt.plane_tol_mm
+                ),
+                l.world[2],
+                opt.plane_tol_mm,
+                sd_mm,
+            );
         }
     }
-    warnings
+    warnings.0
 }
 
 /// A derived length (`what`) farther from its nominal than the tolerance, naming the points
@@ -136,6 +189,35 @@ mod tests {
         assert!(w.contains("C2-C3 11.0"), "{w}");
         // the corrected table raises none of these
         assert!(assist(&fixture("table5.csv"), &AssistOptions::default()).unwrap().warnings.is_empty());
+    }
+
+    #[test]
+    fn failures_are_the_checks_far_beyond_their_sigma() {
+        let r = assist(&fixture("table5_printed_c3.csv"), &AssistOptions::default()).unwrap();
+        assert!(r.failures.iter().any(|f| f.contains("linkage B3-C3 = 125.0")), "{:?}", r.failures);
+        assert!(r.failures.iter().all(|f| r.warnings.contains(f)));
+        assert!(assist(&fixture("table5.csv"), &AssistOptions::default()).unwrap().failures.is_empty());
+        // W_csx moved along its axis: just beyond the 0.5 mm tolerance is a warning (within
+        // GROSS_SIGMAS of the point noise of it), far beyond is a failure.
+        let pts = simulate(&CampaignConfig::paper(Scenario::Fig4, 2)).unwrap().assistant_points;
+        let mean = |l: &str| crate::sim::campaign::mean_point(&pts, l).unwrap();
+        let (o, x) = (mean("W_cso"), mean("W_csx"));
+        let len = ((x[0] - o[0]).powi(2) + (x[1] - o[1]).powi(2) + (x[2] - o[2]).powi(2)).sqrt();
+        let moved = |by: f64| {
+            let mut p = pts.clone();
+            for q in p.iter_mut().filter(|p| p.label == "W_csx") {
+                q.x_mm += by * (x[0] - o[0]) / len;
+                q.y_mm += by * (x[1] - o[1]) / len;
+                q.z_mm += by * (x[2] - o[2]) / len;
+            }
+            assist(&AssistInput::from_points(&p, vec![]), &AssistOptions::default()).unwrap()
+        };
+        let sd_mm = moved(0.0).point_sd_um * 1e-3;
+        let near = moved(0.5 + 0.5 * super::GROSS_SIGMAS * std::f64::consts::SQRT_2 * sd_mm);
+        assert!(near.warnings.iter().any(|w| w.starts_with("W_cso-W_csx = ")), "{:?}", near.warnings);
+        assert!(near.failures.is_empty(), "{:?}", near.failures);
+        let far = moved(1.0);
+        assert!(far.failures.iter().any(|w| w.starts_with("W_cso-W_csx = ")), "{:?}", far.failures);
     }
 
     #[test]

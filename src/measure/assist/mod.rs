@@ -8,6 +8,7 @@ mod readings;
 mod report;
 mod rounds;
 
+pub use checks::GROSS_SIGMAS;
 pub use report::{AssistReport, Derived, DerivedChain, LabelSummary};
 
 use super::tracker_csv::{TrackerFile, TrackerReading};
@@ -128,7 +129,9 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         notes.extend(world_frame_note(&propagated, opt.w_axis_mm));
     }
     let (per_round, sigma_rounds) = rounds::per_round(&readings, &layout, &world, joints, &opt.nominal, &mut notes);
-    warnings.extend(checks(&layout, &readings.means, &xy, &derived, &guides, &labels, opt));
+    let findings = checks(&layout, &readings.means, &xy, &derived, &guides, &labels, opt, noise.sd_um * 1e-3);
+    let failures: Vec<String> = findings.iter().filter(|f| f.gross).map(|f| f.text.clone()).collect();
+    warnings.extend(findings.into_iter().map(|f| f.text));
     let plane = PlaneStats::of(&labels);
 
     let mut report = AssistReport {
@@ -147,6 +150,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         z_max_mm: plane.max_mm,
         z_max_label: plane.max_label,
         warnings,
+        failures,
         notes,
     };
     let mut params = opt.nominal;

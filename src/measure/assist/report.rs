@@ -111,6 +111,10 @@ pub struct AssistReport {
     pub z_max_label: String,
     /// Consistency warnings; each names labels and numbers.
     pub warnings: Vec<String>,
+    /// The consistency checks (also among the warnings) that fail by more than
+    /// [`super::GROSS_SIGMAS`] of their own noise beyond their tolerance: no tracker noise
+    /// explains them. The commands refuse such points unless the operator accepts them.
+    pub failures: Vec<String>,
     /// Things worth knowing that are not problems.
     pub notes: Vec<String>,
 }
