@@ -52,7 +52,7 @@ fn assist_flags_the_printed_c3() {
         .arg("assist")
         .arg(fixture("paper/table5_printed_c3.csv"))
         .assert()
-        .success()
+        .code(2)
         .stderr(predicate::str::contains("linkage B3-C3 = 125.0").and(predicate::str::contains("not equilateral")));
 }
 

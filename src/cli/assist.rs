@@ -1,19 +1,23 @@
-//! `prrcal assist POINTS.csv [--joints Q.csv] [--format table|csv]`: the parameters the
-//! assistant measurements give, with their uncertainty and every consistency warning.
+//! `prrcal assist POINTS [--joints Q.csv] [--accept-inconsistent] [--format table|csv]`: the
+//! parameters the assistant measurements give, with their uncertainty and every consistency
+//! warning. POINTS is a tracker export in any dialect `tracker_csv` reads; what was detected is
+//! said in one line on stderr. Also the helpers `import` and `calibrate` read points with.
 
 use super::Format;
 use super::output::fixed;
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::files::exact;
+use prrcal::measure::assist::GROSS_SIGMAS;
 use prrcal::measure::assist::{AssistInput, AssistOptions, AssistReport, assist};
-use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
-use prrcal::model::{N_CHAINS, ParamKind, param_index};
-use std::path::PathBuf;
+use prrcal::measure::tracker_csv::{TrackerFile, check_scale, read_joints_csv, read_tracker_csv};
+use prrcal::model::{N_CHAINS, ParamKind, Params, param_index};
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct AssistArgs {
-    /// Tracker points: `label,x_mm,y_mm[,z_mm]` (repeated labels are rounds)
+    /// Tracker points: a tracker export (CSV, semicolon, tab or SpatialAnalyzer ASCII; see the
+    /// README); repeated labels are rounds
     pub points: PathBuf,
     /// Joint readings at the assistant pose: `q1_mm,q2_mm,q3_mm` (one row per round); gives d0
     #[arg(long)]
@@ -24,8 +28,48 @@ pub struct AssistArgs {
     /// Distance of W_csx and W_csy from W_cso the set-up was built with (mm)
     #[arg(long, default_value_t = 20.0)]
     pub w_axis_mm: f64,
+    /// Use the points even when consistency checks fail far beyond their noise
+    #[arg(long)]
+    pub accept_inconsistent: bool,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
+}
+
+/// Read a tracker export of assistant points: what was detected and whether the geometry
+/// agrees with the unit, in one line on stderr (`what` names the file's role). A scale that
+/// another unit explains is refused (exit 2), naming the unit.
+pub(super) fn read_points(path: &Path, what: &str, w_axis_mm: f64, nominal: &Params) -> Result<TrackerFile> {
+    let file = read_tracker_csv(path)?;
+    let scale = check_scale(&file, path, w_axis_mm, nominal)?;
+    let scale = scale.map_or_else(
+        || "; the geometry cannot check the unit (no W, B-C or P-C pair)".to_string(),
+        |s| format!("; {s}"),
+    );
+    eprintln!("read {what} {}: {}{scale}", path.display(), file.detected);
+    for w in &file.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(file)
+}
+
+/// Refuse points whose consistency checks fail far beyond their noise unless accepted.
+pub(super) fn refuse_inconsistent(failures: &[String], accept: bool, path: &Path) -> Result<()> {
+    if failures.is_empty() {
+        return Ok(());
+    }
+    if accept {
+        eprintln!("accepted: {} consistency failure(s) of {} (--accept-inconsistent)", failures.len(), path.display());
+        return Ok(());
+    }
+    Err(super::BadInput(format!(
+        "{}: {} consistency check(s) fail by more than {GROSS_SIGMAS} sigma of the point noise beyond their \
+         tolerance: {}. Check those points (label, unit, the point measured); to use them anyway pass \
+         --accept-inconsistent",
+        path.display(),
+        failures.len(),
+        failures.join("; ")
+    ))
+    .into())
 }
 
 pub fn run(a: &AssistArgs) -> Result<()> {
@@ -34,21 +78,18 @@ pub fn run(a: &AssistArgs) -> Result<()> {
             super::BadInput(format!("--tracker-sd-um is {}; expected a positive number", a.tracker_sd_um)).into()
         );
     }
-    let file = read_tracker_csv(&a.points)?;
-    let joints = match &a.joints {
-        Some(p) => read_joints_csv(p)?,
-        None => vec![],
-    };
     if !(a.w_axis_mm.is_finite() && a.w_axis_mm > 0.0) {
         return Err(super::BadInput(format!("--w-axis-mm is {}; expected a positive distance", a.w_axis_mm)).into());
     }
     let opt = AssistOptions { tracker_sd_um: a.tracker_sd_um, w_axis_mm: a.w_axis_mm, ..Default::default() };
+    let file = read_points(&a.points, "assistant points", a.w_axis_mm, &opt.nominal)?;
+    let joints = match &a.joints {
+        Some(p) => read_joints_csv(p)?,
+        None => vec![],
+    };
     let r = assist(&AssistInput::from_file(&file, joints), &opt)
         .map_err(|e| super::BadInput(format!("{}: {e}", a.points.display())))
         .context("deriving the assistant parameters")?;
-    for w in &file.warnings {
-        eprintln!("warning: {w}");
-    }
     match a.format {
         Format::Csv => print!("{}", csv(&r)),
         Format::Table => print!("{}", table(&r)),
@@ -56,7 +97,7 @@ pub fn run(a: &AssistArgs) -> Result<()> {
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }
-    Ok(())
+    refuse_inconsistent(&r.failures, a.accept_inconsistent, &a.points)
 }
 
 /// Rows: (chain, name, value in display units, unit, sigma, world-frame sigma) for every

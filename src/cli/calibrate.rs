@@ -12,7 +12,7 @@ use prrcal::identify::report::{identifiability_text, identification_text, valida
 use prrcal::identify::{IdentifyError, IdentifyInput, MIN_POSES, Method, PoseSigma, identify, tolerance, validate};
 use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
 use prrcal::measure::grid_csv::{GridFile, read_grid_csv};
-use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use prrcal::measure::tracker_csv::read_joints_csv;
 use prrcal::model::Params;
 use prrcal::model::kinematics::Prepared;
 use std::path::{Path, PathBuf};
@@ -22,9 +22,12 @@ pub struct CalibrateArgs {
     /// The stage as designed (.ron stage file or .csv parameter table)
     #[arg(long)]
     pub nominal: PathBuf,
-    /// Assistant tracker points `label,x_mm,y_mm[,z_mm]` (needed by combined, paper-replace, fused)
+    /// Assistant tracker points, a tracker export in any dialect (needed by combined, paper-replace, fused)
     #[arg(long)]
     pub assist: Option<PathBuf>,
+    /// Use assistant points whose consistency checks fail far beyond their noise
+    #[arg(long)]
+    pub accept_inconsistent: bool,
     /// Joint readings at the assistant pose `q1_mm,q2_mm,q3_mm` (gives d0)
     #[arg(long)]
     pub assist_joints: Option<PathBuf>,
@@ -140,10 +143,8 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let grid = checked_grid(&a.grid, &nominal, a.skip_bad_rows)?;
     let report = match &a.assist {
         Some(points) => {
-            let file = read_tracker_csv(points)?;
-            for w in &file.warnings {
-                eprintln!("warning: {w}");
-            }
+            let file =
+                super::assist::read_points(points, "assistant points", AssistOptions::default().w_axis_mm, &nominal)?;
             let joints = match &a.assist_joints {
                 Some(p) => read_joints_csv(p)?,
                 None => Vec::new(),
@@ -154,6 +155,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             for w in &r.warnings {
                 eprintln!("warning: assistant points: {w}");
             }
+            super::assist::refuse_inconsistent(&r.failures, a.accept_inconsistent, points)?;
             Some(r)
         }
         None => {

@@ -1,8 +1,11 @@
-//! `prrcal import --nominal N.ron [--assist POINTS.csv] [--assist-joints Q.csv]
-//! [--assist-angles ROUNDS.csv] [--grid GRID.csv] [--validation V.csv] -o SESSION.ron`:
-//! a session from tracker exports. Every row goes in as a capture (readings with labels
-//! prrcal does not know too: kept, not used); the derived results are computed and stored.
-//! The files carry no capture times, so the captures have none (`at: None`).
+//! `prrcal import --nominal N.ron [--assist POINTS] [--assist-joints Q.csv]
+//! [--assist-angles ROUNDS.csv] [--grid GRID.csv | --grid-points RAW --grid-plan JOINTS.csv]
+//! [--validation V.csv | --validation-points RAW --validation-plan J.csv] -o SESSION.ron`:
+//! a session from tracker exports (any dialect the tracker reader knows). Every row goes in
+//! as a capture (readings with labels prrcal does not know too: kept, not used; grid moves
+//! given as raw platform points are kept as points, their poses fitted on replay); the
+//! derived results are computed and stored. The files carry no capture times, so the
+//! captures have none (`at: None`).
 
 use super::replay::{recompute_session, report};
 use anyhow::{Context, Result};
@@ -10,12 +13,13 @@ use clap::Args;
 use prrcal::export::params_file::{StageFile, parse_params_csv, parse_stage_ron};
 use prrcal::files::read_text;
 use prrcal::identify::Method;
+use prrcal::measure::grid_csv::points::{join_plan, read_grid_points, read_plan};
 use prrcal::measure::grid_csv::read_grid_csv;
 use prrcal::measure::rounds::read_angle_rounds;
-use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use prrcal::measure::tracker_csv::read_joints_csv;
 use prrcal::model::Params;
 use prrcal::session::record::{first_captures, from_campaign, record_assist, record_poses};
-use prrcal::session::{Bench, Session, Store, Timestamp};
+use prrcal::session::{Bench, Measured, Session, Store, Timestamp};
 use prrcal::sim::Campaign;
 use std::path::{Path, PathBuf};
 
@@ -24,9 +28,13 @@ pub struct ImportArgs {
     /// The stage as designed (.ron stage file or .csv parameter table)
     #[arg(long)]
     pub nominal: PathBuf,
-    /// Assistant points, `label,x_mm,y_mm[,z_mm]` (a label read n times: n rounds)
+    /// Assistant points: a tracker export (CSV, semicolon, tab or SpatialAnalyzer ASCII); a
+    /// label read n times (or in n groups): n rounds
     #[arg(long)]
     pub assist: Option<PathBuf>,
+    /// Use assistant points whose consistency checks fail far beyond their noise
+    #[arg(long)]
+    pub accept_inconsistent: bool,
     /// Joint readings at the assistant pose, `q1_mm,q2_mm,q3_mm`, one row per round
     #[arg(long)]
     pub assist_joints: Option<PathBuf>,
@@ -39,6 +47,19 @@ pub struct ImportArgs {
     /// Validation moves (same columns as the grid)
     #[arg(long)]
     pub validation: Option<PathBuf>,
+    /// Grid moves as the tracker recorded them: P, C1, C2, C3 per move (tracker frame),
+    /// numbered by a move column, a group per move (T001, ...) or names P_1, C1_1, ...
+    #[arg(long, requires = "grid_plan", conflicts_with = "grid")]
+    pub grid_points: Option<PathBuf>,
+    /// The plan the grid moves were commanded from (`prrcal plan -o`, or a grid file): row k is move k
+    #[arg(long, requires = "grid_points")]
+    pub grid_plan: Option<PathBuf>,
+    /// Validation moves as raw platform points (as --grid-points)
+    #[arg(long, requires = "validation_plan", conflicts_with = "validation")]
+    pub validation_points: Option<PathBuf>,
+    /// The plan the validation moves were commanded from
+    #[arg(long, requires = "validation_points")]
+    pub validation_plan: Option<PathBuf>,
     /// Proceed without grid rows that do not parse (each is listed)
     #[arg(long)]
     pub skip_bad_rows: bool,
@@ -81,6 +102,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
     let files: Vec<String> = [Some(&a.nominal), a.assist.as_ref(), a.assist_joints.as_ref(), a.assist_angles.as_ref()]
         .into_iter()
         .chain([a.grid.as_ref(), a.validation.as_ref()])
+        .chain([a.grid_points.as_ref(), a.grid_plan.as_ref(), a.validation_points.as_ref(), a.validation_plan.as_ref()])
         .flatten()
         .map(|p| p.display().to_string())
         .collect();
@@ -90,16 +112,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
     s.choices.assist_params = a.assist_params.iter().map(|p| p.trim().to_string()).collect();
     let mut no_time = || None;
     let points = match &a.assist {
-        Some(p) => {
-            let f = read_tracker_csv(p)?;
-            for w in &f.warnings {
-                eprintln!("warning: {w}");
-            }
-            // Unknown labels too, in file order: kept in the session, not used.
-            let mut all: Vec<_> = f.readings.iter().chain(&f.set_aside).collect();
-            all.sort_by_key(|r| r.line);
-            all.into_iter().map(|r| r.point.clone()).collect()
-        }
+        Some(p) => assist_points(p, &s.stage.params(&a.nominal)?)?,
         None => Vec::new(),
     };
     let joints = match &a.assist_joints {
@@ -123,17 +136,74 @@ pub fn run(a: &ImportArgs) -> Result<()> {
             record_poses(&mut s, &g.observations, validation, &mut no_time);
         }
     }
+    record_point_moves(&mut s, a, &mut no_time)?;
     if s.capture_count() == 0 {
         return Err(super::BadInput(
-            "nothing to import: give at least one of --assist, --assist-angles, --grid, --validation".into(),
+            "nothing to import: give at least one of --assist, --assist-angles, --grid, --grid-points, --validation, \
+             --validation-points"
+                .into(),
         )
         .into());
     }
     let r = recompute_session(&s, None, &a.out)?;
+    if let (Some(p), Some(ar)) = (&a.assist, &r.assist) {
+        // Nothing is written from points that no noise explains, unless accepted.
+        super::assist::refuse_inconsistent(&ar.failures, a.accept_inconsistent, p)?;
+    }
     s.results = r.results.clone();
     Store::create(&a.out, &s)?;
     print!("{}", report(&a.out, &s, &r));
     println!("wrote {} ({} captures)", a.out.display(), s.capture_count());
+    Ok(())
+}
+
+/// The assistant points of a tracker export, every reading in file order (unknown labels too:
+/// kept in the session, not used), the file's dialect said and its scale checked.
+fn assist_points(path: &Path, nominal: &Params) -> Result<Vec<prrcal::measure::TrackerPoint>> {
+    let w_axis = prrcal::measure::assist::AssistOptions::default().w_axis_mm;
+    let f = super::assist::read_points(path, "assistant points", w_axis, nominal)?;
+    Ok(f.all_readings().into_iter().map(|r| r.point.clone()).collect())
+}
+
+/// Grid and validation moves given as raw platform points: each move of the points file joined
+/// with its plan row (target, joints commanded) and recorded with its points; the poses are
+/// fitted on replay in the world frame of the W points, to the as-built platform template.
+fn record_point_moves(s: &mut Session, a: &ImportArgs, clock: &mut impl FnMut() -> Option<Timestamp>) -> Result<()> {
+    for (points, plan, validation) in
+        [(&a.grid_points, &a.grid_plan, false), (&a.validation_points, &a.validation_plan, true)]
+    {
+        let (Some(points), Some(plan)) = (points, plan) else { continue };
+        if a.assist.is_none() {
+            return Err(super::BadInput(format!(
+                "{}: raw platform points need --assist (the W points give the world frame, P, C1 and C2 the \
+                 platform template the poses are fitted to)",
+                points.display()
+            ))
+            .into());
+        }
+        let g = read_grid_points(points)?;
+        eprintln!(
+            "read {} points {}: {}",
+            if validation { "validation" } else { "grid" },
+            points.display(),
+            g.summary()
+        );
+        for w in &g.warnings {
+            eprintln!("warning: {w}");
+        }
+        let (caps, notes) = join_plan(&g, points, &read_plan(plan)?, plan)?;
+        for n in notes {
+            eprintln!("note: {n}");
+        }
+        for c in caps {
+            let m = Measured::Points(c.points);
+            if validation {
+                s.record_validation(c.target, c.q, m, clock());
+            } else {
+                s.record_grid(c.target, c.q, m, clock());
+            }
+        }
+    }
     Ok(())
 }
 

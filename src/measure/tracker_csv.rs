@@ -126,6 +126,9 @@ pub struct TrackerFile {
     pub planar: bool,
     /// What the reader found.
     pub detected: Detected,
+    /// Every reading, known labels or not, in file order (a numbered name's readings in the
+    /// order of their numbers, in the places they hold in the file).
+    pub all: Vec<TrackerReading>,
 }
 
 impl TrackerFile {
@@ -136,9 +139,7 @@ impl TrackerFile {
 
     /// Every reading (known labels or not) in file order.
     pub fn all_readings(&self) -> Vec<&TrackerReading> {
-        let mut all: Vec<&TrackerReading> = self.readings.iter().chain(&self.set_aside).collect();
-        all.sort_by_key(|r| r.line);
-        all
+        self.all.iter().collect()
     }
 }
 
@@ -260,6 +261,7 @@ pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileErr
             point: TrackerPoint { label: r.label.clone(), x_mm: r.xyz[0], y_mm: r.xyz[1], z_mm: r.xyz[2] },
             line: r.line,
         };
+        out.all.push(reading.clone());
         if is_known_label(&r.label) { out.readings.push(reading) } else { out.set_aside.push(reading) }
     }
     let mut unknown: Vec<(String, Vec<usize>)> = Vec::new();

@@ -1,10 +1,11 @@
 //! The watched tracker file: on each tick, rows appended since the last look become
-//! captures. The file is re-read with the core CSV reader (files are small) and only
-//! complete lines count, so a row the tracker is still writing waits for the next tick.
+//! captures. The file is re-read with the core tracker reader (any dialect it knows; files
+//! are small) and only complete lines count, so a row the tracker is still writing waits for
+//! the next tick.
 
 use super::state::WatchState;
-use prrcal::files::CsvTable;
 use prrcal::measure::TrackerPoint;
+use prrcal::measure::tracker_csv::parse_tracker_rows;
 
 /// New complete rows since the last call, or an error naming the file, line and field.
 /// A file that does not exist yet is not an error: the tracker has not started.
@@ -26,20 +27,12 @@ pub fn poll(w: &mut WatchState) -> Result<Vec<TrackerPoint>, String> {
         Some(i) => &text[..=i],
         None => return Ok(Vec::new()),
     };
-    let table = CsvTable::parse(&w.path, complete, &["label", "x_mm", "y_mm"]).map_err(|e| e.to_string())?;
+    let (_, rows) = parse_tracker_rows(&w.path, complete).map_err(|e| e.to_string())?;
     let mut out = Vec::new();
-    for row in table.rows().skip(w.lines) {
-        let point = (|| {
-            Ok::<_, prrcal::files::FileError>(TrackerPoint {
-                label: row.required_text("label")?.to_string(),
-                x_mm: row.number("x_mm")?,
-                y_mm: row.number("y_mm")?,
-                z_mm: row.optional_number("z_mm")?.unwrap_or(0.0),
-            })
-        })();
+    for row in rows.into_iter().skip(w.lines) {
         w.lines += 1;
-        match point {
-            Ok(p) => out.push(p),
+        match row {
+            Ok(r) => out.push(r.point),
             Err(e) => {
                 w.offset = complete.len() as u64;
                 return Err(e.to_string());
@@ -76,5 +69,21 @@ mod tests {
         f.flush().unwrap();
         let e = poll(&mut w).unwrap_err();
         assert!(e.contains("line 5") && e.contains("x_mm"), "{e}");
+    }
+
+    #[test]
+    fn a_spatialanalyzer_export_is_watched_in_mm() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sa.txt");
+        let mut w = WatchState { path: path.clone(), offset: 0, lines: 0, columns: None };
+        let mut f = std::fs::File::create(&path).unwrap();
+        write!(f, "// Units: Inches\n// Collection Group Target X Y Z\nA R1 W_cso 1 0 0\nA R1 X_L_2 0,5 1").unwrap();
+        f.flush().unwrap();
+        let got = poll(&mut w).unwrap();
+        assert_eq!((got.len(), got[0].x_mm), (1, 25.4));
+        writeln!(f, " 0").unwrap();
+        f.flush().unwrap();
+        let got = poll(&mut w).unwrap();
+        assert_eq!((got[0].label.as_str(), got[0].x_mm), ("X_L", 12.7));
     }
 }
