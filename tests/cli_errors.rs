@@ -23,8 +23,11 @@ fn refused(c: &mut Command) -> String {
     String::from_utf8(out.stderr).unwrap()
 }
 
+/// `needle` is said exactly once in the error (the lines that say what was read, before it,
+/// name their file too).
 fn once(text: &str, needle: &str) {
-    assert_eq!(text.matches(needle).count(), 1, "`{needle}` said exactly once in:\n{text}");
+    let error: String = text.lines().filter(|l| !l.starts_with("read ")).collect::<Vec<_>>().join("\n");
+    assert_eq!(error.matches(needle).count(), 1, "`{needle}` said exactly once in:\n{text}");
 }
 
 fn mkfifo(path: &Path) {

@@ -24,9 +24,12 @@ pub struct CampaignFiles {
     /// The stage as designed (.ron stage file or .csv parameter table)
     #[arg(long)]
     pub nominal: PathBuf,
-    /// Assistant tracker points `label,x_mm,y_mm[,z_mm]` (a label read n times: n rounds)
+    /// Assistant tracker points, a tracker export in any dialect (a label read n times: n rounds)
     #[arg(long)]
     pub assist: Option<PathBuf>,
+    /// Use assistant points whose consistency checks fail far beyond their noise
+    #[arg(long)]
+    pub accept_inconsistent: bool,
     /// Joint readings at the assistant pose `q1_mm,q2_mm,q3_mm`, one row per round (gives d0)
     #[arg(long)]
     pub assist_joints: Option<PathBuf>,

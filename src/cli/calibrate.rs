@@ -13,7 +13,7 @@ use prrcal::identify::report::{identifiability_text, identification_text, valida
 use prrcal::identify::{IdentifyError, IdentifyInput, MIN_POSES, Method, PoseSigma, identify, tolerance, validate};
 use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
 use prrcal::measure::grid_csv::{GridFile, read_grid_csv};
-use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
+use prrcal::measure::tracker_csv::read_joints_csv;
 use prrcal::model::Params;
 use prrcal::model::kinematics::Prepared;
 use std::path::{Path, PathBuf};
@@ -118,10 +118,8 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let grid = checked_grid(&a.grid, &nominal, f.skip_bad_rows)?;
     let report = match &f.assist {
         Some(points) => {
-            let file = read_tracker_csv(points)?;
-            for w in &file.warnings {
-                eprintln!("warning: {w}");
-            }
+            let file =
+                super::assist::read_points(points, "assistant points", AssistOptions::default().w_axis_mm, &nominal)?;
             let joints = match &f.assist_joints {
                 Some(p) => read_joints_csv(p)?,
                 None => Vec::new(),
@@ -132,6 +130,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             for w in &r.warnings {
                 eprintln!("warning: assistant points: {w}");
             }
+            super::assist::refuse_inconsistent(&r.failures, f.accept_inconsistent, points)?;
             Some(r)
         }
         None => {
