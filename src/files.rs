@@ -286,6 +286,32 @@ pub fn chain_text(e: &anyhow::Error) -> String {
     error_chain_text(e.as_ref())
 }
 
+/// Write `bytes` to `path` atomically: a temporary file in the same folder, synced, then
+/// renamed over `path`, then the folder synced. A crash leaves the old file or the new one,
+/// never half of one. The file is created like any other (mode 0666 less the umask: 0644
+/// under the usual umask, readable by others), not with a temporary file's 0600.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
+    let result = (|| {
+        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        #[cfg(unix)]
+        std::fs::File::open(dir).and_then(|d| d.sync_all())?;
+        Ok(())
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        FileError::Io { path: path.to_path_buf(), error: e }
+    })
+}
+
 /// Format a float so that reading it back gives the same bits (Rust's shortest repr).
 pub fn exact(v: f64) -> String {
     format!("{v:?}")
@@ -333,6 +359,29 @@ mod tests {
         let e = std::str::from_utf8(&bytes).unwrap_err();
         let text = FileError::not_utf8(Path::new("f"), &bytes, e).to_string();
         assert_eq!(text, "f, line 2, byte 6 (column 3): not UTF-8 text (byte 0xff); save the file as UTF-8");
+    }
+
+    #[test]
+    fn write_atomic_replaces_whole_and_is_readable_by_others() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.csv");
+        std::fs::write(&p, "old").unwrap();
+        write_atomic(&p, b"new text").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new text");
+        // No temporary left beside it.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let umask_free = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+            // Whatever the umask, the group/other read bits follow it, not a 0600 temp file.
+            let probe = dir.path().join("probe");
+            std::fs::write(&probe, "").unwrap();
+            let plain = std::fs::metadata(&probe).unwrap().permissions().mode() & 0o777;
+            assert_eq!(umask_free, plain, "{umask_free:o} vs a plain file's {plain:o}");
+        }
+        let e = write_atomic(&dir.path().join("no/such/dir/x"), b"x").unwrap_err().to_string();
+        assert!(e.contains("no/such/dir/x"), "{e}");
     }
 
     #[test]

@@ -81,7 +81,51 @@ fn plan_writes_49_commands_and_a_galil_program() {
     assert!(table.starts_with("target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm\n"));
     assert_eq!(table.lines().count(), 50);
     let prog = std::fs::read_to_string(&g).unwrap();
-    assert_eq!(prog.lines().filter(|l| l.starts_with("PA ")).count(), 49);
+    // One loop over the targets, which are in the array file beside the program.
+    assert_eq!(prog.lines().filter(|l| l.starts_with("PA ")).count(), 1);
+    assert!(prog.lines().count() < 80 && prog.lines().all(|l| l.len() <= 80 && !l.contains(';')));
+    let arrays = std::fs::read_to_string(dir.path().join("grid.arrays.csv")).unwrap();
+    assert!(arrays.starts_with("QA,QB,QC\n"));
+    assert_eq!(arrays.lines().count(), 1 + 49 + 1);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let plain = dir.path().join("plain");
+        std::fs::write(&plain, "").unwrap();
+        let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        for p in [&j, &g] {
+            assert_eq!(mode(p), mode(&plain), "{} is not created like a plain file", p.display());
+        }
+    }
+}
+
+#[test]
+fn plan_refuses_a_program_beyond_the_controller_memory_and_writes_the_ik() {
+    let dir = tempfile::tempdir().unwrap();
+    let (j, g, ik) = (dir.path().join("j.csv"), dir.path().join("g.dmc"), dir.path().join("ik.dmc"));
+    prrcal()
+        .args(["plan", "--step", "0.25", "--orientations", "57,60,63", "-o"])
+        .arg(&j)
+        .arg("--galil")
+        .arg(&g)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("24000").and(predicate::str::contains("split the plan")));
+    assert!(!g.exists());
+    prrcal()
+        .args(["plan", "-o"])
+        .arg(&j)
+        .args(["--galil"])
+        .arg(&g)
+        .args(["--wait-input", "4", "--trigger-output", "2", "--galil-ik"])
+        .arg(&ik)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("#IKQ"));
+    let prog = std::fs::read_to_string(&g).unwrap();
+    assert!(prog.contains("\nAI 4\n") && prog.contains("\nSB 2\n"));
+    let ik = std::fs::read_to_string(&ik).unwrap();
+    assert!(ik.contains("#IKQ") && ik.lines().all(|l| l.len() <= 80 && !l.contains(';')));
 }
 
 #[test]

@@ -7,9 +7,11 @@
 use super::replay::{recompute_session, report};
 use anyhow::{Context, Result};
 use clap::Args;
+use prrcal::export::galil::log::read_encoder_log;
 use prrcal::export::params_file::{StageFile, parse_params_csv, parse_stage_ron};
 use prrcal::files::read_text;
 use prrcal::identify::Method;
+use prrcal::measure::GridObservation;
 use prrcal::measure::grid_csv::read_grid_csv;
 use prrcal::measure::rounds::read_angle_rounds;
 use prrcal::measure::tracker_csv::{read_joints_csv, read_tracker_csv};
@@ -39,6 +41,20 @@ pub struct ImportArgs {
     /// Validation moves (same columns as the grid)
     #[arg(long)]
     pub validation: Option<PathBuf>,
+    /// The Galil grid program's encoder log (`PRR T n a b c` lines): the joints the grid
+    /// moves reached, target n for the n-th move of --grid
+    #[arg(long, requires = "grid")]
+    pub galil_log: Option<PathBuf>,
+    /// The encoder log of the validation run, for the moves of --validation
+    #[arg(long, requires = "validation")]
+    pub validation_galil_log: Option<PathBuf>,
+    /// Encoder counts per mm of the logs
+    #[arg(long, default_value_t = 20_000.0)]
+    pub log_counts_per_mm: f64,
+    /// Largest distance between a logged joint and the commanded one (mm) before the log
+    /// is taken for another run or order
+    #[arg(long, default_value_t = 0.05)]
+    pub log_tolerance_mm: f64,
     /// Proceed without grid rows that do not parse (each is listed)
     #[arg(long)]
     pub skip_bad_rows: bool,
@@ -120,7 +136,8 @@ pub fn run(a: &ImportArgs) -> Result<()> {
             for e in &g.skipped {
                 eprintln!("skipped: {e}");
             }
-            record_poses(&mut s, &g.observations, validation, &mut no_time);
+            let moves = reached_joints(a, validation, &g.observations)?;
+            record_poses(&mut s, &moves, validation, &mut no_time);
         }
     }
     if s.capture_count() == 0 {
@@ -135,6 +152,25 @@ pub fn run(a: &ImportArgs) -> Result<()> {
     print!("{}", report(&a.out, &s, &r));
     println!("wrote {} ({} captures)", a.out.display(), s.capture_count());
     Ok(())
+}
+
+/// The grid (or validation) moves with the joints their encoder log says they reached, when
+/// a log is given; the moves as read otherwise.
+fn reached_joints(a: &ImportArgs, validation: bool, moves: &[GridObservation]) -> Result<Vec<GridObservation>> {
+    let log = if validation { &a.validation_galil_log } else { &a.galil_log };
+    let Some(path) = log else { return Ok(moves.to_vec()) };
+    for (name, v) in [("--log-counts-per-mm", a.log_counts_per_mm), ("--log-tolerance-mm", a.log_tolerance_mm)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(super::BadInput(format!("{name} {v}: expected a positive number")).into());
+        }
+    }
+    let log = read_encoder_log(path)?;
+    let (out, notes) = log.apply(moves, a.log_counts_per_mm, a.log_tolerance_mm, a.skip_bad_rows)?;
+    for n in &notes {
+        eprintln!("skipped: {n}");
+    }
+    eprintln!("{}: joints of {} moves from the encoder log", path.display(), out.len());
+    Ok(out)
 }
 
 /// `prrcal simulate --session`: a simulated campaign as a session, every capture stamped

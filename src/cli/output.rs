@@ -4,7 +4,6 @@
 use super::args::ImageFormat;
 use anyhow::{Context, Result};
 use prrcal::analysis::figures::{Figure, render_png, render_svg};
-use std::io::Write;
 use std::path::Path;
 
 /// Fixed decimals without a "-0.000" for values that round to zero.
@@ -14,15 +13,9 @@ pub fn fixed(v: f64, decimals: usize) -> String {
 }
 
 /// Write bytes to `path` by a temporary file in the same folder, synced, then renamed:
-/// a crash never leaves half a file where a good one was.
+/// a crash never leaves half a file where a good one was (0644 under the usual umask).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut tmp =
-        tempfile::NamedTempFile::new_in(dir).with_context(|| format!("creating a file in {}", dir.display()))?;
-    tmp.write_all(bytes).with_context(|| format!("writing {}", path.display()))?;
-    tmp.as_file().sync_all().with_context(|| format!("writing {}", path.display()))?;
-    tmp.persist(path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    prrcal::files::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
 fn ensure_dir(dir: &Path) -> Result<()> {

@@ -1,11 +1,15 @@
-//! `prrcal plan [--radius MM] [--step MM] [--orientations DEG,..] [--params FILE] -o JOINTS.csv`:
-//! a checked grid plan as a joint-command table (and a Galil DMC program on request).
+//! `prrcal plan [--radius MM] [--step MM] [--orientations DEG,..] [--params FILE] -o JOINTS.csv
+//! [--galil PROG.dmc [--wait-input N [--trigger-output M] | --wait-host]] [--galil-ik IK.dmc]`:
+//! a checked grid plan as a joint-command table, and on request a Galil DMC program (with
+//! its target arrays in `PROG.arrays.csv`) and the calibrated IK as a DMC subroutine.
 
 use super::BadInput;
 use super::args::params_arg;
-use anyhow::{Context, Result};
+use super::output::write_atomic;
+use anyhow::Result;
 use clap::Args;
-use prrcal::export::galil::{GalilOptions, galil_program};
+use prrcal::export::galil::ik::dmc_ik;
+use prrcal::export::galil::{DMC40X0_ARRAY_ELEMENTS, GalilOptions, TrackerWait, write_galil};
 use prrcal::export::joints_table::joints_table_csv;
 use prrcal::measure::grid_plan::GridPlan;
 use prrcal::model::workspace::DEFAULT_MAX_COND;
@@ -31,12 +35,34 @@ pub struct PlanArgs {
     /// Joint-command table to write (CSV)
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
-    /// Also write a Galil DMC motion program here
+    /// Also write a Galil DMC motion program here (its target arrays beside it, NAME.arrays.csv)
     #[arg(long)]
     pub galil: Option<PathBuf>,
     /// Encoder counts per mm for the Galil program (the paper's encoders: 20000)
     #[arg(long, default_value_t = 20_000.0)]
     pub counts_per_mm: f64,
+    /// Axis letters of chains 1, 2, 3
+    #[arg(long, default_value = "ABC")]
+    pub axes: String,
+    /// Wait after each move settles, before the encoders are logged (ms); without
+    /// --wait-input or --wait-host the tracker's measuring time
+    #[arg(long, default_value_t = 3000)]
+    pub settle_ms: u32,
+    /// Wait at each target for this digital input (the tracker's "done"), high then low
+    #[arg(long, conflicts_with = "wait_host")]
+    pub wait_input: Option<u32>,
+    /// With --wait-input: hold this output high while waiting (the tracker's trigger)
+    #[arg(long, requires = "wait_input")]
+    pub trigger_output: Option<u32>,
+    /// Wait at each target until the host sends HOSTGO=1 (the program prints PRR WAIT n)
+    #[arg(long)]
+    pub wait_host: bool,
+    /// Array elements of the controller (DMC-40x0: 24000)
+    #[arg(long, default_value_t = DMC40X0_ARRAY_ELEMENTS)]
+    pub array_elements: usize,
+    /// Also write the calibrated IK (of --params) as a DMC subroutine #IKQ here
+    #[arg(long)]
+    pub galil_ik: Option<PathBuf>,
 }
 
 pub fn run(a: &PlanArgs) -> Result<()> {
@@ -62,12 +88,35 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         ))
         .into());
     }
-    std::fs::write(&a.out, joints_table_csv(&report.accepted))
-        .with_context(|| format!("writing {}", a.out.display()))?;
+    write_atomic(&a.out, joints_table_csv(&report.accepted).as_bytes())?;
     if let Some(g) = &a.galil {
-        let opt = GalilOptions { counts_per_mm: a.counts_per_mm, ..Default::default() };
-        let prog = galil_program(&report.accepted, &opt).map_err(|e| BadInput(e.to_string()))?;
-        std::fs::write(g, prog).with_context(|| format!("writing {}", g.display()))?;
+        let wait = match (a.wait_input, a.wait_host) {
+            (Some(input), _) => TrackerWait::Input { input, trigger: a.trigger_output },
+            (None, true) => TrackerWait::Host,
+            (None, false) => TrackerWait::Fixed,
+        };
+        let opt = GalilOptions {
+            counts_per_mm: a.counts_per_mm,
+            axes: a.axes.clone(),
+            settle_ms: a.settle_ms,
+            wait,
+            array_elements: a.array_elements,
+            ..Default::default()
+        };
+        // A refusal (range, array memory) is the operator's to fix: exit 2 with the reason.
+        let written = write_galil(g, &report.accepted, &opt).map_err(|e| match e {
+            prrcal::files::FileError::Bad { msg, .. } => anyhow::Error::from(BadInput(msg)),
+            other => anyhow::Error::from(other),
+        })?;
+        for (what, p) in written {
+            println!("{what}: {}", p.display());
+        }
+    }
+    if let Some(ik) = &a.galil_ik {
+        let theta0 = a.orientations.iter().sum::<f64>() / a.orientations.len().max(1) as f64;
+        let text = dmc_ik(&params, theta0, a.counts_per_mm, &a.axes).map_err(|e| BadInput(e.to_string()))?;
+        write_atomic(ik, text.as_bytes())?;
+        println!("calibrated IK subroutine (#IKQ about theta {theta0} deg): {}", ik.display());
     }
     println!(
         "{} targets commandable, {} rejected; longest joint move {:.3} mm; written to {}",

@@ -146,7 +146,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     ];
     for (name, text) in files {
         let p = out.join(name);
-        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+        super::output::write_atomic(&p, text.as_bytes())?;
     }
     println!(
         "{}, seed {}: {} assistant readings ({} rounds), {} grid poses, {} validation poses, {} targets rejected; written to {}",

@@ -277,7 +277,7 @@ pub fn save_params(path: &Path, name: &str, p: &Params) -> Result<(), FileError>
     } else {
         stage_ron(&StageFile::from_params(name, p))
     };
-    std::fs::write(path, text).map_err(|e| FileError::io(path, e))
+    crate::files::write_atomic(path, text.as_bytes())
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@ use super::effects::save;
 use crate::tui::action::Action;
 use crate::tui::derive;
 use crate::tui::state::{App, Tone};
-use prrcal::export::galil::{GalilOptions, galil_program};
+use prrcal::export::galil::{GalilOptions, write_galil};
 use prrcal::export::joints_table::joints_table_csv;
 use prrcal::export::params_file::save_params;
 
@@ -48,11 +48,8 @@ fn export_all(app: &mut App) {
         Err(e) => app.export.error = Some(format!("{}: {e}", joints.display())),
     }
     let dmc = app.config.beside_session("dmc");
-    match galil_program(&plan.moves, &GalilOptions::default()) {
-        Ok(text) => match std::fs::write(&dmc, text) {
-            Ok(()) => app.export.written.push(("Galil motion program".into(), dmc)),
-            Err(e) => app.export.error = Some(format!("{}: {e}", dmc.display())),
-        },
+    match write_galil(&dmc, &plan.moves, &GalilOptions::default()) {
+        Ok(written) => app.export.written.extend(written),
         Err(e) => app.export.error = Some(format!("Galil program: {e}")),
     }
     app.say(Tone::Good, "saved and exported");

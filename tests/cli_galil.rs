@@ -1,0 +1,83 @@
+//! The Galil path at the bench, as the real binary: a grid's encoder log imported as the
+//! joints the moves reached.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn prrcal() -> Command {
+    let mut c = Command::cargo_bin("prrcal").unwrap();
+    c.env("NO_COLOR", "1");
+    c
+}
+
+fn nominal() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/nominal.ron")
+}
+
+/// The commanded joints of a grid file (q1_mm..q3_mm are columns 4-6).
+fn commanded(grid: &str) -> Vec<[f64; 3]> {
+    grid.lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            [c[3], c[4], c[5]]
+        })
+        .collect()
+}
+
+#[test]
+fn import_takes_the_grid_joints_from_the_encoder_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "5", "--out"]).arg(d).assert().success();
+    let grid = std::fs::read_to_string(d.join("grid.csv")).unwrap();
+    let q = commanded(&grid);
+    // What the controller prints: a prompt, the frame, each target a few counts off.
+    let mut log = format!(":PRR BEGIN {}\n", q.len());
+    let mut reached = Vec::new();
+    for (k, qk) in q.iter().enumerate() {
+        let c: Vec<i64> = (0..3).map(|j| (qk[j] * 20_000.0).round() as i64 + ((k + 2 * j) % 7) as i64 - 3).collect();
+        log += &format!("PRR T {:05} {:010} {:010} {:010}\n", k + 1, c[0], c[1], c[2]);
+        reached.push(c);
+    }
+    log += &format!("PRR END {}\n:\n", q.len());
+    std::fs::write(d.join("grid.log"), &log).unwrap();
+    let s = d.join("s.ron");
+    prrcal()
+        .args(["import", "--nominal"])
+        .arg(nominal())
+        .arg("--grid")
+        .arg(d.join("grid.csv"))
+        .arg("--galil-log")
+        .arg(d.join("grid.log"))
+        .arg("-o")
+        .arg(&s)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(format!("joints of {} moves from the encoder log", q.len())));
+    let session = prrcal::session::read_session(&s).unwrap();
+    assert_eq!(session.captures.grid.len(), q.len());
+    for (cap, c) in session.captures.grid.iter().zip(&reached) {
+        let want: Vec<f64> = c.iter().map(|v| *v as f64 / 20_000.0).collect();
+        assert_eq!(cap.q_mm.to_vec(), want);
+    }
+    // A log of another run (moves out of order) is refused, naming the log's line.
+    let mut lines: Vec<String> = log.lines().map(str::to_string).collect();
+    lines[1] = lines[1].replace("PRR T 00001", "PRR T 00002");
+    lines[2] = lines[2].replace("PRR T 00002", "PRR T 00001");
+    std::fs::write(d.join("bad.log"), lines.join("\n")).unwrap();
+    prrcal()
+        .args(["import", "--nominal"])
+        .arg(nominal())
+        .arg("--grid")
+        .arg(d.join("grid.csv"))
+        .arg("--galil-log")
+        .arg(d.join("bad.log"))
+        .arg("-o")
+        .arg(d.join("t.ron"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("bad.log, line 3").and(predicate::str::contains("not of the same run")));
+    assert!(!d.join("t.ron").exists());
+}
