@@ -12,7 +12,8 @@
 //! - `IF` and `ENDIF` balanced;
 //! - `DM` arrays: at most 30, at most 24,000 elements in all (DMC-40x0);
 //! - a program that moves (`BG`) has `#POSERR` and `#LIMSWI` handlers that stop the axes
-//!   (`ST`) and report (`MG`), and logs the encoders of the three axes (`MG` of `_TP`).
+//!   (`ST`) and report (`MG`), and logs the encoders of the three axes (`MG` of `_TP`)
+//!   outside those handlers.
 
 use super::{DMC_LINE_CHARS, DMC40X0_ARRAY_ELEMENTS, DMC40X0_ARRAYS, DMC40X0_PROGRAM_LINES};
 use std::collections::{HashMap, HashSet};
@@ -168,9 +169,11 @@ pub fn check_program(text: &str) -> Vec<String> {
                 bad.push(format!("#{h} does not stop the axes (ST) and report (MG)"));
             }
         }
-        let logs = lines.iter().any(|l| {
+        // The log of the moves, not the report of an error handler.
+        let logs = lines.iter().zip(&handler_of_line).any(|(l, h)| {
             let l = l.trim();
-            l.starts_with("MG ") && l.matches("_TP").count() >= 3
+            let in_handler = h.as_deref().is_some_and(|h| ["POSERR", "LIMSWI", "CMDERR"].contains(&h));
+            !in_handler && l.starts_with("MG ") && l.matches("_TP").count() >= 3
         });
         if !logs {
             bad.push("no MG of the three encoders (_TP) after the moves".into());
