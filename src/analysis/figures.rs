@@ -7,7 +7,7 @@
 
 use super::colormap::{self, legend_ticks, tick_labels};
 use super::gesi::{Gesi, Output};
-use super::maps::{ErrorCurves, ErrorMap, MapQuantity, ScalarField};
+use super::maps::{ErrorCurves, ErrorMap, MapQuantity, PoseError, ScalarField};
 use crate::model::{N_PARAMS, PER_CHAIN, ParamKind};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -48,6 +48,63 @@ pub enum Figure<'a> {
     GesiBars { gesi: &'a Gesi, signed: bool, title: String },
     /// Errors along the grid order (Figs. 16, 18): four panels.
     Curves { curves: &'a ErrorCurves, title: String },
+    /// The four panels in um and arcsec (the report's units), each on the colour scale
+    /// given (display units), or its own range when `None`.
+    PanelsUm { map: &'a ErrorMap, title: String, scale: Option<[(f64, f64); 4]> },
+    /// The error curves in um and arcsec.
+    CurvesUm { curves: &'a ErrorCurves, title: String },
+}
+
+/// An error in the report's units: um for dx, dy, |dp|; arcsec for dtheta.
+pub fn display_value(q: MapQuantity, e: &PoseError) -> f64 {
+    match q {
+        MapQuantity::Dtheta => e.dtheta.to_degrees() * 3600.0,
+        _ => q.value(e) * 1e3,
+    }
+}
+
+/// Label of a quantity in the report's units.
+pub fn display_label(q: MapQuantity) -> &'static str {
+    match q {
+        MapQuantity::Dx => "dx (um)",
+        MapQuantity::Dy => "dy (um)",
+        MapQuantity::Dp => "|dp| = sqrt(dx² + dy²) (um)",
+        MapQuantity::Dtheta => "dθ (arcsec)",
+    }
+}
+
+/// One quantity of a map in the report's units.
+pub fn display_field(map: &ErrorMap, q: MapQuantity) -> ScalarField {
+    let mut f = map.field(q);
+    f.values = map.cells.iter().map(|c| c.map(|e| display_value(q, &e))).collect();
+    f.label = display_label(q).to_string();
+    f
+}
+
+/// The colour scale of each quantity (report units) that covers every map given: signed
+/// quantities symmetric about zero, |dp| from zero. `None` when no map has a value.
+pub fn shared_scale(maps: &[&ErrorMap]) -> Option<[(f64, f64); 4]> {
+    let mut out = [(0.0, 0.0); 4];
+    for (k, q) in MapQuantity::ALL.into_iter().enumerate() {
+        let (lo, hi) = maps
+            .iter()
+            .flat_map(|m| m.cells.iter().flatten().map(move |e| display_value(q, e)))
+            .fold(None, |acc: Option<(f64, f64)>, v| Some(acc.map_or((v, v), |(a, b)| (a.min(v), b.max(v)))))?;
+        out[k] = if q == MapQuantity::Dp { (0.0, hi) } else { colormap::symmetric(lo, hi) };
+    }
+    Some(out)
+}
+
+/// An axis tick: `decimals` decimals and never `-0` (a value that rounds to zero prints
+/// as zero).
+pub fn tick_text(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
+}
+
+/// Decimals for the ticks of an axis spanning `lo..hi` (about 10 ticks).
+fn axis_decimals(lo: f64, hi: f64) -> usize {
+    colormap::decimals_for(colormap::nice_step(hi - lo, 10))
 }
 
 /// Default size of a figure (pixels).
@@ -112,14 +169,34 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Resu
     match fig {
         Figure::Heatmap { field, title, overlays } => {
             let area = titled(root, title)?;
-            heatmap(&area, field, None, overlays)
+            heatmap(&area, field, None, overlays, None)
+        }
+        Figure::PanelsUm { map, title, scale } => {
+            let area = titled(root, title)?;
+            let panels = area.split_evenly((2, 2));
+            for (k, (panel, q)) in panels.iter().zip(MapQuantity::ALL).enumerate() {
+                let letter = ["a", "b", "c", "d"][k];
+                let range = scale.map(|s| s[k]);
+                heatmap(panel, &display_field(map, q), Some(&format!("{letter}  {}", display_label(q))), &[], range)?;
+            }
+            Ok(())
+        }
+        Figure::CurvesUm { curves, title } => {
+            let area = titled(root, title)?;
+            let panels = area.split_evenly((2, 2));
+            for (k, (panel, q)) in panels.iter().zip(MapQuantity::ALL).enumerate() {
+                let letter = ["a", "b", "c", "d"][k];
+                let v: Vec<f64> = curves.errors.iter().map(|e| display_value(q, e)).collect();
+                curve_values(panel, &v, display_label(q), &format!("{letter}  {}", display_label(q)))?;
+            }
+            Ok(())
         }
         Figure::MapPanels { map, title } => {
             let area = titled(root, title)?;
             let panels = area.split_evenly((2, 2));
             for (k, (panel, q)) in panels.iter().zip(MapQuantity::ALL).enumerate() {
                 let letter = ["a", "b", "c", "d"][k];
-                heatmap(panel, &map.field(q), Some(&format!("{letter}  {}", q.label())), &[])?;
+                heatmap(panel, &map.field(q), Some(&format!("{letter}  {}", q.label())), &[], None)?;
             }
             Ok(())
         }
@@ -191,9 +268,10 @@ fn heatmap<DB: DrawingBackend>(
     field: &ScalarField,
     caption: Option<&str>,
     overlays: &[Overlay],
+    range: Option<(f64, f64)>,
 ) -> Result<(), FigureError> {
-    let (lo, hi) = field.range().ok_or_else(|| FigureError::Empty(format!("{} has no value", field.label)))?;
-    let (lo, hi) = padded(lo, hi);
+    let own = field.range().ok_or_else(|| FigureError::Empty(format!("{} has no value", field.label)))?;
+    let (lo, hi) = padded(range.unwrap_or(own).0, range.unwrap_or(own).1);
     let (w, _) = area.dim_in_pixel();
     let bar_w = (w as f64 * 0.16).clamp(70.0, 130.0) as u32;
     let (plot_area, bar_area) = area.split_horizontally(w.saturating_sub(bar_w));
@@ -206,9 +284,14 @@ fn heatmap<DB: DrawingBackend>(
         b.caption(c, (FONT, 16));
     }
     let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(draw_err)?;
+    let (dx, dy) = (axis_decimals(x0, x1), axis_decimals(y0, y1));
+    let fx = move |v: &f64| tick_text(*v, dx);
+    let fy = move |v: &f64| tick_text(*v, dy);
     chart
         .configure_mesh()
         .disable_mesh()
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
         .x_desc("x (mm)")
         .y_desc("y (mm)")
         .label_style((FONT, 13))
@@ -365,7 +448,16 @@ fn curve_panel<DB: DrawingBackend>(
     q: MapQuantity,
     caption: &str,
 ) -> Result<(), FigureError> {
-    let v = c.values(q);
+    curve_values(area, &c.values(q), q.label(), caption)
+}
+
+/// One error curve: value per pose in the order measured.
+fn curve_values<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    v: &[f64],
+    y_desc: &str,
+    caption: &str,
+) -> Result<(), FigureError> {
     if v.is_empty() {
         return Err(FigureError::Empty("no points on the curve".into()));
     }
@@ -381,12 +473,15 @@ fn curve_panel<DB: DrawingBackend>(
         .y_label_area_size(60)
         .build_cartesian_2d(0.5..(n as f64 + 0.5), lo..hi)
         .map_err(draw_err)?;
-    let int = |v: &f64| format!("{v:.0}");
+    let int = |v: &f64| tick_text(*v, 0);
+    let dy = axis_decimals(lo, hi);
+    let fy = move |v: &f64| tick_text(*v, dy);
     chart
         .configure_mesh()
         .x_label_formatter(&int)
-        .x_desc("point (grid order)")
-        .y_desc(q.label())
+        .y_label_formatter(&fy)
+        .x_desc("pose (measuring order)")
+        .y_desc(y_desc)
         .label_style((FONT, 12))
         .axis_desc_style((FONT, 13))
         .draw()
@@ -445,6 +540,49 @@ mod tests {
         let (lo, hi) = m.range(MapQuantity::Dx).unwrap();
         for t in tick_labels(&legend_ticks(lo, hi, 6)) {
             assert!(svg.contains(&format!(">\n{t}\n<")), "tick {t} missing");
+        }
+    }
+
+    #[test]
+    fn ticks_never_print_minus_zero() {
+        assert_eq!(tick_text(-0.0001, 2), "0.00");
+        assert_eq!(tick_text(-0.0, 0), "0");
+        assert_eq!(tick_text(-0.5, 1), "-0.5");
+        // A curve straddling zero: no `-0` label in the drawing.
+        let obs: Vec<crate::measure::GridObservation> = (0..9)
+            .map(|k| {
+                let t = crate::model::Pose::from_deg(k as f64, 0.0, 60.0);
+                let d = 1e-4 * (k as f64 - 4.0);
+                let m = crate::model::Pose::new(t.x + d, t.y - d, t.theta + d * 1e-3);
+                crate::measure::GridObservation { target: t, q: crate::model::Joints([0.0; 3]), measured: m }
+            })
+            .collect();
+        let c = ErrorCurves::from_observations(&obs).unwrap();
+        let svg = render_svg(&Figure::CurvesUm { curves: &c, title: "t".into() }, DEFAULT_SIZE).unwrap();
+        for bad in [">\n-0\n<", ">\n-0.0\n<", ">\n-0.00\n<", ">\n-0.000\n<"] {
+            assert!(!svg.contains(bad), "{bad:?} in the curves");
+        }
+        assert!(svg.contains(">\ndx (um)\n<") && svg.contains(">\ndθ (arcsec)\n<"));
+    }
+
+    #[test]
+    fn shared_scale_covers_both_maps_and_is_used() {
+        let m = map();
+        let mut small = m.clone();
+        small.cells.iter_mut().flatten().for_each(|e| {
+            e.dx_mm *= 0.1;
+            e.dy_mm *= 0.1;
+            e.dtheta *= 0.1;
+        });
+        let s = shared_scale(&[&m, &small]).unwrap();
+        let (lo, hi) = m.range(MapQuantity::Dx).unwrap();
+        assert!((s[0].1 - 1e3 * lo.abs().max(hi.abs())).abs() < 1e-9);
+        assert_eq!(s[2].0, 0.0);
+        // The small map drawn on the shared scale has the big map's legend ticks.
+        let svg =
+            render_svg(&Figure::PanelsUm { map: &small, title: "t".into(), scale: Some(s) }, DEFAULT_SIZE).unwrap();
+        for t in tick_labels(&legend_ticks(s[0].0, s[0].1, 6)) {
+            assert!(svg.contains(&format!(">\n{t}\n<")), "tick {t} of the shared scale missing");
         }
     }
 

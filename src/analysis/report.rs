@@ -3,7 +3,9 @@
 //! stage, bench and tracker, assistant points and their consistency, the plan, the
 //! identification with its identifiability, before/after tables, maps, and a verdict.
 
-use super::figures::{DEFAULT_SIZE, Figure, FigureError, render_png, render_svg};
+use super::figures::{
+    DEFAULT_SIZE, Figure, FigureError, display_label, display_value, render_png, render_svg, shared_scale, tick_text,
+};
 use super::maps::{ErrorCurves, ErrorMap, MapQuantity, orientations};
 use super::region::Region;
 use crate::measure::GridObservation;
@@ -180,6 +182,21 @@ impl Doc {
         self.html.push_str("</table>\n");
     }
 
+    /// A boxed summary: a table with a heading, then lines of text under it.
+    fn card(&mut self, title: &str, head: &[&str], rows: &[Vec<String>], lines: &[String]) {
+        let _ = writeln!(self.md, "\n## {title}\n");
+        let md_before = self.md.len();
+        self.html.push_str("<div class=\"card\">");
+        let _ = writeln!(self.html, "<h2>{}</h2>", esc(title));
+        self.table(head, rows);
+        for l in lines {
+            let _ = writeln!(self.md, "{l}\n");
+            let _ = writeln!(self.html, "<p>{}</p>", esc(l));
+        }
+        self.html.push_str("</div>\n");
+        debug_assert!(self.md.len() > md_before);
+    }
+
     fn figure(&mut self, f: &ReportFigure) {
         let _ = writeln!(self.md, "![{}]({}.png)\n\n*{}* ([SVG]({}.svg))\n", f.caption, f.stem, f.caption, f.stem);
         // Inline SVG keeps the HTML self-contained; drop any XML prolog.
@@ -232,30 +249,163 @@ fn stats_rows(before: &ErrorStats, after: &ErrorStats) -> Vec<Vec<String>> {
     ]
 }
 
-/// Maps and curves of a set of observations: one four-panel map per orientation, one curve
-/// figure. Returns the figures and a line per orientation with the ranges.
-fn maps_of(obs: &[GridObservation], stem: &str, what: &str) -> Result<(Vec<ReportFigure>, Vec<String>), FigureError> {
+/// Maps and curves of a set of observations in um and arcsec: one four-panel map per
+/// orientation on the colour scale `scale` (shared with the other set, so that before and
+/// after compare at a glance), one curve figure. Returns the figures and a line per
+/// orientation with the ranges.
+fn maps_of(
+    obs: &[GridObservation],
+    stem: &str,
+    what: &str,
+    scale: Option<[(f64, f64); 4]>,
+) -> Result<(Vec<ReportFigure>, Vec<String>), FigureError> {
     let mut figs = Vec::new();
     let mut lines = Vec::new();
     for (k, theta) in orientations(obs).into_iter().enumerate() {
         let Ok(m) = ErrorMap::measured(obs, theta) else { continue };
         let title = format!("{what}, theta {:.2} deg", theta.to_degrees());
         let s = if k == 0 { stem.to_string() } else { format!("{stem}_{k}") };
-        figs.push(fig(&s, &title, &Figure::MapPanels { map: &m, title: title.clone() })?);
+        figs.push(fig(&s, &title, &Figure::PanelsUm { map: &m, title: title.clone(), scale })?);
         let r: Vec<String> = MapQuantity::ALL
             .iter()
             .map(|&q| {
-                let (lo, hi) = m.range(q).unwrap_or((0.0, 0.0));
-                format!("{} {lo:.4} to {hi:.4} {}", q.name(), q.unit())
+                let v: Vec<f64> = m.cells.iter().flatten().map(|e| display_value(q, e)).collect();
+                let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                format!("{} {} to {}", display_label(q), tick_text(lo, 1), tick_text(hi, 1))
             })
             .collect();
-        lines.push(format!("{title} ({} points): {}", m.len(), r.join("; ")));
+        lines.push(format!("{title} ({} poses): {}", m.len(), r.join("; ")));
     }
     if let Ok(c) = ErrorCurves::from_observations(obs) {
-        let title = format!("{what}: error curves along the grid order");
-        figs.push(fig(&format!("{stem}_curves"), &title, &Figure::Curves { curves: &c, title: title.clone() })?);
+        let title = format!("{what}: error per pose in the measuring order");
+        figs.push(fig(&format!("{stem}_curves"), &title, &Figure::CurvesUm { curves: &c, title: title.clone() })?);
     }
     Ok((figs, lines))
+}
+
+/// Every map of the observations (all orientations), for a shared colour scale.
+fn all_maps(obs: &[GridObservation]) -> Vec<ErrorMap> {
+    orientations(obs).into_iter().filter_map(|t| ErrorMap::measured(obs, t).ok()).collect()
+}
+
+/// What to do next, by the verdict's kind.
+fn action(kind: Verdict) -> &'static str {
+    match kind {
+        Verdict::NoiseFloor => {
+            "Use the calibrated parameters: export them (prrcal replay SESSION --export PARAMS.csv, or the TUI's step 8) and command the \
+             stage with them."
+        }
+        Verdict::ModelLimited => {
+            "Do not use the parameters yet: look for unmodelled effects (backlash, a bent guide, thermal drift) \
+             or bad captures, then measure again."
+        }
+        Verdict::PlanLimited => {
+            "Extend the plan (more orientations, a larger radius: prrcal advise), measure it and identify again."
+        }
+        Verdict::Undecided => "Complete the missing step named above, then build the report again.",
+    }
+}
+
+/// `RMS (max)` of a position and an orientation, as the card shows them.
+fn pos_orient(rms_um: f64, max_um: Option<f64>, rms_as: f64, max_as: Option<f64>) -> [String; 2] {
+    let m = |v: Option<f64>, u: &str| v.map_or(String::new(), |v| format!(" (max {v:.1} {u})"));
+    [format!("{rms_um:.1} um{}", m(max_um, "um")), format!("{rms_as:.1} arcsec{}", m(max_as, "arcsec"))]
+}
+
+/// The verdict first: position (um) and orientation (arcsec) of the measured after, the
+/// model residuals named as such, the uncalibrated stage, the noise floor, and the action.
+fn summary_card(d: &mut Doc, s: &Session, kind: Verdict, verdict_line: &str) {
+    let l3 = s.stage.params(std::path::Path::new("")).map_or(28.0, |p| p.chains[0].l3);
+    let (floor_um, floor_arcsec) = noise_floor(s.tracker_sigma_um, l3);
+    let stats =
+        |e: &ErrorStats| pos_orient(e.rms_dp_um, Some(e.max_dp_um), e.rms_dtheta_arcsec, Some(e.max_dtheta_arcsec));
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    let mut row = |what: String, v: [String; 2]| rows.push(vec![what, v[0].clone(), v[1].clone()]);
+    match &s.results.validation {
+        Some(v) => {
+            match &v.measured_after {
+                Some(a) => row(
+                    format!(
+                        "measured after: {} validation poses commanded with the calibrated parameters, measured - target",
+                        a.moves
+                    ),
+                    stats(a),
+                ),
+                None => row(
+                    format!(
+                        "measured after: none (the {} validation poses were commanded with the {} parameters)",
+                        v.moves, v.commanded_with
+                    ),
+                    ["-".into(), "-".into()],
+                ),
+            }
+            row(
+                format!("before: the uncalibrated stage at those {} poses, measured - FK(nominal, q)", v.before.moves),
+                stats(&v.before),
+            );
+            row(
+                "model residual at the validation poses, measured - FK(calibrated, q) (a cross-check, not accuracy)"
+                    .into(),
+                stats(&v.model_residual),
+            );
+        }
+        None => row("measured after: no validation poses yet".into(), ["-".into(), "-".into()]),
+    }
+    if let Some(id) = &s.results.identification {
+        row(
+            format!("model residual on the grid ({} poses), measured - FK(calibrated, q)", id.poses),
+            stats(&id.residuals_after),
+        );
+    }
+    row(
+        format!("tracker noise floor of one measured pose ({} um per coordinate)", s.tracker_sigma_um),
+        pos_orient(floor_um, None, floor_arcsec, None),
+    );
+    let lines = vec![format!("Verdict: {verdict_line}"), format!("Action: {}", action(kind))];
+    d.card("Summary", &["RMS per pose (max)", "position, dp", "orientation, dθ"], &rows, &lines);
+}
+
+/// The world frame as built (model.md) and how far the assistant points lie off its plane:
+/// the z spread says how flat the set-up is.
+fn world_frame_text(s: &Session) -> String {
+    let mean = |label: &str| {
+        let v: Vec<[f64; 3]> = s
+            .captures
+            .assist_points
+            .iter()
+            .filter(|c| c.point.label == label)
+            .map(|c| [c.point.x_mm, c.point.y_mm, c.point.z_mm])
+            .collect();
+        (!v.is_empty())
+            .then(|| std::array::from_fn::<f64, 3, _>(|k| v.iter().map(|p| p[k]).sum::<f64>() / v.len() as f64))
+    };
+    let def = "World frame: origin at W_cso, x axis toward W_csx, y axis toward W_csy made orthogonal to x \
+               (Gram-Schmidt), z = x cross y; built from the mean over rounds of each W point. Every point is \
+               expressed in it and its x, y are used.";
+    let (Some(o), Some(x), Some(y)) = (mean("W_cso"), mean("W_csx"), mean("W_csy")) else {
+        return format!(
+            "{def} This session has no W points: coordinates are taken as exported (already in the world frame)."
+        );
+    };
+    let Ok(f) = crate::measure::world_frame::WorldFrame::from_points(o, x, y) else {
+        return format!("{def} The W points of this session do not span a frame.");
+    };
+    let z: Vec<f64> = s
+        .captures
+        .assist_points
+        .iter()
+        .map(|c| f.to_world([c.point.x_mm, c.point.y_mm, c.point.z_mm])[2] * 1e3)
+        .collect();
+    let rms = (z.iter().map(|v| v * v).sum::<f64>() / z.len().max(1) as f64).sqrt();
+    let (lo, hi) = z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    format!(
+        "{def} Out-of-plane z of the {} assistant readings in this frame: RMS {rms:.1} um, from {} to {} um \
+         (how flat the set-up is; the model is planar).",
+        z.len(),
+        super::figures::tick_text(lo, 1),
+        super::figures::tick_text(hi, 1)
+    )
 }
 
 /// Build the report of a session. `name` titles it (the session file's name, say).
@@ -263,9 +413,9 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
     let mut d = Doc::default();
     let mut figures = Vec::new();
     let nominal = s.stage.params(std::path::Path::new(name)).unwrap_or_else(|_| Params::nominal());
-    let (_, verdict_line) = verdict(s);
+    let (kind, verdict_line) = verdict(s);
     d.h(1, &format!("Calibration report: {name}"));
-    d.p(&format!("Verdict: {verdict_line}"));
+    summary_card(&mut d, s, kind, &verdict_line);
 
     d.h(2, "Stage");
     d.p(&format!(
@@ -293,6 +443,7 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
     }
 
     d.h(2, "Assistant points");
+    d.p(&world_frame_text(s));
     let mut by_label: BTreeMap<&str, Vec<[f64; 3]>> = BTreeMap::new();
     for c in &s.captures.assist_points {
         by_label.entry(c.point.label.as_str()).or_default().push([c.point.x_mm, c.point.y_mm, c.point.z_mm]);
@@ -402,13 +553,16 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
             match &v.measured_after {
                 Some(after) => {
                     d.p(&format!(
-                        "Validation on {} moves commanded with the calibrated parameters. Before: the uncalibrated                          stage at these moves (measured - FK(nominal, q)). Measured after: measured - target, what                          the bench sees of the calibrated stage.",
+                        "Validation on {} poses commanded with the calibrated parameters. Before: the uncalibrated \
+                         stage at these poses (measured - FK(nominal, q)). Measured after: measured - target, what \
+                         the bench sees of the calibrated stage.",
                         v.moves
                     ));
                     d.table(&["statistic", "before", "measured after", "unit"], &stats_rows(&v.before, after));
                 }
                 None => d.p(&format!(
-                    "Validation on {} moves commanded with the {} parameters: no measured after (drive the moves with                      the calibrated parameters).",
+                    "Validation on {} poses commanded with the {} parameters: no measured after (drive the moves \
+                     with the calibrated parameters).",
                     v.moves, v.commanded_with
                 )),
             }
@@ -420,7 +574,8 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
                     None => ("model residual", &v.model_residual),
                 };
                 d.p(&format!(
-                    "The identification predicted RMS |dp| {pred:.1} um and dtheta {pred_t:.1} arcsec at these moves                      from its covariance (tracker noise included); {what} {:.1} um, {:.1} arcsec.",
+                    "The identification predicted RMS |dp| {pred:.1} um and dtheta {pred_t:.1} arcsec at these \
+                     poses from its covariance (tracker noise included); {what} {:.1} um, {:.1} arcsec.",
                     shown.rms_dp_um, shown.rms_dtheta_arcsec
                 ));
             }
@@ -430,8 +585,21 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
     }
 
     d.h(2, "Maps");
+    // Before (grid, nominal parameters) and the validation moves on one colour scale.
+    let (grid_maps, val_maps) = (all_maps(&grid), all_maps(&val));
+    let scale = shared_scale(&grid_maps.iter().chain(&val_maps).collect::<Vec<_>>());
+    let commanded = s.results.validation.as_ref().map_or("other", |v| v.commanded_with.as_str());
+    if !(grid.is_empty() && val.is_empty()) {
+        d.p(&format!(
+            "Errors are measured - target per pose (the platform's pose fitted to its points), dx, dy and |dp| \
+             in um, dθ in arcsec. The before maps (grid moves, nominal parameters) and the validation maps \
+             share one colour scale per quantity{}.",
+            if commanded == "calibrated" { " (the validation moves are the calibrated stage's)" } else { "" }
+        ));
+    }
     if !grid.is_empty() {
-        let (f, lines) = maps_of(&grid, "grid", "Measured errors at the grid moves (nominal parameters)")?;
+        let (f, lines) =
+            maps_of(&grid, "grid", "Before: the uncalibrated stage at the grid moves (nominal parameters)", scale)?;
         d.list(&lines);
         for x in &f {
             d.figure(x);
@@ -439,9 +607,12 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
         figures.extend(f);
     }
     if !val.is_empty() {
-        let commanded = s.results.validation.as_ref().map_or("other", |v| v.commanded_with.as_str());
-        let what = format!("Measured errors at the validation moves (commanded with the {commanded} parameters)");
-        let (f, lines) = maps_of(&val, "validation", &what)?;
+        let what = if commanded == "calibrated" {
+            "After: the calibrated stage at the validation moves (measured after)".to_string()
+        } else {
+            format!("Validation moves commanded with the {commanded} parameters (not the calibrated stage)")
+        };
+        let (f, lines) = maps_of(&val, "validation", &what, scale)?;
         d.list(&lines);
         for x in &f {
             d.figure(x);
@@ -450,12 +621,13 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
     }
     if let Some(id) = &s.results.identification {
         // What the identified stage does when driven with the nominal parameters, over the
-        // whole reachable workspace: what the calibration corrects.
+        // whole reachable workspace: what the calibration corrects (its own colour scale).
         let region =
             Region::workspace_with_step(s.stage.theta0_deg.to_radians(), 2.0).unwrap_or_else(|_| Region::paper_grid());
         if let Ok(m) = ErrorMap::exact(&nominal, &id.params.params(), &region) {
             let title = "Identified model: errors with nominal parameters over the reachable workspace".to_string();
-            let f = fig("identified_workspace", &title, &Figure::MapPanels { map: &m, title: title.clone() })?;
+            let f =
+                fig("identified_workspace", &title, &Figure::PanelsUm { map: &m, title: title.clone(), scale: None })?;
             d.figure(&f);
             figures.push(f);
         }
@@ -471,7 +643,7 @@ pub fn build(s: &Session, name: &str) -> Result<Report, FigureError> {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\
          body{{font-family:sans-serif;max-width:1060px;margin:2em auto;padding:0 1em;color:#222}}\
          table{{border-collapse:collapse;margin:0.5em 0}}td,th{{border:1px solid #bbb;padding:2px 8px;text-align:right}}\
-         th{{background:#eee}}figure{{margin:1em 0}}figure svg{{max-width:100%;height:auto}}</style></head>\n<body>\n{}</body></html>\n",
+         th{{background:#eee}}.card{{border:2px solid #444;border-radius:6px;padding:0 1em 0.5em;margin:1em 0;background:#f8f8f4}}figure{{margin:1em 0}}figure svg{{max-width:100%;height:auto}}</style></head>\n<body>\n{}</body></html>\n",
         esc(&format!("Calibration report: {name}")),
         d.html
     );
@@ -494,6 +666,72 @@ mod tests {
         assert_eq!(stems, ["grid", "grid_curves", "validation", "validation_curves"]);
         assert!(r.verdict.starts_with("No verdict"), "{}", r.verdict);
         assert!(r.markdown.contains(&format!("{} grid moves captured, {} usable", c.grid.len(), c.grid.len())));
+    }
+
+    fn shipped(name: &str) -> Session {
+        crate::session::read_session(std::path::Path::new(&format!("{}/sessions/{name}", env!("CARGO_MANIFEST_DIR"))))
+            .unwrap()
+    }
+
+    #[test]
+    fn the_summary_card_comes_first_with_position_orientation_floor_and_action() {
+        let s = shipped("fig4-seed1.ron");
+        let r = build(&s, "fig4-seed1.ron").unwrap();
+        let md = &r.markdown;
+        let card = md.find("## Summary").expect("a summary card");
+        assert!(card < md.find("## Stage").unwrap(), "the card is not first");
+        let card_text = &md[card..md.find("## Stage").unwrap()];
+        let v = s.results.validation.as_ref().unwrap();
+        let after = v.measured_after.as_ref().unwrap();
+        for needle in [
+            "measured after".to_string(),
+            "model residual".into(),
+            "noise floor".into(),
+            "Action:".into(),
+            format!("{:.1} um", after.rms_dp_um),
+            format!("{:.1} arcsec", after.rms_dtheta_arcsec),
+            r.verdict.clone(),
+        ] {
+            assert!(card_text.contains(&needle), "card lacks {needle}:\n{card_text}");
+        }
+        assert!(r.html.find("class=\"card\"").unwrap() < r.html.find("<h2>Stage</h2>").unwrap());
+    }
+
+    #[test]
+    fn figures_in_um_on_a_shared_scale_without_minus_zero_and_the_frame_stated() {
+        let s = shipped("fig4-seed1.ron");
+        let r = build(&s, "fig4-seed1.ron").unwrap();
+        assert!(r.markdown.contains("World frame: origin at W_cso"));
+        assert!(r.markdown.contains("Out-of-plane z of the"), "z spread not stated");
+        let val = r.figures.iter().find(|f| f.stem == "validation").unwrap();
+        assert!(val.caption.contains("calibrated stage"), "{}", val.caption);
+        let grid = r.figures.iter().find(|f| f.stem == "grid").unwrap();
+        // One colour scale: the legend tick labels of the two maps are the same.
+        let ticks = |svg: &str| -> Vec<String> {
+            svg.split(">\n").filter_map(|t| t.split_once("\n<").map(|(a, _)| a.to_string())).collect()
+        };
+        let (tg, tv) = (ticks(&grid.svg), ticks(&val.svg));
+        let legend = |t: &[String]| -> Vec<String> {
+            t.iter()
+                .filter(|x| x.parse::<f64>().is_ok())
+                .cloned()
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .collect()
+        };
+        let (lg, lv) = (legend(&tg), legend(&tv));
+        assert_eq!(lg, lv, "grid and validation figures are not on one scale");
+        for f in &r.figures {
+            for t in ticks(&f.svg) {
+                assert!(
+                    !(t.starts_with("-0") && t.trim_start_matches('-').chars().all(|c| c == '0' || c == '.')),
+                    "{} has tick {t}",
+                    f.stem
+                );
+            }
+            assert!(!f.svg.contains("(mm)\n<") || f.svg.contains("x (mm)"), "{}: an error in mm", f.stem);
+            assert!(!ticks(&f.svg).iter().any(|t| t == "dx (mm)" || t == "dθ (deg)"), "{}: not in um/arcsec", f.stem);
+        }
     }
 
     #[test]
