@@ -81,3 +81,39 @@ fn import_takes_the_grid_joints_from_the_encoder_log() {
         .stderr(predicate::str::contains("bad.log, line 3").and(predicate::str::contains("not of the same run")));
     assert!(!d.join("t.ron").exists());
 }
+
+/// Exports are created like any plain file (0644 under the usual umask), not with a
+/// temporary file's 0600; the session file too.
+#[cfg(unix)]
+#[test]
+fn report_plan_and_session_files_are_readable_by_others() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let plain = d.join("plain");
+    std::fs::write(&plain, "").unwrap();
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    let want = mode(&plain);
+    prrcal()
+        .args(["simulate", "--scenario", "fig4", "--seed", "3", "--session"])
+        .arg(d.join("s.ron"))
+        .assert()
+        .success();
+    prrcal().arg("report").arg(d.join("s.ron")).arg("-o").arg(d.join("rep")).assert().success();
+    prrcal().args(["plan", "-o"]).arg(d.join("j.csv")).arg("--galil").arg(d.join("g.dmc")).assert().success();
+    let mut files = vec![d.join("s.ron"), d.join("j.csv"), d.join("g.dmc"), d.join("g.arrays.csv")];
+    files.extend(std::fs::read_dir(d.join("rep")).unwrap().map(|e| e.unwrap().path()));
+    assert!(files.len() > 8);
+    for f in files {
+        assert_eq!(mode(&f), want, "{} is {:o}, a plain file {want:o}", f.display(), mode(&f));
+    }
+    // Nothing temporary left behind.
+    let left: Vec<_> = std::fs::read_dir(d.join("rep"))
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().to_string_lossy().into_owned();
+            n.contains(".tmp").then_some(n)
+        })
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
