@@ -237,7 +237,7 @@ fn stats_rows(before: &ErrorStats, after: &ErrorStats) -> Vec<Vec<String>> {
     let row =
         |name: &str, b: f64, a: f64, unit: &str| vec![name.into(), format!("{b:.1}"), format!("{a:.1}"), unit.into()];
     vec![
-        vec!["moves".into(), before.moves.to_string(), after.moves.to_string(), String::new()],
+        vec!["poses".into(), before.moves.to_string(), after.moves.to_string(), String::new()],
         row("mean dx", before.mean_dx_um, after.mean_dx_um, "um"),
         row("mean dy", before.mean_dy_um, after.mean_dy_um, "um"),
         row("RMS dx", before.rms_dx_um, after.rms_dx_um, "um"),

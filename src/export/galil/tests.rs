@@ -271,11 +271,11 @@ fn the_emulator_evaluates_left_to_right_in_fixed_point() {
     assert!(e.exec("T").unwrap_err().contains("range"));
 }
 
-/// The workspace of the issue: P within 15 mm of the origin, theta0 +- 3 deg.
-fn workspace() -> Vec<Pose> {
+/// The workspace of the issue: P within 15 mm of the origin, theta0 +- `dt` deg.
+fn workspace(dt: f64) -> Vec<Pose> {
     let mut v = Vec::new();
     for it in -2..=2 {
-        let theta = 60.0 + 1.5 * it as f64;
+        let theta = 60.0 + dt / 2.0 * it as f64;
         for iy in -15..=15 {
             for ix in -15..=15 {
                 let (x, y) = (ix as f64 + 0.123, iy as f64 - 0.377);
@@ -301,12 +301,16 @@ fn calibrated_like() -> Params {
 #[test]
 fn controller_ik_matches_the_f64_ik_over_r15_and_3_deg() {
     let cpm = 20_000.0;
-    for (name, p) in [("nominal", Params::nominal()), ("calibrated-like", calibrated_like())] {
+    for (name, p, dt) in [
+        ("nominal", Params::nominal(), 3.0),
+        ("calibrated-like", calibrated_like(), 3.0),
+        ("calibrated-like, +-6 deg", calibrated_like(), 6.0),
+    ] {
         let text = dmc_ik(&p, 60.0, cpm, "ABC").unwrap();
         checked(&text);
         let mut emu = Emu::new(&text, "ABC", servo);
         let (mut max_um, mut sum2, mut n, mut unreachable) = (0.0f64, 0.0, 0usize, 0usize);
-        for pose in workspace() {
+        for pose in workspace(dt) {
             emu.set("IKX", pose.x);
             emu.set("IKY", pose.y);
             emu.set("IKT", pose.theta_deg());
@@ -331,7 +335,7 @@ fn controller_ik_matches_the_f64_ik_over_r15_and_3_deg() {
         }
         let rms = (sum2 / n as f64).sqrt();
         eprintln!(
-            "DMC IK ({name}): {} joint values over r15 +-3 deg, max {max_um:.4} um, RMS {rms:.4} um ({unreachable} poses out of reach)",
+            "DMC IK ({name}): {} joint values over r15 +-{dt} deg, max {max_um:.4} um, RMS {rms:.4} um ({unreachable} poses out of reach)",
             n
         );
         assert!(n > 3000);
