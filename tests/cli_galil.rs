@@ -80,6 +80,21 @@ fn import_takes_the_grid_joints_from_the_encoder_log() {
         .code(2)
         .stderr(predicate::str::contains("bad.log, line 3").and(predicate::str::contains("not of the same run")));
     assert!(!d.join("t.ron").exists());
+    // The validation run's log goes with --validation; a log of the grid run does not fit it.
+    prrcal()
+        .args(["import", "--nominal"])
+        .arg(nominal())
+        .arg("--grid")
+        .arg(d.join("grid.csv"))
+        .arg("--validation")
+        .arg(d.join("validation.csv"))
+        .arg("--validation-galil-log")
+        .arg(d.join("grid.log"))
+        .arg("-o")
+        .arg(d.join("v.ron"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("grid.log"));
 }
 
 /// Exports are created like any plain file (0644 under the usual umask), not with a
