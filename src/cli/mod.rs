@@ -84,7 +84,7 @@ pub enum Command {
     /// Monte Carlo accuracy of every identification method on simulated campaigns.
     Accuracy(accuracy::AccuracyArgs),
     /// A session file from tracker exports (assistant points, joints, angle rounds, grid, validation).
-    Import(import::ImportArgs),
+    Import(Box<import::ImportArgs>),
     /// Recompute every result of a session from its raw captures; --check compares with the stored ones.
     Replay(replay::ReplayArgs),
     /// The step-by-step workbench (also what `prrcal` with no arguments opens): resume

@@ -331,7 +331,7 @@ pub fn save_params(path: &Path, name: &str, p: &Params) -> Result<(), FileError>
 /// [`save_params`], saying what the file is (method, date, session, residual, sigma, version).
 pub fn save_params_about(path: &Path, name: &str, p: &Params, about: Option<&ParamsAbout>) -> Result<(), FileError> {
     let text = params_text(path, name, p, about);
-    std::fs::write(path, text).map_err(|e| FileError::io(path, e))
+    crate::files::write_atomic(path, text.as_bytes())
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use super::input::form_key;
 use crate::tui::action::Action;
 use crate::tui::derive;
 use crate::tui::state::{App, ExportBasis, FormEvent, IdentifyView, Tone};
-use prrcal::export::galil::{GalilOptions, galil_program};
+use prrcal::export::galil::{GalilOptions, write_galil};
 use prrcal::export::joints_table::joints_table_csv;
 use prrcal::export::params_file::{ParamsAbout, save_params_about};
 use prrcal::model::PER_CHAIN;
@@ -86,11 +86,8 @@ fn export_all(app: &mut App) {
     }
     let dmc = app.config.beside_session("dmc");
     let options = GalilOptions { counts_per_mm: counts, ..GalilOptions::default() };
-    match galil_program(&plan.moves, &options) {
-        Ok(text) => match std::fs::write(&dmc, text) {
-            Ok(()) => app.export.written.push((format!("Galil motion program ({counts} counts/mm)"), dmc)),
-            Err(e) => app.export.error = Some(format!("{}: {e}", dmc.display())),
-        },
+    match write_galil(&dmc, &plan.moves, &options) {
+        Ok(written) => app.export.written.extend(written),
         Err(e) => app.export.error = Some(format!("Galil program: {e}")),
     }
     app.export.based_on = Some(ExportBasis {
