@@ -421,9 +421,11 @@ pub fn judge(input: &VerdictInput) -> Result<Verdict, NoVerdict> {
             if pos_ok && theta_ok {
                 return Ok(finish(
                     Action::Accept,
-                    "At the tracker's noise floor in position and orientation: the measured after is within \
-                     1.5 x the floors."
-                        .to_string(),
+                    format!(
+                        "At the tracker's noise floor in position and orientation: the measured after is within \
+                         {FLOOR_FACTOR} x the floors (grid model residual RMS {:.1} um, {:.1} arcsec).",
+                        fit.rms_dp_um, fit.rms_dtheta_arcsec
+                    ),
                 ));
             }
             if model_over {
