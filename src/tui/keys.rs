@@ -303,6 +303,12 @@ pub fn footer_hints(mode: Mode) -> Vec<(&'static str, &'static str)> {
         .collect()
 }
 
+/// The action a key may take while the screen is `small` (behind "terminal too small"
+/// only quitting works: nothing happens that the operator cannot see).
+pub fn gate(small: bool, a: Action) -> Option<Action> {
+    (!small || a == Action::Quit).then_some(a)
+}
+
 /// What Enter does on a step (outside editing).
 pub fn enter_what(step: Step) -> &'static str {
     match step {
@@ -371,6 +377,13 @@ mod tests {
         assert_eq!(dispatch(Mode::Normal(Step::Plan), &shifted), Some(Action::Help));
         assert_eq!(dispatch(Mode::Normal(Step::Plan), &press(KeyCode::Char('7'))), Some(Action::GoTo(Step::Validate)));
         assert_eq!(dispatch(Mode::Normal(Step::Plan), &press(KeyCode::Up)), Some(Action::Up));
+    }
+
+    #[test]
+    fn behind_too_small_only_quit_acts() {
+        assert_eq!(gate(true, Action::Confirm), None);
+        assert_eq!(gate(true, Action::Quit), Some(Action::Quit));
+        assert_eq!(gate(false, Action::Confirm), Some(Action::Confirm));
     }
 
     #[test]

@@ -82,7 +82,12 @@ where
         for input in batch {
             match input {
                 Input::Key(k) => {
-                    if let Some(a) = keys::dispatch(app.mode(), &k) {
+                    // Behind "terminal too small" keys do nothing but quit.
+                    let small = terminal
+                        .size()
+                        .map(|s| s.width < view::MIN_WIDTH || s.height < view::MIN_HEIGHT)
+                        .unwrap_or(false);
+                    if let Some(a) = keys::dispatch(app.mode(), &k).and_then(|a| keys::gate(small, a)) {
                         update::update(app, a);
                     }
                 }

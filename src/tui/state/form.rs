@@ -121,6 +121,9 @@ pub struct Form {
     pub editing: Option<String>,
     /// The last validation failure: (field index, message). Shown in place.
     pub error: Option<(usize, String)>,
+    /// The edit buffer still holds the old value (or placeholder) untouched: the first
+    /// character typed replaces it, Backspace edits it.
+    pub fresh: bool,
 }
 
 /// What a key did to a form.
@@ -136,7 +139,7 @@ pub enum FormEvent {
 
 impl Form {
     pub fn new(fields: Vec<Field>) -> Form {
-        Form { fields, cursor: 0, editing: None, error: None }
+        Form { fields, cursor: 0, editing: None, error: None, fresh: false }
     }
 
     pub fn is_editing(&self) -> bool {
@@ -183,6 +186,7 @@ impl Form {
                 FieldKind::Choice { .. } => FormEvent::Activated,
                 _ => {
                     self.editing = Some(self.fields[i].text.clone());
+                    self.fresh = true;
                     FormEvent::Unchanged
                 }
             },
@@ -196,13 +200,27 @@ impl Form {
 
     pub fn input(&mut self, ch: char) {
         if let Some(b) = &mut self.editing {
+            if std::mem::take(&mut self.fresh) {
+                b.clear();
+            }
             b.push(ch);
         }
     }
 
     pub fn delete_char(&mut self) {
+        self.fresh = false;
         if let Some(b) = &mut self.editing {
             b.pop();
+        }
+    }
+
+    /// The accepted range of a number field, in words (for beside the field).
+    pub fn range_hint(&self, i: usize) -> Option<String> {
+        match self.fields.get(i)?.kind {
+            FieldKind::Number { min, max, unit } | FieldKind::NumberList { min, max, unit } => {
+                Some(format!("{min} .. {max} {unit}"))
+            }
+            _ => None,
         }
     }
 
@@ -233,6 +251,17 @@ mod tests {
         assert_eq!(f.confirm(), FormEvent::Changed(0));
         assert_eq!(f.fields[0].value(), Some(12.5));
         assert!(f.error.is_none());
+        // Enter on a value, then typing: the typed number replaces it (no "12.57").
+        f.confirm();
+        f.input('7');
+        assert_eq!(f.editing.as_deref(), Some("7"));
+        // Backspace first edits the old value instead.
+        f.cancel();
+        f.confirm();
+        f.delete_char();
+        f.input('5');
+        assert_eq!(f.editing.as_deref(), Some("12.5"));
+        assert_eq!(f.range_hint(0).as_deref(), Some("0.5 .. 18 mm"));
     }
 
     #[test]

@@ -60,7 +60,12 @@ pub fn form_lines<'a>(form: &'a Form, theme: &Theme, cursor: Cursor) -> Vec<Line
             },
         };
         let label = Span::styled(format!("{:>w$} ", f.label), if here { theme.selected } else { theme.dim });
-        out.push(Line::from(vec![label, value, Span::styled(format!(" {}", f.unit()), theme.dim)]));
+        let mut spans = vec![label, value, Span::styled(format!(" {}", f.unit()), theme.dim)];
+        // The accepted range beside the selected number, so the error is never a surprise.
+        if here && let Some(r) = form.range_hint(i) {
+            spans.push(Span::styled(format!("  ({r})"), theme.dim));
+        }
+        out.push(Line::from(spans));
         if let Some((k, msg)) = &form.error
             && *k == i
         {
