@@ -60,17 +60,19 @@ pub fn form_lines<'a>(form: &'a Form, theme: &Theme, cursor: Cursor) -> Vec<Line
             },
         };
         let label = Span::styled(format!("{:>w$} ", f.label), if here { theme.selected } else { theme.dim });
-        let mut spans = vec![label, value, Span::styled(format!(" {}", f.unit()), theme.dim)];
-        // The accepted range beside the selected number, so the error is never a surprise.
-        if here && let Some(r) = form.range_hint(i) {
-            spans.push(Span::styled(format!("  ({r})"), theme.dim));
-        }
-        out.push(Line::from(spans));
+        out.push(Line::from(vec![label, value, Span::styled(format!(" {}", f.unit()), theme.dim)]));
         if let Some((k, msg)) = &form.error
             && *k == i
         {
             out.push(Line::styled(format!("{:>w$} {msg}", "!"), theme.bad));
         }
+    }
+    // The selected number's accepted range on the row its error would take (never both).
+    if active
+        && form.error.is_none()
+        && let Some(r) = form.range_hint(form.cursor)
+    {
+        out.push(Line::styled(format!("{:>w$} {r}", "range"), theme.dim));
     }
     out
 }
