@@ -27,16 +27,21 @@ pub mod plan_fields {
     pub const RADIUS: &str = "radius";
     pub const STEP: &str = "step";
     pub const THETAS: &str = "orientations";
+    pub const ACCEPT: &str = ">>";
 }
 
 impl PlanStep {
     pub fn new() -> PlanStep {
+        let mut form = Form::new(vec![
+            Field::number(plan_fields::RADIUS, 10.0, "mm", 0.5, 30.0),
+            Field::number(plan_fields::STEP, 2.5, "mm", 0.25, 20.0),
+            Field::number_list(plan_fields::THETAS, "60", "deg", -180.0, 180.0),
+            Field::choice(plan_fields::ACCEPT, &["accept"], 0),
+        ]);
+        // On "accept": one Enter takes the suggested plan (Up edits it).
+        form.cursor = form.fields.len() - 1;
         PlanStep {
-            form: Form::new(vec![
-                Field::number(plan_fields::RADIUS, 10.0, "mm", 0.5, 30.0),
-                Field::number(plan_fields::STEP, 2.5, "mm", 0.25, 20.0),
-                Field::number_list(plan_fields::THETAS, "60", "deg", -180.0, 180.0),
-            ]),
+            form,
             view: None,
             exported: None,
             visited: false,

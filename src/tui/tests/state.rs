@@ -101,7 +101,7 @@ fn moves_need_a_world_frame_and_help_closes_on_any_key() {
 fn plan_fields_validate_inline_and_replan() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
-    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Confirm]);
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Up, Action::Up, Action::Confirm]);
     assert!(app.editing());
     act(&mut app, &[Action::DeleteChar, Action::DeleteChar, Action::Input('x'), Action::Confirm]);
     assert!(app.plan.form.error.as_ref().unwrap().1.contains("not a number"));
@@ -149,7 +149,7 @@ fn a_resumed_session_keeps_the_grid_plan_and_checks_it() {
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
     // The plan at three orientations instead of the default one, then a capture (which saves).
-    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Down, Action::Down, Action::Confirm]);
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Confirm]);
     act(&mut app, &[Action::DeleteChar, Action::DeleteChar]);
     act(&mut app, &"57,60,63".chars().map(Action::Input).collect::<Vec<_>>());
     act(&mut app, &[Action::Confirm]);
@@ -314,6 +314,7 @@ fn the_plan_advisor_predicts_accuracy_off_the_ui_thread_and_goes_stale_on_change
     let (inside, ws) = (fused.inside_rms_um.unwrap(), fused.workspace_rms_um.unwrap());
     assert!(inside > 0.0 && inside < 10.0 && ws >= inside, "{fused:?}");
     // A new radius makes the figures stale.
+    act(&mut app, &vec![Action::Up; 3]);
     act(&mut app, &[Action::Confirm, Action::DeleteChar, Action::DeleteChar, Action::Input('8'), Action::Confirm]);
     assert!(app.plan.advice.is_none());
 }
@@ -589,27 +590,22 @@ fn a_default_calibration_takes_under_60_keystrokes() {
     use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, _) = saved_app(dir.path());
-    let mut presses = 0usize;
-    let mut press = |app: &mut App, code: KeyCode| {
-        presses += 1;
+    let press = |app: &mut App, code: KeyCode| {
         if let Some(a) = keys::dispatch(app.mode(), &KeyEvent::new(code, KeyModifiers::NONE)) {
             update(app, a);
             run_jobs_inline(app);
         }
     };
-    // Step 1 start, 2 measure, Tab 3 measure, Tab 4 (plan as suggested), Tab 5 run, Tab 6
-    // identify, Tab 7 measure, Tab 8 export.
-    press(&mut app, KeyCode::Enter);
-    press(&mut app, KeyCode::Enter);
-    press(&mut app, KeyCode::Tab);
-    press(&mut app, KeyCode::Enter);
-    press(&mut app, KeyCode::Tab);
-    for _ in 0..3 {
-        press(&mut app, KeyCode::Tab);
+    // Enter alone, as the footer offers it: each step does its work, then the next Enter
+    // accepts it and moves on (step 4's suggested plan is accepted with one Enter).
+    let mut presses = 0usize;
+    let mut steps = Vec::new();
+    while !path.with_file_name("s.params.csv").exists() && presses < 100 {
         press(&mut app, KeyCode::Enter);
+        presses += 1;
+        steps.push(app.step);
     }
-    press(&mut app, KeyCode::Tab);
-    press(&mut app, KeyCode::Enter);
+    assert!(steps.contains(&Step::Plan) && steps.contains(&Step::Identify), "{steps:?}");
     assert!(app.world.complete() && app.assist.complete() && app.moves.complete() && app.validate.complete());
     assert!(app.verdict.is_ok(), "{:?}", app.verdict);
     assert!(path.with_file_name("s.params.csv").exists(), "{:?}", app.export.error);

@@ -12,7 +12,11 @@ pub fn plan_step(app: &mut App, action: Action) {
         Action::Export => export_joint_table(app),
         Action::Advise => start_advisor(app),
         other => {
-            if let Some(FormEvent::Changed(_)) = form_key(&mut app.plan.form, &other) {
+            let event = form_key(&mut app.plan.form, &other);
+            if event == Some(FormEvent::Activated) {
+                return super::advance(app);
+            }
+            if let Some(FormEvent::Changed(_)) = event {
                 refresh_plan(app);
                 // A choice is in the file from the moment it is made (once there is a file).
                 if app.session.confirmed {
