@@ -303,6 +303,39 @@ pub fn footer_hints(mode: Mode) -> Vec<(&'static str, &'static str)> {
         .collect()
 }
 
+/// The footer's hints that do something in the App as it stands: pause only with a run
+/// going or paused, undo only with a capture to undo, skip and redo only with targets, the
+/// assistant value only with a result, the joint table only with a plan.
+pub fn working_hints(app: &super::state::App) -> Vec<(&'static str, &'static str)> {
+    let mode = app.mode();
+    let Mode::Normal(step) = mode else { return footer_hints(mode) };
+    let captured = match step {
+        Step::WorldFrame => app.world.captured(),
+        Step::Assist => app.assist.captured(),
+        Step::Moves => app.moves.measured(),
+        Step::Validate => app.validate.measured(),
+        _ => 0,
+    };
+    let targets = !app.move_step(super::state::Phase::of_step(step)).targets.is_empty();
+    let on_accept = app.plan.form.cursor + 1 == app.plan.form.fields.len();
+    footer_hints(mode)
+        .into_iter()
+        .map(|(label, what)| match label {
+            "Enter" if app.enter_moves_on() => (label, "next step"),
+            "Enter" if step == Step::Plan && on_accept => (label, "accept the plan"),
+            _ => (label, what),
+        })
+        .filter(|(label, _)| match *label {
+            "p" => app.running.is_some() || app.paused,
+            "u" => captured > 0,
+            "s" | "r" => targets,
+            "a" => app.identify.view.is_some(),
+            "e" if step == Step::Plan => app.plan.view.is_some(),
+            _ => true,
+        })
+        .collect()
+}
+
 /// The action a key may take while the screen is `small` (behind "terminal too small"
 /// only quitting works: nothing happens that the operator cannot see).
 pub fn gate(small: bool, a: Action) -> Option<Action> {

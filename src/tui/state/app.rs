@@ -299,6 +299,17 @@ impl App {
         }
     }
 
+    /// Is this step done, so that Enter moves on instead of doing it again?
+    pub fn enter_moves_on(&self) -> bool {
+        let done = self.step_state(self.step) == StepState::Done && self.running.is_none();
+        match self.step {
+            Step::WorldFrame | Step::Assist | Step::Moves | Step::Validate => done,
+            // Identify: done and current (a stale or missing result is identified again).
+            Step::Identify => done && self.stale.identify.is_none(),
+            _ => false,
+        }
+    }
+
     /// Number the next capture.
     pub fn stamp(&mut self) -> Stamp {
         let seq = self.next_seq.max(1);

@@ -531,6 +531,36 @@ fn an_undo_after_identifying_marks_the_identification_stale_until_it_runs_again(
 }
 
 #[test]
+fn the_title_says_saved_only_once_the_file_exists() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut app, path, _) = saved_app(dir.path());
+    assert!(!app.on_disk && !path.exists());
+    act(&mut app, &[Action::Confirm]);
+    assert!(app.on_disk && path.exists());
+}
+
+#[test]
+fn the_footer_lists_only_keys_that_work_here() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm]);
+    let labels = |app: &App| keys::working_hints(app).into_iter().map(|(l, _)| l).collect::<Vec<_>>();
+    assert!(!labels(&app).contains(&"u") && !labels(&app).contains(&"p"), "{:?}", labels(&app));
+    act(&mut app, &[Action::Confirm]);
+    assert!(labels(&app).contains(&"u"), "a capture to undo: {:?}", labels(&app));
+    assert!(keys::working_hints(&app).contains(&("Enter", "next step")), "the W points are done: Enter moves on");
+}
+
+#[test]
+fn a_validation_undo_updates_the_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = calibrated(dir.path(), true);
+    let n = app.verdict.as_ref().unwrap().accuracy.poses;
+    act(&mut app, &[Action::Undo]);
+    assert_eq!(app.verdict.as_ref().unwrap().accuracy.poses, n - 1, "the verdict follows the undo");
+}
+
+#[test]
 fn the_verdict_is_there_after_identify_and_after_validation() {
     use prrcal::analysis::verdict::Figure;
     let dir = tempfile::tempdir().unwrap();

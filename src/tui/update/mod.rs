@@ -76,7 +76,7 @@ fn apply(app: &mut App, action: Action) {
         Action::NextStep => go_to(app, app.step.next()),
         Action::PrevStep => go_to(app, app.step.prev()),
         Action::GoTo(s) => go_to(app, s),
-        Action::Confirm if !app.editing() && done_here(app) => advance(app),
+        Action::Confirm if !app.editing() && app.enter_moves_on() => advance(app),
         other => match app.step {
             Step::Session => session::session_step(app, other),
             Step::WorldFrame | Step::Assist => points::point_step(app, other),
@@ -94,18 +94,6 @@ pub fn advance(app: &mut App) {
     let next = app.step.next();
     if next != app.step {
         go_to(app, next);
-    }
-}
-
-/// Is this step done, so that Enter moves on instead of doing it again?
-fn done_here(app: &App) -> bool {
-    use super::state::StepState;
-    let done = app.step_state(app.step) == StepState::Done && app.running.is_none();
-    match app.step {
-        Step::WorldFrame | Step::Assist | Step::Moves | Step::Validate => done,
-        // Identify: done and current (a stale or missing result is identified again).
-        Step::Identify => done && app.stale.identify.is_none(),
-        _ => false,
     }
 }
 

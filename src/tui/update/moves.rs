@@ -153,6 +153,12 @@ pub fn refresh_moves(app: &mut App, phase: Phase) {
     if phase == Phase::Validation {
         app.validate.map = Some(derive::move_map("|dp| after", &app.validate));
         refresh_validation(app);
+        // A capture withdrawn or redone by hand (no run going): the session's validation
+        // summary, and so the verdict, follow at once.
+        if app.running.is_none() && app.identify.view.is_some() {
+            let input = super::identify::identify_input(app);
+            push_job(app, JobKind::Recompute, 1, Work::Recompute(input));
+        }
     } else {
         app.moves.map = Some(derive::move_map("|dp| before", &app.moves));
     }

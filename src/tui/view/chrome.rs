@@ -82,7 +82,7 @@ pub fn status(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
 pub fn footer(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     // `?` first, so that the way to every other key is always on screen; then the table's
     // order, as many as fit.
-    let mut hints = keys::footer_hints(app.mode());
+    let mut hints = keys::working_hints(app);
     if let Some(i) = hints.iter().position(|(k, _)| *k == "?") {
         let h = hints.remove(i);
         hints.insert(0, h);
