@@ -111,3 +111,31 @@ fn manual_entry_shows_each_number_checked_in_place() {
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| insta::assert_snapshot!("manual_entry_error_80x24", screen(&app, 80, 24)));
 }
+
+/// A "check" on step 6: its whole reason is readable at 80x24 and 120x40 (wrapped, not cut),
+/// with rank, condition and chi2/dof.
+#[test]
+fn the_reason_for_check_is_readable_at_80x24_and_120x40() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = RunConfig { session_path: dir.path().join("s.ron"), move_delay: Duration::ZERO, seed: 3 };
+    let mut app = App::new(config, Box::new(MemoryStore::default()));
+    act(&mut app, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm, Action::NextStep]);
+    act(&mut app, &[Action::NextStep, Action::Confirm, Action::NextStep, Action::Confirm]);
+    let v = app.identify.view.as_mut().expect("identified");
+    // As if alpha_2 disagreed with the assistant's (the state the check reports).
+    v.preview[2].agree = Some(false);
+    let reasons = v.check_reasons();
+    assert_eq!(reasons.len(), 1, "{reasons:?}");
+    assert_eq!(app.step_state(Step::Identify), crate::tui::state::StepState::NeedsAttention);
+    for (w, h) in [(80, 24), (120, 40)] {
+        let s = screen(&app, w, h);
+        for needle in ["rank 21 of 21", "condition", "chi2/dof"] {
+            assert!(s.contains(needle), "{needle} at {w}x{h}:\n{s}");
+        }
+        let words: String = s.split_whitespace().collect::<Vec<_>>().join(" ");
+        for word in format!("check: {}", reasons[0]).split(' ') {
+            assert!(words.contains(word), "`{word}` of the reason missing at {w}x{h}:\n{s}");
+        }
+        assert!(s.contains("uncertainty"), "the reason's last words at {w}x{h}:\n{s}");
+    }
+}

@@ -54,8 +54,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         // The quality first (rank, condition, chi2/dof, why "check"), wrapped; the table
         // keeps at least a few rows and scrolls.
         let lines = quality_lines(v, theme, width);
-        let need = super::verdict::height(&lines, rest.width.saturating_sub(2)) + 2;
-        let qh = need.min(rest.height.saturating_sub(5));
+        let inner = rest.width.saturating_sub(2);
+        let need = super::verdict::height(&lines, inner) + 2;
+        // Rank, condition, chi2/dof, every "check" reason, residual and prediction always;
+        // the weak directions below them share the room with the table.
+        let first = 2 + v.check_reasons().len() + usize::from(v.predicted_rms_um.is_some());
+        let must = super::verdict::height(&lines[..first.min(lines.len())], inner) + 2;
+        let qh = need.min(must.max(rest.height / 2)).min(rest.height.saturating_sub(5).max(must));
         let [ident, table_area] = Layout::vertical([Constraint::Length(qh), Constraint::Fill(1)]).areas(rest);
         identifiability(frame, ident, v, theme, width);
         params_table(frame, table_area, app, v, theme, width);
