@@ -154,8 +154,10 @@ fn a_whole_simulated_calibration_with_keystrokes_only() {
     t.wait_for("prrcal-exited-0", long);
     drop(t);
 
-    // Resuming the saved session brings every capture back.
-    let t = Tmux::start(dir.path(), &cmd, 100, 30);
+    // Resuming the saved session brings every capture back; `prrcal FILE.ron` opens it as
+    // `prrcal tui FILE.ron` does.
+    let open = format!("'{}' s.ron --delay-ms 0 --seed {seed}", prrcal().display());
+    let t = Tmux::start(dir.path(), &open, 100, 30);
     let s = t.wait_for("resumed:", long);
     assert!(s.contains("step 8/8"), "every step done: resumes at the last\n{s}");
     t.keys(&["q"]);
