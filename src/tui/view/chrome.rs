@@ -26,19 +26,20 @@ pub fn too_small(frame: &mut Frame, area: Rect, theme: &Theme) {
 }
 
 pub fn header(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
-    let path = app.store.path().map(|p| p.display().to_string()).unwrap_or_else(|| "(not saved to disk)".into());
+    let path = app.store.path().map(|p| p.display().to_string()).unwrap_or_else(|| "(memory only)".into());
     // "saved" only once the file exists and holds everything.
     let saved = match (app.dirty, app.on_disk) {
         (true, _) => Span::styled(" unsaved ", theme.bad),
         (false, true) => Span::styled(" saved ", theme.good),
         (false, false) => Span::styled(" not saved yet ", theme.dim),
     };
+    // The saved state before the path: a long path is what the edge cuts, never the state.
     let line = Line::from(vec![
         Span::styled(" prrcal ", theme.title),
         Span::styled(format!("step {}/8 {} ", app.step.index() + 1, app.step.title()), theme.text),
-        Span::styled(format!("· {} · ", app.bench_kind().name()), theme.dim),
-        Span::styled(path, theme.dim),
         saved,
+        Span::styled(format!(" {} · ", app.bench_kind().name()), theme.dim),
+        Span::styled(path, theme.dim),
     ]);
     frame.render_widget(Paragraph::new(line), area);
 }
