@@ -67,6 +67,13 @@ pub fn form_lines<'a>(form: &'a Form, theme: &Theme, cursor: Cursor) -> Vec<Line
             out.push(Line::styled(format!("{:>w$} {msg}", "!"), theme.bad));
         }
     }
+    // The selected number's accepted range on the row its error would take (never both).
+    if active
+        && form.error.is_none()
+        && let Some(r) = form.range_hint(form.cursor)
+    {
+        out.push(Line::styled(format!("{:>w$} {r}", "range"), theme.dim));
+    }
     out
 }
 
