@@ -38,7 +38,8 @@ pub fn run(args: &TuiArgs) -> anyhow::Result<()> {
             if found.is_empty() {
                 fresh_session_path(Path::new("."))
             } else {
-                use crate::tui::offer::{Choice, ResumeOffer, ask};
+                use crate::tui::ask;
+                use crate::tui::offer::{Choice, ResumeOffer};
                 match ask(ResumeOffer::new(found))? {
                     Choice::Resume(p) => p,
                     Choice::New => fresh_session_path(Path::new(".")),

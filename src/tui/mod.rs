@@ -151,6 +151,32 @@ pub fn run(mut app: App) -> anyhow::Result<()> {
     result
 }
 
+/// Offer the unfinished sessions on the terminal (restored before returning).
+pub fn ask(mut offer: offer::ResumeOffer) -> anyhow::Result<offer::Choice> {
+    use keys::{Mode, dispatch};
+    use state::Step;
+    let theme = Theme::from_env();
+    let mut terminal = ratatui::try_init().context("setting up the terminal")?;
+    let result = loop {
+        if let Err(e) = terminal.draw(|f| view::offer(f, &offer, &theme)) {
+            break Err(anyhow::Error::from(e).context("drawing the screen"));
+        }
+        match event::read() {
+            Ok(Event::Key(k)) if k.kind == KeyEventKind::Press => {
+                if let Some(a) = dispatch(Mode::Normal(Step::Session), &k)
+                    && let Some(c) = offer.key(&a)
+                {
+                    break Ok(c);
+                }
+            }
+            Ok(_) => {}
+            Err(e) => break Err(anyhow::Error::from(e).context("reading the keyboard")),
+        }
+    };
+    ratatui::restore();
+    result
+}
+
 /// Run every pending job on this thread, feeding its messages to `update`, until none is
 /// left (tests and headless drivers: the same work, no threads, no delay).
 pub fn run_jobs_inline(app: &mut App) {

@@ -111,31 +111,3 @@ impl ResumeOffer {
         None
     }
 }
-
-/// Ask on the terminal; restored before returning.
-pub fn ask(mut offer: ResumeOffer) -> anyhow::Result<Choice> {
-    use super::keys::{Mode, dispatch};
-    use super::state::Step;
-    use anyhow::Context;
-    use crossterm::event::{self, Event, KeyEventKind};
-    let theme = super::view::Theme::from_env();
-    let mut terminal = ratatui::try_init().context("setting up the terminal")?;
-    let result = loop {
-        if let Err(e) = terminal.draw(|f| super::view::offer(f, &offer, &theme)) {
-            break Err(anyhow::Error::from(e).context("drawing the screen"));
-        }
-        match event::read() {
-            Ok(Event::Key(k)) if k.kind == KeyEventKind::Press => {
-                if let Some(a) = dispatch(Mode::Normal(Step::Session), &k)
-                    && let Some(c) = offer.key(&a)
-                {
-                    break Ok(c);
-                }
-            }
-            Ok(_) => {}
-            Err(e) => break Err(anyhow::Error::from(e).context("reading the keyboard")),
-        }
-    };
-    ratatui::restore();
-    result
-}

@@ -80,7 +80,11 @@ fn apply(app: &mut App, action: Action) {
         other => match app.step {
             Step::Session => session::session_step(app, other),
             Step::WorldFrame | Step::Assist => points::point_step(app, other),
-            Step::Plan => plan::plan_step(app, other),
+            Step::Plan => {
+                if plan::plan_step(app, other) == plan::After::NextStep {
+                    advance(app);
+                }
+            }
             Step::Moves | Step::Validate => moves::move_step(app, other),
             Step::Identify => identify::identify_step(app, other),
             Step::Export => export::export_step(app, other),
@@ -90,7 +94,7 @@ fn apply(app: &mut App, action: Action) {
 
 /// Enter on a step that is done: on to the next one (one key accepts a whole step; the
 /// step's own Enter did its work already).
-pub fn advance(app: &mut App) {
+fn advance(app: &mut App) {
     let next = app.step.next();
     if next != app.step {
         go_to(app, next);

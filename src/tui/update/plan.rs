@@ -7,14 +7,22 @@ use crate::tui::derive;
 use crate::tui::state::{AdviseInput, App, FormEvent, JobKind, Tone, Work};
 use prrcal::export::joints_table::joints_table_csv;
 
-pub fn plan_step(app: &mut App, action: Action) {
+/// Where the operator goes after a key on the plan step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum After {
+    Stay,
+    /// The plan was accepted as it stands: on to the next step.
+    NextStep,
+}
+
+pub fn plan_step(app: &mut App, action: Action) -> After {
     match action {
         Action::Export => export_joint_table(app),
         Action::Advise => start_advisor(app),
         other => {
             let event = form_key(&mut app.plan.form, &other);
             if event == Some(FormEvent::Activated) {
-                return super::advance(app);
+                return After::NextStep;
             }
             if let Some(FormEvent::Changed(_)) = event {
                 refresh_plan(app);
@@ -25,6 +33,7 @@ pub fn plan_step(app: &mut App, action: Action) {
             }
         }
     }
+    After::Stay
 }
 
 /// Recheck the plan from its settings (the advisor's figures were for the old ones).
