@@ -103,7 +103,7 @@ fn every_dialect_gives_the_reference_parameters() {
             assert!((g - w).abs() <= tol, "{name}: {k} {g} vs {w}");
         }
         let line =
-            stderr.lines().find(|l| l.starts_with("read assistant points ")).unwrap_or_else(|| panic!("{stderr}"));
+            stderr.lines().find(|l| l.starts_with("read assistant points: ")).unwrap_or_else(|| panic!("{stderr}"));
         assert!(line.contains("the geometry agrees with"), "{name}: {line}");
         for s in said {
             assert!(line.contains(s), "{name}: `{s}` not in {line}");
@@ -227,7 +227,7 @@ fn grid_points_import_to_the_simulated_measured_poses() {
         .assert()
         .success()
         .stderr(
-            predicate::str::contains("read grid points ")
+            predicate::str::contains("read grid points (--grid-points): ")
                 .and(predicate::str::contains(&format!("{} move(s) numbered by the group", c.grid.len())))
                 .and(predicate::str::contains("`Grid::T001::P` read as P")),
         );

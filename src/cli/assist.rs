@@ -36,7 +36,7 @@ pub struct AssistArgs {
 }
 
 /// Read a tracker export of assistant points: what was detected and whether the geometry
-/// agrees with the unit, in one line on stderr (`what` names the file's role). A scale that
+/// agrees with the unit, in one line on stderr (`what` names the file by its role). A scale that
 /// another unit explains is refused (exit 2), naming the unit.
 pub(super) fn read_points(path: &Path, what: &str, w_axis_mm: f64, nominal: &Params) -> Result<TrackerFile> {
     let file = read_tracker_csv(path)?;
@@ -45,7 +45,8 @@ pub(super) fn read_points(path: &Path, what: &str, w_axis_mm: f64, nominal: &Par
         || "; the geometry cannot check the unit (no W, B-C or P-C pair)".to_string(),
         |s| format!("; {s}"),
     );
-    eprintln!("read {what} {}: {}{scale}", path.display(), file.detected);
+    // The path is not repeated here: an error after this line names it, once.
+    eprintln!("read {what}: {}{scale}", file.detected);
     for w in &file.warnings {
         eprintln!("warning: {w}");
     }

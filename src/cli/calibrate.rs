@@ -143,8 +143,12 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let grid = checked_grid(&a.grid, &nominal, a.skip_bad_rows)?;
     let report = match &a.assist {
         Some(points) => {
-            let file =
-                super::assist::read_points(points, "assistant points", AssistOptions::default().w_axis_mm, &nominal)?;
+            let file = super::assist::read_points(
+                points,
+                "assistant points (--assist)",
+                AssistOptions::default().w_axis_mm,
+                &nominal,
+            )?;
             let joints = match &a.assist_joints {
                 Some(p) => read_joints_csv(p)?,
                 None => Vec::new(),

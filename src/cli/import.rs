@@ -161,7 +161,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
 /// kept in the session, not used), the file's dialect said and its scale checked.
 fn assist_points(path: &Path, nominal: &Params) -> Result<Vec<prrcal::measure::TrackerPoint>> {
     let w_axis = prrcal::measure::assist::AssistOptions::default().w_axis_mm;
-    let f = super::assist::read_points(path, "assistant points", w_axis, nominal)?;
+    let f = super::assist::read_points(path, "assistant points (--assist)", w_axis, nominal)?;
     Ok(f.all_readings().into_iter().map(|r| r.point.clone()).collect())
 }
 
@@ -182,12 +182,9 @@ fn record_point_moves(s: &mut Session, a: &ImportArgs, clock: &mut impl FnMut() 
             .into());
         }
         let g = read_grid_points(points)?;
-        eprintln!(
-            "read {} points {}: {}",
-            if validation { "validation" } else { "grid" },
-            points.display(),
-            g.summary()
-        );
+        // The path is not repeated here: an error after this line names it, once.
+        let what = if validation { "validation points (--validation-points)" } else { "grid points (--grid-points)" };
+        eprintln!("read {what}: {}", g.summary());
         for w in &g.warnings {
             eprintln!("warning: {w}");
         }
