@@ -118,8 +118,12 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let grid = checked_grid(&a.grid, &nominal, f.skip_bad_rows)?;
     let report = match &f.assist {
         Some(points) => {
-            let file =
-                super::assist::read_points(points, "assistant points", AssistOptions::default().w_axis_mm, &nominal)?;
+            let file = super::assist::read_points(
+                points,
+                "assistant points (--assist)",
+                AssistOptions::default().w_axis_mm,
+                &nominal,
+            )?;
             let joints = match &f.assist_joints {
                 Some(p) => read_joints_csv(p)?,
                 None => Vec::new(),

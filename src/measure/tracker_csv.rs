@@ -12,14 +12,17 @@
 //! A label read in several groups (or several times) is a repeated round. Also here: the
 //! joint readings `q1_mm,q2_mm,q3_mm` at the assistant pose.
 
+mod detected;
 mod dialect;
 pub mod names;
+pub mod scale;
 mod table;
 pub mod units;
 
+pub use detected::{Detected, HeaderAt};
 pub use dialect::Delimiter;
-pub use table::{HeaderAt, RawRow, Table, parse_table};
-pub use units::{Unit, UnitSource, check_scale};
+pub use table::{RawRow, Table, parse_table};
+pub use units::{Unit, UnitSource};
 
 use super::TrackerPoint;
 use crate::files::{CsvTable, FileError};
@@ -31,79 +34,6 @@ use std::path::Path;
 pub fn is_known_label(label: &str) -> bool {
     matches!(label, "W_cso" | "W_csx" | "W_csy" | "B1" | "B2" | "B3" | "C1" | "C2" | "C3" | "P")
         || ["X_", "Y_", "Z_"].iter().any(|p| label.strip_prefix(p).is_some_and(|s| !s.is_empty()))
-}
-
-/// What the reader found in a file, said in one line by its `Display`.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Detected {
-    pub delimiter: Delimiter,
-    pub decimal_comma: bool,
-    pub comment_lines: usize,
-    pub header: HeaderAt,
-    /// The columns in use, as named (or by position).
-    pub columns: Vec<String>,
-    /// Columns not used.
-    pub ignored: Vec<String>,
-    /// SpatialAnalyzer's Collection/Group/Target layout.
-    pub sa_layout: bool,
-    pub planar: bool,
-    pub units: UnitSource,
-    /// Readings (rows) in the file.
-    pub readings: usize,
-    /// An example of a `::`-qualified name and the name kept, when the file has them.
-    pub qualified: Option<(String, String)>,
-    /// Groups (SpatialAnalyzer's Collection::Group, or the `::` qualifier), in first-seen order.
-    pub groups: Vec<String>,
-    /// Names a tracker numbered, read as rounds: (base, the numbers), in first-seen order.
-    pub numbered: Vec<(String, Vec<u32>)>,
-}
-
-impl std::fmt::Display for Detected {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}, decimal {}", self.delimiter.name(), if self.decimal_comma { "comma" } else { "point" })?;
-        if self.comment_lines > 0 {
-            write!(f, ", {} comment line(s)", self.comment_lines)?;
-        }
-        let cols = self.columns.join(" ");
-        match self.header {
-            HeaderAt::Line(n) => write!(f, "; columns {cols} (header line {n})")?,
-            HeaderAt::Comment(n) => write!(f, "; columns {cols} (named by comment line {n})")?,
-            HeaderAt::Position => write!(f, "; no header, columns by position: {cols}")?,
-        }
-        if self.sa_layout {
-            write!(f, ", SpatialAnalyzer layout")?;
-        }
-        if self.planar {
-            write!(f, ", planar (no z: z = 0)")?;
-        }
-        if !self.ignored.is_empty() {
-            write!(f, ", ignored {}", self.ignored.join(" "))?;
-        }
-        write!(f, "; units: {}; {} reading(s)", self.units, self.readings)?;
-        if let Some((q, l)) = &self.qualified {
-            write!(f, "; `::` names: `{q}` read as {l}")?;
-        }
-        if !self.groups.is_empty() {
-            let shown: Vec<&str> = self.groups.iter().take(4).map(String::as_str).collect();
-            let more = if self.groups.len() > 4 { ", ..." } else { "" };
-            write!(f, "; {} group(s) ({}{more})", self.groups.len(), shown.join(", "))?;
-        }
-        if !self.numbered.is_empty() {
-            let shown: Vec<String> = self
-                .numbered
-                .iter()
-                .take(3)
-                .map(|(b, n)| format!("{b}_{}..{b}_{} as {} round(s) of {b}", n[0], n[n.len() - 1], n.len()))
-                .collect();
-            let more = if self.numbered.len() > 3 {
-                format!(" (and {} more names)", self.numbered.len() - 3)
-            } else {
-                String::new()
-            };
-            write!(f, "; numbered names: {}{more}", shown.join(", "))?;
-        }
-        Ok(())
-    }
 }
 
 /// A reading with the line it came from.
@@ -543,7 +473,7 @@ mod tests {
         let (p, text) = fixture("inches_unnamed.csv");
         let f = parse_tracker_csv(&p, &text).unwrap();
         assert_eq!(f.detected.units, UnitSource::Unstated);
-        let e = check_scale(&f, &p, 20.0, &nominal).unwrap_err().to_string();
+        let e = scale::check_scale(&f, &p, 20.0, &nominal).unwrap_err().to_string();
         assert!(e.contains("inches_unnamed.csv, field `units`: the numbers look like inches, not millimetres"), "{e}");
         assert!(e.contains("no unit is named") && e.contains("`x_in`") && e.contains("// Units: inches"), "{e}");
         // W_cso-W_csx reads 20 / 25.4 = 0.787 where the design has 20 mm.
@@ -551,7 +481,7 @@ mod tests {
         // Named: converted and then agreeing.
         for name in ["inches_header.csv", "inches_comment.txt", "reference.csv", "sa_ascii.txt"] {
             let (p, text) = fixture(name);
-            let note = check_scale(&parse_tracker_csv(&p, &text).unwrap(), &p, 20.0, &nominal).unwrap().unwrap();
+            let note = scale::check_scale(&parse_tracker_csv(&p, &text).unwrap(), &p, 20.0, &nominal).unwrap().unwrap();
             let unit = if name.starts_with("inches") { "inches" } else { "millimetres" };
             assert!(note.starts_with(&format!("the geometry agrees with {unit}: W_cso-W_csx 20.00")), "{name}: {note}");
         }
@@ -567,16 +497,16 @@ mod tests {
             })
             .collect();
         let f = parse_tracker_csv(Path::new("m.csv"), &format!("label,x,y,z\n{m}")).unwrap();
-        let e = check_scale(&f, Path::new("m.csv"), 20.0, &nominal).unwrap_err().to_string();
+        let e = scale::check_scale(&f, Path::new("m.csv"), 20.0, &nominal).unwrap_err().to_string();
         assert!(e.contains("look like metres"), "{e}");
         let f = parse_tracker_csv(Path::new("i.csv"), &mm.replace("x_mm,y_mm,z_mm", "x_in,y_in,z_in")).unwrap();
-        let e = check_scale(&f, Path::new("i.csv"), 20.0, &nominal).unwrap_err().to_string();
+        let e = scale::check_scale(&f, Path::new("i.csv"), 20.0, &nominal).unwrap_err().to_string();
         assert!(
             e.contains("look like millimetres, not inches") && e.contains("the file says inches (column headers)"),
             "{e}"
         );
         // Nothing to compare: no verdict.
         let f = parse_tracker_csv(Path::new("g.csv"), "label,x,y\nX_L,1,2\nX_R,3,4\n").unwrap();
-        assert_eq!(check_scale(&f, Path::new("g.csv"), 20.0, &nominal).unwrap(), None);
+        assert_eq!(scale::check_scale(&f, Path::new("g.csv"), 20.0, &nominal).unwrap(), None);
     }
 }

@@ -1,24 +1,12 @@
 //! From text to rows of (group, name, x, y, z in mm): the header (a line, a `//` comment, or
 //! none: the columns told by position), the delimiter, the decimal separator and the units.
 
-use super::Detected;
+use super::detected::{Detected, HeaderAt};
 use super::dialect::{Cell, Delimiter, Line, detect_delimiter, is_decimal_comma_number, lines, parse_number, split};
 use super::names::{Role, role, split_qualified};
 use super::units::{Unit, UnitSource};
 use crate::files::FileError;
 use std::path::Path;
-
-/// Where the column names came from.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub enum HeaderAt {
-    /// A header line (its number).
-    Line(usize),
-    /// A comment line naming the columns (SpatialAnalyzer writes `// Collection Group Target X Y Z`).
-    Comment(usize),
-    /// No header: the columns told by position.
-    #[default]
-    Position,
-}
 
 /// Which cell holds what.
 #[derive(Debug, Clone)]

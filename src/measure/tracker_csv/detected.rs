@@ -1,0 +1,89 @@
+//! What the reader found in a file: delimiter, decimal mark, header, layout, units, names.
+
+use super::dialect::Delimiter;
+use super::units::UnitSource;
+
+/// Where the column names came from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum HeaderAt {
+    /// A header line (its number).
+    Line(usize),
+    /// A comment line naming the columns (SpatialAnalyzer writes `// Collection Group Target X Y Z`).
+    Comment(usize),
+    /// No header: the columns told by position.
+    #[default]
+    Position,
+}
+
+/// What the reader found in a file, said in one line by its `Display`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Detected {
+    pub delimiter: Delimiter,
+    pub decimal_comma: bool,
+    pub comment_lines: usize,
+    pub header: HeaderAt,
+    /// The columns in use, as named (or by position).
+    pub columns: Vec<String>,
+    /// Columns not used.
+    pub ignored: Vec<String>,
+    /// SpatialAnalyzer's Collection/Group/Target layout.
+    pub sa_layout: bool,
+    pub planar: bool,
+    pub units: UnitSource,
+    /// Readings (rows) in the file.
+    pub readings: usize,
+    /// An example of a `::`-qualified name and the name kept, when the file has them.
+    pub qualified: Option<(String, String)>,
+    /// Groups (SpatialAnalyzer's Collection::Group, or the `::` qualifier), in first-seen order.
+    pub groups: Vec<String>,
+    /// Names a tracker numbered, read as rounds: (base, the numbers), in first-seen order.
+    pub numbered: Vec<(String, Vec<u32>)>,
+}
+
+impl std::fmt::Display for Detected {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}, decimal {}", self.delimiter.name(), if self.decimal_comma { "comma" } else { "point" })?;
+        if self.comment_lines > 0 {
+            write!(f, ", {} comment line(s)", self.comment_lines)?;
+        }
+        let cols = self.columns.join(" ");
+        match self.header {
+            HeaderAt::Line(n) => write!(f, "; columns {cols} (header line {n})")?,
+            HeaderAt::Comment(n) => write!(f, "; columns {cols} (named by comment line {n})")?,
+            HeaderAt::Position => write!(f, "; no header, columns by position: {cols}")?,
+        }
+        if self.sa_layout {
+            write!(f, ", SpatialAnalyzer layout")?;
+        }
+        if self.planar {
+            write!(f, ", planar (no z: z = 0)")?;
+        }
+        if !self.ignored.is_empty() {
+            write!(f, ", ignored {}", self.ignored.join(" "))?;
+        }
+        write!(f, "; units: {}; {} reading(s)", self.units, self.readings)?;
+        if let Some((q, l)) = &self.qualified {
+            write!(f, "; `::` names: `{q}` read as {l}")?;
+        }
+        if !self.groups.is_empty() {
+            let shown: Vec<&str> = self.groups.iter().take(4).map(String::as_str).collect();
+            let more = if self.groups.len() > 4 { ", ..." } else { "" };
+            write!(f, "; {} group(s) ({}{more})", self.groups.len(), shown.join(", "))?;
+        }
+        if !self.numbered.is_empty() {
+            let shown: Vec<String> = self
+                .numbered
+                .iter()
+                .take(3)
+                .map(|(b, n)| format!("{b}_{}..{b}_{} as {} round(s) of {b}", n[0], n[n.len() - 1], n.len()))
+                .collect();
+            let more = if self.numbered.len() > 3 {
+                format!(" (and {} more names)", self.numbered.len() - 3)
+            } else {
+                String::new()
+            };
+            write!(f, "; numbered names: {}{more}", shown.join(", "))?;
+        }
+        Ok(())
+    }
+}
