@@ -80,9 +80,9 @@ fn export_all(app: &mut App) {
     }
     let plan = derive::plan_view(&app.plan.grid_plan(), &id.chosen);
     let joints = app.config.beside_session(CALIBRATED_JOINTS);
-    match std::fs::write(&joints, joints_table_csv(&plan.moves)) {
+    match prrcal::files::write_atomic(&joints, joints_table_csv(&plan.moves).as_bytes()) {
         Ok(()) => app.export.written.push(("joint-command table (calibrated)".into(), joints)),
-        Err(e) => app.export.error = Some(format!("{}: {e}", joints.display())),
+        Err(e) => app.export.error = Some(e.to_string()),
     }
     let dmc = app.config.beside_session("dmc");
     let options = GalilOptions { counts_per_mm: counts, ..GalilOptions::default() };

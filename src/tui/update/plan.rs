@@ -60,11 +60,11 @@ fn start_advisor(app: &mut App) {
 fn export_joint_table(app: &mut App) {
     let Some(v) = &app.plan.view else { return };
     let path = app.config.beside_session(super::export::NOMINAL_JOINTS);
-    match std::fs::write(&path, joints_table_csv(&v.moves)) {
+    match prrcal::files::write_atomic(&path, joints_table_csv(&v.moves).as_bytes()) {
         Ok(()) => {
             app.say(Tone::Good, format!("joint-command table written to {}", path.display()));
             app.plan.exported = Some(path);
         }
-        Err(e) => app.say(Tone::Bad, format!("{}: {e}", path.display())),
+        Err(e) => app.say(Tone::Bad, e.to_string()),
     }
 }
