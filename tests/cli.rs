@@ -1,13 +1,9 @@
 //! The real binary, run as a user would.
 
-use assert_cmd::Command;
-use predicates::prelude::*;
+mod common;
+use common::prrcal;
 
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
+use predicates::prelude::*;
 
 #[test]
 fn help_lists_the_subcommands() {

@@ -1,13 +1,10 @@
 //! `prrcal gesi` and `prrcal map`, run as a user would.
 
+mod common;
+use common::prrcal;
+
 use assert_cmd::Command;
 use predicates::prelude::*;
-
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
 
 fn stdout(c: &mut Command) -> String {
     String::from_utf8(c.assert().success().get_output().stdout.clone()).unwrap()

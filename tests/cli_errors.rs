@@ -1,20 +1,18 @@
 //! Issue 18: every bad input is named where it is, once; nothing prrcal writes is refused by
 //! another prrcal command; nothing waits on a FIFO. Run as the real binary.
 
+mod common;
+use common::{campaign_args, repo};
+
 use assert_cmd::Command;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
+    let mut c = common::prrcal();
     // Nothing here may wait: a FIFO read would block forever.
     c.timeout(Duration::from_secs(60));
     c
-}
-
-fn fixture(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
 }
 
 /// The stderr of a refused command (exit code 2: bad input).
@@ -107,7 +105,7 @@ fn no_joint_readings_names_the_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let q = dir.path().join("q.csv");
     std::fs::write(&q, "q1_mm,q2_mm,q3_mm\n").unwrap();
-    let err = refused(prrcal().arg("assist").arg(fixture("fixtures/paper/table5.csv")).arg("--joints").arg(&q));
+    let err = refused(prrcal().arg("assist").arg(repo("fixtures/paper/table5.csv")).arg("--joints").arg(&q));
     assert!(err.contains(&format!("{}, line 2:", q.display())) && err.contains("no joint readings"), "{err}");
     once(&err, &q.display().to_string());
 }
@@ -125,20 +123,8 @@ fn an_unusable_assistant_sigma_names_the_assistant_file() {
     let twice = dir.path().join("twice.csv");
     std::fs::write(&twice, format!("{header}\n{}\n{}\n", first.join("\n"), first.join("\n"))).unwrap();
     let out = dir.path().join("out.csv");
-    let err = refused(
-        prrcal()
-            .arg("calibrate")
-            .arg("--nominal")
-            .arg(fixture("fixtures/nominal.ron"))
-            .arg("--assist")
-            .arg(&twice)
-            .arg("--assist-joints")
-            .arg(dir.path().join("assistant_joints.csv"))
-            .arg("--grid")
-            .arg(dir.path().join("grid.csv"))
-            .arg("--export")
-            .arg(&out),
-    );
+    let err =
+        refused(prrcal().arg("calibrate").args(campaign_args(dir.path(), Some(&twice))).arg("--export").arg(&out));
     assert!(err.contains("assistant sigma of"), "{err}");
     once(&err, &twice.display().to_string());
 }
@@ -147,7 +133,7 @@ fn an_unusable_assistant_sigma_names_the_assistant_file() {
 /// `--tracker-sd-um` still accepted), refused the same way when it is not positive.
 #[test]
 fn the_tracker_precision_is_one_flag_checked_the_same_everywhere() {
-    let nominal = fixture("fixtures/nominal.ron").display().to_string();
+    let nominal = repo("fixtures/nominal.ron").display().to_string();
     let commands: Vec<Vec<&str>> = vec![
         vec!["calibrate", "--nominal", &nominal, "--grid", "g.csv", "--export", "o.csv"],
         vec!["import", "--nominal", &nominal, "-o", "s.ron"],

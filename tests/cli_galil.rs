@@ -1,15 +1,11 @@
 //! The Galil path at the bench, as the real binary: a grid's encoder log imported as the
 //! joints the moves reached.
 
-use assert_cmd::Command;
+mod common;
+use common::prrcal;
+
 use predicates::prelude::*;
 use std::path::{Path, PathBuf};
-
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
 
 fn nominal() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/nominal.ron")

@@ -1,14 +1,11 @@
 //! `prrcal calibrate` and `prrcal accuracy`, run as the real binary on simulated campaigns.
 
+mod common;
+use common::{campaign_args, prrcal};
+
 use assert_cmd::Command;
 use predicates::prelude::*;
 use std::path::{Path, PathBuf};
-
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
 
 fn nominal() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join("nominal.ron")
@@ -28,14 +25,7 @@ fn campaign(scenario: &str, seed: &str) -> tempfile::TempDir {
 fn calibrate(dir: &Path, method: &str, export: &str) -> Command {
     let mut c = prrcal();
     c.arg("calibrate")
-        .arg("--nominal")
-        .arg(nominal())
-        .arg("--assist")
-        .arg(dir.join("assistant_points.csv"))
-        .arg("--assist-joints")
-        .arg(dir.join("assistant_joints.csv"))
-        .arg("--grid")
-        .arg(dir.join("grid.csv"))
+        .args(campaign_args(dir, None))
         .arg("--validation")
         .arg(dir.join("validation.csv"))
         .args(["--method", method, "--export"])

@@ -1,15 +1,12 @@
 //! The measurement-side subcommands (`assist`, `plan`, `simulate`, `evaluate`), run as the
 //! real binary on the paper fixtures and on simulated data.
 
+mod common;
+use common::prrcal;
+
 use assert_cmd::Command;
 use predicates::prelude::*;
 use std::path::{Path, PathBuf};
-
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)

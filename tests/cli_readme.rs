@@ -2,14 +2,10 @@
 //! part" table parses: its subcommand exists, every option it shows is one the subcommand
 //! takes (`--help` lists it), and the workbench's options work without a subcommand too.
 
-use assert_cmd::Command;
-use std::path::Path;
+mod common;
+use common::prrcal;
 
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
+use std::path::Path;
 
 /// The command lines of the README's "Running each part" table, `\|` unescaped.
 fn readme_commands() -> Vec<String> {

@@ -4,17 +4,13 @@
 //! their checks far beyond their noise are refused (exit 2); grid captures given as raw
 //! platform points import to the simulated stage's measured poses.
 
-use assert_cmd::Command;
+mod common;
+use common::prrcal;
+
 use predicates::prelude::*;
 use prrcal::files::exact;
 use prrcal::sim::{CampaignConfig, Scenario, simulate};
 use std::path::{Path, PathBuf};
-
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tracker").join(name)

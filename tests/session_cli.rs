@@ -1,21 +1,13 @@
 //! The session commands, run as a user would: import, replay, check, export.
 
-use assert_cmd::Command;
+mod common;
+use common::{campaign_args, prrcal, repo};
+
 use predicates::prelude::*;
 use std::path::{Path, PathBuf};
 
-fn prrcal() -> Command {
-    let mut c = Command::cargo_bin("prrcal").unwrap();
-    c.env("NO_COLOR", "1");
-    c
-}
-
-fn fixture(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
 fn shipped(name: &str) -> PathBuf {
-    fixture(&format!("sessions/{name}"))
+    repo(&format!("sessions/{name}"))
 }
 
 fn import_paper(dir: &Path) -> PathBuf {
@@ -23,11 +15,11 @@ fn import_paper(dir: &Path) -> PathBuf {
     prrcal()
         .arg("import")
         .arg("--nominal")
-        .arg(fixture("fixtures/nominal.ron"))
+        .arg(repo("fixtures/nominal.ron"))
         .arg("--assist")
-        .arg(fixture("fixtures/paper/table5.csv"))
+        .arg(repo("fixtures/paper/table5.csv"))
         .arg("--assist-angles")
-        .arg(fixture("fixtures/paper/table7_rounds.csv"))
+        .arg(repo("fixtures/paper/table7_rounds.csv"))
         .arg("-o")
         .arg(&out)
         .assert()
@@ -51,9 +43,9 @@ fn import_of_the_paper_tables_replays_and_checks() {
     prrcal()
         .arg("import")
         .arg("--nominal")
-        .arg(fixture("fixtures/nominal.ron"))
+        .arg(repo("fixtures/nominal.ron"))
         .arg("--assist")
-        .arg(fixture("fixtures/paper/table5.csv"))
+        .arg(repo("fixtures/paper/table5.csv"))
         .arg("-o")
         .arg(&s)
         .assert()
@@ -138,7 +130,7 @@ fn broken_session_files_are_refused_naming_where() {
 #[test]
 fn every_shipped_session_replays_with_check() {
     let mut n = 0;
-    for e in std::fs::read_dir(fixture("sessions")).unwrap() {
+    for e in std::fs::read_dir(repo("sessions")).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "ron") {
             prrcal().arg("replay").arg(&p).arg("--check").assert().success();
@@ -156,14 +148,7 @@ fn an_imported_simulation_identifies_exactly_as_calibrate_does() {
     let s = d.join("s.ron");
     prrcal()
         .arg("import")
-        .arg("--nominal")
-        .arg(fixture("fixtures/nominal.ron"))
-        .arg("--assist")
-        .arg(d.join("assistant_points.csv"))
-        .arg("--assist-joints")
-        .arg(d.join("assistant_joints.csv"))
-        .arg("--grid")
-        .arg(d.join("grid.csv"))
+        .args(campaign_args(d, None))
         .arg("--validation")
         .arg(d.join("validation.csv"))
         .args(["--method", "combined", "-o"])
@@ -173,14 +158,7 @@ fn an_imported_simulation_identifies_exactly_as_calibrate_does() {
     let q = d.join("calibrate.csv");
     prrcal()
         .arg("calibrate")
-        .arg("--nominal")
-        .arg(fixture("fixtures/nominal.ron"))
-        .arg("--assist")
-        .arg(d.join("assistant_points.csv"))
-        .arg("--assist-joints")
-        .arg(d.join("assistant_joints.csv"))
-        .arg("--grid")
-        .arg(d.join("grid.csv"))
+        .args(campaign_args(d, None))
         .args(["--method", "combined", "--export"])
         .arg(&q)
         .assert()
