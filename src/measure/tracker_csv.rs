@@ -142,9 +142,9 @@ fn map_numbered(path: &Path, rows: &mut [RawRow], detected: &mut Detected) -> Re
     Ok(())
 }
 
-/// Parse a tracker export (any dialect above). Every bad row is reported (all at once),
-/// naming file, line, field and column.
-pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileError> {
+/// The rows of a tracker export and what was detected in it (readings, `::` names, groups
+/// counted); every bad row at once.
+pub fn parse_rows(path: &Path, text: &str) -> Result<(Vec<RawRow>, Detected), FileError> {
     let t = parse_table(path, text)?;
     let mut detected = t.detected;
     let mut rows = Vec::with_capacity(t.rows.len());
@@ -170,6 +170,13 @@ pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileErr
             detected.groups.push(g.clone());
         }
     }
+    Ok((rows, detected))
+}
+
+/// Parse a tracker export (any dialect above). Every bad row is reported (all at once),
+/// naming file, line, field and column.
+pub fn parse_tracker_csv(path: &Path, text: &str) -> Result<TrackerFile, FileError> {
+    let (mut rows, mut detected) = parse_rows(path, text)?;
     map_numbered(path, &mut rows, &mut detected)?;
     let mut out = TrackerFile { planar: detected.planar, ..Default::default() };
     // A label read twice in one group: both readings are kept, as rounds by file order.

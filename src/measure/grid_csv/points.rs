@@ -8,7 +8,7 @@ use crate::files::{CsvTable, FileError};
 use crate::measure::TrackerPoint;
 use crate::measure::platform_fit::PLATFORM_LABELS;
 use crate::measure::tracker_csv::names::{numbered, trailing_number};
-use crate::measure::tracker_csv::{Detected, RawRow, parse_table};
+use crate::measure::tracker_csv::{Detected, RawRow, parse_rows};
 use crate::model::{Joints, Pose};
 use std::path::Path;
 
@@ -78,31 +78,7 @@ fn number_of(r: &RawRow, by: Numbering) -> Option<(u32, String)> {
 
 /// Parse a grid points file (any tracker dialect).
 pub fn parse_grid_points(path: &Path, text: &str) -> Result<GridPoints, FileError> {
-    let t = parse_table(path, text)?;
-    let mut detected = t.detected;
-    let mut rows = Vec::new();
-    let mut errors = Vec::new();
-    for r in t.rows {
-        match r {
-            Ok(r) => rows.push(r),
-            Err(FileError::Many(v)) => errors.extend(v),
-            Err(e) => errors.push(e),
-        }
-    }
-    match errors.len() {
-        0 => {}
-        1 => return Err(errors.remove(0)),
-        _ => return Err(FileError::Many(errors)),
-    }
-    detected.readings = rows.len();
-    detected.qualified = rows.iter().find(|r| r.written != r.label).map(|r| (r.written.clone(), r.label.clone()));
-    for r in &rows {
-        if let Some(g) = &r.group
-            && !detected.groups.contains(g)
-        {
-            detected.groups.push(g.clone());
-        }
-    }
+    let (rows, detected) = parse_rows(path, text)?;
     // The first numbering every row has.
     let numbering = [Numbering::Column, Numbering::Group, Numbering::Name]
         .into_iter()
