@@ -5,9 +5,6 @@ mod bench;
 mod cli;
 mod tui;
 
-#[global_allocator]
-static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 fn main() -> std::process::ExitCode {
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     if !cpu::has_x86_64_v3() {
