@@ -111,7 +111,8 @@ pub fn assist_view(r: &AssistReport) -> AssistView {
     AssistView {
         rows,
         internal_beta_deg: std::array::from_fn(|i| r.derived.chains[i].internal_beta.map(f64::to_degrees)),
-        warnings: r.warnings.clone(),
+        warnings: r.warnings.iter().filter(|w| !r.failures.contains(w)).cloned().collect(),
+        failures: r.failures.clone(),
         notes: r.notes.clone(),
     }
 }

@@ -259,9 +259,10 @@ impl App {
             Step::WorldFrame => {
                 point_state(&self.world, self.world_view.as_ref().is_some_and(|v| !v.warnings.is_empty()))
             }
-            Step::Assist => {
-                point_state(&self.assist, self.assist_view.as_ref().is_some_and(|v| !v.warnings.is_empty()))
-            }
+            Step::Assist => point_state(
+                &self.assist,
+                self.assist_view.as_ref().is_some_and(|v| !v.warnings.is_empty() || !v.failures.is_empty()),
+            ),
             Step::Plan => match &self.plan.view {
                 _ if !self.plan.visited && self.moves.measured() == 0 => StepState::ToDo,
                 None => StepState::ToDo,

@@ -35,8 +35,11 @@ pub struct AssistView {
     pub rows: Vec<ParamRow>,
     /// The paper's internal angle at C_i (Table 7), deg, when derivable.
     pub internal_beta_deg: [Option<f64>; 3],
-    /// Consistency warnings, each naming the labels.
+    /// Consistency warnings, each naming the labels (the failures not among them).
     pub warnings: Vec<String>,
+    /// Checks that fail far beyond what tracker noise explains (`assist` and `import` refuse
+    /// such points): re-measure or check them before identifying.
+    pub failures: Vec<String>,
     /// Notes (points kept aside, derivations not yet possible).
     pub notes: Vec<String>,
 }

@@ -642,3 +642,31 @@ fn a_default_calibration_takes_under_60_keystrokes() {
     eprintln!("keystrokes from a fresh start to an exported result: {presses}");
     assert!(presses < 60, "{presses} keystrokes");
 }
+
+/// Assistant points that fail a check far beyond tracker noise (the paper's printed C3: the
+/// CLI refuses them) are shown apart from the warnings, in the bad tone, and the step asks
+/// for attention.
+#[test]
+fn assistant_failures_beyond_noise_are_shown_apart_from_warnings() {
+    use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
+    use prrcal::measure::tracker_csv::read_tracker_csv;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/paper/table5_printed_c3.csv");
+    let file = read_tracker_csv(&path).unwrap();
+    let report = assist(&AssistInput::from_file(&file, vec![]), &AssistOptions::default()).unwrap();
+    let view = crate::tui::derive::assist_view(&report);
+    assert!(view.failures.iter().any(|f| f.contains("B3-C3")), "{:?}", view.failures);
+    assert!(view.failures.iter().all(|f| !view.warnings.contains(f)), "{:?}", view.warnings);
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    app.step = Step::Assist;
+    app.assist_view = Some(view);
+    let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(160, 48)).unwrap();
+    t.draw(|f| crate::tui::view::render(f, &app, &crate::tui::view::Theme::plain())).unwrap();
+    let screen = t.backend().to_string();
+    assert!(screen.contains("!! beyond noise, re-measure: "), "{screen}");
+    // The clean points of Table 5 show none.
+    let clean =
+        read_tracker_csv(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/paper/table5.csv")).unwrap();
+    let report = assist(&AssistInput::from_file(&clean, vec![]), &AssistOptions::default()).unwrap();
+    assert!(crate::tui::derive::assist_view(&report).failures.is_empty());
+}

@@ -36,6 +36,7 @@ pub fn refresh_assist(app: &mut App) {
                 rows: Vec::new(),
                 internal_beta_deg: [None; 3],
                 warnings: Vec::new(),
+                failures: Vec::new(),
                 notes: vec![format!("not derivable yet: {e}")],
             });
         }

@@ -79,6 +79,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                     v.internal_beta_deg.iter().map(|b| b.map_or("-".into(), |b| format!("{b:.3}"))).collect();
                 lines.push(Line::styled(format!("internal angle at C_i (Table 7): {} deg", t.join(" / ")), theme.dim));
             }
+            for f in &v.failures {
+                lines.push(Line::styled(format!("!! beyond noise, re-measure: {f}"), theme.bad));
+            }
             for w in &v.warnings {
                 lines.push(Line::styled(format!("! {w}"), theme.warn));
             }

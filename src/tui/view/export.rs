@@ -32,8 +32,20 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             theme.dim,
         ));
     }
-    for (what, path) in &app.export.written {
-        lines.push(Line::styled(format!("wrote {what}: {}", path.display()), theme.good));
+    // Every file is beside the session: the folder once, then the files in one wrapped
+    // paragraph, so the whole list fits at 80x24.
+    let folder = app.export.written.first().and_then(|(_, p)| p.parent()).map(std::path::Path::to_path_buf);
+    if let Some(dir) = &folder {
+        let files: Vec<String> = app
+            .export
+            .written
+            .iter()
+            .map(|(what, path)| match (path.parent(), path.file_name()) {
+                (Some(d), Some(name)) if d == dir.as_path() => format!("{} ({what})", name.to_string_lossy()),
+                _ => format!("{} ({what})", path.display()),
+            })
+            .collect();
+        lines.push(Line::styled(format!("wrote, in {}: {}", dir.display(), files.join(", ")), theme.good));
     }
     if let Some(e) = &app.export.error {
         lines.push(Line::styled(format!("! {e}"), theme.bad));
