@@ -58,6 +58,24 @@ fn import_takes_the_grid_joints_from_the_encoder_log() {
         let want: Vec<f64> = c.iter().map(|v| *v as f64 / 20_000.0).collect();
         assert_eq!(cap.q_mm.to_vec(), want);
     }
+    // A grid row left out (--skip-bad-rows) would shift every later move onto the next
+    // target's readings: refused, naming the grid and the log.
+    let mut rows: Vec<&str> = grid.lines().collect();
+    rows[5] = "1.0,2.0,not-a-number,1,2,3,4,5,6";
+    std::fs::write(d.join("grid-bad.csv"), rows.join("\n") + "\n").unwrap();
+    prrcal()
+        .args(["import", "--skip-bad-rows", "--nominal"])
+        .arg(nominal())
+        .arg("--grid")
+        .arg(d.join("grid-bad.csv"))
+        .arg("--galil-log")
+        .arg(d.join("grid.log"))
+        .arg("-o")
+        .arg(d.join("skipped.ron"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("grid-bad.csv: 1 row(s) left out").and(predicate::str::contains("grid.log")));
+    assert!(!d.join("skipped.ron").exists());
     // A log of another run (moves out of order) is refused, naming the log's line.
     let mut lines: Vec<String> = log.lines().map(str::to_string).collect();
     lines[1] = lines[1].replace("PRR T 00001", "PRR T 00002");

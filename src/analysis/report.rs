@@ -246,6 +246,10 @@ fn action(outcome: &Result<super::verdict::Verdict, super::verdict::NoVerdict>) 
         Action::CheckAssistPoints(_) => {
             "measure those points again (label, unit, the point the tracker saw), then identify again."
         }
+        Action::Validate => {
+            "measure the validation set with the calibrated parameters (the TUI's step 7, or prrcal simulate \
+             --validate-with on the simulated stage) before using them."
+        }
     };
     format!("{}: {how}", action_words(&v.action))
 }

@@ -86,6 +86,9 @@ pub enum Action {
     AddOrientationLayers,
     /// Check these assistant points (labels).
     CheckAssistPoints(Vec<String>),
+    /// Only a prediction so far, at the floor: measure the validation set to confirm it (never
+    /// "accept" without a measured after).
+    Validate,
 }
 
 /// The verdict with its numbers and its reason.
@@ -388,8 +391,10 @@ pub fn judge(input: &VerdictInput) -> Result<Verdict, NoVerdict> {
                 ));
             }
             Ok(finish(
-                Action::Accept,
-                "A prediction from the fit's uncertainty: measure the validation set to confirm it.".to_string(),
+                Action::Validate,
+                "A prediction from the fit's uncertainty, below the tracker floor: measure the validation set to \
+                 confirm it."
+                    .to_string(),
             ))
         }
         Figure::MeasuredAfter => {
@@ -469,6 +474,7 @@ pub fn action_words(a: &Action) -> String {
         Action::RemeasurePoses(p) => format!("re-measure {}", list(p, 4)),
         Action::AddOrientationLayers => "add orientation layers to the plan".into(),
         Action::CheckAssistPoints(p) => format!("check the assistant points {}", list(p, 13)),
+        Action::Validate => "validate (step 7)".into(),
     }
 }
 
@@ -685,7 +691,8 @@ mod tests {
         let r = results(&grid, None);
         let v = judged(&r, &grid, &[]).unwrap();
         let w = wording(&v);
-        assert_eq!(v.action, Action::Accept, "{w}");
+        assert_eq!(v.action, Action::Validate, "{w}");
+        assert!(w.starts_with("validate (step 7): predicted after"), "{w}");
         assert!(w.contains("predicted after over r10 (100 poses) RMS 1.0 um (max 2.5)"), "{w}");
         assert!(!w.contains("measured after"), "{w}");
         // Plan floor: the prediction and the tracker floor together.

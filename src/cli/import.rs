@@ -99,6 +99,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
         .into_iter()
         .chain([a.grid.as_ref(), f.validation.as_ref()])
         .chain([a.grid_points.as_ref(), a.grid_plan.as_ref(), a.validation_points.as_ref(), a.validation_plan.as_ref()])
+        .chain([a.galil_log.as_ref(), a.validation_galil_log.as_ref()])
         .flatten()
         .map(|p| p.display().to_string())
         .collect();
@@ -128,6 +129,19 @@ pub fn run(a: &ImportArgs) -> Result<()> {
             let g = read_grid_csv(p, f.skip_bad_rows)?;
             for e in &g.skipped {
                 eprintln!("skipped: {e}");
+            }
+            let log = if validation { &a.validation_galil_log } else { &a.galil_log };
+            if let (Some(log), false) = (log, g.skipped.is_empty()) {
+                // The log numbers targets by their row in the plan: a row left out would shift
+                // every later move onto the next target's readings.
+                return Err(super::error::BadInput(format!(
+                    "{}: {} row(s) left out (--skip-bad-rows), so the targets of the encoder log {} no longer \
+                     match the moves; mend those rows, or import without the log",
+                    p.display(),
+                    g.skipped.len(),
+                    log.display()
+                ))
+                .into());
             }
             let moves = reached_joints(a, validation, &g.observations)?;
             record_poses(&mut s, &moves, validation, &mut no_time);
