@@ -228,7 +228,7 @@ fn grid_points_import_to_the_simulated_measured_poses() {
         .success()
         .stderr(
             predicate::str::contains("read grid points (--grid-points): ")
-                .and(predicate::str::contains(&format!("{} move(s) numbered by the group", c.grid.len())))
+                .and(predicate::str::contains(format!("{} move(s) numbered by the group", c.grid.len())))
                 .and(predicate::str::contains("`Grid::T001::P` read as P")),
         );
     let s = prrcal::session::read_session(&out).unwrap();
