@@ -161,6 +161,26 @@ fn failures_far_beyond_their_sigma_exit_2_unless_accepted() {
     assert!(!out.exists());
     import(true).success();
     assert!(out.exists());
+    // calibrate --assist refuses them too, before identifying.
+    let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 3)).unwrap();
+    let grid = dir.path().join("grid.csv");
+    std::fs::write(&grid, prrcal::measure::grid_csv::grid_csv(&c.grid)).unwrap();
+    let export = dir.path().join("p.csv");
+    let calibrate = |accept: bool| {
+        let mut cmd = prrcal();
+        cmd.args(["calibrate", "--nominal"]).arg(nominal()).arg("--assist").arg(&printed).arg("--grid").arg(&grid);
+        cmd.arg("--export").arg(&export);
+        if accept {
+            cmd.arg("--accept-inconsistent");
+        }
+        cmd.assert()
+    };
+    calibrate(false)
+        .code(2)
+        .stderr(predicate::str::contains("linkage B3-C3").and(predicate::str::contains("--accept-inconsistent")));
+    assert!(!export.exists());
+    calibrate(true).success();
+    assert!(export.exists());
 }
 
 #[test]
