@@ -221,9 +221,7 @@ fn reached_joints(a: &ImportArgs, validation: bool, moves: &[GridObservation]) -
     let log = if validation { &a.validation_galil_log } else { &a.galil_log };
     let Some(path) = log else { return Ok(moves.to_vec()) };
     for (name, v) in [("--log-counts-per-mm", a.log_counts_per_mm), ("--log-tolerance-mm", a.log_tolerance_mm)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(super::error::BadInput(format!("{name} {v}: expected a positive number")).into());
-        }
+        super::args::positive(name, v)?;
     }
     let log = read_encoder_log(path)?;
     let (out, notes) = log.apply(moves, a.log_counts_per_mm, a.log_tolerance_mm, a.files.skip_bad_rows)?;

@@ -67,9 +67,7 @@ pub struct PlanArgs {
 
 pub fn run(a: &PlanArgs) -> Result<()> {
     for (name, v) in [("--radius", a.radius), ("--step", a.step), ("--max-cond", a.max_cond)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(BadInput(format!("{name} is {v}; expected a positive number")).into());
-        }
+        super::args::positive(name, v)?;
     }
     if let Some(t) = a.orientations.iter().find(|t| !t.is_finite()) {
         return Err(BadInput(format!("--orientations contains {t}; expected degrees")).into());
