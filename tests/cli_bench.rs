@@ -24,7 +24,7 @@ impl Controller {
         let mut child = Command::new(env!("CARGO_BIN_EXE_prrcal"))
             .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", "fig4", "--seed", "5"])
             // The tracker's stable-point time, 2.5 s of the stage's time: 50 ms here.
-            .args(["--time-scale", "50", "--tracker-delay-ms", "2500", "--max-runtime-s", "300", "--tracker-out"])
+            .args(["--time-scale", "50", "--tracker-stable-ms", "2500", "--max-runtime-s", "300", "--tracker-out"])
             .arg(tracker)
             .args(extra)
             .stdout(Stdio::piped())

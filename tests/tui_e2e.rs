@@ -405,7 +405,7 @@ fn a_whole_calibration_through_the_galil_controller_over_tcp() {
     let (scenario, seed) = ("fig3", "11");
     let mut ctl = Command::new(prrcal())
         .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", scenario, "--seed", seed])
-        .args(["--time-scale", "50", "--tracker-delay-ms", "2500", "--assist-rounds", "4"])
+        .args(["--time-scale", "50", "--tracker-stable-ms", "2500", "--assist-rounds", "4"])
         .args(["--max-runtime-s", "600", "--tracker-out"])
         .arg(d.join("track.csv"))
         .stdout(std::process::Stdio::piped())

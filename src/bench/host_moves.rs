@@ -68,6 +68,9 @@ pub enum BenchFault {
     PositionError { axis: char, chain: usize, error_counts: i64 },
     #[error("the profile of the move did not end within {waited_ms} ms")]
     NoMotionComplete { waited_ms: u64 },
+    /// Interrupted by the operator (Ctrl-C) or a signal.
+    #[error("interrupted (Ctrl-C or a signal)")]
+    Interrupted,
     /// The controller's own program stopped (its handler's report) or could not be run.
     #[error("program: {0}")]
     Program(String),
@@ -85,6 +88,7 @@ impl BenchFault {
             BenchFault::Limit { .. } => "limit",
             BenchFault::PositionError { .. } => "poserr",
             BenchFault::Program(_) => "program",
+            BenchFault::Interrupted => "interrupted",
             BenchFault::Link(e) if e.is_lost() => "connection",
             BenchFault::Link(_) => "controller error",
         }
@@ -115,6 +119,16 @@ impl std::fmt::Display for Safety {
 pub struct Stopped {
     pub fault: BenchFault,
     pub safety: Safety,
+}
+
+impl Stopped {
+    /// The link could not be opened: nothing was commanded, the motors are as they were.
+    pub fn unsafe_link(e: LinkError) -> Stopped {
+        Stopped {
+            fault: BenchFault::Link(e),
+            safety: Safety::Unknown("the controller could not be reached, nothing was sent".into()),
+        }
+    }
 }
 
 /// A move made: the joints as the encoders read them, and how far each axis settled from
@@ -228,16 +242,17 @@ impl HostMoves {
 
     /// Move to `q` (joint readings, mm) and read the encoders there.
     pub fn move_to(&mut self, q: &Joints) -> Result<Moved, Stopped> {
-        self.move_with(q, &mut || {})
+        self.move_with(q, &mut |_| true)
     }
 
-    /// [`HostMoves::move_to`], calling `stopped` the moment the controller reports no axis in
-    /// motion (the profile's end: the stage stands still from then on).
-    pub fn move_with(&mut self, q: &Joints, stopped: &mut dyn FnMut()) -> Result<Moved, Stopped> {
-        self.move_inner(q, stopped).map_err(|fault| self.stop(fault))
+    /// [`HostMoves::move_to`], calling `polled(moving)` after every status poll until the
+    /// profile ends (`moving` false once the controller reports no axis in motion) and during
+    /// the settle; `polled` returning false interrupts the move (the stage is made safe).
+    pub fn move_with(&mut self, q: &Joints, polled: &mut dyn FnMut(bool) -> bool) -> Result<Moved, Stopped> {
+        self.move_inner(q, polled).map_err(|fault| self.stop(fault))
     }
 
-    fn move_inner(&mut self, q: &Joints, stopped: &mut dyn FnMut()) -> Result<Moved, BenchFault> {
+    fn move_inner(&mut self, q: &Joints, polled: &mut dyn FnMut(bool) -> bool) -> Result<Moved, BenchFault> {
         let target = self.counts(q);
         let from = match self.last {
             Some(c) => c,
@@ -268,8 +283,11 @@ impl HostMoves {
             if let Some(f) = self.fault_in(&st, &from, &target) {
                 return Err(f);
             }
-            if st.iter().all(|s| !s.moving()) {
-                stopped();
+            let moving = st.iter().any(|s| s.moving());
+            if !polled(moving) {
+                return Err(BenchFault::Interrupted);
+            }
+            if !moving {
                 break;
             }
             if start.elapsed() > profile_limit {
@@ -284,6 +302,9 @@ impl HostMoves {
             let worst = (0..3).max_by_key(|&k| te[k].abs()).unwrap_or(0);
             if te[worst].abs() <= self.settings.in_position_counts {
                 break;
+            }
+            if !polled(false) {
+                return Err(BenchFault::Interrupted);
             }
             let st = self.ctl.status()?;
             if let Some(f) = self.fault_in(&st, &from, &target) {

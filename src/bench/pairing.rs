@@ -1,313 +1,579 @@
-//! Pairing a move with the tracker's reading of the platform there (the rule docs/galil.md
-//! states): after the stage stood still (the controller reported no axis in motion), the
-//! first complete set of P, C1, C2, C3 appended to the tracker file is the move's reading.
-//! Refused:
-//! - rows that arrived while the stage was moving (after the move began, before it stood
-//!   still): a reading of a platform in motion, or of the target before;
-//! - a set whose shape is not the platform's (a point of something else, a swapped label);
-//! - a set that lies far from where the move should put the platform: farther than the
-//!   tolerance from the target in the world frame when that is known, else a displacement
-//!   from the previous move's reading unlike the displacement of the targets (a wrong move,
-//!   a wrong target, a reading of the move before);
-//! - no set within the timeout.
+//! Which stop a tracker reading belongs to (the rule docs/galil.md states, "A reading
+//! belongs to one stop").
 //!
-//! A label read twice before the set is complete keeps its later reading (the tracker
-//! measured it again).
+//! Tracker software measures every stop it sees still (pre-positions too), at once or after
+//! its own stability time, one point after the other, and writes each row when it likes.
+//! prrcal does not know that timing, so it never pairs by time alone. Each row of P, C1, C2
+//! or C3 is attributed to one of the stops it can be a reading of, by where the model puts
+//! that point at each stop's read joints (the session's stage in the measured world frame,
+//! on the as-built platform):
+//!
+//! - the candidates are the previous move's target (a late or repeated reading of it), this
+//!   move's pre-position and this move's target;
+//! - a row is a stop's when it lies within the tolerance of where that stop puts its point
+//!   and of no other candidate's; the pre-positions are designed so that every point lies
+//!   at least [`PRE_POSITION_SEPARATION_MM`] from the target's (more than twice the
+//!   tolerance), so that a reading of the pre-position is never taken for the target's;
+//! - a row that fits the previous target and this one (targets closer than twice the
+//!   tolerance) is this target's only once a row of this move's own stops came before it in
+//!   the file (the tracker writes in the order it measures, so nothing measured at the
+//!   previous target follows a row measured at a later stop); else it is refused as
+//!   ambiguous;
+//! - a row that arrived while the stage still moved toward the target (before the last
+//!   status poll that saw an axis in motion) is refused;
+//! - an exact repeat of a row read before (the same label and coordinates) is the same
+//!   reading written twice, and is skipped;
+//! - the capture is the first row of each label attributed to the target; a label that
+//!   does not come within the timeout is a named fault of that move.
+//!
+//! After the first capture the prediction of each point is corrected by the previous
+//! capture's residual there (the uncalibrated stage's error varies slowly over the grid), so
+//! that the tolerance bounds the tracker's noise and the error's change, not the error.
 
 use super::tracker_file::TrackerFile;
 use crate::files::FileError;
 use crate::measure::TrackerPoint;
+use crate::measure::approach::PRE_POSITION_SEPARATION_MM;
 use crate::measure::labels::PLATFORM_LABELS;
 use crate::measure::platform_fit::PlatformTemplate;
 use crate::measure::world_frame::WorldFrame;
-use crate::model::Pose;
+use crate::model::{Joints, Params, Pose, forward_robust};
+use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
 /// The tolerances of the pairing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairingRule {
-    /// How long to wait for the set after the move settled.
+    /// How long to wait for the target's reading after the move settled.
     pub timeout: Duration,
     pub poll: Duration,
-    /// Largest distance of the measured pose from the target (mm), or of the measured
-    /// displacement from the targets' displacement.
-    pub position_tolerance_mm: f64,
-    /// Largest angle of the measured pose from the target (deg).
-    pub angle_tolerance_deg: f64,
-    /// Largest difference of a distance between two platform points from the template's (mm).
-    pub shape_tolerance_mm: f64,
+    /// Largest distance (mm, in the world plane) of a reading from where the model puts its
+    /// point at a stop: the uncalibrated stage's error (corrected by the last capture's
+    /// residual after the first) and the tracker's noise.
+    pub tolerance_mm: f64,
 }
 
 impl Default for PairingRule {
     fn default() -> Self {
-        // An uncalibrated stage misses its targets by tens of um (the paper's Fig. 15: up to
-        // about 0.1 mm); a target of the next grid row is 2.5 mm away.
-        PairingRule {
-            timeout: Duration::from_secs(30),
-            poll: Duration::from_millis(20),
-            position_tolerance_mm: 1.0,
-            angle_tolerance_deg: 0.5,
-            shape_tolerance_mm: 0.5,
+        // After the first capture a prediction is corrected by the last residual, so that what
+        // remains is two tracker readings' noise (10 um per coordinate each: 4.3 sigma of
+        // their difference is 60 um) and the error's change over one grid step; the
+        // pre-positions lie 0.15 mm away or more.
+        PairingRule { timeout: Duration::from_secs(30), poll: Duration::from_millis(20), tolerance_mm: 0.07 }
+    }
+}
+
+impl PairingRule {
+    /// The tolerance must stay below half the pre-position's separation, or a reading of
+    /// the pre-position could fit the target too.
+    pub fn check(&self) -> Result<(), String> {
+        let most = 0.5 * PRE_POSITION_SEPARATION_MM;
+        if !(self.tolerance_mm.is_finite() && self.tolerance_mm > 0.0 && self.tolerance_mm < most) {
+            return Err(format!(
+                "the pairing tolerance is {} mm; expected more than 0 and less than {most} mm (half the {} mm that \
+                 separate a pre-position's points from its target's)",
+                self.tolerance_mm, PRE_POSITION_SEPARATION_MM
+            ));
         }
+        Ok(())
     }
 }
 
 /// Why a move has no reading.
 #[derive(Debug, Error)]
 pub enum PairingError {
-    #[error("no complete reading of P, C1, C2, C3 in {file} within {waited_s:.0} s after the move settled{early}")]
-    Timeout { file: String, waited_s: f64, early: String },
-    #[error("the reading on lines {lines} of {file} is not the platform: {why}")]
-    Shape { file: String, lines: String, why: String },
     #[error(
-        "the reading on lines {lines} of {file} lies {how} (tolerance {tolerance}): a wrong move or a wrong target"
+        "no world frame: the readings cannot be checked against where each stop puts the platform; measure the W \
+         points first (`prrcal import --assist FILE --session S.ron`, or the workbench's step 2)"
     )]
-    Far { file: String, lines: String, how: String, tolerance: String },
+    NoWorldFrame,
+    #[error("no reading of {missing} of this stop in {file} within {waited_s:.0} s after the move settled{dropped}")]
+    Missing { file: String, missing: String, waited_s: f64, dropped: String },
+    #[error("the model cannot place the platform at the joints read ({0})")]
+    Model(String),
     #[error(transparent)]
     File(#[from] FileError),
 }
 
-/// What the move should show.
+impl PairingError {
+    /// The move was made but its reading did not come: approaching the target again may
+    /// bring it.
+    pub fn is_missing(&self) -> bool {
+        matches!(self, PairingError::Missing { .. })
+    }
+}
+
+/// Where the model puts the platform's points: the session's stage in the measured world
+/// frame, with the as-built platform.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Expected {
-    pub target: Pose,
-    /// The world frame of the W points and the as-built platform, when measured.
-    pub world: Option<WorldFrame>,
+pub struct PointModel {
+    pub params: Params,
+    pub world: WorldFrame,
     pub template: PlatformTemplate,
 }
 
-/// The last paired move: its target and where P was read (tracker frame).
+/// World (x, y) of P, C1, C2, C3 (`None` for a point the template lacks).
+pub type PlatformXy = [Option<[f64; 2]>; 4];
+
+impl PointModel {
+    /// The points at joints `q` (the pose by forward kinematics near `near`).
+    pub fn predict(&self, q: &Joints, near: &Pose) -> Result<PlatformXy, PairingError> {
+        let pose = forward_robust(&self.params, q, near).map_err(|e| PairingError::Model(e.to_string()))?;
+        Ok(self.at_pose(&pose))
+    }
+
+    /// The template's points placed at `pose`.
+    pub fn at_pose(&self, pose: &Pose) -> PlatformXy {
+        let (s, c) = pose.theta.sin_cos();
+        self.template.points.map(|t| t.map(|t| [pose.x + c * t[0] - s * t[1], pose.y + s * t[0] + c * t[1]]))
+    }
+
+    /// A reading's world (x, y).
+    pub fn world_xy(&self, p: &TrackerPoint) -> [f64; 2] {
+        let w = self.world.to_world([p.x_mm, p.y_mm, p.z_mm]);
+        [w[0], w[1]]
+    }
+}
+
+/// A stop the stage made for a move: its read joints and where the plan expected it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LastPaired {
-    pub target: Pose,
-    pub p_tracker: [f64; 3],
+pub struct StopMade {
+    pub q: Joints,
+    pub near: Pose,
+}
+
+/// The role of a candidate stop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StopRole {
+    PreviousTarget,
+    PrePosition,
+    Target,
+}
+
+/// Why a row was not taken for the target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Dropped {
+    /// A reading of another stop (the pre-position, or the previous target).
+    OtherStop(StopRole),
+    /// Within the tolerance of two stops.
+    Ambiguous,
+    /// Farther than the tolerance from every candidate (mm from the nearest).
+    Far(f64),
+    /// Arrived while the stage still moved.
+    WhileMoving,
+    /// The same reading written again.
+    Repeat,
+    /// A second reading of a label already taken.
+    Surplus,
+}
+
+impl std::fmt::Display for Dropped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Dropped::OtherStop(StopRole::PrePosition) => write!(f, "the pre-position's"),
+            Dropped::OtherStop(StopRole::PreviousTarget) => write!(f, "the previous move's"),
+            Dropped::OtherStop(StopRole::Target) => write!(f, "this target's"),
+            Dropped::Ambiguous => write!(f, "fits two stops"),
+            Dropped::Far(mm) => write!(f, "{mm:.3} mm from every stop"),
+            Dropped::WhileMoving => write!(f, "read while the stage moved"),
+            Dropped::Repeat => write!(f, "written twice"),
+            Dropped::Surplus => write!(f, "a second reading"),
+        }
+    }
+}
+
+/// What proves a capture's points are its stop's: per point (P, C1, C2, C3) the file's line,
+/// its distance from where the target puts it and the nearest other candidate's distance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairingEvidence {
+    pub lines: [usize; 4],
+    pub off_um: [f64; 4],
+    /// Distance to the nearest other candidate stop's prediction (um); infinite as 1e9.
+    pub other_um: [f64; 4],
+    pub tolerance_um: f64,
+    /// Rows not taken, with their line and why.
+    pub dropped: Vec<(usize, String, Dropped)>,
 }
 
 /// The reading paired with a move.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Paired {
     pub points: Vec<TrackerPoint>,
-    /// Lines of the file the set came from.
-    pub lines: Vec<usize>,
-    /// Rows refused because they arrived while the stage moved (labels and lines).
-    pub early: Vec<(String, usize)>,
+    pub evidence: PairingEvidence,
 }
 
-fn dist(a: &TrackerPoint, b: &TrackerPoint) -> f64 {
-    ((a.x_mm - b.x_mm).powi(2) + (a.y_mm - b.y_mm).powi(2) + (a.z_mm - b.z_mm).powi(2)).sqrt()
+/// A correction of the predictions: the residual of the last capture, at its joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Correction {
+    q: Joints,
+    residual: [[f64; 2]; 4],
 }
 
-/// Wait for the reading of the move that began when the file had `began` lines and settled
-/// when it had `settled`. `cancelled` is asked between looks.
-pub fn pair(
-    file: &mut TrackerFile,
-    began: usize,
-    settled: usize,
-    expected: &Expected,
-    last: Option<&LastPaired>,
-    rule: &PairingRule,
-    cancelled: &dyn Fn() -> bool,
-) -> Result<Paired, PairingError> {
-    let start = Instant::now();
-    let name = file.path().display().to_string();
-    loop {
-        let rows = file.rows_after(began)?;
-        let early: Vec<(String, usize)> = rows
-            .iter()
-            .filter(|r| r.line <= settled && PLATFORM_LABELS.contains(&r.point.label.as_str()))
-            .map(|r| (r.point.label.clone(), r.line))
-            .collect();
-        let mut set: [Option<(TrackerPoint, usize)>; 4] = Default::default();
-        for r in rows.iter().filter(|r| r.line > settled) {
-            if let Some(k) = PLATFORM_LABELS.iter().position(|l| *l == r.point.label) {
-                set[k] = Some((r.point.clone(), r.line));
-            }
-            if set.iter().all(Option::is_some) {
-                break;
-            }
-        }
-        if set.iter().all(Option::is_some) {
-            let (points, lines): (Vec<TrackerPoint>, Vec<usize>) = set.into_iter().flatten().unzip();
-            check(&name, &points, &lines, expected, last, rule)?;
-            return Ok(Paired { points, lines, early });
-        }
-        if start.elapsed() > rule.timeout || cancelled() {
-            let early = if early.is_empty() {
-                String::new()
-            } else {
-                let list: Vec<String> = early.iter().map(|(l, n)| format!("{l} (line {n})")).collect();
-                format!("; refused as read while the stage moved: {}", list.join(", "))
-            };
-            return Err(PairingError::Timeout { file: name, waited_s: start.elapsed().as_secs_f64(), early });
-        }
-        std::thread::sleep(rule.poll);
-    }
+/// Joint distance within which the last capture's residual stands for the error here (mm).
+const CORRECTION_REACH_MM: f64 = 5.0;
+
+/// The tracker file followed move after move.
+#[derive(Debug)]
+pub struct Pairer {
+    pub file: TrackerFile,
+    pub rule: PairingRule,
+    pub model: Option<PointModel>,
+    /// Rows up to this line were looked at already.
+    from_line: usize,
+    previous: Option<StopMade>,
+    correction: Option<Correction>,
+    /// Every platform row seen: label and exact coordinates (a repeat is skipped).
+    seen: Vec<(String, [u64; 3])>,
 }
 
-fn check(
-    file: &str,
-    points: &[TrackerPoint],
-    lines: &[usize],
-    expected: &Expected,
-    last: Option<&LastPaired>,
-    rule: &PairingRule,
-) -> Result<(), PairingError> {
-    let line_list = lines.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(", ");
-    // The shape: every distance between two points as in the template.
-    let tpl = expected.template.points;
-    for i in 0..4 {
-        for j in i + 1..4 {
-            let (Some(a), Some(b)) = (tpl[i], tpl[j]) else { continue };
-            let want = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-            let got = dist(&points[i], &points[j]);
-            if (got - want).abs() > rule.shape_tolerance_mm {
-                return Err(PairingError::Shape {
-                    file: file.into(),
-                    lines: line_list,
-                    why: format!(
-                        "{} to {} is {got:.3} mm, the platform's {want:.3} mm (tolerance {} mm)",
-                        PLATFORM_LABELS[i], PLATFORM_LABELS[j], rule.shape_tolerance_mm
-                    ),
-                });
-            }
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+impl Pairer {
+    pub fn new(file: TrackerFile) -> Pairer {
+        Pairer {
+            file,
+            rule: PairingRule::default(),
+            model: None,
+            from_line: 0,
+            previous: None,
+            correction: None,
+            seen: Vec::new(),
         }
     }
-    let far = |how: String, tolerance: String| PairingError::Far {
-        file: file.into(),
-        lines: line_list.clone(),
-        how,
-        tolerance,
-    };
-    match expected.world {
-        Some(world) => {
-            let xy = PLATFORM_LABELS.map(|l| {
-                points.iter().find(|p| p.label == l).map(|p| {
-                    let w = world.to_world([p.x_mm, p.y_mm, p.z_mm]);
-                    [w[0], w[1]]
-                })
-            });
-            let pose = expected.template.fit_near(xy, expected.target.theta).map_err(|e| PairingError::Shape {
-                file: file.into(),
-                lines: line_list.clone(),
-                why: e.to_string(),
-            })?;
-            let t = expected.target;
-            let dp = (pose.x - t.x).hypot(pose.y - t.y);
-            let dth = (pose.theta - t.theta).to_degrees().abs();
-            if dp > rule.position_tolerance_mm || dth > rule.angle_tolerance_deg {
-                return Err(far(
-                    format!(
-                        "at ({:.3}, {:.3}) mm, {:.3} deg in the world frame, {dp:.3} mm and {dth:.3} deg from the target ({:.3}, {:.3}) mm, {:.3} deg",
-                        pose.x,
-                        pose.y,
-                        pose.theta_deg(),
-                        t.x,
-                        t.y,
-                        t.theta_deg()
-                    ),
-                    format!("{} mm, {} deg", rule.position_tolerance_mm, rule.angle_tolerance_deg),
-                ));
-            }
-        }
-        None => {
-            if let Some(last) = last {
-                let p = points.iter().find(|p| p.label == "P").expect("a complete set has P");
-                let moved = ((p.x_mm - last.p_tracker[0]).powi(2)
-                    + (p.y_mm - last.p_tracker[1]).powi(2)
-                    + (p.z_mm - last.p_tracker[2]).powi(2))
-                .sqrt();
-                let asked = (expected.target.x - last.target.x).hypot(expected.target.y - last.target.y);
-                if (moved - asked).abs() > rule.position_tolerance_mm {
-                    return Err(far(
-                        format!(
-                            "{moved:.3} mm from the last move's reading, where the targets are {asked:.3} mm apart"
-                        ),
-                        format!("{} mm", rule.position_tolerance_mm),
-                    ));
+
+    /// A step begins: rows already in the file are not this step's.
+    pub fn begin(&mut self) -> Result<usize, PairingError> {
+        self.from_line = self.file.mark()?;
+        self.previous = None;
+        Ok(self.from_line)
+    }
+
+    /// Go on from `line` (a resumed run: the rows up to it were taken before).
+    pub fn resume_from(&mut self, line: usize) {
+        self.from_line = line;
+    }
+
+    pub fn from_line(&self) -> usize {
+        self.from_line
+    }
+
+    /// The lines the file has now.
+    pub fn mark(&mut self) -> Result<usize, PairingError> {
+        Ok(self.file.mark()?)
+    }
+
+    fn predict(&self, model: &PointModel, stop: &StopMade) -> Result<PlatformXy, PairingError> {
+        let mut p = model.predict(&stop.q, &stop.near)?;
+        if let Some(c) = self.correction
+            && (0..3).all(|k| (c.q.0[k] - stop.q.0[k]).abs() <= CORRECTION_REACH_MM)
+        {
+            for (k, v) in p.iter_mut().enumerate() {
+                if let Some(v) = v {
+                    v[0] += c.residual[k][0];
+                    v[1] += c.residual[k][1];
                 }
             }
         }
+        Ok(p)
     }
-    Ok(())
+
+    /// Wait for the reading of `target` (approached through `pre`). `moving_line`: the
+    /// file's lines at the last status poll that saw the stage move (rows up to it arrived
+    /// while it moved; `None` when not known, as in program mode). `cancelled` is asked
+    /// between looks.
+    pub fn pair(
+        &mut self,
+        pre: &StopMade,
+        target: &StopMade,
+        moving_line: Option<usize>,
+        cancelled: &dyn Fn() -> bool,
+    ) -> Result<Paired, PairingError> {
+        let model = self.model.ok_or(PairingError::NoWorldFrame)?;
+        let tol = self.rule.tolerance_mm;
+        let mut cands: Vec<(StopRole, PlatformXy)> = Vec::with_capacity(3);
+        if let Some(prev) = self.previous {
+            cands.push((StopRole::PreviousTarget, self.predict(&model, &prev)?));
+        }
+        cands.push((StopRole::PrePosition, self.predict(&model, pre)?));
+        let want = self.predict(&model, target)?;
+        cands.push((StopRole::Target, want));
+        let start = Instant::now();
+        let name = self.file.path().display().to_string();
+        let mut set: [Option<(TrackerPoint, usize, f64, f64)>; 4] = Default::default();
+        let mut dropped: Vec<(usize, String, Dropped)> = Vec::new();
+        let mut fence = false;
+        let mut looked = self.from_line;
+        loop {
+            for r in self.file.rows_after(looked)? {
+                looked = looked.max(r.line);
+                let Some(k) = PLATFORM_LABELS.iter().position(|l| *l == r.point.label) else { continue };
+                let key = (r.point.label.clone(), [r.point.x_mm, r.point.y_mm, r.point.z_mm].map(f64::to_bits));
+                if self.seen.contains(&key) {
+                    dropped.push((r.line, r.point.label.clone(), Dropped::Repeat));
+                    continue;
+                }
+                self.seen.push(key);
+                let xy = model.world_xy(&r.point);
+                let d: Vec<(StopRole, f64)> =
+                    cands.iter().filter_map(|(role, p)| p[k].map(|p| (*role, dist(xy, p)))).collect();
+                let within: Vec<StopRole> = d.iter().filter(|(_, v)| *v <= tol).map(|(r, _)| *r).collect();
+                let role = match within.as_slice() {
+                    [] => {
+                        let near = d.iter().map(|(_, v)| *v).fold(f64::INFINITY, f64::min);
+                        dropped.push((r.line, r.point.label.clone(), Dropped::Far(near)));
+                        continue;
+                    }
+                    [one] => *one,
+                    [StopRole::PreviousTarget, StopRole::Target] if fence => StopRole::Target,
+                    _ => {
+                        dropped.push((r.line, r.point.label.clone(), Dropped::Ambiguous));
+                        continue;
+                    }
+                };
+                if role != StopRole::PreviousTarget {
+                    fence = true;
+                }
+                if role != StopRole::Target {
+                    dropped.push((r.line, r.point.label.clone(), Dropped::OtherStop(role)));
+                    continue;
+                }
+                if moving_line.is_some_and(|m| r.line <= m) {
+                    dropped.push((r.line, r.point.label.clone(), Dropped::WhileMoving));
+                    continue;
+                }
+                if set[k].is_some() {
+                    dropped.push((r.line, r.point.label.clone(), Dropped::Surplus));
+                    continue;
+                }
+                let off = d.iter().find(|(r, _)| *r == StopRole::Target).map_or(0.0, |x| x.1);
+                let other = d.iter().filter(|(r, _)| *r != StopRole::Target).map(|x| x.1).fold(1e6, f64::min);
+                set[k] = Some((r.point.clone(), r.line, off, other));
+                if set.iter().all(Option::is_some) {
+                    break;
+                }
+            }
+            if set.iter().all(Option::is_some) {
+                let got: Vec<(TrackerPoint, usize, f64, f64)> = set.into_iter().flatten().collect();
+                self.from_line = got.iter().map(|g| g.1).max().unwrap_or(looked);
+                let mut residual = [[0.0; 2]; 4];
+                for (k, g) in got.iter().enumerate() {
+                    if let Some(p) = model.predict(&target.q, &target.near)?[k] {
+                        let xy = model.world_xy(&g.0);
+                        residual[k] = [xy[0] - p[0], xy[1] - p[1]];
+                    }
+                }
+                self.correction = Some(Correction { q: target.q, residual });
+                self.previous = Some(*target);
+                let evidence = PairingEvidence {
+                    lines: std::array::from_fn(|k| got[k].1),
+                    off_um: std::array::from_fn(|k| got[k].2 * 1e3),
+                    other_um: std::array::from_fn(|k| got[k].3 * 1e3),
+                    tolerance_um: tol * 1e3,
+                    dropped,
+                };
+                return Ok(Paired { points: got.into_iter().map(|g| g.0).collect(), evidence });
+            }
+            if start.elapsed() > self.rule.timeout || cancelled() {
+                // What came is looked at; the next attempt starts after it.
+                self.from_line = looked;
+                let missing: Vec<&str> = (0..4).filter(|&k| set[k].is_none()).map(|k| PLATFORM_LABELS[k]).collect();
+                return Err(PairingError::Missing {
+                    file: name,
+                    missing: missing.join(", "),
+                    waited_s: start.elapsed().as_secs_f64(),
+                    dropped: describe_dropped(&dropped),
+                });
+            }
+            std::thread::sleep(self.rule.poll);
+        }
+    }
+}
+
+/// The rows not taken, in words (`; not taken: P (line 12, the pre-position's), ...`).
+pub fn describe_dropped(dropped: &[(usize, String, Dropped)]) -> String {
+    if dropped.is_empty() {
+        return String::new();
+    }
+    let list: Vec<String> = dropped.iter().take(12).map(|(n, l, why)| format!("{l} (line {n}, {why})")).collect();
+    let more = if dropped.len() > 12 { format!(" and {} more", dropped.len() - 12) } else { String::new() };
+    format!("; not taken: {}{more}", list.join(", "))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Params;
+    use crate::measure::approach::Approach;
+    use crate::model::{Params, inverse};
     use std::io::Write;
 
-    /// The platform at `pose` as the tracker reads it (world frame = tracker frame here).
-    fn rows(pose: &Pose, shift_c2_mm: f64) -> String {
-        let p = Params::nominal();
-        let mut s = format!("P,{},{},0\n", pose.x, pose.y);
-        for (i, ch) in p.chains.iter().enumerate() {
-            let c = crate::model::kinematics::vertex(ch, pose);
-            let dx = if i == 1 { shift_c2_mm } else { 0.0 };
-            s += &format!("C{},{},{},0\n", i + 1, c[0] + dx, c[1]);
+    fn model() -> PointModel {
+        let params = Params::nominal();
+        PointModel { params, world: WorldFrame::identity(), template: PlatformTemplate::from_params(&params) }
+    }
+
+    /// The rows of the platform at joints `q` as the tracker reads them (tracker frame =
+    /// world frame here), each point shifted by `err_mm` in x.
+    fn rows(q: &Joints, near: &Pose, err_mm: f64) -> String {
+        let m = model();
+        let p = m.predict(q, near).unwrap();
+        let mut s = String::new();
+        for (k, l) in PLATFORM_LABELS.iter().enumerate() {
+            let xy = p[k].unwrap();
+            s += &format!("{l},{},{},0\n", xy[0] + err_mm, xy[1]);
         }
         s
     }
 
-    fn expected(target: Pose, world: bool) -> Expected {
-        Expected {
-            target,
-            world: world.then(WorldFrame::identity),
-            template: PlatformTemplate::from_params(&Params::nominal()),
+    fn stops(target: Pose) -> (StopMade, StopMade) {
+        let q = inverse(&Params::nominal(), &target).unwrap();
+        (StopMade { q: Approach::FromBelow.pre_position(&q), near: target }, StopMade { q, near: target })
+    }
+
+    fn pairer(path: &std::path::Path) -> Pairer {
+        let mut p = Pairer::new(TrackerFile::new(path));
+        p.model = Some(model());
+        p.rule.timeout = Duration::from_millis(150);
+        p.rule.poll = Duration::from_millis(5);
+        p
+    }
+
+    #[test]
+    fn the_pre_positions_reading_is_never_the_targets_whatever_its_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let target = Pose::from_deg(2.5, -5.0, 60.0);
+        let (pre, tgt) = stops(target);
+        // The pre-position read after the target settled (a slow tracker), then the target:
+        // a stage off by 40 um at every point.
+        let text = format!("label,x_mm,y_mm,z_mm\n{}{}", rows(&pre.q, &target, 0.04), rows(&tgt.q, &target, 0.04));
+        std::fs::write(&path, &text).unwrap();
+        let mut p = pairer(&path);
+        let got = p.pair(&pre, &tgt, None, &|| false).unwrap();
+        assert_eq!(got.evidence.lines, [6, 7, 8, 9], "{:?}", got.evidence);
+        assert!(got.evidence.dropped.iter().all(|d| d.2 == Dropped::OtherStop(StopRole::PrePosition)));
+        assert_eq!(got.evidence.dropped.len(), 4);
+        // Every point at 40 um from its prediction, the pre-position's at 0.2 mm or more.
+        assert!(got.evidence.off_um.iter().all(|v| (v - 40.0).abs() < 1e-6), "{:?}", got.evidence);
+        assert!(got.evidence.other_um.iter().all(|v| *v > 80.0), "{:?}", got.evidence);
+    }
+
+    #[test]
+    fn a_set_of_two_stops_is_never_combined_and_a_missing_label_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let target = Pose::from_deg(0.0, 5.0, 60.0);
+        let (pre, tgt) = stops(target);
+        // P, C1, C2 of the pre-position, C3 of the target, and nothing more.
+        let pre_rows: Vec<String> = rows(&pre.q, &target, 0.0).lines().map(str::to_string).collect();
+        let tgt_rows: Vec<String> = rows(&tgt.q, &target, 0.0).lines().map(str::to_string).collect();
+        let text =
+            format!("label,x_mm,y_mm,z_mm\n{}\n{}\n{}\n{}\n", pre_rows[0], pre_rows[1], pre_rows[2], tgt_rows[3]);
+        std::fs::write(&path, &text).unwrap();
+        let mut p = pairer(&path);
+        let e = p.pair(&pre, &tgt, None, &|| false).unwrap_err();
+        assert!(e.is_missing());
+        let s = e.to_string();
+        assert!(s.contains("no reading of P, C1, C2 of this stop") && s.contains("the pre-position's"), "{s}");
+        // The rest of the target's reading arrives: the set is the target's alone.
+        let mut f = std::fs::OpenOptions::new().append(true).open(&path).unwrap();
+        write!(f, "{}", rows(&tgt.q, &target, 0.001)).unwrap();
+        let got = p.pair(&pre, &tgt, None, &|| false).unwrap();
+        assert_eq!(got.evidence.lines, [6, 7, 8, 9]);
+    }
+
+    #[test]
+    fn late_rows_of_the_previous_move_repeats_and_far_rows_are_not_taken() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let first = Pose::from_deg(0.0, 0.0, 60.0);
+        let second = Pose::from_deg(2.5, 0.0, 60.0);
+        let (pre1, t1) = stops(first);
+        let (pre2, t2) = stops(second);
+        let one = rows(&t1.q, &first, 0.0);
+        std::fs::write(&path, format!("label,x_mm,y_mm,z_mm\n{one}")).unwrap();
+        let mut p = pairer(&path);
+        p.pair(&pre1, &t1, None, &|| false).unwrap();
+        // Move 1's reading written again, a late second reading of move 1, a stray point,
+        // then move 2's.
+        let again = rows(&t1.q, &first, 0.003);
+        let stray = "C2,50,50,0\n";
+        let two = rows(&t2.q, &second, 0.0);
+        let mut f = std::fs::OpenOptions::new().append(true).open(&path).unwrap();
+        write!(f, "{one}{again}{stray}{two}").unwrap();
+        let got = p.pair(&pre2, &t2, None, &|| false).unwrap();
+        assert_eq!(got.evidence.lines, [15, 16, 17, 18]);
+        let why: Vec<&Dropped> = got.evidence.dropped.iter().map(|d| &d.2).collect();
+        assert_eq!(why.iter().filter(|w| ***w == Dropped::Repeat).count(), 4, "{why:?}");
+        assert_eq!(why.iter().filter(|w| ***w == Dropped::OtherStop(StopRole::PreviousTarget)).count(), 4);
+        assert!(why.iter().any(|w| matches!(w, Dropped::Far(mm) if *mm > 10.0)), "{why:?}");
+    }
+
+    #[test]
+    fn rows_read_while_moving_are_refused_and_close_targets_need_a_row_of_this_move_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let first = Pose::from_deg(0.0, 0.0, 60.0);
+        // The next target 30 um away: its points fit both.
+        let second = Pose::from_deg(0.02, 0.0, 60.0);
+        let (pre1, t1) = stops(first);
+        let (pre2, t2) = stops(second);
+        std::fs::write(&path, format!("label,x_mm,y_mm,z_mm\n{}", rows(&t1.q, &first, 0.0))).unwrap();
+        let mut p = pairer(&path);
+        p.pair(&pre1, &t1, None, &|| false).unwrap();
+        // A late second reading of move 1 (not a repeat: other noise): ambiguous, refused.
+        let mut f = std::fs::OpenOptions::new().append(true).open(&path).unwrap();
+        write!(f, "{}", rows(&t1.q, &first, 0.002)).unwrap();
+        let e = p.pair(&pre2, &t2, None, &|| false).unwrap_err();
+        assert!(e.to_string().contains("fits two stops"), "{e}");
+        // The pre-position's reading, then the target's: after a row of this move, a row
+        // near both targets is this one's.
+        write!(f, "{}{}", rows(&pre2.q, &second, 0.0), rows(&t2.q, &second, 0.0)).unwrap();
+        let got = p.pair(&pre2, &t2, None, &|| false).unwrap();
+        assert_eq!(got.evidence.lines, [14, 15, 16, 17]);
+        // Rows up to the last poll that saw motion are refused even at the target.
+        let third = Pose::from_deg(2.5, 0.0, 60.0);
+        let (pre3, t3) = stops(third);
+        write!(f, "{}", rows(&t3.q, &third, 0.0)).unwrap();
+        let moving = p.mark().unwrap();
+        let e = p.pair(&pre3, &t3, Some(moving), &|| false).unwrap_err();
+        assert!(e.to_string().contains("read while the stage moved"), "{e}");
+    }
+
+    #[test]
+    fn every_point_of_a_pre_position_lies_apart_from_the_targets_over_the_workspace() {
+        let m = model();
+        let mut least = f64::INFINITY;
+        for r in [0.0, 5.0, 10.0, 15.0] {
+            for a in 0..12 {
+                for th in [-5.0, -2.5, 0.0, 2.5, 5.0] {
+                    let phi = (a as f64 * 30.0f64).to_radians();
+                    let target = Pose::from_deg(r * phi.cos(), r * phi.sin(), 60.0 + th);
+                    let q = inverse(&m.params, &target).unwrap();
+                    let at = m.predict(&q, &target).unwrap();
+                    for side in [Approach::FromBelow, Approach::FromAbove] {
+                        let pre = m.predict(&side.pre_position(&q), &target).unwrap();
+                        for k in 0..4 {
+                            least = least.min(dist(at[k].unwrap(), pre[k].unwrap()));
+                        }
+                    }
+                }
+            }
         }
+        assert!(least >= PRE_POSITION_SEPARATION_MM, "{least} mm");
+        assert!(least < 2.0 * PRE_POSITION_SEPARATION_MM, "the stated separation is the least one: {least} mm");
     }
 
     #[test]
-    fn the_first_set_after_the_settle_is_the_moves_and_rows_read_while_moving_are_refused() {
+    fn no_world_frame_no_pairing_and_the_tolerance_stays_below_half_the_separation() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("t.csv");
-        let mut f = std::fs::File::create(&path).unwrap();
-        let target = Pose::from_deg(2.5, -5.0, 60.0);
-        writeln!(f, "label,x_mm,y_mm,z_mm").unwrap();
-        let mut t = TrackerFile::new(&path);
-        let began = t.mark().unwrap();
-        // Read while the stage moved (the target before), then the settle, then the reading.
-        write!(f, "{}", rows(&Pose::from_deg(0.0, -5.0, 60.0), 0.0)).unwrap();
-        f.flush().unwrap();
-        let settled = t.mark().unwrap();
-        write!(f, "{}", rows(&Pose::from_deg(2.51, -5.0, 60.0), 0.0)).unwrap();
-        f.flush().unwrap();
-        let rule = PairingRule { timeout: Duration::from_millis(200), ..PairingRule::default() };
-        let p = pair(&mut t, began, settled, &expected(target, true), None, &rule, &|| false).unwrap();
-        assert_eq!(p.lines, vec![6, 7, 8, 9]);
-        assert_eq!(p.early.len(), 4, "{:?}", p.early);
-        assert!((p.points[0].x_mm - 2.51).abs() < 1e-12);
-        // Nothing after the settle: a timeout that names the rows refused as read in motion.
-        let now = t.mark().unwrap();
-        let e = pair(&mut t, began, now, &expected(target, true), None, &rule, &|| false).unwrap_err();
-        assert!(e.to_string().contains("within") && e.to_string().contains("read while the stage moved"), "{e}");
-    }
-
-    #[test]
-    fn a_set_of_the_wrong_shape_or_place_is_refused() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("t.csv");
-        let target = Pose::from_deg(2.5, -5.0, 60.0);
-        let rule = PairingRule { timeout: Duration::from_millis(100), ..PairingRule::default() };
-        let run = |text: String, world: bool, last: Option<LastPaired>| {
-            std::fs::write(&path, format!("label,x_mm,y_mm,z_mm\n{text}")).unwrap();
-            let mut t = TrackerFile::new(&path);
-            pair(&mut t, 1, 1, &expected(target, world), last.as_ref(), &rule, &|| false)
-        };
-        // C2 1 mm off: not the platform.
-        let e = run(rows(&target, 1.0), true, None).unwrap_err();
-        assert!(matches!(e, PairingError::Shape { .. }) && e.to_string().contains("C2"), "{e}");
-        // The next row's target (2.5 mm away): a wrong move or target.
-        let e = run(rows(&Pose::from_deg(2.5, -2.5, 60.0), 0.0), true, None).unwrap_err();
-        assert!(matches!(e, PairingError::Far { .. }) && e.to_string().contains("2.500 mm"), "{e}");
-        // Without a world frame: the displacement from the last reading is checked instead.
-        let last = LastPaired { target: Pose::from_deg(0.0, -5.0, 60.0), p_tracker: [0.0, -5.0, 0.0] };
-        assert!(run(rows(&target, 0.0), false, Some(last)).is_ok());
-        let e = run(rows(&Pose::from_deg(0.0, -5.0, 60.0), 0.0), false, Some(last)).unwrap_err();
-        assert!(e.to_string().contains("from the last move's reading"), "{e}");
-        // A label read twice before the set is complete keeps its later reading.
-        let twice = format!("P,9,9,0\n{}", rows(&target, 0.0));
-        assert!(run(twice, true, None).is_ok());
+        let mut p = Pairer::new(TrackerFile::new(&dir.path().join("t.csv")));
+        let (pre, t) = stops(Pose::from_deg(0.0, 0.0, 60.0));
+        assert!(matches!(p.pair(&pre, &t, None, &|| false), Err(PairingError::NoWorldFrame)));
+        assert!(PairingRule::default().check().is_ok());
+        let e = PairingRule { tolerance_mm: 0.1, ..PairingRule::default() }.check().unwrap_err();
+        assert!(e.contains("less than 0.075 mm"), "{e}");
     }
 }

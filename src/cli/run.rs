@@ -13,8 +13,12 @@ use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use prrcal::bench::galil::{Axes, LinkTimeouts, parse_address};
-use prrcal::bench::{CaptureError, GalilBench, HostMoves, MoveSettings, PairingRule, TrackerFile};
+use prrcal::bench::{
+    Bench as _, GalilBench, MoveSettings, PairingEvidence, PairingRule, PointModel, RunEnd, Stop, StopCapture,
+    StopEvent, TrackerFile, run_stops,
+};
 use prrcal::export::params_file::StageFile;
+use prrcal::measure::approach::Approach;
 use prrcal::measure::grid_csv::points::read_plan;
 use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::model::{Joints, Params, Pose};
@@ -88,6 +92,11 @@ pub struct RunArgs {
     /// Program mode: the program's wait after each move settles, before it logs (ms)
     #[arg(long, default_value_t = 100)]
     pub settle_ms: u32,
+    /// Largest distance of a tracker reading from where the model puts its point at a stop
+    /// (mm); below half the pre-position's 0.25 mm (docs/galil.md, "A reading belongs to one
+    /// stop")
+    #[arg(long, default_value_t = 0.1)]
+    pub pairing_tolerance_mm: f64,
 }
 
 fn same_target(a: &prrcal::session::PoseDeg, b: &Pose) -> bool {
@@ -107,6 +116,12 @@ pub fn run(a: &RunArgs) -> Result<()> {
     ] {
         super::args::positive(name, v)?;
     }
+    let rule = PairingRule {
+        timeout: Duration::from_secs_f64(a.tracker_timeout_s),
+        tolerance_mm: a.pairing_tolerance_mm,
+        ..PairingRule::default()
+    };
+    rule.check().map_err(|e| BadInput(format!("--pairing-tolerance-mm: {e}")))?;
     let plan = read_plan(&a.plan)?;
     let validation = a.phase == RunPhase::Validation;
 
@@ -156,14 +171,27 @@ pub fn run(a: &RunArgs) -> Result<()> {
         );
     }
 
-    // The world frame and the as-built platform, from the session's assistant points when it
-    // has them: the tracker's readings are then checked against each target.
+    // Where the model puts the platform's points: the session's stage in the world frame of
+    // its W points, on the as-built platform. Without the W points no reading can be checked
+    // against its stop, so a run that pairs readings needs them before it moves.
+    let params = session.stage.params(&a.session).unwrap_or_else(|_| Params::nominal());
     let assist: Vec<_> = session.captures.assist_points.iter().map(|c| c.point.clone()).collect();
-    let world = world_from_points(&assist).ok();
-    let template =
-        world.and_then(|w| PlatformTemplate::from_world(platform_xy(&assist, &w)).ok()).unwrap_or_else(|| {
-            PlatformTemplate::from_params(&session.stage.params(&a.session).unwrap_or_else(|_| Params::nominal()))
-        });
+    let model = world_from_points(&assist).ok().map(|world| PointModel {
+        params,
+        world,
+        template: PlatformTemplate::from_world(platform_xy(&assist, &world))
+            .unwrap_or_else(|_| PlatformTemplate::from_params(&params)),
+    });
+    if a.tracker.is_some() && model.is_none() {
+        return Err(BadInput(format!(
+            "{} has no world frame (the W points W_cso, W_csx, W_csy): each tracker reading is checked against \
+             where its stop puts the platform in it, so measure the assistant points first (`prrcal import --assist \
+             FILE --session {}`), or run without --tracker to record the joints alone",
+            a.session.display(),
+            a.session.display()
+        ))
+        .into());
+    }
 
     let settings = MoveSettings {
         counts_per_mm: a.counts_per_mm,
@@ -173,7 +201,8 @@ pub fn run(a: &RunArgs) -> Result<()> {
         ..MoveSettings::default()
     };
     let timeouts = LinkTimeouts { reply: Duration::from_millis(a.reply_timeout_ms), ..LinkTimeouts::default() };
-    let moves = HostMoves::connect(addr, axes, settings, timeouts).context("connecting to the controller")?;
+    let mut bench = GalilBench::new(addr, axes, settings, timeouts, a.tracker.as_ref().map(|p| TrackerFile::new(p)));
+    let moves = bench.connect().context("connecting to the controller")?;
     println!(
         "controller at {addr}: {} (commands on {}, messages on {}); chains 1, 2, 3 on axes {}, {} counts/mm",
         moves.revision(),
@@ -182,10 +211,17 @@ pub fn run(a: &RunArgs) -> Result<()> {
         axes.text(),
         a.counts_per_mm
     );
+    let revision_now = moves.revision().to_string();
     if let Bench::Galil { revision, .. } = &mut session.bench
         && revision.is_empty()
     {
-        *revision = moves.revision().to_string();
+        *revision = revision_now;
+    }
+    // Ctrl-C, SIGTERM and SIGHUP stop the axes (the move in progress is interrupted, the
+    // motors turned off) before the run ends; the session keeps every capture.
+    let cancel = bench.cancel_flag();
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP] {
+        signal_hook::flag::register(sig, cancel.clone()).context("installing the signal handler")?;
     }
     let mut store = match store.take() {
         Some(s) => s,
@@ -196,93 +232,100 @@ pub fn run(a: &RunArgs) -> Result<()> {
             s
         }
     };
-    let tracker = a.tracker.as_ref().map(|p| TrackerFile::new(p));
-    let mut bench = GalilBench::new(moves, tracker, template);
-    bench.world = world;
-    bench.rule = PairingRule { timeout: Duration::from_secs_f64(a.tracker_timeout_s), ..PairingRule::default() };
+    bench.set_model(model);
+    if let Some(p) = bench.pairer.as_mut() {
+        p.rule = rule;
+    }
+    // Rows already in the tracker file are not this run's readings.
+    bench.begin_step().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let total = plan.len();
     if a.program {
-        return run_program(a, &mut bench, &todo, total_of(&plan), &mut store, &mut session, validation);
+        return run_program(a, &mut bench, &todo, total, &mut store, &mut session, validation);
     }
     let first_k = todo[0].0;
     let joints: Vec<Joints> = todo.iter().map(|t| t.2).collect();
-    let read = bench
-        .moves
-        .prepare(&joints)
-        .map_err(|e| stopped(&a.session, &session, validation, first_k, plan.len(), &e.to_string()))?;
-    println!("servoed; the encoders read {read} mm");
-    let total = plan.len();
-    for (k, target, q) in todo {
-        let n = k + 1;
-        // Every target approached from below, as calibration practice does (a reversal error
-        // then does not enter the identification): the pre-position first, with no reading.
-        let pre = prrcal::measure::approach::Approach::FromBelow.pre_position(&q);
-        let cap = match bench.moves.move_to(&pre) {
-            Ok(_) => bench.capture(&q, &target, &|| false),
-            Err(e) => Err(CaptureError::Stopped(e)),
-        };
-        let cap = match cap {
-            Ok(c) => c,
-            Err(e) => {
-                if let CaptureError::Pairing(_) = e {
-                    // The move was made; its reading could not be paired: stop safe too.
-                    let _ = bench.moves.make_safe();
-                }
-                return Err(stopped(&a.session, &session, validation, k, total, &e.to_string()).into());
+    bench.prepare(&joints).map_err(|e| stopped(&a.session, &session, validation, first_k, total, &e.to_string()))?;
+    // Every target approached from below, as calibration practice does (a reversal error
+    // then does not enter the identification).
+    let stops: Vec<(usize, Stop)> = todo.iter().map(|(k, t, q)| (*k, Stop::new(*t, *q, Approach::FromBelow))).collect();
+    let end = run_stops(
+        &mut bench,
+        &stops,
+        &mut |k, stop, cap| {
+            record(&mut store, &mut session, validation, stop.target, stop.q, cap, &a.session)
+                .map_err(|e| format!("{e:#}"))?;
+            let settle: Vec<String> = (0..3).map(|i| format!("{:.2}", (stop.q.0[i] - cap.q_read.0[i]) * 1e3)).collect();
+            println!(
+                "move {}/{total} {}: joints read {} mm, settle {} um{}",
+                k + 1,
+                stop.target,
+                cap.q_read,
+                settle.join(" "),
+                cap.evidence.as_ref().map_or(" (no tracker)".to_string(), evidence_words)
+            );
+            Ok(())
+        },
+        &mut |ev| match ev {
+            StopEvent::Retrying { index, why } => {
+                eprintln!("move {}/{total}: {why}; approaching the target again", index + 1)
             }
-        };
-        record(&mut store, &mut session, validation, target, q, cap.moved.read, cap.points.clone(), &a.session)
-            .with_context(|| format!("move {n}"))?;
-        let settle = cap.moved.settle_um(a.counts_per_mm);
-        println!(
-            "move {n}/{total} {target}: joints read {} mm, settle {:.2} {:.2} {:.2} um{}",
-            cap.moved.read,
-            settle[0],
-            settle[1],
-            settle[2],
-            if cap.early.is_empty() {
-                String::new()
-            } else {
-                format!(" ({} rows refused: read while moving)", cap.early.len())
-            }
-        );
-    }
-    println!(
-        "done: the plan's {total} {kind} moves are captured in {}; `prrcal replay {} --check` recomputes its results",
-        a.session.display(),
-        a.session.display()
+            StopEvent::Failed { index, error } => eprintln!("move {}/{total}: {error}", index + 1),
+            StopEvent::Captured { .. } => {}
+        },
+        &|| cancel.load(std::sync::atomic::Ordering::Relaxed),
     );
-    Ok(())
+    match end {
+        RunEnd::Done => {
+            println!(
+                "done: the plan's {total} {kind} moves are captured in {}; `prrcal replay {} --check` recomputes its \
+                 results",
+                a.session.display(),
+                a.session.display()
+            );
+            Ok(())
+        }
+        RunEnd::Cancelled { next } => {
+            let safety = bench.make_safe().map_or(String::new(), |s| format!("; {s}"));
+            Err(stopped(&a.session, &session, validation, next, total, &format!("interrupted{safety}")).into())
+        }
+        RunEnd::Stopped { index, error } => Err(stopped(&a.session, &session, validation, index, total, &error).into()),
+    }
 }
 
-fn total_of(plan: &[(Pose, Joints)]) -> usize {
-    plan.len()
+/// A capture's pairing in a few words: the file's lines and the largest distance from the
+/// model's prediction.
+fn evidence_words(e: &PairingEvidence) -> String {
+    let off = e.off_um.iter().copied().fold(0.0, f64::max);
+    let other = e.other_um.iter().copied().fold(f64::INFINITY, f64::min);
+    let dropped =
+        if e.dropped.is_empty() { String::new() } else { format!(", {} rows of other stops", e.dropped.len()) };
+    format!(
+        ", tracker lines {:?} (within {off:.0} um of this stop, {other:.0} um or more from any other{dropped})",
+        e.lines
+    )
 }
 
 /// Record one move into the session and save it.
-#[allow(clippy::too_many_arguments)]
 fn record(
     store: &mut Store,
     session: &mut Session,
     validation: bool,
     target: Pose,
     commanded: Joints,
-    read: Joints,
-    points: Option<Vec<prrcal::measure::TrackerPoint>>,
+    cap: &StopCapture,
     path: &std::path::Path,
 ) -> Result<()> {
-    let measured = match points {
-        Some(p) => Measured::Points(p),
-        None => Measured::Pending,
-    };
+    let measured = if cap.points.is_empty() { Measured::Pending } else { Measured::Points(cap.points.clone()) };
     let at = Timestamp::now();
     if validation {
-        session.record_validation(target, read, measured, at);
+        session.record_validation(target, cap.q_read, measured, at);
     } else {
-        session.record_grid(target, read, measured, at);
+        session.record_grid(target, cap.q_read, measured, at);
     }
     let list = if validation { &mut session.captures.validation } else { &mut session.captures.grid };
     if let Some(c) = list.last_mut() {
         c.commanded_mm = Some(commanded.0);
+        c.pairing = cap.evidence.clone();
     }
     refresh_results(session);
     store.save(session).with_context(|| format!("saving into {}", path.display()))?;
@@ -299,7 +342,8 @@ fn refresh_results(session: &mut Session) {
 }
 
 /// Program mode: the remaining targets as a grid program the controller runs; each
-/// `PRR T` line is a move made, each `PRR WAIT` the moment to pair the tracker's reading.
+/// `PRR T` line is a move made, each `PRR WAIT` the moment to pair the tracker's reading
+/// (the same pairing as host moves; the pre-position's joints are the program's command).
 fn run_program(
     a: &RunArgs,
     bench: &mut GalilBench,
@@ -309,6 +353,7 @@ fn run_program(
     session: &mut Session,
     validation: bool,
 ) -> Result<()> {
+    use prrcal::bench::StopMade;
     use prrcal::bench::program_mode::{ProgramEvent, run_program as follow};
     use prrcal::export::galil::{GalilOptions, TrackerWait, array_downloads, galil_program};
     use prrcal::measure::grid_plan::PlannedMove;
@@ -336,20 +381,18 @@ fn run_program(
     let arrays = array_downloads(&moves, &opt).map_err(|e| BadInput(e.to_string()))?;
     let first_k = todo[0].0;
     let joints: Vec<Joints> = todo.iter().map(|t| t.2).collect();
-    bench
-        .moves
-        .prepare(&joints)
-        .map_err(|e| stopped(&a.session, session, validation, first_k, total, &e.to_string()))?;
+    bench.prepare(&joints).map_err(|e| stopped(&a.session, session, validation, first_k, total, &e.to_string()))?;
     // Each move: the log line first (the joints read), then the wait for the host, when the
     // tracker's reading is paired.
     let cpm = a.counts_per_mm;
+    let cancel = bench.cancel_flag();
     let mut made: Option<(usize, Joints)> = None;
-    let mut marks = match bench.tracker.as_mut() {
-        Some(t) => Some(t.mark()?),
-        None => None,
-    };
     let mut failed_at = first_k;
+    let mut pairer = bench.pairer.take();
     let mut on_event = |ev: ProgramEvent| -> std::result::Result<(), String> {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err("interrupted (Ctrl-C or a signal)".into());
+        }
         match ev {
             ProgramEvent::Moved { n, counts } => {
                 let Some((k, target, q)) = todo.get(n.wrapping_sub(1)).copied() else {
@@ -357,9 +400,9 @@ fn run_program(
                 };
                 failed_at = k;
                 let read = Joints(counts.map(|c| c as f64 / cpm));
-                if bench.tracker.is_none() {
-                    record(store, session, validation, target, q, read, None, &a.session)
-                        .map_err(|e| format!("{e:#}"))?;
+                if pairer.is_none() {
+                    let cap = StopCapture { q_read: read, pre_read: read, points: Vec::new(), evidence: None };
+                    record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
                     println!("move {}/{total} {target}: joints read {read} mm (no tracker)", k + 1);
                     failed_at = k + 1;
                 } else {
@@ -370,21 +413,25 @@ fn run_program(
                 let Some((k, target, q)) = todo.get(n.wrapping_sub(1)).copied() else {
                     return Err(format!("the program waits at target {n}; it was given {}", todo.len()));
                 };
-                let Some(tracker) = bench.tracker.as_mut() else { return Ok(()) };
+                let Some(p) = pairer.as_mut() else { return Ok(()) };
                 let read = match made.take() {
                     Some((m, read)) if m == n => read,
                     _ => return Err(format!("the program waits at target {n} before logging it")),
                 };
-                let settled = tracker.mark().map_err(|e| e.to_string())?;
-                let began = marks.unwrap_or(settled);
-                let expected = prrcal::bench::Expected { target, world: bench.world, template: bench.template };
-                let p = prrcal::bench::pairing::pair(tracker, began, settled, &expected, None, &bench.rule, &|| false)
+                // The program's pre-position: its command, each joint short of the target.
+                let pre = Approach::FromBelow.pre_position(&q);
+                let cancelled = || cancel.load(std::sync::atomic::Ordering::Relaxed);
+                let got = p
+                    .pair(&StopMade { q: pre, near: target }, &StopMade { q: read, near: target }, None, &cancelled)
                     .map_err(|e| format!("tracker: {e}"))?;
-                record(store, session, validation, target, q, read, Some(p.points), &a.session)
-                    .map_err(|e| format!("{e:#}"))?;
-                println!("move {}/{total} {target}: joints read {read} mm, tracker lines {:?}", k + 1, p.lines);
+                let cap = StopCapture { q_read: read, pre_read: pre, points: got.points, evidence: Some(got.evidence) };
+                record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
+                println!(
+                    "move {}/{total} {target}: joints read {read} mm{}",
+                    k + 1,
+                    cap.evidence.as_ref().map_or(String::new(), evidence_words)
+                );
                 failed_at = k + 1;
-                marks = Some(tracker.mark().map_err(|e| e.to_string())?);
             }
         }
         Ok(())
@@ -392,7 +439,10 @@ fn run_program(
     let silence = Duration::from_secs_f64(a.tracker_timeout_s)
         + Duration::from_millis(a.settle_timeout_ms)
         + Duration::from_secs(30);
-    match follow(&mut bench.moves, &program, &arrays, silence, &mut on_event) {
+    let moves = bench.moves().ok_or_else(|| anyhow::anyhow!("the controller's link was lost before the program"))?;
+    let r = follow(moves, &program, &arrays, silence, &mut on_event);
+    bench.pairer = pairer;
+    match r {
         Ok(n) => {
             println!(
                 "done: the program ran its {n} targets; the plan's {total} {} moves are captured in {}",

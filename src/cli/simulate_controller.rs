@@ -5,7 +5,7 @@ use super::error::BadInput;
 use super::simulate::ScenarioArg;
 use anyhow::{Context, Result};
 use clap::Args;
-use prrcal::sim::controller::{ControllerConfig, ControllerError, Fault, SimController};
+use prrcal::sim::controller::{ControllerConfig, ControllerError, Fault, SimController, TrackerBehaviour};
 use std::io::Write;
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
@@ -37,9 +37,29 @@ pub struct SimulateControllerArgs {
     /// Simulated motion runs this many times faster than real time
     #[arg(long, default_value_t = 1.0)]
     pub time_scale: f64,
-    /// The tracker's stable-point time before it measures a settled move (ms, simulated)
+    /// How long the stage must stay still before the tracker takes the stop (ms, simulated; 0:
+    /// at once, every stop, pre-positions too)
     #[arg(long, default_value_t = 300.0)]
+    pub tracker_stable_ms: f64,
+    /// From measuring a point to its row in the file (ms, simulated), whatever the stage does
+    /// meanwhile
+    #[arg(long, default_value_t = 0.0)]
     pub tracker_delay_ms: f64,
+    /// Between two points of one reading (ms, simulated): each point is of the stop the stage
+    /// stands at when it is measured
+    #[arg(long, default_value_t = 0.0)]
+    pub tracker_spacing_ms: f64,
+    /// The tracker's Nth reading (1-based, in the order it takes stops) is never written;
+    /// repeatable
+    #[arg(long = "tracker-drop")]
+    pub tracker_drop: Vec<usize>,
+    /// The tracker's Nth reading is written twice; repeatable
+    #[arg(long = "tracker-twice")]
+    pub tracker_twice: Vec<usize>,
+    /// Log, for every row written to --tracker-out, which stop it is of (`line,label,reading,
+    /// stop,a,b,c`: the stop's number and encoder counts)
+    #[arg(long)]
+    pub tracker_log: Option<PathBuf>,
     /// Rounds of every assistant point measured at home into --tracker-out at start-up
     #[arg(long, default_value_t = 0)]
     pub assist_rounds: usize,
@@ -79,7 +99,14 @@ pub fn run(a: &SimulateControllerArgs) -> Result<()> {
     cfg.counts_per_mm = a.counts_per_mm;
     cfg.time_scale = a.time_scale;
     cfg.tracker_out = a.tracker_out.clone();
-    cfg.tracker_delay_ms = a.tracker_delay_ms;
+    cfg.tracker = TrackerBehaviour {
+        stable_ms: a.tracker_stable_ms,
+        delay_ms: a.tracker_delay_ms,
+        spacing_ms: a.tracker_spacing_ms,
+        drop: a.tracker_drop.clone(),
+        twice: a.tracker_twice.clone(),
+        log: a.tracker_log.clone(),
+    };
     cfg.assist_rounds = a.assist_rounds;
     cfg.faults = a.faults.clone();
     cfg.slow_ms = a.slow_ms;

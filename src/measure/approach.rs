@@ -8,8 +8,19 @@ use crate::model::Joints;
 use serde::{Deserialize, Serialize};
 
 /// How far before the target the pre-position lies, per joint (mm): far beyond any backlash
-/// of a micron-grade stage, short enough to cost no travel time.
-pub const APPROACH_MM: f64 = 0.05;
+/// of a micron-grade stage, and unequal, so that the pre-position is a stop of its own to a
+/// tracker that reads every stop it sees still: equal offsets would turn the platform about
+/// P and leave P where the target puts it. With these, every platform point lies at least
+/// [`PRE_POSITION_SEPARATION_MM`] from where the target puts it (checked over the reachable
+/// workspace by a test), so that a reading of the pre-position can never be taken for the
+/// target's (docs/galil.md, "A reading belongs to one stop"). The shape (one joint 0.05 mm, the
+/// others 1 and 0.5 mm) is the one of those tried with the largest least separation per mm of
+/// travel; 1 mm at 2 mm/s costs about 0.6 s a move.
+pub const APPROACH_MM: [f64; 3] = [0.05, 1.0, 0.5];
+
+/// The least distance of any platform point (P, C1..C3) between a pre-position and its
+/// target, over the workspace prrcal plans in (radius 15 mm, theta0 +- 5 deg).
+pub const PRE_POSITION_SEPARATION_MM: f64 = 0.15;
 
 /// The side every joint approaches its target from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -39,7 +50,7 @@ impl Approach {
 
     /// The pre-position: every joint [`APPROACH_MM`] short of the target on this side.
     pub fn pre_position(self, q: &Joints) -> Joints {
-        Joints(q.0.map(|v| v - self.sign() * APPROACH_MM))
+        Joints(std::array::from_fn(|k| q.0[k] - self.sign() * APPROACH_MM[k]))
     }
 
     /// Alternating sides, cycle by cycle (0-based): from below on even cycles.
@@ -58,8 +69,8 @@ mod tests {
         let below = Approach::FromBelow.pre_position(&q);
         let above = Approach::FromAbove.pre_position(&q);
         for i in 0..3 {
-            assert!((q.0[i] - below.0[i] - APPROACH_MM).abs() < 1e-12);
-            assert!((above.0[i] - q.0[i] - APPROACH_MM).abs() < 1e-12);
+            assert!((q.0[i] - below.0[i] - APPROACH_MM[i]).abs() < 1e-12);
+            assert!((above.0[i] - q.0[i] - APPROACH_MM[i]).abs() < 1e-12);
         }
         assert_eq!(
             [0, 1, 2, 3].map(Approach::of_cycle),

@@ -97,6 +97,8 @@ impl SessionV1 {
                         theta_deg: r.meas_theta_deg,
                     }),
                     commanded_mm: None,
+                    commanded_with: None,
+                    pairing: None,
                 })
                 .collect()
         };

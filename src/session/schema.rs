@@ -219,6 +219,15 @@ pub struct PoseCapture {
     /// settle error is their difference.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub commanded_mm: Option<[f64; 3]>,
+    /// The parameter set the joints were commanded with (`ParamSetId`: a digest of the
+    /// set), for validation moves: a measured after belongs to that set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commanded_with: Option<String>,
+    /// What proves the reading is this stop's, when it was paired from a tracker's file:
+    /// per point its line, its distance from where the model puts it, the nearest other
+    /// stop's distance (docs/galil.md, "A reading belongs to one stop").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pairing: Option<crate::bench::PairingEvidence>,
 }
 
 /// One stop of an ISO 9283 test: a pose of the test, in a cycle, approached from one side.
@@ -630,7 +639,16 @@ impl Session {
 
     /// A grid or validation move's capture under the next sequence number.
     fn pose_capture(&mut self, target: Pose, q: Joints, measured: Measured, at: Option<Timestamp>) -> PoseCapture {
-        PoseCapture { seq: self.take_seq(), at, target: target.into(), q_mm: q.0, measured, commanded_mm: None }
+        PoseCapture {
+            seq: self.take_seq(),
+            at,
+            target: target.into(),
+            q_mm: q.0,
+            measured,
+            commanded_mm: None,
+            commanded_with: None,
+            pairing: None,
+        }
     }
 
     /// Record a grid move: the target, the joints actually commanded, what was measured.

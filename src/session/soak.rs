@@ -69,6 +69,8 @@ pub fn capture(seq: u64) -> Capture {
             q_mm: q,
             measured: Measured::Pose(pose(9)),
             commanded_mm: None,
+            commanded_with: None,
+            pairing: None,
         }),
         _ => {
             let pts = ["P", "C1", "C2", "C3"]
@@ -88,6 +90,8 @@ pub fn capture(seq: u64) -> Capture {
                 q_mm: q,
                 measured: Measured::Points(pts),
                 commanded_mm: None,
+                commanded_with: None,
+                pairing: None,
             })
         }
     }

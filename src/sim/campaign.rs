@@ -13,7 +13,7 @@
 use super::imperfection::Imperfections;
 use super::scenario::Scenario;
 use super::stage::{SimStage, assistant_labels};
-use crate::bench::{Bench, BenchError};
+use crate::bench::{Bench, BenchError, Stop, capture_stop};
 use crate::measure::approach::Approach;
 use crate::measure::grid_plan::{GridPlan, PlannedMove, RejectedTarget};
 use crate::measure::iso9283::{IsoPlan, IsoStop};
@@ -260,16 +260,14 @@ pub fn measure_moves<B: Bench>(
     template: &PlatformTemplate,
     rounds: usize,
 ) -> Result<(Vec<GridObservation>, Vec<Vec<TrackerPoint>>), CampaignError> {
-    let labels: Vec<String> = PLATFORM_LABELS.iter().map(|s| s.to_string()).collect();
     let mut obs = Vec::with_capacity(moves.len());
     let mut raw = Vec::with_capacity(moves.len());
-    for m in moves {
-        bench.move_to(&Approach::FromBelow.pre_position(&m.q), &m.target)?;
-        let q = bench.move_to(&m.q, &m.target)?;
-        let pts = measure_rounds(bench, &labels, rounds.max(1))?;
-        let measured = template.fit_near(platform_xy(&pts, world), m.target.theta)?;
-        obs.push(GridObservation { target: m.target, q, measured });
-        raw.push(pts);
+    for (k, m) in moves.iter().enumerate() {
+        let stop = Stop { readings: rounds.max(1), ..Stop::new(m.target, m.q, Approach::FromBelow) };
+        let c = capture_stop(bench, k, &stop, &mut |_| {})?;
+        let measured = template.fit_near(platform_xy(&c.points, world), m.target.theta)?;
+        obs.push(GridObservation { target: m.target, q: c.q_read, measured });
+        raw.push(c.points);
     }
     Ok((obs, raw))
 }
@@ -361,13 +359,12 @@ fn iso_test(
     let poses = plan.test_poses(radius, theta);
     let q: Vec<Joints> =
         poses.iter().map(|p| inverse(commanded, p)).collect::<Result<_, _>>().map_err(BenchError::from)?;
-    let labels: Vec<String> = PLATFORM_LABELS.iter().map(|s| s.to_string()).collect();
     let mut out = Vec::with_capacity(plan.poses * plan.cycles);
-    for stop in plan.stops() {
+    for (k, stop) in plan.stops().into_iter().enumerate() {
         let (target, qc) = (poses[stop.pose], q[stop.pose]);
-        stage.move_to(&stop.approach.pre_position(&qc), &target)?;
-        let read = stage.move_to(&qc, &target)?;
-        let points = measure_rounds(stage, &labels, plan.readings.max(1))?;
+        let at = Stop { readings: plan.readings.max(1), ..Stop::new(target, qc, stop.approach) };
+        let c = capture_stop(stage, k, &at, &mut |_| {})?;
+        let (read, points) = (c.q_read, c.points);
         let measured = template.fit_near(platform_xy(&points, world), target.theta)?;
         let exact: Vec<TrackerPoint> = PLATFORM_LABELS
             .iter()

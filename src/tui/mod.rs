@@ -6,7 +6,6 @@
 
 pub mod action;
 pub mod compute;
-pub mod galil;
 pub mod keys;
 pub mod offer;
 pub mod session_file;

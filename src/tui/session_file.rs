@@ -25,7 +25,16 @@ fn pose_capture(t: &MoveTarget) -> Option<PoseCapture> {
     let q = t.obs.map_or(t.q, |o| o.q);
     // A bench that reads its encoders reports joints of its own: the command is kept beside.
     let commanded_mm = (q != t.q).then_some(t.q.0);
-    Some(PoseCapture { seq: t.stamp.seq, at: t.stamp.at, target: t.target.into(), q_mm: q.0, measured, commanded_mm })
+    Some(PoseCapture {
+        seq: t.stamp.seq,
+        at: t.stamp.at,
+        target: t.target.into(),
+        q_mm: q.0,
+        measured,
+        commanded_mm,
+        commanded_with: None,
+        pairing: t.pairing.as_deref().cloned(),
+    })
 }
 
 /// The capture an undo of this checklist item withdraws.

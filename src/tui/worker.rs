@@ -3,9 +3,9 @@
 //! and report by messages; the same `execute` runs inline in tests.
 
 use super::compute;
-use super::state::{Advice, BenchLink, BenchPort, IdentifyView, Job, JobKind, Phase, SharedBench, Work};
+use super::state::{Advice, BenchLink, IdentifyView, Job, JobKind, Phase, SharedBench, Work};
+use prrcal::bench::{Bench, PairingEvidence, RunEnd, Stop, StopEvent, run_stops};
 use prrcal::measure::TrackerPoint;
-use prrcal::measure::labels::PLATFORM_LABELS;
 use prrcal::model::Joints;
 use prrcal::session::Results;
 use prrcal::session::derive::results_key;
@@ -20,8 +20,11 @@ pub enum WorkerMsg {
     Point { phase: Phase, item: usize, point: TrackerPoint },
     /// The joint readings at the assistant pose.
     AssistJoints { q: Joints },
-    /// A target was reached (joint readings `q`) and its platform points measured.
-    Moved { phase: Phase, index: usize, q: Joints, points: Vec<TrackerPoint> },
+    /// A target was reached (joint readings `q`) and its platform points measured (with what
+    /// proves them the stop's, when paired from a tracker file).
+    Moved { phase: Phase, index: usize, q: Joints, points: Vec<TrackerPoint>, pairing: Option<Box<PairingEvidence>> },
+    /// Something the operator should know that is not a failure (a reading asked for again).
+    Note(String),
     /// The controller's link, after each move.
     Link(BenchLink),
     /// One step failed (the job goes on with the next, unless the bench stops on failure).
@@ -44,7 +47,7 @@ pub enum WorkerMsg {
     Panicked { kind: JobKind, message: String },
 }
 
-fn lock(bench: &SharedBench) -> MutexGuard<'_, Box<dyn BenchPort>> {
+fn lock(bench: &SharedBench) -> MutexGuard<'_, Box<dyn Bench + Send>> {
     // A poisoned bench only means an earlier job panicked mid-move; the stage state is
     // still what it last reported.
     bench.lock().unwrap_or_else(|p| p.into_inner())
@@ -64,7 +67,7 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
             if let Some((q, pose)) = park {
                 wait();
                 let mut b = lock(bench);
-                let r = b.park(&q, &pose);
+                let r = b.move_to(&q, &pose);
                 let link = b.link();
                 drop(b);
                 if let Some(l) = link {
@@ -87,34 +90,52 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
             }
         }
         Work::Moves { ref bench, phase, ref items } => {
-            for (index, target, q, approach) in items {
-                if cancelled() {
-                    break;
+            // The one capture driver: each target approached through its pre-position, the
+            // platform read there, a reading that does not come asked for once more.
+            let mut b = lock(bench);
+            let stops: Vec<(usize, Stop)> =
+                items.iter().map(|(index, target, q, approach)| (*index, Stop::new(*target, *q, *approach))).collect();
+            let joints: Vec<Joints> = items.iter().flat_map(|(_, _, q, a)| [a.pre_position(q), *q]).collect();
+            let prepared = b.begin_step().and_then(|_| b.prepare(&joints));
+            if let Some(l) = b.link() {
+                send(WorkerMsg::Link(l));
+            }
+            match prepared {
+                Err(e) => {
+                    let item = items.first().map_or(usize::MAX, |i| i.0);
+                    send(WorkerMsg::Failed { phase, item, error: e.to_string() });
+                    stopped = b.stops_on_failure() || e.stops_the_run();
                 }
-                wait();
-                let mut b = lock(bench);
-                // The pre-position sets the side every joint approaches the target from (a move
-                // of its own: no reading is wanted there).
-                let res =
-                    b.park(&approach.pre_position(q), target).and_then(|_| b.move_to(q, target)).and_then(|q_read| {
-                        let points: anyhow::Result<Vec<TrackerPoint>> =
-                            PLATFORM_LABELS.iter().map(|l| b.measure(l)).collect();
-                        Ok((q_read, points?))
-                    });
-                let (link, stops) = (b.link(), b.stops_on_failure());
-                drop(b);
-                if let Some(l) = link {
-                    send(WorkerMsg::Link(l));
-                }
-                match res {
-                    Ok((q, points)) => send(WorkerMsg::Moved { phase, index: *index, q, points }),
-                    Err(e) => {
-                        send(WorkerMsg::Failed { phase, item: *index, error: format!("{e:#}") });
-                        // A controller's fault left the motors off: no next target.
-                        if stops {
-                            stopped = true;
-                            break;
-                        }
+                Ok(()) => {
+                    let end = run_stops(
+                        &mut **b,
+                        &stops,
+                        &mut |_, _, _| {
+                            // The simulated stage's visible delay, per move.
+                            wait();
+                            Ok(())
+                        },
+                        &mut |e| match e {
+                            StopEvent::Captured { index, capture } => send(WorkerMsg::Moved {
+                                phase,
+                                index,
+                                q: capture.q_read,
+                                points: capture.points,
+                                pairing: capture.evidence.map(Box::new),
+                            }),
+                            StopEvent::Retrying { index, why } => {
+                                send(WorkerMsg::Note(format!("target {}: {why}; approaching it again", index + 1)))
+                            }
+                            StopEvent::Failed { index, error } => {
+                                send(WorkerMsg::Failed { phase, item: index, error: error.to_string() })
+                            }
+                        },
+                        &cancelled,
+                    );
+                    // A controller's fault left the motors off: no next target.
+                    stopped = matches!(end, RunEnd::Stopped { .. });
+                    if let Some(l) = b.link() {
+                        send(WorkerMsg::Link(l));
                     }
                 }
             }

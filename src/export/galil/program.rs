@@ -70,7 +70,10 @@ pub fn galil_program(moves: &[PlannedMove], opt: &GalilOptions) -> Result<String
     rem("LOG after each settled move: PRR T n a b c (target n of the".into());
     rem(format!("plan, 1..{n}, a b c the encoders {},{},{} in counts)", ax[0], ax[1], ax[2]));
     rem(format!("MC TIMEOUT: {} ms after a profile ends (TW, then #MCTIME)", opt.mc_timeout_ms));
-    rem(format!("APPROACH from below: each joint first {APPROACH_MM} mm short of its target"));
+    rem(format!(
+        "APPROACH from below: joints first {} mm short of the target",
+        APPROACH_MM.map(|v| v.to_string()).join(", ")
+    ));
     rem("FAULTS: position error, limit switch, MC timeout, command error:".into());
     rem("the axes stop (ST), the motors go off (MO), PRR ERR kind n ...".into());
     rem("then PRR HALT n, and the program ends".into());
@@ -113,8 +116,8 @@ pub fn galil_program(moves: &[PlannedMove], opt: &GalilOptions) -> Result<String
     // Every target approached from below: each joint first to its pre-position, as
     // calibration practice approaches from one side (a reversal error then does not enter
     // the identification).
-    let short = (APPROACH_MM * cpm).round() as i64;
     for (k, a) in ax.iter().enumerate() {
+        let short = (APPROACH_MM[k] * cpm).round() as i64;
         l2(format!("PA{a}={}[TIDX]-{short}", TARGET_ARRAYS[k]));
     }
     l2(format!("BG {axes}"));

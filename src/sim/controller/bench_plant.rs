@@ -5,6 +5,7 @@
 
 use super::config::{ControllerConfig, ControllerError};
 use super::plant::{AxisNow, Plant};
+use super::tracker::TrackerSim;
 use super::tracker_out::TrackerOut;
 use crate::bench::Bench;
 use crate::measure::TrackerPoint;
@@ -16,8 +17,6 @@ use crate::sim::stage::{SimStage, assistant_labels};
 /// inside the controller's in-position band of 10.
 pub const SETTLE_COUNTS: i64 = 5;
 
-use crate::measure::labels::PLATFORM_LABELS;
-
 /// The stage, its servo and its tracker.
 pub struct BenchPlant {
     stage: SimStage,
@@ -25,9 +24,11 @@ pub struct BenchPlant {
     chain: [usize; 3],
     noise: Rng,
     tracker: Option<TrackerOut>,
-    tracker_delay_ms: f64,
+    /// How the tracker reads the stage (when it writes a file).
+    schedule: TrackerSim,
     tracker_error: Option<String>,
-    measurements: usize,
+    /// The chain axes' encoders at the last settle.
+    counts: [i64; 3],
     notes: Vec<String>,
 }
 
@@ -58,9 +59,12 @@ impl BenchPlant {
             chain: [0, 1, 2],
             noise: seeded(stream_seed(cfg.seed, 103)),
             tracker,
-            tracker_delay_ms: cfg.tracker_delay_ms,
+            schedule: TrackerSim::new(cfg.tracker.clone()).map_err(|source| ControllerError::TrackerFile {
+                path: cfg.tracker.log.clone().unwrap_or_default(),
+                source,
+            })?,
             tracker_error: None,
-            measurements: 0,
+            counts: [encoders[0], encoders[1], encoders[2]],
             notes: Vec::new(),
         };
         for _ in 0..cfg.assist_rounds {
@@ -78,9 +82,9 @@ impl BenchPlant {
         &self.stage
     }
 
-    /// Moves the tracker has measured.
+    /// Stops the tracker has taken (a dropped reading too).
     pub fn measurements(&self) -> usize {
-        self.measurements
+        self.schedule.readings()
     }
 
     /// Rows appended to the tracker file (assistant rounds included).
@@ -88,9 +92,9 @@ impl BenchPlant {
         self.tracker.as_ref().map_or(0, TrackerOut::rows)
     }
 
-    /// The last failure to write the tracker file.
+    /// The last failure to write the tracker file or its log.
     pub fn tracker_error(&self) -> Option<&str> {
-        self.tracker_error.as_deref()
+        self.tracker_error.as_deref().or(self.schedule.log_error.as_deref())
     }
 
     /// What happened that a controller would not report (a move the linkages could not
@@ -147,19 +151,27 @@ impl Plant for BenchPlant {
                 self.notes.push(format!("a move jammed: {e}"));
             }
         }
+        self.counts = self.chain.map(|k| out[k]);
         out
     }
 
-    fn tracker_delay_ms(&self) -> Option<f64> {
-        self.tracker.as_ref().map(|_| self.tracker_delay_ms)
+    fn still(&mut self, now: f64) {
+        if self.tracker.is_some() {
+            self.schedule.still(now, self.counts);
+        }
     }
 
-    fn measure(&mut self) {
-        let pts = self.read(&PLATFORM_LABELS);
-        self.measurements += 1;
-        if let Err(e) = self.write(&pts) {
-            self.tracker_error = Some(e.to_string());
-        }
+    fn moving(&mut self, _now: f64) {
+        self.schedule.moving();
+    }
+
+    fn tracker_next(&self) -> Option<f64> {
+        self.tracker.as_ref().and(self.schedule.next_event())
+    }
+
+    fn tracker_advance(&mut self, now: f64) {
+        let stage = &mut self.stage;
+        self.schedule.advance(now, &mut self.tracker, &mut |l| stage.measure(l).ok());
     }
 }
 

@@ -1,6 +1,7 @@
 //! What a simulated controller is started with, and what can stop it starting.
 
 use super::fault::Fault;
+use super::tracker::TrackerBehaviour;
 use crate::bench::BenchError;
 use crate::sim::scenario::Scenario;
 use std::net::SocketAddr;
@@ -25,8 +26,9 @@ pub struct ControllerConfig {
     pub time_scale: f64,
     /// Append the tracker's readings of each settled move here.
     pub tracker_out: Option<PathBuf>,
-    /// The tracker's stable-point time before it measures a settled stage (ms, simulated).
-    pub tracker_delay_ms: f64,
+    /// How the tracker reads the stage: its stability time, delay, spacing between points,
+    /// readings dropped or written twice, its log of which stop each row is.
+    pub tracker: TrackerBehaviour,
     /// Rounds of every assistant label measured at home before the session (into
     /// `tracker_out`).
     pub assist_rounds: usize,
@@ -51,7 +53,7 @@ impl ControllerConfig {
             counts_per_mm: 20_000.0,
             time_scale: 1.0,
             tracker_out: None,
-            tracker_delay_ms: 300.0,
+            tracker: TrackerBehaviour::stable_point(300.0),
             assist_rounds: 0,
             faults: Vec::new(),
             slow_ms: 3_000,
@@ -74,7 +76,13 @@ impl ControllerConfig {
                 return Err(ControllerError::Setting(format!("{what} is {v}; expected a positive number")));
             }
         }
-        for (what, v) in [("--tracker-um", self.tracker_um), ("--tracker-delay-ms", self.tracker_delay_ms)] {
+        let t = &self.tracker;
+        for (what, v) in [
+            ("--tracker-um", self.tracker_um),
+            ("--tracker-stable-ms", t.stable_ms),
+            ("--tracker-delay-ms", t.delay_ms),
+            ("--tracker-spacing-ms", t.spacing_ms),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ControllerError::Setting(format!("{what} is {v}; expected 0 or more")));
             }

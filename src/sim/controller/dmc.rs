@@ -314,7 +314,6 @@ pub struct Dmc<P: Plant> {
     outbox: Vec<Unsolicited>,
     events: Vec<Event>,
     lost: usize,
-    tracker_due: Option<f64>,
     limswi_pending: bool,
     notes: Vec<String>,
     stats: Stats,
@@ -352,7 +351,6 @@ impl<P: Plant> Dmc<P> {
             outbox: Vec::new(),
             events: Vec::new(),
             lost: 0,
-            tracker_due: None,
             limswi_pending: false,
             notes: Vec::new(),
             stats: Stats::default(),
@@ -471,7 +469,7 @@ impl<P: Plant> Dmc<P> {
                 }
             }
         }
-        if let Some(d) = self.tracker_due {
+        if let Some(d) = self.plant.tracker_next() {
             at(d);
         }
         if let Some(th) = &self.thread {
@@ -546,10 +544,7 @@ impl<P: Plant> Dmc<P> {
             }
         }
         self.settle();
-        if self.tracker_due.is_some_and(|d| d <= now) {
-            self.tracker_due = None;
-            self.plant.measure();
-        }
+        self.plant.tracker_advance(now);
         // OE 1 or 3: "Motor shut off by position error" (OE entry), stop code 8.
         for ax in &mut self.axes {
             if !ax.motor_off && ax.params.oe & 1 == 1 && ax.over_error_limit(now) {
@@ -611,11 +606,8 @@ impl<P: Plant> Dmc<P> {
         // The tracker measures a stage that settled in position and stays still.
         let chain_settled = chain.iter().any(|&k| settling[k]);
         let in_position = chain.iter().all(|&k| self.axes[k].te_at(now).abs() <= self.cfg.in_position_counts);
-        if chain_settled
-            && in_position
-            && let Some(d) = self.plant.tracker_delay_ms()
-        {
-            self.tracker_due = Some(now + d);
+        if chain_settled && in_position {
+            self.plant.still(now);
         }
     }
 
@@ -1610,7 +1602,7 @@ impl<P: Plant> Dmc<P> {
             self.axes[k].begin(now, m);
         }
         if self.cfg.chain_axes.iter().any(|k| ks.contains(k)) {
-            self.tracker_due = None;
+            self.plant.moving(now);
         }
         let handle = match ctx {
             Ctx::Host(h) => Some(h),

@@ -5,8 +5,9 @@
 //!   subroutines, faults); `axes`: the motion model; `expr`, `program`, `codes`: the
 //!   language, program memory and error codes; `emu`: the same interpreter with an instant
 //!   clock for tests of emitted programs.
-//! - `bench_plant`: the stage, servo and tracker behind it; `tracker_out`: the tracker's
-//!   export file; `fault`: the injected faults.
+//! - `bench_plant`: the stage, servo and tracker behind it; `tracker`: how the tracker
+//!   reads (stability time, delay, spacing, dropped or repeated readings, its log of stops);
+//!   `tracker_out`: the tracker's export file; `fault`: the injected faults.
 //! - `server`, `framing`: TCP, handles, the byte stream.
 //!
 //! In-process: `SimController::start(ControllerConfig::new("127.0.0.1:0".parse()?, Scenario::Fig4, 5))`,
@@ -24,10 +25,12 @@ pub mod framing;
 pub mod plant;
 pub mod program;
 pub mod server;
+pub mod tracker;
 pub mod tracker_out;
 
 pub use config::{ControllerConfig, ControllerError};
 pub use fault::{Fault, FaultKind};
+pub use tracker::TrackerBehaviour;
 
 use crate::model::Pose;
 use bench_plant::BenchPlant;

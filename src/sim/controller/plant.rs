@@ -1,5 +1,5 @@
 //! What the controller drives: where the servo settles when a profile ends, and the tracker
-//! that measures the settled stage. The simulated bench (`bench_plant`) and the instant test
+//! that measures the stage (`tracker`). The simulated bench (`bench_plant`) and the instant test
 //! harness (`emu`) each provide one.
 
 /// One axis as a settle sees it (encoder counts).
@@ -23,11 +23,14 @@ pub trait Plant {
     /// The settling axes reach their positions: the encoder reading of every axis after
     /// the settle (axes not settling keep theirs). `move_no` is the BG number of the move.
     fn settle(&mut self, move_no: usize, axes: &[AxisNow]) -> Vec<i64>;
-    /// How long the settled, in-position stage must stay still before the tracker measures
-    /// it (ms, simulated); `None`: no tracker.
-    fn tracker_delay_ms(&self) -> Option<f64> {
+    /// The chain axes settled in position at `now` (ms, simulated): the stage stands still.
+    fn still(&mut self, _now: f64) {}
+    /// A chain axis began to move.
+    fn moving(&mut self, _now: f64) {}
+    /// When the tracker next has something to do (ms, simulated); `None`: nothing.
+    fn tracker_next(&self) -> Option<f64> {
         None
     }
-    /// The tracker measures the stage now.
-    fn measure(&mut self) {}
+    /// The tracker does what is due at `now`.
+    fn tracker_advance(&mut self, _now: f64) {}
 }

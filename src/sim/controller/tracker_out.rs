@@ -16,17 +16,21 @@ pub struct TrackerOut {
     path: PathBuf,
     file: File,
     rows: usize,
+    /// Lines in the file (the header and every row, from before too).
+    lines: usize,
 }
 
 impl TrackerOut {
     /// Open `path` for appending; write the header if the file is new or empty.
     pub fn open(path: &Path) -> io::Result<TrackerOut> {
         let mut file = OpenOptions::new().create(true).append(true).open(path)?;
+        let mut lines = std::fs::read_to_string(path).map(|t| t.lines().count()).unwrap_or(0);
         if file.metadata()?.len() == 0 {
             file.write_all(HEADER.as_bytes())?;
             file.flush()?;
+            lines = 1;
         }
-        Ok(TrackerOut { path: path.to_path_buf(), file, rows: 0 })
+        Ok(TrackerOut { path: path.to_path_buf(), file, rows: 0, lines })
     }
 
     /// Append readings as whole lines in one write.
@@ -38,7 +42,13 @@ impl TrackerOut {
         self.file.write_all(s.as_bytes())?;
         self.file.flush()?;
         self.rows += points.len();
+        self.lines += points.len();
         Ok(())
+    }
+
+    /// The file's lines, the header included: the line of the last row written.
+    pub fn lines(&self) -> usize {
+        self.lines
     }
 
     pub fn path(&self) -> &Path {

@@ -4,10 +4,7 @@
 //! file brings the readings; manual entry and the watched file are fed by the operator and
 //! the tracker software.
 
-use prrcal::measure::TrackerPoint;
-use prrcal::measure::platform_fit::PlatformTemplate;
-use prrcal::measure::world_frame::WorldFrame;
-use prrcal::model::{Joints, Pose};
+use prrcal::bench::Bench;
 use std::sync::{Arc, Mutex};
 
 /// Which bench a session uses.
@@ -37,39 +34,9 @@ impl BenchKind {
     }
 }
 
-/// What the TUI needs from a bench that moves (the simulated stage, a controller). The
-/// signatures follow the core's `prrcal::bench::Bench`: move, then measure labelled points.
-pub trait BenchPort: Send {
-    /// Command joints, wait for the move; returns the joint readings after it.
-    fn move_to(&mut self, q: &Joints, expected: &Pose) -> anyhow::Result<Joints>;
-    /// Measure one labelled point (tracker frame).
-    fn measure(&mut self, label: &str) -> anyhow::Result<TrackerPoint>;
-    /// Move to the assistant pose and read the joints there (no platform reading wanted).
-    fn park(&mut self, q: &Joints, pose: &Pose) -> anyhow::Result<Joints> {
-        self.move_to(q, pose)
-    }
-    /// A failure stops the run (a controller's fault leaves the motors off): no next target.
-    fn stops_on_failure(&self) -> bool {
-        false
-    }
-    /// The joints of the moves a run will make (a controller checks, before the first, that
-    /// its encoders read within their span: homed).
-    fn set_plan(&mut self, _joints: Vec<Joints>) {}
-    /// The world frame and as-built platform the readings are checked against, once known.
-    fn set_frame(&mut self, _world: Option<WorldFrame>, _template: PlatformTemplate) {}
-    /// The link's state in words (`connected to ...`, `disconnected: ...`), for a bench
-    /// that has one.
-    fn link(&self) -> Option<BenchLink> {
-        None
-    }
-}
-
 /// The state of a controller's link, as the title shows it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct BenchLink {
-    pub connected: bool,
-    pub text: String,
-}
+pub type BenchLink = prrcal::bench::LinkState;
 
-/// A bench shared with the worker thread that drives it.
-pub type SharedBench = Arc<Mutex<Box<dyn BenchPort>>>;
+/// A bench shared with the worker thread that drives it: the core's one seam,
+/// `prrcal::bench::Bench` (the simulated stage, or a Galil controller with the tracker file).
+pub type SharedBench = Arc<Mutex<Box<dyn Bench + Send>>>;

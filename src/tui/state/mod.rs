@@ -18,7 +18,7 @@ pub mod store;
 pub mod views;
 
 pub use app::{App, RunConfig, Staleness, WatchState};
-pub use bench::{BenchKind, BenchLink, BenchPort, SharedBench};
+pub use bench::{BenchKind, BenchLink, SharedBench};
 pub use capture::{Phase, Stamp};
 pub use export::ExportBasis;
 pub use form::{Field, FieldKind, Form, FormEvent};

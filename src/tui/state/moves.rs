@@ -28,6 +28,8 @@ pub struct MoveTarget {
     pub approach: Approach,
     /// An ISO 9283 stop: its test pose and cycle (0-based).
     pub iso: Option<(usize, usize)>,
+    /// What proves the points are this stop's, when they were paired from a tracker file.
+    pub pairing: Option<Box<prrcal::bench::PairingEvidence>>,
 }
 
 impl MoveTarget {
@@ -44,6 +46,7 @@ impl MoveTarget {
             stamp: Stamp::default(),
             approach: Approach::FromBelow,
             iso: None,
+            pairing: None,
         }
     }
 
@@ -53,6 +56,7 @@ impl MoveTarget {
         self.obs = None;
         self.err = None;
         self.points.clear();
+        self.pairing = None;
     }
 }
 

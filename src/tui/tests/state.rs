@@ -282,16 +282,16 @@ fn the_watched_tracker_file_captures_each_new_row_into_the_current_step() {
 
 #[test]
 fn a_worker_panic_is_caught_reported_and_ends_the_run() {
-    use crate::tui::state::BenchPort;
     use crate::tui::worker::{self, WorkerMsg};
+    use prrcal::bench::{Bench, BenchError};
     use prrcal::measure::TrackerPoint;
     use prrcal::model::{Joints, Pose};
     struct Broken;
-    impl BenchPort for Broken {
-        fn move_to(&mut self, _: &Joints, _: &Pose) -> anyhow::Result<Joints> {
+    impl Bench for Broken {
+        fn move_to(&mut self, _: &Joints, _: &Pose) -> Result<Joints, BenchError> {
             panic!("encoder cable pulled")
         }
-        fn measure(&mut self, _: &str) -> anyhow::Result<TrackerPoint> {
+        fn measure(&mut self, _: &str) -> Result<TrackerPoint, BenchError> {
             panic!("tracker lost the reflector")
         }
     }

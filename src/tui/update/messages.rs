@@ -27,10 +27,11 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
             super::assist::refresh_assist(app);
             save(app);
         }
-        WorkerMsg::Moved { phase, index, q, points } => {
+        WorkerMsg::Moved { phase, index, q, points, pairing } => {
             progress(app);
-            on_moved(app, phase, index, q, points);
+            on_moved(app, phase, index, q, points, pairing);
         }
+        WorkerMsg::Note(text) => app.say(Tone::Warn, text),
         WorkerMsg::Link(l) => app.bench_link = Some(l),
         WorkerMsg::Failed { phase, item, error } => {
             progress(app);
@@ -153,7 +154,7 @@ pub fn on_watched(app: &mut App, points: Vec<TrackerPoint>) {
                     };
                     if let Some(i) = next {
                         let q = s.targets[i].q;
-                        on_moved(app, phase, i, q, platform_points);
+                        on_moved(app, phase, i, q, platform_points, None);
                     }
                 }
             }

@@ -9,6 +9,7 @@ use crate::tui::action::Action;
 use crate::tui::compute;
 use crate::tui::session_file::withdrawn_move;
 use crate::tui::state::{App, BenchKind, DeviationUm, JobKind, MoveStep, Phase, Tone, Work};
+use prrcal::bench::{PairingEvidence, PointModel};
 use prrcal::measure::approach::Approach;
 use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::measure::{GridObservation, TrackerPoint};
@@ -123,11 +124,11 @@ pub fn start_moves(app: &mut App, phase: Phase) {
         return app.say(Tone::Info, "every target is measured or skipped (r: redo one)");
     }
     let total = items.len();
-    let s_joints: Vec<Joints> = items.iter().flat_map(|(_, _, q, a)| [a.pre_position(q), *q]).collect();
     let template = app.template.unwrap_or_else(|| PlatformTemplate::from_params(&app.nominal));
+    // A bench that pairs a tracker's rows checks each against where this model puts it.
+    let model = app.world_frame.map(|world| PointModel { params: app.nominal, world, template });
     if let Ok(mut b) = bench.try_lock() {
-        b.set_frame(app.world_frame, template);
-        b.set_plan(s_joints.clone());
+        b.set_model(model);
     }
     push_job(app, JobKind::capturing(phase), total, Work::Moves { bench, phase, items });
 }
@@ -145,11 +146,18 @@ fn manual_pose(app: &mut App, phase: Phase, action: Action) {
     if let (_, Some(v)) = manual_entry(form, &action) {
         let t = &s.targets[i];
         let obs = GridObservation { target: t.target, q: t.q, measured: Pose::from_deg(v[0], v[1], v[2]) };
-        record_move(app, phase, i, obs, Vec::new());
+        record_move(app, phase, i, obs, Vec::new(), None);
     }
 }
 
-fn record_move(app: &mut App, phase: Phase, index: usize, obs: GridObservation, points: Vec<TrackerPoint>) {
+fn record_move(
+    app: &mut App,
+    phase: Phase,
+    index: usize,
+    obs: GridObservation,
+    points: Vec<TrackerPoint>,
+    pairing: Option<Box<PairingEvidence>>,
+) {
     let s = app.move_step_mut(phase);
     if index >= s.targets.len() || s.targets[index].obs.is_some() {
         return;
@@ -161,6 +169,7 @@ fn record_move(app: &mut App, phase: Phase, index: usize, obs: GridObservation, 
     t.obs = Some(obs);
     t.err = Some(DeviationUm::of(&obs));
     t.points = points;
+    t.pairing = pairing;
     t.failed = None;
     s.order.push(index);
     s.cursor = s.outstanding().first().copied().unwrap_or(index);
@@ -214,14 +223,21 @@ pub fn refresh_moves(app: &mut App, phase: Phase) {
 }
 
 /// A target's platform points arrived: fit the pose and record it.
-pub fn on_moved(app: &mut App, phase: Phase, index: usize, q: Joints, points: Vec<TrackerPoint>) {
+pub fn on_moved(
+    app: &mut App,
+    phase: Phase,
+    index: usize,
+    q: Joints,
+    points: Vec<TrackerPoint>,
+    pairing: Option<Box<PairingEvidence>>,
+) {
     let Some(world) = app.world_frame else {
         return fail_target(app, phase, index, "no world frame (step 2)".into());
     };
     let template = app.template.unwrap_or_else(|| PlatformTemplate::from_params(&app.nominal));
     let Some(target) = app.move_step_mut(phase).targets.get(index).map(|t| t.target) else { return };
     match compute::measured_pose(&points, &world, &template, &target) {
-        Ok(measured) => record_move(app, phase, index, GridObservation { target, q, measured }, points),
+        Ok(measured) => record_move(app, phase, index, GridObservation { target, q, measured }, points, pairing),
         Err(e) => fail_target(app, phase, index, prrcal::files::chain_text(&e)),
     }
 }

@@ -71,7 +71,7 @@ fn restore_stage(app: &App, session: &Session) {
             // the grid and validation), then to the joints commanded, then the points.
             Capture::Grid(m) | Capture::Validation(m) => {
                 let q = Joints(m.commanded_mm.unwrap_or(m.q_mm));
-                let _ = b.park(&Approach::FromBelow.pre_position(&q), &m.target.into());
+                let _ = b.move_to(&Approach::FromBelow.pre_position(&q), &m.target.into());
                 let _ = b.move_to(&q, &m.target.into());
                 if let Measured::Points(pts) = &m.measured {
                     for p in pts {
@@ -81,7 +81,7 @@ fn restore_stage(app: &App, session: &Session) {
             }
             Capture::Iso9283(m) => {
                 let q = Joints(m.q_mm);
-                let _ = b.park(&m.approach.pre_position(&q), &m.target.into());
+                let _ = b.move_to(&m.approach.pre_position(&q), &m.target.into());
                 let _ = b.move_to(&q, &m.target.into());
                 if let Measured::Points(pts) = &m.measured {
                     for p in pts {
@@ -411,6 +411,7 @@ fn place_moves(app: &mut App, phase: Phase, caps: &[PoseCapture]) {
         let t = &mut step.targets[i];
         t.q = q;
         t.points = points;
+        t.pairing = c.pairing.clone().map(Box::new);
         t.stamp = Stamp { seq: c.seq, at: c.at };
         match measured {
             Some(m) => {

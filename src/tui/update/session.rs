@@ -4,33 +4,15 @@ use super::effects::save;
 use super::input::form_key;
 use super::plan::refresh_plan;
 use crate::tui::action::Action;
-use crate::tui::galil::GalilPort;
-use crate::tui::state::{App, BenchKind, BenchPort, FormEvent, PointStep, Step, Tone, WatchState, session_fields};
-use prrcal::bench::Bench;
-use prrcal::bench::MoveSettings;
-use prrcal::bench::galil::{Axes, parse_address};
+use crate::tui::state::{App, BenchKind, FormEvent, PointStep, Step, Tone, WatchState, session_fields};
+use prrcal::bench::galil::{Axes, LinkTimeouts, parse_address};
+use prrcal::bench::{Bench, GalilBench, MoveSettings, TrackerFile};
 use prrcal::export::params_file::load_params;
-use prrcal::measure::TrackerPoint;
 use prrcal::measure::labels::{ASSIST_LABELS, WORLD_LABELS};
-use prrcal::measure::platform_fit::PlatformTemplate;
-use prrcal::model::{Joints, Pose};
 use prrcal::sim::imperfection::Imperfections;
 use prrcal::sim::{Scenario, SimStage, stream_seed};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
-
-/// The simulated stage as the TUI's bench.
-struct SimBench(SimStage);
-
-impl BenchPort for SimBench {
-    fn move_to(&mut self, q: &Joints, expected: &Pose) -> anyhow::Result<Joints> {
-        Ok(self.0.move_to(q, expected)?)
-    }
-
-    fn measure(&mut self, label: &str) -> anyhow::Result<TrackerPoint> {
-        Ok(self.0.measure(label)?)
-    }
-}
 
 /// The simulated stage of a session: the same truth, tracker and imperfections as
 /// `prrcal simulate` with this scenario, seed and knobs.
@@ -102,7 +84,7 @@ pub fn apply_session_settings(app: &mut App) -> bool {
         BenchKind::Simulated => {
             let knobs = app.session.imperfections();
             match simulated_stage(app.session.scenario(), app.config.seed, app.session.tracker_um(), knobs) {
-                Ok(s) => app.bench = Some(Arc::new(Mutex::new(Box::new(SimBench(s))))),
+                Ok(s) => app.bench = Some(Arc::new(Mutex::new(Box::new(s)))),
                 Err(e) => {
                     app.say(Tone::Bad, format!("simulated stage: {}", prrcal::files::chain_text(&e)));
                     return false;
@@ -125,9 +107,9 @@ pub fn apply_session_settings(app: &mut App) -> bool {
                     return false;
                 }
             };
-            match port.try_connect() {
-                Ok(()) => app.say(Tone::Good, port.link().map(|l| l.text).unwrap_or_default()),
-                Err(e) => app.say(Tone::Bad, format!("controller: {}", prrcal::files::chain_text(&e))),
+            match port.connect() {
+                Ok(_) => app.say(Tone::Good, port.link().map(|l| l.text).unwrap_or_default()),
+                Err(e) => app.say(Tone::Bad, format!("controller: {e}")),
             }
             app.bench_link = port.link();
             app.bench = Some(Arc::new(Mutex::new(Box::new(port))));
@@ -153,13 +135,12 @@ pub fn choose_galil(app: &mut App, addr: &str, tracker: Option<&Path>) {
 }
 
 /// The Galil controller of the session's settings, connected.
-fn galil_port(app: &App, tracker: &Path) -> anyhow::Result<GalilPort> {
+fn galil_port(app: &App, tracker: &Path) -> anyhow::Result<GalilBench> {
     let addr = parse_address(&app.session.controller())?;
     let axes = Axes::parse(&app.session.axes())
         .ok_or_else(|| anyhow::anyhow!("axes `{}`: expected three distinct letters among A-H", app.session.axes()))?;
     let settings = MoveSettings { counts_per_mm: app.session.counts_per_mm(), ..MoveSettings::default() };
-    let template = app.template.unwrap_or_else(|| PlatformTemplate::from_params(&app.nominal));
-    Ok(GalilPort::new(addr, axes, settings, tracker.to_path_buf(), template))
+    Ok(GalilBench::new(addr, axes, settings, LinkTimeouts::default(), Some(TrackerFile::new(tracker))))
 }
 
 /// Captures need a started session: false, with a warning, before step 1 is done.

@@ -1,0 +1,233 @@
+//! A Galil controller and the tracker's export file behind the one [`Bench`] seam: each stop
+//! is commanded over the link (host-driven), the encoders read, and the file's rows paired
+//! with the stop ([`super::pairing`]). The link is opened on demand: after a lost link the
+//! next move connects again, and after any fault the axes are servoed and checked homed
+//! again before they move. `prrcal run` and the workbench both drive it.
+
+use super::galil::{Axes, LinkError, LinkTimeouts};
+use super::host_moves::{HostMoves, MoveSettings, Safety, Stopped};
+use super::pairing::{Pairer, PairingError, PointModel, StopMade};
+use super::seam::{Bench, BenchError, LinkState, Stop, StopCapture};
+use super::tracker_file::TrackerFile;
+use crate::measure::TrackerPoint;
+use crate::model::{Joints, Pose};
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A controller, connected on demand, and (optionally) the tracker file.
+#[derive(Debug)]
+pub struct GalilBench {
+    addr: SocketAddr,
+    axes: Axes,
+    pub settings: MoveSettings,
+    timeouts: LinkTimeouts,
+    moves: Option<HostMoves>,
+    /// The tracker file followed; `None`: the joints are recorded, the readings come later.
+    pub pairer: Option<Pairer>,
+    /// Servoed and checked homed since the last connect or fault.
+    prepared: bool,
+    plan: Vec<Joints>,
+    link: LinkState,
+    /// Set by Ctrl-C or a signal: the move in progress stops, the axes are made safe.
+    cancel: Arc<AtomicBool>,
+}
+
+fn reading_error(e: PairingError) -> BenchError {
+    BenchError::Reading { missing: e.is_missing(), text: e.to_string() }
+}
+
+impl GalilBench {
+    /// A bench not connected yet ([`GalilBench::connect`] opens the link).
+    pub fn new(
+        addr: SocketAddr,
+        axes: Axes,
+        settings: MoveSettings,
+        timeouts: LinkTimeouts,
+        tracker: Option<TrackerFile>,
+    ) -> GalilBench {
+        GalilBench {
+            addr,
+            axes,
+            settings,
+            timeouts,
+            moves: None,
+            pairer: tracker.map(Pairer::new),
+            prepared: false,
+            plan: Vec::new(),
+            link: LinkState { connected: false, text: format!("not connected yet to {addr}") },
+            cancel: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// Open the link now (the revision is in [`GalilBench::revision`]).
+    pub fn connect(&mut self) -> Result<&mut HostMoves, LinkError> {
+        if self.moves.is_none() {
+            match HostMoves::connect(self.addr, self.axes, self.settings, self.timeouts) {
+                Ok(m) => {
+                    self.link =
+                        LinkState { connected: true, text: format!("connected to {} at {}", m.revision(), self.addr) };
+                    self.moves = Some(m);
+                    self.prepared = false;
+                }
+                Err(e) => {
+                    self.link = LinkState { connected: false, text: format!("disconnected: {e}") };
+                    return Err(e);
+                }
+            }
+        }
+        Ok(self.moves.as_mut().expect("connected just above"))
+    }
+
+    /// The controller's revision string, once connected.
+    pub fn revision(&self) -> Option<&str> {
+        self.moves.as_ref().map(HostMoves::revision)
+    }
+
+    pub fn moves(&mut self) -> Option<&mut HostMoves> {
+        self.moves.as_mut()
+    }
+
+    /// The flag that interrupts a move (a signal handler sets it).
+    pub fn cancel_flag(&self) -> Arc<AtomicBool> {
+        self.cancel.clone()
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// Connected, servoed and checked homed over the plan's span and `q`.
+    fn ready(&mut self, q: &Joints) -> Result<&mut HostMoves, BenchError> {
+        let mut span = self.plan.clone();
+        span.push(*q);
+        let prepared = self.prepared;
+        let moves = self.connect().map_err(|e| BenchError::Stopped(Stopped::unsafe_link(e)))?;
+        if !prepared {
+            let r = moves.prepare(&span);
+            if let Err(s) = r {
+                return Err(self.lost(s));
+            }
+            self.prepared = true;
+        }
+        Ok(self.moves.as_mut().expect("connected"))
+    }
+
+    /// After a fault the axes are off (servoed again before the next move); a link that is
+    /// gone is opened again at the next move.
+    fn lost(&mut self, s: Stopped) -> BenchError {
+        self.prepared = false;
+        if let super::host_moves::BenchFault::Link(e) = &s.fault
+            && e.is_lost()
+        {
+            self.moves = None;
+            self.link = LinkState { connected: false, text: format!("disconnected: {e}") };
+        }
+        BenchError::Stopped(s)
+    }
+
+    /// One host move, interruptible; `polled(moving)` after each status poll.
+    fn host_move(&mut self, q: &Joints, polled: &mut dyn FnMut(bool)) -> Result<Joints, BenchError> {
+        let cancel = self.cancel.clone();
+        let r = self.ready(q)?.move_with(q, &mut |moving| {
+            polled(moving);
+            !cancel.load(Ordering::Relaxed)
+        });
+        r.map(|m| m.read).map_err(|s| self.lost(s))
+    }
+}
+
+impl Bench for GalilBench {
+    fn move_to(&mut self, q: &Joints, _expected: &Pose) -> Result<Joints, BenchError> {
+        self.host_move(q, &mut |_| {})
+    }
+
+    fn measure(&mut self, label: &str) -> Result<TrackerPoint, BenchError> {
+        Err(BenchError::Unsupported(format!(
+            "a Galil bench reads {label} from the tracker's export file, not on request: measure it with the \
+             tracker software, and the file's row is taken"
+        )))
+    }
+
+    fn capture(&mut self, stop: &Stop) -> Result<StopCapture, BenchError> {
+        let pre_q = stop.approach.pre_position(&stop.q);
+        let pre_read = self.host_move(&pre_q, &mut |_| {})?;
+        // The file's lines at the last poll that saw the stage move toward the target: rows
+        // up to there arrived while it moved.
+        let mut moving_line = match self.pairer.as_mut() {
+            Some(p) => Some(p.mark().map_err(reading_error)?),
+            None => None,
+        };
+        let mut pairer = self.pairer.take();
+        let moved = self.host_move(&stop.q, &mut |moving| {
+            if moving && let Some(p) = pairer.as_mut() {
+                moving_line = p.mark().ok().or(moving_line);
+            }
+        });
+        self.pairer = pairer;
+        let q_read = moved?;
+        let cancel = self.cancel.clone();
+        let Some(pairer) = self.pairer.as_mut() else {
+            return Ok(StopCapture { q_read, pre_read, points: Vec::new(), evidence: None });
+        };
+        let pre = StopMade { q: pre_read, near: stop.target };
+        let at = StopMade { q: q_read, near: stop.target };
+        match pairer.pair(&pre, &at, moving_line, &|| cancel.load(Ordering::Relaxed)) {
+            Ok(p) => Ok(StopCapture { q_read, pre_read, points: p.points, evidence: Some(p.evidence) }),
+            Err(e) if self.cancelled() => {
+                let safety = self.make_safe().unwrap_or(Safety::MotorsOff);
+                let _ = e;
+                Err(BenchError::Stopped(Stopped { fault: super::host_moves::BenchFault::Interrupted, safety }))
+            }
+            Err(e) => Err(reading_error(e)),
+        }
+    }
+
+    fn prepare(&mut self, plan: &[Joints]) -> Result<(), BenchError> {
+        self.plan = plan.to_vec();
+        self.prepared = false;
+        if let Some(q) = plan.first() {
+            self.ready(q)?;
+        }
+        Ok(())
+    }
+
+    fn set_model(&mut self, model: Option<PointModel>) {
+        if let Some(p) = self.pairer.as_mut() {
+            p.model = model;
+        }
+    }
+
+    fn begin_step(&mut self) -> Result<(), BenchError> {
+        if let Some(p) = self.pairer.as_mut() {
+            p.begin().map_err(reading_error)?;
+        }
+        Ok(())
+    }
+
+    fn make_safe(&mut self) -> Option<Safety> {
+        self.prepared = false;
+        let safety = match self.moves.as_mut() {
+            Some(m) => match m.make_safe() {
+                Ok(()) => Safety::MotorsOff,
+                Err(e) => Safety::Unknown(e.to_string()),
+            },
+            None => match self.connect() {
+                Ok(m) => match m.make_safe() {
+                    Ok(()) => Safety::MotorsOff,
+                    Err(e) => Safety::Unknown(e.to_string()),
+                },
+                Err(e) => Safety::Unknown(e.to_string()),
+            },
+        };
+        Some(safety)
+    }
+
+    fn stops_on_failure(&self) -> bool {
+        true
+    }
+
+    fn link(&self) -> Option<LinkState> {
+        Some(self.link.clone())
+    }
+}
