@@ -21,11 +21,17 @@ struct Controller {
 
 impl Controller {
     fn start(tracker: &Path, extra: &[&str]) -> Controller {
+        // The tracker's stable-point time, 2.5 s of the stage's time: 50 ms here.
+        Controller::with_tracker(tracker, &["--tracker-stable-ms", "2500"], extra)
+    }
+
+    /// With the tracker behaving as `behaviour` says (`--tracker-stable-ms`, ...).
+    fn with_tracker(tracker: &Path, behaviour: &[&str], extra: &[&str]) -> Controller {
         let mut child = Command::new(env!("CARGO_BIN_EXE_prrcal"))
             .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", "fig4", "--seed", "5"])
-            // The tracker's stable-point time, 2.5 s of the stage's time: 50 ms here.
-            .args(["--time-scale", "50", "--tracker-stable-ms", "2500", "--max-runtime-s", "300", "--tracker-out"])
+            .args(["--time-scale", "50", "--max-runtime-s", "300", "--tracker-out"])
             .arg(tracker)
+            .args(behaviour)
             .args(extra)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -107,6 +113,109 @@ fn grid_captures(session: &Path) -> Vec<prrcal::session::PoseCapture> {
     prrcal::session::read_session(session).unwrap().captures.grid
 }
 
+/// True RMS over r10 (um, arcsec) of a parameter file against the campaign's truth in `d/c`.
+fn r10(d: &Path, params: &Path) -> (f64, f64) {
+    let out = prrcal()
+        .args(["evaluate", "--format", "csv", "--params"])
+        .arg(params)
+        .arg("--truth")
+        .arg(d.join("c/truth.csv"))
+        .assert()
+        .success();
+    let t = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    let row: Vec<String> = t
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
+        .find(|c| c.len() > 6 && c[0].starts_with("r10") && c[1] == "calibrated")
+        .unwrap_or_else(|| panic!("no r10 row:\n{t}"));
+    (row[4].parse().unwrap(), row[6].parse().unwrap())
+}
+
+/// Every capture's four points are the emulator's reading of that very stop: each point is
+/// the tracker file's row on the line its pairing names (the same coordinates), the
+/// emulator's log says which stop that row is of, and all four are of one stop whose
+/// encoders are the capture's joints. Returns how many captures were checked.
+fn assert_each_capture_is_its_own_stop(session: &Path, tracker: &Path, log: &Path) -> usize {
+    let rows: Vec<String> = std::fs::read_to_string(tracker).unwrap().lines().map(str::to_string).collect();
+    let stops: std::collections::HashMap<usize, (usize, [i64; 3])> = std::fs::read_to_string(log)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let n = |i: usize| f[i].parse::<i64>().unwrap();
+            (n(0) as usize, (n(3) as usize, [n(4), n(5), n(6)]))
+        })
+        .collect();
+    let grid = grid_captures(session);
+    for (k, g) in grid.iter().enumerate() {
+        let prrcal::session::Measured::Points(points) = &g.measured else { panic!("capture {k}: no points") };
+        let pairing = g.pairing.as_ref().unwrap_or_else(|| panic!("capture {k}: no pairing evidence"));
+        let mut of: Vec<(usize, [i64; 3])> = Vec::new();
+        for (p, line) in points.iter().zip(pairing.lines) {
+            let row: Vec<&str> = rows[line - 1].split(',').collect();
+            assert_eq!(row[0], p.label, "capture {k}, line {line}");
+            let xyz: Vec<f64> = row[1..4].iter().map(|v| v.parse().unwrap()).collect();
+            assert_eq!(xyz, [p.x_mm, p.y_mm, p.z_mm], "capture {k}: the point is the row of line {line}");
+            of.push(*stops.get(&line).unwrap_or_else(|| panic!("capture {k}: line {line} is not in the log")));
+        }
+        assert!(of.iter().all(|o| o.0 == of[0].0), "capture {k} combines stops {of:?}");
+        let counts = g.q_mm.map(|v| (v * 20_000.0).round() as i64);
+        assert_eq!(of[0].1, counts, "capture {k}: the stop's encoders are the capture's joints");
+    }
+    grid.len()
+}
+
+#[test]
+fn under_every_tracker_behaviour_each_capture_is_its_own_stops_reading_and_the_calibration_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (s0, plan) = bench_session(d);
+    // (name, the tracker's behaviour, what the run must say)
+    let cases: [(&str, Vec<&str>, Option<&str>); 6] = [
+        ("stable 2.5 s", vec!["--tracker-stable-ms", "2500"], None),
+        ("at once, every stop", vec!["--tracker-stable-ms", "0"], None),
+        ("0.8 s late", vec!["--tracker-stable-ms", "0", "--tracker-delay-ms", "800"], None),
+        (
+            "2 s late, 0.5 s between points",
+            vec!["--tracker-stable-ms", "0", "--tracker-delay-ms", "2000", "--tracker-spacing-ms", "500"],
+            None,
+        ),
+        ("reading 20 dropped", vec!["--tracker-stable-ms", "2500", "--tracker-drop", "20"], Some("move 20/49")),
+        ("reading 7 written twice", vec!["--tracker-stable-ms", "2500", "--tracker-twice", "7"], None),
+    ];
+    let mut first: Option<(f64, f64)> = None;
+    for (k, (name, behaviour, says)) in cases.iter().enumerate() {
+        let s = d.join(format!("s{k}.ron"));
+        std::fs::copy(&s0, &s).unwrap();
+        let (tracker, log) = (d.join(format!("t{k}.csv")), d.join(format!("log{k}.csv")));
+        let mut b: Vec<&str> = behaviour.clone();
+        let log_arg = log.display().to_string();
+        b.extend(["--tracker-log", &log_arg]);
+        let c = Controller::with_tracker(&tracker, &b, &[]);
+        let mut args = run_args(&c, &plan, &tracker, &s);
+        args.extend(["--tracker-timeout-s".into(), "3".into()]);
+        let out = prrcal().args(&args).assert().success();
+        let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+        if let Some(words) = says {
+            assert!(err.contains(words) && err.contains("no reading of"), "{name}: {err}");
+        }
+        assert_eq!(assert_each_capture_is_its_own_stop(&s, &tracker, &log), 49, "{name}");
+        prrcal().arg("replay").arg(&s).arg("--check").assert().success();
+        let p = d.join(format!("p{k}.csv"));
+        prrcal().arg("replay").arg(&s).arg("--export").arg(&p).assert().success();
+        let (um, arcsec) = r10(d, &p);
+        eprintln!("{name}: r10 RMS true after {um:.3} um {arcsec:.2} arcsec");
+        match first {
+            None => first = Some((um, arcsec)),
+            Some((u0, a0)) => assert!(
+                (um - u0).abs() <= 0.1 * u0 && (arcsec - a0).abs() <= 0.1 * a0,
+                "{name}: {um} um {arcsec} arcsec against {u0} um {a0} arcsec"
+            ),
+        }
+    }
+}
+
 #[test]
 fn run_captures_every_move_over_tcp_and_the_session_calibrates_against_the_truth() {
     let dir = tempfile::tempdir().unwrap();
@@ -143,24 +252,8 @@ fn run_captures_every_move_over_tcp_and_the_session_calibrates_against_the_truth
         .arg(d.join("inproc.csv"))
         .assert()
         .success();
-    let r10 = |params: &Path| -> (f64, f64) {
-        let out = prrcal()
-            .args(["evaluate", "--format", "csv", "--params"])
-            .arg(params)
-            .arg("--truth")
-            .arg(d.join("c/truth.csv"))
-            .assert()
-            .success();
-        let t = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
-        let row: Vec<String> = t
-            .lines()
-            .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
-            .find(|c| c.len() > 6 && c[0].starts_with("r10") && c[1] == "calibrated")
-            .unwrap_or_else(|| panic!("no r10 row:\n{t}"));
-        (row[4].parse().unwrap(), row[6].parse().unwrap())
-    };
-    let (tcp_um, tcp_as) = r10(&d.join("p.csv"));
-    let (in_um, in_as) = r10(&d.join("inproc.csv"));
+    let (tcp_um, tcp_as) = r10(d, &d.join("p.csv"));
+    let (in_um, in_as) = r10(d, &d.join("inproc.csv"));
     eprintln!("r10 RMS over TCP {tcp_um:.2} um {tcp_as:.1} arcsec; in process {in_um:.2} um {in_as:.1} arcsec");
     assert!(tcp_um < 2.0 * in_um + 1.0 && tcp_as < 2.0 * in_as + 10.0, "{tcp_um} {tcp_as} vs {in_um} {in_as}");
 }

@@ -126,6 +126,12 @@ impl SimStage {
         self
     }
 
+    /// Draw the next readings' noise from `seed` (the simulated controller's tracker: the same
+    /// stop reads the same whatever the tracker's timing).
+    pub fn set_noise_seed(&mut self, seed: u64) {
+        self.noise = seeded(seed);
+    }
+
     /// The hidden truth when the stage was set up (for scoring only; [`SimStage::truth_now`]
     /// with drift).
     pub fn truth(&self) -> &Params {

@@ -9,8 +9,9 @@ use super::tracker::TrackerSim;
 use super::tracker_out::TrackerOut;
 use crate::bench::Bench;
 use crate::measure::TrackerPoint;
+use crate::measure::labels::PLATFORM_LABELS;
 use crate::model::{Joints, Params, home, inverse};
-use crate::rng::{Rng, seeded, stream_seed, uniform};
+use crate::rng::{seeded, stream_seed, uniform};
 use crate::sim::stage::{SimStage, assistant_labels};
 
 /// The servo's settle error: uniform within +-5 counts (0.25 um at 20,000 counts/mm),
@@ -22,13 +23,16 @@ pub struct BenchPlant {
     stage: SimStage,
     counts_per_mm: f64,
     chain: [usize; 3],
-    noise: Rng,
+    /// The servo's settle errors are drawn per command from this.
+    settle_seed: u64,
     tracker: Option<TrackerOut>,
     /// How the tracker reads the stage (when it writes a file).
     schedule: TrackerSim,
     tracker_error: Option<String>,
     /// The chain axes' encoders at the last settle.
     counts: [i64; 3],
+    /// The tracker's noise is drawn per stop and label from this.
+    noise_seed: u64,
     notes: Vec<String>,
 }
 
@@ -57,7 +61,7 @@ impl BenchPlant {
             stage,
             counts_per_mm: cpm,
             chain: [0, 1, 2],
-            noise: seeded(stream_seed(cfg.seed, 103)),
+            settle_seed: stream_seed(cfg.seed, 103),
             tracker,
             schedule: TrackerSim::new(cfg.tracker.clone()).map_err(|source| ControllerError::TrackerFile {
                 path: cfg.tracker.log.clone().unwrap_or_default(),
@@ -65,6 +69,7 @@ impl BenchPlant {
             })?,
             tracker_error: None,
             counts: [encoders[0], encoders[1], encoders[2]],
+            noise_seed: stream_seed(cfg.seed, 104),
             notes: Vec::new(),
         };
         for _ in 0..cfg.assist_rounds {
@@ -114,9 +119,13 @@ impl BenchPlant {
         }
     }
 
-    fn settle_error(&mut self) -> i64 {
+    /// The servo's settle error for axis `k` commanded to `commanded` counts: drawn from the
+    /// command, so that a target approached again settles where it settled before (and its
+    /// reading is the same), whatever else the bench did in between.
+    fn settle_error(&self, k: usize, commanded: i64) -> i64 {
         let s = SETTLE_COUNTS as f64;
-        (uniform(&mut self.noise, -s - 0.5, s + 0.5).round() as i64).clamp(-SETTLE_COUNTS, SETTLE_COUNTS)
+        let mut r = seeded(stream_seed(stream_seed(self.settle_seed, k as u64), commanded as u64));
+        (uniform(&mut r, -s - 0.5, s + 0.5).round() as i64).clamp(-SETTLE_COUNTS, SETTLE_COUNTS)
     }
 }
 
@@ -125,7 +134,7 @@ impl Plant for BenchPlant {
         let mut out: Vec<i64> = axes.iter().map(|a| a.proposed).collect();
         for (k, a) in axes.iter().enumerate() {
             if a.settling {
-                out[k] += self.settle_error();
+                out[k] += self.settle_error(k, a.commanded);
             }
         }
         if !self.chain.iter().any(|&k| axes[k].settling) {
@@ -170,8 +179,17 @@ impl Plant for BenchPlant {
     }
 
     fn tracker_advance(&mut self, now: f64) {
-        let stage = &mut self.stage;
-        self.schedule.advance(now, &mut self.tracker, &mut |l| stage.measure(l).ok());
+        let (stage, seed) = (&mut self.stage, self.noise_seed);
+        self.schedule.advance(now, &mut self.tracker, &mut |l, stop| {
+            // The noise of a point is the stop's and the label's: the same stop reads the same
+            // whatever the tracker's timing, so that calibrations through different tracker
+            // behaviours compare bit for bit.
+            let k = PLATFORM_LABELS.iter().position(|p| *p == l).unwrap_or(9) as u64;
+            let c = stop.counts;
+            let key = stream_seed(stream_seed(stream_seed(seed, c[0] as u64), c[1] as u64), (c[2] as u64) ^ (k << 60));
+            stage.set_noise_seed(key);
+            stage.measure(l).ok()
+        });
     }
 }
 

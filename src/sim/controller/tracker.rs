@@ -115,7 +115,7 @@ impl TrackerSim {
         &mut self,
         now: f64,
         out: &mut Option<TrackerOut>,
-        measure: &mut dyn FnMut(&str) -> Option<TrackerPoint>,
+        measure: &mut dyn FnMut(&str, StopMark) -> Option<TrackerPoint>,
     ) {
         if let Some(t0) = self.stable_due.filter(|t| *t <= now) {
             self.stable_due = None;
@@ -140,7 +140,7 @@ impl TrackerSim {
         self.pending.retain_mut(|p| {
             if p.value.is_none() && p.measure_at <= now {
                 // A point the stage cannot show is not written.
-                p.value = measure(PLATFORM_LABELS[p.label]).map(|v| (v, stop));
+                p.value = measure(PLATFORM_LABELS[p.label], stop).map(|v| (v, stop));
                 return p.value.is_some();
             }
             true
@@ -209,7 +209,7 @@ mod tests {
                 }
                 ev.next();
             }
-            t.advance(now, &mut out, &mut |l| Some(point(l, x)));
+            t.advance(now, &mut out, &mut |l, _| Some(point(l, x)));
             now += 10.0;
         }
         let rows = std::fs::read_to_string(&path).unwrap().lines().skip(1).map(str::to_string).collect();
