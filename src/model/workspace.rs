@@ -3,9 +3,9 @@
 use super::jacobian::PoseModel;
 use super::kinematics::{KinError, Prepared, cond3};
 use super::params::Params;
-use super::pose::Pose;
 #[cfg(test)]
 use super::pose::home;
+use super::pose::{Joints, Pose};
 
 /// Default largest J1 condition number a plan accepts.
 pub const DEFAULT_MAX_COND: f64 = 50.0;
@@ -80,6 +80,66 @@ pub fn commandable(p: &Params, pose: &Pose, max_cond: f64) -> bool {
     Checker::new(p).commandable(pose, max_cond)
 }
 
+/// How far a commanded joint may lie from the joint the nominal model's IK gives for its
+/// target (mm). The model states no slider travel, so the travel a row may command is the
+/// IK's joint for its target within this band: wider than any correction a calibration
+/// makes (the design's parameters are known to a fraction of a millimetre), far narrower
+/// than a slipped digit (q1 = 1196 mm for 119.6 mm).
+pub const COMMAND_TRAVEL_MM: f64 = 5.0;
+
+/// Why a commanded row (a target and the joints sent for it) may not be sent: the field
+/// at fault (`target_x_mm`, `q2_mm`, ...) and what is wrong with it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CommandFault {
+    pub field: &'static str,
+    pub why: String,
+}
+
+impl std::fmt::Display for CommandFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field, self.why)
+    }
+}
+
+const TARGET_FIELDS: [&str; 3] = ["target_x_mm", "target_y_mm", "target_theta_deg"];
+const JOINT_FIELDS: [&str; 3] = ["q1_mm", "q2_mm", "q3_mm"];
+
+impl Checker {
+    /// May `q` be sent for `target`? Every number finite, the target inside the model's
+    /// reach, and each joint within [`COMMAND_TRAVEL_MM`] of the IK's joint for the target.
+    pub fn check_command(&self, target: &Pose, q: &Joints) -> Result<PoseCheck, CommandFault> {
+        let t = [target.x, target.y, target.theta.to_degrees()];
+        if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+            return Err(CommandFault { field: TARGET_FIELDS[i], why: format!("{} is not a finite number", t[i]) });
+        }
+        if let Some(i) = q.0.iter().position(|v| !v.is_finite()) {
+            return Err(CommandFault { field: JOINT_FIELDS[i], why: format!("{} is not a finite number", q.0[i]) });
+        }
+        let fault = |e: KinError| CommandFault {
+            field: "target_x_mm/target_y_mm/target_theta_deg",
+            why: format!("the target is outside the nominal model's reach: {e}"),
+        };
+        let check = self.check(target).map_err(fault)?;
+        let ik = self.kernel.inverse(target).map_err(fault)?;
+        for (i, field) in JOINT_FIELDS.into_iter().enumerate() {
+            let off = q.0[i] - ik.0[i];
+            if off.abs() > COMMAND_TRAVEL_MM {
+                return Err(CommandFault {
+                    field,
+                    why: format!(
+                        "{} mm is outside the slider's travel for this target: the nominal model puts slider {} at \
+                         {:.3} mm there ({off:+.3} mm off; at most {COMMAND_TRAVEL_MM} mm is accepted)",
+                        q.0[i],
+                        i + 1,
+                        ik.0[i]
+                    ),
+                });
+            }
+        }
+        Ok(check)
+    }
+}
+
 /// Largest radius r (to `tol_mm`) such that every sampled point of the disc of radius r
 /// centred on the origin is reachable at orientation `theta` (IK only, sampled on a
 /// polar lattice fine enough for a 0.1 mm answer).
@@ -118,6 +178,28 @@ mod tests {
             let pose = Pose::from_deg(x, y, t);
             assert_eq!(reach_margin_mm(&p, &pose) > 0.0, inverse(&p, &pose).is_ok(), "{pose}");
         }
+    }
+
+    #[test]
+    fn a_slipped_digit_an_unreachable_target_and_a_nan_are_refused_naming_the_field() {
+        let p = Params::nominal();
+        let c = Checker::new(&p);
+        let t = Pose::from_deg(2.5, -5.0, 60.0);
+        let q = inverse(&p, &t).unwrap();
+        assert!(c.check_command(&t, &q).is_ok());
+        // A calibration's correction (a fraction of a millimetre) is still this target's.
+        assert!(c.check_command(&t, &Joints([q.0[0] + 0.4, q.0[1] - 0.3, q.0[2]])).is_ok());
+        let slipped = Joints([q.0[0] * 10.0, q.0[1], q.0[2]]);
+        let e = c.check_command(&t, &slipped).unwrap_err();
+        assert_eq!(e.field, "q1_mm");
+        assert!(e.why.contains("outside the slider's travel") && e.why.contains("slider 1"), "{e}");
+        let e = c.check_command(&t, &Joints([q.0[0], f64::NAN, q.0[2]])).unwrap_err();
+        assert_eq!(e.field, "q2_mm");
+        let far = Pose::from_deg(60.0, 0.0, 60.0);
+        let e = c.check_command(&far, &q).unwrap_err();
+        assert!(e.to_string().contains("outside the nominal model's reach"), "{e}");
+        let e = c.check_command(&Pose::from_deg(f64::INFINITY, 0.0, 60.0), &q).unwrap_err();
+        assert_eq!(e.field, "target_x_mm");
     }
 
     #[test]

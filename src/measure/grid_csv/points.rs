@@ -138,8 +138,21 @@ pub fn read_grid_points(path: &Path) -> Result<GridPoints, FileError> {
 /// The columns of a plan the moves were commanded from (`prrcal plan -o`; a grid file has them too).
 pub const PLAN_COLUMNS: [&str; 6] = ["target_x_mm", "target_y_mm", "target_theta_deg", "q1_mm", "q2_mm", "q3_mm"];
 
+/// One row of a plan: its line in the file, the target, the joints commanded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanRow {
+    pub line: usize,
+    pub target: Pose,
+    pub q: Joints,
+}
+
 /// Parse a plan: target and joints commanded per row, row k = move k.
 pub fn parse_plan(path: &Path, text: &str) -> Result<Vec<(Pose, Joints)>, FileError> {
+    Ok(parse_plan_rows(path, text)?.into_iter().map(|r| (r.target, r.q)).collect())
+}
+
+/// [`parse_plan`] with each row's line.
+pub fn parse_plan_rows(path: &Path, text: &str) -> Result<Vec<PlanRow>, FileError> {
     let t = CsvTable::parse(path, text, &PLAN_COLUMNS)?;
     let mut out = Vec::new();
     let mut errors = Vec::new();
@@ -147,7 +160,11 @@ pub fn parse_plan(path: &Path, text: &str) -> Result<Vec<(Pose, Joints)>, FileEr
         let v: Vec<Result<f64, FileError>> = PLAN_COLUMNS.iter().map(|c| row.number(c)).collect();
         if v.iter().all(Result::is_ok) {
             let v: Vec<f64> = v.into_iter().flatten().collect();
-            out.push((Pose::from_deg(v[0], v[1], v[2]), Joints([v[3], v[4], v[5]])));
+            out.push(PlanRow {
+                line: row.line,
+                target: Pose::from_deg(v[0], v[1], v[2]),
+                q: Joints([v[3], v[4], v[5]]),
+            });
         } else {
             errors.extend(v.into_iter().filter_map(Result::err));
         }
@@ -164,6 +181,30 @@ pub fn parse_plan(path: &Path, text: &str) -> Result<Vec<(Pose, Joints)>, FileEr
 /// Read a plan file.
 pub fn read_plan(path: &Path) -> Result<Vec<(Pose, Joints)>, FileError> {
     parse_plan(path, &crate::files::read_text(path)?)
+}
+
+/// [`read_plan`] with each row's line.
+pub fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, FileError> {
+    parse_plan_rows(path, &crate::files::read_text(path)?)
+}
+
+/// Every row of a plan checked before anything is sent: its numbers finite, its target
+/// inside the reach of the stage `nominal`, its joints within the sliders' travel for the
+/// target ([`crate::model::workspace::Checker::check_command`]). Every faulty row is named
+/// with its line and field.
+pub fn check_plan(path: &Path, rows: &[PlanRow], nominal: &crate::model::Params) -> Result<(), FileError> {
+    let checker = crate::model::workspace::Checker::new(nominal);
+    let errors: Vec<FileError> = rows
+        .iter()
+        .enumerate()
+        .filter_map(|(k, r)| {
+            checker
+                .check_command(&r.target, &r.q)
+                .err()
+                .map(|f| FileError::bad(path, Some(r.line), Some(f.field), format!("row {}: {}", k + 1, f.why)))
+        })
+        .collect();
+    FileError::all(errors)
 }
 
 /// A grid capture of raw platform points: the target, the joints, the readings.
