@@ -15,10 +15,11 @@ use clap::{Args, ValueEnum};
 use prrcal::bench::galil::{Axes, LinkTimeouts, parse_address};
 use prrcal::bench::{CaptureError, GalilBench, HostMoves, MoveSettings, PairingRule, TrackerFile};
 use prrcal::export::params_file::StageFile;
-use prrcal::measure::grid_csv::points::read_plan;
+use prrcal::measure::grid_csv::points::{check_plan, read_plan_rows};
 use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::model::{Joints, Params, Pose};
-use prrcal::session::{Bench, Measured, Session, Store, Timestamp};
+use prrcal::session::lock::lock_path;
+use prrcal::session::{Bench, Measured, Session, SessionError, SessionLock, Store, Timestamp};
 use prrcal::sim::campaign::{platform_xy, world_from_points};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -107,8 +108,18 @@ pub fn run(a: &RunArgs) -> Result<()> {
     ] {
         super::args::positive(name, v)?;
     }
-    let plan = read_plan(&a.plan)?;
+    let rows = read_plan_rows(&a.plan)?;
+    let plan: Vec<(Pose, Joints)> = rows.iter().map(|r| (r.target, r.q)).collect();
     let validation = a.phase == RunPhase::Validation;
+    // One prrcal per session file, as the workbench: refused at once while another holds it;
+    // held until `run` returns, whichever way.
+    let _lock = SessionLock::acquire(&a.session).map_err(|e| match e {
+        SessionError::Locked { .. } => anyhow::Error::new(BadInput(format!(
+            "{e} (its lock {} is held); nothing was sent to the controller",
+            lock_path(&a.session).display()
+        ))),
+        e => anyhow::Error::new(e),
+    })?;
 
     // An existing session is continued; a new one is written only once the controller
     // answers (a run that cannot start leaves nothing behind).
@@ -131,6 +142,9 @@ pub fn run(a: &RunArgs) -> Result<()> {
             (None, Session::new(stage, bench, a.tracker_um, "", Timestamp::now()))
         }
     };
+    // Every row checked before anything is sent: a slipped digit is never commanded.
+    let nominal = session.stage.params(&a.session).unwrap_or_else(|_| Params::nominal());
+    check_plan(&a.plan, &rows, &nominal).context("the plan is refused before the first move")?;
     let captured = |s: &Session| if validation { s.captures.validation.clone() } else { s.captures.grid.clone() };
     let todo: Vec<(usize, Pose, Joints)> = plan
         .iter()
@@ -153,6 +167,18 @@ pub fn run(a: &RunArgs) -> Result<()> {
             plan.len() - todo.len(),
             plan.len(),
             todo.len()
+        );
+    }
+
+    if let Some(missing) = missing_assist(&session) {
+        println!(
+            "note: {} has no {missing}: the moves are recorded, but it cannot be calibrated until it has them. \
+             Measure them first and start the session from them (`prrcal import --nominal N.ron --assist POINTS \
+             --assist-joints Q.csv -o {}`, then run into it), or capture them in the workbench (`prrcal tui {}`, \
+             steps 2 and 3)",
+            a.session.display(),
+            a.session.display(),
+            a.session.display()
         );
     }
 
@@ -246,12 +272,55 @@ pub fn run(a: &RunArgs) -> Result<()> {
             }
         );
     }
-    println!(
-        "done: the plan's {total} {kind} moves are captured in {}; `prrcal replay {} --check` recomputes its results",
-        a.session.display(),
-        a.session.display()
-    );
+    finished(&session, &a.session, &format!("the plan's {total} {kind} moves are captured in {}", a.session.display()));
     Ok(())
+}
+
+/// The assistant points a session lacks for its calibration (the W points give the world
+/// frame the readings are located in, P, C1, C2, C3 the platform they are fitted to), in
+/// words; `None` when it has them all.
+fn missing_assist(s: &Session) -> Option<String> {
+    use prrcal::measure::labels::{PLATFORM_LABELS, WORLD_LABELS};
+    let has = |l: &&str| s.captures.assist_points.iter().any(|c| c.point.label == *l);
+    let world: Vec<&str> = WORLD_LABELS.iter().filter(|l| !has(l)).copied().collect();
+    let platform: Vec<&str> = PLATFORM_LABELS.iter().filter(|l| !has(l)).copied().collect();
+    let mut parts = Vec::new();
+    if !world.is_empty() {
+        parts.push(format!("{} (the world frame)", world.join(", ")));
+    }
+    if !platform.is_empty() {
+        parts.push(format!("{} (the as-built platform)", platform.join(", ")));
+    }
+    if parts.is_empty() {
+        return None;
+    }
+    Some(format!("assistant points {}", parts.join(" and ")))
+}
+
+/// The end of a run: "done" only when the session calibrates; else that it cannot be
+/// calibrated yet, and what is missing.
+fn finished(s: &Session, path: &std::path::Path, made: &str) {
+    if s.results.identification.is_some() {
+        println!("done: {made}; `prrcal replay {} --check` recomputes its results", path.display());
+        return;
+    }
+    let mut missing = Vec::new();
+    if let Some(m) = missing_assist(s) {
+        missing.push(m);
+    }
+    let pending = s.captures.grid.iter().filter(|c| matches!(c.measured, Measured::Pending)).count();
+    if pending > 0 {
+        missing.push(format!("the tracker's readings of {pending} grid moves (recorded without --tracker)"));
+    }
+    if missing.is_empty() {
+        // Nothing this run can name: the derivation's own reasons.
+        missing.extend(s.results.notes.iter().cloned());
+    }
+    println!(
+        "recorded: {made}. {} cannot be calibrated yet: missing {}",
+        path.display(),
+        if missing.is_empty() { "an identification (see `prrcal replay`)".to_string() } else { missing.join("; ") }
+    );
 }
 
 fn total_of(plan: &[(Pose, Joints)]) -> usize {
@@ -394,11 +463,12 @@ fn run_program(
         + Duration::from_secs(30);
     match follow(&mut bench.moves, &program, &arrays, silence, &mut on_event) {
         Ok(n) => {
-            println!(
-                "done: the program ran its {n} targets; the plan's {total} {} moves are captured in {}",
+            let made = format!(
+                "the program ran its {n} targets; the plan's {total} {} moves are captured in {}",
                 if validation { "validation" } else { "grid" },
                 a.session.display()
             );
+            finished(session, &a.session, &made);
             Ok(())
         }
         Err(e) => {
