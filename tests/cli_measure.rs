@@ -43,6 +43,67 @@ fn assist_on_table5_prints_table6_and_no_warning() {
         .stderr(predicate::str::contains("warning").not());
 }
 
+/// Table 5's points without its comment lines, `drop` left out.
+fn table5_without(d: &Path, drop: &str) -> PathBuf {
+    let text = std::fs::read_to_string(fixture("paper/table5.csv")).unwrap();
+    let kept: Vec<&str> = text.lines().filter(|l| !l.starts_with('#') && !l.starts_with(&format!("{drop},"))).collect();
+    let p = d.join(format!("no_{drop}.csv"));
+    std::fs::write(&p, kept.join("\n") + "\n").unwrap();
+    p
+}
+
+#[test]
+fn a_missing_label_is_named_with_the_parameters_it_leaves_not_derived() {
+    let dir = tempfile::tempdir().unwrap();
+    let points = table5_without(dir.path(), "B2");
+    let said = "B2 is not among the assistant points: d0_2, l2_2 not derived";
+    let out = prrcal().arg("assist").arg(&points).assert().success();
+    let (text, err) = (
+        String::from_utf8_lossy(&out.get_output().stdout).into_owned(),
+        String::from_utf8_lossy(&out.get_output().stderr).into_owned(),
+    );
+    assert!(err.contains(said), "{err}");
+    assert!(text.contains("not derived: d0_2, l2_2 (missing B2"), "{text}");
+    assert!(text.lines().any(|l| l.contains("l2") && l.contains("not derived")), "{text}");
+    assert!(!text.contains("consistency checks: all passed\n"), "not all passed with a label missing:\n{text}");
+    // The CSV's stdout stays data; the label and the notes are said on stderr.
+    let out = prrcal().arg("assist").arg(&points).args(["--format", "csv"]).assert().success();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(err.contains(said) && err.contains("note: no W points"), "{err}");
+    let csv = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(csv.lines().skip(1).all(|l| l.split(',').nth(2).is_some_and(|v| v.parse::<f64>().is_ok())), "{csv}");
+}
+
+#[test]
+fn a_missing_reading_is_named_as_its_round_in_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(fixture("paper/table5.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("label")).collect();
+    // Four rounds, one after the other, each a few microns apart; P not read in round 2.
+    let mut out = String::from("label,x_mm,y_mm\n");
+    for round in 0..4 {
+        for r in &rows {
+            let c: Vec<&str> = r.split(',').collect();
+            if round == 1 && c[0] == "P" {
+                continue;
+            }
+            let x: f64 = c[1].parse().unwrap();
+            out += &format!("{},{},{}\n", c[0], x + 0.002 * round as f64, c[2]);
+        }
+    }
+    let p = dir.path().join("rounds.csv");
+    std::fs::write(&p, out).unwrap();
+    let table = prrcal().arg("assist").arg(&p).assert().success();
+    let text = String::from_utf8_lossy(&table.get_output().stdout).into_owned();
+    assert!(text.contains("round 2 of P missing") && !text.contains("round 4 of P"), "{text}");
+    let csv = prrcal().arg("assist").arg(&p).args(["--format", "csv"]).assert().success();
+    let err = String::from_utf8_lossy(&csv.get_output().stderr).into_owned();
+    assert!(
+        err.contains("note: no per-round derivation: P is read 3 time(s)") && err.contains("round 2 of P missing"),
+        "{err}"
+    );
+}
+
 #[test]
 fn assist_flags_the_printed_c3() {
     prrcal()
@@ -222,4 +283,26 @@ fn simulate_and_evaluate_bad_input() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains("p.csv, line 2, field `value`"));
+}
+
+#[test]
+fn calibrate_says_on_stderr_which_assistant_parameters_a_missing_label_leaves_not_derived() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "3", "--out"]).arg(d).assert().success();
+    let text = std::fs::read_to_string(d.join("assistant_points.csv")).unwrap();
+    let kept: Vec<&str> = text.lines().filter(|l| !l.starts_with("B2,")).collect();
+    assert!(kept.len() < text.lines().count(), "the campaign's file has B2 rows:\n{text}");
+    let points = d.join("no_b2.csv");
+    std::fs::write(&points, kept.join("\n") + "\n").unwrap();
+    prrcal()
+        .arg("calibrate")
+        .args(common::campaign_args(d, Some(&points)))
+        .arg("--export")
+        .arg(d.join("p.csv"))
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(
+            "warning: assistant points: B2 is not among the assistant points: d0_2, l2_2 not derived",
+        ));
 }

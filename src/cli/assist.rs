@@ -91,8 +91,17 @@ pub fn run(a: &AssistArgs) -> Result<()> {
         .map_err(|e| super::error::BadInput(format!("{}: {e}", a.points.display())))
         .context("deriving the assistant parameters")?;
     match a.format {
-        Format::Csv => print!("{}", csv(&r)),
+        Format::Csv => {
+            print!("{}", csv(&r));
+            // The table prints its notes; the CSV is data only, so they go beside it.
+            for n in &r.notes {
+                eprintln!("note: {n}");
+            }
+        }
         Format::Table => print!("{}", table(&r)),
+    }
+    for m in &r.missing {
+        eprintln!("warning: {m}");
     }
     for w in &r.warnings {
         eprintln!("warning: {w}");
@@ -166,6 +175,12 @@ fn table(r: &AssistReport) -> String {
         let sig = |x: f64| if x.is_finite() { fixed(x, 5) } else { "-".into() };
         s += &format!("{c:>5} {n:<14} {:>14} {u:<4} {:>12} {:>14}\n", fixed(v, 4), sig(sg), sig(fr));
     }
+    for m in &r.missing {
+        for p in &m.params {
+            let (name, chain) = p.rsplit_once('_').unwrap_or((p.as_str(), ""));
+            s += &format!("{chain:>5} {name:<14} {:>14} ({} missing)\n", "not derived", m.label);
+        }
+    }
     s += "\nsigma: in the measured world frame (point noise and rounds); world frame: the W points' share, common to all\n";
     if r.per_round.len() >= 2 {
         s += "\nper round (deg), as paper Table 7:\nround   alpha_1   alpha_2   alpha_3  beta_int_1 beta_int_2 beta_int_3\n";
@@ -184,8 +199,15 @@ fn table(r: &AssistReport) -> String {
             );
         }
     }
-    if r.warnings.is_empty() {
+    if !r.missing.is_empty() {
+        let labels: Vec<&str> = r.missing.iter().map(|m| m.label.as_str()).collect();
+        let params: Vec<&str> = r.missing.iter().flat_map(|m| m.params.iter().map(String::as_str)).collect();
+        s += &format!("\nnot derived: {} (missing {}; also on stderr)\n", params.join(", "), labels.join(", "));
+    }
+    if r.warnings.is_empty() && r.missing.is_empty() {
         s += "\nconsistency checks: all passed\n";
+    } else if r.warnings.is_empty() {
+        s += "consistency checks: all passed on the points given\n";
     } else {
         s += &format!("\n{} consistency warning(s) (also on stderr)\n", r.warnings.len());
     }

@@ -136,8 +136,14 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             let opt = AssistOptions { nominal, tracker_sd_um: tracker_um, ..AssistOptions::default() };
             let r = assist(&AssistInput::from_file(&file, joints), &opt)
                 .map_err(|e| BadInput(format!("{}: {e}", points.display())))?;
+            for m in &r.missing {
+                eprintln!("warning: assistant points: {m}");
+            }
             for w in &r.warnings {
                 eprintln!("warning: assistant points: {w}");
+            }
+            for n in &r.notes {
+                eprintln!("note: assistant points: {n}");
             }
             super::assist::refuse_inconsistent(&r.failures, f.accept_inconsistent, points)?;
             Some(r)

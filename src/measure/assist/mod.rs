@@ -5,6 +5,7 @@ mod checks;
 mod error;
 mod geometry;
 mod guides;
+mod missing;
 mod options;
 mod propagate;
 mod readings;
@@ -15,7 +16,7 @@ pub use checks::GROSS_SIGMAS;
 pub use error::AssistError;
 pub use guides::GUIDES;
 pub use options::AssistOptions;
-pub use summary::{AssistReport, Derived, DerivedChain, LabelSummary};
+pub use summary::{AssistReport, Derived, DerivedChain, LabelSummary, MissingLabel};
 
 use super::tracker_csv::{TrackerFile, TrackerReading};
 use super::{AssistParams, TrackerPoint};
@@ -61,6 +62,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     let (world, world_from_w_points) = frame(&layout, &readings.means)?;
     let xy = world_xy(&world, &readings.means);
     let (derived, guides) = derive(&layout, &xy, joints, &opt.nominal);
+    let missing = missing::missing_labels(&layout, &derived);
     if !world_from_w_points {
         notes.push("no W points (W_cso, W_csx, W_csy): the points are taken as already in the world frame".to_string());
     }
@@ -109,6 +111,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
         warnings,
         failures,
         notes,
+        missing,
     };
     let mut params = opt.nominal;
     let mut sigma = ParamVector::from_element(f64::INFINITY);

@@ -36,6 +36,8 @@ pub(super) struct Group {
     pub(super) values: Vec<[f64; 3]>,
     /// File line of each reading, 0 when not known.
     pub(super) lines: Vec<usize>,
+    /// Place of each reading among all the readings given (file order).
+    pub(super) order: Vec<usize>,
     /// The group of each reading (SpatialAnalyzer's Collection::Group), when the file has them.
     pub(super) groups: Vec<Option<String>>,
     pub(super) kept: Vec<bool>,
@@ -79,18 +81,20 @@ impl Readings {
     /// component-wise median than a multiple of the median distance (three readings or more).
     pub(super) fn new(readings: &[TrackerReading], opt: &AssistOptions) -> Readings {
         let mut groups: Vec<Group> = Vec::new();
-        for r in readings {
+        for (at, r) in readings.iter().enumerate() {
             let v = [r.point.x_mm, r.point.y_mm, r.point.z_mm];
             match groups.iter_mut().find(|g| g.label == r.point.label) {
                 Some(g) => {
                     g.values.push(v);
                     g.lines.push(r.line);
+                    g.order.push(at);
                     g.groups.push(r.group.clone());
                 }
                 None => groups.push(Group {
                     label: r.point.label.clone(),
                     values: vec![v],
                     lines: vec![r.line],
+                    order: vec![at],
                     groups: vec![r.group.clone()],
                     kept: vec![],
                 }),

@@ -30,14 +30,47 @@ fn missing_rounds(g: &super::readings::Group, groups: &[super::readings::Group],
     }
     let lines: Vec<String> = g.lines.iter().filter(|l| **l > 0).map(|l| l.to_string()).collect();
     let at = if lines.is_empty() { String::new() } else { format!(" (line {})", lines.join(", ")) };
-    format!(
-        "{} is read {} time(s){at} where other labels are read {n_rounds} times: round{} {} of {} missing",
-        g.label,
-        g.values.len(),
-        if n_rounds - g.values.len() > 1 { "s" } else { "" },
-        ((g.values.len() + 1)..=n_rounds).map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
-        g.label
-    )
+    let head =
+        format!("{} is read {} time(s){at} where other labels are read {n_rounds} times", g.label, g.values.len());
+    match rounds_in_file_order(g, groups, n_rounds) {
+        Some(missing) => format!(
+            "{head}: round{} {} of {} missing (rounds in the file's order)",
+            if missing.len() > 1 { "s" } else { "" },
+            missing.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
+            g.label
+        ),
+        None => format!("{head}: which of its rounds lack it cannot be told from the file's order"),
+    }
+}
+
+/// The rounds (1-based) a label read fewer times lacks, from where its readings fall in the
+/// file. Each round reads the labels in one sequence (their first-seen order): a reading
+/// belongs to the round of the nearest label read every round that comes before it in that
+/// sequence (the round of its last reading before it), or, for a label first in the
+/// sequence, the round after the next one's readings before it. `None` when two of its
+/// readings fall in one round (the order does not tell which round lacks it).
+fn rounds_in_file_order(
+    g: &super::readings::Group,
+    groups: &[super::readings::Group],
+    n_rounds: usize,
+) -> Option<Vec<usize>> {
+    let me = groups.iter().position(|o| o.label == g.label)?;
+    let full = |o: &&super::readings::Group| o.values.len() == n_rounds;
+    let before = groups[..me].iter().rev().find(full);
+    let after = groups[me + 1..].iter().find(full);
+    let mut hit = vec![false; n_rounds];
+    for &at in &g.order {
+        let k = match (before, after) {
+            // Its k-th reading is the last before this one: round k (1-based).
+            (Some(b), _) => b.order.iter().filter(|&&o| o < at).count().checked_sub(1)?,
+            (None, Some(a)) => a.order.iter().filter(|&&o| o < at).count(),
+            (None, None) => return None,
+        };
+        if k >= n_rounds || std::mem::replace(&mut hit[k], true) {
+            return None;
+        }
+    }
+    Some((1..=n_rounds).filter(|k| !hit[k - 1]).collect())
 }
 
 /// Each round's derivation and the standard error of the mean of each flat value over them;
@@ -93,4 +126,50 @@ pub(super) fn per_round(
         })
         .collect();
     (rounds, Some(sigma))
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::measure::TrackerPoint;
+    use crate::measure::assist::{AssistInput, AssistOptions, assist};
+    use crate::sim::{CampaignConfig, Scenario, simulate};
+
+    /// The campaign's assistant points measured round after round, `rounds` times.
+    fn rounds_of(c: &crate::sim::Campaign, rounds: usize) -> Vec<TrackerPoint> {
+        let mut one: Vec<TrackerPoint> = Vec::new();
+        for p in &c.assistant_points {
+            if !one.iter().any(|q| q.label == p.label) {
+                one.push(p.clone());
+            }
+        }
+        let mut out = Vec::new();
+        for k in 0..rounds {
+            out.extend(one.iter().map(|p| TrackerPoint { x_mm: p.x_mm + 1e-4 * k as f64, ..p.clone() }));
+        }
+        out
+    }
+
+    #[test]
+    fn a_missing_reading_is_named_as_the_round_it_is_in_the_file() {
+        let c = simulate(&CampaignConfig::paper(Scenario::Fig4, 3)).unwrap();
+        let mut pts = rounds_of(&c, 4);
+        let per_round = pts.len() / 4;
+        // P's reading of round 2 left out.
+        let k = (per_round..2 * per_round).find(|&k| pts[k].label == "P").unwrap();
+        pts.remove(k);
+        let r = assist(&AssistInput::from_points(&pts, vec![]), &AssistOptions::default()).unwrap();
+        let note =
+            r.notes.iter().find(|n| n.contains("P is read 3 time(s)")).unwrap_or_else(|| panic!("{:?}", r.notes));
+        assert!(note.contains("round 2 of P missing"), "{note}");
+        // Two of one label's readings in one round: which round lacks it is not guessed.
+        let mut pts = rounds_of(&c, 3);
+        let b2: Vec<usize> = (0..pts.len()).filter(|&k| pts[k].label == "B2").collect();
+        pts.remove(b2[2]);
+        let second = pts.remove(b2[1]);
+        pts.insert(b2[0] + 1, second);
+        let r = assist(&AssistInput::from_points(&pts, vec![]), &AssistOptions::default()).unwrap();
+        let note =
+            r.notes.iter().find(|n| n.contains("B2 is read 2 time(s)")).unwrap_or_else(|| panic!("{:?}", r.notes));
+        assert!(note.contains("cannot be told"), "{note}");
+    }
 }

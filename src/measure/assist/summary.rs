@@ -79,6 +79,27 @@ pub struct LabelSummary {
     pub spread_mm: f64,
 }
 
+/// A label the derivation reads that the points do not have, and the parameters not derived
+/// for want of it (`d0_2`, `l2_2` for B2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissingLabel {
+    pub label: String,
+    pub params: Vec<String>,
+}
+
+impl std::fmt::Display for MissingLabel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} is not among the assistant points: {} not derived (nominal, no weight as a prior); measure {} to derive {}",
+            self.label,
+            self.params.join(", "),
+            self.label,
+            if self.params.len() > 1 { "them" } else { "it" }
+        )
+    }
+}
+
 /// Everything the assistant measurement says, for the operator and the identification.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssistReport {
@@ -118,6 +139,9 @@ pub struct AssistReport {
     pub failures: Vec<String>,
     /// Things worth knowing that are not problems.
     pub notes: Vec<String>,
+    /// Assistant labels the points lack, each with the parameters not derived for want of
+    /// it (those keep their nominal value and carry no weight as a prior).
+    pub missing: Vec<MissingLabel>,
 }
 
 /// The rounds' standard error of a derived value over its propagated sigma beyond which the
