@@ -393,9 +393,10 @@ fn no_screen_of_any_example_session_has_a_cut_line_at_80x24_and_120x40() {
 /// A whole calibration in the real terminal through the controller's own protocol: the
 /// workbench on `prrcal simulate-controller` over TCP on loopback, the simulated tracker
 /// appending its readings to a file (the W and assistant points first, as an operator would
-/// have measured them, then P, C1, C2, C3 after each settled move). Enter alone walks it to
-/// the exports; the calibration is as good against the hidden truth as the headless one of
-/// the same stage.
+/// have measured them, then P, C1, C2, C3 after each settled move). The points the file
+/// held before the session started are offered, not taken: `t` takes them once; Enter alone
+/// walks the rest to the exports; the calibration is as good against the hidden truth as
+/// the headless one of the same stage.
 #[test]
 fn a_whole_calibration_through_the_galil_controller_over_tcp() {
     use std::io::BufRead;
@@ -437,13 +438,15 @@ fn a_whole_calibration_through_the_galil_controller_over_tcp() {
         if std::env::var("PRRCAL_E2E_SHOW").is_ok() {
             eprintln!("--- before Enter #{}:\n{before}", presses + 1);
         }
-        t.keys(&["Enter"]);
+        // The W and assistant points measured before the session: taken on request.
+        let key = if before.contains("t take earlier rows") { "t" } else { "Enter" };
+        t.keys(&[key]);
         presses += 1;
-        assert!(t.changed_from(&before, Duration::from_secs(20)), "Enter #{presses} did nothing:\n{before}");
+        assert!(t.changed_from(&before, Duration::from_secs(20)), "{key} #{presses} did nothing:\n{before}");
         t.settle(long);
     }
     let s = t.settle(long);
-    eprintln!("Galil bench in tmux: {presses} Enter presses, {:.1} s", t0.elapsed().as_secs_f64());
+    eprintln!("Galil bench in tmux: {presses} presses (Enter; t once), {:.1} s", t0.elapsed().as_secs_f64());
     assert!(exported(), "no export after {presses} Enter presses:\n{s}");
     assert!(s.contains("connected"), "the title shows the link:\n{s}");
     // Step 1 shows the controller's revision string, as it answered.

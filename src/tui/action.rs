@@ -39,6 +39,9 @@ pub enum Action {
     Iso9283,
     /// `c` on step 7: the ISO 9283 test's cycles, 10 or 30.
     IsoCycles,
+    /// `t` on a step that reads the tracker file: take the rows that were in the file before
+    /// the step started (offered, never taken by themselves).
+    TakeOffered,
     /// `p`: pause or resume an automatic capture run.
     Pause,
     /// `?`: show or hide the help overlay.

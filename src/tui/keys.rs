@@ -74,6 +74,8 @@ pub enum Shown {
     WithResultSimulated,
     /// On the plan step with a plan (on other steps always).
     WithPlan,
+    /// With rows of the tracker file offered (there before the step started).
+    WithOffered,
 }
 
 /// What the footer says a binding does.
@@ -144,6 +146,16 @@ pub static BINDINGS: &[Binding] = &[
         scope: Scope::Steps(CAPTURE_STEPS),
         in_footer: true,
         shown: Shown::WithCapture,
+        says: Says::What,
+    },
+    Binding {
+        keys: &[typed('t')],
+        label: "t",
+        action: Action::TakeOffered,
+        what: "take earlier rows",
+        scope: Scope::Steps(CAPTURE_STEPS),
+        in_footer: true,
+        shown: Shown::WithOffered,
         says: Says::What,
     },
     Binding {
@@ -446,6 +458,7 @@ impl Shown {
             Shown::WithResult => app.identify.view.is_some(),
             Shown::WithResultSimulated => app.identify.view.is_some() && app.bench_kind() == BenchKind::Simulated,
             Shown::WithPlan => step != Step::Plan || app.plan.view.is_some(),
+            Shown::WithOffered => !app.watch_offered.is_empty(),
         }
     }
 }

@@ -116,6 +116,10 @@ pub struct App {
     pub watch: Option<WatchState>,
     /// Platform points from the watched file not yet assigned to a target.
     pub watch_pending: Vec<TrackerPoint>,
+    /// Rows of the watched file that were there before the step reading it started (in the
+    /// file when the session started or resumed, or appended while no step read it):
+    /// offered, never taken unless the operator takes them (`t`).
+    pub watch_offered: Vec<TrackerPoint>,
     /// A failure that ends the run (a worker panicked).
     pub fatal: Option<String>,
     /// When the session was started.
@@ -204,6 +208,7 @@ impl App {
             template: None,
             watch: None,
             watch_pending: Vec::new(),
+            watch_offered: Vec::new(),
             fatal: None,
             created: Timestamp::now(),
             next_seq: 1,

@@ -2,6 +2,7 @@
 //! TestBackend. They live in the binary, beside the TUI they drive.
 
 mod newcomer;
+mod offered;
 mod reopen;
 mod resume;
 mod snapshots;

@@ -351,12 +351,15 @@ fn a_resumed_watched_file_is_read_on_from_where_the_session_stopped() {
     act(&mut app, &[Action::Watched(rows)]);
     assert_eq!(app.world.captured(), 2);
     drop(app);
-    // Stopped; the tracker wrote one more row meanwhile.
+    // Stopped; the tracker wrote one more row meanwhile: in the file before the step read
+    // it again, so offered, not taken.
     writeln!(f, "W_csy,0,20,0").unwrap();
     let mut back = resume(&path, config(&path)).unwrap();
-    let rows = watch::poll(back.watch.as_mut().unwrap(), &nominal).unwrap();
-    assert_eq!(rows.iter().map(|p| p.label.as_str()).collect::<Vec<_>>(), ["W_csy"], "only the new row");
-    act(&mut back, &[Action::Watched(rows)]);
+    let offered: Vec<&str> = back.watch_offered.iter().map(|p| p.label.as_str()).collect();
+    assert_eq!(offered, ["W_csy"], "only the new row");
+    assert_eq!(back.world.captured(), 2);
+    assert!(watch::poll(back.watch.as_mut().unwrap(), &nominal).unwrap().is_empty());
+    act(&mut back, &[Action::TakeOffered]);
     assert_eq!(back.world.captured(), 3);
     let s = read_session(&path).unwrap();
     assert_eq!(s.captures.assist_points.len(), 3);

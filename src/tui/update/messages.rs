@@ -3,6 +3,7 @@
 use super::effects::{push_job, save};
 use super::identify::replay_request;
 use super::moves::{fail_target, on_moved};
+use super::offered;
 use super::points::record_point;
 use super::validate::refresh_validation;
 use crate::tui::state::{App, BenchKind, CheckItem, JobKind, Phase, Stamp, Step, Tone, Work};
@@ -102,8 +103,73 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
     }
 }
 
-/// Rows appended to the watched tracker file: each goes to the current step.
+/// Does the current step read the watched tracker file?
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Reads {
+    /// Yes: the rows that arrive are its captures.
+    Step,
+    /// The controller's run pairs the rows with its moves itself (the Galil bench's moves).
+    Run,
+    /// No step reads it now: what arrives is offered to the next one that does.
+    Nobody,
+}
+
+fn reads(app: &App) -> Reads {
+    match app.step {
+        Step::WorldFrame | Step::Assist => Reads::Step,
+        Step::Moves | Step::Validate if app.bench_kind() == BenchKind::Galil => Reads::Run,
+        Step::Moves | Step::Validate => Reads::Step,
+        _ => Reads::Nobody,
+    }
+}
+
+/// `t`: the rows offered, taken by the current step as if they had just arrived.
+pub fn take_offered(app: &mut App) {
+    if app.watch_offered.is_empty() {
+        return app.say(Tone::Info, "no rows of the tracker file are waiting to be taken");
+    }
+    match reads(app) {
+        Reads::Step => {
+            let rows = std::mem::take(&mut app.watch_offered);
+            let n = rows.len();
+            let before = app.status.clone();
+            take_rows(app, rows);
+            // A row's own warning (left out, kept aside) stays on screen; else the count.
+            let warned =
+                app.status != before && app.status.as_ref().is_some_and(|s| matches!(s.tone, Tone::Warn | Tone::Bad));
+            if !warned {
+                app.say(
+                    Tone::Good,
+                    format!("took the {n} row(s) that were in {} before this step", offered::watched_name(app)),
+                );
+            }
+        }
+        Reads::Run => app.say(
+            Tone::Info,
+            "the controller's run pairs each move with the readings that arrive during it: rows already in the \
+             file are not this run's (steps 2 and 3 take them)",
+        ),
+        Reads::Nobody => app.say(Tone::Info, "the steps that read the tracker file (2, 3) take them"),
+    }
+}
+
+/// Rows appended to the watched tracker file: each goes to the current step when it reads
+/// the file; offered to the next step that does when none does now.
 pub fn on_watched(app: &mut App, points: Vec<TrackerPoint>) {
+    match reads(app) {
+        Reads::Step => take_rows(app, points),
+        // The controller's run pairs these rows with its moves itself.
+        Reads::Run => {}
+        Reads::Nobody => {
+            app.watch_offered.extend(points);
+            let words = offered::offered_words(app);
+            app.say(Tone::Warn, format!("rows arrived outside a step that reads them: {words}"));
+        }
+    }
+}
+
+/// Rows the current step takes: each goes to its checklist or target.
+fn take_rows(app: &mut App, points: Vec<TrackerPoint>) {
     for p in points {
         match app.step {
             Step::WorldFrame | Step::Assist => {
@@ -133,8 +199,6 @@ pub fn on_watched(app: &mut App, points: Vec<TrackerPoint>) {
                     }
                 }
             }
-            // The controller's run pairs these rows with its moves itself.
-            Step::Moves | Step::Validate if app.bench_kind() == BenchKind::Galil => {}
             Step::Moves | Step::Validate => {
                 if !PLATFORM_LABELS.contains(&p.label.as_str()) {
                     app.say(Tone::Warn, format!("row `{}` is not a platform point (P, C1..C3): kept aside", p.label));
@@ -157,7 +221,7 @@ pub fn on_watched(app: &mut App, points: Vec<TrackerPoint>) {
                     }
                 }
             }
-            _ => app.say(Tone::Warn, format!("row `{}` arrived outside a capture step: kept aside", p.label)),
+            _ => app.watch_offered.push(p),
         }
     }
 }

@@ -10,6 +10,7 @@ mod identify;
 mod input;
 mod messages;
 mod moves;
+mod offered;
 mod plan;
 mod points;
 pub mod resume;
@@ -91,6 +92,7 @@ fn apply(app: &mut App, action: Action) {
         Action::PrevStep => go_to(app, app.step.prev()),
         Action::GoTo(s) => go_to(app, s),
         Action::Confirm if !app.editing() && app.enter_moves_on() => advance(app),
+        Action::TakeOffered if !app.editing() => messages::take_offered(app),
         other => match app.step {
             Step::Session => session::session_step(app, other),
             Step::WorldFrame | Step::Assist => points::point_step(app, other),

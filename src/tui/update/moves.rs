@@ -123,6 +123,11 @@ pub fn start_moves(app: &mut App, phase: Phase) {
         return app.say(Tone::Info, "every target is measured or skipped (r: redo one)");
     }
     let total = items.len();
+    if app.bench_kind() == BenchKind::Galil
+        && let Some(why) = refused_command(&app.nominal, &items)
+    {
+        return app.say(Tone::Bad, format!("{why}; nothing was sent to the controller"));
+    }
     let s_joints: Vec<Joints> = items.iter().flat_map(|(_, _, q, a)| [a.pre_position(q), *q]).collect();
     let template = app.template.unwrap_or_else(|| PlatformTemplate::from_params(&app.nominal));
     if let Ok(mut b) = bench.try_lock() {
@@ -130,6 +135,19 @@ pub fn start_moves(app: &mut App, phase: Phase) {
         b.set_plan(s_joints.clone());
     }
     push_job(app, JobKind::capturing(phase), total, Work::Moves { bench, phase, items });
+}
+
+/// The first target whose joints (or its pre-position's) may not be sent to a controller:
+/// a number not finite, a target out of the nominal model's reach, a joint outside the
+/// sliders' travel for its target. Every target is checked before the first move.
+fn refused_command(nominal: &prrcal::model::Params, items: &[(usize, Pose, Joints, Approach)]) -> Option<String> {
+    let checker = prrcal::model::workspace::Checker::new(nominal);
+    items.iter().find_map(|(i, target, q, approach)| {
+        let fault = checker.check_command(target, q).err().map(|f| (f, "")).or_else(|| {
+            checker.check_command(target, &approach.pre_position(q)).err().map(|f| (f, " (its pre-position)"))
+        });
+        fault.map(|(f, pre)| format!("target {}{pre} of the plan is refused: {f}", i + 1))
+    })
 }
 
 fn manual_pose(app: &mut App, phase: Phase, action: Action) {

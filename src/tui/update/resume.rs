@@ -200,7 +200,7 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
         anyhow::bail!("{}", app.status.as_ref().map(|status| status.text.clone()).unwrap_or_default());
     }
     // The watched file is read on from the row the session stopped at: its rows before were
-    // captured (or set aside) already.
+    // captured (or set aside) already; rows written since are offered, below.
     if let (Bench::TrackerFile { rows_read, .. } | Bench::Galil { rows_read, .. }, Some(w)) =
         (&session.bench, app.watch.as_mut())
     {
@@ -293,6 +293,12 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
             app.step.title()
         ),
     );
+    // Rows the tracker appended while the workbench was closed: in the file before the step
+    // reads it, so offered, not taken (read now, as the session's rows read from here on).
+    if super::offered::offer_rows_in_file(app) > 0 {
+        let words = super::offered::offered_words(app);
+        app.say(Tone::Warn, words);
+    }
     Ok(())
 }
 

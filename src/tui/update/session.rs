@@ -73,7 +73,13 @@ fn start_session(app: &mut App) {
         let kind = app.bench_kind();
         // A controller's revision string stays in view as the capture starts.
         let link = app.bench_link.as_ref().map_or(String::new(), |l| format!(", {}", l.text));
-        app.say(Tone::Good, format!("session started on the {}{link}", kind.name()));
+        // What the tracker file holds already is not this session's captures until taken.
+        let offered = if super::offered::offer_rows_in_file(app) > 0 {
+            format!("; {}", super::offered::offered_words(app))
+        } else {
+            String::new()
+        };
+        app.say(Tone::Good, format!("session started on the {}{link}{offered}", kind.name()));
     }
 }
 

@@ -49,7 +49,7 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
         super::world::manual_box(frame, entry, s, theme);
     }
     let wide = right.width >= 70;
-    let mut lines: Vec<Line> = Vec::new();
+    let mut lines: Vec<Line> = super::world::offered_line(app, theme).into_iter().collect();
     match &app.assist_view {
         // The assistant points are located in the world frame: without it they say nothing.
         None if app.world_frame.is_none() => lines.push(Line::styled(

@@ -44,8 +44,22 @@ pub fn manual_box(frame: &mut Frame, area: Rect, s: &PointStep, theme: &Theme) {
     rows(frame, inner, lines, 0, "Manual entry", false);
 }
 
+/// The rows the tracker file held before the step started, when there are any: offered,
+/// not taken, and the key that takes them.
+pub fn offered_line<'a>(app: &App, theme: &Theme) -> Option<Line<'a>> {
+    if app.watch_offered.is_empty() {
+        return None;
+    }
+    let key = key_name(&Action::TakeOffered);
+    let file = app.watch.as_ref().map(|w| w.path.display().to_string()).unwrap_or_default();
+    Some(Line::styled(
+        format!("{} row(s) already in {file} before this step: not taken ({key} takes them)", app.watch_offered.len()),
+        theme.warn,
+    ))
+}
+
 fn distance_lines<'a>(app: &App, theme: &Theme) -> Vec<Line<'a>> {
-    let mut lines = Vec::new();
+    let mut lines: Vec<Line<'a>> = offered_line(app, theme).into_iter().collect();
     match &app.world_view {
         None => {
             let enter = key_name(&Action::Confirm);
