@@ -20,7 +20,7 @@ fn act(app: &mut App, actions: &[Action]) {
 }
 
 /// A new App on the watched tracker file `tracker`, its session started (step 2).
-fn watched_app(dir: &Path, tracker: &Path) -> App {
+pub(super) fn watched_app(dir: &Path, tracker: &Path) -> App {
     let config = RunConfig { session_path: dir.join("s.ron"), move_delay: Duration::ZERO, seed: 7 };
     let mut app = App::new(config, Box::new(MemoryStore::default()));
     act(&mut app, &vec![Action::Up; super::BENCH_UP]);

@@ -152,3 +152,12 @@ fn the_reason_for_check_is_readable_at_80x24_and_120x40() {
         assert!(s.contains("uncertainty"), "the reason's last words at {w}x{h}:\n{s}");
     }
 }
+
+#[test]
+fn step_2_counts_the_rows_the_tracker_file_held_before_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let tracker = dir.path().join("tracker.csv");
+    std::fs::write(&tracker, "label,x_mm,y_mm,z_mm\nP,0,14,0\nC1,-24.2,14,0\nC2,24.2,14,0\nC3,0,14,0\n").unwrap();
+    let app = super::offered::watched_app(dir.path(), &tracker);
+    snap(&app, "offered_rows_world", dir.path());
+}
