@@ -171,14 +171,20 @@ pub fn run(a: &RunArgs) -> Result<()> {
     }
 
     if let Some(missing) = missing_assist(&session) {
+        let p = a.session.display();
+        // A new session can be started from the points; one that exists takes them in the
+        // workbench (import writes new sessions only).
+        let first = if store.is_none() {
+            format!(
+                "measure them first and start the session from them (`prrcal import --nominal N.ron --assist POINTS \
+                 --assist-joints Q.csv -o {p}`, then run into it), or capture them afterwards in the workbench"
+            )
+        } else {
+            "capture them in the workbench".to_string()
+        };
         println!(
-            "note: {} has no {missing}: the moves are recorded, but it cannot be calibrated until it has them. \
-             Measure them first and start the session from them (`prrcal import --nominal N.ron --assist POINTS \
-             --assist-joints Q.csv -o {}`, then run into it), or capture them in the workbench (`prrcal tui {}`, \
-             steps 2 and 3)",
-            a.session.display(),
-            a.session.display(),
-            a.session.display()
+            "note: {p} has no {missing}: the moves are recorded, but it cannot be calibrated until it has them; \
+             {first} (`prrcal tui {p}`, steps 2 and 3)"
         );
     }
 
