@@ -152,16 +152,21 @@ impl Bench for GalilBench {
     fn capture(&mut self, stop: &Stop) -> Result<StopCapture, BenchError> {
         let pre_q = stop.approach.pre_position(&stop.q);
         let pre_read = self.host_move(&pre_q, &mut |_| {})?;
-        // The file's lines at the last poll that saw the stage move toward the target: rows
-        // up to there arrived while it moved.
-        let mut moving_line = match self.pairer.as_mut() {
+        // The file's lines just before the last status poll that saw the stage move toward
+        // the target: rows up to there arrived while it moved (a row that arrives between a
+        // poll and its answer is not counted as moving).
+        let mut before = match self.pairer.as_mut() {
             Some(p) => Some(p.mark().map_err(reading_error)?),
             None => None,
         };
+        let mut moving_line = before;
         let mut pairer = self.pairer.take();
         let moved = self.host_move(&stop.q, &mut |moving| {
-            if moving && let Some(p) = pairer.as_mut() {
-                moving_line = p.mark().ok().or(moving_line);
+            if moving {
+                moving_line = before;
+            }
+            if let Some(p) = pairer.as_mut() {
+                before = p.mark().ok().or(before);
             }
         });
         self.pairer = pairer;

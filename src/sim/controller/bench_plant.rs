@@ -181,12 +181,16 @@ impl Plant for BenchPlant {
     fn tracker_advance(&mut self, now: f64) {
         let (stage, seed) = (&mut self.stage, self.noise_seed);
         self.schedule.advance(now, &mut self.tracker, &mut |l, stop| {
-            // The noise of a point is the stop's and the label's: the same stop reads the same
-            // whatever the tracker's timing, so that calibrations through different tracker
-            // behaviours compare bit for bit.
+            // The noise of a point is the stop's (its encoders and the how-many-th stop there it
+            // is) and the label's: a stop reads the same whatever the tracker's timing, so that
+            // calibrations through different tracker behaviours compare bit for bit; a stop
+            // made again at the same encoders (a target approached again) reads anew.
             let k = PLATFORM_LABELS.iter().position(|p| *p == l).unwrap_or(9) as u64;
             let c = stop.counts;
-            let key = stream_seed(stream_seed(stream_seed(seed, c[0] as u64), c[1] as u64), (c[2] as u64) ^ (k << 60));
+            let mut key = stream_seed(seed, stop.visit as u64 | (k << 32));
+            for v in c {
+                key = stream_seed(key, v as u64);
+            }
             stage.set_noise_seed(key);
             stage.measure(l).ok()
         });

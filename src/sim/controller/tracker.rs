@@ -37,11 +37,14 @@ impl TrackerBehaviour {
     }
 }
 
-/// A stop the stage made: its number (1-based, every settle) and encoders.
+/// A stop the stage made: its number (1-based, every settle), encoders, and how many stops at
+/// these encoders the tracker had read before (1 the first; a reading dropped does not count,
+/// so that a stop made again after a dropped reading reads what the first would have).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct StopMark {
     pub n: usize,
     pub counts: [i64; 3],
+    pub visit: usize,
 }
 
 #[derive(Debug, Clone)]
@@ -62,6 +65,7 @@ pub struct TrackerSim {
     pending: Vec<Pending>,
     readings: usize,
     stop: StopMark,
+    visits: std::collections::HashMap<[i64; 3], usize>,
     log: Option<std::fs::File>,
     pub log_error: Option<String>,
 }
@@ -82,6 +86,7 @@ impl TrackerSim {
             pending: Vec::new(),
             readings: 0,
             stop: StopMark::default(),
+            visits: std::collections::HashMap::new(),
             log,
             log_error: None,
         })
@@ -94,7 +99,8 @@ impl TrackerSim {
 
     /// The stage settled in position at `now` with encoders `counts`: a stop.
     pub fn still(&mut self, now: f64, counts: [i64; 3]) {
-        self.stop = StopMark { n: self.stop.n + 1, counts };
+        let visit = self.visits.get(&counts).copied().unwrap_or(0) + 1;
+        self.stop = StopMark { n: self.stop.n + 1, counts, visit };
         self.stable_due = Some(now + self.behaviour.stable_ms);
     }
 
@@ -122,6 +128,7 @@ impl TrackerSim {
             self.readings += 1;
             let n = self.readings;
             if !self.behaviour.drop.contains(&n) {
+                self.visits.insert(self.stop.counts, self.stop.visit);
                 let copies = if self.behaviour.twice.contains(&n) { 2 } else { 1 };
                 for k in 0..PLATFORM_LABELS.len() {
                     let at = t0 + k as f64 * self.behaviour.spacing_ms;
