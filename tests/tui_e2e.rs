@@ -557,3 +557,154 @@ fn a_mistyped_name_is_asked_about_and_q_writes_nothing() {
         std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(left.is_empty(), "nothing written: {left:?}");
 }
+
+/// A tmux server of its own (`-L`): the test kills it whole, as an SSH drop or `tmux
+/// kill-server` takes the terminal away, without touching any other tmux server.
+struct OwnServer {
+    socket: String,
+}
+
+impl OwnServer {
+    fn start(dir: &Path, args: &str) -> OwnServer {
+        static STARTED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = STARTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let socket = format!("prrcal-gone-{}-{k}", std::process::id());
+        // The shell ignores SIGHUP, waits for prrcal and writes its exit status to `rc`.
+        let cmd = format!(
+            "cd '{}' && sh -c 'trap \"\" HUP; echo $$ > shpid; {} {args}; echo $? > rc'",
+            dir.display(),
+            prrcal().display()
+        );
+        let ok = Command::new("tmux")
+            .args(["-L", &socket, "new-session", "-d", "-s", "s", "-x", "100", "-y", "30", &cmd])
+            .env("NO_COLOR", "1")
+            .status()
+            .expect("tmux runs");
+        assert!(ok.success(), "tmux -L {socket} new-session");
+        OwnServer { socket }
+    }
+
+    fn screen(&self) -> String {
+        let out = Command::new("tmux").args(["-L", &self.socket, "capture-pane", "-p", "-t", "s"]).output().unwrap();
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    fn wait_for(&self, text: &str, timeout: Duration) {
+        let t0 = Instant::now();
+        while !self.screen().contains(text) {
+            assert!(t0.elapsed() < timeout, "waited {timeout:?} for `{text}`:\n{}", self.screen());
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    fn keys(&self, k: &str) {
+        assert!(Command::new("tmux").args(["-L", &self.socket, "send-keys", "-t", "s", k]).status().unwrap().success());
+    }
+
+    fn kill(&self) {
+        let _ =
+            Command::new("tmux").args(["-L", &self.socket, "kill-server"]).stderr(std::process::Stdio::null()).status();
+    }
+}
+
+impl Drop for OwnServer {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// prrcal's process id: the one child of the shell whose id is in `shpid`.
+fn prrcal_pid(dir: &Path) -> String {
+    let t0 = Instant::now();
+    loop {
+        if let Ok(sh) = std::fs::read_to_string(dir.join("shpid")) {
+            let sh = sh.trim();
+            let children = std::fs::read_to_string(format!("/proc/{sh}/task/{sh}/children")).unwrap_or_default();
+            if let Some(pid) = children.split_whitespace().next() {
+                return pid.to_string();
+            }
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "prrcal's process was not found");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The exit status prrcal ended with (the shell writes it), waited for a little.
+fn exit_status(dir: &Path) -> String {
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(5) {
+        if let Ok(rc) = std::fs::read_to_string(dir.join("rc"))
+            && !rc.trim().is_empty()
+        {
+            return rc.trim().to_string();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    "(none: the shell wrote no status)".into()
+}
+
+/// The process is gone: no /proc entry, or a zombie nobody has reaped yet (it has ended).
+fn process_gone(pid: &str) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Err(_) => true,
+        Ok(stat) => stat.rsplit_once(')').is_some_and(|(_, rest)| rest.trim_start().starts_with('Z')),
+    }
+}
+
+/// Wait until the process is gone; how long it took, or None after `timeout`.
+fn gone_within(pid: &str, timeout: Duration) -> Option<Duration> {
+    let t0 = Instant::now();
+    while t0.elapsed() < timeout {
+        if process_gone(pid) {
+            return Some(t0.elapsed());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    None
+}
+
+#[test]
+fn a_terminal_that_goes_away_ends_prrcal_on_every_screen() {
+    assert!(ensure_tmux(), "tui_e2e needs tmux");
+    let long = Duration::from_secs(180);
+    // The opening screen offering a folder's unfinished sessions.
+    let dir = tempfile::tempdir().unwrap();
+    let interrupted = dir.path().join("fig5-seed2-interrupted.ron");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/fig5-seed2-interrupted.ron"), &interrupted)
+        .unwrap();
+    let before = std::fs::read(&interrupted).unwrap();
+    let t = OwnServer::start(dir.path(), "");
+    t.wait_for("Unfinished sessions in this folder", long);
+    let pid = prrcal_pid(dir.path());
+    t.kill();
+    let took = gone_within(&pid, Duration::from_secs(5));
+    assert!(took.is_some(), "the offer screen: prrcal (pid {pid}) still runs 5 s after its terminal went away");
+    eprintln!("the offer screen ended {took:?} after its terminal went away");
+    assert_eq!(exit_status(dir.path()), "0", "the offer screen ends as on q, not by a panic");
+    assert_eq!(std::fs::read(&interrupted).unwrap(), before, "the offered session is left as it was");
+    assert!(!dir.path().join("fig5-seed2-interrupted.ron.lock").exists(), "no lock left behind");
+
+    // A name that does not exist: the question before a new session.
+    let dir = tempfile::tempdir().unwrap();
+    let t = OwnServer::start(dir.path(), "typo.ron");
+    t.wait_for("typo.ron does not exist", long);
+    let pid = prrcal_pid(dir.path());
+    t.kill();
+    assert!(gone_within(&pid, Duration::from_secs(5)).is_some(), "the new-session question: pid {pid} still runs");
+    assert_eq!(exit_status(dir.path()), "0", "the new-session question ends as on q");
+    assert!(!dir.path().join("typo.ron").exists(), "nothing written");
+
+    // The workbench mid-step: saved as on SIGHUP, the lock released.
+    let dir = tempfile::tempdir().unwrap();
+    let t = OwnServer::start(dir.path(), "tui s.ron --new --delay-ms 40 --seed 3");
+    t.wait_for("step 1/8 Session", long);
+    t.keys("Enter");
+    t.wait_for("step 2/8 World frame", long);
+    let pid = prrcal_pid(dir.path());
+    t.kill();
+    assert!(gone_within(&pid, Duration::from_secs(5)).is_some(), "the workbench: pid {pid} still runs");
+    assert_eq!(exit_status(dir.path()), "0", "the workbench ends as on q");
+    let saved = prrcal::session::read_session(&dir.path().join("s.ron")).expect("the session was saved");
+    assert!(saved.choices.rounds.is_some(), "step 1's choices are in the file");
+    assert!(!dir.path().join("s.ron.lock").exists(), "the lock goes at exit");
+}

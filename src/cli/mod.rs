@@ -178,7 +178,9 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", prrcal::files::chain_text(&e));
+            // Not eprintln!: a terminal that went away fails the write, and eprintln! panics.
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "error: {}", prrcal::files::chain_text(&e));
             if is_bad_input(&e) {
                 ExitCode::from(2)
             } else if e.chain().any(|c| c.is::<run::BenchStopped>()) {

@@ -52,7 +52,10 @@ pub fn run(args: &TuiArgs) -> anyhow::Result<()> {
         // mistyped name must not start one silently).
         Some(p) if !args.new && !p.exists() => {
             if !crate::tui::confirm_new(p)? {
-                eprintln!("{} does not exist; no session started, nothing written", p.display());
+                use std::io::Write;
+                // A terminal that went away takes this line with it: not eprintln!, which panics.
+                let _ =
+                    writeln!(std::io::stderr(), "{} does not exist; no session started, nothing written", p.display());
                 return Ok(());
             }
             p.clone()

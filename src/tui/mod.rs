@@ -13,6 +13,7 @@ pub mod session_file;
 #[cfg(feature = "soak")]
 pub mod soak;
 pub mod state;
+pub mod tty;
 pub mod update;
 pub mod view;
 pub mod watch;
@@ -73,15 +74,21 @@ where
     let mut next_tick = Instant::now() + TICK;
     let mut audit = ScreenAudit::from_env();
     while !app.quit {
-        if signalled() {
-            // SIGTERM or SIGHUP (the terminal closed): `q`, and no second chance to ask.
-            update::quit(app);
-            if !app.quit {
-                update::quit(app);
-            }
+        if signalled() || terminal_gone() {
+            // SIGTERM or SIGHUP, or the terminal gone without one: `q`, and no second chance
+            // to ask.
+            quit_now(app);
             break;
         }
-        terminal.draw(|f| view::render(f, app, theme)).context("drawing the screen")?;
+        if let Err(e) = terminal.draw(|f| view::render(f, app, theme)) {
+            if TTY.get().is_some_and(Option::is_some) {
+                // The real terminal cannot be drawn on: it has gone (EIO). End as on SIGHUP.
+                GONE.store(true, std::sync::atomic::Ordering::Relaxed);
+                quit_now(app);
+                break;
+            }
+            return Err(anyhow::Error::from(e).context("drawing the screen"));
+        }
         audit.frame_drawn();
         let wait = next_tick.saturating_duration_since(Instant::now());
         let mut batch = Vec::new();
@@ -128,6 +135,14 @@ where
         anyhow::bail!("{u}");
     }
     Ok(())
+}
+
+/// `q` without a second chance to ask (a signal, the terminal gone).
+fn quit_now(app: &mut App) {
+    update::quit(app);
+    if !app.quit {
+        update::quit(app);
+    }
 }
 
 /// `PRRCAL_SCREEN_AUDIT=FILE`: after every frame that differs from the last, FILE holds what
@@ -178,20 +193,69 @@ fn signalled() -> bool {
     SIGNALLED.get().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
 }
 
-/// Terminal events on their own thread; only key presses (Windows also sends releases).
+/// The real terminal, once a screen has been set up on it.
+static TTY: std::sync::OnceLock<Option<tty::Tty>> = std::sync::OnceLock::new();
+/// Set once the terminal is seen gone (hung up, closed, not drawable).
+static GONE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// Where terminal events go: the screen showing now.
+static SINK: std::sync::Mutex<Option<Sender<Input>>> = std::sync::Mutex::new(None);
+
+/// The terminal has gone away (each screen's loop asks on every tick): seen by the event
+/// thread, by a failed draw, or by asking the tty now.
+pub fn terminal_gone() -> bool {
+    use std::sync::atomic::Ordering::Relaxed;
+    if GONE.load(Relaxed) {
+        return true;
+    }
+    let gone = TTY.get().and_then(Option::as_ref).is_some_and(|t| t.wait(Duration::ZERO) == tty::TtyState::Gone);
+    if gone {
+        GONE.store(true, Relaxed);
+    }
+    gone
+}
+
+fn send(input: Input) -> bool {
+    let sink = SINK.lock().unwrap_or_else(|p| p.into_inner());
+    sink.as_ref().is_some_and(|tx| tx.send(input).is_ok())
+}
+
+/// Terminal events to `tx` (the screen showing now), from one thread for the whole process
+/// (a second reader would steal the next screen's keys); only key presses (Windows also sends
+/// releases). crossterm is asked only when the tty has bytes: a tty that hung up ends the
+/// thread, and `terminal_gone` says so; an error reading it is the same.
 fn spawn_events(tx: Sender<Input>) {
-    std::thread::spawn(move || {
-        loop {
-            let input = match event::read() {
-                Ok(Event::Key(k)) if k.kind == KeyEventKind::Press => Input::Key(k),
-                Ok(Event::Resize(_, _)) => Input::Resize,
-                Ok(_) => continue,
-                Err(_) => break,
-            };
-            if tx.send(input).is_err() {
-                break;
+    *SINK.lock().unwrap_or_else(|p| p.into_inner()) = Some(tx);
+    static STARTED: std::sync::Once = std::sync::Once::new();
+    STARTED.call_once(|| {
+        let _ = TTY.set(tty::Tty::open());
+        std::thread::spawn(|| {
+            let gone = || GONE.store(true, std::sync::atomic::Ordering::Relaxed);
+            loop {
+                if let Some(t) = TTY.get().and_then(Option::as_ref)
+                    && t.wait(TICK) == tty::TtyState::Gone
+                {
+                    return gone();
+                }
+                // Every event there is (crossterm parses all it read at once; a resize comes
+                // through its own signal pipe, with no byte on the tty).
+                loop {
+                    let wait = if TTY.get().is_some_and(Option::is_some) { Duration::ZERO } else { TICK };
+                    match event::poll(wait) {
+                        Ok(false) => break,
+                        Ok(true) => {}
+                        Err(_) => return gone(),
+                    }
+                    let input = match event::read() {
+                        Ok(Event::Key(k)) if k.kind == KeyEventKind::Press => Input::Key(k),
+                        Ok(Event::Resize(_, _)) => Input::Resize,
+                        Ok(_) => continue,
+                        Err(_) => return gone(),
+                    };
+                    // No screen listening (between two): the key is dropped.
+                    let _ = send(input);
+                }
             }
-        }
+        });
     });
 }
 
@@ -212,8 +276,21 @@ pub fn run(mut app: App) -> anyhow::Result<()> {
     let (tx, rx) = mpsc::channel();
     spawn_events(tx.clone());
     let result = run_loop(&mut terminal, &mut app, &theme, &rx, &tx);
-    ratatui::restore();
+    leave(terminal);
     result
+}
+
+/// Restore the terminal. One that has gone away cannot be written to, and ratatui reports
+/// that with `eprintln!` (in `restore` and in the terminal's drop), which panics when stderr
+/// is that terminal: then the restore is tried quietly and the terminal value forgotten.
+fn leave<B: Backend>(terminal: Terminal<B>) {
+    if terminal_gone() {
+        std::mem::forget(terminal);
+        let _ = ratatui::try_restore();
+    } else {
+        drop(terminal);
+        ratatui::restore();
+    }
 }
 
 /// A small screen before the workbench: drawn by `draw`, key presses to `key` until it
@@ -227,31 +304,34 @@ fn small_screen<T>(
     catch_signals();
     let mut terminal = ratatui::try_init().context("setting up the terminal")?;
     let mut audit = ScreenAudit::from_env();
+    let (tx, rx) = mpsc::channel();
+    spawn_events(tx);
     let mut on_signal = Some(on_signal);
     let result = loop {
-        if signalled() {
+        // A signal, or the terminal gone (its keys will never come): as `q`.
+        if signalled() || terminal_gone() {
             break Ok(on_signal.take().expect("taken once"));
         }
         if let Err(e) = terminal.draw(|f| draw(f, &theme)) {
+            if TTY.get().is_some_and(Option::is_some) {
+                GONE.store(true, std::sync::atomic::Ordering::Relaxed);
+                break Ok(on_signal.take().expect("taken once"));
+            }
             break Err(anyhow::Error::from(e).context("drawing the screen"));
         }
         audit.frame_drawn();
-        match event::poll(TICK) {
-            Ok(false) => continue,
-            Ok(true) => {}
-            Err(e) => break Err(anyhow::Error::from(e).context("reading the keyboard")),
-        }
-        match event::read() {
-            Ok(Event::Key(k)) if k.kind == KeyEventKind::Press => {
+        match rx.recv_timeout(TICK) {
+            Ok(Input::Key(k)) => {
                 if let Some(c) = key(&k) {
                     break Ok(c);
                 }
             }
-            Ok(_) => {}
-            Err(e) => break Err(anyhow::Error::from(e).context("reading the keyboard")),
+            Ok(_) | Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break Ok(on_signal.take().expect("taken once")),
         }
     };
-    ratatui::restore();
+    *SINK.lock().unwrap_or_else(|p| p.into_inner()) = None;
+    leave(terminal);
     result
 }
 
