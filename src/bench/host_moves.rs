@@ -22,7 +22,9 @@ pub struct MoveSettings {
     pub counts_per_mm: f64,
     pub speed_mm_s: f64,
     pub accel_mm_s2: f64,
-    /// An axis is in position when |commanded - read| is at most this (counts).
+    /// How far short of its target an axis may stand and count as in position (counts).
+    /// An axis that reached or passed its target is in position whatever its overshoot
+    /// ([`in_position`]).
     pub in_position_counts: i64,
     /// How long an axis may take to come into position once its profile has ended (what
     /// `TW` is to `MC` in a program).
@@ -51,8 +53,9 @@ impl Default for MoveSettings {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum BenchFault {
     #[error(
-        "not homed: axis {axis} (chain {chain}) reads {read_mm:.3} mm, outside the plan's {lo_mm:.3} .. {hi_mm:.3} mm \
-         widened by {tolerance_mm} mm: home the axes and set their positions (DP) first"
+        "not homed: axis {axis} (chain {chain}) reads {read_mm:.3} mm, outside the {lo_mm:.3} .. {hi_mm:.3} mm its \
+         joint reaches anywhere in the stage's workspace (widened by {tolerance_mm} mm): home the axes and set their \
+         positions (DP) first"
     )]
     NotHomed { axis: char, chain: usize, read_mm: f64, lo_mm: f64, hi_mm: f64, tolerance_mm: f64 },
     #[error("axis {axis} (chain {chain}) is off (motor off): servo it (SH) and check its amplifier")]
@@ -66,8 +69,11 @@ pub enum BenchFault {
     Limit { axis: char, chain: usize, side: &'static str },
     #[error("position error: axis {axis} (chain {chain}) is {error_counts} counts off, beyond its error limit (ER)")]
     PositionError { axis: char, chain: usize, error_counts: i64 },
-    #[error("the profile of the move did not end within {waited_ms} ms")]
-    NoMotionComplete { waited_ms: u64 },
+    #[error(
+        "stall: the profile of axis {axis} (chain {chain}) did not end within {waited_ms} ms (TS bit 7 still set; \
+         {travelled_counts} of {distance_counts} counts travelled)"
+    )]
+    NoMotionComplete { axis: char, chain: usize, waited_ms: u64, travelled_counts: i64, distance_counts: i64 },
     /// The controller's own program stopped (its handler's report) or could not be run.
     #[error("program: {0}")]
     Program(String),
@@ -148,15 +154,115 @@ fn chain_of(k: usize) -> usize {
     k + 1
 }
 
+/// The joint range (mm) each chain reaches anywhere in the stage's workspace: the least and
+/// greatest IK joint over a lattice of poses (every 2 mm over +-80 mm, every 3 deg over the
+/// home orientation +-45 deg) the model reaches.
+pub fn reachable_joint_span(p: &crate::model::Params) -> [(f64, f64); 3] {
+    let mut span = [(f64::INFINITY, f64::NEG_INFINITY); 3];
+    let t0 = crate::model::home().theta.to_degrees();
+    for it in -15..=15 {
+        for ix in -40..=40 {
+            for iy in -40..=40 {
+                let pose = crate::model::Pose::from_deg(2.0 * ix as f64, 2.0 * iy as f64, t0 + 3.0 * it as f64);
+                if let Ok(j) = crate::model::inverse(p, &pose) {
+                    for (s, v) in span.iter_mut().zip(j.0) {
+                        *s = (s.0.min(v), s.1.max(v));
+                    }
+                }
+            }
+        }
+    }
+    span
+}
+
+/// Homed: every encoder reads a joint the stage can be at. Within the plan's own span
+/// widened by `tol` at once; else within the joints the stage reaches anywhere (`reach`,
+/// asked only then) widened by `tol`: a homed stage parked away from a small plan is not
+/// refused, an axis that was never homed (it reads near 0, far from the stage's ~126 mm)
+/// is.
+fn homed(
+    letters: [char; 3],
+    q: &Joints,
+    plan: &[Joints],
+    tol: f64,
+    reach: &dyn Fn() -> [(f64, f64); 3],
+) -> Result<(), BenchFault> {
+    let mut span: Option<[(f64, f64); 3]> = None;
+    for (k, &axis) in letters.iter().enumerate() {
+        let lo = plan.iter().map(|j| j.0[k]).fold(f64::INFINITY, f64::min);
+        let hi = plan.iter().map(|j| j.0[k]).fold(f64::NEG_INFINITY, f64::max);
+        let near_plan = lo.is_finite() && hi.is_finite() && (lo - tol..=hi + tol).contains(&q.0[k]);
+        if near_plan {
+            continue;
+        }
+        let (rlo, rhi) = span.get_or_insert_with(reach)[k];
+        let (lo, hi) = (rlo.min(lo), rhi.max(hi));
+        if !(lo.is_finite() && hi.is_finite() && (lo - tol..=hi + tol).contains(&q.0[k])) {
+            return Err(BenchFault::NotHomed {
+                axis,
+                chain: chain_of(k),
+                read_mm: q.0[k],
+                lo_mm: lo,
+                hi_mm: hi,
+                tolerance_mm: tol,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The host's in-position rule for an axis whose profile has ended, `te` its error
+/// (commanded - read, counts) and `dir` the sign of its move. `MC` waits until "the motor
+/// encoder has reached the specified position" and #MCTIME runs "if the motor position does
+/// not reach or pass the target within the specified timeout (TW)" (command reference, MC and
+/// #MCTIME entries): reaching or passing is what counts, not a band around the target, so an
+/// overshoot of any size is in position (`te * dir <= 0`). A host polls and cannot see a
+/// crossing between two polls (a servo that passed the target and came back to rest a few
+/// counts short), so an axis standing within `band` counts short counts too. An axis that
+/// does not move (`dir` 0) is in position within `band` either side.
+pub fn in_position(te: i64, dir: i64, band: i64) -> bool {
+    match dir.signum() {
+        0 => te.abs() <= band,
+        d => te * d <= band,
+    }
+}
+
+/// A limit switch active in the direction an axis moves: #LIMSWI entry, a limit event needs
+/// "Motion profiling in the direction of the given limit": an axis that does not move (from
+/// = to) is judged by no limit, and one moving forward only by its forward limit.
+fn limit_toward(letters: [char; 3], st: &[AxisStatus; 3], from: &[i64; 3], to: &[i64; 3]) -> Option<BenchFault> {
+    (0..3).find_map(|k| {
+        let (active, side) = match (to[k] - from[k]).signum() {
+            1 => (st[k].forward_limit(), "forward"),
+            -1 => (st[k].reverse_limit(), "reverse"),
+            _ => (false, ""),
+        };
+        active.then_some(BenchFault::Limit { axis: letters[k], chain: chain_of(k), side })
+    })
+}
+
 impl HostMoves {
-    /// Open the link (revision, message routing).
+    /// Open the link (message routing, revision) and refuse a controller another client is
+    /// connected to: `TH` lists a handle in use that is not this link's (the controller has 8,
+    /// and a second client could command the same axes or take `CF`). A handle of a link
+    /// just closed may take a moment to be freed: `TH` is asked again for up to 0.5 s.
     pub fn connect(
         addr: SocketAddr,
         axes: Axes,
         settings: MoveSettings,
         timeouts: LinkTimeouts,
     ) -> Result<HostMoves, LinkError> {
-        let link = Link::connect(addr, timeouts)?;
+        let mut link = Link::connect(addr, timeouts)?;
+        let mut others = link.other_clients().to_vec();
+        let start = Instant::now();
+        while !others.is_empty() && start.elapsed() < Duration::from_millis(500) {
+            std::thread::sleep(Duration::from_millis(50));
+            others = link.read_other_clients()?;
+        }
+        if !others.is_empty() {
+            let list = others.iter().map(|o| o.to_string()).collect::<Vec<_>>().join("; ");
+            return Err(LinkError::OtherClients { list });
+        }
         Ok(HostMoves { ctl: Controller::new(link, axes), addr, timeouts, settings, last: None })
     }
 
@@ -196,21 +302,9 @@ impl HostMoves {
     fn prepare_inner(&mut self, plan: &[Joints]) -> Result<Joints, BenchFault> {
         let read = self.ctl.positions()?;
         let q = self.mm(read);
-        let tol = self.settings.home_tolerance_mm;
-        for k in 0..3 {
-            let lo = plan.iter().map(|j| j.0[k]).fold(f64::INFINITY, f64::min);
-            let hi = plan.iter().map(|j| j.0[k]).fold(f64::NEG_INFINITY, f64::max);
-            if lo.is_finite() && hi.is_finite() && !(lo - tol..=hi + tol).contains(&q.0[k]) {
-                return Err(BenchFault::NotHomed {
-                    axis: self.ctl.axes.letters[k],
-                    chain: chain_of(k),
-                    read_mm: q.0[k],
-                    lo_mm: lo,
-                    hi_mm: hi,
-                    tolerance_mm: tol,
-                });
-            }
-        }
+        homed(self.ctl.axes.letters, &q, plan, self.settings.home_tolerance_mm, &|| {
+            reachable_joint_span(&crate::model::Params::nominal())
+        })?;
         self.ctl.all("SH")?;
         let st = self.ctl.status()?;
         if let Some(k) = (0..3).find(|&k| st[k].motor_off()) {
@@ -273,18 +367,32 @@ impl HostMoves {
                 break;
             }
             if start.elapsed() > profile_limit {
-                return Err(BenchFault::NoMotionComplete { waited_ms: profile_limit.as_millis() as u64 });
+                let k = (0..3).find(|&k| st[k].moving()).unwrap_or(0);
+                let now = self.ctl.positions().unwrap_or(from);
+                return Err(BenchFault::NoMotionComplete {
+                    axis: letters[k],
+                    chain: chain_of(k),
+                    waited_ms: profile_limit.as_millis() as u64,
+                    travelled_counts: (now[k] - from[k]).abs(),
+                    distance_counts: (target[k] - from[k]).abs(),
+                });
             }
             std::thread::sleep(self.settings.poll);
         }
-        // In position: what MC waits for in a program (profile done and the encoder there).
+        // In position ([`in_position`]): what MC waits for in a program, as a host can
+        // see it, and the encoders still (two polls alike).
         let settled = Instant::now();
+        let dir: [i64; 3] = std::array::from_fn(|k| (target[k] - from[k]).signum());
+        let band = self.settings.in_position_counts;
+        let mut previous: Option<[i64; 3]> = None;
         loop {
             let te = self.ctl.errors()?;
-            let worst = (0..3).max_by_key(|&k| te[k].abs()).unwrap_or(0);
-            if te[worst].abs() <= self.settings.in_position_counts {
+            let open: Vec<usize> = (0..3).filter(|&k| !in_position(te[k], dir[k], band)).collect();
+            if open.is_empty() && previous == Some(te) {
                 break;
             }
+            previous = Some(te);
+            let worst = open.iter().copied().max_by_key(|&k| te[k].abs()).unwrap_or(0);
             let st = self.ctl.status()?;
             if let Some(f) = self.fault_in(&st, &from, &target) {
                 return Err(f);
@@ -305,6 +413,28 @@ impl HostMoves {
         Ok(Moved { commanded_counts: target, read_counts: read, read: self.mm(read) })
     }
 
+    /// How long `ST` may take to bring the chains' axes to rest: for each axis its speed over
+    /// its deceleration (`_SPm`, `_DCm`, counts/s and counts/s^2: SP and DC entries; ST entry:
+    /// "Motors will come to a decelerated stop"), the longest of them, doubled, plus a second
+    /// for the polls. The plan's settings stand in for a value the controller does not give.
+    fn stop_bound(&mut self) -> Duration {
+        let cpm = self.settings.counts_per_mm;
+        let (v0, a0) = (self.settings.speed_mm_s * cpm, self.settings.accel_mm_s2 * cpm);
+        let mut worst = 0.0f64;
+        for l in self.ctl.axes.letters {
+            let ask = |ctl: &mut Controller, what: &str| -> Option<f64> {
+                let d = ctl.link.command(&format!("MG _{what}{l}")).ok()?;
+                super::galil::reply::numbers(&d)?.first().copied().filter(|v| v.is_finite() && *v > 0.0)
+            };
+            let v = ask(&mut self.ctl, "SP").unwrap_or(v0);
+            let a = ask(&mut self.ctl, "DC").unwrap_or(a0);
+            if a > 0.0 {
+                worst = worst.max(v / a);
+            }
+        }
+        Duration::from_secs_f64((2.0 * worst).min(600.0)) + Duration::from_secs(1)
+    }
+
     /// Profile time of a trapezoidal move of `d` counts at the plan's speed and acceleration.
     fn profile_time(&self, d: f64) -> Duration {
         let cpm = self.settings.counts_per_mm;
@@ -313,18 +443,8 @@ impl HostMoves {
         Duration::from_secs_f64(t.max(0.0))
     }
 
-    /// A limit active in the direction an axis moves.
     fn limit_in(&self, st: &[AxisStatus; 3], from: &[i64; 3], to: &[i64; 3]) -> Option<BenchFault> {
-        let letters = self.ctl.axes.letters;
-        (0..3).find_map(|k| {
-            let fwd = to[k] >= from[k];
-            let active = if fwd { st[k].forward_limit() } else { st[k].reverse_limit() };
-            active.then_some(BenchFault::Limit {
-                axis: letters[k],
-                chain: chain_of(k),
-                side: if fwd { "forward" } else { "reverse" },
-            })
-        })
+        limit_toward(self.ctl.axes.letters, st, from, to)
     }
 
     fn fault_in(&mut self, st: &[AxisStatus; 3], from: &[i64; 3], to: &[i64; 3]) -> Option<BenchFault> {
@@ -360,12 +480,20 @@ impl HostMoves {
         Stopped { fault, safety }
     }
 
-    /// `ST`, wait for the profiles to end (bounded), `MO`, and confirm every motor is off.
+    /// `ST`, wait for the profiles to end, `MO`, and confirm every motor is off. The wait
+    /// reads the profile state (`TS` bit 7) until no axis is in motion, bounded by the
+    /// longest deceleration the controller's own settings allow ([`stop_bound`]): `MO`
+    /// before that would cut the deceleration short (a motor off coasts).
     pub fn make_safe(&mut self) -> Result<(), LinkError> {
         let _ = self.ctl.all("ST");
+        let bound = self.stop_bound();
         let start = Instant::now();
-        while start.elapsed() < Duration::from_secs(5) {
+        loop {
             if self.ctl.status()?.iter().all(|s| !s.moving()) {
+                break;
+            }
+            if start.elapsed() > bound {
+                // Still profiling after the longest deceleration DC allows: MO stops it now.
                 break;
             }
             std::thread::sleep(self.settings.poll);
@@ -380,5 +508,57 @@ impl HostMoves {
                 expected: format!("axis {} reporting motor off (TS bit 5)", self.ctl.axes.letters[k]),
             }),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reaching_or_passing_the_target_is_in_position() {
+        // Forward move (dir +1): TE = commanded - read; an overshoot reads TE < 0.
+        assert!(in_position(-500, 1, 20), "a 500-count overshoot has passed the target");
+        assert!(in_position(500, -1, 20), "so has one of a reverse move");
+        assert!(in_position(0, 1, 20) && in_position(12, 1, 20), "at it, or standing within the band short");
+        assert!(!in_position(1_000, 1, 20), "1,000 counts short has not reached it");
+        assert!(!in_position(-1_000, -1, 20), "nor has a reverse move 1,000 counts short");
+        assert!(in_position(-15, 0, 20) && !in_position(-25, 0, 20), "an axis that does not move: the band");
+    }
+
+    #[test]
+    fn a_homed_stage_parked_away_from_a_small_plan_is_not_refused() {
+        let p = crate::model::Params::nominal();
+        let span = reachable_joint_span(&p);
+        let home = crate::model::inverse(&p, &crate::model::home()).unwrap();
+        // A 1 mm plan about home; the stage parked 30 mm (joint) away, inside its reach.
+        let plan = [home, Joints(home.0.map(|v| v + 1.0))];
+        let parked = Joints(home.0.map(|v| v + 30.0));
+        for k in 0..3 {
+            assert!(span[k].0 < home.0[k] && parked.0[k] < span[k].1, "joint {k}: {span:?}");
+        }
+        let letters = ['A', 'B', 'C'];
+        assert_eq!(homed(letters, &parked, &plan, 10.0, &|| span), Ok(()));
+        // Never homed: the encoders read near 0, far outside what the stage reaches.
+        let e = homed(letters, &Joints([0.02, home.0[1], home.0[2]]), &plan, 10.0, &|| span).unwrap_err();
+        assert!(matches!(e, BenchFault::NotHomed { axis: 'A', chain: 1, .. }), "{e}");
+        assert!(e.to_string().contains("reads 0.020 mm") && e.to_string().contains("workspace"), "{e}");
+    }
+
+    #[test]
+    fn a_limit_counts_only_in_its_own_axis_direction_of_motion() {
+        let letters = ['A', 'B', 'C'];
+        let clear = AxisStatus(0b0000_1111);
+        let forward_active = AxisStatus(0b0000_0111);
+        let st = [clear, forward_active, clear];
+        let from = [100, 200, 300];
+        // B does not move (A and C do): its active forward limit is no fault.
+        assert_eq!(limit_toward(letters, &st, &from, &[150, 200, 250]), None);
+        // B moving away from it (reverse): no fault either.
+        assert_eq!(limit_toward(letters, &st, &from, &[150, 150, 250]), None);
+        // B moving toward it: named.
+        let f = limit_toward(letters, &st, &from, &[100, 250, 300]).unwrap();
+        assert_eq!(f, BenchFault::Limit { axis: 'B', chain: 2, side: "forward" });
+        assert_eq!(f.to_string(), "limit switch: the forward limit of axis B (chain 2) is active");
     }
 }

@@ -29,7 +29,7 @@ pub enum ProgramError {
     Busy { line: i64 },
     #[error("the program stopped at target {target}: {report}")]
     Handler { target: usize, report: String },
-    #[error("no line from the program for {waited_s:.0} s (last: target {last}); it is not running: {state}")]
+    #[error("no line from the program for {waited_s:.0} s (last: target {last}): {state}")]
     Silent { waited_s: f64, last: usize, state: String },
     #[error("controller: {0}")]
     Link(#[from] LinkError),
@@ -68,7 +68,7 @@ pub fn run_program(
         ProgramError::Handler { .. } => {
             let safety = match moves.controller().status() {
                 Ok(st) if st.iter().all(|s| s.motor_off()) => Safety::MotorsOff,
-                _ => moves.stop(BenchFault::NoMotionComplete { waited_ms: 0 }).safety,
+                _ => moves.stop(BenchFault::Program(e.to_string())).safety,
             };
             Stopped { fault: BenchFault::Program(e.to_string()), safety }
         }
@@ -121,6 +121,28 @@ fn run_inner(
     follow(moves, silence, on_event)
 }
 
+/// How often the message routing is checked while the program runs.
+const CF_CHECK: Duration = Duration::from_secs(1);
+
+/// `_CF` must still name this link's message handle (CF entry: "_CF contains the decimal
+/// value of the ASCII letter"). `CF` is one setting of the controller: another client that
+/// sends it takes every later line of the program, and the run would wait for lines that
+/// went elsewhere.
+fn check_routing(link: &mut super::galil::Link) -> Result<(), ProgramError> {
+    let v = number(&link.command("MG _CF")?).unwrap_or(-1.0);
+    let now = u8::try_from(v as i64).ok().filter(u8::is_ascii_uppercase).map(char::from);
+    let ours = link.message_letter();
+    if now == Some(ours) {
+        return Ok(());
+    }
+    let now = match now {
+        Some(c) if ('A'..='H').contains(&c) => format!("handle IH{c}"),
+        Some(c) => format!("port {c} (serial)"),
+        None => format!("`{v}`"),
+    };
+    Err(ProgramError::Link(LinkError::Rerouted { ours: link.message_handle.clone(), now }))
+}
+
 /// Read the running program's lines until its end or a stop.
 fn follow(
     moves: &mut HostMoves,
@@ -129,13 +151,22 @@ fn follow(
 ) -> Result<usize, ProgramError> {
     let mut last = 0usize;
     let mut heard = Instant::now();
+    let mut checked = Instant::now();
     loop {
         let link = &mut moves.controller().link;
+        if checked.elapsed() >= CF_CHECK {
+            check_routing(link)?;
+            checked = Instant::now();
+        }
         let Some(msg) = link.message(Duration::from_millis(200))? else {
             if heard.elapsed() > silence {
+                check_routing(link)?;
                 let line = number(&link.command("MG _XQ0")?).unwrap_or(-1.0) as i64;
-                let state =
-                    if line < 0 { "the program has ended".to_string() } else { format!("thread 0 is at line {line}") };
+                let state = if line < 0 {
+                    "the program has ended without its last line".to_string()
+                } else {
+                    format!("thread 0 is still running, at line {line}")
+                };
                 return Err(ProgramError::Silent { waited_s: heard.elapsed().as_secs_f64(), last, state });
             }
             continue;

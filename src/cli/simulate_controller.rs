@@ -58,6 +58,10 @@ pub struct SimulateControllerArgs {
     /// Stop by itself after this many seconds
     #[arg(long, default_value_t = 3_600)]
     pub max_runtime_s: u64,
+    /// Where unsolicited messages go at start (CF): S, the serial port (power-up), or a
+    /// handle A-H, as another client may have left the controller
+    #[arg(long, default_value_t = 'S')]
+    pub cf_at_start: char,
 }
 
 /// ADDR:PORT, a name resolved to its first address (`localhost:0`).
@@ -84,6 +88,7 @@ pub fn run(a: &SimulateControllerArgs) -> Result<()> {
     cfg.faults = a.faults.clone();
     cfg.slow_ms = a.slow_ms;
     cfg.max_runtime = Duration::from_secs(a.max_runtime_s);
+    cfg.cf_at_start = a.cf_at_start.to_ascii_uppercase();
     let mut ctl = match SimController::start(cfg) {
         Ok(c) => c,
         Err(e) if e.is_input_fault() => return Err(BadInput(e.to_string()).into()),

@@ -4,14 +4,20 @@
 //! unsolicited traffic"). Port 23 (Galil, "Using Socket (TCP/IP or UDP) Communication": "the
 //! user should connect on port number 23"); each command ends with a carriage return.
 //!
-//! On connect: the revision string (`^R^V`, the bytes 0x12 0x16); the message handle asks
-//! `WH` which handle it is; the command handle routes unsolicited output there (`CF m`) and
-//! sets `CW 2` (plain ASCII: the documents do not agree on the default, so it is never relied
-//! on). Every exchange has a timeout; a `?` is followed by `TC1`, whose text the error carries.
-//! A reply that does not come in time leaves the stream out of step (a late `:` would answer
-//! the next command), so the link is then closed: the caller reconnects.
+//! `CF` is one setting of the whole controller, not of a handle: it may still name the handle
+//! this link has just been given (another client's, or an earlier run's, `CF`), so
+//! unsolicited output can arrive on the command handle from the first byte. Hence, on
+//! connect, routing comes first: the message handle asks `WH` which handle it is, and the
+//! command handle's first command is `CF m`, then `CW 1` (CW entry: "will set the MSB of
+//! unsolicited message characters"; solicited characters are never changed), so that any
+//! unsolicited byte that still reaches the command handle has its top bit set and is
+//! skipped there; the message reader clears the bit. Then the revision string (`^R^V`, the
+//! bytes 0x12 0x16), `WH` and `TH` (the other handles in use: another client). Every
+//! exchange has a timeout; a `?` is followed by `TC1`, whose text the error carries. A reply
+//! that does not come in time leaves the stream out of step (a late `:` would answer the
+//! next command), so the link is then closed: the caller reconnects.
 
-use super::reply::{Reply, complete_reply, error_code, message_lines};
+use super::reply::{OtherHandle, Reply, complete_reply, error_code, message_lines, other_handles};
 use std::io::{ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
@@ -34,6 +40,17 @@ pub enum LinkError {
     Lost { command: String, detail: String },
     #[error("`{command}` answered `{data}`: {expected}")]
     Unexpected { command: String, data: String, expected: String },
+    #[error(
+        "another client is connected to the controller ({list}; TH): it can command the same axes and take the \
+         message routing (CF) while prrcal moves them. Close that client (another prrcal run or workbench, a \
+         terminal) and connect again"
+    )]
+    OtherClients { list: String },
+    #[error(
+        "the controller's unsolicited messages were routed away from prrcal's message handle {ours} to {now} \
+         (`_CF`): another client sent CF; the program's lines since then are lost"
+    )]
+    Rerouted { ours: String, now: String },
 }
 
 impl LinkError {
@@ -97,6 +114,9 @@ pub struct Link {
     /// The handles, as the controller names them (`IHA`, `IHB`).
     pub command_handle: String,
     pub message_handle: String,
+    /// Handles other clients held at connect (`TH`).
+    others: Vec<OtherHandle>,
+    skipped: usize,
     closed: bool,
 }
 
@@ -104,6 +124,14 @@ impl std::fmt::Debug for Link {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "Link({} {}, {})", self.addr, self.revision, self.command_handle)
     }
+}
+
+/// `IHB` to `B`.
+fn handle_letter(name: &str) -> Option<char> {
+    let l = name.strip_prefix("IH")?;
+    let mut c = l.chars();
+    let letter = c.next().filter(|c| ('A'..='H').contains(c))?;
+    c.next().is_none().then_some(letter)
 }
 
 fn open(addr: &SocketAddr, t: &LinkTimeouts) -> Result<TcpStream, LinkError> {
@@ -114,9 +142,12 @@ fn open(addr: &SocketAddr, t: &LinkTimeouts) -> Result<TcpStream, LinkError> {
 }
 
 /// Send `command` and read its reply on `stream`, with `buf` holding bytes already read.
+/// Bytes with the top bit set are unsolicited (`CW 1`), never part of a reply: they go to
+/// `unsolicited` (the message handle's reader takes them) and are skipped here.
 fn exchange(
     stream: &mut TcpStream,
     buf: &mut Vec<u8>,
+    unsolicited: &mut Vec<u8>,
     command: &[u8],
     shown: &str,
     timeout: Duration,
@@ -139,7 +170,11 @@ fn exchange(
             Ok(0) => {
                 return Err(LinkError::Lost { command: shown.to_string(), detail: "the controller closed it".into() });
             }
-            Ok(n) => buf.extend_from_slice(&chunk[..n]),
+            Ok(n) => {
+                for &b in &chunk[..n] {
+                    if b & 0x80 != 0 { unsolicited.push(b) } else { buf.push(b) }
+                }
+            }
             Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted) => {}
             Err(e) => return Err(lost(e)),
         }
@@ -147,49 +182,86 @@ fn exchange(
 }
 
 impl Link {
-    /// Connect both handles and set the message routing.
+    /// Connect both handles and set the message routing before anything else is asked.
     pub fn connect(addr: SocketAddr, timeouts: LinkTimeouts) -> Result<Link, LinkError> {
         let mut cmd = open(&addr, &timeouts)?;
         let mut buf = Vec::new();
+        // Unsolicited bytes read on the command handle (CF still naming it): skipped.
+        let mut skipped = Vec::new();
+        let mut msg = open(&addr, &timeouts)?;
+        let mut mbuf = Vec::new();
+        let mut early = Vec::new();
+        // A controller has 8 handles; a connection beyond them is closed at once (TH entry:
+        // with none AVAILABLE "the controller will be unable to create or accept more
+        // Ethernet connections").
+        let full = |e: LinkError| match e {
+            LinkError::Lost { .. } => LinkError::Connect {
+                addr: addr.to_string(),
+                detail: "the controller closed the connection at once: its 8 Ethernet handles are all in use \
+                         (other clients; TH lists them)"
+                    .into(),
+            },
+            e => e,
+        };
+        let message_handle =
+            match exchange(&mut msg, &mut mbuf, &mut early, b"WH\r", "WH (message handle)", timeouts.reply)
+                .map_err(full)?
+            {
+                Reply::Done(d) => d.trim().to_string(),
+                Reply::Refused => String::new(),
+            };
+        let letter = handle_letter(&message_handle).ok_or_else(|| LinkError::Unexpected {
+            command: "WH (message handle)".into(),
+            data: message_handle.clone(),
+            expected: "IHA .. IHH (an Ethernet handle)".into(),
+        })?;
+        // Routing first (CF entry: one handle for both kinds of traffic is "NOT recommended");
+        // its `:` may come after unsolicited bytes, skipped by their top bit.
+        let mut setup = |c: &str| -> Result<(), LinkError> {
+            let bytes = format!("{c}\r");
+            match exchange(&mut cmd, &mut buf, &mut skipped, bytes.as_bytes(), c, timeouts.reply)? {
+                Reply::Done(_) => Ok(()),
+                Reply::Refused => {
+                    Err(LinkError::Refused { command: c.into(), code: 0, text: "refused at connect".into() })
+                }
+            }
+        };
+        setup(&format!("CF {letter}"))?;
+        setup("CW 1")?;
         // ^R^V: "Do not use ^ symbols to send ^R^V command. ^ symbols denote using the control
         // (Ctrl) key" (command reference, ^R^V).
-        let revision = match exchange(&mut cmd, &mut buf, b"\x12\x16\r", "^R^V", timeouts.reply)? {
+        let revision = match exchange(&mut cmd, &mut buf, &mut skipped, b"\x12\x16\r", "^R^V", timeouts.reply)? {
             Reply::Done(d) => d.trim().to_string(),
             Reply::Refused => String::from("(no revision string)"),
         };
-        let command_handle = match exchange(&mut cmd, &mut buf, b"WH\r", "WH", timeouts.reply)? {
+        let command_handle = match exchange(&mut cmd, &mut buf, &mut skipped, b"WH\r", "WH", timeouts.reply)? {
             Reply::Done(d) => d.trim().to_string(),
             Reply::Refused => String::new(),
         };
-        let mut msg = open(&addr, &timeouts)?;
-        let mut mbuf = Vec::new();
-        let message_handle = match exchange(&mut msg, &mut mbuf, b"WH\r", "WH (message handle)", timeouts.reply)? {
-            Reply::Done(d) => d.trim().to_string(),
-            Reply::Refused => {
-                return Err(LinkError::Unexpected {
-                    command: "WH".into(),
-                    data: "?".into(),
-                    expected: "the handle's name (IHA .. IHH)".into(),
-                });
-            }
-        };
-        let letter = message_handle
-            .strip_prefix("IH")
-            .and_then(|l| l.chars().next())
-            .filter(|c| ('A'..='H').contains(c))
-            .ok_or_else(|| LinkError::Unexpected {
+        // A command handle that does not name itself is out of step: plain unsolicited text
+        // (another client's CW 2) reached it before the routing took effect.
+        if handle_letter(&command_handle).is_none() {
+            return Err(LinkError::Unexpected {
                 command: "WH".into(),
-                data: message_handle.clone(),
-                expected: "IHA .. IHH (an Ethernet handle)".into(),
-            })?;
+                data: command_handle,
+                expected: "IHA .. IHH: the command handle is out of step (unsolicited output reached it before \
+                           CF did); connect again"
+                    .into(),
+            });
+        }
+        let th = match exchange(&mut cmd, &mut buf, &mut skipped, b"TH\r", "TH", timeouts.reply)? {
+            Reply::Done(d) => d,
+            Reply::Refused => String::new(),
+        };
+        mbuf.extend(early);
         let (tx, rx) = channel();
         let message_stream =
             msg.try_clone().map_err(|e| LinkError::Connect { addr: addr.to_string(), detail: e.to_string() })?;
         std::thread::Builder::new()
             .name("galil-messages".into())
             .spawn(move || {
-                let mut pending = mbuf;
-                let mut first = message_lines(&mut pending, &[]);
+                let mut pending = Vec::new();
+                let mut first = message_lines(&mut pending, &mbuf);
                 for l in first.drain(..) {
                     if tx.send(Ok(l)).is_err() {
                         return;
@@ -219,21 +291,44 @@ impl Link {
                 }
             })
             .map_err(|e| LinkError::Connect { addr: addr.to_string(), detail: e.to_string() })?;
-        let mut link = Link {
+        let ours = [command_handle.as_str(), message_handle.as_str()];
+        let others = other_handles(&th, &ours);
+        Ok(Link {
             addr,
             cmd,
             buf,
+            skipped: skipped.len(),
             messages: rx,
             message_stream,
             timeouts,
             revision,
             command_handle,
             message_handle,
+            others,
             closed: false,
-        };
-        link.command(&format!("CF {letter}"))?;
-        link.command("CW 2")?;
-        Ok(link)
+        })
+    }
+
+    /// The unsolicited port prrcal routed messages to (its message handle's letter).
+    pub fn message_letter(&self) -> char {
+        handle_letter(&self.message_handle).unwrap_or('?')
+    }
+
+    /// How many unsolicited bytes reached the command handle and were skipped (top bit set).
+    pub fn skipped_bytes(&self) -> usize {
+        self.skipped
+    }
+
+    /// The handles other clients held when this link connected (`TH`).
+    pub fn other_clients(&self) -> &[OtherHandle] {
+        &self.others
+    }
+
+    /// Ask `TH` again: the handles other clients hold now.
+    pub fn read_other_clients(&mut self) -> Result<Vec<OtherHandle>, LinkError> {
+        let th = self.command("TH")?;
+        let ours = [self.command_handle.clone(), self.message_handle.clone()];
+        Ok(other_handles(&th, &[ours[0].as_str(), ours[1].as_str()]))
     }
 
     pub fn address(&self) -> SocketAddr {
@@ -258,10 +353,14 @@ impl Link {
         if self.closed {
             return Err(LinkError::Lost { command: shown.into(), detail: "the link was closed after an error".into() });
         }
-        match exchange(&mut self.cmd, &mut self.buf, bytes, shown, timeout) {
+        let mut skipped = Vec::new();
+        let r = exchange(&mut self.cmd, &mut self.buf, &mut skipped, bytes, shown, timeout);
+        self.skipped += skipped.len();
+        match r {
             Ok(Reply::Done(d)) => Ok(d),
             Ok(Reply::Refused) => {
-                let (code, text) = match exchange(&mut self.cmd, &mut self.buf, b"TC1\r", "TC1", self.timeouts.reply) {
+                let tc1 = exchange(&mut self.cmd, &mut self.buf, &mut skipped, b"TC1\r", "TC1", self.timeouts.reply);
+                let (code, text) = match tc1 {
                     Ok(Reply::Done(d)) => error_code(&d),
                     Ok(Reply::Refused) => (None, "TC1 was refused too".into()),
                     Err(e) => (None, format!("and TC1 failed: {e}")),
@@ -344,7 +443,12 @@ mod tests {
             "\x12\x16" => b"DMC4040 Rev 1.2d\r\n:",
             "WH" if handle == 0 => b"IHA\r\n:",
             "WH" => b"IHB\r\n:",
-            "CF B" | "CW 2" | "SH ABC" => b":",
+            "CF B" | "CW 1" | "SH ABC" => b":",
+            "TH" => {
+                b"CONTROLLER IP ADDRESS 127,0,0,1 ETHERNET ADDRESS 00-00-00-00-00-00\r\nIHA TCP PORT 23 TO IP \
+                     ADDRESS 127,0,0,1 PORT 5000\r\nIHB TCP PORT 23 TO IP ADDRESS 127,0,0,1 PORT 5001\r\nIHC \
+                     AVAILABLE\r\n:"
+            }
             "TP" => b" 2524480, 2524490, -12, 0\r\n:",
             "BG ABC" => b"?",
             "TC1" => b"20 Begin not valid with motor off\r\n:",
@@ -378,6 +482,27 @@ mod tests {
         let e = link.command("SLOW").unwrap_err();
         assert!(matches!(e, LinkError::Timeout { waited_ms: 300, .. }) && e.is_lost(), "{e}");
         assert!(link.command("TP").unwrap_err().is_lost());
+    }
+
+    /// `controller`, with another program's unsolicited line (CW 1: top bit set) before
+    /// every reply on the command handle, as when CF still names that handle.
+    fn chatty(handle: usize, cmd: &str) -> Option<Vec<u8>> {
+        let mut r: Vec<u8> =
+            if handle == 0 { b"PRR T 7 1:2 ?3\r\n".iter().map(|b| b | 0x80).collect() } else { vec![] };
+        r.extend(controller(handle, cmd)?);
+        Some(r)
+    }
+
+    #[test]
+    fn unsolicited_bytes_on_the_command_handle_are_skipped() {
+        let addr = scripted(chatty);
+        let mut link = Link::connect(addr, LinkTimeouts::default()).unwrap();
+        assert_eq!(link.revision, "DMC4040 Rev 1.2d");
+        assert_eq!(link.command_handle, "IHA");
+        assert_eq!(link.command("TP").unwrap(), " 2524480, 2524490, -12, 0");
+        assert_eq!(link.command("BG ABC").unwrap_err().code(), Some(20));
+        assert!(link.skipped_bytes() >= 6 * 16, "{}", link.skipped_bytes());
+        assert!(link.other_clients().is_empty(), "{:?}", link.other_clients());
     }
 
     #[test]

@@ -8,3 +8,7 @@ pub mod reply;
 
 pub use controller::{Axes, AxisStatus, Controller};
 pub use link::{GALIL_PORT, Link, LinkError, LinkTimeouts, parse_address};
+pub use reply::OtherHandle;
+
+#[cfg(test)]
+mod tests;

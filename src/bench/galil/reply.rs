@@ -6,9 +6,11 @@
 //!   carriage return, line feed and : ." (gclib's Python wrapper trims exactly "\r\n:" and a
 //!   leading space from every reply.)
 //! - DMC-41x3 command reference, `CW`: `CW 1` "will set the MSB of unsolicited message
-//!   characters", `CW 2` will not; solicited characters are never changed. Galil's own
-//!   software sends `CW 1` on connect, so a link that reads messages strips the top bit
-//!   whatever the setting, and sets `CW 2` itself.
+//!   characters", `CW 2` will not; solicited characters are never changed. The link sets
+//!   `CW 1` itself, so that a byte with its top bit set is known unsolicited (skipped on the
+//!   command handle), and the message reader clears the top bit whatever the setting.
+//! - DMC-41x3 command reference, `TH`: the controller's address, then one line per handle,
+//!   `IHA TCP PORT 1050 TO IP ADDRESS 10,51,0,89 PORT 1000` or `IHG AVAILABLE`.
 //! - gclib `GMessage()`: unsolicited messages "are unframed byte streams", separated by
 //!   newline characters.
 
@@ -47,6 +49,35 @@ pub fn message_lines(pending: &mut Vec<u8>, bytes: &[u8]) -> Vec<String> {
         }
     }
     out
+}
+
+/// A handle another client holds, as `TH` lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OtherHandle {
+    /// `IHC`.
+    pub handle: String,
+    /// The rest of its `TH` line (`TCP PORT 1012 TO IP ADDRESS 10,51,0,93 PORT 1002`).
+    pub connection: String,
+}
+
+impl std::fmt::Display for OtherHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {}", self.handle, self.connection)
+    }
+}
+
+/// The handles of a `TH` reply that are in use and are not `ours` (`IHA`, `IHB`).
+pub fn other_handles(th: &str, ours: &[&str]) -> Vec<OtherHandle> {
+    th.lines()
+        .map(str::trim)
+        .filter_map(|l| {
+            let (h, rest) = l.split_once(char::is_whitespace)?;
+            let rest = rest.trim();
+            let is_handle = h.len() == 3 && h.starts_with("IH") && h.as_bytes()[2].is_ascii_uppercase();
+            (is_handle && !rest.starts_with("AVAILABLE") && !ours.contains(&h))
+                .then(|| OtherHandle { handle: h.to_string(), connection: rest.to_string() })
+        })
+        .collect()
 }
 
 /// The numbers of a list reply (`TP`, `TE`, `TS`, `SC`: ` 200, -10, 0, -110`) or of one
@@ -106,6 +137,20 @@ mod tests {
         assert_eq!(message_lines(&mut pending, &cw1), vec!["PRR T 1 2 3 4".to_string()]);
         assert_eq!(message_lines(&mut pending, b" 2 5 6 7\r\n"), vec!["PRR T 2 5 6 7".to_string()]);
         assert!(pending.is_empty());
+    }
+
+    #[test]
+    fn th_names_the_handles_of_other_clients() {
+        // The command reference's TH example, with this link on IHA and IHB.
+        let th = "CONTROLLER IP ADDRESS 10,51,0,87 ETHERNET ADDRESS 00-50-4C-08-01-1F\r\n\
+                  IHA TCP PORT 1050 TO IP ADDRESS 10,51,0,89 PORT 1000 \r\n\
+                  IHB TCP PORT 1061 TO IP ADDRESS 10,51,0,89 PORT 1001 \r\n\
+                  IHC TCP PORT 1012 TO IP ADDRESS 10,51,0,93 PORT 1002 \r\n\
+                  IHG AVAILABLE\r\nIHH AVAILABLE ";
+        let o = other_handles(th, &["IHA", "IHB"]);
+        assert_eq!(o.len(), 1, "{o:?}");
+        assert_eq!(o[0].to_string(), "IHC TCP PORT 1012 TO IP ADDRESS 10,51,0,93 PORT 1002");
+        assert!(other_handles(th, &["IHA", "IHB", "IHC"]).is_empty());
     }
 
     #[test]

@@ -66,7 +66,7 @@ pub fn galil_program(moves: &[PlannedMove], opt: &GalilOptions) -> Result<String
     rem(format!("memory: 3 x {} elements, a DMC-40x0 holds {DMC40X0_ARRAY_ELEMENTS} in", n + 1));
     rem(format!("at most {DMC40X0_ARRAYS} arrays (user manual, memory specification)"));
     rem("MESSAGES go to the handle CF names. prrcal's link sets CF to its".into());
-    rem("own message handle and CW 2 (plain ASCII) when it connects.".into());
+    rem("own message handle and CW 1 (top bit set) when it connects.".into());
     rem("LOG after each settled move: PRR T n a b c (target n of the".into());
     rem(format!("plan, 1..{n}, a b c the encoders {},{},{} in counts)", ax[0], ax[1], ax[2]));
     rem(format!("MC TIMEOUT: {} ms after a profile ends (TW, then #MCTIME)", opt.mc_timeout_ms));

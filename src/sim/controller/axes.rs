@@ -179,6 +179,9 @@ pub struct Axis {
     /// The encoder when that move began, and its direction (+1, -1, 0).
     pub before: i64,
     pub dir: f64,
+    /// The encoder reached or passed the move's end on its way to rest (what `MC` waits
+    /// for: MC and #MCTIME entries, "reach or pass the target").
+    pub reached: bool,
 }
 
 impl Axis {
@@ -201,6 +204,7 @@ impl Axis {
             move_no: 0,
             before: encoder,
             dir: 0.0,
+            reached: true,
         }
     }
 
@@ -260,6 +264,7 @@ impl Axis {
         let p = &self.params;
         self.profile = Some(Profile::new(t, p0, self.target as f64, p.sp, p.ac, p.dc));
         self.settled = false;
+        self.reached = false;
         self.stop_code = 0;
         self.move_no = move_no;
     }

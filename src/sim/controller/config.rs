@@ -36,6 +36,9 @@ pub struct ControllerConfig {
     pub slow_ms: u64,
     /// The server stops by itself after this long (real time).
     pub max_runtime: Duration,
+    /// Where `CF` points at start: `S` (the serial port, the power-up default) or a handle
+    /// A-H, as a controller another client (or an earlier run) left routed to a handle.
+    pub cf_at_start: char,
 }
 
 impl ControllerConfig {
@@ -56,6 +59,7 @@ impl ControllerConfig {
             faults: Vec::new(),
             slow_ms: 3_000,
             max_runtime: Duration::from_secs(3_600),
+            cf_at_start: 'S',
         }
     }
 
@@ -78,6 +82,12 @@ impl ControllerConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ControllerError::Setting(format!("{what} is {v}; expected 0 or more")));
             }
+        }
+        if !matches!(self.cf_at_start, 'S' | 'A'..='H') {
+            return Err(ControllerError::Setting(format!(
+                "--cf-at-start is {}; expected S (serial) or a handle A-H",
+                self.cf_at_start
+            )));
         }
         if self.max_runtime.is_zero() {
             return Err(ControllerError::Setting("--max-runtime-s is 0; expected 1 or more".into()));

@@ -103,7 +103,8 @@ pub struct DmcConfig {
     /// Simulated time a program statement takes (ms). The documents give no execution
     /// rate; 0.5 ms keeps a polling loop from spinning the host's CPU at a high time scale.
     pub statement_ms: f64,
-    /// MC's in-position band (counts): |TE| at or below it is "at the position".
+    /// The tracker's notion of a stage in position (counts): |TE| at or below it. Not `MC`'s,
+    /// which waits for the encoder to reach or pass the target, however far past.
     pub in_position_counts: i64,
     pub limits: ProgramLimits,
     /// Array memory: elements in all, arrays, variables.
@@ -111,6 +112,9 @@ pub struct DmcConfig {
     pub arrays: usize,
     pub variables: usize,
     pub faults: Vec<Fault>,
+    /// Where `CF` points at start (`Port::Serial` at power-up; a handle for a controller
+    /// another client left routed there: CF is one setting of the whole controller).
+    pub cf_at_start: Port,
 }
 
 /// A DMC-4040's memory: 24,000 array elements in at most 30 arrays (DMC-40x0 user manual,
@@ -141,6 +145,7 @@ impl DmcConfig {
             arrays: DMC4040_ARRAYS,
             variables: DMC4040_VARIABLES,
             faults,
+            cf_at_start: Port::Serial,
         }
     }
 }
@@ -323,12 +328,14 @@ pub struct Dmc<P: Plant> {
 
 impl<P: Plant> Dmc<P> {
     /// A controller at power-up: the encoders read `encoders` (one per axis), every motor
-    /// off, `CF S`, `CW 1` (what Galil's own software sets; the DMC-41x3 reference marks
-    /// CW 2 as default and the DMC-40x0 manual states none, so a client must set CW 2 itself
-    /// and starting at CW 1 catches one that does not).
+    /// off, `CF` as `cfg.cf_at_start` (`S` at power-up), `CW 1` (what Galil's own software
+    /// sets; the DMC-41x3 reference marks CW 2 as default and the DMC-40x0 manual states
+    /// none, so a client must not rely on either, and starting at CW 1 catches one that
+    /// takes unsolicited bytes for plain text).
     pub fn new(cfg: DmcConfig, plant: P, encoders: &[i64]) -> Dmc<P> {
         let axes = (0..cfg.n_axes).map(|k| Axis::new(encoders.get(k).copied().unwrap_or(0))).collect();
         let fired = vec![false; cfg.faults.len()];
+        let cf = cfg.cf_at_start;
         Dmc {
             cfg,
             plant,
@@ -342,7 +349,7 @@ impl<P: Plant> Dmc<P> {
             // gives 1.0000): a wait for "high" passes at once unless something lowered it.
             inputs: [true; 97],
             outputs: [false; 17],
-            cf: Port::Serial,
+            cf,
             cw: 1,
             tc: 0,
             ed_line: 0,
@@ -602,6 +609,15 @@ impl<P: Plant> Dmc<P> {
         for (k, ax) in self.axes.iter_mut().enumerate() {
             if settling[k] {
                 ax.tp = reading.get(k).copied().unwrap_or(axes[k].proposed);
+                // On its way to rest the encoder follows the profile to its end less what
+                // holds it back (a lag, the stall's shortfall), then the servo rings about
+                // where it got to and rests. It reached or passed the target when it rests at
+                // or past it, or when nothing held it back and it rests within the servo's
+                // few counts short (it crossed the target first).
+                let path_short = (axes[k].commanded - axes[k].proposed) as f64 * ax.dir;
+                let rest_short = (axes[k].commanded - ax.tp) as f64 * ax.dir;
+                let band = self.cfg.in_position_counts as f64;
+                ax.reached = ax.dir == 0.0 || rest_short <= 0.0 || (path_short <= 0.0 && rest_short <= band);
                 ax.settled = true;
                 if matches!(ax.armed, Some(Armed::Stall(_))) {
                     ax.armed = None;
@@ -910,12 +926,14 @@ impl<P: Plant> Dmc<P> {
                 }
             }
             Wait::Mc(mask) => {
-                let band = self.cfg.in_position_counts;
+                // MC entry: "both the motion profiler has completed motion AND that the motor
+                // encoder has reached the specified position"; #MCTIME entry: "does not reach
+                // or pass the target": passed counts, however far (no band).
                 let open: Vec<usize> = self
                     .in_mask(mask)
                     .filter(|&k| {
                         let a = &self.axes[k];
-                        a.profiling() || !a.settled || a.te_at(now).abs() > band
+                        a.profiling() || !a.settled || !a.reached
                     })
                     .collect();
                 if open.is_empty() {

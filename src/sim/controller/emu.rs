@@ -116,6 +116,7 @@ impl<'a> Emu<'a> {
             arrays: super::dmc::DMC4040_ARRAYS,
             variables: super::dmc::DMC4040_VARIABLES,
             faults: Vec::new(),
+            cf_at_start: super::dmc::Port::Serial,
         };
         let mut dmc = Dmc::new(cfg, ServoPlant { chain, servo: Box::new(servo) }, &[0; 8]);
         dmc.host_command(0, "SH");

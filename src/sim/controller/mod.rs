@@ -92,7 +92,12 @@ impl SimController {
         let addr = listener.local_addr().map_err(|source| ControllerError::Listen { addr: cfg.listen, source })?;
         let revision =
             format!("DMC4040 Rev 1.3h (prrcal simulated controller, {} seed {})", cfg.scenario.name(), cfg.seed);
-        let dmc = Dmc::new(DmcConfig::dmc4040(revision.clone(), cfg.faults.clone()), plant, &encoders);
+        let mut dc = DmcConfig::dmc4040(revision.clone(), cfg.faults.clone());
+        dc.cf_at_start = match cfg.cf_at_start {
+            c @ 'A'..='H' => dmc::Port::Handle((c as u8 - b'A') as usize),
+            _ => dmc::Port::Serial,
+        };
+        let dmc = Dmc::new(dc, plant, &encoders);
         let shared = Shared::new(dmc, cfg.time_scale, cfg.slow_ms);
         let threads = server::start(listener, shared.clone(), Instant::now() + cfg.max_runtime)
             .map_err(ControllerError::Thread)?;

@@ -104,14 +104,6 @@ impl<P: Plant + Send + 'static> Shared<P> {
             }
         }
     }
-
-    /// Sleep `ms`, waking early when the server stops.
-    fn sleep(&self, ms: u64) {
-        let until = Instant::now() + Duration::from_millis(ms);
-        while Instant::now() < until && !self.stop.load(Ordering::Relaxed) {
-            std::thread::sleep(POLL.min(until.saturating_duration_since(Instant::now())));
-        }
-    }
 }
 
 /// Start the acceptor and the clock threads; they run until `stop` is set (or `deadline`).
@@ -255,8 +247,10 @@ fn connection<P: Plant + Send + 'static>(shared: &Shared<P>, mut stream: TcpStre
             if matches!(reply, Reply::Error(_)) {
                 framer.skip_rest_of_line(line_end);
             }
-            if shared.is_slow(h) {
-                shared.sleep(shared.slow_ms);
+            if shared.is_slow(h) && !slow_reply_wait(shared, &stream) {
+                // The client gave up and closed: the handle is freed at once, as a
+                // controller's TCP stack frees it on the client's FIN (TH lists it AVAILABLE).
+                return;
             }
             let writer = lock(&shared.slots)[h].as_ref().map(|s| s.stream.clone());
             let Some(writer) = writer else { return };
@@ -265,6 +259,23 @@ fn connection<P: Plant + Send + 'static>(shared: &Shared<P>, mut stream: TcpStre
             }
         }
     }
+}
+
+/// The `slow` fault's delay before a reply, watching the connection: false when the client
+/// closed it meanwhile.
+fn slow_reply_wait<P: Plant + Send + 'static>(shared: &Shared<P>, stream: &TcpStream) -> bool {
+    let until = Instant::now() + Duration::from_millis(shared.slow_ms);
+    let mut b = [0u8; 1];
+    while Instant::now() < until && !shared.stop.load(Ordering::Relaxed) {
+        // peek waits up to the read timeout (POLL) for a byte or the end of the stream.
+        match stream.peek(&mut b) {
+            Ok(0) => return false,
+            Ok(_) => std::thread::sleep(POLL.min(until.saturating_duration_since(Instant::now()))),
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {}
+            Err(_) => return false,
+        }
+    }
+    true
 }
 
 /// `text` is the command `cmd` (`DL`, `DL #`; `QD name[]...`), not a longer word.
