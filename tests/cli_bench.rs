@@ -117,6 +117,7 @@ fn run_captures_every_move_over_tcp_and_the_session_calibrates_against_the_truth
     let out = prrcal().args(run_args(&c, &plan, &tracker, &s)).assert().success();
     let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
     assert!(text.contains("prrcal simulated controller") && text.contains("move 49/49"), "{text}");
+    assert!(text.contains("joints read (q1 ") && !text.contains("mm) mm"), "joints printed with one unit: {text}");
     let grid = grid_captures(&s);
     assert_eq!(grid.len(), 49);
     for g in &grid {

@@ -209,7 +209,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         .moves
         .prepare(&joints)
         .map_err(|e| stopped(&a.session, &session, validation, first_k, plan.len(), &e.to_string()))?;
-    println!("servoed; the encoders read {read} mm");
+    println!("servoed; the encoders read {read}");
     let total = plan.len();
     for (k, target, q) in todo {
         let n = k + 1;
@@ -234,7 +234,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             .with_context(|| format!("move {n}"))?;
         let settle = cap.moved.settle_um(a.counts_per_mm);
         println!(
-            "move {n}/{total} {target}: joints read {} mm, settle {:.2} {:.2} {:.2} um{}",
+            "move {n}/{total} {target}: joints read {}, settle {:.2} {:.2} {:.2} um{}",
             cap.moved.read,
             settle[0],
             settle[1],
@@ -360,7 +360,7 @@ fn run_program(
                 if bench.tracker.is_none() {
                     record(store, session, validation, target, q, read, None, &a.session)
                         .map_err(|e| format!("{e:#}"))?;
-                    println!("move {}/{total} {target}: joints read {read} mm (no tracker)", k + 1);
+                    println!("move {}/{total} {target}: joints read {read} (no tracker)", k + 1);
                     failed_at = k + 1;
                 } else {
                     made = Some((n, read));
@@ -382,7 +382,7 @@ fn run_program(
                     .map_err(|e| format!("tracker: {e}"))?;
                 record(store, session, validation, target, q, read, Some(p.points), &a.session)
                     .map_err(|e| format!("{e:#}"))?;
-                println!("move {}/{total} {target}: joints read {read} mm, tracker lines {:?}", k + 1, p.lines);
+                println!("move {}/{total} {target}: joints read {read}, tracker lines {:?}", k + 1, p.lines);
                 failed_at = k + 1;
                 marks = Some(tracker.mark().map_err(|e| e.to_string())?);
             }

@@ -184,6 +184,8 @@ fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
     use prrcal::sim::{EvalSet, Scenario, evaluate, stream_seed};
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
+    // Chains on B, C, D: the exported program must drive those, not A, B, C.
+    app.session.form.set_text(crate::tui::state::session_fields::AXES, "BCD".into());
     act(&mut app, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm]);
     act(&mut app, &[Action::GoTo(Step::Moves), Action::Confirm, Action::NextStep]);
     assert_eq!(app.step, Step::Identify);
@@ -208,6 +210,8 @@ fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
     assert!(app.results.validation.is_some());
     act(&mut app, &[Action::NextStep, Action::Confirm]);
     assert_eq!(app.step_state(Step::Export), StepState::Done, "{:?}", app.export.error);
+    let dmc = std::fs::read_to_string(dir.path().join("s.dmc")).unwrap();
+    assert!(dmc.contains("PAB=") && dmc.contains("PAD=") && !dmc.contains("PAA="), "the session's axes B, C, D");
     let exported = prrcal::export::params_file::load_params(&dir.path().join("s.params.csv")).unwrap();
     let truth = Scenario::Fig3.truth(stream_seed(7, 100));
     let e = evaluate(&truth, &exported, &EvalSet::standard());

@@ -97,7 +97,15 @@ fn export_all(app: &mut App) {
         ],
         None => vec![format!("joints of the calibrated parameters ({})", id.method)],
     };
-    let options = GalilOptions { counts_per_mm: counts, about: header, ..GalilOptions::default() };
+    // The session's axes (step 1), as the bench drives them: not always A, B, C.
+    let axes = app.session.axes();
+    if prrcal::bench::galil::Axes::parse(&axes).is_none() {
+        app.export.error = Some(format!(
+            "Galil program: the session's axes `{axes}` are not three distinct letters among A-H (step 1)"
+        ));
+        return;
+    }
+    let options = GalilOptions { counts_per_mm: counts, axes, about: header, ..GalilOptions::default() };
     match write_galil(&dmc, &plan.moves, &options) {
         Ok(written) => app.export.written.extend(written),
         Err(e) => app.export.error = Some(format!("Galil program: {e}")),
