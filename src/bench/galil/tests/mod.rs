@@ -178,3 +178,56 @@ fn st_then_mo_waits_for_the_whole_deceleration() {
     assert_eq!(s.stop_codes[0], 4, "ST's decelerated stop ran to its end (MO on a moving axis gives 1)");
     assert!(took > Duration::from_secs(6), "waited for the deceleration: {took:?}");
 }
+
+/// A controller whose axis B profiles for ever (`TS` bit 7 stays set until `MO`), on
+/// 127.0.0.1: the command handle (first connection) and the message handle.
+fn never_ending_profile() -> std::net::SocketAddr {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = l.local_addr().unwrap();
+    std::thread::spawn(move || {
+        for (handle, conn) in l.incoming().take(2).enumerate() {
+            let Ok(mut c) = conn else { return };
+            std::thread::spawn(move || {
+                let (mut buf, mut chunk, mut off) = (Vec::new(), [0u8; 256], false);
+                while let Ok(n @ 1..) = c.read(&mut chunk) {
+                    buf.extend_from_slice(&chunk[..n]);
+                    while let Some(i) = buf.iter().position(|&b| b == b'\r') {
+                        let cmd: Vec<u8> = buf.drain(..=i).collect();
+                        let cmd = String::from_utf8_lossy(&cmd[..cmd.len() - 1]).into_owned();
+                        off |= cmd.starts_with("MO");
+                        let r = match cmd.as_str() {
+                            "WH" => format!("IH{}\r\n:", ['A', 'B'][handle]),
+                            "\x12\x16" => "DMC4040 Rev 1.3h (never-ending B)\r\n:".into(),
+                            "TH" => "IHA TCP PORT 23 TO IP ADDRESS 127,0,0,1 PORT 1\r\nIHB TCP PORT 23 TO IP ADDRESS \
+                                     127,0,0,1 PORT 2\r\nIHC AVAILABLE\r\n:"
+                                .into(),
+                            "TP" => " 2524480, 2524480, 2524480, 0\r\n:".into(),
+                            "TE" => " 0, 0, 0, 0\r\n:".into(),
+                            "TS" if off => " 47, 47, 47, 47\r\n:".into(),
+                            "TS" => " 15, 143, 15, 15\r\n:".into(),
+                            c if c.starts_with("MG _SP") => " 40000.0000\r\n:".into(),
+                            c if c.starts_with("MG _DC") => " 400000.0000\r\n:".into(),
+                            _ => ":".into(),
+                        };
+                        if c.write_all(r.as_bytes()).is_err() {
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    addr
+}
+
+#[test]
+fn a_profile_that_never_ends_names_its_axis() {
+    let t = LinkTimeouts { connect: Duration::from_secs(2), reply: Duration::from_secs(2) };
+    let mut m = HostMoves::connect(never_ending_profile(), Axes::default(), MoveSettings::default(), t).unwrap();
+    let q = crate::model::Joints([126.224, 126.2245, 126.224]);
+    let e = m.move_to(&q).unwrap_err();
+    assert!(matches!(e.fault, BenchFault::NoMotionComplete { axis: 'B', chain: 2, .. }), "{e}");
+    let text = e.to_string();
+    assert!(text.starts_with("stall: the profile of axis B (chain 2) did not end"), "{text}");
+    assert!(text.contains("motors off"), "made safe: {text}");
+}
