@@ -222,7 +222,13 @@ impl Link {
             match exchange(&mut cmd, &mut buf, &mut skipped, bytes.as_bytes(), c, timeouts.reply)? {
                 Reply::Done(_) => Ok(()),
                 Reply::Refused => {
-                    Err(LinkError::Refused { command: c.into(), code: 0, text: "refused at connect".into() })
+                    // TC1 says why, as for any refused command.
+                    let tc1 = exchange(&mut cmd, &mut buf, &mut skipped, b"TC1\r", "TC1", timeouts.reply);
+                    let (code, text) = match tc1 {
+                        Ok(Reply::Done(d)) => error_code(&d),
+                        _ => (None, "(TC1 gave no reason)".into()),
+                    };
+                    Err(LinkError::Refused { command: c.into(), code: code.unwrap_or(0), text })
                 }
             }
         };
