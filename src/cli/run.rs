@@ -288,7 +288,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 .map_err(|e| format!("{e:#}"))?;
             let settle: Vec<String> = (0..3).map(|i| format!("{:.2}", (stop.q.0[i] - cap.q_read.0[i]) * 1e3)).collect();
             println!(
-                "move {}/{total} {}: joints read {} mm, settle {} um{}",
+                "move {}/{total} {}: joints read {}, settle {} um{}",
                 k + 1,
                 stop.target,
                 cap.q_read,
@@ -481,7 +481,7 @@ fn run_program(
                 if pairer.is_none() {
                     let cap = StopCapture { q_read: read, pre_read: read, points: Vec::new(), evidence: None };
                     record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
-                    println!("move {}/{total} {target}: joints read {read} mm (no tracker)", k + 1);
+                    println!("move {}/{total} {target}: joints read {read} (no tracker)", k + 1);
                     failed_at = k + 1;
                 } else {
                     made = Some((n, read));
@@ -505,7 +505,7 @@ fn run_program(
                 let cap = StopCapture { q_read: read, pre_read: pre, points: got.points, evidence: Some(got.evidence) };
                 record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
                 println!(
-                    "move {}/{total} {target}: joints read {read} mm{}",
+                    "move {}/{total} {target}: joints read {read}{}",
                     k + 1,
                     cap.evidence.as_ref().map_or(String::new(), evidence_words)
                 );
