@@ -27,9 +27,14 @@ impl Controller {
 
     /// With the tracker behaving as `behaviour` says (`--tracker-stable-ms`, ...).
     fn with_tracker(tracker: &Path, behaviour: &[&str], extra: &[&str]) -> Controller {
+        Controller::spawn("50", tracker, behaviour, extra)
+    }
+
+    /// Simulated time `scale` times faster than real time.
+    fn spawn(scale: &str, tracker: &Path, behaviour: &[&str], extra: &[&str]) -> Controller {
         let mut child = Command::new(env!("CARGO_BIN_EXE_prrcal"))
             .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", "fig4", "--seed", "5"])
-            .args(["--time-scale", "50", "--max-runtime-s", "300", "--tracker-out"])
+            .args(["--time-scale", scale, "--max-runtime-s", "300", "--tracker-out"])
             .arg(tracker)
             .args(behaviour)
             .args(extra)
@@ -58,6 +63,11 @@ impl Controller {
             }
         }
         String::from_utf8_lossy(&buf).trim_end_matches(':').trim().to_string()
+    }
+
+    /// Any chain axis in motion (`TS` bit 7: command reference, TS).
+    fn moving(&self) -> bool {
+        ["A", "B", "C"].iter().any(|a| self.ask(&format!("TS{a}")).parse::<f64>().is_ok_and(|v| (v as u32) & 0x80 != 0))
     }
 
     /// Every chain's motor off (`_MOm` is 1 for a motor off: command reference, MO).
@@ -131,41 +141,6 @@ fn r10(d: &Path, params: &Path) -> (f64, f64) {
     (row[4].parse().unwrap(), row[6].parse().unwrap())
 }
 
-/// Every capture's four points are the emulator's reading of that very stop: each point is
-/// the tracker file's row on the line its pairing names (the same coordinates), the
-/// emulator's log says which stop that row is of, and all four are of one stop whose
-/// encoders are the capture's joints. Returns how many captures were checked.
-fn assert_each_capture_is_its_own_stop(session: &Path, tracker: &Path, log: &Path) -> usize {
-    let rows: Vec<String> = std::fs::read_to_string(tracker).unwrap().lines().map(str::to_string).collect();
-    let stops: std::collections::HashMap<usize, (usize, [i64; 3])> = std::fs::read_to_string(log)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            let n = |i: usize| f[i].parse::<i64>().unwrap();
-            (n(0) as usize, (n(3) as usize, [n(4), n(5), n(6)]))
-        })
-        .collect();
-    let grid = grid_captures(session);
-    for (k, g) in grid.iter().enumerate() {
-        let prrcal::session::Measured::Points(points) = &g.measured else { panic!("capture {k}: no points") };
-        let pairing = g.pairing.as_ref().unwrap_or_else(|| panic!("capture {k}: no pairing evidence"));
-        let mut of: Vec<(usize, [i64; 3])> = Vec::new();
-        for (p, line) in points.iter().zip(pairing.lines) {
-            let row: Vec<&str> = rows[line - 1].split(',').collect();
-            assert_eq!(row[0], p.label, "capture {k}, line {line}");
-            let xyz: Vec<f64> = row[1..4].iter().map(|v| v.parse().unwrap()).collect();
-            assert_eq!(xyz, [p.x_mm, p.y_mm, p.z_mm], "capture {k}: the point is the row of line {line}");
-            of.push(*stops.get(&line).unwrap_or_else(|| panic!("capture {k}: line {line} is not in the log")));
-        }
-        assert!(of.iter().all(|o| o.0 == of[0].0), "capture {k} combines stops {of:?}");
-        let counts = g.q_mm.map(|v| (v * 20_000.0).round() as i64);
-        assert_eq!(of[0].1, counts, "capture {k}: the stop's encoders are the capture's joints");
-    }
-    grid.len()
-}
-
 #[test]
 fn under_every_tracker_behaviour_each_capture_is_its_own_stops_reading_and_the_calibration_the_same() {
     let dir = tempfile::tempdir().unwrap();
@@ -200,7 +175,7 @@ fn under_every_tracker_behaviour_each_capture_is_its_own_stops_reading_and_the_c
         if let Some(words) = says {
             assert!(err.contains(words) && err.contains("no reading of"), "{name}: {err}");
         }
-        assert_eq!(assert_each_capture_is_its_own_stop(&s, &tracker, &log), 49, "{name}");
+        assert_eq!(common::assert_each_capture_is_its_own_stop(&grid_captures(&s), &tracker, &log), 49, "{name}");
         prrcal().arg("replay").arg(&s).arg("--check").assert().success();
         let p = d.join(format!("p{k}.csv"));
         prrcal().arg("replay").arg(&s).arg("--export").arg(&p).assert().success();
@@ -289,6 +264,43 @@ fn each_fault_stops_safe_keeps_the_captures_before_it_and_the_same_command_resum
             .stdout(predicates::str::contains("resuming"));
         assert_eq!(grid_captures(&s).len(), 49, "{kind}");
     }
+}
+
+#[test]
+fn ctrl_c_mid_move_stops_every_axis_and_turns_the_motors_off_keeping_the_captures() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (s, plan) = bench_session(d);
+    let tracker = d.join("track.csv");
+    // Real time: a move lasts about a second.
+    let c = Controller::spawn("1", &tracker, &["--tracker-stable-ms", "100"], &[]);
+    let mut run = std::process::Command::new(env!("CARGO_BIN_EXE_prrcal"))
+        .args(run_args(&c, &plan, &tracker, &s))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the third move or so is under way, then Ctrl-C while an axis moves.
+    let start = std::time::Instant::now();
+    loop {
+        assert!(start.elapsed() < Duration::from_secs(60), "the run never moved");
+        if start.elapsed() > Duration::from_secs(4) && c.moving() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let pid = run.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let status = run.wait().unwrap();
+    let mut err = String::new();
+    run.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert_eq!(status.code(), Some(3), "{err}");
+    assert!(err.contains("interrupted") && err.contains("motors off"), "{err}");
+    assert!(!c.moving(), "no axis moves after prrcal ended");
+    assert!(c.motors_off(), "every motor is off");
+    let kept = grid_captures(&s).len();
+    assert!((1..49).contains(&kept), "{kept} captures kept");
+    prrcal().arg("replay").arg(&s).arg("--check").assert().success();
 }
 
 #[test]

@@ -109,8 +109,22 @@ fn run_holds_the_lock_while_it_runs_and_releases_it_on_error() {
     let d = dir.path();
     let plan = small_plan(d, 2);
     let s = d.join("s.ron");
-    // A tracker file the controller never writes: the run waits for the first reading,
-    // then stops (exit 3), the lock held all the while.
+    // A session with its assistant points (the world frame a reading is checked in).
+    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "5", "--out"]).arg(d.join("c")).assert().success();
+    prrcal()
+        .arg("import")
+        .arg("--nominal")
+        .arg(common::repo("fixtures/nominal.ron"))
+        .arg("--assist")
+        .arg(d.join("c/assistant_points.csv"))
+        .arg("--assist-joints")
+        .arg(d.join("c/assistant_joints.csv"))
+        .arg("-o")
+        .arg(&s)
+        .assert()
+        .success();
+    // A tracker file the controller never writes: the run waits for the first reading (and
+    // once more after approaching again), then stops (exit 3), the lock held all the while.
     let c = Controller::start(None);
     let child = Command::new(env!("CARGO_BIN_EXE_prrcal"))
         .args(["run", "--controller", &c.addr, "--plan"])
@@ -125,10 +139,10 @@ fn run_holds_the_lock_while_it_runs_and_releases_it_on_error() {
         .spawn()
         .unwrap();
     let deadline = Instant::now() + Duration::from_secs(30);
-    while !s.exists() && Instant::now() < deadline {
+    while !lock_path(&s).exists() && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(20));
     }
-    assert!(s.exists(), "the run started the session");
+    assert!(lock_path(&s).exists(), "the run took the session's lock");
     let e = SessionLock::acquire(&s).expect_err("the run holds the session's lock");
     assert!(e.to_string().contains("open in another prrcal"), "{e}");
     let out = child.wait_with_output().unwrap();

@@ -6,6 +6,8 @@
 //! it (`.ci/run`); elsewhere the test installs it with apt-get when it can, and otherwise
 //! FAILS saying so: a drive of the real terminal that did not run must not pass.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -406,7 +408,11 @@ fn a_whole_calibration_through_the_galil_controller_over_tcp() {
     let (scenario, seed) = ("fig3", "11");
     let mut ctl = Command::new(prrcal())
         .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", scenario, "--seed", seed])
-        .args(["--time-scale", "50", "--tracker-stable-ms", "2500", "--assist-rounds", "4"])
+        // The hardest tracker: every stop read at once (pre-positions too), point by point
+        // 0.5 s apart, each row written 2 s after its point was measured.
+        .args(["--time-scale", "50", "--tracker-stable-ms", "0", "--tracker-delay-ms", "2000"])
+        .args(["--tracker-spacing-ms", "500", "--assist-rounds", "4", "--tracker-log"])
+        .arg(d.join("log.csv"))
         .args(["--max-runtime-s", "600", "--tracker-out"])
         .arg(d.join("track.csv"))
         .stdout(std::process::Stdio::piped())
@@ -462,6 +468,16 @@ fn a_whole_calibration_through_the_galil_controller_over_tcp() {
     let session = prrcal::session::read_session(&d.join("s.ron")).unwrap();
     assert_eq!(session.captures.grid.len(), 49);
     assert!(session.captures.grid.iter().all(|g| g.commanded_mm.is_some()), "joints read at the bench");
+    // Every grid and validation capture is the emulator's reading of its own stop.
+    let (track, log) = (d.join("track.csv"), d.join("log.csv"));
+    assert_eq!(common::assert_each_capture_is_its_own_stop(&session.captures.grid, &track, &log), 49);
+    let v = common::assert_each_capture_is_its_own_stop(&session.captures.validation, &track, &log);
+    assert!(v > 0, "validation moves captured");
+    // Commanded with the chosen set, recorded with each move: a measured after stands.
+    assert!(session.captures.validation.iter().all(|c| c.commanded_with.is_some()));
+    let validation = session.results.validation.as_ref().expect("validation results");
+    assert_eq!(validation.commanded_with, "calibrated");
+    assert!(validation.measured_after.is_some(), "a measured after on the Galil bench");
     assert!(matches!(session.bench, prrcal::session::Bench::Galil { .. }));
     let (ok, out) = run(d, &["replay", "s.ron", "--check"]);
     assert!(ok, "replay --check:\n{out}");

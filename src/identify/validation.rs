@@ -56,6 +56,22 @@ impl CommandedWith {
         }
     }
 
+    /// Told from the parameter set identifiers the bench recorded with each move
+    /// ([`Params::set_id`]); `None` when a move has none (then told from the joints).
+    pub fn of_ids(ids: &[Option<&str>], calibrated: &Params, nominal: &Params) -> Option<CommandedWith> {
+        let ids: Vec<&str> = ids.iter().copied().collect::<Option<_>>()?;
+        let first = *ids.first()?;
+        Some(if ids.iter().any(|i| *i != first) {
+            CommandedWith::Other
+        } else if first == calibrated.set_id() {
+            CommandedWith::Calibrated
+        } else if first == nominal.set_id() {
+            CommandedWith::Nominal
+        } else {
+            CommandedWith::Other
+        })
+    }
+
     /// Told from the joints: all within [`COMMAND_TOL_MM`] of one parameter set's IK.
     pub fn of(calibrated: &Prepared, nominal: &Prepared, set: &[GridObservation]) -> CommandedWith {
         let near = |k: &Prepared| {
@@ -203,6 +219,26 @@ mod tests {
     use super::*;
     use crate::identify::testdata::Campaign;
     use crate::identify::{IdentifyInput, Method, identify};
+
+    #[test]
+    fn the_set_a_move_was_commanded_with_is_told_from_its_identifier_not_the_joints() {
+        let nominal = Params::nominal();
+        let mut calibrated = nominal;
+        calibrated.chains[1].d0 += 0.004;
+        let (c, n) = (calibrated.set_id(), nominal.set_id());
+        assert_ne!(c, n);
+        // The same set recomputed to the last digits (another build) keeps its identifier.
+        let mut again = calibrated;
+        again.chains[0].l2 *= 1.0 + 1e-13;
+        assert_eq!(again.set_id(), c);
+        let of = |ids: &[Option<&str>]| CommandedWith::of_ids(ids, &calibrated, &nominal);
+        assert_eq!(of(&[Some(&c), Some(&c)]), Some(CommandedWith::Calibrated));
+        assert_eq!(of(&[Some(&n)]), Some(CommandedWith::Nominal));
+        assert_eq!(of(&[Some(&c), Some(&n)]), Some(CommandedWith::Other));
+        assert_eq!(of(&[Some("p0")]), Some(CommandedWith::Other));
+        assert_eq!(of(&[Some(&c), None]), None, "a move without one: told from the joints");
+        assert_eq!(of(&[]), None);
+    }
 
     #[test]
     fn stats_in_micrometres_and_arcseconds() {

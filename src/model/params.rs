@@ -220,6 +220,20 @@ impl Params {
         ParamVector::from_fn(|j, _| self.chains[j / PER_CHAIN].get(ParamKind::ALL[j % PER_CHAIN]))
     }
 
+    /// An identifier of this parameter set (`p` and 16 hex digits): a digest of the 21 values
+    /// to 10 significant digits, so that a set recomputed from the same captures (another
+    /// build, a replay) has the same identifier and any other set another one. Moves record
+    /// it beside the joints they were commanded with.
+    pub fn set_id(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for v in self.to_vector().iter() {
+            for b in format!("{v:.9e};").bytes() {
+                h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        format!("p{h:016x}")
+    }
+
     /// The same stage (modes kept) with the 21 values replaced.
     pub fn with_vector(&self, v: &ParamVector) -> Params {
         let mut p = *self;

@@ -175,7 +175,8 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
         let p = choose(id, sigma, &take_assist, assist_report.as_ref(), &mut results);
         chosen = Some(p);
         // The chosen parameters are what the validation moves are commanded with.
-        derive_validation(&obs, &p, id, &precision, &mut results);
+        let ids: Vec<Option<&str>> = s.captures.validation.iter().map(|c| c.commanded_with.as_deref()).collect();
+        derive_validation(&obs, &p, id, &precision, &ids, &mut results);
         derive_iso9283(s, &obs, &p, &mut results);
     } else if obs.iso_plan.is_some() {
         results.notes.push("ISO 9283: no identification to judge the test's commands by".into());
@@ -345,6 +346,7 @@ fn derive_validation(
     p: &Params,
     id: &Identification,
     precision: &PoseSigma,
+    commanded_ids: &[Option<&str>],
     results: &mut Results,
 ) {
     if obs.validation.is_empty() {
@@ -352,7 +354,12 @@ fn derive_validation(
         return;
     }
     match identify::validate(p, id.covariance.as_ref(), &obs.nominal, &obs.validation, precision) {
-        Ok(v) => {
+        Ok(mut v) => {
+            // A bench that reads its encoders settles a few counts off the command: the set
+            // the moves were commanded with is the one recorded with them, when it is.
+            if let Some(with) = CommandedWith::of_ids(commanded_ids, p, &obs.nominal) {
+                v.commanded_with = with;
+            }
             results.validation = Some(ValidationSummary {
                 moves: v.model_residual.n,
                 commanded_with: v.commanded_with.name().to_string(),

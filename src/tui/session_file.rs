@@ -32,7 +32,7 @@ fn pose_capture(t: &MoveTarget) -> Option<PoseCapture> {
         q_mm: q.0,
         measured,
         commanded_mm,
-        commanded_with: None,
+        commanded_with: t.commanded_with.clone(),
         pairing: t.pairing.as_deref().cloned(),
     })
 }

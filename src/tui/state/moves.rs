@@ -30,6 +30,8 @@ pub struct MoveTarget {
     pub iso: Option<(usize, usize)>,
     /// What proves the points are this stop's, when they were paired from a tracker file.
     pub pairing: Option<Box<prrcal::bench::PairingEvidence>>,
+    /// The identifier of the parameter set the joints were commanded with (validation).
+    pub commanded_with: Option<String>,
 }
 
 impl MoveTarget {
@@ -47,6 +49,7 @@ impl MoveTarget {
             approach: Approach::FromBelow,
             iso: None,
             pairing: None,
+            commanded_with: None,
         }
     }
 

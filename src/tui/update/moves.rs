@@ -200,11 +200,11 @@ pub fn start_iso(app: &mut App) {
     if app.running.is_some() {
         return app.say(Tone::Warn, "a run is going: wait for it (or p to pause)");
     }
-    if app.bench_kind() != BenchKind::Simulated {
+    if app.bench.is_none() {
         return app.say(
             Tone::Info,
-            "the ISO 9283 test runs on the simulated stage here; at a real bench run its stops with the tracker \
-             (prrcal simulate --iso9283 shows the plan)",
+            "the ISO 9283 test needs a bench that moves the stage (the simulated stage or a Galil controller); with \
+             manual entry or a watched file, measure its stops at the bench (prrcal simulate --iso9283 shows the plan)",
         );
     }
     if !super::validate::prepare_iso(app) {

@@ -418,6 +418,7 @@ fn place_moves(app: &mut App, phase: Phase, caps: &[PoseCapture]) {
         t.q = q;
         t.points = points;
         t.pairing = c.pairing.clone().map(Box::new);
+        t.commanded_with = c.commanded_with.clone();
         t.stamp = Stamp { seq: c.seq, at: c.at };
         match measured {
             Some(m) => {

@@ -41,6 +41,12 @@ pub fn prepare_validation(app: &mut App) {
     let manual_entry = app.bench_kind() == BenchKind::Manual;
     app.validate = MoveStep::commanded(&plan.commands(), id.method.name(), manual_entry);
     app.validate.commanded_params = Some(id.chosen);
+    // Recorded with each move: a bench that reads its encoders settles a few counts off the
+    // command, so the set cannot be told from the joints read.
+    let set = id.chosen.set_id();
+    for t in &mut app.validate.targets {
+        t.commanded_with = Some(set.clone());
+    }
     app.validate.map = Some(compute::move_map("|dp| after", &app.validate));
 }
 
