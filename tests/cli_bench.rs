@@ -176,7 +176,14 @@ fn under_every_tracker_behaviour_each_capture_is_its_own_stops_reading_and_the_c
             assert!(err.contains(words) && err.contains("no reading of"), "{name}: {err}");
         }
         assert_eq!(common::assert_each_capture_is_its_own_stop(&grid_captures(&s), &tracker, &log), 49, "{name}");
-        prrcal().arg("replay").arg(&s).arg("--check").assert().success();
+        // The session file alone shows it too.
+        prrcal()
+            .arg("replay")
+            .arg(&s)
+            .arg("--check")
+            .assert()
+            .success()
+            .stdout(predicates::str::contains("the 49 paired captures are their own stops' readings"));
         let p = d.join(format!("p{k}.csv"));
         prrcal().arg("replay").arg(&s).arg("--export").arg(&p).assert().success();
         let (um, arcsec) = r10(d, &p);
@@ -280,11 +287,13 @@ fn ctrl_c_mid_move_stops_every_axis_and_turns_the_motors_off_keeping_the_capture
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait until the third move or so is under way, then Ctrl-C while an axis moves.
+    // Wait until two moves are captured and the next is under way, then Ctrl-C while an
+    // axis moves.
     let start = std::time::Instant::now();
+    let captured = || prrcal::session::read_session(&s).map_or(0, |x| x.captures.grid.len());
     loop {
-        assert!(start.elapsed() < Duration::from_secs(60), "the run never moved");
-        if start.elapsed() > Duration::from_secs(4) && c.moving() {
+        assert!(start.elapsed() < Duration::from_secs(120), "the run never captured two moves");
+        if captured() >= 2 && c.moving() {
             break;
         }
         std::thread::sleep(Duration::from_millis(20));
@@ -299,7 +308,7 @@ fn ctrl_c_mid_move_stops_every_axis_and_turns_the_motors_off_keeping_the_capture
     assert!(!c.moving(), "no axis moves after prrcal ended");
     assert!(c.motors_off(), "every motor is off");
     let kept = grid_captures(&s).len();
-    assert!((1..49).contains(&kept), "{kept} captures kept");
+    assert!((2..49).contains(&kept), "{kept} captures kept");
     prrcal().arg("replay").arg(&s).arg("--check").assert().success();
 }
 

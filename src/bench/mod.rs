@@ -17,6 +17,9 @@ pub mod tracker_file;
 pub use driver::{RunEnd, StopEvent, capture_stop, run_stops};
 pub use galil_bench::GalilBench;
 pub use host_moves::{BenchFault, HostMoves, MoveSettings, Moved, Safety, Stopped};
-pub use pairing::{Dropped, Paired, Pairer, PairingError, PairingEvidence, PairingRule, PointModel, StopMade};
+pub use pairing::{
+    Dropped, Paired, Pairer, PairingCheck, PairingError, PairingEvidence, PairingRule, PointModel, StopMade,
+    StoredPairing, verify,
+};
 pub use seam::{Bench, BenchError, LinkState, Stop, StopCapture};
 pub use tracker_file::TrackerFile;

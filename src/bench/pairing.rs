@@ -56,11 +56,12 @@ pub struct PairingRule {
 
 impl Default for PairingRule {
     fn default() -> Self {
-        // After the first capture a prediction is corrected by the last residual, so that what
-        // remains is two tracker readings' noise (10 um per coordinate each: 4.3 sigma of
-        // their difference is 60 um) and the error's change over one grid step; the
-        // pre-positions lie 0.15 mm away or more.
-        PairingRule { timeout: Duration::from_secs(30), poll: Duration::from_millis(20), tolerance_mm: 0.07 }
+        // A prediction is corrected by the last capture's residual (the first capture's by the
+        // error at the assistant pose), so that what remains is two tracker readings' noise
+        // (10 um per coordinate each: 4.3 sigma of their difference is 60 um) and the error's
+        // change since (fig3's stage, 0.15 mm and 950 arcsec off at its first target: 60 um
+        // from the assistant pose); the pre-positions lie 0.22 mm away or more.
+        PairingRule { timeout: Duration::from_secs(30), poll: Duration::from_millis(20), tolerance_mm: 0.1 }
     }
 }
 
@@ -111,12 +112,61 @@ pub struct PointModel {
     pub params: Params,
     pub world: WorldFrame,
     pub template: PlatformTemplate,
+    /// The model's error where the assistant points were measured (their mean reading minus
+    /// the prediction at the assistant joints, mm per point): the first capture's correction,
+    /// before any capture of the run has its own.
+    pub home: Option<[[f64; 2]; 4]>,
 }
 
 /// World (x, y) of P, C1, C2, C3 (`None` for a point the template lacks).
 pub type PlatformXy = [Option<[f64; 2]>; 4];
 
 impl PointModel {
+    /// The model of a session's assistant measurement: the world frame of its W points, the
+    /// as-built platform of its P, C1..C3, and the error at the assistant joints `q_assist`
+    /// (where those were read). `None` without the W points.
+    pub fn from_assist(params: Params, points: &[TrackerPoint], q_assist: Option<Joints>) -> Option<PointModel> {
+        let mean = |l: &str| {
+            let v: Vec<&TrackerPoint> = points.iter().filter(|p| p.label == l).collect();
+            (!v.is_empty()).then(|| {
+                let n = v.len() as f64;
+                [0, 1, 2].map(|k| v.iter().map(|p| [p.x_mm, p.y_mm, p.z_mm][k]).sum::<f64>() / n)
+            })
+        };
+        let world = WorldFrame::from_points(mean("W_cso")?, mean("W_csx")?, mean("W_csy")?).ok()?;
+        let xy = PLATFORM_LABELS.map(|l| {
+            mean(l).map(|p| {
+                let w = world.to_world(p);
+                [w[0], w[1]]
+            })
+        });
+        let template = PlatformTemplate::from_world(xy).unwrap_or_else(|_| PlatformTemplate::from_params(&params));
+        Some(PointModel { params, world, template, home: None }.with_home(points, q_assist))
+    }
+
+    /// This model with its error at the assistant pose, from the mean readings of P, C1..C3
+    /// among `points` and the joints `q_assist` they were read at (`None`: not recorded, the
+    /// stage parked at home by the nominal IK, as the workbench and the emulator park it).
+    pub fn with_home(mut self, points: &[TrackerPoint], q_assist: Option<Joints>) -> PointModel {
+        let q_assist = q_assist.or_else(|| crate::model::inverse(&self.params, &crate::model::home()).ok());
+        let xy = PLATFORM_LABELS.map(|l| {
+            let v: Vec<[f64; 2]> = points.iter().filter(|p| p.label == l).map(|p| self.world_xy(p)).collect();
+            let n = v.len() as f64;
+            (!v.is_empty()).then(|| [v.iter().map(|p| p[0]).sum::<f64>() / n, v.iter().map(|p| p[1]).sum::<f64>() / n])
+        });
+        self.home = None;
+        if let Some(q) = q_assist
+            && let Ok(at) = self.predict(&q, &crate::model::home())
+            && xy.iter().zip(&at).all(|(a, b)| a.is_some() && b.is_some())
+        {
+            self.home = Some(std::array::from_fn(|k| {
+                let (a, b) = (xy[k].unwrap_or_default(), at[k].unwrap_or_default());
+                [a[0] - b[0], a[1] - b[1]]
+            }));
+        }
+        self
+    }
+
     /// The points at joints `q` (the pose by forward kinematics near `near`).
     pub fn predict(&self, q: &Joints, near: &Pose) -> Result<PlatformXy, PairingError> {
         let pose = forward_robust(&self.params, q, near).map_err(|e| PairingError::Model(e.to_string()))?;
@@ -187,6 +237,15 @@ impl std::fmt::Display for Dropped {
 /// its distance from where the target puts it and the nearest other candidate's distance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PairingEvidence {
+    /// The joints read at the pre-position and, when it was a candidate, at the previous
+    /// move's target (mm).
+    pub pre_mm: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous_mm: Option<[f64; 3]>,
+    /// The correction added to every prediction (the previous capture's residual, um in the
+    /// world plane, per point), when one stood.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correction_um: Option<[[f64; 2]; 4]>,
     pub lines: [usize; 4],
     pub off_um: [f64; 4],
     /// Distance to the nearest other candidate stop's prediction (um); infinite as 1e9.
@@ -265,19 +324,17 @@ impl Pairer {
         Ok(self.file.mark()?)
     }
 
+    /// The correction that stands at joints `q` (mm in the world plane, per point): the last
+    /// capture's residual within its reach, else the model's error at the assistant pose.
+    fn correction_at(&self, q: &Joints) -> Option<[[f64; 2]; 4]> {
+        self.correction
+            .filter(|c| (0..3).all(|k| (c.q.0[k] - q.0[k]).abs() <= CORRECTION_REACH_MM))
+            .map(|c| c.residual)
+            .or(self.model.and_then(|m| m.home))
+    }
+
     fn predict(&self, model: &PointModel, stop: &StopMade) -> Result<PlatformXy, PairingError> {
-        let mut p = model.predict(&stop.q, &stop.near)?;
-        if let Some(c) = self.correction
-            && (0..3).all(|k| (c.q.0[k] - stop.q.0[k]).abs() <= CORRECTION_REACH_MM)
-        {
-            for (k, v) in p.iter_mut().enumerate() {
-                if let Some(v) = v {
-                    v[0] += c.residual[k][0];
-                    v[1] += c.residual[k][1];
-                }
-            }
-        }
-        Ok(p)
+        Ok(corrected(model.predict(&stop.q, &stop.near)?, self.correction_at(&stop.q)))
     }
 
     /// Wait for the reading of `target` (approached through `pre`). `moving_line`: the
@@ -293,6 +350,8 @@ impl Pairer {
     ) -> Result<Paired, PairingError> {
         let model = self.model.ok_or(PairingError::NoWorldFrame)?;
         let tol = self.rule.tolerance_mm;
+        let previous = self.previous;
+        let correction = self.correction_at(&target.q);
         let mut cands: Vec<(StopRole, PlatformXy)> = Vec::with_capacity(3);
         if let Some(prev) = self.previous {
             cands.push((StopRole::PreviousTarget, self.predict(&model, &prev)?));
@@ -368,6 +427,9 @@ impl Pairer {
                 self.correction = Some(Correction { q: target.q, residual });
                 self.previous = Some(*target);
                 let evidence = PairingEvidence {
+                    pre_mm: pre.q.0,
+                    previous_mm: previous.map(|p| p.q.0),
+                    correction_um: correction.map(|c| c.map(|v| [v[0] * 1e3, v[1] * 1e3])),
                     lines: std::array::from_fn(|k| got[k].1),
                     off_um: std::array::from_fn(|k| got[k].2 * 1e3),
                     other_um: std::array::from_fn(|k| got[k].3 * 1e3),
@@ -392,6 +454,92 @@ impl Pairer {
     }
 }
 
+/// `p` with `correction` (mm) added to every point.
+fn corrected(mut p: PlatformXy, correction: Option<[[f64; 2]; 4]>) -> PlatformXy {
+    if let Some(c) = correction {
+        for (k, v) in p.iter_mut().enumerate() {
+            if let Some(v) = v {
+                v[0] += c[k][0];
+                v[1] += c[k][1];
+            }
+        }
+    }
+    p
+}
+
+/// One paired capture as a session stores it.
+#[derive(Debug, Clone, Copy)]
+pub struct StoredPairing<'a> {
+    pub target: Pose,
+    pub q: Joints,
+    pub points: &'a [TrackerPoint],
+    pub evidence: &'a PairingEvidence,
+}
+
+/// What the pairing of stored captures shows, recomputed from their joints and points alone.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PairingCheck {
+    pub captures: usize,
+    /// The largest distance of a point from where its own stop puts it (um).
+    pub worst_off_um: f64,
+    /// The least distance of a point from where any other candidate stop puts it (um).
+    pub least_other_um: f64,
+    /// Captures whose points do not show them their stop's, in words.
+    pub problems: Vec<String>,
+}
+
+/// Recompute, with `model` and each capture's stored joints (the target's, the
+/// pre-position's, the previous target's) and correction, where every candidate stop puts
+/// each point, and check that each point lies within the stored tolerance of its own stop and
+/// farther than it from every other: the capture's reading is its stop's, provably from the
+/// session file. `what` names the captures in the problems (`grid move 3`).
+pub fn verify(model: &PointModel, captures: &[(String, StoredPairing)]) -> PairingCheck {
+    let mut out = PairingCheck { least_other_um: f64::INFINITY, ..PairingCheck::default() };
+    for (what, c) in captures {
+        let e = c.evidence;
+        let tol = e.tolerance_um * 1e-3;
+        let corr = e.correction_um.map(|v| v.map(|p| [p[0] * 1e-3, p[1] * 1e-3]));
+        let at = |q: [f64; 3]| model.predict(&Joints(q), &c.target).map(|p| corrected(p, corr));
+        let (Ok(own), Ok(pre)) = (at(c.q.0), at(e.pre_mm)) else {
+            out.problems.push(format!("{what}: the model cannot place the platform at its joints"));
+            continue;
+        };
+        let previous = e.previous_mm.and_then(|q| at(q).ok());
+        out.captures += 1;
+        for (k, label) in PLATFORM_LABELS.iter().enumerate() {
+            let Some(p) = c.points.iter().find(|p| p.label == *label) else {
+                out.problems.push(format!("{what}: no reading of {label}"));
+                continue;
+            };
+            let xy = model.world_xy(p);
+            let Some(own_k) = own[k] else { continue };
+            let off = dist(xy, own_k);
+            // A previous target closer than twice the tolerance was told apart by the file's
+            // order, not by where it puts the point (the module's rule): not a rival here.
+            let prev_k = previous.and_then(|p| p[k]).filter(|o| dist(*o, own_k) >= 2.0 * tol);
+            let other = [pre[k], prev_k].into_iter().flatten().map(|o| dist(xy, o)).fold(f64::INFINITY, f64::min);
+            out.worst_off_um = out.worst_off_um.max(off * 1e3);
+            out.least_other_um = out.least_other_um.min(other * 1e3);
+            if off > tol {
+                out.problems.push(format!(
+                    "{what}: {label} lies {:.1} um from where its stop puts it, beyond the tolerance {:.0} um",
+                    off * 1e3,
+                    e.tolerance_um
+                ));
+            }
+            if other <= tol {
+                out.problems.push(format!(
+                    "{what}: {label} lies within {:.1} um of another stop's point (tolerance {:.0} um): not provably \
+                     this stop's",
+                    other * 1e3,
+                    e.tolerance_um
+                ));
+            }
+        }
+    }
+    out
+}
+
 /// The rows not taken, in words (`; not taken: P (line 12, the pre-position's), ...`).
 pub fn describe_dropped(dropped: &[(usize, String, Dropped)]) -> String {
     if dropped.is_empty() {
@@ -411,7 +559,12 @@ mod tests {
 
     fn model() -> PointModel {
         let params = Params::nominal();
-        PointModel { params, world: WorldFrame::identity(), template: PlatformTemplate::from_params(&params) }
+        PointModel {
+            params,
+            world: WorldFrame::identity(),
+            template: PlatformTemplate::from_params(&params),
+            home: None,
+        }
     }
 
     /// The rows of the platform at joints `q` as the tracker reads them (tracker frame =
@@ -567,13 +720,46 @@ mod tests {
     }
 
     #[test]
+    fn a_stored_pairing_is_checked_again_from_its_joints_and_points_and_a_swapped_reading_fails() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let target = Pose::from_deg(2.5, -5.0, 60.0);
+        let (pre, tgt) = stops(target);
+        std::fs::write(&path, format!("label,x_mm,y_mm,z_mm\n{}", rows(&tgt.q, &target, 0.01))).unwrap();
+        let mut p = pairer(&path);
+        let got = p.pair(&pre, &tgt, None, &|| false).unwrap();
+        let m = model();
+        let stored = StoredPairing { target, q: tgt.q, points: &got.points, evidence: &got.evidence };
+        let c = verify(&m, &[("grid move 1".into(), stored)]);
+        assert_eq!((c.captures, c.problems.len()), (1, 0), "{c:?}");
+        assert!((c.worst_off_um - 10.0).abs() < 1e-6 && c.least_other_um > 80.0, "{c:?}");
+        // The pre-position's reading stored as the target's: refused, named.
+        let pre_points: Vec<TrackerPoint> = {
+            let at = m.predict(&pre.q, &target).unwrap();
+            PLATFORM_LABELS
+                .iter()
+                .enumerate()
+                .map(|(k, l)| TrackerPoint {
+                    label: l.to_string(),
+                    x_mm: at[k].unwrap()[0],
+                    y_mm: at[k].unwrap()[1],
+                    z_mm: 0.0,
+                })
+                .collect()
+        };
+        let wrong = StoredPairing { target, q: tgt.q, points: &pre_points, evidence: &got.evidence };
+        let c = verify(&m, &[("grid move 1".into(), wrong)]);
+        assert!(c.problems.iter().any(|p| p.contains("grid move 1: P lies")), "{c:?}");
+    }
+
+    #[test]
     fn no_world_frame_no_pairing_and_the_tolerance_stays_below_half_the_separation() {
         let dir = tempfile::tempdir().unwrap();
         let mut p = Pairer::new(TrackerFile::new(&dir.path().join("t.csv")));
         let (pre, t) = stops(Pose::from_deg(0.0, 0.0, 60.0));
         assert!(matches!(p.pair(&pre, &t, None, &|| false), Err(PairingError::NoWorldFrame)));
         assert!(PairingRule::default().check().is_ok());
-        let e = PairingRule { tolerance_mm: 0.1, ..PairingRule::default() }.check().unwrap_err();
-        assert!(e.contains("less than 0.075 mm"), "{e}");
+        let e = PairingRule { tolerance_mm: 0.12, ..PairingRule::default() }.check().unwrap_err();
+        assert!(e.contains("less than 0.11 mm"), "{e}");
     }
 }

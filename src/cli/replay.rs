@@ -87,6 +87,22 @@ pub fn run(a: &ReplayArgs) -> Result<()> {
                 diffs.iter().map(|d| d.field.clone()).collect::<Vec<_>>().join(", ")
             );
         }
+        // Every reading paired from a tracker's file: provably its own stop's.
+        if let Some(c) = prrcal::session::pairing_check::check_pairing(&session, &a.session) {
+            if !c.problems.is_empty() {
+                anyhow::bail!(
+                    "check: the pairing of {} of its {} paired captures does not hold:\n  {}",
+                    a.session.display(),
+                    c.captures,
+                    c.problems.join("\n  ")
+                );
+            }
+            println!(
+                "check: the {} paired captures are their own stops' readings: every point within {:.1} um of where \
+                 its stop puts it, {:.1} um or more from every other stop's",
+                c.captures, c.worst_off_um, c.least_other_um
+            );
+        }
         let diffs = compare(&session.results, &r.results);
         if diffs.is_empty() {
             println!(

@@ -20,11 +20,9 @@ use prrcal::bench::{
 use prrcal::export::params_file::StageFile;
 use prrcal::measure::approach::Approach;
 use prrcal::measure::grid_csv::points::{check_plan, read_plan_rows};
-use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::model::{Joints, Params, Pose};
 use prrcal::session::lock::lock_path;
 use prrcal::session::{Bench, Measured, Session, SessionError, SessionLock, Store, Timestamp};
-use prrcal::sim::campaign::{platform_xy, world_from_points};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -208,12 +206,8 @@ pub fn run(a: &RunArgs) -> Result<()> {
     // against its stop, so a run that pairs readings needs them before it moves.
     let params = session.stage.params(&a.session).unwrap_or_else(|_| Params::nominal());
     let assist: Vec<_> = session.captures.assist_points.iter().map(|c| c.point.clone()).collect();
-    let model = world_from_points(&assist).ok().map(|world| PointModel {
-        params,
-        world,
-        template: PlatformTemplate::from_world(platform_xy(&assist, &world))
-            .unwrap_or_else(|_| PlatformTemplate::from_params(&params)),
-    });
+    let q_assist = prrcal::session::pairing_check::assist_joints(&session);
+    let model = PointModel::from_assist(params, &assist, q_assist);
     if a.tracker.is_some() && model.is_none() {
         return Err(BadInput(format!(
             "{} has no world frame (the W points W_cso, W_csx, W_csy): each tracker reading is checked against \

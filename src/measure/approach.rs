@@ -14,13 +14,13 @@ use serde::{Deserialize, Serialize};
 /// [`PRE_POSITION_SEPARATION_MM`] from where the target puts it (checked over the reachable
 /// workspace by a test), so that a reading of the pre-position can never be taken for the
 /// target's (docs/galil.md, "A reading belongs to one stop"). The shape (one joint 0.05 mm, the
-/// others 1 and 0.5 mm) is the one of those tried with the largest least separation per mm of
-/// travel; 1 mm at 2 mm/s costs about 0.6 s a move.
-pub const APPROACH_MM: [f64; 3] = [0.05, 1.0, 0.5];
+/// others 1.5 and 0.75 mm) is the one of those tried with the largest least separation per mm
+/// of travel; 1.5 mm at 2 mm/s costs about 0.9 s a move.
+pub const APPROACH_MM: [f64; 3] = [0.075, 1.5, 0.75];
 
 /// The least distance of any platform point (P, C1..C3) between a pre-position and its
 /// target, over the workspace prrcal plans in (radius 15 mm, theta0 +- 5 deg).
-pub const PRE_POSITION_SEPARATION_MM: f64 = 0.15;
+pub const PRE_POSITION_SEPARATION_MM: f64 = 0.22;
 
 /// The side every joint approaches its target from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

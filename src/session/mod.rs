@@ -14,6 +14,7 @@ pub mod derive;
 pub mod error;
 pub mod lock;
 pub mod migrate;
+pub mod pairing_check;
 pub mod record;
 pub mod replay;
 pub mod schema;

@@ -70,4 +70,3 @@ pub fn assert_each_capture_is_its_own_stop(grid: &[prrcal::session::PoseCapture]
     }
     grid.len()
 }
-

@@ -131,7 +131,10 @@ pub fn start_moves(app: &mut App, phase: Phase) {
     }
     let template = app.template.unwrap_or_else(|| PlatformTemplate::from_params(&app.nominal));
     // A bench that pairs a tracker's rows checks each against where this model puts it.
-    let model = app.world_frame.map(|world| PointModel { params: app.nominal, world, template });
+    let points = app.assist.points();
+    let model = app.world_frame.map(|world| {
+        PointModel { params: app.nominal, world, template, home: None }.with_home(&points, app.assist_joints)
+    });
     if let Ok(mut b) = bench.try_lock() {
         b.set_model(model);
     }
