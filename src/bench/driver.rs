@@ -8,7 +8,7 @@ use super::seam::{Bench, BenchError, Stop, StopCapture};
 #[derive(Debug, Clone, PartialEq)]
 pub enum StopEvent {
     /// Stop `index` (the caller's numbering) is captured.
-    Captured { index: usize, capture: StopCapture },
+    Captured { index: usize, capture: Box<StopCapture> },
     /// Its reading did not come the first time; the target is approached again.
     Retrying { index: usize, why: String },
     /// The stop has no capture: its fault, said in words.
@@ -65,7 +65,7 @@ pub fn run_stops<B: Bench + ?Sized>(
                 if let Err(e) = record(*index, stop, &capture) {
                     return RunEnd::Stopped { index: *index, error: e };
                 }
-                events(StopEvent::Captured { index: *index, capture });
+                events(StopEvent::Captured { index: *index, capture: Box::new(capture) });
             }
             Err(error) => {
                 let stops = error.stops_the_run() || bench.stops_on_failure();

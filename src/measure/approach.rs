@@ -68,9 +68,9 @@ mod tests {
         let q = Joints([126.0, 126.5, 127.0]);
         let below = Approach::FromBelow.pre_position(&q);
         let above = Approach::FromAbove.pre_position(&q);
-        for i in 0..3 {
-            assert!((q.0[i] - below.0[i] - APPROACH_MM[i]).abs() < 1e-12);
-            assert!((above.0[i] - q.0[i] - APPROACH_MM[i]).abs() < 1e-12);
+        for (i, d) in APPROACH_MM.iter().enumerate() {
+            assert!((q.0[i] - below.0[i] - d).abs() < 1e-12);
+            assert!((above.0[i] - q.0[i] - d).abs() < 1e-12);
         }
         assert_eq!(
             [0, 1, 2, 3].map(Approach::of_cycle),

@@ -116,13 +116,16 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
                             Ok(())
                         },
                         &mut |e| match e {
-                            StopEvent::Captured { index, capture } => send(WorkerMsg::Moved {
-                                phase,
-                                index,
-                                q: capture.q_read,
-                                points: capture.points,
-                                pairing: capture.evidence.map(Box::new),
-                            }),
+                            StopEvent::Captured { index, capture } => {
+                                let capture = *capture;
+                                send(WorkerMsg::Moved {
+                                    phase,
+                                    index,
+                                    q: capture.q_read,
+                                    points: capture.points,
+                                    pairing: capture.evidence.map(Box::new),
+                                })
+                            }
                             StopEvent::Retrying { index, why } => {
                                 send(WorkerMsg::Note(format!("target {}: {why}; approaching it again", index + 1)))
                             }
