@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{prrcal, repo};
+use common::prrcal;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
@@ -86,20 +86,8 @@ impl Drop for Controller {
 /// The campaign's assistant points as a session (the W points, the as-built platform), and
 /// the paper's grid plan as a joint table: what a bench session starts from.
 fn bench_session(d: &Path) -> (PathBuf, PathBuf) {
-    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "5", "--out"]).arg(d.join("c")).assert().success();
     let s = d.join("s.ron");
-    prrcal()
-        .arg("import")
-        .arg("--nominal")
-        .arg(repo("fixtures/nominal.ron"))
-        .arg("--assist")
-        .arg(d.join("c/assistant_points.csv"))
-        .arg("--assist-joints")
-        .arg(d.join("c/assistant_joints.csv"))
-        .arg("-o")
-        .arg(&s)
-        .assert()
-        .success();
+    common::assisted_session(d, &s);
     let plan = d.join("plan.csv");
     prrcal().args(["plan", "-o"]).arg(&plan).assert().success();
     (s, plan)

@@ -110,19 +110,7 @@ fn run_holds_the_lock_while_it_runs_and_releases_it_on_error() {
     let plan = small_plan(d, 2);
     let s = d.join("s.ron");
     // A session with its assistant points (the world frame a reading is checked in).
-    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "5", "--out"]).arg(d.join("c")).assert().success();
-    prrcal()
-        .arg("import")
-        .arg("--nominal")
-        .arg(common::repo("fixtures/nominal.ron"))
-        .arg("--assist")
-        .arg(d.join("c/assistant_points.csv"))
-        .arg("--assist-joints")
-        .arg(d.join("c/assistant_joints.csv"))
-        .arg("-o")
-        .arg(&s)
-        .assert()
-        .success();
+    common::assisted_session(d, &s);
     // A tracker file the controller never writes: the run waits for the first reading (and
     // once more after approaching again), then stops (exit 3), the lock held all the while.
     let c = Controller::start(None);

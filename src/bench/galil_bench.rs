@@ -197,6 +197,10 @@ impl Bench for GalilBench {
         Ok(())
     }
 
+    fn set_cancel(&mut self, flag: Arc<AtomicBool>) {
+        self.cancel = flag;
+    }
+
     fn set_model(&mut self, model: Option<PointModel>) {
         if let Some(p) = self.pairer.as_mut() {
             p.model = model;

@@ -113,6 +113,10 @@ pub trait Bench {
         Ok(())
     }
 
+    /// The flag that, set (Ctrl-C, the workbench quitting), interrupts a move or a wait for a
+    /// reading in progress and leaves the stage safe.
+    fn set_cancel(&mut self, _flag: std::sync::Arc<std::sync::atomic::AtomicBool>) {}
+
     /// Stop every axis and turn the motors off (Ctrl-C, a fault elsewhere). `None`: nothing
     /// moves on this bench.
     fn make_safe(&mut self) -> Option<Safety> {

@@ -127,6 +127,7 @@ where
         }
         start_jobs(app, tx)?;
     }
+    leave_bench_safe(app);
     if let Some(f) = &app.fatal {
         anyhow::bail!("{f}");
     }
@@ -134,6 +135,28 @@ where
         anyhow::bail!("{u}");
     }
     Ok(())
+}
+
+/// Quitting while the stage moves: the run was cancelled (its move interrupted, the axes
+/// stopped and their motors turned off by the bench); wait for the worker to let go of the
+/// bench (bounded) and make sure of it.
+fn leave_bench_safe(app: &App) {
+    let (Some(_), Some(bench)) = (&app.running, &app.bench) else { return };
+    let until = Instant::now() + Duration::from_secs(15);
+    while Instant::now() < until {
+        match bench.try_lock() {
+            Ok(mut b) => {
+                b.make_safe();
+                return;
+            }
+            // A worker that panicked mid-move: the stage is still what it last reported.
+            Err(std::sync::TryLockError::Poisoned(p)) => {
+                p.into_inner().make_safe();
+                return;
+            }
+            Err(std::sync::TryLockError::WouldBlock) => std::thread::sleep(Duration::from_millis(20)),
+        }
+    }
 }
 
 /// `q` without a second chance to ask (a signal, the terminal gone).

@@ -96,6 +96,8 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
             let stops: Vec<(usize, Stop)> =
                 items.iter().map(|(index, target, q, approach)| (*index, Stop::new(*target, *q, *approach))).collect();
             let joints: Vec<Joints> = items.iter().flat_map(|(_, _, q, a)| [a.pre_position(q), *q]).collect();
+            // Quitting the workbench interrupts the move in progress and leaves the axes safe.
+            b.set_cancel(job.cancel.clone());
             let prepared = b.begin_step().and_then(|_| b.prepare(&joints));
             if let Some(l) = b.link() {
                 send(WorkerMsg::Link(l));

@@ -70,3 +70,22 @@ pub fn assert_each_capture_is_its_own_stop(grid: &[prrcal::session::PoseCapture]
     }
     grid.len()
 }
+
+/// A session started from the assistant points of `prrcal simulate --scenario fig4 --seed 5`'s
+/// campaign (written to `d/c`): the W points and the as-built platform, what a bench session
+/// starts from.
+pub fn assisted_session(d: &Path, session: &Path) {
+    prrcal().args(["simulate", "--scenario", "fig4", "--seed", "5", "--out"]).arg(d.join("c")).assert().success();
+    prrcal()
+        .arg("import")
+        .arg("--nominal")
+        .arg(repo("fixtures/nominal.ron"))
+        .arg("--assist")
+        .arg(d.join("c/assistant_points.csv"))
+        .arg("--assist-joints")
+        .arg(d.join("c/assistant_joints.csv"))
+        .arg("-o")
+        .arg(session)
+        .assert()
+        .success();
+}
