@@ -401,34 +401,17 @@ fn no_screen_of_any_example_session_has_a_cut_line_at_80x24_and_120x40() {
 /// the headless one of the same stage.
 #[test]
 fn a_whole_calibration_through_the_galil_controller_over_tcp() {
-    use std::io::BufRead;
     assert!(ensure_tmux(), "tui_e2e needs tmux (apt-get install -y tmux)");
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let (scenario, seed) = ("fig3", "11");
-    let mut ctl = Command::new(prrcal())
-        .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", scenario, "--seed", seed])
-        // The hardest tracker: every stop read at once (pre-positions too), point by point
-        // 0.5 s apart, each row written 2 s after its point was measured.
-        .args(["--time-scale", "50", "--tracker-stable-ms", "0", "--tracker-delay-ms", "2000"])
-        .args(["--tracker-spacing-ms", "500", "--assist-rounds", "4", "--tracker-log"])
-        .arg(d.join("log.csv"))
-        .args(["--max-runtime-s", "600", "--tracker-out"])
-        .arg(d.join("track.csv"))
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("simulate-controller starts");
-    let mut line = String::new();
-    std::io::BufReader::new(ctl.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let addr = line.trim().strip_prefix("listening on ").expect("the port").to_string();
-    struct Kill(std::process::Child);
-    impl Drop for Kill {
-        fn drop(&mut self) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-    let _ctl = Kill(ctl);
+    // The hardest tracker: every stop read at once (pre-positions too), point by point 0.5 s
+    // apart, each row written 2 s after its point was measured.
+    let (_ctl, addr) = galil_controller(
+        d,
+        &["--scenario", scenario, "--seed", seed, "--time-scale", "50", "--tracker-stable-ms", "0"],
+        &["--tracker-delay-ms", "2000", "--tracker-spacing-ms", "500"],
+    );
     let cmd = format!("'{}' tui s.ron --new --controller {addr} --tracker track.csv", prrcal().display());
     let t = Tmux::start(d, &cmd, 100, 30);
     let long = Duration::from_secs(300);
@@ -509,6 +492,104 @@ fn a_whole_calibration_through_the_galil_controller_over_tcp() {
     );
     assert!(tcp_um * 5.0 < nom_um, "{tcp_um} vs uncalibrated {nom_um}");
     assert!(tcp_um < 2.0 * head_um + 2.0 && tcp_as < 2.0 * head_as + 20.0, "{tcp_um} {tcp_as} vs {head_um} {head_as}");
+}
+
+/// `prrcal simulate-controller` in `d` (its tracker file `track.csv` with 4 assistant rounds,
+/// its log `log.csv`), killed when dropped; and its address.
+fn galil_controller(d: &Path, stage: &[&str], tracker: &[&str]) -> (Kill, String) {
+    use std::io::BufRead;
+    let mut ctl = Command::new(prrcal())
+        .args(["simulate-controller", "--listen", "127.0.0.1:0", "--assist-rounds", "4", "--max-runtime-s", "600"])
+        .args(stage)
+        .args(tracker)
+        .arg("--tracker-log")
+        .arg(d.join("log.csv"))
+        .arg("--tracker-out")
+        .arg(d.join("track.csv"))
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("simulate-controller starts");
+    let mut line = String::new();
+    std::io::BufReader::new(ctl.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let addr = line.trim().strip_prefix("listening on ").expect("the port").to_string();
+    (Kill(ctl), addr)
+}
+
+struct Kill(std::process::Child);
+
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// One command to the controller at `addr` on a handle of its own; the reply's data.
+fn ask(addr: &str, cmd: &str) -> String {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    s.write_all(format!("{cmd}\r").as_bytes()).unwrap();
+    let mut buf = Vec::new();
+    let mut b = [0u8; 1];
+    while s.read(&mut b).unwrap_or(0) == 1 {
+        buf.push(b[0]);
+        if buf == b":" || buf == b"?" || buf.ends_with(b"\r\n:") {
+            break;
+        }
+    }
+    String::from_utf8_lossy(&buf).trim_end_matches(':').trim().to_string()
+}
+
+/// `q` in the workbench while the Galil bench moves the stage: the move is interrupted, the
+/// axes stopped and their motors turned off before prrcal exits; the session keeps its
+/// captures.
+#[test]
+fn quitting_the_workbench_mid_move_leaves_the_galil_axes_stopped_and_off() {
+    assert!(ensure_tmux(), "tui_e2e needs tmux (apt-get install -y tmux)");
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Real time (x2): a move lasts about half a second.
+    let (_ctl, addr) = galil_controller(d, &["--time-scale", "2"], &["--tracker-stable-ms", "100"]);
+    let cmd = format!("'{}' tui s.ron --new --controller {addr} --tracker track.csv", prrcal().display());
+    let t = Tmux::start(d, &cmd, 100, 30);
+    let long = Duration::from_secs(120);
+    t.wait_for("step 1/8 Session", long);
+    let moving = || {
+        ["A", "B", "C"]
+            .iter()
+            .any(|a| ask(&addr, &format!("TS{a}")).parse::<f64>().is_ok_and(|v| (v as u32) & 0x80 != 0))
+    };
+    let t0 = Instant::now();
+    // Enter (and `t` once) until the grid moves run, then quit while an axis moves.
+    loop {
+        assert!(t0.elapsed() < Duration::from_secs(240), "never reached a grid move:\n{}", t.screen());
+        if t.screen().contains("running: grid moves") {
+            if moving() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+            continue;
+        }
+        let s = t.settle(long);
+        if s.contains("running: grid moves") {
+            continue;
+        }
+        let key = if s.contains("t take earlier rows") { "t" } else { "Enter" };
+        t.keys(&[key]);
+        let _ = t.changed_from(&s, Duration::from_secs(20));
+    }
+    let before = t.screen();
+    assert!(before.contains("step 5/8 Grid moves"), "{before}");
+    t.keys(&["q"]);
+    t.wait_for("prrcal-exited-0", long);
+    eprintln!("quit at {:.1} s, mid-move:\n{before}", t0.elapsed().as_secs_f64());
+    assert!(!moving(), "no axis moves after the workbench ended");
+    for a in ["A", "B", "C"] {
+        assert_eq!(ask(&addr, &format!("MG _MO{a}")).parse::<f64>().ok(), Some(1.0), "axis {a}'s motor is off");
+    }
+    let (ok, out) = run(d, &["replay", "s.ron", "--check"]);
+    assert!(ok, "replay --check:\n{out}");
 }
 
 /// The pane's state after prrcal ended: the shell prints whether the terminal is in
