@@ -179,9 +179,9 @@ impl Bench for GalilBench {
         let at = StopMade { q: q_read, near: stop.target };
         match pairer.pair(&pre, &at, moving_line, &|| cancel.load(Ordering::Relaxed)) {
             Ok(p) => Ok(StopCapture { q_read, pre_read, points: p.points, evidence: Some(p.evidence) }),
-            Err(e) if self.cancelled() => {
+            // Interrupted while waiting for the reading: the stage stands; make it safe.
+            Err(_) if self.cancelled() => {
                 let safety = self.make_safe().unwrap_or(Safety::MotorsOff);
-                let _ = e;
                 Err(BenchError::Stopped(Stopped { fault: super::host_moves::BenchFault::Interrupted, safety }))
             }
             Err(e) => Err(reading_error(e)),

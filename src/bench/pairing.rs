@@ -310,15 +310,6 @@ impl Pairer {
         Ok(self.from_line)
     }
 
-    /// Go on from `line` (a resumed run: the rows up to it were taken before).
-    pub fn resume_from(&mut self, line: usize) {
-        self.from_line = line;
-    }
-
-    pub fn from_line(&self) -> usize {
-        self.from_line
-    }
-
     /// The lines the file has now.
     pub fn mark(&mut self) -> Result<usize, PairingError> {
         Ok(self.file.mark()?)
