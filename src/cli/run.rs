@@ -92,9 +92,9 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 100)]
     pub settle_ms: u32,
     /// Largest distance of a tracker reading from where the model puts its point at a stop
-    /// (mm); below half the 0.15 mm between a pre-position's points and its target's
+    /// (mm); below half the 0.22 mm between a pre-position's points and its target's
     /// (docs/galil.md, "A reading belongs to one stop")
-    #[arg(long, default_value_t = 0.07)]
+    #[arg(long, default_value_t = 0.1)]
     pub pairing_tolerance_mm: f64,
 }
 

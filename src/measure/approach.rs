@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 /// workspace by a test), so that a reading of the pre-position can never be taken for the
 /// target's (docs/galil.md, "A reading belongs to one stop"). The shape (one joint 0.05 mm, the
 /// others 1.5 and 0.75 mm) is the one of those tried with the largest least separation per mm
-/// of travel; 1.5 mm at 2 mm/s costs about 0.9 s a move.
+/// of travel; the 1.5 mm leg back up at 2 mm/s takes 0.85 s where 0.05 mm took 0.1 s.
 pub const APPROACH_MM: [f64; 3] = [0.075, 1.5, 0.75];
 
 /// The least distance of any platform point (P, C1..C3) between a pre-position and its
