@@ -23,3 +23,26 @@ pub fn down_to(app: &mut crate::tui::state::App, label: &str) {
     }
     assert_eq!(app.session.form.fields[app.session.form.cursor].label, label, "no field {label} below");
 }
+
+/// Step 1 on the watched tracker file `tracker` as the bench, the session started (step 2).
+pub fn start_watched(app: &mut crate::tui::state::App, tracker: &std::path::Path) {
+    use crate::tui::action::Action;
+    use crate::tui::state::{BenchKind, Step, session_fields};
+    let act = |app: &mut crate::tui::state::App, actions: &[Action]| {
+        for a in actions {
+            crate::tui::update::update(app, a.clone());
+            crate::tui::run_jobs_inline(app);
+        }
+    };
+    act(app, &vec![Action::Up; BENCH_UP]);
+    act(app, &[Action::Right, Action::Right]);
+    assert_eq!(app.bench_kind(), BenchKind::Watched);
+    down_to(app, session_fields::WATCH);
+    act(app, &[Action::Confirm]);
+    act(app, &vec![Action::DeleteChar; "tracker.csv".len()]);
+    act(app, &tracker.display().to_string().chars().map(Action::Input).collect::<Vec<_>>());
+    act(app, &[Action::Confirm]);
+    act(app, &vec![Action::Down; BENCH_UP]);
+    act(app, &[Action::Confirm]);
+    assert_eq!(app.step, Step::WorldFrame, "{:?}", app.status);
+}

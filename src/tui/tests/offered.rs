@@ -5,7 +5,7 @@
 use crate::tui::action::Action;
 use crate::tui::keys;
 use crate::tui::run_jobs_inline;
-use crate::tui::state::{App, BenchKind, MemoryStore, RunConfig, Step, session_fields};
+use crate::tui::state::{App, MemoryStore, RunConfig, Step};
 use crate::tui::update::update;
 use crate::tui::watch;
 use std::io::Write;
@@ -23,17 +23,7 @@ fn act(app: &mut App, actions: &[Action]) {
 pub(super) fn watched_app(dir: &Path, tracker: &Path) -> App {
     let config = RunConfig { session_path: dir.join("s.ron"), move_delay: Duration::ZERO, seed: 7 };
     let mut app = App::new(config, Box::new(MemoryStore::default()));
-    act(&mut app, &vec![Action::Up; super::BENCH_UP]);
-    act(&mut app, &[Action::Right, Action::Right]);
-    assert_eq!(app.bench_kind(), BenchKind::Watched);
-    super::down_to(&mut app, session_fields::WATCH);
-    act(&mut app, &[Action::Confirm]);
-    act(&mut app, &vec![Action::DeleteChar; "tracker.csv".len()]);
-    act(&mut app, &tracker.display().to_string().chars().map(Action::Input).collect::<Vec<_>>());
-    act(&mut app, &[Action::Confirm]);
-    act(&mut app, &vec![Action::Down; super::BENCH_UP]);
-    act(&mut app, &[Action::Confirm]);
-    assert_eq!(app.step, Step::WorldFrame, "{:?}", app.status);
+    super::start_watched(&mut app, tracker);
     app
 }
 

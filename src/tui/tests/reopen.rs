@@ -333,17 +333,7 @@ fn a_resumed_watched_file_is_read_on_from_where_the_session_stopped() {
     let tracker = dir.path().join("tracker.csv");
     let mut app = App::new(config(&path), Box::new(SessionFile::create(&path).unwrap()));
     // Step 1: the watched tracker file as the bench.
-    act(&mut app, &vec![Action::Up; super::BENCH_UP]);
-    act(&mut app, &[Action::Right, Action::Right]);
-    assert_eq!(app.bench_kind(), crate::tui::state::BenchKind::Watched);
-    super::down_to(&mut app, crate::tui::state::session_fields::WATCH);
-    act(&mut app, &[Action::Confirm]);
-    act(&mut app, &vec![Action::DeleteChar; "tracker.csv".len()]);
-    act(&mut app, &tracker.display().to_string().chars().map(Action::Input).collect::<Vec<_>>());
-    act(&mut app, &[Action::Confirm]);
-    act(&mut app, &vec![Action::Down; super::BENCH_UP]);
-    act(&mut app, &[Action::Confirm]);
-    assert_eq!(app.step, Step::WorldFrame, "{:?}", app.status);
+    super::start_watched(&mut app, &tracker);
     let mut f = std::fs::File::create(&tracker).unwrap();
     writeln!(f, "label,x_mm,y_mm,z_mm\nW_cso,0,0,0\nW_csx,20,0,0").unwrap();
     let nominal = app.nominal;
