@@ -17,6 +17,9 @@ pub fn bench_words(b: &Bench) -> String {
         Bench::Manual => "manual entry of tracker readings".into(),
         Bench::TrackerFile { path, .. } => format!("tracker file {path}"),
         Bench::Imported { files } => format!("imported from {}", files.join(", ")),
+        Bench::Galil { address, revision, emscon: Some(t), .. } => {
+            format!("Galil controller at {address} ({revision}), tracker on emScon {t}")
+        }
         Bench::Galil { address, revision, .. } => format!("Galil controller at {address} ({revision})"),
     }
 }

@@ -506,9 +506,10 @@ fn bench_section(d: &mut Doc, s: &Session) {
         Bench::Manual => "numbers typed in by the operator".into(),
         Bench::TrackerFile { path, .. } => format!("tracker export file {path}"),
         Bench::Imported { files } => format!("imported files {}", files.join(", ")),
-        Bench::Galil { address, revision, tracker_file, .. } => format!(
-            "Galil controller at {address} ({revision}){}",
-            tracker_file.as_ref().map_or(String::new(), |t| format!(", tracker export file {t}"))
+        Bench::Galil { address, revision, tracker_file, emscon, .. } => format!(
+            "Galil controller at {address} ({revision}){}{}",
+            tracker_file.as_ref().map_or(String::new(), |t| format!(", tracker export file {t}")),
+            emscon.as_ref().map_or(String::new(), |t| format!(", tracker on emScon {t}"))
         ),
     };
     d.list(&[

@@ -117,7 +117,7 @@ mod tests {
             if self.miss.contains(&self.captures) {
                 return Err(BenchError::Reading { missing: true, text: format!("no reading {}", self.captures) });
             }
-            Ok(StopCapture { q_read: stop.q, pre_read: stop.q, points: Vec::new(), evidence: None })
+            Ok(StopCapture { q_read: stop.q, pre_read: stop.q, points: Vec::new(), evidence: None, stats: Vec::new() })
         }
         fn make_safe(&mut self) -> Option<Safety> {
             self.safe_calls += 1;

@@ -4,6 +4,7 @@
 //! next move connects again, and after any fault the axes are servoed and checked homed
 //! again before they move. `prrcal run` and the workbench both drive it.
 
+use super::emscon::EmsconTracker;
 use super::galil::{Axes, LinkError, LinkTimeouts};
 use super::host_moves::{HostMoves, MoveSettings, Safety, Stopped};
 use super::pairing::{Pairer, PairingError, PointModel, StopMade};
@@ -31,6 +32,10 @@ pub struct GalilBench {
     link: LinkState,
     /// Set by Ctrl-C or a signal: the move in progress stops, the axes are made safe.
     cancel: Arc<AtomicBool>,
+    /// The tracker driven over emScon (instead of a file): each point measured on request.
+    pub emscon: Option<EmsconTracker>,
+    /// Where the model puts the platform's points (the emScon tracker is pointed there).
+    model: Option<PointModel>,
 }
 
 fn reading_error(e: PairingError) -> BenchError {
@@ -57,7 +62,16 @@ impl GalilBench {
             plan: Vec::new(),
             link: LinkState { connected: false, text: format!("not connected yet to {addr}") },
             cancel: Arc::new(AtomicBool::new(false)),
+            emscon: None,
+            model: None,
         }
+    }
+
+    /// This bench with its tracker on emScon (measured on request, no file).
+    pub fn with_emscon(mut self, tracker: EmsconTracker) -> GalilBench {
+        self.pairer = None;
+        self.emscon = Some(tracker);
+        self
     }
 
     /// Open the link now (the revision is in [`GalilBench::revision`]).
@@ -137,6 +151,49 @@ impl GalilBench {
     }
 }
 
+impl GalilBench {
+    /// The stop stands: point the emScon tracker at each platform point where the model puts
+    /// it at the joints read, and measure it. A point that fails twice stops the run, the axes
+    /// made safe, as a fault of the controller does.
+    fn measure_stop(&mut self, stop: &Stop, pre_read: Joints, q_read: Joints) -> Result<StopCapture, BenchError> {
+        let Some(model) = self.model else {
+            return Err(BenchError::Reading {
+                missing: false,
+                text: "the tracker is pointed where the model puts each point, in the world frame of the W points: \
+                       measure W_cso, W_csx, W_csy (and P, C1, C2, C3 at home) first"
+                    .into(),
+            });
+        };
+        let xy = model
+            .predict(&q_read, &stop.target)
+            .map_err(|e| BenchError::Reading { missing: false, text: e.to_string() })?;
+        let tracker = self.emscon.as_mut().expect("an emScon bench");
+        let mut points = Vec::new();
+        let mut stats = Vec::new();
+        for _ in 0..stop.readings.max(1) {
+            for (k, label) in crate::measure::labels::PLATFORM_LABELS.iter().enumerate() {
+                let Some(w) = xy[k] else { continue };
+                let c = model.home.map_or([0.0; 2], |h| h[k]);
+                let at = model.world.to_tracker([w[0] + c[0], w[1] + c[1], 0.0]);
+                match tracker.measure_point(label, at) {
+                    Ok((p, s)) => {
+                        points.push(p);
+                        stats.push(s);
+                    }
+                    Err(text) => {
+                        let safety = self.make_safe().unwrap_or(Safety::MotorsOff);
+                        return Err(BenchError::Stopped(Stopped {
+                            fault: super::host_moves::BenchFault::Tracker(text),
+                            safety,
+                        }));
+                    }
+                }
+            }
+        }
+        Ok(StopCapture { q_read, pre_read, points, evidence: None, stats })
+    }
+}
+
 impl Bench for GalilBench {
     fn move_to(&mut self, q: &Joints, _expected: &Pose) -> Result<Joints, BenchError> {
         self.host_move(q, &mut |_| {})
@@ -171,14 +228,19 @@ impl Bench for GalilBench {
         });
         self.pairer = pairer;
         let q_read = moved?;
+        if self.emscon.is_some() {
+            return self.measure_stop(stop, pre_read, q_read);
+        }
         let cancel = self.cancel.clone();
         let Some(pairer) = self.pairer.as_mut() else {
-            return Ok(StopCapture { q_read, pre_read, points: Vec::new(), evidence: None });
+            return Ok(StopCapture { q_read, pre_read, points: Vec::new(), evidence: None, stats: Vec::new() });
         };
         let pre = StopMade { q: pre_read, near: stop.target };
         let at = StopMade { q: q_read, near: stop.target };
         match pairer.pair(&pre, &at, moving_line, &|| cancel.load(Ordering::Relaxed)) {
-            Ok(p) => Ok(StopCapture { q_read, pre_read, points: p.points, evidence: Some(p.evidence) }),
+            Ok(p) => {
+                Ok(StopCapture { q_read, pre_read, points: p.points, evidence: Some(p.evidence), stats: Vec::new() })
+            }
             // Interrupted while waiting for the reading: the stage stands; make it safe.
             Err(_) if self.cancelled() => {
                 let safety = self.make_safe().unwrap_or(Safety::MotorsOff);
@@ -202,6 +264,7 @@ impl Bench for GalilBench {
     }
 
     fn set_model(&mut self, model: Option<PointModel>) {
+        self.model = model;
         if let Some(p) = self.pairer.as_mut() {
             p.model = model;
         }

@@ -82,6 +82,10 @@ pub enum BenchFault {
     Program(String),
     #[error("controller: {0}")]
     Link(#[from] LinkError),
+    /// The tracker could not measure a point, twice (emScon: a broken beam, no reflector, a
+    /// busy server, a lost connection).
+    #[error("tracker: {0}")]
+    Tracker(String),
 }
 
 impl BenchFault {
@@ -97,6 +101,7 @@ impl BenchFault {
             BenchFault::Interrupted => "interrupted",
             BenchFault::Link(e) if e.is_lost() => "connection",
             BenchFault::Link(_) => "controller error",
+            BenchFault::Tracker(_) => "tracker",
         }
     }
 }

@@ -6,6 +6,7 @@
 //! simulated stage ([`crate::sim::SimStage`]) sits behind the same seam.
 
 pub mod driver;
+pub mod emscon;
 pub mod galil;
 pub mod galil_bench;
 pub mod host_moves;

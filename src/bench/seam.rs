@@ -63,6 +63,9 @@ pub struct StopCapture {
     pub pre_read: Joints,
     pub points: Vec<TrackerPoint>,
     pub evidence: Option<PairingEvidence>,
+    /// Per point, what a tracker that measures on request said of it (its standard deviations,
+    /// the air); empty for a bench that does not say.
+    pub stats: Vec<super::emscon::PointStats>,
 }
 
 /// The state of a bench's link, as the workbench's title shows it.
@@ -95,7 +98,7 @@ pub trait Bench {
                 points.push(self.measure(l)?);
             }
         }
-        Ok(StopCapture { q_read, pre_read, points, evidence: None })
+        Ok(StopCapture { q_read, pre_read, points, evidence: None, stats: Vec::new() })
     }
 
     /// Before a run: the joints it will visit (a controller checks its encoders read within

@@ -1,4 +1,5 @@
-//! `prrcal run --controller ADDR[:PORT] --plan JOINTS.csv [--tracker FILE] --session S.ron`:
+//! `prrcal run --controller ADDR[:PORT] --plan JOINTS.csv [--tracker FILE | --tracker
+//! emscon:HOST[:PORT]] --session S.ron`:
 //! the bench without the workbench. Commands every move of the plan on a Galil controller
 //! (host-driven, [`prrcal::bench::host_moves`]), reads the encoders, pairs each move with the
 //! tracker's reading when a tracker file is given, and records each capture into the
@@ -12,6 +13,7 @@
 use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+use prrcal::bench::emscon::{EmsconSettings, EmsconTracker};
 use prrcal::bench::galil::{Axes, LinkTimeouts, parse_address};
 use prrcal::bench::{
     Bench as _, GalilBench, MoveSettings, PairingEvidence, PairingRule, PointModel, RunEnd, Stop, StopCapture,
@@ -49,9 +51,14 @@ pub struct RunArgs {
     #[arg(long)]
     pub plan: PathBuf,
     /// The tracker's export file, to which it appends its readings of P, C1, C2, C3 after each
-    /// move; without it the joints are recorded and the moves await their readings
+    /// move, or `emscon:HOST[:PORT]`: a Leica tracker's emScon server (port 700), which prrcal
+    /// points at each point and measures after the stop settled; without it the joints are
+    /// recorded and the moves await their readings
     #[arg(long)]
     pub tracker: Option<PathBuf>,
+    /// emScon: how long the tracker measures one point (ms, stationary mode)
+    #[arg(long, default_value_t = 1000)]
+    pub emscon_meas_time_ms: i32,
     /// The session to record into: continued when it exists, else started
     #[arg(long)]
     pub session: PathBuf,
@@ -121,6 +128,26 @@ pub fn run(a: &RunArgs) -> Result<()> {
         ..PairingRule::default()
     };
     rule.check().map_err(|e| BadInput(format!("--pairing-tolerance-mm: {e}")))?;
+    let emscon =
+        match a.tracker.as_ref().and_then(|t| prrcal::bench::emscon::parse_tracker_address(&t.to_string_lossy())) {
+            Some(Ok(addr)) => Some(addr),
+            Some(Err(e)) => return Err(BadInput(format!("--tracker {e}")).into()),
+            None => None,
+        };
+    if a.program && emscon.is_some() {
+        return Err(BadInput(
+            "--program with an emScon tracker: the controller's program runs the moves, prrcal measures at each of \
+             its waits only with a tracker file; run host-driven (without --program)"
+                .into(),
+        )
+        .into());
+    }
+    if emscon.is_some() && a.emscon_meas_time_ms <= 0 {
+        return Err(
+            BadInput(format!("--emscon-meas-time-ms {}: expected a positive time", a.emscon_meas_time_ms)).into()
+        );
+    }
+    let tracker_file = if emscon.is_some() { None } else { a.tracker.clone() };
     let rows = read_plan_rows(&a.plan)?;
     let plan: Vec<(Pose, Joints)> = rows.iter().map(|r| (r.target, r.q)).collect();
     let validation = a.phase == RunPhase::Validation;
@@ -147,10 +174,11 @@ pub fn run(a: &RunArgs) -> Result<()> {
             let bench = Bench::Galil {
                 address: addr.to_string(),
                 revision: String::new(),
-                tracker_file: a.tracker.as_ref().map(|p| p.display().to_string()),
+                tracker_file: tracker_file.as_ref().map(|p| p.display().to_string()),
                 axes: axes.text(),
                 counts_per_mm: a.counts_per_mm,
                 rows_read: 0,
+                emscon: emscon.map(|a| a.to_string()),
             };
             (None, Session::new(stage, bench, a.tracker_um, "", Timestamp::now()))
         }
@@ -227,7 +255,32 @@ pub fn run(a: &RunArgs) -> Result<()> {
         ..MoveSettings::default()
     };
     let timeouts = LinkTimeouts { reply: Duration::from_millis(a.reply_timeout_ms), ..LinkTimeouts::default() };
-    let mut bench = GalilBench::new(addr, axes, settings, timeouts, a.tracker.as_ref().map(|p| TrackerFile::new(p)));
+    let mut bench = GalilBench::new(addr, axes, settings, timeouts, tracker_file.as_ref().map(|p| TrackerFile::new(p)));
+    if let Some(t) = emscon {
+        let settings = EmsconSettings { meas_time_ms: a.emscon_meas_time_ms, ..EmsconSettings::default() };
+        let mut tracker = EmsconTracker::new(t, settings);
+        let info = tracker.connect().with_context(|| format!("connecting to the tracker's emScon server at {t}"))?;
+        let text = format!("{t}: {}", info.text());
+        println!("tracker on emScon at {text}{}", if info.initialized_here { " (initialised now)" } else { "" });
+        // The bench's tracker: in a Galil session its own field; in one started otherwise (the
+        // assistant points imported) a line of its notes, for the moves of this run.
+        match &mut session.bench {
+            Bench::Galil { emscon, .. } => *emscon = Some(text),
+            _ => {
+                let line = format!(
+                    "{kind} moves measured by the tracker on emScon at {text}, moved by the controller at {addr}",
+                    kind = if validation { "validation" } else { "grid" }
+                );
+                if !session.notes.lines().any(|l| l == line) {
+                    if !session.notes.is_empty() && !session.notes.ends_with('\n') {
+                        session.notes.push('\n');
+                    }
+                    session.notes.push_str(&line);
+                }
+            }
+        }
+        bench = bench.with_emscon(tracker);
+    }
     let moves = bench.connect().context("connecting to the controller")?;
     println!(
         "controller at {addr}: {} (commands on {}, messages on {}); chains 1, 2, 3 on axes {}, {} counts/mm",
@@ -287,7 +340,11 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 stop.target,
                 cap.q_read,
                 settle.join(" "),
-                cap.evidence.as_ref().map_or(" (no tracker)".to_string(), evidence_words)
+                match (&cap.evidence, cap.stats.is_empty()) {
+                    (Some(e), _) => evidence_words(e),
+                    (None, false) => stats_words(&cap.stats),
+                    (None, true) => " (no tracker)".to_string(),
+                }
             );
             Ok(())
         },
@@ -300,6 +357,12 @@ pub fn run(a: &RunArgs) -> Result<()> {
         },
         &|| cancel.load(std::sync::atomic::Ordering::Relaxed),
     );
+    if let Some(t) = bench.emscon.as_ref() {
+        println!(
+            "the tracker measured {} points over emScon ({} measured again after a failure)",
+            t.measured, t.remeasured
+        );
+    }
     match end {
         RunEnd::Done => {
             finished(
@@ -327,6 +390,16 @@ fn evidence_words(e: &PairingEvidence) -> String {
     format!(
         ", tracker lines {:?} (within {off:.0} um of this stop, {other:.0} um or more from any other{dropped})",
         e.lines
+    )
+}
+
+/// An emScon capture in a few words: the points' largest standard deviation and the air.
+fn stats_words(s: &[prrcal::bench::emscon::PointStats]) -> String {
+    let sd = s.iter().flat_map(|p| p.std_um).fold(0.0, f64::max);
+    let t = s.iter().map(|p| p.temperature_c).sum::<f64>() / s.len().max(1) as f64;
+    format!(
+        ", measured by the tracker (emScon) after the stop settled: {} points, std up to {sd:.1} um, {t:.2} C",
+        s.len()
     )
 }
 
@@ -398,6 +471,7 @@ fn record(
     if let Some(c) = list.last_mut() {
         c.commanded_mm = Some(commanded.0);
         c.pairing = cap.evidence.clone();
+        c.point_stats = cap.stats.clone();
     }
     refresh_results(session);
     store.save(session).with_context(|| format!("saving into {}", path.display()))?;
@@ -473,7 +547,13 @@ fn run_program(
                 failed_at = k;
                 let read = Joints(counts.map(|c| c as f64 / cpm));
                 if pairer.is_none() {
-                    let cap = StopCapture { q_read: read, pre_read: read, points: Vec::new(), evidence: None };
+                    let cap = StopCapture {
+                        q_read: read,
+                        pre_read: read,
+                        points: Vec::new(),
+                        evidence: None,
+                        stats: Vec::new(),
+                    };
                     record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
                     println!("move {}/{total} {target}: joints read {read} (no tracker)", k + 1);
                     failed_at = k + 1;
@@ -496,7 +576,13 @@ fn run_program(
                 let got = p
                     .pair(&StopMade { q: pre, near: target }, &StopMade { q: read, near: target }, None, &cancelled)
                     .map_err(|e| format!("tracker: {e}"))?;
-                let cap = StopCapture { q_read: read, pre_read: pre, points: got.points, evidence: Some(got.evidence) };
+                let cap = StopCapture {
+                    q_read: read,
+                    pre_read: pre,
+                    points: got.points,
+                    evidence: Some(got.evidence),
+                    stats: Vec::new(),
+                };
                 record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
                 println!(
                     "move {}/{total} {target}: joints read {read}{}",

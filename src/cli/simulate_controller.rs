@@ -5,6 +5,7 @@ use super::error::BadInput;
 use super::simulate::ScenarioArg;
 use anyhow::{Context, Result};
 use clap::Args;
+use prrcal::sim::controller::emscon::{EmsconConfig, EmsconFault};
 use prrcal::sim::controller::{ControllerConfig, ControllerError, Fault, SimController, TrackerBehaviour};
 use std::io::Write;
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -82,6 +83,18 @@ pub struct SimulateControllerArgs {
     /// handle A-H, as another client may have left the controller
     #[arg(long, default_value_t = 'S')]
     pub cf_at_start: char,
+    /// Serve the stage's tracker as Leica's emScon server too, at ADDR:PORT (printed as
+    /// `emscon listening on ADDR:PORT`): measured on request, as `prrcal run --tracker
+    /// emscon:ADDR:PORT` asks
+    #[arg(long)]
+    pub emscon_listen: Option<String>,
+    /// A fault of the emScon tracker KIND@N at its Nth measurement (beam, busy, slow, drop,
+    /// malformed); repeatable
+    #[arg(long = "emscon-fault")]
+    pub emscon_faults: Vec<EmsconFault>,
+    /// The emScon tracker's simulated time to slew the beam to a point (ms)
+    #[arg(long, default_value_t = 300.0)]
+    pub emscon_slew_ms: f64,
 }
 
 /// ADDR:PORT, a name resolved to its first address (`localhost:0`).
@@ -116,6 +129,23 @@ pub fn run(a: &SimulateControllerArgs) -> Result<()> {
     cfg.slow_ms = a.slow_ms;
     cfg.max_runtime = Duration::from_secs(a.max_runtime_s);
     cfg.cf_at_start = a.cf_at_start.to_ascii_uppercase();
+    if let Some(l) = &a.emscon_listen {
+        let listen = listen_addr(l).map_err(|e| BadInput(format!("--emscon-listen: {e}")))?;
+        if !a.allow_remote && !listen.ip().is_loopback() {
+            return Err(
+                BadInput(format!("--emscon-listen {listen} is not loopback; give --allow-remote to serve it")).into()
+            );
+        }
+        if !(a.emscon_slew_ms.is_finite() && a.emscon_slew_ms >= 0.0) {
+            return Err(BadInput(format!("--emscon-slew-ms {}: expected 0 or more", a.emscon_slew_ms)).into());
+        }
+        cfg.emscon = Some(EmsconConfig {
+            faults: a.emscon_faults.clone(),
+            slew_ms: a.emscon_slew_ms,
+            slow_ms: a.slow_ms,
+            ..EmsconConfig::new(listen)
+        });
+    }
     let mut ctl = match SimController::start(cfg) {
         Ok(c) => c,
         Err(e) if e.is_input_fault() => return Err(BadInput(e.to_string()).into()),
@@ -130,6 +160,9 @@ pub fn run(a: &SimulateControllerArgs) -> Result<()> {
     }
     let mut out = std::io::stdout();
     writeln!(out, "listening on {}", ctl.local_addr())?;
+    if let Some(e) = ctl.emscon_addr() {
+        writeln!(out, "emscon listening on {e}")?;
+    }
     out.flush()?;
     let faults: Vec<String> = a.faults.iter().map(ToString::to_string).collect();
     eprintln!(

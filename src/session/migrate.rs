@@ -99,6 +99,7 @@ impl SessionV1 {
                     commanded_mm: None,
                     commanded_with: None,
                     pairing: None,
+                    point_stats: Vec::new(),
                 })
                 .collect()
         };

@@ -88,6 +88,10 @@ pub enum Bench {
         /// through it): a resumed session reads on from there.
         #[serde(default, skip_serializing_if = "is_zero")]
         rows_read: u64,
+        /// The tracker driven over emScon instead of a file: its address and what its server
+        /// said of itself (software, emScon version, serial number).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        emscon: Option<String>,
     },
 }
 
@@ -228,6 +232,10 @@ pub struct PoseCapture {
     /// stop's distance (docs/galil.md, "A reading belongs to one stop").
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pairing: Option<crate::bench::PairingEvidence>,
+    /// Per point, what a tracker measuring on request (emScon) said of it: its standard
+    /// deviations, the air's temperature, pressure and humidity, the time.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub point_stats: Vec<crate::bench::emscon::PointStats>,
 }
 
 /// One stop of an ISO 9283 test: a pose of the test, in a cycle, approached from one side.
@@ -648,6 +656,7 @@ impl Session {
             commanded_mm: None,
             commanded_with: None,
             pairing: None,
+            point_stats: Vec::new(),
         }
     }
 

@@ -71,6 +71,7 @@ pub fn capture(seq: u64) -> Capture {
             commanded_mm: None,
             commanded_with: None,
             pairing: None,
+            point_stats: Vec::new(),
         }),
         _ => {
             let pts = ["P", "C1", "C2", "C3"]
@@ -92,6 +93,7 @@ pub fn capture(seq: u64) -> Capture {
                 commanded_mm: None,
                 commanded_with: None,
                 pairing: None,
+                point_stats: Vec::new(),
             })
         }
     }

@@ -33,6 +33,9 @@ pub struct BenchPlant {
     counts: [i64; 3],
     /// The tracker's noise is drawn per stop and label from this.
     noise_seed: u64,
+    tracker_sd_mm: f64,
+    /// Readings over emScon per stop (encoders) and label.
+    reads: std::collections::HashMap<([i64; 3], String), usize>,
     notes: Vec<String>,
 }
 
@@ -70,6 +73,8 @@ impl BenchPlant {
             tracker_error: None,
             counts: [encoders[0], encoders[1], encoders[2]],
             noise_seed: stream_seed(cfg.seed, 104),
+            tracker_sd_mm: cfg.tracker_um * 1e-3,
+            reads: std::collections::HashMap::new(),
             notes: Vec::new(),
         };
         for _ in 0..cfg.assist_rounds {
@@ -117,6 +122,42 @@ impl BenchPlant {
             Some(t) => t.append(pts),
             None => Ok(()),
         }
+    }
+
+    /// Every reflector nest the tracker can find now, tracker frame, noise-free: the fixed W
+    /// and assistant nests, the platform's P, C1, C2, C3 where the stage stands.
+    pub fn reflector_nests(&self) -> Vec<(String, [f64; 3])> {
+        assistant_labels()
+            .into_iter()
+            .filter_map(|l| self.stage.world_point(&l).map(|w| (l, self.stage.to_tracker(w))))
+            .collect()
+    }
+
+    /// A reading of `label` where the stage stands (tracker frame, mm), and the noise's
+    /// standard deviation. A platform point's noise is the file tracker's for the same stop
+    /// (its encoders, how many times the point was read at them, the label): the same stop
+    /// reads the same whether the tracker writes a file or is asked over emScon, so
+    /// calibrations through either link compare bit for bit.
+    pub fn reflector_reading(&mut self, label: &str) -> Option<([f64; 3], f64)> {
+        let visit = self.reads.entry((self.counts, label.to_string())).or_insert(0);
+        *visit += 1;
+        let visit = *visit as u64;
+        let key = match PLATFORM_LABELS.iter().position(|p| *p == label) {
+            Some(k) => {
+                let mut key = stream_seed(self.noise_seed, visit | ((k as u64) << 32));
+                for v in self.counts {
+                    key = stream_seed(key, v as u64);
+                }
+                key
+            }
+            None => {
+                let k = assistant_labels().iter().position(|p| p == label)? as u64;
+                stream_seed(stream_seed(self.noise_seed, 1 << 63), visit | (k << 32))
+            }
+        };
+        self.stage.set_noise_seed(key);
+        let p = self.stage.measure(label).ok()?;
+        Some(([p.x_mm, p.y_mm, p.z_mm], self.tracker_sd_mm))
     }
 
     /// The servo's settle error for axis `k` commanded to `commanded` counts: drawn from the

@@ -41,6 +41,8 @@ pub struct ControllerConfig {
     /// Where `CF` points at start: `S` (the serial port, the power-up default) or a handle
     /// A-H, as a controller another client (or an earlier run) left routed to a handle.
     pub cf_at_start: char,
+    /// Serve the tracker over emScon too, on the same stage.
+    pub emscon: Option<super::emscon::EmsconConfig>,
 }
 
 impl ControllerConfig {
@@ -62,6 +64,7 @@ impl ControllerConfig {
             slow_ms: 3_000,
             max_runtime: Duration::from_secs(3_600),
             cf_at_start: 'S',
+            emscon: None,
         }
     }
 

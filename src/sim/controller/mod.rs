@@ -18,6 +18,7 @@ pub mod bench_plant;
 pub mod codes;
 pub mod config;
 pub mod dmc;
+pub mod emscon;
 pub mod emu;
 pub mod expr;
 pub mod fault;
@@ -83,6 +84,24 @@ pub struct SimController {
     revision: String,
     shared: Arc<Shared<BenchPlant>>,
     threads: Vec<JoinHandle<()>>,
+    /// The tracker served over emScon on the same stage, when asked for.
+    emscon: Option<emscon::EmsconServer>,
+}
+
+/// The emulator's stage as the emScon tracker sees it.
+impl emscon::Reflectors for Shared<BenchPlant> {
+    fn nests(&self) -> Vec<(String, [f64; 3])> {
+        self.controller().plant().reflector_nests()
+    }
+    fn read(&self, label: &str) -> Option<([f64; 3], f64)> {
+        self.controller().plant_mut().reflector_reading(label)
+    }
+    fn now_ms(&self) -> f64 {
+        self.sim_now_ms()
+    }
+    fn time_scale(&self) -> f64 {
+        self.scale()
+    }
 }
 
 impl SimController {
@@ -104,12 +123,24 @@ impl SimController {
         let shared = Shared::new(dmc, cfg.time_scale, cfg.slow_ms);
         let threads = server::start(listener, shared.clone(), Instant::now() + cfg.max_runtime)
             .map_err(ControllerError::Thread)?;
-        Ok(SimController { addr, revision, shared, threads })
+        let emscon = match &cfg.emscon {
+            Some(e) => Some(
+                emscon::EmsconServer::start(e.clone(), shared.clone())
+                    .map_err(|source| ControllerError::Listen { addr: e.listen, source })?,
+            ),
+            None => None,
+        };
+        Ok(SimController { addr, revision, shared, threads, emscon })
     }
 
     /// Where it listens (the port chosen for port 0).
     pub fn local_addr(&self) -> SocketAddr {
         self.addr
+    }
+
+    /// Where the emScon tracker listens, when it was asked for.
+    pub fn emscon_addr(&self) -> Option<SocketAddr> {
+        self.emscon.as_ref().map(emscon::EmsconServer::local_addr)
     }
 
     /// `^R^V`'s answer.
@@ -163,6 +194,9 @@ impl SimController {
 
     /// Stop serving: every connection closed, every thread joined.
     pub fn stop(&mut self) {
+        if let Some(e) = self.emscon.as_mut() {
+            e.stop();
+        }
         self.shared.stop.store(true, Ordering::Relaxed);
         for t in self.threads.drain(..) {
             let _ = t.join();

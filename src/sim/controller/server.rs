@@ -60,6 +60,11 @@ impl<P: Plant + Send + 'static> Shared<P> {
         })
     }
 
+    /// How many times faster than real time the simulation runs.
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
     /// Simulated time now (ms).
     pub fn sim_now_ms(&self) -> f64 {
         self.start.elapsed().as_secs_f64() * 1e3 * self.scale

@@ -1,0 +1,269 @@
+//! The tracker driven over Leica's emScon TPI, as the real binary runs it: `prrcal run
+//! --tracker emscon:ADDR` against `prrcal simulate-controller --emscon-listen`, the controller
+//! and the tracker over TCP on loopback. Each point is measured after its stop settled, so
+//! each capture is its own stop's reading by construction; the data show it (every point
+//! within 0.1 mm of where the model puts it at the joints read, while the pre-position puts
+//! every point 0.22 mm or more away). A broken beam is measured again once; twice in a row it
+//! is a named fault, with every capture before it kept and the motors off.
+
+mod common;
+
+use common::prrcal;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+/// The simulated controller with its emScon tracker, killed when dropped.
+struct Bench {
+    child: Child,
+    controller: String,
+    tracker: String,
+}
+
+impl Bench {
+    fn start(extra: &[&str]) -> Bench {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_prrcal"))
+            .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", "fig4", "--seed", "5"])
+            .args(["--time-scale", "50", "--max-runtime-s", "300", "--emscon-listen", "127.0.0.1:0"])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("simulate-controller starts");
+        let mut out = BufReader::new(child.stdout.take().unwrap());
+        let mut line = String::new();
+        out.read_line(&mut line).unwrap();
+        let controller = line.trim().strip_prefix("listening on ").expect("controller address").to_string();
+        line.clear();
+        out.read_line(&mut line).unwrap();
+        let tracker = line.trim().strip_prefix("emscon listening on ").expect("emscon address").to_string();
+        Bench { child, controller, tracker }
+    }
+
+    fn ask(&self, cmd: &str) -> String {
+        let mut s = TcpStream::connect(&self.controller).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        s.write_all(format!("{cmd}\r").as_bytes()).unwrap();
+        let mut buf = Vec::new();
+        let mut b = [0u8; 1];
+        while s.read(&mut b).unwrap() == 1 {
+            buf.push(b[0]);
+            if buf == b":" || buf == b"?" || buf.ends_with(b"\r\n:") {
+                break;
+            }
+        }
+        String::from_utf8_lossy(&buf).trim_end_matches(':').trim().to_string()
+    }
+
+    fn motors_off(&self) -> bool {
+        ["A", "B", "C"].iter().all(|a| self.ask(&format!("MG _MO{a}")).parse::<f64>() == Ok(1.0))
+    }
+
+    fn run(&self, plan: &Path, session: &Path) -> assert_cmd::Command {
+        let mut c = prrcal();
+        c.args(["run", "--controller", &self.controller, "--plan"])
+            .arg(plan)
+            .args(["--tracker", &format!("emscon:{}", self.tracker), "--session"])
+            .arg(session);
+        c
+    }
+}
+
+impl Drop for Bench {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn bench_session(d: &Path) -> (PathBuf, PathBuf) {
+    let s = d.join("s.ron");
+    common::assisted_session(d, &s);
+    let plan = d.join("plan.csv");
+    prrcal().args(["plan", "-o"]).arg(&plan).assert().success();
+    (s, plan)
+}
+
+/// Every capture's points against where the model puts them at the capture's own joints and
+/// at its pre-position's: the largest distance from its own stop, the smallest from the
+/// pre-position (mm).
+fn own_and_other(session: &Path) -> (usize, f64, f64) {
+    use prrcal::measure::approach::Approach;
+    use prrcal::model::Joints;
+    let s = prrcal::session::read_session(session).unwrap();
+    let params = s.stage.params(session).unwrap();
+    let assist: Vec<_> = s.captures.assist_points.iter().map(|c| c.point.clone()).collect();
+    let model =
+        prrcal::bench::PointModel::from_assist(params, &assist, prrcal::session::pairing_check::assist_joints(&s))
+            .unwrap();
+    let (mut own, mut other) = (0.0f64, f64::INFINITY);
+    for g in &s.captures.grid {
+        let prrcal::session::Measured::Points(pts) = &g.measured else { panic!("{g:?}") };
+        assert_eq!(pts.len(), 4);
+        assert_eq!(g.point_stats.len(), 4, "each point with its standard deviations and the air");
+        assert!(g.pairing.is_none(), "nothing was paired: the tracker measured on request");
+        let target = g.target.into();
+        let q = Joints(g.q_mm);
+        let at = model.predict(&q, &target).unwrap();
+        let pre = model.predict(&Approach::FromBelow.pre_position(&q), &target).unwrap();
+        for (k, p) in pts.iter().enumerate() {
+            let w = model.world_xy(p);
+            let d = |m: [f64; 2]| ((w[0] - m[0]).powi(2) + (w[1] - m[1]).powi(2)).sqrt();
+            own = own.max(d(at[k].unwrap()));
+            other = other.min(d(pre[k].unwrap()));
+        }
+        for st in &g.point_stats {
+            assert!(st.std_um.iter().all(|v| *v > 0.0 && *v < 50.0) && st.temperature_c > 15.0, "{st:?}");
+        }
+    }
+    (s.captures.grid.len(), own, other)
+}
+
+fn r10(d: &Path, params: &Path) -> (f64, f64) {
+    let out = prrcal()
+        .args(["evaluate", "--format", "csv", "--params"])
+        .arg(params)
+        .arg("--truth")
+        .arg(d.join("c/truth.csv"))
+        .assert()
+        .success();
+    let t = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    let row: Vec<String> = t
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
+        .find(|c| c.len() > 6 && c[0].starts_with("r10") && c[1] == "calibrated")
+        .unwrap_or_else(|| panic!("no r10 row:\n{t}"));
+    (row[4].parse().unwrap(), row[6].parse().unwrap())
+}
+
+#[test]
+fn a_calibration_over_both_links_measures_each_stop_itself_and_calibrates_against_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (s, plan) = bench_session(d);
+    let b = Bench::start(&[]);
+    let out = b.run(&plan, &s).assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(text.contains("tracker on emScon at") && text.contains("prrcal simulated AT901"), "{text}");
+    assert!(text.contains("move 49/49") && text.contains("measured by the tracker (emScon)"), "{text}");
+    let (n, own, other) = own_and_other(&s);
+    eprintln!(
+        "49 stops: each point within {:.1} um of its own stop, {:.0} um or more from its pre-position",
+        own * 1e3,
+        other * 1e3
+    );
+    assert_eq!(n, 49);
+    assert!(own < 0.1 && other > 0.15, "own {own} mm, pre-position {other} mm");
+    // What the server said of itself, kept with the session (its bench was the import's: in
+    // its notes).
+    assert!(text.contains("tracker serial 390117"), "{text}");
+    let notes = prrcal::session::read_session(&s).unwrap().notes;
+    assert!(
+        notes.contains("grid moves measured by the tracker on emScon at") && notes.contains("serial 390117"),
+        "{notes}"
+    );
+    prrcal().arg("replay").arg(&s).arg("--check").assert().success();
+    prrcal().arg("replay").arg(&s).arg("--export").arg(d.join("p.csv")).assert().success();
+    prrcal()
+        .arg("calibrate")
+        .args(common::campaign_args(&d.join("c"), None))
+        .arg("--export")
+        .arg(d.join("inproc.csv"))
+        .assert()
+        .success();
+    let (um, arcsec) = r10(d, &d.join("p.csv"));
+    let (in_um, in_as) = r10(d, &d.join("inproc.csv"));
+    // The same stage read through the tracker's export file instead (its noise is the stop's,
+    // whichever link reads it): the same readings, the same calibration.
+    let file_session = d.join("file.ron");
+    common::assisted_session(d, &file_session);
+    let tracker = d.join("t.csv");
+    let mut file_bench = Command::new(env!("CARGO_BIN_EXE_prrcal"))
+        .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", "fig4", "--seed", "5"])
+        .args(["--time-scale", "50", "--max-runtime-s", "300", "--tracker-stable-ms", "2500", "--tracker-out"])
+        .arg(&tracker)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(file_bench.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let addr = line.trim().strip_prefix("listening on ").unwrap().to_string();
+    prrcal()
+        .args(["run", "--controller", &addr, "--plan"])
+        .arg(&plan)
+        .arg("--tracker")
+        .arg(&tracker)
+        .arg("--session")
+        .arg(&file_session)
+        .assert()
+        .success();
+    let _ = file_bench.kill();
+    let _ = file_bench.wait();
+    prrcal().arg("replay").arg(&file_session).arg("--export").arg(d.join("pf.csv")).assert().success();
+    let (f_um, f_as) = r10(d, &d.join("pf.csv"));
+    eprintln!(
+        "r10 RMS true after: emScon over TCP {um:.3} um {arcsec:.2} arcsec; the tracker file over TCP {f_um:.3} um \
+         {f_as:.2} arcsec; in process {in_um:.3} um {in_as:.2} arcsec"
+    );
+    assert!((um - f_um).abs() < 1e-9 && (arcsec - f_as).abs() < 1e-9, "{um} {arcsec} vs the file's {f_um} {f_as}");
+    assert!(um < 2.0 * in_um + 0.5 && arcsec < 2.0 * in_as + 5.0, "{um} {arcsec} vs {in_um} {in_as}");
+}
+
+#[test]
+fn a_broken_beam_is_measured_again_once_and_twice_in_a_row_stops_the_run_safe() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (s0, plan) = bench_session(d);
+    // Measurement 40 is stop 10's C3: measured again (41), the run completes.
+    let s = d.join("once.ron");
+    std::fs::copy(&s0, &s).unwrap();
+    let b = Bench::start(&["--emscon-fault", "beam@40"]);
+    let out = b.run(&plan, &s).assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(text.contains("1 measured again"), "{text}");
+    assert_eq!(own_and_other(&s).0, 49);
+    drop(b);
+    // Measurements 41 and 42 (stop 11's P and its measuring again): a named fault at move 11,
+    // the 10 captures before it kept, the motors off; the same command resumes.
+    let s = d.join("twice.ron");
+    std::fs::copy(&s0, &s).unwrap();
+    let b = Bench::start(&["--emscon-fault", "beam@41", "--emscon-fault", "beam@42"]);
+    let out = b.run(&plan, &s).assert().code(3);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(err.contains("move 11 of 49") && err.contains("tracker: P: ES_C_StartMeasurement failed"), "{err}");
+    assert!(err.contains("ES_RS_NoStationaryResult") && err.contains("motors off"), "{err}");
+    assert_eq!(prrcal::session::read_session(&s).unwrap().captures.grid.len(), 10);
+    assert!(b.motors_off());
+    b.run(&plan, &s).assert().success().stdout(predicates::str::contains("resuming"));
+    assert_eq!(own_and_other(&s).0, 49);
+}
+
+#[test]
+fn a_tracker_that_is_not_there_or_held_by_another_client_is_said_plainly() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (s, plan) = bench_session(d);
+    let b = Bench::start(&[]);
+    // Another client holds the tracker.
+    let _holder = prrcal::bench::emscon::EmsconLink::connect(
+        b.tracker.parse().unwrap(),
+        prrcal::bench::emscon::EmsconSettings::default(),
+    )
+    .unwrap();
+    let out = b.run(&plan, &s).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(err.contains("another program holds the tracker"), "{err}");
+    let before = std::fs::read(&s).unwrap();
+    // Nothing listens there.
+    prrcal()
+        .args(["run", "--controller", &b.controller, "--plan"])
+        .arg(&plan)
+        .args(["--tracker", "emscon:127.0.0.1:1", "--session"])
+        .arg(&s)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("cannot connect to the emScon server at 127.0.0.1:1"));
+    assert_eq!(std::fs::read(&s).unwrap(), before, "the session is left as it was");
+}
