@@ -494,6 +494,89 @@ fn a_whole_calibration_through_the_galil_controller_over_tcp() {
     assert!(tcp_um < 2.0 * head_um + 2.0 && tcp_as < 2.0 * head_as + 20.0, "{tcp_um} {tcp_as} vs {head_um} {head_as}");
 }
 
+/// The workbench on the Galil controller with the tracker on emScon: the W and assistant
+/// points come through the tracker's file (measured before the session), every grid and
+/// validation stop is measured by prrcal over emScon after it settled. Enter alone (and `t`
+/// once) walks it to the exports; each capture keeps its points' standard deviations and the
+/// air, and the session names the tracker.
+#[test]
+fn a_whole_calibration_through_the_galil_controller_and_the_emscon_tracker() {
+    assert!(ensure_tmux(), "tui_e2e needs tmux (apt-get install -y tmux)");
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // The file's tracker never takes a stop (its stability time is longer than the run):
+    // the file holds the assistant rounds only.
+    let (_ctl, addr, emscon) = galil_and_emscon(
+        d,
+        &["--scenario", "fig3", "--seed", "11", "--time-scale", "50", "--tracker-stable-ms", "1e9"],
+    );
+    let cmd =
+        format!("'{}' tui s.ron --new --controller {addr} --tracker track.csv --emscon {emscon}", prrcal().display());
+    let t = Tmux::start(d, &cmd, 100, 30);
+    let long = Duration::from_secs(300);
+    t.wait_for("step 1/8 Session", long);
+    let t0 = Instant::now();
+    let mut presses = 0;
+    let exported = || d.join("s.params.csv").exists();
+    while !exported() && presses < 30 {
+        let before = t.settle(long);
+        if std::env::var("PRRCAL_E2E_SHOW").is_ok() {
+            eprintln!("--- before Enter #{}:\n{before}", presses + 1);
+        }
+        let key = if before.contains("t take earlier rows") { "t" } else { "Enter" };
+        t.keys(&[key]);
+        presses += 1;
+        assert!(t.changed_from(&before, Duration::from_secs(20)), "{key} #{presses} did nothing:\n{before}");
+        t.settle(long);
+    }
+    let s = t.settle(long);
+    eprintln!("Galil bench with the emScon tracker in tmux: {presses} presses, {:.1} s", t0.elapsed().as_secs_f64());
+    assert!(exported(), "no export after {presses} presses:\n{s}");
+    assert!(s.contains("Galil controller connected"), "{s}");
+    // Step 1 shows the tracker's link beside the controller's.
+    t.keys(&["1"]);
+    t.wait_for("emScon tracker at", long);
+    t.keys(&["q"]);
+    t.wait_for("prrcal-exited-0", long);
+    drop(t);
+    let session = prrcal::session::read_session(&d.join("s.ron")).unwrap();
+    assert_eq!(session.captures.grid.len(), 49);
+    for c in session.captures.grid.iter().chain(&session.captures.validation) {
+        assert_eq!(c.point_stats.len(), 4, "each point measured over emScon: {c:?}");
+        assert!(c.pairing.is_none(), "nothing paired from the file");
+    }
+    assert!(!session.captures.validation.is_empty());
+    let prrcal::session::Bench::Galil { emscon: Some(named), .. } = &session.bench else {
+        panic!("{:?}", session.bench)
+    };
+    assert!(named.contains(&emscon) && named.contains("serial 390117"), "{named}");
+    let (ok, out) = run(d, &["replay", "s.ron", "--check"]);
+    assert!(ok, "replay --check:\n{out}");
+}
+
+/// `prrcal simulate-controller` with its emScon tracker in `d` (the tracker file `track.csv`
+/// with 4 assistant rounds), killed when dropped; the controller's and the tracker's addresses.
+fn galil_and_emscon(d: &Path, stage: &[&str]) -> (Kill, String, String) {
+    use std::io::BufRead;
+    let mut ctl = Command::new(prrcal())
+        .args(["simulate-controller", "--listen", "127.0.0.1:0", "--assist-rounds", "4", "--max-runtime-s", "600"])
+        .args(["--emscon-listen", "127.0.0.1:0"])
+        .args(stage)
+        .arg("--tracker-out")
+        .arg(d.join("track.csv"))
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("simulate-controller starts");
+    let mut out = std::io::BufReader::new(ctl.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line).unwrap();
+    let addr = line.trim().strip_prefix("listening on ").expect("the port").to_string();
+    line.clear();
+    out.read_line(&mut line).unwrap();
+    let emscon = line.trim().strip_prefix("emscon listening on ").expect("the emScon port").to_string();
+    (Kill(ctl), addr, emscon)
+}
+
 /// `prrcal simulate-controller` in `d` (its tracker file `track.csv` with 4 assistant rounds,
 /// its log `log.csv`), killed when dropped; and its address.
 fn galil_controller(d: &Path, stage: &[&str], tracker: &[&str]) -> (Kill, String) {

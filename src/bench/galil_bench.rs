@@ -300,6 +300,13 @@ impl Bench for GalilBench {
     }
 
     fn link(&self) -> Option<LinkState> {
-        Some(self.link.clone())
+        let mut l = self.link.clone();
+        if let Some(t) = &self.emscon {
+            l.text.push_str(&match &t.info {
+                Some(_) => format!("; emScon tracker at {}", t.addr()),
+                None => format!("; emScon tracker at {} not connected", t.addr()),
+            });
+        }
+        Some(l)
     }
 }

@@ -54,6 +54,9 @@ pub struct Cli {
     /// With --controller: the tracker's export file.
     #[arg(long, requires = "controller")]
     pub tracker: Option<std::path::PathBuf>,
+    /// With --controller: the tracker's emScon server, as `prrcal tui --emscon`.
+    #[arg(long, requires = "controller")]
+    pub emscon: Option<String>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -173,6 +176,7 @@ pub fn main() -> ExitCode {
             new: false,
             controller: cli.controller,
             tracker: cli.tracker,
+            emscon: cli.emscon,
         }),
     };
     match result {

@@ -28,6 +28,11 @@ pub struct TuiArgs {
     /// With --controller: the tracker's export file its readings come through
     #[arg(long, requires = "controller")]
     pub tracker: Option<PathBuf>,
+    /// With --controller: the tracker's emScon server, HOST[:PORT] (port 700), which prrcal
+    /// points at each platform point and measures after each stop settled (the W and
+    /// assistant points still come through --tracker)
+    #[arg(long, requires = "controller")]
+    pub emscon: Option<String>,
 }
 
 /// The first `prrcal-session[-N].ron` in `dir` that does not exist yet.
@@ -84,7 +89,7 @@ pub fn run(args: &TuiArgs) -> anyhow::Result<()> {
         let file = SessionFile::create(&config.session_path)?;
         let mut app = App::new(config, Box::new(file));
         if let Some(addr) = &args.controller {
-            crate::tui::update::choose_galil(&mut app, addr, args.tracker.as_deref());
+            crate::tui::update::choose_galil(&mut app, addr, args.tracker.as_deref(), args.emscon.as_deref());
         }
         app
     };

@@ -34,7 +34,7 @@ fn pose_capture(t: &MoveTarget) -> Option<PoseCapture> {
         commanded_mm,
         commanded_with: t.commanded_with.clone(),
         pairing: t.pairing.as_deref().cloned(),
-        point_stats: Vec::new(),
+        point_stats: t.stats.clone(),
     })
 }
 
@@ -94,7 +94,10 @@ fn bench_of(app: &App) -> Bench {
             axes: app.session.axes(),
             counts_per_mm: app.session.counts_per_mm(),
             rows_read: app.watch.as_ref().map_or(0, |w| w.lines as u64),
-            emscon: None,
+            emscon: app.tracker_info.clone().or_else(|| {
+                let t = app.session.emscon();
+                (!t.is_empty()).then_some(t)
+            }),
         },
     }
 }

@@ -22,7 +22,15 @@ pub enum WorkerMsg {
     AssistJoints { q: Joints },
     /// A target was reached (joint readings `q`) and its platform points measured (with what
     /// proves them the stop's, when paired from a tracker file).
-    Moved { phase: Phase, index: usize, q: Joints, points: Vec<TrackerPoint>, pairing: Option<Box<PairingEvidence>> },
+    Moved {
+        phase: Phase,
+        index: usize,
+        q: Joints,
+        points: Vec<TrackerPoint>,
+        pairing: Option<Box<PairingEvidence>>,
+        /// What a tracker measuring on request said of each point.
+        stats: Vec<prrcal::bench::emscon::PointStats>,
+    },
     /// Something the operator should know that is not a failure (a reading asked for again).
     Note(String),
     /// The controller's link, after each move.
@@ -126,6 +134,7 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
                                     q: capture.q_read,
                                     points: capture.points,
                                     pairing: capture.evidence.map(Box::new),
+                                    stats: capture.stats,
                                 })
                             }
                             StopEvent::Retrying { index, why } => {

@@ -26,6 +26,23 @@ pub struct PointStats {
     pub unix_ms: i64,
 }
 
+/// The slew and search of one point (`ES_C_GoPosition`, `ES_C_FindReflector` over the few mm
+/// between a platform's points), as the simulated tracker takes them (0.3 s + 0.2 s); a real
+/// tracker's depend on its distance and search radius.
+pub const GO_AND_FIND_S: f64 = 0.5;
+
+/// The tracker's time for `stops` stops of `points` points each, in words: go, find and
+/// measure per point (the stationary measurement's `lMeasTime`).
+pub fn cost_words(stops: usize, points: usize, settings: &EmsconSettings) -> String {
+    let per_point = GO_AND_FIND_S + settings.meas_time_ms as f64 / 1e3;
+    let per_stop = per_point * points as f64;
+    format!(
+        "the emScon tracker's {points} points a stop x {per_point:.1} s (go, find, measure) = {per_stop:.0} s a stop, \
+         {} over {stops} stops",
+        crate::measure::iso9283::duration_words(per_stop * stops as f64)
+    )
+}
+
 /// `emscon:HOST[:PORT]` (port 700 when none is given).
 pub fn parse_tracker_address(s: &str) -> Option<Result<SocketAddr, String>> {
     let rest = s.strip_prefix("emscon:")?;

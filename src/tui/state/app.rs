@@ -95,6 +95,8 @@ pub struct App {
     pub bench: Option<SharedBench>,
     /// The controller's link as last reported (Galil bench only), for the title.
     pub bench_link: Option<BenchLink>,
+    /// The emScon tracker's address and what its server said of itself, once connected.
+    pub tracker_info: Option<String>,
     /// Jobs `update` asked for; the run loop (or a test) starts them.
     pub pending: Vec<Job>,
     pub running: Option<Running>,
@@ -169,6 +171,12 @@ pub struct Staleness {
 }
 
 impl App {
+    /// What an emScon tracker adds to a run of `stops` stops, when the bench has one.
+    pub fn tracker_cost(&self, stops: usize) -> Option<String> {
+        (self.bench_kind() == BenchKind::Galil && !self.session.emscon().is_empty())
+            .then(|| prrcal::bench::emscon::cost_words(stops, 4, &prrcal::bench::emscon::EmsconSettings::default()))
+    }
+
     /// A new session with default settings.
     pub fn new(config: RunConfig, store: Box<dyn Store>) -> App {
         App {
@@ -197,6 +205,7 @@ impl App {
             export: ExportStep::new(prrcal::export::galil::PAPER_COUNTS_PER_MM),
             bench: None,
             bench_link: None,
+            tracker_info: None,
             pending: Vec::new(),
             running: None,
             paused: false,

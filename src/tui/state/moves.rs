@@ -30,6 +30,8 @@ pub struct MoveTarget {
     pub iso: Option<(usize, usize)>,
     /// What proves the points are this stop's, when they were paired from a tracker file.
     pub pairing: Option<Box<prrcal::bench::PairingEvidence>>,
+    /// What a tracker measuring on request (emScon) said of each point.
+    pub stats: Vec<prrcal::bench::emscon::PointStats>,
     /// The identifier of the parameter set the joints were commanded with (validation).
     pub commanded_with: Option<String>,
 }
@@ -49,6 +51,7 @@ impl MoveTarget {
             approach: Approach::FromBelow,
             iso: None,
             pairing: None,
+            stats: Vec::new(),
             commanded_with: None,
         }
     }

@@ -23,6 +23,9 @@ pub mod session_fields {
     pub const SCENARIO: &str = "scenario";
     pub const WATCH: &str = "tracker file";
     pub const CONTROLLER: &str = "controller";
+    /// The tracker's emScon server (`HOST[:PORT]`), measuring each stop on request; empty:
+    /// the stops' readings come through the tracker file.
+    pub const EMSCON: &str = "emScon tracker";
     pub const AXES: &str = "axes";
     pub const TRACKER: &str = "tracker precision";
     pub const REPEATABILITY: &str = "repeatability";
@@ -47,6 +50,7 @@ impl SessionStep {
             Field::choice(SCENARIO, &["fig3", "fig4", "fig5"], 0),
             Field::text(WATCH, "tracker.csv"),
             Field::text(CONTROLLER, "127.0.0.1:23"),
+            Field::text(EMSCON, ""),
             Field::text(AXES, "ABC"),
             Field::number(TRACKER, 10.0, "um", 0.1, 1000.0),
             Field::number(REPEATABILITY, k.repeatability_um, "um per joint (1 sigma)", 0.0, 100.0),
@@ -71,7 +75,7 @@ impl SessionStep {
         let bench = self.bench_kind();
         self.form.show_only(|label| match label {
             SCENARIO | REPEATABILITY | REVERSAL | DRIFT | PER_MOVE => bench == BenchKind::Simulated,
-            CONTROLLER | AXES => bench == BenchKind::Galil,
+            CONTROLLER | AXES | EMSCON => bench == BenchKind::Galil,
             ENCODER => matches!(bench, BenchKind::Simulated | BenchKind::Galil),
             _ => true,
         });
@@ -95,6 +99,12 @@ impl SessionStep {
     /// The controller's address as typed (`HOST[:PORT]`).
     pub fn controller(&self) -> String {
         self.form.get(session_fields::CONTROLLER).text.trim().to_string()
+    }
+
+    /// The tracker's emScon server as typed (`HOST[:PORT]`, `emscon:` optional); empty: none.
+    pub fn emscon(&self) -> String {
+        let t = self.form.get(session_fields::EMSCON).text.trim();
+        t.strip_prefix("emscon:").unwrap_or(t).to_string()
     }
 
     /// The axis letters of chains 1, 2, 3 as typed.

@@ -119,7 +119,7 @@ fn on_the_galil_bench_a_target_outside_the_sliders_travel_is_refused_before_the_
     let ctl = SimController::start(cfg).unwrap();
     let config = RunConfig { session_path: dir.path().join("s.ron"), move_delay: Duration::ZERO, seed: 7 };
     let mut app = App::new(config, Box::new(MemoryStore::default()));
-    crate::tui::update::choose_galil(&mut app, &ctl.local_addr().to_string(), Some(&tracker));
+    crate::tui::update::choose_galil(&mut app, &ctl.local_addr().to_string(), Some(&tracker), None);
     act(&mut app, &[Action::Confirm]);
     assert_eq!(app.step, Step::WorldFrame, "{:?}", app.status);
     // Measured before the session started: offered, then taken on request.

@@ -28,9 +28,9 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
             super::assist::refresh_assist(app);
             save(app);
         }
-        WorkerMsg::Moved { phase, index, q, points, pairing } => {
+        WorkerMsg::Moved { phase, index, q, points, pairing, stats } => {
             progress(app);
-            on_moved(app, phase, index, q, points, pairing);
+            on_moved(app, phase, index, q, points, pairing, stats);
         }
         WorkerMsg::Note(text) => app.say(Tone::Warn, text),
         WorkerMsg::Link(l) => app.bench_link = Some(l),
@@ -218,7 +218,7 @@ fn take_rows(app: &mut App, points: Vec<TrackerPoint>) {
                     };
                     if let Some(i) = next {
                         let q = s.targets[i].q;
-                        on_moved(app, phase, i, q, platform_points, None);
+                        on_moved(app, phase, i, q, platform_points, None, Vec::new());
                     }
                 }
             }

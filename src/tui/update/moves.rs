@@ -9,6 +9,7 @@ use crate::tui::action::Action;
 use crate::tui::compute;
 use crate::tui::session_file::withdrawn_move;
 use crate::tui::state::{App, BenchKind, DeviationUm, JobKind, MoveStep, Phase, Tone, Work};
+use prrcal::bench::emscon::PointStats;
 use prrcal::bench::{PairingEvidence, PointModel};
 use prrcal::measure::approach::Approach;
 use prrcal::measure::platform_fit::PlatformTemplate;
@@ -139,6 +140,9 @@ pub fn start_moves(app: &mut App, phase: Phase) {
         b.set_model(model);
     }
     push_job(app, JobKind::capturing(phase), total, Work::Moves { bench, phase, items });
+    if let Some(words) = app.tracker_cost(total) {
+        app.say(Tone::Info, format!("{total} stops: {words}"));
+    }
 }
 
 /// The first target whose joints (or its pre-position's) may not be sent to a controller:
@@ -167,7 +171,7 @@ fn manual_pose(app: &mut App, phase: Phase, action: Action) {
     if let (_, Some(v)) = manual_entry(form, &action) {
         let t = &s.targets[i];
         let obs = GridObservation { target: t.target, q: t.q, measured: Pose::from_deg(v[0], v[1], v[2]) };
-        record_move(app, phase, i, obs, Vec::new(), None);
+        record_move(app, phase, i, obs, Vec::new(), None, Vec::new());
     }
 }
 
@@ -178,6 +182,7 @@ fn record_move(
     obs: GridObservation,
     points: Vec<TrackerPoint>,
     pairing: Option<Box<PairingEvidence>>,
+    stats: Vec<PointStats>,
 ) {
     let s = app.move_step_mut(phase);
     if index >= s.targets.len() || s.targets[index].obs.is_some() {
@@ -191,6 +196,7 @@ fn record_move(
     t.err = Some(DeviationUm::of(&obs));
     t.points = points;
     t.pairing = pairing;
+    t.stats = stats;
     t.failed = None;
     s.order.push(index);
     s.cursor = s.outstanding().first().copied().unwrap_or(index);
@@ -217,7 +223,8 @@ pub fn start_iso(app: &mut App) {
         return app.say(Tone::Info, "the ISO 9283 test is complete");
     }
     let cost = app.validate_results.iso_plan.cost_words(app.session.imperfections().seconds_per_move);
-    app.say(Tone::Info, format!("running {cost} at the bench"));
+    let tracker = app.tracker_cost(app.iso.outstanding().len()).map_or(String::new(), |w| format!("; {w}"));
+    app.say(Tone::Info, format!("running {cost} at the bench{tracker}"));
     start_moves(app, Phase::Iso9283);
 }
 
@@ -251,6 +258,7 @@ pub fn on_moved(
     q: Joints,
     points: Vec<TrackerPoint>,
     pairing: Option<Box<PairingEvidence>>,
+    stats: Vec<PointStats>,
 ) {
     let Some(world) = app.world_frame else {
         return fail_target(app, phase, index, "no world frame (step 2)".into());
@@ -258,7 +266,7 @@ pub fn on_moved(
     let template = app.template.unwrap_or_else(|| PlatformTemplate::from_params(&app.nominal));
     let Some(target) = app.move_step_mut(phase).targets.get(index).map(|t| t.target) else { return };
     match compute::measured_pose(&points, &world, &template, &target) {
-        Ok(measured) => record_move(app, phase, index, GridObservation { target, q, measured }, points, pairing),
+        Ok(measured) => record_move(app, phase, index, GridObservation { target, q, measured }, points, pairing, stats),
         Err(e) => fail_target(app, phase, index, prrcal::files::chain_text(&e)),
     }
 }

@@ -175,9 +175,13 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
             set_choice(app, BENCH, BenchKind::Watched.name());
             set_text(app, WATCH, path.clone());
         }
-        Bench::Galil { address, tracker_file, axes, counts_per_mm, .. } => {
+        Bench::Galil { address, tracker_file, axes, counts_per_mm, emscon, .. } => {
             set_choice(app, BENCH, BenchKind::Galil.name());
             set_text(app, CONTROLLER, address.clone());
+            // Stored as `ADDR: what the server said`; the address is what the form takes.
+            if let Some(t) = emscon {
+                set_text(app, EMSCON, t.split(": ").next().unwrap_or(t).to_string());
+            }
             set_text(app, AXES, axes.clone());
             set_text(app, ENCODER, format!("{counts_per_mm}"));
             if let Some(t) = tracker_file {

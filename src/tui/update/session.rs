@@ -117,6 +117,15 @@ pub fn apply_session_settings(app: &mut App) -> bool {
                 Ok(_) => app.say(Tone::Good, port.link().map(|l| l.text).unwrap_or_default()),
                 Err(e) => app.say(Tone::Bad, format!("controller: {e}")),
             }
+            // The tracker's server is asked at once too: what it is, or why not.
+            app.tracker_info = None;
+            if let Some(t) = port.emscon.as_mut() {
+                let addr = t.addr();
+                match t.connect() {
+                    Ok(info) => app.tracker_info = Some(format!("{addr}: {}", info.text())),
+                    Err(e) => app.say(Tone::Bad, format!("emScon tracker: {e}")),
+                }
+            }
             app.bench_link = port.link();
             app.bench = Some(Arc::new(Mutex::new(Box::new(port))));
             app.watch = Some(WatchState { path: watch, offset: 0, lines: 0, columns: None, refused_len: None });
@@ -129,13 +138,16 @@ pub fn apply_session_settings(app: &mut App) -> bool {
 
 /// A new session's bench set to the Galil controller at `addr` (with its tracker file), as
 /// `prrcal tui --controller ADDR --tracker FILE` asks: step 1 shows the choice, Enter starts.
-pub fn choose_galil(app: &mut App, addr: &str, tracker: Option<&Path>) {
-    use crate::tui::state::session_fields::{BENCH, CONTROLLER, WATCH};
+pub fn choose_galil(app: &mut App, addr: &str, tracker: Option<&Path>, emscon: Option<&str>) {
+    use crate::tui::state::session_fields::{BENCH, CONTROLLER, EMSCON, WATCH};
     let f = &mut app.session.form;
     f.set_choice(BENCH, BenchKind::Galil.name());
     f.set_text(CONTROLLER, addr.to_string());
     if let Some(t) = tracker {
         f.set_text(WATCH, t.display().to_string());
+    }
+    if let Some(e) = emscon {
+        f.set_text(EMSCON, e.to_string());
     }
     app.session.show_bench_fields();
 }
@@ -146,7 +158,15 @@ fn galil_port(app: &App, tracker: &Path) -> anyhow::Result<GalilBench> {
     let axes = Axes::parse(&app.session.axes())
         .ok_or_else(|| anyhow::anyhow!("axes `{}`: expected three distinct letters among A-H", app.session.axes()))?;
     let settings = MoveSettings { counts_per_mm: app.session.counts_per_mm(), ..MoveSettings::default() };
-    Ok(GalilBench::new(addr, axes, settings, LinkTimeouts::default(), Some(TrackerFile::new(tracker))))
+    let bench = GalilBench::new(addr, axes, settings, LinkTimeouts::default(), Some(TrackerFile::new(tracker)));
+    let emscon = app.session.emscon();
+    if emscon.is_empty() {
+        return Ok(bench);
+    }
+    let at = prrcal::bench::emscon::parse_tracker_address(&format!("emscon:{emscon}"))
+        .expect("an emscon: address")
+        .map_err(|e| anyhow::anyhow!("emScon tracker {e}"))?;
+    Ok(bench.with_emscon(prrcal::bench::emscon::EmsconTracker::new(at, Default::default())))
 }
 
 /// Captures need a started session: false, with a warning, before step 1 is done.

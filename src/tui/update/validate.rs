@@ -131,9 +131,10 @@ pub fn toggle_iso_cycles(app: &mut App) {
     }
     let p = &mut app.validate_results.iso_plan;
     p.cycles = if p.cycles == FULL_REPORT_CYCLES { IsoPlan::default().cycles } else { FULL_REPORT_CYCLES };
-    let cost = p.cost_words(app.session.imperfections().seconds_per_move);
+    let (cost, stops) = (p.cost_words(app.session.imperfections().seconds_per_move), p.poses * p.cycles);
+    let tracker = app.tracker_cost(stops).map_or(String::new(), |w| format!(", and {w}"));
     app.iso.targets.clear();
-    app.say(Tone::Info, cost);
+    app.say(Tone::Info, format!("{cost}{tracker}"));
 }
 
 /// The ISO pose clouds for the picture (the figures come from the session's results).

@@ -124,7 +124,10 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
 fn iso_line<'a>(app: &App, theme: &Theme) -> Option<Line<'a>> {
     app.identify.view.as_ref()?;
     let plan = app.validate_results.iso_plan;
-    let cost = plan.cost_words(app.session.imperfections().seconds_per_move);
+    let mut cost = plan.cost_words(app.session.imperfections().seconds_per_move);
+    if let Some(w) = app.tracker_cost(plan.poses * plan.cycles) {
+        cost = format!("{cost}, and {w}");
+    }
     let text = if app.iso.complete() {
         format!("ISO 9283 {} done: the verdict judges on it.", plan.label())
     } else if app.iso.measured() > 0 {
