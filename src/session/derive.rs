@@ -63,6 +63,40 @@ pub fn pose_sigma(s: &Session, nominal: &Params) -> PoseSigma {
     stage_scatter(s, nominal).map_or(t, |c| t.with_scatter(&c))
 }
 
+/// The air over the captures a tracker reported it for (emScon), in words: the temperature's
+/// range, pressure and humidity; a change of more than 1 K is worth the operator's attention
+/// (the stage's geometry and the tracker's distance meter both drift with it).
+pub fn air_note(s: &Session) -> Option<String> {
+    let stats: Vec<&crate::bench::emscon::PointStats> =
+        s.captures.grid.iter().chain(&s.captures.validation).flat_map(|c| &c.point_stats).collect();
+    let range = |f: &dyn Fn(&crate::bench::emscon::PointStats) -> f64| {
+        stats
+            .iter()
+            .map(|p| f(p))
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    };
+    let (t0, t1) = range(&|p| p.temperature_c);
+    if !(t0.is_finite() && t1.is_finite()) {
+        return None;
+    }
+    let (p0, p1) = range(&|p| p.pressure_mbar);
+    let (h0, h1) = range(&|p| p.humidity_pct);
+    let warn = if t1 - t0 > 1.0 {
+        format!(
+            "; it changed by {:.2} K during the captures, more than 1 K: the stage's geometry and the tracker's \
+             distance meter drift with it (calibrate again at a steady temperature, or check it: prrcal check)",
+            t1 - t0
+        )
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "air at the tracker over {} points: {t0:.2} .. {t1:.2} C, {p0:.1} .. {p1:.1} mbar, {h0:.0} .. {h1:.0} %RH{warn}",
+        stats.len()
+    ))
+}
+
 /// The method: `method` if given, else the session's choice, else the default (fused).
 pub fn chosen_method(s: &Session, method: Option<Method>) -> Result<Method, ReplayError> {
     Ok(method.or(s.choices.method).unwrap_or_default())
@@ -161,6 +195,7 @@ pub fn recompute(s: &Session, method: Option<Method>) -> Result<Recomputed, Repl
     let take_assist = assist_param_indices(s)?;
     let mut results = Results { angle_rounds: angle_rounds(s), ..Results::default() };
     results.notes.extend(obs.skipped.iter().map(|w| format!("left out: {w}")));
+    results.notes.extend(air_note(s));
     let assist_report = derive_assist(s, &obs, &mut results)?;
     let precision = pose_sigma(s, &obs.nominal);
     let identification = derive_identification(s, &obs, method, assist_report.as_ref(), &precision, &mut results)?;
@@ -385,5 +420,40 @@ fn derive_iso9283(s: &Session, obs: &Observations, p: &Params, results: &mut Res
     results.iso9283 = iso9283::summarize(&plan, with.name(), &obs.iso, &tracker_sigma(s, &obs.nominal));
     if results.iso9283.is_none() {
         results.notes.push("ISO 9283: no usable stop".into());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::emscon::PointStats;
+    use crate::export::params_file::StageFile;
+    use crate::model::{Joints, home};
+    use crate::session::{Measured, Timestamp};
+
+    fn with_temperatures(temps: &[f64]) -> Session {
+        let mut s = Session::new(StageFile::paper(), Bench::Manual, 10.0, "", Timestamp::from_unix_ms(0));
+        for (k, t) in temps.iter().enumerate() {
+            s.record_grid(home(), Joints([126.2; 3]), Measured::Pose(home().into()), Timestamp::from_unix_ms(k as i64));
+            let stats = PointStats {
+                label: "P".into(),
+                std_um: [5.0; 3],
+                temperature_c: *t,
+                pressure_mbar: 1013.0,
+                humidity_pct: 40.0,
+                unix_ms: k as i64,
+            };
+            s.captures.grid.last_mut().unwrap().point_stats = vec![stats];
+        }
+        s
+    }
+
+    #[test]
+    fn the_air_over_the_captures_is_noted_and_a_change_over_1_k_named() {
+        assert_eq!(air_note(&with_temperatures(&[])), None, "no tracker said anything of the air");
+        let steady = air_note(&with_temperatures(&[20.40, 20.55, 20.48])).unwrap();
+        assert!(steady.contains("20.40 .. 20.55 C") && !steady.contains("more than 1 K"), "{steady}");
+        let warm = air_note(&with_temperatures(&[20.0, 20.6, 21.3])).unwrap();
+        assert!(warm.contains("changed by 1.30 K") && warm.contains("more than 1 K"), "{warm}");
     }
 }

@@ -130,6 +130,11 @@ pub struct EmsconLink {
     pub info: TrackerInfo,
     /// The body of the last answer read.
     last_body: Vec<u8>,
+    /// Commands failed by an `ErrorResponseT` before their answer came: that answer, when it
+    /// comes, is theirs and no other's (the header fixes no order between the two).
+    stale: Vec<u32>,
+    /// The command in progress has had its answer (a measurement's result may still come).
+    answered: bool,
 }
 
 impl EmsconLink {
@@ -149,6 +154,8 @@ impl EmsconLink {
             unsolicited_errors: Vec::new(),
             info: TrackerInfo { software: String::new(), serial: 0, es_version: [0; 3], initialized_here: false },
             last_body: Vec::new(),
+            stale: Vec::new(),
+            answered: false,
         };
         let held = |e: EmsconError| match e {
             EmsconError::Refused { status: status::MULTI_CONNECTIONS_NOT_ALLOWED, .. } => EmsconError::Held { addr },
@@ -169,14 +176,23 @@ impl EmsconLink {
             value::HU_RH,
         ]))?;
         link.call(Command::SetMeasurementMode(value::MM_STATIONARY))?;
+        // Results as SingleMeasResultT: another program may have left extended statistics on.
+        link.call(Command::SetStatisticMode { stationary: value::SM_STANDARD, continuous: value::SM_STANDARD })?;
         link.call(Command::SetStationaryModeParams { meas_time_ms: settings.meas_time_ms, use_adm: false })?;
         link.call(Command::SetCoordinateSystemType(value::CS_RHR))?;
         link.call(Command::SetSearchParams {
             radius: settings.search_radius_mm,
             timeout_ms: settings.search_timeout_ms,
         })?;
-        let v = link.call(Command::GetSystemSoftwareVersion)?;
-        link.info.software = wire::utf16_text(&v);
+        // A V3.6 command: an older server refuses it, and the status's version says enough.
+        link.info.software = match link.call(Command::GetSystemSoftwareVersion) {
+            Ok(v) => wire::utf16_text(&v),
+            Err(EmsconError::Refused { .. }) => {
+                let v = st.es_version;
+                format!("emScon server {}.{}.{}", v[0], v[1], v[2])
+            }
+            Err(e) => return Err(e),
+        };
         Ok(link)
     }
 
@@ -205,9 +221,10 @@ impl EmsconLink {
         let cmd = Command::StartMeasurement;
         self.send(&cmd)?;
         let deadline = Instant::now() + self.settings.measure_timeout;
-        let mut answered = false;
         loop {
-            if answered && let Some(m) = self.results.pop_front() {
+            if self.answered
+                && let Some(m) = self.results.pop_front()
+            {
                 if m.status != status::ALL_OK {
                     return Err(EmsconError::Refused { command: cmd.name(), status: m.status });
                 }
@@ -219,7 +236,7 @@ impl EmsconLink {
                     if st != status::ALL_OK {
                         return Err(EmsconError::Refused { command: cmd.name(), status: st });
                     }
-                    answered = true;
+                    self.answered = true;
                 }
                 None => continue,
             }
@@ -246,7 +263,18 @@ impl EmsconLink {
     }
 
     fn send(&mut self, cmd: &Command) -> Result<(), EmsconError> {
+        // A late answer of this command sent before is indistinguishable from the new one's;
+        // it is awaited while other commands are (the retry's GoPosition, FindReflector).
+        self.stale.retain(|c| *c != cmd.code());
+        self.answered = false;
         self.stream.write_all(&cmd.encode()).map_err(|e| EmsconError::Lost(e.to_string()))
+    }
+
+    /// Close the connection, asking the server first to stop a measurement in progress, so
+    /// that it lets the tracker go at once (a new connection is refused while it holds it).
+    pub fn close(mut self) {
+        let _ = self.stream.write_all(&Command::StopMeasurement.encode());
+        let _ = self.stream.shutdown(std::net::Shutdown::Both);
     }
 
     /// Read one packet: `Some((status, size))` when it is `cmd`'s answer (its body kept in
@@ -259,6 +287,10 @@ impl EmsconLink {
                 self.last_body = body;
                 Ok(Some((status, size)))
             }
+            Packet::Answer { command, .. } if self.stale.contains(&command) => {
+                self.stale.retain(|c| *c != command);
+                Ok(None)
+            }
             Packet::Answer { command, status, .. } => {
                 // An answer to a command not in progress: the link is out of step.
                 Err(EmsconError::Lost(format!(
@@ -269,6 +301,9 @@ impl EmsconLink {
                 )))
             }
             Packet::Error { command, status } if command == cmd.code() => {
+                if !self.answered {
+                    self.stale.push(command);
+                }
                 Err(EmsconError::Refused { command: cmd.name(), status })
             }
             Packet::Error { command, status } => {

@@ -70,11 +70,13 @@ pub struct EmsconTracker {
     /// Points measured, and measured again after a failure.
     pub measured: usize,
     pub remeasured: usize,
+    /// prrcal closed its own link after a failure (a refusal soon after is its own).
+    dropped: bool,
 }
 
 impl EmsconTracker {
     pub fn new(addr: SocketAddr, settings: EmsconSettings) -> EmsconTracker {
-        EmsconTracker { addr, settings, link: None, info: None, measured: 0, remeasured: 0 }
+        EmsconTracker { addr, settings, link: None, info: None, measured: 0, remeasured: 0, dropped: false }
     }
 
     pub fn addr(&self) -> SocketAddr {
@@ -92,15 +94,36 @@ impl EmsconTracker {
     }
 
     fn once(&mut self, xyz: [f64; 3]) -> Result<Measurement, EmsconError> {
-        self.connect()?;
+        self.connect_again()?;
         let link = self.link.as_mut().expect("connected just above");
         let r = link.measure_at(xyz);
         if let Err(e) = &r
             && e.link_gone()
+            && let Some(l) = self.link.take()
         {
-            self.link = None;
+            l.close();
+            self.dropped = true;
         }
         r
+    }
+
+    /// Connect; after prrcal closed its own link, a server that has not noticed yet may still
+    /// refuse the new one as a second client: asked again for up to 10 s.
+    fn connect_again(&mut self) -> Result<(), EmsconError> {
+        let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        let dropped = self.dropped;
+        loop {
+            match self.connect().map(|_| ()) {
+                Ok(()) => {
+                    self.dropped = false;
+                    return Ok(());
+                }
+                Err(EmsconError::Held { .. }) if dropped && std::time::Instant::now() < until => {
+                    std::thread::sleep(std::time::Duration::from_millis(250));
+                }
+                Err(e) => return Err(e),
+            }
+        }
     }
 
     /// Point at `xyz` (tracker frame, mm), find, lock and measure `label`; a failure (broken

@@ -31,6 +31,8 @@ pub mod command {
     pub const SET_STATIONARY_MODE_PARAMS: u32 = 28; // ES_C_SetStationaryModeParams
     pub const SET_SEARCH_PARAMS: u32 = 43; // ES_C_SetSearchParams
     pub const START_MEASUREMENT: u32 = 49; // ES_C_StartMeasurement
+    pub const STOP_MEASUREMENT: u32 = 52; // ES_C_StopMeasurement
+    pub const SET_STATISTIC_MODE: u32 = 80; // ES_C_SetStatisticMode
     pub const GO_POSITION: u32 = 55; // ES_C_GoPosition
     pub const FIND_REFLECTOR: u32 = 63; // ES_C_FindReflector
     pub const GET_SYSTEM_SOFTWARE_VERSION: u32 = 142; // ES_C_GetSystemSoftwareVersion
@@ -46,6 +48,8 @@ pub mod command {
             SET_STATIONARY_MODE_PARAMS => "ES_C_SetStationaryModeParams",
             SET_SEARCH_PARAMS => "ES_C_SetSearchParams",
             START_MEASUREMENT => "ES_C_StartMeasurement",
+            STOP_MEASUREMENT => "ES_C_StopMeasurement",
+            SET_STATISTIC_MODE => "ES_C_SetStatisticMode",
             GO_POSITION => "ES_C_GoPosition",
             FIND_REFLECTOR => "ES_C_FindReflector",
             GET_SYSTEM_SOFTWARE_VERSION => "ES_C_GetSystemSoftwareVersion",
@@ -87,10 +91,138 @@ pub mod status {
             NO_STATIONARY_RESULT => "ES_RS_NoStationaryResult (no reflector measured: beam broken or lost)",
             MULTI_CONNECTIONS_NOT_ALLOWED => "ES_RS_MultiConnectionsNotAllowed (another client holds the tracker)",
             SENSOR_NOT_STABLE => "ES_RS_SensorNotStable",
-            SYSTEM_NOT_READY_FOR_MEASUREMENT => "ES_RS_SystemNotReadyForMeasurement",
-            other => return format!("ES_ResultStatus {other}"),
+            other => return header_name(other).map_or(format!("ES_ResultStatus {other}"), str::to_string),
         };
         n.to_string()
+    }
+
+    /// Every value of the header's `enum ES_ResultStatus` by its name (the first name of a
+    /// value given two).
+    fn header_name(code: u32) -> Option<&'static str> {
+        Some(match code {
+            0 => "ES_RS_AllOK",
+            1 => "ES_RS_ServerBusy",
+            2 => "ES_RS_NotImplemented",
+            3 => "ES_RS_WrongParameter",
+            4 => "ES_RS_WrongParameter1",
+            5 => "ES_RS_WrongParameter2",
+            6 => "ES_RS_WrongParameter3",
+            7 => "ES_RS_WrongParameter4",
+            8 => "ES_RS_WrongParameter5",
+            9 => "ES_RS_WrongParameter6",
+            10 => "ES_RS_WrongParameter7",
+            11 => "ES_RS_Parameter1OutOfRangeOK",
+            12 => "ES_RS_Parameter1OutOfRangeNOK",
+            13 => "ES_RS_Parameter2OutOfRangeOK",
+            14 => "ES_RS_Parameter2OutOfRangeNOK",
+            15 => "ES_RS_Parameter3OutOfRangeOK",
+            16 => "ES_RS_Parameter3OutOfRangeNOK",
+            17 => "ES_RS_Parameter4OutOfRangeOK",
+            18 => "ES_RS_Parameter4OutOfRangeNOK",
+            19 => "ES_RS_Parameter5OutOfRangeOK",
+            20 => "ES_RS_Parameter5OutOfRangeNOK",
+            21 => "ES_RS_Parameter6OutOfRangeOK",
+            22 => "ES_RS_Parameter6OutOfRangeNOK",
+            23 => "ES_RS_WrongCurrentReflector",
+            24 => "ES_RS_NoCircleCenterFound",
+            25 => "ES_RS_NoSphereCenterFound",
+            26 => "ES_RS_NoTPFound",
+            27 => "ES_RS_NoWeathermonitorFound",
+            28 => "ES_RS_NoLastMeasuredPoint",
+            29 => "ES_RS_NoVideoCamera",
+            30 => "ES_RS_NoAdm",
+            31 => "ES_RS_NoNivel",
+            32 => "ES_RS_WrongTPFirmware",
+            33 => "ES_RS_DataBaseNotFound",
+            34 => "ES_RS_LicenseExpired",
+            35 => "ES_RS_UsageConflict",
+            36 => "ES_RS_Unknown",
+            37 => "ES_RS_NoDistanceSet",
+            38 => "ES_RS_NoTrackerConnected",
+            39 => "ES_RS_TrackerNotInitialized",
+            40 => "ES_RS_ModuleNotStarted",
+            41 => "ES_RS_ModuleTimedOut",
+            42 => "ES_RS_ErrorReadingModuleDb",
+            43 => "ES_RS_ErrorWritingModuleDb",
+            44 => "ES_RS_NotInCameraPosition",
+            45 => "ES_RS_TPHasServiceFirmware",
+            46 => "ES_RS_TPExternalControl",
+            47 => "ES_RS_WrongParameter8",
+            48 => "ES_RS_WrongParameter9",
+            49 => "ES_RS_WrongParameter10",
+            50 => "ES_RS_WrongParameter11",
+            51 => "ES_RS_WrongParameter12",
+            52 => "ES_RS_WrongParameter13",
+            53 => "ES_RS_WrongParameter14",
+            54 => "ES_RS_WrongParameter15",
+            55 => "ES_RS_WrongParameter16",
+            56 => "ES_RS_NoSuchCompensation",
+            57 => "ES_RS_MeteoDataOutOfRange",
+            58 => "ES_RS_InCompensationMode",
+            59 => "ES_RS_InternalProcessActive",
+            60 => "ES_RS_NoCopyProtectionDongleFound",
+            61 => "ES_RS_ModuleNotActivated",
+            62 => "ES_RS_ModuleWrongVersion",
+            63 => "ES_RS_DemoDongleExpired",
+            64 => "ES_RS_ParameterImportFromProbeFailed",
+            65 => "ES_RS_ParameterExportToProbeFailed",
+            66 => "ES_RS_TrkCompMeasCameraMismatch",
+            67 => "ES_RS_NoMeasurementCamera",
+            68 => "ES_RS_NoActiveMeasurementCamera",
+            69 => "ES_RS_NoMeasurementCamerasInDb",
+            70 => "ES_RS_NoCameraToTrackerCompSet",
+            71 => "ES_RS_NoCameraToTrackerCompInDb",
+            72 => "ES_RS_ProblemStoringCameraToTrackerFactorySet",
+            73 => "ES_RS_ProblemWithCameraInternalCalibration",
+            74 => "ES_RS_CommunicationWithMeasurementCameraFailed",
+            75 => "ES_RS_NoMeasurementProbe",
+            76 => "ES_RS_NoActiveMeasurementProbe",
+            77 => "ES_RS_NoMeasurementProbesInDb",
+            78 => "ES_RS_NoMeasurementProbeCompSet",
+            79 => "ES_RS_NoMeasurementProbeCompInDb",
+            80 => "ES_RS_ProblemStoringProbeFactorySet",
+            81 => "ES_RS_WrongActiveMeasurementProbeCompInDb",
+            82 => "ES_RS_CommunicationWithMeasurementProbeFailed",
+            83 => "ES_RS_NoMeasurementTip",
+            84 => "ES_RS_NoActiveMeasurementTip",
+            85 => "ES_RS_NoMeasurementTipsInDb",
+            86 => "ES_RS_NoMeasurementTipCompInDb",
+            87 => "ES_RS_NoMeasurementTipCompSet",
+            88 => "ES_RS_ProblemStoringTipAssembly",
+            89 => "ES_RS_ProblemReadingCompensationDb",
+            90 => "ES_RS_NoDataToImport",
+            91 => "ES_RS_ProblemSettingTriggerSource",
+            92 => "ES_RS_6DModeNotAllowed",
+            93 => "ES_RS_Bad6DResult",
+            94 => "ES_RS_NoTemperatureFromWM",
+            95 => "ES_RS_NoPressureFromWM",
+            96 => "ES_RS_NoHumidityFromWM",
+            97 => "ES_RS_6DMeasurementFace2NotAllowed",
+            98 => "ES_RS_InvalidInputData",
+            99 => "ES_RS_NoTriggerBoard",
+            10001 => "ES_RS_NoMeasurementShankCompSet",
+            10002 => "ES_RS_NoValidADMCompensation",
+            10003 => "ES_RS_PressureSensorProblem",
+            10004 => "ES_RS_MeasurementStatusNotReady",
+            10005 => "ES_RS_AIFMStartUpBusy",
+            10006 => "ES_RS_InvalidTipAdapter",
+            10007 => "ES_RS_NoAtr",
+            10008 => "ES_RS_NoOVC",
+            10009 => "ES_RS_NoStationaryResult",
+            10010 => "ES_RS_SensorNotLeveled",
+            10011 => "ES_RS_MultiConnectionsNotAllowed",
+            10012 => "ES_RS_SensorNotWarmedUp",
+            10013 => "ES_RS_SensorNotStable",
+            10014 => "ES_RS_SystemNotReadyForMeasurement",
+            10015 => "ES_RS_CommunicationWithSensorFailed",
+            10016 => "ES_RS_No_Sensor_Battery",
+            10017 => "ES_RS_CompensatorNotAllowed",
+            10018 => "ES_RS_WarmedUpStateReached",
+            10019 => "ES_RS_NotLeveledForInitialization",
+            10020 => "ES_RS_ADMHardwareProblem",
+            10021 => "ES_RS_ATRHardwareProblem",
+            _ => return None,
+        })
     }
 }
 
@@ -101,6 +233,7 @@ pub mod value {
     pub const TU_CELSIUS: u32 = 0; // ES_TU_Celsius
     pub const PU_MBAR: u32 = 0; // ES_PU_Mbar
     pub const HU_RH: u32 = 0; // ES_HU_RH
+    pub const SM_STANDARD: u32 = 0; // ES_SM_Standard: results as SingleMeasResultT
     pub const CS_RHR: u32 = 0; // ES_CS_RHR: right-handed Cartesian
     pub const MM_STATIONARY: u32 = 0; // ES_MM_Stationary
     pub const TPS_INITIALIZED: u32 = 5; // ES_TPS_Initialized
@@ -142,6 +275,8 @@ pub mod size {
     pub const SET_STATIONARY_MODE_PARAMS_CT: usize = BASIC_COMMAND_CT + STATIONARY_MODE_DATA;
     /// `SearchParamsDataT`: dSearchRadius, lTimeOut (12: pack(4) adds no tail padding).
     pub const SEARCH_PARAMS_DATA: usize = 8 + 4;
+    /// `SetStatisticModeCT`: BasicCommandCT, stationaryMeasurements, continuousMeasurements.
+    pub const SET_STATISTIC_MODE_CT: usize = BASIC_COMMAND_CT + 8;
     /// `SetSearchParamsCT`: BasicCommandCT, SearchParamsDataT.
     pub const SET_SEARCH_PARAMS_CT: usize = BASIC_COMMAND_CT + SEARCH_PARAMS_DATA;
     /// `GoPositionCT`: BasicCommandCT, dVal1..3 (offset 12: a double on a 4-byte boundary), bUseADM.
@@ -242,6 +377,12 @@ pub enum Command {
         approx_distance: f64,
     },
     StartMeasurement,
+    StopMeasurement,
+    /// `ES_StatisticMode` of stationary and of continuous measurements.
+    SetStatisticMode {
+        stationary: u32,
+        continuous: u32,
+    },
 }
 
 impl Command {
@@ -260,6 +401,8 @@ impl Command {
             Command::GoPosition { .. } => GO_POSITION,
             Command::FindReflector { .. } => FIND_REFLECTOR,
             Command::StartMeasurement => START_MEASUREMENT,
+            Command::StopMeasurement => STOP_MEASUREMENT,
+            Command::SetStatisticMode { .. } => SET_STATISTIC_MODE,
         }
     }
 
@@ -269,7 +412,9 @@ impl Command {
             Command::Initialize
             | Command::GetSystemStatus
             | Command::GetSystemSoftwareVersion
-            | Command::StartMeasurement => size::BASIC_COMMAND_CT,
+            | Command::StartMeasurement
+            | Command::StopMeasurement => size::BASIC_COMMAND_CT,
+            Command::SetStatisticMode { .. } => size::SET_STATISTIC_MODE_CT,
             Command::SetUnits(_) => size::SET_UNITS_CT,
             Command::SetMeasurementMode(_) => size::SET_MEASUREMENT_MODE_CT,
             Command::SetCoordinateSystemType(_) => size::SET_COORDINATE_SYSTEM_TYPE_CT,
@@ -294,6 +439,8 @@ impl Command {
             Command::GoPosition { .. } => (size::BASIC_COMMAND_RT, "GoPositionRT"),
             Command::FindReflector { .. } => (size::BASIC_COMMAND_RT, "FindReflectorRT"),
             Command::StartMeasurement => (size::BASIC_COMMAND_RT, "StartMeasurementRT"),
+            Command::StopMeasurement => (size::BASIC_COMMAND_RT, "StopMeasurementRT"),
+            Command::SetStatisticMode { .. } => (size::BASIC_COMMAND_RT, "SetStatisticModeRT"),
         }
     }
 
@@ -309,7 +456,11 @@ impl Command {
             Command::Initialize
             | Command::GetSystemStatus
             | Command::GetSystemSoftwareVersion
-            | Command::StartMeasurement => {}
+            | Command::StartMeasurement
+            | Command::StopMeasurement => {}
+            Command::SetStatisticMode { stationary, continuous } => {
+                w.u32(stationary).u32(continuous);
+            }
             Command::SetUnits(u) => {
                 for v in u {
                     w.u32(v);
@@ -352,6 +503,11 @@ impl Command {
             GET_SYSTEM_STATUS => Command::GetSystemStatus,
             GET_SYSTEM_SOFTWARE_VERSION => Command::GetSystemSoftwareVersion,
             START_MEASUREMENT => Command::StartMeasurement,
+            STOP_MEASUREMENT => Command::StopMeasurement,
+            SET_STATISTIC_MODE => {
+                get(size::SET_STATISTIC_MODE_CT)?;
+                Command::SetStatisticMode { stationary: u32_at(b, 12), continuous: u32_at(b, 16) }
+            }
             SET_UNITS => {
                 get(size::SET_UNITS_CT)?;
                 Command::SetUnits([0, 1, 2, 3, 4].map(|k| u32_at(b, 12 + 4 * k)))
@@ -388,6 +544,7 @@ impl Command {
                 | Command::GetSystemStatus
                 | Command::GetSystemSoftwareVersion
                 | Command::StartMeasurement
+                | Command::StopMeasurement
         ) {
             get(size::BASIC_COMMAND_CT)?;
         }
@@ -737,6 +894,12 @@ mod tests {
         _s: [u16; 32],
     }
     #[repr(C, packed(4))]
+    struct SetStatisticModeCT {
+        _c: BasicCommandCT,
+        _stationary_measurements: u32,
+        _continuous_measurements: u32,
+    }
+    #[repr(C, packed(4))]
     struct OneEnumCT {
         _c: BasicCommandCT,
         _e: u32,
@@ -763,6 +926,7 @@ mod tests {
             ),
             ("SearchParamsDataT", size_of::<SearchParamsDataT>(), size::SEARCH_PARAMS_DATA, 12),
             ("SetSearchParamsCT", size_of::<SetSearchParamsCT>(), size::SET_SEARCH_PARAMS_CT, 24),
+            ("SetStatisticModeCT", size_of::<SetStatisticModeCT>(), size::SET_STATISTIC_MODE_CT, 20),
             ("GoPositionCT", size_of::<GoPositionCT>(), size::GO_POSITION_CT, 40),
             ("FindReflectorCT", size_of::<FindReflectorCT>(), size::FIND_REFLECTOR_CT, 20),
             ("GetSystemStatusRT", size_of::<GetSystemStatusRT>(), size::GET_SYSTEM_STATUS_RT, 56),
@@ -801,6 +965,8 @@ mod tests {
             Command::GoPosition { xyz: [1.5, -2.25, 3.0], use_adm: false },
             Command::FindReflector { approx_distance: 0.0 },
             Command::StartMeasurement,
+            Command::StopMeasurement,
+            Command::SetStatisticMode { stationary: 0, continuous: 0 },
         ];
         for c in all {
             let b = c.encode();
@@ -869,6 +1035,10 @@ mod tests {
         let body = s.encode_body();
         assert_eq!(body.len() + size::BASIC_COMMAND_RT, size::GET_SYSTEM_STATUS_RT);
         assert_eq!(SystemStatus::decode_body(&body), s);
+        // Every status of the header by name.
+        assert_eq!(status::name(12), "ES_RS_Parameter1OutOfRangeNOK");
+        assert_eq!(status::name(10_019), "ES_RS_NotLeveledForInitialization");
+        assert_eq!(status::name(4242), "ES_ResultStatus 4242");
         let v = utf16_field("emScon 3.6.1");
         assert_eq!(v.len(), 64);
         assert_eq!(utf16_text(&v), "emScon 3.6.1");

@@ -23,6 +23,9 @@ use std::time::Duration;
 pub enum EmsconFaultKind {
     /// The beam is broken: an `ErrorResponseT` (`ES_RS_NoStationaryResult`), no result.
     Beam,
+    /// As `Beam`, the `ErrorResponseT` sent before the command's (OK) answer, which comes
+    /// late: the header fixes no order between the two.
+    BeamErrorFirst,
     /// `ES_RS_ServerBusy`.
     Busy,
     /// The result comes after the client's time (`slow_ms`, real time).
@@ -45,11 +48,12 @@ impl FromStr for EmsconFault {
         let (k, n) = s.split_once('@').ok_or_else(|| format!("`{s}`: expected KIND@N, such as beam@40"))?;
         let kind = match k {
             "beam" => EmsconFaultKind::Beam,
+            "beam-error-first" => EmsconFaultKind::BeamErrorFirst,
             "busy" => EmsconFaultKind::Busy,
             "slow" => EmsconFaultKind::Slow,
             "drop" => EmsconFaultKind::Drop,
             "malformed" => EmsconFaultKind::Malformed,
-            _ => return Err(format!("`{k}`: expected beam, busy, slow, drop or malformed")),
+            _ => return Err(format!("`{k}`: expected beam, beam-error-first, busy, slow, drop or malformed")),
         };
         let at = n
             .parse::<usize>()
@@ -64,6 +68,7 @@ impl std::fmt::Display for EmsconFault {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let k = match self.kind {
             EmsconFaultKind::Beam => "beam",
+            EmsconFaultKind::BeamErrorFirst => "beam-error-first",
             EmsconFaultKind::Busy => "busy",
             EmsconFaultKind::Slow => "slow",
             EmsconFaultKind::Drop => "drop",
@@ -372,6 +377,14 @@ fn answer(
             v.extend(ok(&[]));
             v
         }
+        Command::StopMeasurement => ok(&[]),
+        Command::SetStatisticMode { stationary, .. } => {
+            // Only the standard statistics (SingleMeasResultT) are simulated.
+            if stationary != wire::value::SM_STANDARD {
+                return Some(fail(status::NOT_IMPLEMENTED));
+            }
+            ok(&[])
+        }
         Command::SetMeasurementMode(m) => {
             s.mode = m;
             ok(&[])
@@ -449,6 +462,14 @@ fn answer(
                 Some(EmsconFaultKind::Beam) => {
                     wait(field, meas_ms);
                     return Some(vec![answered, (0, wire::error_packet(cmd.code(), status::NO_STATIONARY_RESULT))]);
+                }
+                Some(EmsconFaultKind::BeamErrorFirst) => {
+                    wait(field, meas_ms);
+                    let late = (cfg.slew_ms / field.time_scale().max(1e-6)).round() as u64 / 2;
+                    return Some(vec![
+                        (0, wire::error_packet(cmd.code(), status::NO_STATIONARY_RESULT)),
+                        (late.max(1), wire::answer(cmd.code(), status::ALL_OK, &[])),
+                    ]);
                 }
                 _ => {}
             }
@@ -555,6 +576,7 @@ mod tests {
         let at = |k: EmsconFaultKind| vec![EmsconFault { kind: k, at: 2 }];
         let cases = [
             (EmsconFaultKind::Beam, "ES_RS_NoStationaryResult"),
+            (EmsconFaultKind::BeamErrorFirst, "ES_RS_NoStationaryResult"),
             (EmsconFaultKind::Busy, "ES_RS_ServerBusy"),
             (EmsconFaultKind::Slow, "no answer to ES_C_StartMeasurement"),
             (EmsconFaultKind::Drop, "connection was lost"),
@@ -572,6 +594,11 @@ mod tests {
                 "{kind:?}"
             );
             assert_eq!(srv.measurements(), 2);
+            // Measured again (on a new connection when the old one is gone): the late answer
+            // of the failed measurement is not taken for another command's.
+            if !e.link_gone() {
+                link.measure_at([1000.0, 200.0, -50.0]).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+            }
         }
         assert_eq!("beam@40".parse::<EmsconFault>(), Ok(EmsconFault { kind: EmsconFaultKind::Beam, at: 40 }));
         assert!("beam@0".parse::<EmsconFault>().is_err());
