@@ -24,9 +24,14 @@ struct Bench {
 
 impl Bench {
     fn start(extra: &[&str]) -> Bench {
+        Bench::start_scaled("50", extra)
+    }
+
+    /// Simulated time `scale` times faster than real time.
+    fn start_scaled(scale: &str, extra: &[&str]) -> Bench {
         let mut child = Command::new(env!("CARGO_BIN_EXE_prrcal"))
             .args(["simulate-controller", "--listen", "127.0.0.1:0", "--scenario", "fig4", "--seed", "5"])
-            .args(["--time-scale", "50", "--max-runtime-s", "300", "--emscon-listen", "127.0.0.1:0"])
+            .args(["--time-scale", scale, "--max-runtime-s", "300", "--emscon-listen", "127.0.0.1:0"])
             .args(extra)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -266,4 +271,40 @@ fn a_tracker_that_is_not_there_or_held_by_another_client_is_said_plainly() {
         .failure()
         .stderr(predicates::str::contains("cannot connect to the emScon server at 127.0.0.1:1"));
     assert_eq!(std::fs::read(&s).unwrap(), before, "the session is left as it was");
+}
+
+#[test]
+fn ctrl_c_while_the_tracker_measures_stops_the_axes_and_turns_the_motors_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (s, plan) = bench_session(d);
+    // Simulated time 5x real: a point takes 0.3 s (1.5 s simulated), a stop's four 1.2 s.
+    let b = Bench::start_scaled("5", &[]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_prrcal"))
+        .args(["run", "--controller", &b.controller, "--plan"])
+        .arg(&plan)
+        .args(["--tracker", &format!("emscon:{}", b.tracker), "--session"])
+        .arg(&s)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let captured = || prrcal::session::read_session(&s).map_or(0, |x| x.captures.grid.len());
+    while captured() < 2 {
+        assert!(start.elapsed() < Duration::from_secs(120), "the run never captured two moves");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Into the third stop's measuring: its move takes about 0.2 s here, its points 1.2 s.
+    std::thread::sleep(Duration::from_millis(700));
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let status = child.wait().unwrap();
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert_eq!(status.code(), Some(3), "{err}");
+    assert!(err.contains("interrupted") && err.contains("motors off"), "{err}");
+    assert!(b.motors_off(), "every motor is off");
+    let kept = prrcal::session::read_session(&s).unwrap().captures.grid.len();
+    assert!((2..49).contains(&kept), "{kept} captures kept");
+    prrcal().arg("replay").arg(&s).arg("--check").assert().success();
 }

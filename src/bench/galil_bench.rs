@@ -167,14 +167,22 @@ impl GalilBench {
         let xy = model
             .predict(&q_read, &stop.target)
             .map_err(|e| BenchError::Reading { missing: false, text: e.to_string() })?;
-        let tracker = self.emscon.as_mut().expect("an emScon bench");
         let mut points = Vec::new();
         let mut stats = Vec::new();
         for _ in 0..stop.readings.max(1) {
             for (k, label) in crate::measure::labels::PLATFORM_LABELS.iter().enumerate() {
+                // Ctrl-C between two points: the stage stands; it is made safe at once.
+                if self.cancelled() {
+                    let safety = self.make_safe().unwrap_or(Safety::MotorsOff);
+                    return Err(BenchError::Stopped(Stopped {
+                        fault: super::host_moves::BenchFault::Interrupted,
+                        safety,
+                    }));
+                }
                 let Some(w) = xy[k] else { continue };
                 let c = model.home.map_or([0.0; 2], |h| h[k]);
                 let at = model.world.to_tracker([w[0] + c[0], w[1] + c[1], 0.0]);
+                let tracker = self.emscon.as_mut().expect("an emScon bench");
                 match tracker.measure_point(label, at) {
                     Ok((p, s)) => {
                         points.push(p);

@@ -146,7 +146,9 @@ impl EmsconTracker {
             temperature_c: m.temperature_c,
             pressure_mbar: m.pressure_mbar,
             humidity_pct: m.humidity_pct,
-            unix_ms: crate::session::Timestamp::now().unix_ms,
+            unix_ms: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_millis() as i64),
         };
         Ok((point, stats))
     }
