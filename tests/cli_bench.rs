@@ -7,9 +7,9 @@
 mod common;
 
 use common::prrcal;
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpStream;
-use std::path::{Path, PathBuf};
+use std::io::{BufRead, BufReader, Read};
+
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
@@ -51,18 +51,7 @@ impl Controller {
 
     /// One command on a handle of its own; the reply's data.
     fn ask(&self, cmd: &str) -> String {
-        let mut s = TcpStream::connect(&self.addr).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-        s.write_all(format!("{cmd}\r").as_bytes()).unwrap();
-        let mut buf = Vec::new();
-        let mut b = [0u8; 1];
-        while s.read(&mut b).unwrap() == 1 {
-            buf.push(b[0]);
-            if buf == b":" || buf == b"?" || buf.ends_with(b"\r\n:") {
-                break;
-            }
-        }
-        String::from_utf8_lossy(&buf).trim_end_matches(':').trim().to_string()
+        common::ask_controller(&self.addr, cmd)
     }
 
     /// Any chain axis in motion (`TS` bit 7: command reference, TS).
@@ -70,9 +59,8 @@ impl Controller {
         ["A", "B", "C"].iter().any(|a| self.ask(&format!("TS{a}")).parse::<f64>().is_ok_and(|v| (v as u32) & 0x80 != 0))
     }
 
-    /// Every chain's motor off (`_MOm` is 1 for a motor off: command reference, MO).
     fn motors_off(&self) -> bool {
-        ["A", "B", "C"].iter().all(|a| self.ask(&format!("MG _MO{a}")).parse::<f64>() == Ok(1.0))
+        common::motors_off(&self.addr)
     }
 }
 
@@ -83,15 +71,7 @@ impl Drop for Controller {
     }
 }
 
-/// The campaign's assistant points as a session (the W points, the as-built platform), and
-/// the paper's grid plan as a joint table: what a bench session starts from.
-fn bench_session(d: &Path) -> (PathBuf, PathBuf) {
-    let s = d.join("s.ron");
-    common::assisted_session(d, &s);
-    let plan = d.join("plan.csv");
-    prrcal().args(["plan", "-o"]).arg(&plan).assert().success();
-    (s, plan)
-}
+use common::{bench_session, r10};
 
 fn run_args(c: &Controller, plan: &Path, tracker: &Path, session: &Path) -> Vec<std::ffi::OsString> {
     vec![
@@ -109,24 +89,6 @@ fn run_args(c: &Controller, plan: &Path, tracker: &Path, session: &Path) -> Vec<
 
 fn grid_captures(session: &Path) -> Vec<prrcal::session::PoseCapture> {
     prrcal::session::read_session(session).unwrap().captures.grid
-}
-
-/// True RMS over r10 (um, arcsec) of a parameter file against the campaign's truth in `d/c`.
-fn r10(d: &Path, params: &Path) -> (f64, f64) {
-    let out = prrcal()
-        .args(["evaluate", "--format", "csv", "--params"])
-        .arg(params)
-        .arg("--truth")
-        .arg(d.join("c/truth.csv"))
-        .assert()
-        .success();
-    let t = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
-    let row: Vec<String> = t
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
-        .find(|c| c.len() > 6 && c[0].starts_with("r10") && c[1] == "calibrated")
-        .unwrap_or_else(|| panic!("no r10 row:\n{t}"));
-    (row[4].parse().unwrap(), row[6].parse().unwrap())
 }
 
 #[test]

@@ -9,9 +9,8 @@
 mod common;
 
 use common::prrcal;
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpStream;
-use std::path::{Path, PathBuf};
+use std::io::{BufRead, BufReader, Read};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
@@ -47,23 +46,8 @@ impl Bench {
         Bench { child, controller, tracker }
     }
 
-    fn ask(&self, cmd: &str) -> String {
-        let mut s = TcpStream::connect(&self.controller).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-        s.write_all(format!("{cmd}\r").as_bytes()).unwrap();
-        let mut buf = Vec::new();
-        let mut b = [0u8; 1];
-        while s.read(&mut b).unwrap() == 1 {
-            buf.push(b[0]);
-            if buf == b":" || buf == b"?" || buf.ends_with(b"\r\n:") {
-                break;
-            }
-        }
-        String::from_utf8_lossy(&buf).trim_end_matches(':').trim().to_string()
-    }
-
     fn motors_off(&self) -> bool {
-        ["A", "B", "C"].iter().all(|a| self.ask(&format!("MG _MO{a}")).parse::<f64>() == Ok(1.0))
+        common::motors_off(&self.controller)
     }
 
     fn run(&self, plan: &Path, session: &Path) -> assert_cmd::Command {
@@ -83,13 +67,7 @@ impl Drop for Bench {
     }
 }
 
-fn bench_session(d: &Path) -> (PathBuf, PathBuf) {
-    let s = d.join("s.ron");
-    common::assisted_session(d, &s);
-    let plan = d.join("plan.csv");
-    prrcal().args(["plan", "-o"]).arg(&plan).assert().success();
-    (s, plan)
-}
+use common::{bench_session, r10};
 
 /// Every capture's points against where the model puts them at the capture's own joints and
 /// at its pre-position's: the largest distance from its own stop, the smallest from the
@@ -124,23 +102,6 @@ fn own_and_other(session: &Path) -> (usize, f64, f64) {
         }
     }
     (s.captures.grid.len(), own, other)
-}
-
-fn r10(d: &Path, params: &Path) -> (f64, f64) {
-    let out = prrcal()
-        .args(["evaluate", "--format", "csv", "--params"])
-        .arg(params)
-        .arg("--truth")
-        .arg(d.join("c/truth.csv"))
-        .assert()
-        .success();
-    let t = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
-    let row: Vec<String> = t
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
-        .find(|c| c.len() > 6 && c[0].starts_with("r10") && c[1] == "calibrated")
-        .unwrap_or_else(|| panic!("no r10 row:\n{t}"));
-    (row[4].parse().unwrap(), row[6].parse().unwrap())
 }
 
 #[test]

@@ -418,25 +418,11 @@ fn a_whole_calibration_through_the_galil_controller_over_tcp() {
     let s = t.wait_for("step 1/8 Session", long);
     assert!(s.contains("Galil controller"), "{s}");
     let t0 = Instant::now();
-    let mut presses = 0;
-    let exported = || d.join("s.params.csv").exists();
     let mut seen_connected = false;
-    while !exported() && presses < 30 {
-        let before = t.settle(long);
-        seen_connected |= before.contains("connected") && before.contains("prrcal simulated controller");
-        if std::env::var("PRRCAL_E2E_SHOW").is_ok() {
-            eprintln!("--- before Enter #{}:\n{before}", presses + 1);
-        }
-        // The W and assistant points measured before the session: taken on request.
-        let key = if before.contains("t take earlier rows") { "t" } else { "Enter" };
-        t.keys(&[key]);
-        presses += 1;
-        assert!(t.changed_from(&before, Duration::from_secs(20)), "{key} #{presses} did nothing:\n{before}");
-        t.settle(long);
-    }
-    let s = t.settle(long);
+    let (presses, s) = walk_to_export(&t, d, &mut |screen| {
+        seen_connected |= screen.contains("connected") && screen.contains("prrcal simulated controller");
+    });
     eprintln!("Galil bench in tmux: {presses} presses (Enter; t once), {:.1} s", t0.elapsed().as_secs_f64());
-    assert!(exported(), "no export after {presses} Enter presses:\n{s}");
     assert!(s.contains("connected"), "the title shows the link:\n{s}");
     // Step 1 shows the controller's revision string, as it answered.
     t.keys(&["1"]);
@@ -516,22 +502,8 @@ fn a_whole_calibration_through_the_galil_controller_and_the_emscon_tracker() {
     let long = Duration::from_secs(300);
     t.wait_for("step 1/8 Session", long);
     let t0 = Instant::now();
-    let mut presses = 0;
-    let exported = || d.join("s.params.csv").exists();
-    while !exported() && presses < 30 {
-        let before = t.settle(long);
-        if std::env::var("PRRCAL_E2E_SHOW").is_ok() {
-            eprintln!("--- before Enter #{}:\n{before}", presses + 1);
-        }
-        let key = if before.contains("t take earlier rows") { "t" } else { "Enter" };
-        t.keys(&[key]);
-        presses += 1;
-        assert!(t.changed_from(&before, Duration::from_secs(20)), "{key} #{presses} did nothing:\n{before}");
-        t.settle(long);
-    }
-    let s = t.settle(long);
+    let (presses, s) = walk_to_export(&t, d, &mut |_| {});
     eprintln!("Galil bench with the emScon tracker in tmux: {presses} presses, {:.1} s", t0.elapsed().as_secs_f64());
-    assert!(exported(), "no export after {presses} presses:\n{s}");
     assert!(s.contains("Galil controller connected"), "{s}");
     // Step 1 shows the tracker's link beside the controller's.
     t.keys(&["1"]);
@@ -552,6 +524,30 @@ fn a_whole_calibration_through_the_galil_controller_and_the_emscon_tracker() {
     assert!(named.contains(&emscon) && named.contains("serial 390117"), "{named}");
     let (ok, out) = run(d, &["replay", "s.ron", "--check"]);
     assert!(ok, "replay --check:\n{out}");
+}
+
+/// Enter on every step (and `t` where the W and assistant points measured before the session
+/// are offered) until `d/s.params.csv` is exported; each screen before a key is shown to
+/// `seen`. The presses and the last screen.
+fn walk_to_export(t: &Tmux, d: &Path, seen: &mut dyn FnMut(&str)) -> (usize, String) {
+    let long = Duration::from_secs(300);
+    let mut presses = 0;
+    let exported = || d.join("s.params.csv").exists();
+    while !exported() && presses < 30 {
+        let before = t.settle(long);
+        seen(&before);
+        if std::env::var("PRRCAL_E2E_SHOW").is_ok() {
+            eprintln!("--- before Enter #{}:\n{before}", presses + 1);
+        }
+        let key = if before.contains("t take earlier rows") { "t" } else { "Enter" };
+        t.keys(&[key]);
+        presses += 1;
+        assert!(t.changed_from(&before, Duration::from_secs(20)), "{key} #{presses} did nothing:\n{before}");
+        t.settle(long);
+    }
+    let s = t.settle(long);
+    assert!(exported(), "no export after {presses} presses:\n{s}");
+    (presses, s)
 }
 
 /// `prrcal simulate-controller` with its emScon tracker in `d` (the tracker file `track.csv`

@@ -89,3 +89,53 @@ pub fn assisted_session(d: &Path, session: &Path) {
         .assert()
         .success();
 }
+
+/// A session with the campaign's assistant points (`assisted_session`) and the paper's grid
+/// plan as a joint table: what a bench session starts from.
+pub fn bench_session(d: &Path) -> (PathBuf, PathBuf) {
+    let s = d.join("s.ron");
+    assisted_session(d, &s);
+    let plan = d.join("plan.csv");
+    prrcal().args(["plan", "-o"]).arg(&plan).assert().success();
+    (s, plan)
+}
+
+/// True RMS over r10 (um, arcsec) of a parameter file against the campaign's truth in `d/c`.
+pub fn r10(d: &Path, params: &Path) -> (f64, f64) {
+    let out = prrcal()
+        .args(["evaluate", "--format", "csv", "--params"])
+        .arg(params)
+        .arg("--truth")
+        .arg(d.join("c/truth.csv"))
+        .assert()
+        .success();
+    let t = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    let row: Vec<String> = t
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
+        .find(|c| c.len() > 6 && c[0].starts_with("r10") && c[1] == "calibrated")
+        .unwrap_or_else(|| panic!("no r10 row:\n{t}"));
+    (row[4].parse().unwrap(), row[6].parse().unwrap())
+}
+
+/// One command to the Galil controller at `addr` on a handle of its own; the reply's data.
+pub fn ask_controller(addr: &str, cmd: &str) -> String {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(std::time::Duration::from_secs(5))).unwrap();
+    s.write_all(format!("{cmd}\r").as_bytes()).unwrap();
+    let mut buf = Vec::new();
+    let mut b = [0u8; 1];
+    while s.read(&mut b).unwrap() == 1 {
+        buf.push(b[0]);
+        if buf == b":" || buf == b"?" || buf.ends_with(b"\r\n:") {
+            break;
+        }
+    }
+    String::from_utf8_lossy(&buf).trim_end_matches(':').trim().to_string()
+}
+
+/// Every chain's motor off (`_MOm` is 1 for a motor off: command reference, MO).
+pub fn motors_off(addr: &str) -> bool {
+    ["A", "B", "C"].iter().all(|a| ask_controller(addr, &format!("MG _MO{a}")).parse::<f64>() == Ok(1.0))
+}
