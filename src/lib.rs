@@ -12,6 +12,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod check;
 pub mod export;
 pub mod file_kind;
 pub mod files;

@@ -9,10 +9,12 @@ mod assist;
 mod calibrate;
 #[cfg(feature = "soak")]
 mod capture_run;
+mod check;
 mod diff;
 mod error;
 mod evaluate;
 mod gesi;
+mod history;
 mod import;
 mod kin;
 mod map;
@@ -107,6 +109,11 @@ pub enum Command {
     Accuracy(accuracy::AccuracyArgs),
     /// A session file from tracker exports (assistant points, joints, angle rounds, grid, validation).
     Import(Box<import::ImportArgs>),
+    /// Is the stage still calibrated? Re-measure a few poses with a session's chosen
+    /// parameters: still calibrated, recalibrate (and why) or cannot tell.
+    Check(check::CheckArgs),
+    /// Every calibration and check of one stage: changes, drift rates, the next check.
+    History(history::HistoryArgs),
     /// Recompute every result of a session from its raw captures; --check compares with the stored ones.
     Replay(replay::ReplayArgs),
     /// The bench without the workbench: every move of a plan on a Galil controller, the
@@ -155,6 +162,8 @@ pub fn main() -> ExitCode {
         Some(Command::Accuracy(a)) => accuracy::run(&a),
         Some(Command::Import(a)) => import::run(&a),
         Some(Command::Replay(a)) => replay::run(&a),
+        Some(Command::Check(a)) => check::run(&a),
+        Some(Command::History(a)) => history::run(&a),
         Some(Command::Run(a)) => run::run(&a),
         Some(Command::Tui(a)) => tui::run(&a),
         // `prrcal FILE.ron` opens that session; any other word is a mistyped command, not a

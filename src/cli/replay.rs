@@ -43,6 +43,12 @@ pub fn recompute_session(s: &Session, method: Option<Method>, path: &Path) -> Re
 }
 
 pub fn run(a: &ReplayArgs) -> Result<()> {
+    // A check file is judged again from its own captures.
+    if let Ok(text) = std::fs::read_to_string(&a.session)
+        && prrcal::check::schema::is_check_text(&text)
+    {
+        return super::check::replay(&a.session, &text, a.check);
+    }
     // The error names the file (and line, field or byte) itself.
     let session = read_session(&a.session)?;
     let r = recompute_session(&session, a.method, &a.session)?;

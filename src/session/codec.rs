@@ -10,12 +10,12 @@ use serde::de::DeserializeOwned;
 use std::collections::HashSet;
 use std::path::Path;
 
-fn ron_options() -> ron::Options {
+pub fn ron_options() -> ron::Options {
     ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
 }
 
 /// Deserialize `T`, naming line, column and field path on failure.
-fn from_ron<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T, SessionError> {
+pub fn from_ron<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T, SessionError> {
     let spanned = |e: ron::error::SpannedError, field: Option<String>| SessionError::Malformed {
         path: path.to_path_buf(),
         line: e.span.start.line,

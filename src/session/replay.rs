@@ -222,6 +222,18 @@ pub fn compare(stored: &Results, recomputed: &Results) -> Vec<Difference> {
     out
 }
 
+/// Every difference between two values of one serialisable type (a check's stored and
+/// recomputed answers), at the same tolerances.
+pub fn compare_serialized<T: serde::Serialize>(stored: &T, recomputed: &T) -> Vec<Difference> {
+    let value = |t: &T| -> ron::Value {
+        let text = ron::ser::to_string(t).expect("our own types serialise");
+        ron::from_str(&text).expect("RON reads back what it wrote")
+    };
+    let mut out = Vec::new();
+    walk("", &value(stored), &value(recomputed), &mut out);
+    out
+}
+
 fn show(v: &ron::Value) -> String {
     ron::ser::to_string(v).unwrap_or_else(|_| format!("{v:?}"))
 }

@@ -1,11 +1,12 @@
 //! The simulated stage (the default bench, behind [`crate::bench::Bench`]) and what runs on
 //! it: the paper's error scenarios, whole simulated campaigns and the true residual error of a
-//! calibration; `controller`, the same stage served over TCP as a Galil controller.
+//! calibration, the same stage later (`later`: drift on its clock, a knock); `controller`, the same stage served over TCP as a Galil controller.
 
 pub mod campaign;
 pub mod controller;
 pub mod evaluate;
 pub mod imperfection;
+pub mod later;
 pub mod scenario;
 pub mod stage;
 

@@ -111,6 +111,13 @@ impl SimStage {
         self.transmission.knobs.drifted(&self.truth, self.transmission.elapsed_h())
     }
 
+    /// A knock (a chain's joint offset, angle or length changed from now on): the hidden
+    /// truth changes, the tracker and the clock stay.
+    pub fn knock(&mut self, k: &super::later::Knock) {
+        self.truth = k.apply(&self.truth);
+        self.kernel = Prepared::new(&self.truth_now());
+    }
+
     /// Put W_csx and W_csy `mm` from W_cso instead of the paper's 20 mm (a longer base
     /// makes the measured world frame's rotation proportionally more certain).
     pub fn with_w_axis_mm(mut self, mm: f64) -> SimStage {
