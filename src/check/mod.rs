@@ -8,6 +8,7 @@
 
 pub mod attribute;
 pub mod history;
+pub mod history_page;
 pub mod judge;
 pub mod prepare;
 pub mod schema;
