@@ -102,15 +102,15 @@ impl Plot<'_> {
                 esc(label)
             );
         }
-        for (x, label) in &self.vlines {
+        for (k, (x, label)) in self.vlines.iter().enumerate() {
             let _ = write!(
                 s,
-                r##"<line x1="{:.1}" y1="{t}" x2="{:.1}" y2="{}" stroke="#888"/><text x="{:.1}" y="{}" fill="#555">{}</text>"##,
+                r##"<line x1="{:.1}" y1="{t}" x2="{:.1}" y2="{}" stroke="#888"/><text x="{:.1}" y="{:.1}" fill="#555">{}</text>"##,
                 px(*x),
                 px(*x),
                 h - b,
                 px(*x) + 3.0,
-                t + 12.0,
+                h - b - 6.0 - 14.0 * k as f64,
                 esc(label)
             );
         }
@@ -152,9 +152,9 @@ impl Plot<'_> {
             let _ = write!(
                 s,
                 r##"<circle cx="{}" cy="{}" r="4" fill="{colour}"/><text x="{}" y="{}">{}</text>"##,
-                l + 14.0 + 170.0 * k as f64,
+                l + 200.0 + 150.0 * k as f64,
                 t + 8.0,
-                l + 22.0 + 170.0 * k as f64,
+                l + 208.0 + 150.0 * k as f64,
                 t + 12.0,
                 esc(name)
             );

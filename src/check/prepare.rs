@@ -247,3 +247,47 @@ pub fn later_stage(s: &Session, elapsed_h: f64, knock: Option<&Knock>) -> Result
     b.set_noise_seed(fresh);
     Ok(b)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::record::from_campaign;
+    use crate::sim::CampaignConfig;
+    use crate::sim::later::KnockKind;
+
+    #[test]
+    fn the_default_check_fits_in_ten_minutes_at_the_stated_time_per_move() {
+        for spm in [1.0, 5.0, 6.0, 8.0, 20.0] {
+            let p = plan(None, None, spm).unwrap();
+            let seconds = p.moves() as f64 * spm;
+            assert!(seconds <= DEFAULT_BUDGET_S, "{spm} s a move: {} = {seconds} s", p.label());
+            assert!(p.cycles <= DEFAULT_CYCLES && p.poses == 5);
+        }
+        assert_eq!(plan(None, None, 5.0).unwrap().label(), "5x10");
+        assert_eq!(plan(None, None, 8.0).unwrap().label(), "5x7");
+        // A bench too slow for two cycles in ten minutes still gets the two it needs.
+        assert_eq!(plan(None, None, 60.0).unwrap().cycles, 2);
+        assert!(plan(Some(6), None, 5.0).is_err() && plan(None, Some(1), 5.0).is_err());
+    }
+
+    #[test]
+    fn the_stage_later_is_the_sessions_stage_knocked_and_drifted() {
+        let cfg = CampaignConfig {
+            stage: Imperfections { drift_um_per_h: 2.0, ..Imperfections::default() },
+            ..CampaignConfig::paper(Scenario::Fig4, 3)
+        };
+        let c = crate::sim::simulate(&cfg).unwrap();
+        let s = from_campaign(&c, "test", Timestamp::from_unix_ms(0), || None);
+        assert_eq!(stage_id(&s), "simulated fig4 seed 3");
+        let k = Knock { kind: KnockKind::JointOffset, chain: 2, amount: 20.0 };
+        let later = later_stage(&s, 10.0, Some(&k)).unwrap();
+        assert_eq!(later.truth().chains[0], c.truth.chains[0]);
+        assert!(((later.truth().chains[1].d0 - c.truth.chains[1].d0) * 1e3 - 20.0).abs() < 1e-9);
+        // The clock ran on by ten hours past the session's moves: the linkages grew 20 um more.
+        let grown = (later.truth_now().chains[0].l2 - c.truth.chains[0].l2) * 1e3;
+        assert!(grown > 20.0 && grown < 22.0, "{grown} um");
+        let plain = later_stage(&s, 0.0, None).unwrap();
+        assert_eq!(plain.truth(), &c.truth);
+        assert!(later_stage(&s, -1.0, None).is_err());
+    }
+}

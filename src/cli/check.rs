@@ -217,6 +217,9 @@ pub fn run(a: &CheckArgs) -> Result<()> {
         CheckBench::Simulated(b) => run_stops(b.as_mut(), &stops, &mut record, &mut events, &cancelled),
         CheckBench::Galil(b) => {
             b.set_cancel(cancel.clone());
+            // The controller checks its encoders' span, servos the axes and sets the speeds.
+            let joints: Vec<Joints> = stops.iter().map(|(_, s)| s.q).collect();
+            b.prepare(&joints).map_err(|e| BenchStopped(format!("before the first stop: {e}")))?;
             run_stops(b.as_mut(), &stops, &mut record, &mut events, &cancelled)
         }
     };
@@ -353,7 +356,19 @@ pub fn replay(path: &Path, text: &str, check: bool) -> Result<()> {
         let Some(stored) = &file.result else {
             anyhow::bail!("check: {} has no stored answer (the check was interrupted)", path.display());
         };
-        let diffs = compare_serialized(stored, &result);
+        let mut diffs = compare_serialized(stored, &result);
+        // RON's generic value does not keep a unit variant's name: the answer compared itself.
+        if stored.verdict != result.verdict {
+            diffs.insert(
+                0,
+                prrcal::session::replay::Difference {
+                    field: "result.verdict".into(),
+                    stored: format!("{:?}", stored.verdict),
+                    recomputed: format!("{:?}", result.verdict),
+                    tolerance: None,
+                },
+            );
+        }
         if !diffs.is_empty() {
             let list: Vec<String> = diffs.iter().map(|d| format!("  {d}")).collect();
             anyhow::bail!(

@@ -27,8 +27,38 @@ pub fn run(a: &ReportArgs) -> Result<()> {
         write_atomic(&a.out.join(format!("{}.svg", f.stem)), f.svg.as_bytes())?;
     }
     write_atomic(&a.out.join("report.md"), r.markdown.as_bytes())?;
-    write_atomic(&a.out.join("report.html"), r.html.as_bytes())?;
+    // The stage's history page, when the session's folder holds more of its story (checks,
+    // other calibrations), linked from the report.
+    let folder = a.session.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let id = prrcal::check::prepare::stage_id(&s);
+    let history = prrcal::check::history::read_folder(folder)
+        .ok()
+        .and_then(|f| f.histories.into_iter().find(|h| h.stage_id == id))
+        .filter(|h| !h.checks.is_empty() || h.calibrations.len() > 1);
+    let mut html = r.html.clone();
+    if let Some(h) = &history {
+        write_atomic(&a.out.join("history.html"), prrcal::check::history_page::history_html(h).as_bytes())?;
+        html = html.replacen(
+            "</body>",
+            &format!(
+                "<p><a href=\"history.html\">The stage's history</a>: {} calibrations and {} checks of {}.</p></body>",
+                h.calibrations.len(),
+                h.checks.len(),
+                id
+            ),
+            1,
+        );
+    }
+    write_atomic(&a.out.join("report.html"), html.as_bytes())?;
     println!("{}", r.verdict);
     println!("report written to {} ({} figures)", a.out.join("report.html").display(), r.figures.len());
+    if let Some(h) = &history {
+        println!(
+            "the stage's history page: {} ({} calibrations, {} checks)",
+            a.out.join("history.html").display(),
+            h.calibrations.len(),
+            h.checks.len()
+        );
+    }
     Ok(())
 }
