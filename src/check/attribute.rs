@@ -45,7 +45,7 @@ pub fn points_at(
         }
     }
     let ss: f64 = s.iter().map(|v| v * v).sum();
-    if !(ss > 0.0) {
+    if ss.is_nan() || ss <= 0.0 {
         return None;
     }
     // (label, kind words, chain 1-based or 0, is angle, column)
@@ -63,7 +63,7 @@ pub fn points_at(
         .enumerate()
         .filter_map(|(i, (_, _, _, _, c))| {
             let cc: f64 = c.iter().map(|v| v * v).sum();
-            if !(cc > 0.0) {
+            if cc.is_nan() || cc <= 0.0 {
                 return None;
             }
             let cs: f64 = c.iter().zip(&s).map(|(a, b)| a * b).sum();

@@ -111,7 +111,7 @@ pub fn trend(points: &[(f64, f64, f64)]) -> Option<Trend> {
     }
     let t0 = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let span = points.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) - t0;
-    if !(span > 1e-6) {
+    if span.is_nan() || span <= 1e-6 {
         return None;
     }
     let (mut sw, mut st, mut sv, mut stt, mut stv) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -124,7 +124,7 @@ pub fn trend(points: &[(f64, f64, f64)]) -> Option<Trend> {
         stv += w * t * v;
     }
     let det = sw * stt - st * st;
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         return None;
     }
     let rate = (sw * stv - st * sv) / det;

@@ -10,13 +10,16 @@ fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
+/// One series of a plot: its name, its colour and its points (x, y, u).
+type Series<'a> = (&'a str, &'a str, Vec<(f64, f64, f64)>);
+
 /// A scatter plot with error bars: series of (x, y, u) in one colour each, horizontal lines
 /// (y, label, colour), vertical lines (x, label), a line (x0, y0, x1, y1).
 struct Plot<'a> {
     title: &'a str,
     x_label: &'a str,
     y_label: &'a str,
-    series: Vec<(&'a str, &'a str, Vec<(f64, f64, f64)>)>,
+    series: Vec<Series<'a>>,
     hlines: Vec<(f64, String, &'a str)>,
     vlines: Vec<(f64, String)>,
     line: Option<(f64, f64, f64, f64)>,
@@ -39,11 +42,11 @@ impl Plot<'_> {
             .flat_map(|s| s.2.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]))
             .chain(self.hlines.iter().map(|h| h.0));
         let (mut y0, mut y1) = ys.fold((0.0f64, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
-        if !(x1 > x0) {
+        if x1.is_nan() || x0.is_nan() || x1 <= x0 {
             x0 -= 1.0;
             x1 += 1.0;
         }
-        if !(y1 > y0) {
+        if y1.is_nan() || y1 <= y0 {
             y1 = y0 + 1.0;
         }
         let pad = 0.05 * (x1 - x0);
@@ -181,7 +184,7 @@ pub fn history_html(h: &History) -> String {
     // The shift over time, with the band of the latest calibration checked.
     for (figure, trend) in [(Figure::Position, h.shift_trend), (Figure::Orientation, h.shift_trend_arcsec)] {
         let unit = figure.unit();
-        let mut series: Vec<(&str, &str, Vec<(f64, f64, f64)>)> = Vec::new();
+        let mut series: Vec<Series> = Vec::new();
         for (name, colour, v) in [
             ("still calibrated", "#2a7d2a", Verdict::StillCalibrated),
             ("recalibrate", "#b00000", Verdict::Recalibrate),

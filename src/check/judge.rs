@@ -321,8 +321,8 @@ mod tests {
         assert_eq!(figure(2.0, 2.0, 1.0, 6.0).verdict_at(1.0), Verdict::StillCalibrated);
         // A shift far beyond the inner edge.
         assert_eq!(figure(12.0, 2.0, 1.0, 6.0).verdict_at(1.0), Verdict::Recalibrate);
-        // Between: more cycles tell, or none when the shift sits on an edge.
-        let f = figure(6.0, 2.0, 1.0, 6.0);
+        // Between the edges: more cycles tell.
+        let f = figure(6.0, 2.0, 4.0, 6.0);
         assert_eq!(f.verdict_at(1.0), Verdict::CannotTell);
         let m = f.cycles_to_tell(10).unwrap();
         assert!(m > 10 && f.verdict_at(10.0 / m as f64) != Verdict::CannotTell, "{m}");

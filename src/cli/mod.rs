@@ -10,6 +10,7 @@ mod calibrate;
 #[cfg(feature = "soak")]
 mod capture_run;
 mod check;
+mod check_replay;
 mod diff;
 mod error;
 mod evaluate;

@@ -47,7 +47,7 @@ pub fn run(a: &ReplayArgs) -> Result<()> {
     if let Ok(text) = std::fs::read_to_string(&a.session)
         && prrcal::check::schema::is_check_text(&text)
     {
-        return super::check::replay(&a.session, &text, a.check);
+        return super::check_replay::replay(&a.session, &text, a.check);
     }
     // The error names the file (and line, field or byte) itself.
     let session = read_session(&a.session)?;
