@@ -44,7 +44,9 @@ pub fn recompute_session(s: &Session, method: Option<Method>, path: &Path) -> Re
 
 pub fn run(a: &ReplayArgs) -> Result<()> {
     // A check file is judged again from its own captures.
-    if let Ok(text) = std::fs::read_to_string(&a.session)
+    // (Only a regular file is read here: a FIFO or a folder is refused below, never waited on.)
+    if a.session.is_file()
+        && let Ok(text) = std::fs::read_to_string(&a.session)
         && prrcal::check::schema::is_check_text(&text)
     {
         return super::check_replay::replay(&a.session, &text, a.check);
