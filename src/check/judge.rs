@@ -254,7 +254,9 @@ pub fn judge(file: &CheckFile) -> Result<CheckResult, CheckError> {
             ori.inner,
             ori.outer,
             match more_cycles {
-                Some(m) => format!("about {m} more cycles would tell ({} in all)", cycles + m),
+                Some(m) => {
+                    format!("about {m} more cycle{} would tell ({} in all)", if m == 1 { "" } else { "s" }, cycles + m)
+                }
                 None => format!("no number of cycles up to {MOST_CYCLES} would: the stage sits on the band's edge"),
             }
         ),

@@ -161,9 +161,13 @@ pub fn run(a: &CheckArgs) -> Result<()> {
         let stage = prepare::later_stage(&session, a.elapsed_h, a.knock.as_ref())
             .map_err(|e| BadInput(format!("{}: {e}", a.session.display())))?;
         if a.elapsed_h > 0.0 || a.knock.is_some() {
+            let when = if a.elapsed_h > 0.0 {
+                format!("{} after", duration_words(a.elapsed_h * 3600.0))
+            } else {
+                "right after".to_string()
+            };
             println!(
-                "the simulated stage {} after the session{}",
-                duration_words(a.elapsed_h * 3600.0),
+                "the simulated stage {when} the session{}",
                 a.knock.map_or(String::new(), |k| format!(", knocked ({})", k.label()))
             );
         }
