@@ -55,7 +55,8 @@ pub struct CheckArgs {
     /// session measured on one)
     #[arg(long)]
     pub controller: Option<String>,
-    /// With a Galil bench: the tracker's export file (default: the session's)
+    /// With a Galil bench: the tracker's export file, or `emscon:HOST[:PORT]` (default: the
+    /// session's)
     #[arg(long)]
     pub tracker: Option<PathBuf>,
     /// With a Galil bench: axis letters of chains 1, 2, 3 (default: the session's)
@@ -288,8 +289,12 @@ pub fn run(a: &CheckArgs) -> Result<()> {
 /// tracker file, axes and encoder scale unless given.
 fn galil_bench(a: &CheckArgs, s: &Session, chosen: &prrcal::model::Params) -> Result<GalilBench> {
     let (address, tracker, axes, cpm) = match &s.bench {
-        Bench::Galil { address, tracker_file, axes, counts_per_mm, .. } => {
-            (Some(address.clone()), tracker_file.clone().map(PathBuf::from), Some(axes.clone()), Some(*counts_per_mm))
+        Bench::Galil { address, tracker_file, axes, counts_per_mm, emscon, .. } => {
+            // A tracker on emScon is kept as `ADDR: what its server said`.
+            let emscon =
+                emscon.as_ref().map(|t| PathBuf::from(format!("emscon:{}", t.split(": ").next().unwrap_or(t))));
+            let tracker = emscon.or(tracker_file.clone().map(PathBuf::from));
+            (Some(address.clone()), tracker, Some(axes.clone()), Some(*counts_per_mm))
         }
         _ => (None, None, None, None),
     };
@@ -325,9 +330,20 @@ fn galil_bench(a: &CheckArgs, s: &Session, chosen: &prrcal::model::Params) -> Re
     }
     let settings =
         MoveSettings { counts_per_mm, speed_mm_s: a.speed_mm_s, accel_mm_s2: a.accel_mm_s2, ..MoveSettings::default() };
+    let emscon = match prrcal::bench::emscon::parse_tracker_address(&tracker.to_string_lossy()) {
+        Some(Ok(at)) => Some(at),
+        Some(Err(e)) => return Err(BadInput(format!("--tracker {e}")).into()),
+        None => None,
+    };
     let mut bench = GalilBench::new(addr, axes, settings, LinkTimeouts::default(), Some(TrackerFile::new(&tracker)));
     let moves = bench.connect().context("connecting to the controller")?;
     println!("controller at {addr}: {}", moves.revision());
+    if let Some(at) = emscon {
+        let mut t = prrcal::bench::emscon::EmsconTracker::new(at, Default::default());
+        let info = t.connect().with_context(|| format!("connecting to the tracker's emScon server at {at}"))?;
+        println!("tracker on emScon at {at}: {}", info.text());
+        bench = bench.with_emscon(t);
+    }
     let assist: Vec<_> = s.captures.assist_points.iter().map(|c| c.point.clone()).collect();
     let model = PointModel::from_assist(*chosen, &assist, prrcal::session::pairing_check::assist_joints(s));
     bench.set_model(model);
