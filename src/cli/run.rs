@@ -321,6 +321,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
     if a.program {
         return run_program(a, &mut bench, &todo, total, &mut store, &mut session, validation);
     }
+    let sets = CommandSets::of_session(validation, &session, &a.session);
     let first_k = todo[0].0;
     let joints: Vec<Joints> = todo.iter().map(|t| t.2).collect();
     bench.prepare(&joints).map_err(|e| stopped(&a.session, &session, validation, first_k, total, &e.to_string()))?;
@@ -331,7 +332,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         &mut bench,
         &stops,
         &mut |k, stop, cap| {
-            record(&mut store, &mut session, validation, stop.target, stop.q, cap, &a.session)
+            record(&mut store, &mut session, &sets, stop.target, stop.q, cap, &a.session)
                 .map_err(|e| format!("{e:#}"))?;
             let settle: Vec<String> = (0..3).map(|i| format!("{:.2}", (stop.q.0[i] - cap.q_read.0[i]) * 1e3)).collect();
             println!(
@@ -454,12 +455,13 @@ fn finished(s: &Session, path: &std::path::Path, made: &str) {
 fn record(
     store: &mut Store,
     session: &mut Session,
-    validation: bool,
+    sets: &CommandSets,
     target: Pose,
     commanded: Joints,
     cap: &StopCapture,
     path: &std::path::Path,
 ) -> Result<()> {
+    let validation = sets.validation;
     let measured = if cap.points.is_empty() { Measured::Pending } else { Measured::Points(cap.points.clone()) };
     let at = Timestamp::now();
     if validation {
@@ -472,10 +474,45 @@ fn record(
         c.commanded_mm = Some(commanded.0);
         c.pairing = cap.evidence.clone();
         c.point_stats = cap.stats.clone();
+        if validation {
+            c.commanded_with = sets.of(&target, &commanded);
+        }
     }
     refresh_results(session);
     store.save(session).with_context(|| format!("saving into {}", path.display()))?;
     Ok(())
+}
+
+/// What a run's moves are (validation or grid) and, for validation, the parameter sets its
+/// commands may have been computed with: the session's chosen (calibrated) set and the
+/// nominal one.
+struct CommandSets {
+    validation: bool,
+    sets: Vec<Params>,
+}
+
+impl CommandSets {
+    fn of_session(validation: bool, s: &Session, path: &std::path::Path) -> CommandSets {
+        let mut sets = Vec::new();
+        if validation {
+            if let Some(chosen) = prrcal::session::derive::recompute(s, None).ok().and_then(|r| r.chosen) {
+                sets.push(chosen);
+            }
+            sets.push(s.stage.params(path).unwrap_or_else(|_| Params::nominal()));
+        }
+        CommandSets { validation, sets }
+    }
+
+    /// The identifier of the set whose inverse kinematics gives `q` at `target` (within the
+    /// command tolerance of identify's validation): the validation's measured after belongs to
+    /// it.
+    fn of(&self, target: &Pose, q: &Joints) -> Option<String> {
+        let tol = prrcal::identify::COMMAND_TOL_MM;
+        self.sets.iter().find_map(|p| {
+            let ik = prrcal::model::inverse(p, target).ok()?;
+            (0..3).all(|i| (ik.0[i] - q.0[i]).abs() <= tol).then(|| p.set_id())
+        })
+    }
 }
 
 /// The session's results for the captures it holds now, as `replay` computes them (a
@@ -503,6 +540,7 @@ fn run_program(
     use prrcal::bench::program_mode::{ProgramEvent, run_program as follow};
     use prrcal::export::galil::{GalilOptions, TrackerWait, array_downloads, galil_program};
     use prrcal::measure::grid_plan::PlannedMove;
+    let sets = &CommandSets::of_session(validation, session, &a.session);
     let nominal = session.stage.params(&a.session).unwrap_or_else(|_| Params::nominal());
     let moves: Vec<PlannedMove> = todo
         .iter()
@@ -554,7 +592,7 @@ fn run_program(
                         evidence: None,
                         stats: Vec::new(),
                     };
-                    record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
+                    record(store, session, sets, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
                     println!("move {}/{total} {target}: joints read {read} (no tracker)", k + 1);
                     failed_at = k + 1;
                 } else {
@@ -583,7 +621,7 @@ fn run_program(
                     evidence: Some(got.evidence),
                     stats: Vec::new(),
                 };
-                record(store, session, validation, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
+                record(store, session, sets, target, q, &cap, &a.session).map_err(|e| format!("{e:#}"))?;
                 println!(
                     "move {}/{total} {target}: joints read {read}{}",
                     k + 1,

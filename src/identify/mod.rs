@@ -54,7 +54,7 @@ pub use observations::{pose_problem, reached_prepared};
 pub use prior::{AssistPrior, Correlations};
 pub use report::{identifiability_text, identification_text, validation_text};
 pub use uncertainty::{PredictedError, Region};
-pub use validation::{CommandedWith, ErrorStats, Stat, Validation, validate};
+pub use validation::{COMMAND_TOL_MM, CommandedWith, ErrorStats, Stat, Validation, validate};
 
 /// The stages of an identification on their own, for the timing harness (`prrcal perf` times
 /// the Eq. 14 solve and the exact fit against the numpy references of the same steps).
