@@ -122,26 +122,90 @@ fn measured_ap_agrees_with_the_true_ap_within_its_stated_uncertainty_in_every_sc
     }
 }
 
+/// The RP the knobs give at one test pose: its covariance through the kinematics (true stage).
+fn simulated_rp_at_um(c: &Campaign, knobs: &Imperfections, pose: usize) -> f64 {
+    let truth = c.truth_during_grid();
+    let target = c.iso.iter().find(|r| r.stop.pose == pose).unwrap().obs.target;
+    let cov = knobs.pose_covariance(&truth, &target).unwrap();
+    rp_of_covariance([[cov[0][0], cov[0][1]], [cov[1][0], cov[1][1]]]) * 1e3
+}
+
 #[test]
-fn measured_rp_of_the_stage_agrees_with_the_simulated_repeatability_within_20_percent() {
+fn measured_rp_of_the_stage_agrees_with_the_simulated_repeatability_and_its_bound_covers_it() {
     // 5 um per joint puts about 2.8 um per axis on the platform, under the 5 um of one
-    // tracker reading of a pose; four readings a stop halve the tracker's share, and the 150
-    // stops of a 5x30 test then resolve the stage's own scatter once the tracker's
-    // covariance is taken out.
+    // tracker reading of a pose; four readings a stop halve the tracker's share, and the 30
+    // stops of a pose then resolve the stage's own scatter (at most poses) once the tracker's
+    // variance is taken out. Each pose's estimate scatters by about 17 %: their mean over the 15 poses is within
+    // 15 % of the simulated RP, and each pose's 95 % bound lies above its simulated RP.
+    let (mut ratio, mut ratio_t, mut n, mut covered, mut resolved) = (0.0, 0.0, 0.0, 0, 0);
     for (k, s) in Scenario::ALL.into_iter().enumerate() {
         let knobs = knobs_on(5.0);
         let (c, r) = calibrated(s, 50 + k as u64, knobs, IsoPlan { poses: 5, cycles: 30, readings: 4 });
         let iso = r.results.iso9283.as_ref().unwrap();
-        let want = simulated_rp_um(&c, &knobs);
-        let got = iso.overall.rp_stage_um;
-        assert!(iso.overall.rp_stage_resolved, "{s}: {:?}", iso.overall);
-        assert!((got / want - 1.0).abs() < 0.2, "{s}: stage RP {got:.2} um measured, {want:.2} um simulated");
-        // The truth's own readings show the same repeatability (the knob is what the stage does).
-        let t = truth_summary(&c).overall.rp_stage_um;
-        assert!((t / want - 1.0).abs() < 0.2, "{s}: the truth's RP {t:.2} um against {want:.2}");
-        // As read, RP carries the tracker too: above the stage's own.
-        assert!(iso.overall.rp_um > got, "{:?}", iso.overall);
+        let truth = truth_summary(&c);
+        for (p, (m, t)) in iso.poses.iter().zip(&truth.poses).enumerate() {
+            let want = simulated_rp_at_um(&c, &knobs, p);
+            resolved += usize::from(m.rp_stage_resolved);
+            ratio += m.rp_stage_um / want;
+            ratio_t += t.rp_stage_um / want;
+            covered += usize::from(m.rp_stage_bound_um >= want);
+            n += 1.0;
+            // As read, RP carries the tracker too: above the stage's own.
+            assert!(m.rp_um > m.rp_stage_um, "{m:?}");
+        }
+        // The "all" row is the worst pose's, never tighter than a pose.
+        let o = &iso.overall;
+        assert!(o.rp_stage_resolved, "{s}: {o:?}");
+        assert!(
+            iso.poses.iter().all(|p| o.rp_stage_bound_um >= p.rp_stage_bound_um
+                && (!p.rp_stage_resolved || o.rp_stage_um >= p.rp_stage_um))
+        );
     }
+    let (ratio, ratio_t) = (ratio / n, ratio_t / n);
+    assert!((ratio - 1.0).abs() < 0.15, "measured stage RP / simulated, mean over the poses: {ratio:.3}");
+    // The truth's own readings show the same repeatability (the knob is what the stage does).
+    assert!((ratio_t - 1.0).abs() < 0.1, "the truth's RP / simulated: {ratio_t:.3}");
+    assert!(covered >= 13, "the bound covers the simulated RP at {covered} of 15 poses");
+    // Resolved at 95 % over the 5 poses of a test together (99 % each): most poses.
+    assert!(resolved >= 10, "resolved at {resolved} of 15 poses");
+}
+
+#[test]
+fn no_impossible_value_in_120_iso_pose_rows() {
+    // 24 tests of 5 poses (5x10, 5x30 and 5x30x4, every scenario, the default stage; fig4 seed 8
+    // 5x30 among them, where a bound from the sample's own scatter once collapsed to 0): every
+    // figure finite, every bound above zero and above its estimate, no "< 0.0", the stage's RP
+    // below the RP as read, and the "all" row no tighter than any pose.
+    let plans = [
+        IsoPlan { poses: 5, cycles: 10, readings: 1 },
+        IsoPlan { poses: 5, cycles: 30, readings: 1 },
+        IsoPlan { poses: 5, cycles: 30, readings: 4 },
+    ];
+    let mut rows = 0;
+    for k in 0..24u64 {
+        let (s, seed, plan) = (Scenario::ALL[(k % 3) as usize], 8 + k / 3, plans[(k / 8) as usize % 3]);
+        let (_, r) = calibrated(s, seed, Imperfections::default(), plan);
+        let iso = r.results.iso9283.as_ref().unwrap();
+        let o = &iso.overall;
+        for p in iso.poses.iter().chain(std::iter::once(o)) {
+            let what = format!("{s} seed {seed} {} {}", plan.label(), p.label);
+            for v in [p.ap_um, p.ap_arcsec, p.rp_um, p.rp_arcsec, p.rp_stage_bound_um, p.rp_stage_bound_arcsec] {
+                assert!(v.is_finite(), "{what}: {p:?}");
+            }
+            assert!(p.rp_stage_bound_um > 0.0 && p.rp_stage_bound_arcsec > 0.0, "{what}: {p:?}");
+            assert!(p.rp_stage_bound_um >= p.rp_stage_um && p.rp_stage_bound_arcsec >= p.rp_stage_arcsec, "{what}");
+            for t in [p.stage_rp_text(), p.stage_rp_arcsec_text()] {
+                assert!(t != "< 0.0" && t != "0.0" && !t.starts_with('-'), "{what}: {t}");
+            }
+            assert!(p.rp_stage_um <= p.rp_um && p.ap_tracker_um > 0.0, "{what}: {p:?}");
+            assert!(p.reversal_se_um.is_some_and(|u| u > 0.0) && p.reversal_se_arcsec.is_some_and(|u| u > 0.0));
+        }
+        assert!(iso.poses.iter().all(|p| o.rp_stage_bound_um >= p.rp_stage_bound_um
+            && o.rp_stage_bound_arcsec >= p.rp_stage_bound_arcsec
+            && o.rp_um >= p.rp_um));
+        rows += iso.poses.len();
+    }
+    assert_eq!(rows, 120);
 }
 
 #[test]
@@ -160,16 +224,16 @@ fn with_repeatability_5_um_the_verdict_names_it_as_the_limit_and_asks_for_no_rem
         l3_mm: 28.0,
         grid: &grid,
         validation: &validation,
+        validation_planned: None,
     })
     .unwrap();
     let w = wording(&v);
     assert!(!matches!(v.action, Action::RemeasurePoses(_)), "{w}");
     assert_eq!(v.action, Action::Accept, "{w}");
+    assert_eq!(v.limit, Some(prrcal::analysis::verdict::Limit::Repeatability), "{w}");
     assert!(w.contains("ISO 9283") && w.contains("calibration cannot do better than the repeatability"), "{w}");
-    assert!(
-        w.contains(&format!("repeatability RP {:.1} um", r.results.iso9283.as_ref().unwrap().overall.rp_stage_um)),
-        "{w}"
-    );
+    let o = &r.results.iso9283.as_ref().unwrap().overall;
+    assert!(w.contains(&format!("repeatability RP {} um", o.stage_rp_text())), "{w}");
 }
 
 #[test]
@@ -220,11 +284,7 @@ fn closing_numbers() {
                 let iso = r.results.iso9283.as_ref().unwrap();
                 let o = &iso.overall;
                 let t = truth_summary(&c);
-                let stage = if o.rp_stage_resolved {
-                    format!("{:.2}", o.rp_stage_um)
-                } else {
-                    format!("< {:.2}", o.rp_stage_bound_um)
-                };
+                let stage = o.stage_rp_text();
                 println!(
                     "{} {seed} | {:.2}, {:.1} | {:.2}, {:.1} | {} | {:.2} +- {:.2} | {:.1} +- {:.1} | {:.2} | {} | {:.2}, {:.1} | {:.2}",
                     s.name(),

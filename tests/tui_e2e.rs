@@ -345,7 +345,10 @@ fn enter_alone_walks_the_default_session_to_its_exports_at_80x24() {
         assert!(dir.path().join(format!("prrcal-session.{f}")).exists(), "prrcal-session.{f} was not written");
     }
     let params = std::fs::read_to_string(dir.path().join("prrcal-session.params.csv")).unwrap();
-    assert!(params.contains("# verdict: accept") && params.contains("scenario fig3, seed 1"), "{params}");
+    assert!(
+        params.contains("# verdict: run ISO 9283 from both sides") && params.contains("scenario fig3, seed 1"),
+        "{params}"
+    );
     t.keys(&["q"]);
     t.wait_for("prrcal-exited-0", long);
 }

@@ -25,9 +25,25 @@
 //! sqrt(2) sigma_xy / sqrt(n) (sigma_theta / sqrt(n) in orientation), and a measured AP
 //! agrees with the true one within 3 x that share (a 2-D mean of Gaussian noise lies beyond 3
 //! x its radial RMS with probability exp(-9); a 1-D one beyond 3 sigma with 0.27 %). The tracker alone shows RP = (sqrt(pi/2) + 3 sqrt(2 - pi/2)) sigma_xy = 3.22 sigma_xy
-//! (the distance from the barycentre is Rayleigh) and RP_theta = 3 sigma_theta; the stage's own
-//! repeatability is the readings' scatter with the tracker's covariance taken out, stated only
-//! where the excess is resolved (beyond twice its standard error), else as an upper bound.
+//! (the distance from the barycentre is Rayleigh) and RP_theta = 3 sigma_theta.
+//!
+//! The stage's own repeatability is the readings' scatter with the tracker's known variance
+//! taken out. The within-side sum of squares of k degrees of freedom is chi-square: theta's
+//! exactly (k dof), the position's trace with Satterthwaite's effective dof (k to 2k, by the
+//! sample's shape). The stage's scatter is *resolved* when even its lower limit is above
+//! the tracker's (at 95 % for the test's P poses together: 1 - 0.05 / P each); otherwise a 95 % upper bound is stated, the sample's upper chi-square limit
+//! minus the tracker's share, never below what the test could resolve at all (the bound a
+//! sample scattering exactly as the tracker would give: a bound cannot shrink to nothing
+//! because a sample happened to scatter less than its tracker). A position bound holds whatever
+//! the scatter's shape (the RP of a given trace is largest for a scatter along one line). The
+//! "all" row is the worst pose's: no tighter than any pose allows.
+//!
+//! Reversal in position and orientation, with its standard error (the larger of the tracker's
+//! share and the sample's); drift: the common slope of each side's readings over the cycles,
+//! as the change over the whole test, with its standard error. Either is *resolved* beyond
+//! 3 x its standard error; the "all" row's is the most significant pose's, in orientation the
+//! mean over the poses too (one rotation at every pose). The stage's own scatter is taken about each side's trend (one dof
+//! less): a drift is not repeatability. RP as read keeps the standard's definition.
 
 use crate::identify::PoseSigma;
 use crate::measure::GridObservation;
@@ -77,7 +93,8 @@ pub struct IsoRow {
     /// What the tracker alone shows as RP (um, arcsec).
     pub rp_tracker_um: f64,
     pub rp_tracker_arcsec: f64,
-    /// The stage's own RP, the tracker's covariance taken out (um, arcsec; 0 when none shows).
+    /// The stage's own RP, the tracker's covariance taken out (um, arcsec; 0 when none shows):
+    /// an estimate that means little unless resolved (the words show the bound then).
     pub rp_stage_um: f64,
     pub rp_stage_arcsec: f64,
     /// Is the stage's scatter resolved above the tracker's (beyond twice its standard error)?
@@ -92,9 +109,61 @@ pub struct IsoRow {
     pub reversal_arcsec: Option<f64>,
     /// The reversal's tracker share (radial RMS, um).
     pub reversal_tracker_um: Option<f64>,
+    /// The reversal's tracker share in orientation (arcsec).
+    #[serde(default)]
+    pub reversal_tracker_arcsec: Option<f64>,
+    /// The reversal's standard error: the larger of the tracker's share and the readings' own
+    /// scatter (um radial RMS; arcsec).
+    #[serde(default)]
+    pub reversal_se_um: Option<f64>,
+    #[serde(default)]
+    pub reversal_se_arcsec: Option<f64>,
+    /// Drift over the test: the readings' common slope over the cycles (each side about its
+    /// own mean) times the cycles spanned (um, magnitude; arcsec, signed). `None` under 3
+    /// readings a side.
+    #[serde(default)]
+    pub drift_um: Option<f64>,
+    #[serde(default)]
+    pub drift_arcsec: Option<f64>,
+    /// The drift's standard error (the larger of the tracker's share and the readings' scatter).
+    #[serde(default)]
+    pub drift_se_um: Option<f64>,
+    #[serde(default)]
+    pub drift_se_arcsec: Option<f64>,
+    /// Degrees of freedom of the within-side scatter (per axis): 0 with one reading a side,
+    /// when nothing is known of the repeatability.
+    #[serde(default)]
+    pub rp_stage_dof: usize,
 }
 
 impl IsoRow {
+    /// The stage's own RP in words: the estimate where resolved, else its 95 % upper bound
+    /// ("< 1.9"), or "unknown" with no scatter to judge from (um).
+    pub fn stage_rp_text(&self) -> String {
+        stage_text(self.rp_stage_dof, self.rp_stage_resolved, self.rp_stage_um, self.rp_stage_bound_um)
+    }
+
+    /// The stage's own RP in orientation in words (arcsec).
+    pub fn stage_rp_arcsec_text(&self) -> String {
+        stage_text(self.rp_stage_dof, self.rp_stage_arcsec_resolved, self.rp_stage_arcsec, self.rp_stage_bound_arcsec)
+    }
+
+    /// The reversal stands out of its standard error (3 x) in position.
+    pub fn reversal_resolved_um(&self) -> bool {
+        matches!((self.reversal_um, self.reversal_se_um), (Some(v), Some(u)) if v > AGREEMENT * u)
+    }
+
+    /// The reversal stands out of its standard error (3 x) in orientation.
+    pub fn reversal_resolved_arcsec(&self) -> bool {
+        matches!((self.reversal_arcsec, self.reversal_se_arcsec), (Some(v), Some(u)) if v.abs() > AGREEMENT * u)
+    }
+
+    /// The drift over the test stands out of its standard error (3 x) in position or orientation.
+    pub fn drift_resolved(&self) -> bool {
+        matches!((self.drift_um, self.drift_se_um), (Some(v), Some(u)) if v > AGREEMENT * u)
+            || matches!((self.drift_arcsec, self.drift_se_arcsec), (Some(v), Some(u)) if v.abs() > AGREEMENT * u)
+    }
+
     /// How far the measured AP may lie from the true one: 3 x its tracker share.
     pub fn ap_agreement_um(&self) -> f64 {
         AGREEMENT * self.ap_tracker_um
@@ -228,33 +297,174 @@ fn iso_rp_um(l: &[f64]) -> f64 {
     (mean + 3.0 * sd) * 1e3
 }
 
+/// A bound's confidence: one-sided 95 %.
+pub const BOUND_CONFIDENCE: f64 = 0.95;
+
+fn stage_text(dof: usize, resolved: bool, est: f64, bound: f64) -> String {
+    if dof == 0 {
+        "unknown".into()
+    } else if resolved {
+        format!("{est:.1}")
+    } else {
+        format!("< {bound:.1}")
+    }
+}
+
+/// The standard normal quantile (Acklam's rational approximation, relative error below 1.2e-9).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] =
+        [7.784_695_709_041_462e-3, 3.224_671_290_700_398e-1, 2.445_134_137_142_996, 3.754_408_661_907_416];
+    let tail = |q: f64| {
+        let q = (-2.0 * q.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < 0.02425 {
+        tail(p)
+    } else if p > 1.0 - 0.02425 {
+        -tail(1.0 - p)
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
+/// The p-quantile of chi-square with `nu` degrees of freedom (Wilson-Hilferty: within 1 %
+/// of the tables from 3 dof on, within 0.1 % from 20).
+pub fn chi2_quantile(p: f64, nu: f64) -> f64 {
+    let h = 2.0 / (9.0 * nu);
+    (nu * (1.0 - h + normal_quantile(p) * h.sqrt()).powi(3)).max(0.0)
+}
+
+/// A stage variance from a sum of squares `ss` of `nu` degrees of freedom whose expectation is
+/// nu x (stage + tracker): (estimate, resolved, 95 % upper bound), all >= 0 and the bound
+/// above the estimate. Resolved: the 95 % lower limit of the total is above the tracker's.
+/// The bound is never below the one a sample scattering exactly as the tracker would give.
+fn stage_variance(ss: f64, nu: f64, tracker: f64, family: usize) -> (f64, bool, f64) {
+    let lo = chi2_quantile(1.0 - BOUND_CONFIDENCE, nu);
+    // Resolved at 95 % over the test's poses together (Bonferroni): "any pose resolved" is
+    // then a false alarm in at most 5 % of tests of a stage the tracker hides.
+    let hi = chi2_quantile(1.0 - (1.0 - BOUND_CONFIDENCE) / family.max(1) as f64, nu);
+    let est = (ss / nu - tracker).max(0.0);
+    let resolved = ss / hi > tracker;
+    let sensitivity = tracker * (nu / lo - 1.0);
+    let bound = (ss / lo - tracker).max(sensitivity).max(est);
+    (est, resolved, bound)
+}
+
+/// The largest RP of a 2-D scatter of variance trace `trace` (mm^2), whatever its shape: RP
+/// grows from the isotropic scatter to one along a line, so the maximum over the shapes.
+fn rp_of_trace_worst_shape(trace: f64) -> f64 {
+    (0..=20)
+        .map(|k| {
+            let f = k as f64 / 20.0;
+            rp_of_covariance([[trace * (0.5 + 0.5 * f), 0.0], [0.0, trace * (0.5 - 0.5 * f)]])
+        })
+        .fold(0.0, f64::max)
+}
+
 /// The stage's RP from a within-side scatter, the tracker's per-axis variance `t2` (mm^2) and
 /// theta variance `t2_theta` (rad^2) taken out: (rp um, resolved, bound um, rp arcsec,
-/// resolved, bound arcsec).
-fn stage_rp(s: &Scatter, t2: f64, t2_theta: f64) -> (f64, bool, f64, f64, bool, f64) {
+/// resolved, bound arcsec), resolved over a `family` of poses.
+fn stage_rp(s: &Scatter, t2: f64, t2_theta: f64, family: usize) -> (f64, bool, f64, f64, bool, f64) {
     if s.dof == 0 {
         return (0.0, false, 0.0, 0.0, false, 0.0);
     }
     let k = s.dof as f64;
     let c = s.cov_sum.map(|row| row.map(|v| v / k));
+    // Position: the trace of the sum of squares, k x trace(Sigma) on average, is chi-square
+    // with Satterthwaite's dof k (trace Sigma)^2 / trace(Sigma^2), from k (along a line) to 2k.
+    let trace = c[0][0] + c[1][1];
+    let trace_sq = c[0][0] * c[0][0] + c[1][1] * c[1][1] + 2.0 * c[0][1] * c[0][1];
+    let nu = if trace_sq > 0.0 { (k * trace * trace / trace_sq).clamp(k, 2.0 * k) } else { 2.0 * k };
+    let ss = trace * k;
+    // Per axis: ss / (k / nu x 2) has expectation nu x (stage + tracker) per axis.
+    let scale = nu / (2.0 * k);
+    let (_, resolved, bound) = stage_variance(ss * scale, nu, t2, family);
     let stage = [[c[0][0] - t2, c[0][1]], [c[1][0], c[1][1] - t2]];
     let rp = rp_of_covariance(stage) * 1e3;
-    // The sample covariance's trace has variance (2 / k) trace(Sigma^2) (Wishart).
-    let trace = c[0][0] + c[1][1];
-    let se = ((2.0 / k) * (c[0][0] * c[0][0] + c[1][1] * c[1][1] + 2.0 * c[0][1] * c[0][1])).sqrt();
-    let excess = trace - 2.0 * t2;
-    let bound = rp_of_isotropic(((excess + 2.0 * se).max(0.0) / 2.0).sqrt()) * 1e3;
-    let var_t = s.theta_ss / k;
-    let se_t = var_t * (2.0 / k).sqrt();
-    let excess_t = var_t - t2_theta;
-    (
-        rp,
-        excess > 2.0 * se,
-        bound,
-        arcsec(3.0 * excess_t.max(0.0).sqrt()),
-        excess_t > 2.0 * se_t,
-        arcsec(3.0 * (excess_t + 2.0 * se_t).max(0.0).sqrt()),
-    )
+    let bound_um = (rp_of_trace_worst_shape(2.0 * bound) * 1e3).max(rp);
+    // Orientation: theta's sum of squares is chi-square with k dof exactly.
+    let (est_t, resolved_t, bound_t) = stage_variance(s.theta_ss, k, t2_theta, family);
+    (rp, resolved, bound_um, arcsec(3.0 * est_t.sqrt()), resolved_t, arcsec(3.0 * bound_t.sqrt()))
+}
+
+/// The drift of a pose's readings over the test, in reading order (cycle by cycle): the
+/// common slope of x, y, theta over the cycle index, each side about its own mean, and its
+/// standard error from the larger of the tracker's variance and the residual scatter: ((um
+/// magnitude over the cycles spanned, se um), (arcsec signed, se arcsec)). `None` under 3
+/// readings a side. Last, the slope per reading (mm, mm, rad).
+type Drift = ((f64, f64), (f64, f64), [f64; 3]);
+fn drift(errors: &[(Approach, [f64; 3])], t2: f64, t2t: f64) -> Option<Drift> {
+    let mut by_side: [Vec<(f64, [f64; 3])>; 2] = [Vec::new(), Vec::new()];
+    for (i, (a, e)) in errors.iter().enumerate() {
+        by_side[side_index(*a)].push((i as f64, *e));
+    }
+    if by_side.iter().any(|v| !v.is_empty() && v.len() < 3) || errors.len() < 3 {
+        return None;
+    }
+    let (mut sxx, mut sxy) = (0.0, [0.0; 3]);
+    for side in by_side.iter().filter(|v| !v.is_empty()) {
+        let n = side.len() as f64;
+        let cm = side.iter().map(|(c, _)| c).sum::<f64>() / n;
+        let em: [f64; 3] = std::array::from_fn(|k| side.iter().map(|(_, e)| e[k]).sum::<f64>() / n);
+        for (c, e) in side {
+            sxx += (c - cm) * (c - cm);
+            for k in 0..3 {
+                sxy[k] += (c - cm) * (e[k] - em[k]);
+            }
+        }
+    }
+    if sxx <= 0.0 {
+        return None;
+    }
+    let b = sxy.map(|v| v / sxx);
+    // Residual variance about the fitted lines, dof n - sides - 1.
+    let mut rss = [0.0; 3];
+    for side in by_side.iter().filter(|v| !v.is_empty()) {
+        let n = side.len() as f64;
+        let cm = side.iter().map(|(c, _)| c).sum::<f64>() / n;
+        let em: [f64; 3] = std::array::from_fn(|k| side.iter().map(|(_, e)| e[k]).sum::<f64>() / n);
+        for (c, e) in side {
+            for k in 0..3 {
+                rss[k] += (e[k] - em[k] - b[k] * (c - cm)).powi(2);
+            }
+        }
+    }
+    let sides = by_side.iter().filter(|v| !v.is_empty()).count();
+    let dof = (errors.len() - sides - 1).max(1) as f64;
+    // Cycles spanned: readings of one pose are one a cycle.
+    let span = (errors.len() - 1) as f64;
+    let var_xy = (0.5 * (rss[0] + rss[1]) / dof).max(t2);
+    let var_t = (rss[2] / dof).max(t2t);
+    let um = (b[0].hypot(b[1]) * span * 1e3, (2.0 * var_xy / sxx).sqrt() * span * 1e3);
+    let arc = (arcsec(b[2] * span), arcsec((var_t / sxx).sqrt() * span));
+    Some((um, arc, b))
 }
 
 /// The tracker's variance of one reading (per axis mm^2, theta rad^2), averaged over the
@@ -267,8 +477,8 @@ fn tracker_variance(readings: &[&IsoReading], sigma: &PoseSigma) -> (f64, f64) {
 
 /// Fill a row's tracker shares of RP and the stage's own RP from a within-side scatter, with
 /// the tracker's variances `t2`, `t2t` of one reading.
-fn set_repeatability(row: &mut IsoRow, sc: &Scatter, t2: f64, t2t: f64) {
-    let (rp_s, res, bound, rp_st, res_t, bound_t) = stage_rp(sc, t2, t2t);
+fn set_repeatability(row: &mut IsoRow, sc: &Scatter, t2: f64, t2t: f64, family: usize) {
+    let (rp_s, res, bound, rp_st, res_t, bound_t) = stage_rp(sc, t2, t2t, family);
     row.rp_tracker_um = rp_of_isotropic(t2.sqrt()) * 1e3;
     row.rp_tracker_arcsec = arcsec(3.0 * t2t.sqrt());
     row.rp_stage_um = rp_s;
@@ -277,11 +487,18 @@ fn set_repeatability(row: &mut IsoRow, sc: &Scatter, t2: f64, t2t: f64) {
     row.rp_stage_bound_um = bound;
     row.rp_stage_arcsec_resolved = res_t;
     row.rp_stage_bound_arcsec = bound_t;
+    row.rp_stage_dof = sc.dof;
 }
 
 /// The figures of the readings of one pose (errors measured - command, mm and rad), with the
-/// tracker's variances `t2`, `t2t` of one reading.
-fn pose_row(label: String, target: &crate::model::Pose, errors: &[(Approach, [f64; 3])], t2: f64, t2t: f64) -> IsoRow {
+/// tracker's variances `t2`, `t2t` of one reading, one of a test of `family` poses.
+fn pose_row(
+    label: String,
+    target: &crate::model::Pose,
+    errors: &[(Approach, [f64; 3])],
+    (t2, t2t): (f64, f64),
+    family: usize,
+) -> IsoRow {
     let n = errors.len().max(1) as f64;
     let mean: [f64; 3] = std::array::from_fn(|k| errors.iter().map(|(_, e)| e[k]).sum::<f64>() / n);
     let mut sc = Scatter::default();
@@ -289,6 +506,25 @@ fn pose_row(label: String, target: &crate::model::Pose, errors: &[(Approach, [f6
     let theta_sd = if sc.dof > 0 { (sc.theta_ss / sc.dof as f64).sqrt() } else { 0.0 };
     let both = sides[0].n > 0 && sides[1].n > 0;
     let (b, a) = (sides[0].mean(), sides[1].mean());
+    let inv_n = 1.0 / sides[0].n.max(1) as f64 + 1.0 / sides[1].n.max(1) as f64;
+    let drift = drift(errors, t2, t2t);
+    // The stage's own scatter is about each side's trend: a drift is not repeatability.
+    let mut own = Scatter::default();
+    match &drift {
+        Some((_, _, slope)) => {
+            let detrended: Vec<(Approach, [f64; 3])> = errors
+                .iter()
+                .enumerate()
+                .map(|(i, (a, e))| (*a, std::array::from_fn(|k| e[k] - slope[k] * i as f64)))
+                .collect();
+            scatter(&detrended, &mut own);
+            own.dof = own.dof.saturating_sub(1);
+        }
+        None => own = sc.clone(),
+    }
+    let own_var = |ss: f64| if own.dof > 0 { ss / own.dof as f64 } else { 0.0 };
+    let xy_var = own_var(0.5 * (own.cov_sum[0][0] + own.cov_sum[1][1]));
+    let theta_var = own_var(own.theta_ss);
     let mut row = IsoRow {
         label,
         target_x_mm: target.x,
@@ -307,11 +543,17 @@ fn pose_row(label: String, target: &crate::model::Pose, errors: &[(Approach, [f6
         rp_arcsec: arcsec(3.0 * theta_sd),
         reversal_um: both.then(|| (b[0] - a[0]).hypot(b[1] - a[1]) * 1e3),
         reversal_arcsec: both.then(|| arcsec(b[2] - a[2])),
-        reversal_tracker_um: both
-            .then(|| (2.0 * t2 * (1.0 / sides[0].n as f64 + 1.0 / sides[1].n as f64)).sqrt() * 1e3),
+        reversal_tracker_um: both.then(|| (2.0 * t2 * inv_n).sqrt() * 1e3),
+        reversal_tracker_arcsec: both.then(|| arcsec((t2t * inv_n).sqrt())),
+        reversal_se_um: both.then(|| (2.0 * xy_var.max(t2) * inv_n).sqrt() * 1e3),
+        reversal_se_arcsec: both.then(|| arcsec((theta_var.max(t2t) * inv_n).sqrt())),
+        drift_um: drift.map(|d| d.0.0),
+        drift_se_um: drift.map(|d| d.0.1),
+        drift_arcsec: drift.map(|d| d.1.0),
+        drift_se_arcsec: drift.map(|d| d.1.1),
         ..IsoRow::default()
     };
-    set_repeatability(&mut row, &sc, t2, t2t);
+    set_repeatability(&mut row, &own, t2, t2t, family);
     row
 }
 
@@ -330,13 +572,11 @@ pub fn summarize(
         return None;
     }
     let mut rows = Vec::with_capacity(poses.len());
-    let mut pooled = Scatter::default();
     for &p in &poses {
         let of_pose: Vec<&IsoReading> = readings.iter().filter(|r| r.pose == p).collect();
         let errors: Vec<(Approach, [f64; 3])> = of_pose.iter().map(|r| (r.approach, r.obs.error())).collect();
-        scatter(&errors, &mut pooled);
         let (t2, t2t) = tracker_variance(&of_pose, sigma);
-        rows.push(pose_row(format!("P{}", p + 1), &of_pose[0].obs.target, &errors, t2, t2t));
+        rows.push(pose_row(format!("P{}", p + 1), &of_pose[0].obs.target, &errors, (t2, t2t), poses.len()));
     }
     let worst = |f: &dyn Fn(&IsoRow) -> f64| rows.iter().map(f).fold(0.0f64, f64::max);
     let worst_opt = |f: &dyn Fn(&IsoRow) -> Option<f64>| {
@@ -361,15 +601,29 @@ pub fn summarize(
         ap_se_arcsec: at_worst_ap.ap_se_arcsec,
         rp_um: worst(&|r| r.rp_um),
         rp_arcsec: worst(&|r| r.rp_arcsec),
-        reversal_um: worst_opt(&|r| r.reversal_um),
-        reversal_arcsec: rows
-            .iter()
-            .filter_map(|r| r.reversal_arcsec)
-            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| if v.abs() > m.abs() { v } else { m }))),
         reversal_tracker_um: worst_opt(&|r| r.reversal_tracker_um),
+        reversal_tracker_arcsec: worst_opt(&|r| r.reversal_tracker_arcsec),
         ..IsoRow::default()
     };
-    set_repeatability(&mut overall, &pooled, t2, t2t);
+    // The stage's repeatability, reversal and drift: the worst pose's (a pooled figure would
+    // be tighter than the poses allow when they differ), each value with its own pose's error.
+    let o = &mut overall;
+    o.rp_tracker_um = worst(&|r| r.rp_tracker_um);
+    o.rp_tracker_arcsec = worst(&|r| r.rp_tracker_arcsec);
+    o.rp_stage_dof = rows.iter().map(|r| r.rp_stage_dof).min().unwrap_or(0);
+    o.rp_stage_resolved = rows.iter().any(|r| r.rp_stage_resolved);
+    o.rp_stage_um = worst(&|r| if r.rp_stage_resolved { r.rp_stage_um } else { 0.0 });
+    o.rp_stage_bound_um = worst(&|r| r.rp_stage_bound_um);
+    o.rp_stage_arcsec_resolved = rows.iter().any(|r| r.rp_stage_arcsec_resolved);
+    o.rp_stage_arcsec = worst(&|r| if r.rp_stage_arcsec_resolved { r.rp_stage_arcsec } else { 0.0 });
+    o.rp_stage_bound_arcsec = worst(&|r| r.rp_stage_bound_arcsec);
+    // Position's reversal and drift differ in direction from pose to pose (magnitudes: no
+    // mean); orientation's are one rotation (signed: their mean too).
+    (o.reversal_um, o.reversal_se_um) = most_significant(&rows, false, |r| (r.reversal_um, r.reversal_se_um));
+    (o.reversal_arcsec, o.reversal_se_arcsec) =
+        most_significant(&rows, true, |r| (r.reversal_arcsec, r.reversal_se_arcsec));
+    (o.drift_um, o.drift_se_um) = most_significant(&rows, false, |r| (r.drift_um, r.drift_se_um));
+    (o.drift_arcsec, o.drift_se_arcsec) = most_significant(&rows, true, |r| (r.drift_arcsec, r.drift_se_arcsec));
     Some(Iso9283Summary {
         plan: plan.to_string(),
         commanded_with: commanded_with.to_string(),
@@ -378,6 +632,32 @@ pub fn summarize(
         poses: rows,
         overall,
     })
+}
+
+/// The value and standard error where the value stands out most (|value| / se): of one pose,
+/// or, with `mean`, of the mean over the poses too (an effect common to every pose, such as
+/// the rotation an equal reversal on every joint gives, shows in the mean sqrt(P) x sooner).
+fn most_significant(
+    rows: &[IsoRow],
+    mean: bool,
+    f: impl Fn(&IsoRow) -> (Option<f64>, Option<f64>),
+) -> (Option<f64>, Option<f64>) {
+    let mut all: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| match f(r) {
+            (Some(v), Some(u)) => Some((v, u)),
+            _ => None,
+        })
+        .collect();
+    if mean && all.len() == rows.len() && all.len() > 1 {
+        let n = all.len() as f64;
+        let v = all.iter().map(|a| a.0).sum::<f64>() / n;
+        let u = all.iter().map(|a| a.1 * a.1).sum::<f64>().sqrt() / n;
+        all.push((v, u));
+    }
+    all.into_iter()
+        .max_by(|a, b| (a.0.abs() / a.1.max(1e-300)).total_cmp(&(b.0.abs() / b.1.max(1e-300))))
+        .map_or((None, None), |(v, u)| (Some(v), Some(u)))
 }
 
 /// One pose's cloud of readings around its command, for a picture: (dx, dy) in um per
@@ -505,5 +785,106 @@ mod tests {
         assert!(!p.rp_stage_resolved && !p.rp_stage_arcsec_resolved, "{p:?}");
         assert!((p.rp_um / p.rp_tracker_um - 1.0).abs() < 0.25, "{} vs {}", p.rp_um, p.rp_tracker_um);
         assert!(summarize("0x0", "calibrated", &[], &sigma).is_none());
+    }
+
+    #[test]
+    fn chi_square_quantiles_match_the_tables() {
+        // Tables (Abramowitz and Stegun 26.4; NIST/SEMATECH e-Handbook 1.3.6.7.4).
+        assert!((normal_quantile(0.975) - 1.959_964).abs() < 1e-6);
+        assert!((normal_quantile(0.01) + 2.326_348).abs() < 1e-6);
+        for (p, nu, want) in [
+            (0.05, 10.0, 3.940),
+            (0.95, 10.0, 18.307),
+            (0.05, 30.0, 18.493),
+            (0.95, 30.0, 43.773),
+            (0.05, 56.0, 39.801),
+        ] {
+            let got = chi2_quantile(p, nu);
+            assert!((got / want - 1.0).abs() < 0.005, "chi2({p}, {nu}) = {got}, table {want}");
+        }
+    }
+
+    /// A pose of `cycles` readings from alternating sides: a stage scattering `stage_um` per axis
+    /// and `stage_arcsec`, a tracker of `sigma` on top, `trend_um` of drift in x over the test.
+    fn noisy_pose(
+        rng: &mut crate::rng::Rng,
+        pose: usize,
+        cycles: usize,
+        sigma: &PoseSigma,
+        stage_um: f64,
+        stage_arcsec: f64,
+        trend_um: f64,
+    ) -> Vec<IsoReading> {
+        let (t_um, t_as) = (sigma.xy_mm * 1e3, sigma.theta_rad.to_degrees() * 3600.0);
+        (0..cycles)
+            .map(|k| {
+                let mut n = || crate::rng::normal(rng);
+                let dx = stage_um * n() + t_um * n() + trend_um * k as f64 / (cycles - 1) as f64;
+                let dy = stage_um * n() + t_um * n();
+                let dt = stage_arcsec * n() + t_as * n();
+                reading(pose, Approach::of_cycle(k), dx, dy, dt)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_stage_bound_is_never_impossible_and_covers_the_stage_in_95_of_100() {
+        // 400 poses of 10 and 30 cycles on a stage of 0 (tracker alone) or 2 um per axis:
+        // every bound finite and above zero, and above the stage's true RP in at least 93 %.
+        let sigma = PoseSigma::tracker_um(10.0, 28.0);
+        let mut rng = crate::rng::seeded(21);
+        for (stage_um, stage_as) in [(0.0, 0.0), (2.0, 12.0)] {
+            let (want, want_t) = (rp_of_isotropic(stage_um), 3.0 * stage_as);
+            for cycles in [10, 30] {
+                let (mut covered, mut covered_t, trials) = (0, 0, 200);
+                for _ in 0..trials {
+                    let r = noisy_pose(&mut rng, 0, cycles, &sigma, stage_um, stage_as, 0.0);
+                    let p = summarize("1xC", "calibrated", &r, &sigma).unwrap().poses.remove(0);
+                    for v in [p.rp_stage_bound_um, p.rp_stage_bound_arcsec, p.rp_stage_um, p.rp_stage_arcsec] {
+                        assert!(v.is_finite() && v >= 0.0, "{p:?}");
+                    }
+                    assert!(p.rp_stage_bound_um > 0.0 && p.rp_stage_bound_arcsec > 0.0, "{p:?}");
+                    assert!(p.stage_rp_text() != "< 0.0", "{}", p.stage_rp_text());
+                    covered += usize::from(p.rp_stage_bound_um >= want);
+                    covered_t += usize::from(p.rp_stage_bound_arcsec >= want_t);
+                    if stage_um == 0.0 {
+                        // The tracker alone is called resolved in about 5 % of samples at most.
+                        assert!(p.rp_stage_bound_um >= p.rp_stage_um);
+                    }
+                }
+                assert!(covered * 100 >= 93 * trials && covered_t * 100 >= 93 * trials, "{covered} {covered_t}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_all_row_is_no_tighter_than_its_poses_and_drift_and_reversal_are_resolved() {
+        let sigma = PoseSigma::tracker_um(2.0, 28.0);
+        let mut rng = crate::rng::seeded(5);
+        // P1 quiet, P2 scattering 3 um per axis and drifting 20 um in x over 30 cycles.
+        let mut r = noisy_pose(&mut rng, 0, 30, &sigma, 0.0, 0.0, 0.0);
+        r.extend(noisy_pose(&mut rng, 1, 30, &sigma, 3.0, 0.0, 20.0));
+        let s = summarize("2x30", "calibrated", &r, &sigma).unwrap();
+        let (p1, p2, o) = (&s.poses[0], &s.poses[1], &s.overall);
+        assert!(p2.rp_stage_resolved && o.rp_stage_resolved, "{p2:?}");
+        assert!(
+            o.rp_stage_um >= p2.rp_stage_um && o.rp_stage_bound_um >= p1.rp_stage_bound_um.max(p2.rp_stage_bound_um)
+        );
+        assert!(p2.drift_resolved() && !p1.drift_resolved(), "{p1:?} {p2:?}");
+        let (d, u) = (p2.drift_um.unwrap(), p2.drift_se_um.unwrap());
+        assert!((d - 20.0).abs() < 3.0 * u, "drift {d} +- {u}");
+        assert!(o.drift_resolved());
+        // A side offset in orientation of 60 arcsec on a 1 um, 8 arcsec tracker: resolved in
+        // orientation, not in position.
+        let mut r = noisy_pose(&mut rng, 0, 30, &sigma, 0.0, 0.0, 0.0);
+        for x in r.iter_mut().filter(|x| x.approach == Approach::FromAbove) {
+            x.obs.measured.theta -= (60.0f64 / 3600.0).to_radians();
+        }
+        let p = summarize("1x30", "calibrated", &r, &sigma).unwrap().poses.remove(0);
+        assert!(p.reversal_resolved_arcsec() && !p.reversal_resolved_um(), "{p:?}");
+        assert!((p.reversal_arcsec.unwrap() - 60.0).abs() < 3.0 * p.reversal_se_arcsec.unwrap());
+        // One reading a side: nothing known of the repeatability.
+        let p = summarize("1x2", "calibrated", &r[..2], &sigma).unwrap().poses.remove(0);
+        assert_eq!(p.stage_rp_text(), "unknown");
     }
 }

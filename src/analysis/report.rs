@@ -48,6 +48,15 @@ pub fn verdict(s: &Session) -> (Result<super::verdict::Verdict, super::verdict::
         l3_mm: l3,
         grid: &grid,
         validation: &validation,
+        // The validation set: the plan interleaved (half a step off the grid), commanded with
+        // the chosen parameters, as the workbench plans it.
+        validation_planned: s.choices.plan.as_ref().zip(s.results.chosen.as_ref()).map(|(c, p)| {
+            crate::measure::grid_plan::GridPlan::new(c.radius_mm, c.step_mm, &c.orientations_deg)
+                .interleaved()
+                .commands(&p.params())
+                .accepted
+                .len()
+        }),
     };
     let v = judge(&input);
     let text = outcome_wording(&v);
@@ -258,6 +267,19 @@ fn action(outcome: &Result<super::verdict::Verdict, super::verdict::NoVerdict>) 
             "measure the validation set with the calibrated parameters (the TUI's step 7, or prrcal simulate \
              --validate-with on the simulated stage) before using them."
         }
+        Action::TestBothSides => {
+            "run the ISO 9283 test (the TUI's step 7, i; prrcal simulate --iso9283 5x30): its cycles approach from \
+             both sides and show the reversal and the drift the one-sided validation cannot."
+        }
+        Action::MeasureTheRest(..) => "measure the rest of the set, then build the report again.",
+        Action::ApproachFromBelow => {
+            "command every target approached from below (a pre-position below it, as the grid and validation \
+             were), or model the reversal; the calibration holds from that side."
+        }
+        Action::CalibrateWhenWarm => {
+            "let the stage reach its working temperature, calibrate again and validate soon after; the parameters \
+             go stale as it drifts."
+        }
     };
     format!("{}: {how}", action_words(&v.action))
 }
@@ -326,14 +348,12 @@ fn summary_card(
             ],
         );
         row(
-            "ISO 9283 RP of the readings (the stage's own, tracker removed)".into(),
+            "ISO 9283 RP as read, tracker included (in brackets the stage's own, the tracker's share taken out; \
+             '<' a 95 % bound where the tracker hides it)"
+                .into(),
             [
-                format!("{:.1} um ({} um)", o.rp_um, stage_rp(o.rp_stage_resolved, o.rp_stage_um, o.rp_stage_bound_um)),
-                format!(
-                    "{:.1} arcsec ({} arcsec)",
-                    o.rp_arcsec,
-                    stage_rp(o.rp_stage_arcsec_resolved, o.rp_stage_arcsec, o.rp_stage_bound_arcsec)
-                ),
+                format!("{:.1} um (stage {} um)", o.rp_um, o.stage_rp_text()),
+                format!("{:.1} arcsec (stage {} arcsec)", o.rp_arcsec, o.stage_rp_arcsec_text()),
             ],
         );
     }
@@ -356,11 +376,6 @@ fn with_u(v: f64, u: f64) -> String {
     format!("{v:.1} +- {u:.1}")
 }
 
-/// The stage's own RP: the estimate when resolved above the tracker's, else its bound.
-fn stage_rp(resolved: bool, v: f64, bound: f64) -> String {
-    if resolved { format!("{v:.1}") } else { format!("< {bound:.1}") }
-}
-
 /// The ISO 9283 table (per pose and overall) and what its columns are.
 fn iso_section(d: &mut Doc, iso: &super::iso9283::Iso9283Summary) {
     let n = iso.poses.first().map_or(0, |r| r.readings);
@@ -371,8 +386,8 @@ fn iso_section(d: &mut Doc, iso: &super::iso9283::Iso9283Summary) {
          tracker share (one reading carries {:.1} um per axis and {:.1} arcsec; the mean of n readings \
          sigma / sqrt(n), stated as the radial RMS sqrt(2) sigma / sqrt(n); the true AP lies within 3 x it). RP: l_bar + 3 S_l of the readings about their side's barycentre (um) and 3 S_theta \
          (arcsec), as read; the stage's own RP has the tracker's share ({:.1} um, {:.1} arcsec of RP) taken out, \
-         '<' where the tracker hides it. Reversal: the barycentre from below minus from above. The 'all' row holds \
-         the worst pose, and the stage's RP pooled over the poses.",
+         '<' its 95 % upper bound (chi-square) where the tracker hides it. Reversal: the barycentre from below minus \
+         from above. The 'all' row holds the worst pose, the stage's RP too.",
         iso.plan,
         iso.poses.len(),
         iso.commanded_with,
@@ -390,9 +405,9 @@ fn iso_section(d: &mut Doc, iso: &super::iso9283::Iso9283Summary) {
             with_u(r.ap_um, r.ap_tracker_um),
             with_u(r.ap_arcsec, r.ap_tracker_arcsec),
             format!("{:.1}", r.rp_um),
-            stage_rp(r.rp_stage_resolved, r.rp_stage_um, r.rp_stage_bound_um),
+            r.stage_rp_text(),
             format!("{:.1}", r.rp_arcsec),
-            stage_rp(r.rp_stage_arcsec_resolved, r.rp_stage_arcsec, r.rp_stage_bound_arcsec),
+            r.stage_rp_arcsec_text(),
             r.reversal_um.map_or("-".into(), |v| format!("{v:.1}")),
             r.reversal_arcsec.map_or("-".into(), |v| format!("{v:.1}")),
         ]

@@ -132,6 +132,39 @@ pub enum Action {
     /// Only a prediction so far, at the floor: measure the validation set to confirm it (never
     /// "accept" without a measured after).
     Validate,
+    /// Measured from one side only (the validation set approaches from below): the reversal and
+    /// the drift are unknown, so run the ISO 9283 test from both sides before accepting.
+    TestBothSides,
+    /// A set is measured in part: measure the rest before judging (what, measured, planned).
+    MeasureTheRest(String, usize, usize),
+    /// The stage's reversal limits it: approach every target from below, as it was calibrated.
+    ApproachFromBelow,
+    /// The stage drifts: calibrate again once it is warm (and keep the time short).
+    CalibrateWhenWarm,
+}
+
+/// What limits the calibrated stage, as the verdict names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limit {
+    /// Nothing the test resolves beyond the calibration's own uncertainty.
+    Calibration,
+    /// The stage's own scatter (repeatability), measured or as stated for the session.
+    Repeatability,
+    /// The difference between the two sides of approach.
+    Reversal,
+    /// The change of the stage over the test.
+    Drift,
+}
+
+impl Limit {
+    pub fn name(self) -> &'static str {
+        match self {
+            Limit::Calibration => "the calibration",
+            Limit::Repeatability => "repeatability",
+            Limit::Reversal => "reversal",
+            Limit::Drift => "drift",
+        }
+    }
 }
 
 /// The verdict with its numbers and its reason.
@@ -145,6 +178,8 @@ pub struct Verdict {
     pub why: String,
     /// The ISO 9283 test judged (with `Evidence::Iso9283`).
     pub iso: Option<Iso9283Summary>,
+    /// What limits the stage, where an ISO 9283 test tells.
+    pub limit: Option<Limit>,
 }
 
 /// A pose of a capture list with the number the operator sees it by (1-based).
@@ -172,6 +207,8 @@ pub struct VerdictInput<'a> {
     pub grid: &'a [NumberedPose],
     /// The validation moves (their errors name the poses far off).
     pub validation: &'a [NumberedPose],
+    /// How many validation moves are planned, when known (fewer measured: the verdict waits).
+    pub validation_planned: Option<usize>,
 }
 
 /// A pose as the operator finds it: its number and target.
@@ -358,9 +395,14 @@ pub fn judge(input: &VerdictInput) -> Result<Verdict, NoVerdict> {
     };
     let (accuracy, plan_floor) = judged_accuracy(input, tracker)?;
     if let Some(iso) = r.iso9283.as_ref().filter(|i| i.commanded_with == "calibrated" && !i.poses.is_empty()) {
-        let predicted = id.predicted.first().map(|p| Floor { rms_um: p.rms_dp_um, rms_arcsec: p.rms_dtheta_arcsec });
-        let v =
-            judge_iso(iso, predicted, tracker, w.model_over, &w.suspects, w.layers, || w.model_limited(String::new()));
+        let first = id.predicted.first();
+        let predicted = first.map(|p| Floor { rms_um: p.rms_dp_um, rms_arcsec: p.rms_dtheta_arcsec });
+        let stated = first.and_then(|p| {
+            Some(Floor { rms_um: p.repeatability_dp_um?, rms_arcsec: p.repeatability_dtheta_arcsec.unwrap_or(0.0) })
+        });
+        let v = judge_iso(iso, predicted, stated, tracker, w.model_over, &w.suspects, w.layers, || {
+            w.model_limited(String::new())
+        });
         return Ok(v);
     }
     let (action, why) = match accuracy.evidence {
@@ -377,9 +419,12 @@ pub fn judge(input: &VerdictInput) -> Result<Verdict, NoVerdict> {
         }
         Evidence::PredictedAfter => on_predicted_after(&w, &accuracy),
         // An ISO 9283 test was judged above; the arm keeps the match whole.
-        Evidence::MeasuredAfter | Evidence::Iso9283 => on_measured_after(&w, input, &accuracy, plan_floor),
+        Evidence::MeasuredAfter | Evidence::Iso9283 => {
+            let (action, why) = on_measured_after(&w, input, &accuracy, plan_floor);
+            one_sided(action, why, input)
+        }
     };
-    Ok(Verdict { accuracy, tracker_floor: tracker, plan_floor, action, why, iso: None })
+    Ok(Verdict { accuracy, tracker_floor: tracker, plan_floor, action, why, iso: None, limit: None })
 }
 
 /// The figure judged (measured after or model residual of the validation set; else the
@@ -467,6 +512,32 @@ fn on_predicted_after(w: &Weighed, accuracy: &Accuracy) -> (Action, String) {
     )
 }
 
+/// A measured after at the floor is of a set measured from one side, all of it or in part:
+/// never "accept" on it. Measured in part, the verdict waits for the rest; measured whole, the
+/// reversal and the drift are still unknown until the ISO 9283 test has approached from both sides.
+fn one_sided(action: Action, why: String, input: &VerdictInput) -> (Action, String) {
+    if action != Action::Accept {
+        return (action, why);
+    }
+    let measured = input.validation.len();
+    if let Some(planned) = input.validation_planned.filter(|&p| measured < p) {
+        return (
+            Action::MeasureTheRest("the validation set".into(), measured, planned),
+            format!(
+                "{why} Measured on {measured} of the {planned} validation moves only: measure the rest before \
+                 accepting."
+            ),
+        );
+    }
+    (
+        Action::TestBothSides,
+        format!(
+            "{why} Measured from below only: the reversal (from above) and the drift are unknown until ISO 9283 \
+             approaches from both sides."
+        ),
+    )
+}
+
 /// The validation set measured with the calibrated parameters: the measured after against
 /// the floors, far-off poses first.
 fn on_measured_after(
@@ -544,19 +615,117 @@ fn on_measured_after(
     )
 }
 
-/// A pose's AP is beyond what the calibration's prediction, the noise of its mean and half
-/// the reversal allow by this factor (3: a 2-D mean beyond 3 x its radial RMS has
-/// probability exp(-9)).
+/// A pose's AP is beyond what the calibration's prediction and the noise of its mean allow by
+/// this factor (3: a 2-D mean beyond 3 x its radial RMS has probability exp(-9)).
 pub const ISO_AP_FACTOR: f64 = 3.0;
 
+/// One effect on the calibrated stage in use, as an ISO 9283 test shows it: its size in
+/// position (um) and orientation (arcsec), whether the test resolves it, and its words.
+struct Effect {
+    limit: Limit,
+    um: f64,
+    arcsec: f64,
+    resolved: bool,
+    words: String,
+}
+
+impl Effect {
+    /// Its size in units of one reading's tracker floor, the larger of position and orientation.
+    fn size(&self, t: &Floor) -> f64 {
+        (self.um / t.rms_um).max(self.arcsec / t.rms_arcsec)
+    }
+}
+
+/// What the test shows of each effect. Repeatability: the stage's RP where resolved, else the
+/// repeatability the session states (its prediction's share, as an RP) below the tracker's
+/// resolution; reversal and drift: half of each (the spread about their middle), where
+/// resolved. The calibration: its predicted after.
+fn iso_effects(iso: &Iso9283Summary, pred: Floor, stated: Option<Floor>) -> Vec<Effect> {
+    use crate::analysis::iso9283::rp_of_isotropic;
+    let o = &iso.overall;
+    let n = o.readings / iso.poses.len().max(1);
+    let mut out = vec![Effect {
+        limit: Limit::Calibration,
+        um: pred.rms_um,
+        arcsec: pred.rms_arcsec,
+        resolved: true,
+        words: format!("the calibration (predicted after {:.1} um, {:.1} arcsec)", pred.rms_um, pred.rms_arcsec),
+    }];
+    let measured_rp = o.rp_stage_resolved || o.rp_stage_arcsec_resolved;
+    if measured_rp {
+        let um = if o.rp_stage_resolved { o.rp_stage_um } else { 0.0 };
+        let arcsec = if o.rp_stage_arcsec_resolved { o.rp_stage_arcsec } else { 0.0 };
+        out.push(Effect {
+            limit: Limit::Repeatability,
+            um,
+            arcsec,
+            resolved: true,
+            words: format!(
+                "repeatability (the stage's RP {} um, {} arcsec)",
+                o.stage_rp_text(),
+                o.stage_rp_arcsec_text()
+            ),
+        });
+    } else if let Some(st) = stated.filter(|s| s.rms_um > 0.0 || s.rms_arcsec > 0.0) {
+        // RMS |dp| of an isotropic scatter is sqrt(2) sigma; its RP rp_of_isotropic(sigma).
+        let um = rp_of_isotropic(st.rms_um / std::f64::consts::SQRT_2);
+        let arcsec = 3.0 * st.rms_arcsec;
+        out.push(Effect {
+            limit: Limit::Repeatability,
+            um,
+            arcsec,
+            resolved: false,
+            words: format!(
+                "repeatability (as the session states it, RP about {um:.1} um, {arcsec:.0} arcsec; the stage's RP \
+                 measured {} um, {} arcsec: below what the tracker resolves in {n} readings a pose)",
+                o.stage_rp_text(),
+                o.stage_rp_arcsec_text()
+            ),
+        });
+    }
+    let (rev_um, rev_as) = (o.reversal_resolved_um(), o.reversal_resolved_arcsec());
+    if rev_um || rev_as {
+        let (u, a) = (o.reversal_um.unwrap_or(0.0), o.reversal_arcsec.unwrap_or(0.0).abs());
+        out.push(Effect {
+            limit: Limit::Reversal,
+            um: if rev_um { 0.5 * u } else { 0.0 },
+            arcsec: if rev_as { 0.5 * a } else { 0.0 },
+            resolved: true,
+            words: format!(
+                "reversal (the two sides of approach differ by {u:.1} +- {:.1} um, {a:.0} +- {:.0} arcsec)",
+                o.reversal_se_um.unwrap_or(0.0),
+                o.reversal_se_arcsec.unwrap_or(0.0)
+            ),
+        });
+    }
+    if o.drift_resolved() {
+        let (u, a) = (o.drift_um.unwrap_or(0.0), o.drift_arcsec.unwrap_or(0.0).abs());
+        out.push(Effect {
+            limit: Limit::Drift,
+            um: 0.5 * u,
+            arcsec: 0.5 * a,
+            resolved: true,
+            words: format!(
+                "drift (the stage moved {u:.1} +- {:.1} um, {a:.0} +- {:.0} arcsec over the test's {n} cycles)",
+                o.drift_se_um.unwrap_or(0.0),
+                o.drift_se_arcsec.unwrap_or(0.0)
+            ),
+        });
+    }
+    out
+}
+
 /// The verdict on an ISO 9283 test: accept when every pose's AP is within what the
-/// calibration predicts, its mean's scatter and the reversal allow, naming the limit
-/// (repeatability, or the tracker when the stage's own scatter is not resolved); else name
-/// the poses and what limits the calibration. Never "re-measure": the spread of a pose's
-/// readings is the stage's repeatability and the tracker's.
+/// calibration predicts and its mean's scatter allow, naming the limit that holds (the
+/// largest of the calibration, the repeatability, the reversal and the drift the test shows);
+/// else name the poses and what limits the stage or the calibration. Never "re-measure": the
+/// spread of a pose's readings is the stage's repeatability and the tracker's. A test measured
+/// in part, or from one side, is not accepted.
+#[allow(clippy::too_many_arguments)]
 fn judge_iso(
     iso: &Iso9283Summary,
     predicted: Option<Floor>,
+    stated: Option<Floor>,
     tracker: Floor,
     model_over: bool,
     suspects: &[String],
@@ -578,62 +747,119 @@ fn judge_iso(
         rms_arcsec: rms(&|r| r.ap_arcsec),
         max_arcsec: o.ap_arcsec.abs(),
     };
-    let off: Vec<String> = iso
-        .poses
+    let within = |r: &crate::analysis::iso9283::IsoRow, half_rev: bool| {
+        let (hu, ha) = if half_rev {
+            (0.5 * r.reversal_um.unwrap_or(0.0), 0.5 * r.reversal_arcsec.unwrap_or(0.0).abs())
+        } else {
+            (0.0, 0.0)
+        };
+        let allow = ISO_AP_FACTOR * r.ap_se_um.max(r.ap_tracker_um).hypot(pred.rms_um) + hu;
+        let allow_t = ISO_AP_FACTOR * r.ap_se_arcsec.max(r.ap_tracker_arcsec).hypot(pred.rms_arcsec) + ha;
+        r.ap_um <= allow && r.ap_arcsec.abs() <= allow_t
+    };
+    let name = |r: &crate::analysis::iso9283::IsoRow| {
+        format!("{} (x {:.2}, y {:.2} mm)", r.label, r.target_x_mm, r.target_y_mm)
+    };
+    let off: Vec<String> = iso.poses.iter().filter(|r| !within(r, false)).map(name).collect();
+    let effects = iso_effects(iso, pred, stated);
+    let top = effects.iter().max_by(|a, b| a.size(&tracker).total_cmp(&b.size(&tracker))).expect("the calibration");
+    let mut limit = top.limit;
+    let limit_words = format!("Limit: {}.", top.words);
+    let others: Vec<&str> = effects
         .iter()
-        .filter(|r| {
-            let half_rev = 0.5 * r.reversal_um.unwrap_or(0.0);
-            let half_rev_t = 0.5 * r.reversal_arcsec.unwrap_or(0.0).abs();
-            let allow = ISO_AP_FACTOR * r.ap_se_um.max(r.ap_tracker_um).hypot(pred.rms_um) + half_rev;
-            let allow_t = ISO_AP_FACTOR * r.ap_se_arcsec.max(r.ap_tracker_arcsec).hypot(pred.rms_arcsec) + half_rev_t;
-            r.ap_um > allow || r.ap_arcsec.abs() > allow_t
-        })
-        .map(|r| format!("{} (x {:.2}, y {:.2} mm)", r.label, r.target_x_mm, r.target_y_mm))
+        .filter(|e| e.limit != limit && e.limit != Limit::Calibration && e.resolved)
+        .map(|e| e.words.as_str())
         .collect();
-    let rp = if o.rp_stage_resolved {
-        format!("repeatability RP {:.1} um", o.rp_stage_um)
-    } else {
-        format!("repeatability RP < {:.1} um", o.rp_stage_bound_um)
-    };
-    let limit = if o.rp_stage_resolved && o.rp_stage_um >= o.ap_um {
-        "calibration cannot do better than the repeatability".to_string()
-    } else if o.rp_stage_resolved {
-        format!("AP is within the calibration's prediction and its tracker share (+-{:.1} um)", o.ap_tracker_um)
-    } else {
-        format!(
-            "the repeatability is below what the tracker resolves in {} readings a pose; AP is known to +-{:.1} um, more \
-             cycles see further",
-            iso.poses[0].readings, o.ap_tracker_um
+    let also = if others.is_empty() { String::new() } else { format!(" Also: {}.", others.join("; ")) };
+    let rp = format!("repeatability RP {} um, {} arcsec", o.stage_rp_text(), o.stage_rp_arcsec_text());
+    let planned = crate::measure::iso9283::IsoPlan::parse(iso.plan.split_whitespace().next().unwrap_or(""))
+        .ok()
+        .map(|p| p.poses * p.cycles);
+    let (action, why) = if let Some(planned) = planned.filter(|&p| o.readings < p) {
+        (
+            Action::MeasureTheRest("the ISO 9283 test".into(), o.readings, planned),
+            format!(
+                "Measured on {} of the test's {planned} stops only: AP {:.1} um, {:.1} arcsec so far; measure the \
+                 rest (i) before judging. {limit_words}",
+                o.readings,
+                o.ap_um,
+                o.ap_arcsec.abs()
+            ),
         )
-    };
-    // The reversal is named only where it stands out of its tracker share (3 x).
-    let reversal = match (o.reversal_um, o.reversal_tracker_um) {
-        (Some(v), Some(u)) if v > ISO_AP_FACTOR * u => {
-            format!(" The two sides of approach differ by up to {v:.1} um (reversal; tracker share {u:.1} um).")
-        }
-        _ => String::new(),
-    };
-    let (action, why) = if off.is_empty() {
+    } else if o.reversal_um.is_none() {
+        (
+            Action::TestBothSides,
+            format!(
+                "Every reading approached from one side: the reversal is unknown; run the test from both sides. \
+                 {limit_words}"
+            ),
+        )
+    } else if off.is_empty() && limit != Limit::Drift && !(limit == Limit::Reversal && top.size(&tracker) > 1.0) {
+        let how = match limit {
+            Limit::Repeatability if top.resolved => "calibration cannot do better than the repeatability".to_string(),
+            Limit::Reversal => "approached from above the stage is off by the reversal: approach from below, as \
+                                 calibrated, where it matters"
+                .to_string(),
+            _ => format!(
+                "the stage's repeatability is below what the tracker resolves in {} readings a pose; AP is known to \
+                 +-{:.1} um, more cycles (c) or readings a stop see further",
+                iso.poses[0].readings, o.ap_tracker_um
+            ),
+        };
         (
             Action::Accept,
             format!(
                 "The calibrated stage is within AP {:.1} um, {:.1} arcsec of its targets at the {n} poses, {rp}; \
-                 {limit}.{reversal}",
+                 {how}. {limit_words}{also}",
                 o.ap_um,
                 o.ap_arcsec.abs()
             ),
         )
     } else {
-        let poses = off.join(", ");
+        let poses = if off.is_empty() { "the test poses".to_string() } else { off.join(", ") };
         let beyond = format!(
-            "AP at {poses} is beyond what the calibration's prediction ({:.1} um, {:.1} arcsec), the scatter of the \
-             mean and the reversal allow ({ISO_AP_FACTOR} x); their spread is the stage's {rp} and the tracker's, so \
-             measuring them again changes nothing",
+            "AP at {poses} is beyond what the calibration's prediction ({:.1} um, {:.1} arcsec) and the scatter of \
+             the mean allow ({ISO_AP_FACTOR} x); their spread is the stage's {rp} and the tracker's, so measuring \
+             them again changes nothing",
             pred.rms_um, pred.rms_arcsec
         );
-        if model_over {
+        let explained_by_reversal = iso.poses.iter().all(|r| within(r, true));
+        let drift_seen = effects.iter().any(|e| e.limit == Limit::Drift);
+        let reversal_seen = effects.iter().any(|e| e.limit == Limit::Reversal);
+        if limit == Limit::Drift || (drift_seen && !explained_by_reversal) {
+            let d = effects.iter().find(|e| e.limit == Limit::Drift).expect("a drift");
+            limit = Limit::Drift;
+            let others: Vec<&str> =
+                effects.iter().filter(|e| e.limit == Limit::Reversal).map(|e| e.words.as_str()).collect();
+            let also = if others.is_empty() { String::new() } else { format!(" Also: {}.", others.join("; ")) };
+            (
+                Action::CalibrateWhenWarm,
+                format!(
+                    "{beyond}: the stage drifts. Limit: {}. Let it warm up, calibrate again and validate soon \
+                     after.{also}",
+                    d.words
+                ),
+            )
+        } else if limit == Limit::Reversal || (reversal_seen && explained_by_reversal) {
+            let r = effects.iter().find(|e| e.limit == Limit::Reversal).expect("a reversal");
+            let limit_words = format!("Limit: {}.", r.words);
+            let also = if limit == Limit::Reversal { also.clone() } else { format!(" Also: {}.", top.words) };
+            limit = Limit::Reversal;
+            let how = if explained_by_reversal {
+                "half the reversal explains it"
+            } else {
+                "the reversal is the largest effect"
+            };
+            (
+                Action::ApproachFromBelow,
+                format!(
+                    "{beyond}: {how}. {limit_words} The calibration holds approached from below (as the grid \
+                     was): approach every target from below.{also}"
+                ),
+            )
+        } else if model_over {
             let (a, why) = model_limited();
-            (a, format!("{beyond}. {why}"))
+            (a, format!("{beyond}. {why} {limit_words}"))
         } else if !suspects.is_empty() {
             (
                 Action::CheckAssistPoints(suspects.to_vec()),
@@ -644,12 +870,16 @@ fn judge_iso(
                 Action::AddOrientationLayers,
                 format!(
                     "{beyond}: limited by the plan with {layers} orientation layer(s); add orientations or a larger \
-                     radius (prrcal advise), or calibrate again if the stage drifted since.{reversal}"
+                     radius (prrcal advise).{also}"
                 ),
             )
         }
     };
-    Verdict { accuracy, tracker_floor: tracker, plan_floor: None, action, why, iso: Some(iso.clone()) }
+    let limit = match action {
+        Action::AddOrientationLayers | Action::CheckAssistPoints(_) | Action::RemeasurePoses(_) => None,
+        _ => Some(limit),
+    };
+    Verdict { accuracy, tracker_floor: tracker, plan_floor: None, action, why, iso: Some(iso.clone()), limit }
 }
 
 /// The action in a few words.
@@ -660,6 +890,10 @@ pub fn action_words(a: &Action) -> String {
         Action::AddOrientationLayers => "add orientation layers to the plan".into(),
         Action::CheckAssistPoints(p) => format!("check the assistant points {}", list(p, 13)),
         Action::Validate => "validate (step 7)".into(),
+        Action::TestBothSides => "run ISO 9283 from both sides (step 7, i)".into(),
+        Action::MeasureTheRest(what, m, p) => format!("measure the rest of {what} ({m} of {p} measured)"),
+        Action::ApproachFromBelow => "approach every target from below (reversal)".into(),
+        Action::CalibrateWhenWarm => "calibrate again once the stage is warm (drift)".into(),
     }
 }
 
@@ -832,7 +1066,14 @@ mod tests {
     }
 
     fn judged(r: &Results, grid: &[NumberedPose], validation: &[NumberedPose]) -> Result<Verdict, NoVerdict> {
-        judge(&VerdictInput { results: r, tracker_sigma_um: TRACKER_UM, l3_mm: 28.0, grid, validation })
+        judge(&VerdictInput {
+            results: r,
+            tracker_sigma_um: TRACKER_UM,
+            l3_mm: 28.0,
+            grid,
+            validation,
+            validation_planned: None,
+        })
     }
 
     // The floor of a 10 um tracker: |dp| sqrt(2) x 5 um = 7.07 um, so noise of 4 um per axis
@@ -847,16 +1088,34 @@ mod tests {
     }
 
     #[test]
-    fn measured_after_within_the_floor_is_accepted() {
+    fn measured_after_within_the_floor_from_one_side_asks_for_both_sides_not_accept() {
         let grid = poses(&[60.0], &noise(4.0, 20.0));
         let val = poses(&[60.0], &noise(4.0, 20.0));
         let r = results(&grid, Some((&val, "calibrated")));
         let v = judged(&r, &grid, &val).unwrap();
-        assert_eq!(v.action, Action::Accept, "{}", wording(&v));
+        assert_eq!(v.action, Action::TestBothSides, "{}", wording(&v));
         assert_eq!(v.accuracy.evidence, Evidence::MeasuredAfter);
         let w = wording(&v);
-        assert!(w.starts_with("accept: measured after over the validation set (25 poses)"), "{w}");
+        assert!(
+            w.starts_with(
+                "run ISO 9283 from both sides (step 7, i): measured after over the validation set (25 poses)"
+            ),
+            "{w}"
+        );
         assert!(w.contains("tracker floor 7.1 um") && w.contains("plan floor 7.2 um"), "{w}");
+        assert!(w.contains("the reversal (from above) and the drift are unknown"), "{w}");
+        // 25 of 52 planned moves measured: the verdict waits for the rest and says so.
+        let v = judge(&VerdictInput {
+            results: &r,
+            tracker_sigma_um: TRACKER_UM,
+            l3_mm: 28.0,
+            grid: &grid,
+            validation: &val,
+            validation_planned: Some(52),
+        })
+        .unwrap();
+        assert_eq!(v.action, Action::MeasureTheRest("the validation set".into(), 25, 52), "{}", wording(&v));
+        assert!(wording(&v).starts_with("measure the rest of the validation set (25 of 52 measured)"));
     }
 
     #[test]
@@ -941,5 +1200,59 @@ mod tests {
         // A consistency warning names its labels (whole words: the `P` in `Pose` is not P).
         assert_eq!(labels_in("Pose: |B3 C3| is 95.4 mm, P far"), vec!["B3", "C3", "P"]);
         assert_eq!(assist_labels_of(param_index(0, ParamKind::Beta)), vec!["C1", "C2", "P"]);
+    }
+
+    /// An ISO test of 5 poses by `cycles` on a 10 um tracker: tracker noise (seeded), plus a
+    /// side offset of `rev_arcsec` (from above) and a drift of `drift_arcsec` over the test.
+    fn iso(cycles: usize, rev_arcsec: f64, drift_arcsec: f64) -> Iso9283Summary {
+        use crate::analysis::iso9283::{IsoReading, summarize};
+        use crate::measure::approach::Approach;
+        let sigma = PoseSigma::tracker_um(TRACKER_UM, 28.0);
+        let mut rng = crate::rng::seeded(3);
+        let mut r = Vec::new();
+        for c in 0..cycles {
+            for p in 0..5 {
+                let target = Pose::from_deg(p as f64, 0.0, 60.0);
+                let a = Approach::of_cycle(c);
+                let mut n = || crate::rng::normal(&mut rng);
+                let rev = if a == Approach::FromAbove { rev_arcsec } else { 0.0 };
+                let dt = sigma.theta_rad * n()
+                    + ((rev + drift_arcsec * c as f64 / (cycles - 1) as f64) / 3600.0).to_radians();
+                let measured = Pose::new(target.x + sigma.xy_mm * n(), target.y + sigma.xy_mm * n(), target.theta + dt);
+                let q = inverse(&Params::nominal(), &target).unwrap();
+                r.push(IsoReading {
+                    pose: p,
+                    approach: a,
+                    obs: GridObservation { target, q, measured },
+                    tracker_readings: 1,
+                });
+            }
+        }
+        summarize(&format!("5x{cycles}"), "calibrated", &r, &sigma).unwrap()
+    }
+
+    fn iso_verdict(iso: &Iso9283Summary) -> Verdict {
+        let pred = Some(Floor { rms_um: 1.1, rms_arcsec: 7.4 });
+        judge_iso(iso, pred, None, noise_floor(TRACKER_UM, 28.0), false, &[], 1, || unreachable!())
+    }
+
+    #[test]
+    fn the_iso_verdict_names_the_limit_that_holds() {
+        // Tracker noise only: accept, the calibration the limit, the repeatability unresolved.
+        let v = iso_verdict(&iso(30, 0.0, 0.0));
+        assert_eq!((v.action.clone(), v.limit), (Action::Accept, Some(Limit::Calibration)), "{}", wording(&v));
+        assert!(v.why.contains("below what the tracker resolves") && !v.why.contains("< 0.0"), "{}", v.why);
+        // A reversal of 150 arcsec (20 um on every joint): not accepted, the reversal named.
+        let v = iso_verdict(&iso(30, 150.0, 0.0));
+        assert_eq!((v.action.clone(), v.limit), (Action::ApproachFromBelow, Some(Limit::Reversal)), "{}", wording(&v));
+        assert!(v.why.contains("Limit: reversal"), "{}", v.why);
+        // A drift of 200 arcsec over the test: calibrate again when warm.
+        let v = iso_verdict(&iso(30, 0.0, 200.0));
+        assert_eq!((v.action.clone(), v.limit), (Action::CalibrateWhenWarm, Some(Limit::Drift)), "{}", wording(&v));
+        // A test measured in part waits for the rest.
+        let mut part = iso(10, 0.0, 0.0);
+        part.plan = "5x30".into();
+        let v = iso_verdict(&part);
+        assert_eq!(v.action, Action::MeasureTheRest("the ISO 9283 test".into(), 50, 150), "{}", wording(&v));
     }
 }

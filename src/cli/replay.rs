@@ -242,27 +242,30 @@ pub fn report(path: &Path, s: &Session, r: &Recomputed) -> String {
             iso.reading_sigma_arcsec
         );
         for r in iso.poses.iter().chain(std::iter::once(&iso.overall)) {
-            let stage = if r.rp_stage_resolved {
-                format!("{:.2}", r.rp_stage_um)
-            } else {
-                format!("< {:.2}", r.rp_stage_bound_um)
-            };
+            let stage = r.stage_rp_text();
             let _ = writeln!(
                 out,
-                "  {:<4} AP {:.2} +- {:.2} um, {:.1} +- {:.1} arcsec; RP {:.2} um (stage {stage} um), {:.1} arcsec; reversal {} um",
+                "  {:<4} AP {:.2} +- {:.2} um, {:.1} +- {:.1} arcsec; RP {:.2} um (stage {stage} um, {} arcsec), {:.1} arcsec; reversal {} um, {} arcsec; drift {} um, {} arcsec",
                 r.label,
                 r.ap_um,
                 r.ap_tracker_um,
                 r.ap_arcsec,
                 r.ap_tracker_arcsec,
                 r.rp_um,
+                r.stage_rp_arcsec_text(),
                 r.rp_arcsec,
-                opt(r.reversal_um, 2)
+                opt(r.reversal_um, 2),
+                opt(r.reversal_arcsec, 1),
+                opt(r.drift_um, 2),
+                opt(r.drift_arcsec, 1)
             );
         }
     }
     for n in &res.notes {
         let _ = writeln!(out, "note: {n}");
     }
+    // The verdict on the recomputed results, as the workbench and the report word it.
+    let judged = Session { results: res.clone(), ..s.clone() };
+    let _ = writeln!(out, "verdict: {}", prrcal::analysis::report::verdict(&judged).1);
     out
 }

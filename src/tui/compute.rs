@@ -423,6 +423,7 @@ pub fn verdict(app: &App) -> Result<Verdict, NoVerdict> {
         l3_mm: app.nominal.chains[0].l3,
         grid: &grid,
         validation: &validation,
+        validation_planned: (!app.validate.targets.is_empty()).then_some(app.validate.targets.len()),
     })
 }
 

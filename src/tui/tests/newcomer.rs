@@ -294,9 +294,12 @@ fn item_9_the_exports_say_what_they_are() {
         assert!(t.contains("# bench: simulated stage (not a real one), scenario fig3, seed 1"), "{t}");
     }
     let p = head(&read("params.csv"));
-    for key in
-        ["# bench: simulated stage", "# measured after: RMS |dp|", "# verdict: accept", "# grid model residual: "]
-    {
+    for key in [
+        "# bench: simulated stage",
+        "# measured after: RMS |dp|",
+        "# verdict: run ISO 9283 from both sides",
+        "# grid model residual: ",
+    ] {
         assert!(p.contains(key), "{key}:\n{p}");
     }
     // As written (the date and the folder filtered; sigma lines left out).

@@ -141,14 +141,14 @@ fn pm(v: f64, u: f64, dec: usize) -> String {
 }
 
 fn stage_rp(r: &IsoRow) -> String {
-    if r.rp_stage_resolved { format!("{:.1}", r.rp_stage_um) } else { format!("<{:.1}", r.rp_stage_bound_um) }
+    r.stage_rp_text().replace("< ", "<")
 }
 
 /// The ISO 9283 table (per pose and overall: AP and RP, the stage's RP, the reversal) and the
 /// picture of each pose's cloud of readings.
 fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<&IsoPicture>, theme: &Theme) {
     let [table_area, pic_area] = if area.width >= 100 {
-        Layout::horizontal([Constraint::Length(54), Constraint::Fill(1)]).areas(area)
+        Layout::horizontal([Constraint::Length(60), Constraint::Fill(1)]).areas(area)
     } else {
         Layout::vertical([Constraint::Length(iso.poses.len() as u16 + 4), Constraint::Fill(1)]).areas(area)
     };
@@ -160,10 +160,11 @@ fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<
             format!("{:.1}", r.rp_um),
             stage_rp(r),
             format!("{:.0}", r.rp_arcsec),
-            match (r.reversal_um, r.reversal_tracker_um) {
+            match (r.reversal_um, r.reversal_se_um.or(r.reversal_tracker_um)) {
                 (Some(v), Some(u)) => pm(v, u, 1),
                 _ => "-".into(),
             },
+            r.reversal_arcsec.map_or("-".into(), |v| format!("{v:.0}")),
         ])
     };
     let mut rows: Vec<Row> = iso.poses.iter().map(row).collect();
@@ -176,10 +177,11 @@ fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<
         Constraint::Length(6),
         Constraint::Length(4),
         Constraint::Length(8),
+        Constraint::Length(5),
     ];
     let title = format!("ISO 9283 {} ({} parameters)", iso.plan, iso.commanded_with);
     let table = Table::new(rows, widths)
-        .header(Row::new(vec!["", "AP um", "AP \"", "RP um", "RP stg", "RP \"", "rev"]).style(theme.title))
+        .header(Row::new(vec!["", "AP um", "AP \"", "RP um", "RP stg", "RP \"", "rev um", "rev \""]).style(theme.title))
         .block(panel(&title, theme));
     frame.render_widget(table, table_area);
     let Some(p) = pic else { return };
