@@ -802,8 +802,14 @@ fn judge_iso(
                 .to_string(),
             _ => format!(
                 "the stage's repeatability is below what the tracker resolves in {} readings a pose; AP is known to \
-                 +-{:.1} um, more cycles (c) or readings a stop see further",
-                iso.poses[0].readings, o.ap_tracker_um
+                 +-{:.1} um, {} see further",
+                iso.poses[0].readings,
+                o.ap_tracker_um,
+                if iso.poses[0].readings < crate::measure::iso9283::FULL_REPORT_CYCLES {
+                    "the standard's 30 cycles (c) or more readings a stop"
+                } else {
+                    "more readings a stop (--iso9283 5x30x4)"
+                }
             ),
         };
         (

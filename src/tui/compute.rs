@@ -414,6 +414,11 @@ fn numbered(step: &MoveStep) -> Vec<NumberedPose> {
     step.targets.iter().enumerate().filter_map(|(i, t)| Some(NumberedPose { number: i + 1, obs: t.obs? })).collect()
 }
 
+/// The action of the verdict on screen, in words (what the exported headers say first).
+pub fn verdict_action(app: &App) -> Option<String> {
+    app.verdict.as_ref().ok().map(|v| prrcal::analysis::verdict::action_words(&v.action))
+}
+
 /// The operator's verdict on the App's results (the report's judgement and wording).
 pub fn verdict(app: &App) -> Result<Verdict, NoVerdict> {
     let (grid, validation) = (numbered(&app.moves), numbered(&app.validate));
@@ -500,6 +505,9 @@ pub fn staleness(app: &App) -> Staleness {
             Some("captures or choices changed since they were written".to_string())
         } else if b.validation_seqs != validation_seqs(app) {
             Some("the validation changed since they were written".to_string())
+        } else if let Some((was, now)) = b.verdict.as_ref().zip(verdict_action(app)).filter(|(w, n)| *w != n) {
+            // An ISO 9283 test since: the headers' verdict is no longer the screen's.
+            Some(format!("their verdict \"{was}\" is now \"{now}\""))
         } else {
             None
         };

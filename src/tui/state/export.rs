@@ -29,6 +29,9 @@ pub struct ExportBasis {
     pub inputs: Option<u64>,
     pub chosen: Option<Params>,
     pub validation_seqs: Vec<u64>,
+    /// The verdict's action the files' headers say (`None`: not known, a resumed session's
+    /// files without the line).
+    pub verdict: Option<String>,
 }
 
 impl ExportStep {

@@ -35,7 +35,7 @@ pub fn screen(app: &App, w: u16, h: u16) -> String {
 }
 
 fn snap(app: &App, name: &str, dir: &std::path::Path) {
-    snap_at(app, name, dir, &[(80, 24), (160, 48)]);
+    snap_at(app, name, dir, &[(80, 24), (120, 40), (160, 48)]);
 }
 
 /// Steps 6-8 with their verdict also at 120x40.
@@ -67,7 +67,7 @@ fn regex_escape(s: &str) -> String {
 }
 
 #[test]
-fn every_step_at_80x24_and_160x48() {
+fn every_step_at_80x24_120x40_and_160x48() {
     let dir = tempfile::tempdir().unwrap();
     let config = RunConfig { session_path: dir.path().join("s.ron"), move_delay: Duration::ZERO, seed: 3 };
     let mut app = App::new(config, Box::new(MemoryStore::default()));
@@ -89,6 +89,9 @@ fn every_step_at_80x24_and_160x48() {
     // The ISO 9283 test said with its cost before it runs (above), then its table and picture.
     act(&mut app, &[Action::Iso9283]);
     snap_verdict(&app, "7_iso9283", d);
+    // 30 cycles after 10: the first 10 kept, the table and the verdict on all 30.
+    act(&mut app, &[Action::IsoCycles, Action::Iso9283]);
+    snap_verdict(&app, "7_iso9283_5x30", d);
     act(&mut app, &[Action::NextStep, Action::Confirm]);
     snap_verdict(&app, "8_export", d);
     act(&mut app, &[Action::Help]);

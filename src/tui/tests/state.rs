@@ -745,6 +745,34 @@ fn step_7_says_the_iso_tests_cost_before_it_runs_and_the_verdict_judges_on_it() 
 }
 
 #[test]
+fn thirty_iso_cycles_after_ten_keep_the_first_ten() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    for _ in 0..40 {
+        if app.step == Step::Validate && app.validate.complete() {
+            break;
+        }
+        act(&mut app, &[Action::Confirm]);
+    }
+    act(&mut app, &[Action::Iso9283]);
+    assert!(app.iso.complete() && app.iso.measured() == 50, "{:?}", app.status);
+    let first: Vec<_> = app.iso.targets.iter().filter_map(|t| Some((t.iso?, t.obs?))).collect();
+    // c goes on to the standard's 30 cycles; the 50 stops measured stay, i runs the other 100.
+    act(&mut app, &[Action::IsoCycles]);
+    assert_eq!((app.validate_results.iso_plan.cycles, app.iso.measured(), app.iso.targets.len()), (30, 50, 150));
+    act(&mut app, &[Action::Iso9283]);
+    assert!(app.iso.complete() && app.iso.measured() == 150, "{:?}", app.status);
+    for (key, obs) in &first {
+        let t = app.iso.targets.iter().find(|t| t.iso == Some(*key)).unwrap();
+        assert_eq!(t.obs.as_ref(), Some(obs), "stop {key:?} kept as measured");
+    }
+    assert_eq!(app.results.iso9283.as_ref().unwrap().plan, "5x30");
+    // Fixed at 30.
+    act(&mut app, &[Action::IsoCycles]);
+    assert_eq!(app.validate_results.iso_plan.cycles, 30);
+}
+
+#[test]
 fn a_resumed_session_keeps_its_iso_stops_and_runs_the_rest() {
     use crate::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
@@ -787,4 +815,27 @@ fn a_resumed_session_keeps_its_iso_stops_and_runs_the_rest() {
     stops.dedup();
     assert_eq!(stops.len(), 50, "every stop once");
     assert_eq!(back.results.iso9283.as_ref().map(|i| i.poses.len()), Some(5));
+}
+
+#[test]
+fn an_iso_test_after_the_export_marks_the_files_stale_for_their_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = calibrated(dir.path(), true);
+    act(&mut app, &[Action::GoTo(Step::Export), Action::Confirm]);
+    assert!(app.stale.export.is_none(), "{:?}", app.stale);
+    let header = std::fs::read_to_string(app.config.beside_session("params.csv")).unwrap();
+    assert!(header.contains("# verdict: run ISO 9283 from both sides"), "{header}");
+    // The ISO test changes the verdict the files' headers say: step 8 says so.
+    act(&mut app, &[Action::GoTo(Step::Validate), Action::Iso9283]);
+    assert!(app.iso.complete(), "{:?}", app.status);
+    let now = crate::tui::compute::verdict_action(&app).unwrap();
+    assert_ne!(now, "run ISO 9283 from both sides (step 7, i)");
+    let why = app.stale.export.clone().expect("the files' verdict is no longer the screen's");
+    assert!(why.contains("their verdict \"run ISO 9283 from both sides (step 7, i)\" is now"), "{why}");
+    assert_eq!(app.step_state(Step::Export), StepState::NeedsAttention);
+    // Written again, they agree with the screen.
+    act(&mut app, &[Action::GoTo(Step::Export), Action::Confirm]);
+    assert!(app.stale.export.is_none(), "{:?}", app.stale);
+    let header = std::fs::read_to_string(app.config.beside_session("params.csv")).unwrap();
+    assert!(header.contains(&format!("# verdict: {now}: ")), "{header}");
 }

@@ -114,6 +114,7 @@ fn export_all(app: &mut App) {
         inputs: app.identify.view_inputs,
         chosen: Some(id.chosen),
         validation_seqs: compute::validation_seqs(app),
+        verdict: compute::verdict_action(app),
     });
     if app.export.error.is_none() {
         app.say(Tone::Good, "saved and exported");

@@ -333,11 +333,19 @@ fn find_exports(app: &mut App, session: &Session) {
         ("Galil motion program", app.config.beside_session("dmc")),
         ("Galil target arrays (QD downloads)", app.config.beside_session("arrays.qd")),
     ];
+    // The verdict the parameter file's header says, its action (up to the first ": ").
+    let verdict = std::fs::read_to_string(&files[1].1).ok().and_then(|t| {
+        t.lines().take_while(|l| l.starts_with('#')).find_map(|l| {
+            let rest = l.strip_prefix("# verdict: ")?;
+            Some(rest.split_once(": ").map_or(rest, |(a, _)| a).to_string())
+        })
+    });
     app.export.written = files.into_iter().filter(|(_, p)| p.exists()).map(|(w, p)| (w.to_string(), p)).collect();
     app.export.based_on = Some(ExportBasis {
         inputs: Some(compute::identify_inputs(app)),
         chosen: Some(chosen),
         validation_seqs: compute::validation_seqs(app),
+        verdict,
     });
 }
 

@@ -123,11 +123,22 @@ pub fn prepare_iso(app: &mut App) -> bool {
     true
 }
 
-/// `c` on step 7: the ISO 9283 test's cycles, 10 (a quick look) or the standard's 30; fixed
-/// once a stop is measured.
+/// `c` on step 7: the ISO 9283 test's cycles, 10 (a quick look) or the standard's 30. Once a
+/// stop is measured, 10 cycles go on to 30 (the stops measured kept: the cycles are the same
+/// poses from the same sides) and 30 stay 30.
 pub fn toggle_iso_cycles(app: &mut App) {
     if app.iso.measured() > 0 {
-        return app.say(Tone::Info, "the ISO 9283 test has started: its plan is fixed");
+        if app.validate_results.iso_plan.cycles >= FULL_REPORT_CYCLES {
+            return app
+                .say(Tone::Info, "the ISO 9283 test has started with the standard's 30 cycles: its plan is fixed");
+        }
+        let kept = app.iso.measured();
+        app.validate_results.iso_plan.cycles = FULL_REPORT_CYCLES;
+        if prepare_iso(app) {
+            let cost = app.validate_results.iso_plan.cost_words(app.session.imperfections().seconds_per_move);
+            app.say(Tone::Info, format!("{cost}: the {kept} stops measured kept; i runs the rest"));
+        }
+        return;
     }
     let p = &mut app.validate_results.iso_plan;
     p.cycles = if p.cycles == FULL_REPORT_CYCLES { IsoPlan::default().cycles } else { FULL_REPORT_CYCLES };

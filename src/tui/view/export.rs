@@ -38,7 +38,8 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
             format!(
                 "Enter saves the session and writes beside it {stem}.params.csv and .params.ron (the chosen parameters, \
                  saying what they are), {stem}.joints-calibrated.csv (the plan by IK with them; step 4's nominal \
-                 table is {stem}.joints-nominal.csv) and {stem}.dmc (Galil)."
+                 table is {stem}.joints-nominal.csv), {stem}.dmc and {stem}.arrays.qd (the Galil program and its \
+                 target arrays)."
             ),
             theme.dim,
         ));

@@ -72,7 +72,13 @@ fn distance_lines<'a>(app: &App, theme: &Theme) -> Vec<Line<'a>> {
         }
         Some(v) => {
             for (label, _, spread, n) in &v.points {
-                lines.push(Line::raw(format!("{label}: {n} reading(s), spread {spread:.1} um")));
+                // The spread: the RMS 3-D distance of the rounds' readings from their mean.
+                let text = if *n > 1 {
+                    format!("{label}: {n} readings, spread {spread:.1} um RMS about their mean")
+                } else {
+                    format!("{label}: 1 reading (a spread needs two rounds)")
+                };
+                lines.push(Line::raw(text));
             }
             lines.push(Line::from(vec![
                 Span::raw("|W_csx - W_cso| "),
