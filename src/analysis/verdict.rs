@@ -116,6 +116,9 @@ pub struct Accuracy {
     pub max_um: f64,
     pub rms_arcsec: f64,
     pub max_arcsec: f64,
+    /// A predicted after of one move: the calibration's own RMS, before the stage's
+    /// repeatability is added (what the identification panel shows), when the two differ.
+    pub calibration_alone: Option<Floor>,
 }
 
 /// What the operator should do.
@@ -447,6 +450,7 @@ fn judged_accuracy(input: &VerdictInput, tracker: Floor) -> Result<(Accuracy, Op
             max_um: s.max_dp_um,
             rms_arcsec: s.rms_dtheta_arcsec,
             max_arcsec: s.max_dtheta_arcsec,
+            calibration_alone: None,
         };
         return Ok((acc, plan));
     }
@@ -467,6 +471,8 @@ fn judged_accuracy(input: &VerdictInput, tracker: Floor) -> Result<(Accuracy, Op
         max_um: p.max_dp_um.hypot(rep_um),
         rms_arcsec: p.rms_dtheta_arcsec.hypot(rep_as),
         max_arcsec: p.max_dtheta_arcsec.hypot(rep_as),
+        calibration_alone: (rep_um > 0.0 || rep_as > 0.0)
+            .then_some(Floor { rms_um: p.rms_dp_um, rms_arcsec: p.rms_dtheta_arcsec }),
     };
     let plan = Floor { rms_um: acc.rms_um.hypot(tracker.rms_um), rms_arcsec: acc.rms_arcsec.hypot(tracker.rms_arcsec) };
     Ok((acc, Some(plan)))
@@ -746,6 +752,7 @@ fn judge_iso(
         max_um: o.ap_um,
         rms_arcsec: rms(&|r| r.ap_arcsec),
         max_arcsec: o.ap_arcsec.abs(),
+        calibration_alone: None,
     };
     let within = |r: &crate::analysis::iso9283::IsoRow, half_rev: bool| {
         let (hu, ha) = if half_rev {
@@ -937,8 +944,14 @@ pub fn wording(v: &Verdict) -> String {
     }
     let plan =
         v.plan_floor.map_or(String::new(), |p| format!(", plan floor {:.1} um, {:.1} arcsec", p.rms_um, p.rms_arcsec));
+    let alone = a.calibration_alone.map_or(String::new(), |c| {
+        format!(
+            " (one move: the calibration's RMS {:.2} um, {:.1} arcsec with the stage's repeatability added)",
+            c.rms_um, c.rms_arcsec
+        )
+    });
     format!(
-        "{}: {} over {} ({} poses) RMS {:.1} um (max {:.1}), {:.1} arcsec (max {:.1}); tracker floor {:.1} um, \
+        "{}: {} over {} ({} poses) RMS {:.1} um (max {:.1}), {:.1} arcsec (max {:.1}){alone}; tracker floor {:.1} um, \
          {:.1} arcsec{plan}. {}",
         action_words(&v.action),
         a.evidence.name(),

@@ -149,7 +149,8 @@ fn quality_lines<'a>(v: &'a IdentifyView, theme: &Theme, width: Width) -> Vec<Li
         v.residual_rms_um, v.residual_rms_arcsec
     )));
     if let (Some(um), Some(arcsec)) = (v.predicted_rms_um, v.predicted_rms_arcsec) {
-        lines.push(Line::raw(format!("predicted after over r10 RMS {um:.2} um, {arcsec:.1} arcsec")));
+        // The calibration's own: the verdict's predicted after of one move adds the repeatability.
+        lines.push(Line::raw(format!("predicted after over r10 RMS {um:.2} um, {arcsec:.1} arcsec (calibration)")));
     }
     if width == Width::Wide {
         lines.push(Line::styled(
