@@ -325,6 +325,8 @@ impl App {
                 None => StepState::ToDo,
                 Some(v) if v.accepted.is_empty() => StepState::NeedsAttention,
                 Some(v) if !v.rejected.is_empty() => StepState::NeedsAttention,
+                // Looked at, not yet accepted (Enter on "accept"), no grid move made with it.
+                Some(_) if !self.plan.accepted && self.moves.measured() == 0 => StepState::InProgress,
                 Some(_) => StepState::Done,
             },
             Step::Moves => move_state(&self.moves, self.is_running(JobKind::GridMoves)),

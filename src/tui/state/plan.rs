@@ -16,6 +16,8 @@ pub struct PlanStep {
     pub exported: Option<PathBuf>,
     /// The operator has looked at the plan (it is checked before, but not "done").
     pub visited: bool,
+    /// Enter on "accept" took the plan (or its grid moves have started): only then is the step done.
+    pub accepted: bool,
     /// The plan advisor's figures for the current settings (cleared when they change).
     pub advice: Option<Vec<Advice>>,
     /// The methods the advisor compares.
@@ -45,6 +47,7 @@ impl PlanStep {
             view: None,
             exported: None,
             visited: false,
+            accepted: false,
             advice: None,
             advice_methods: vec![Method::Fused, Method::Combined, Method::Nonlinear, Method::Decoupled],
         }

@@ -839,3 +839,17 @@ fn an_iso_test_after_the_export_marks_the_files_stale_for_their_verdict() {
     let header = std::fs::read_to_string(app.config.beside_session("params.csv")).unwrap();
     assert!(header.contains(&format!("# verdict: {now}: ")), "{header}");
 }
+
+#[test]
+fn the_plan_step_is_done_only_once_its_plan_is_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = new_app(dir.path());
+    act(&mut app, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm]);
+    act(&mut app, &[Action::GoTo(Step::Plan)]);
+    assert_eq!(app.step_state(Step::Plan), StepState::InProgress, "looked at, not accepted");
+    act(&mut app, &[Action::GoTo(Step::Identify), Action::GoTo(Step::Plan)]);
+    assert_eq!(app.step_state(Step::Plan), StepState::InProgress, "passing by accepts nothing");
+    // Enter on "accept" takes it and moves on.
+    act(&mut app, &[Action::Confirm]);
+    assert_eq!((app.step, app.step_state(Step::Plan)), (Step::Moves, StepState::Done));
+}

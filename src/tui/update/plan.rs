@@ -25,6 +25,7 @@ pub fn plan_step(app: &mut App, action: Action) -> After {
         other => {
             let event = form_key(&mut app.plan.form, &other);
             if event == Some(FormEvent::Activated) {
+                app.plan.accepted = true;
                 return After::NextStep;
             }
             if let Some(FormEvent::Changed(_)) = event {

@@ -272,6 +272,7 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
     refresh_validation(app);
     super::validate::refresh_iso(app);
     app.plan.visited = app.moves.measured() > 0;
+    app.plan.accepted = app.plan.visited;
     find_exports(app, session);
     // The stale marks and the verdict of what was placed (as `update` refreshes them).
     app.verdict = compute::verdict(app);

@@ -8,6 +8,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Color;
 use ratatui::symbols::Marker;
 use ratatui::text::Line;
+use ratatui::widgets::Paragraph;
 use ratatui::widgets::canvas::{Canvas, Circle, Points};
 
 pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
@@ -91,7 +92,24 @@ fn canvas(frame: &mut Frame, area: Rect, v: &PlanView, theme: &Theme) {
     let bad: Vec<(f64, f64, PlanFlag)> =
         v.targets.iter().filter(|t| t.flag != PlanFlag::Ok).map(|t| (t.pose.x, t.pose.y, t.flag)).collect();
     let title = if area.width >= 21 { "Targets and reach" } else { "Targets" };
-    let inner = boxed(frame, area, title, theme);
+    let boxed_area = boxed(frame, area, title, theme);
+    // The legend under the canvas, in the room there is (the marks as the canvas draws them).
+    let legends = [
+        "⠂ target  x out of reach  ! badly conditioned  ○ reach",
+        "⠂ target  x unreachable  ! ill-conditioned",
+        "⠂ ok  x reach  ! cond",
+        "x reach ! cond",
+    ];
+    let legend = legends.into_iter().find(|l| l.chars().count() <= boxed_area.width as usize);
+    let inner = match legend {
+        Some(text) if boxed_area.height > 4 => {
+            let [canvas_area, legend_area] =
+                Layout::vertical([Constraint::Fill(1), Constraint::Length(1)]).areas(boxed_area);
+            frame.render_widget(Paragraph::new(Line::styled(text, theme.dim)), legend_area);
+            canvas_area
+        }
+        _ => boxed_area,
+    };
     let c = Canvas::default().marker(Marker::Braille).x_bounds([-e, e]).y_bounds([-e, e]).paint(move |ctx| {
         for (_, r) in &v.reach_radius_mm {
             ctx.draw(&Circle { x: 0.0, y: 0.0, radius: *r, color: colour(Color::DarkGray) });
