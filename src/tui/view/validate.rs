@@ -28,10 +28,25 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     let iso_running = app.is_running(JobKind::IsoMoves);
     let capturing = app.is_running(JobKind::ValidationMoves) || iso_running;
+    let mut body = body;
+    let mut iso_shown = false;
     if let (Some(iso), false) = (&app.results.iso9283, iso_running) {
-        return iso_results(frame, body, iso, app.validate_results.iso_picture.as_ref(), theme);
+        // The ISO table first; the before / measured after table keeps what room is left
+        // under it (paged), when there are 5 rows for it.
+        let iso_h = iso.poses.len() as u16 + 4;
+        let rest = body.height.saturating_sub(iso_h).min(12);
+        let rest = if rest >= 5 && app.validate_results.view.is_some() { rest } else { 0 };
+        let [top, under] = Layout::vertical([Constraint::Fill(1), Constraint::Length(rest)]).areas(body);
+        iso_results(frame, top, iso, app.validate_results.iso_picture.as_ref(), theme);
+        if rest == 0 {
+            return;
+        }
+        body = under;
+        iso_shown = true;
     }
-    let (capture, results) = if body.height >= 26 {
+    let (capture, results) = if iso_shown {
+        (None, Some(body))
+    } else if body.height >= 26 {
         let [c, r] = Layout::vertical([Constraint::Length(16), Constraint::Fill(1)]).areas(body);
         (Some(c), Some(r))
     } else if capturing || app.validate_results.view.is_none() {
@@ -191,24 +206,37 @@ fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<
     let colour = |c: Color| if theme.colour { c } else { Color::Reset };
     let e = p.extent_mm;
     let title = format!("readings around each command ({})", p.scale_words);
-    let c = Canvas::default()
-        .block(panel(&title, theme))
-        .marker(Marker::Braille)
-        .x_bounds([-e, e])
-        .y_bounds([-e, e])
-        .paint(move |ctx| {
-            ctx.draw(&Points { coords: &p.below, color: colour(Color::Cyan) });
-            ctx.draw(&Points { coords: &p.above, color: colour(Color::Yellow) });
-            ctx.layer();
-            for (x, y, _) in &p.commands {
-                ctx.print(*x, *y, "+");
-            }
-            for (x, y, label) in &p.labels {
-                ctx.print(*x, *y, label.clone());
-            }
-            for (x, y) in &p.barycentres {
-                ctx.print(*x, *y, "o");
-            }
-        });
+    // The marks explained on the panel's last line, in the room there is; the points stay above it.
+    let legends = [
+        "+ command  o barycentre  dots: readings (cyan from below, yellow from above)",
+        "+ command  o barycentre  dots: readings from below / above",
+        "+ command  o barycentre",
+    ];
+    let block = panel(&title, theme);
+    let inner = block.inner(pic_area);
+    frame.render_widget(block, pic_area);
+    let legend = legends.into_iter().find(|l| l.chars().count() <= inner.width as usize);
+    let pic_area = match legend {
+        Some(text) if inner.height >= 4 => {
+            let [c, l] = Layout::vertical([Constraint::Fill(1), Constraint::Length(1)]).areas(inner);
+            frame.render_widget(ratatui::widgets::Paragraph::new(Line::styled(text, theme.dim)), l);
+            c
+        }
+        _ => inner,
+    };
+    let c = Canvas::default().marker(Marker::Braille).x_bounds([-e, e]).y_bounds([-e, e]).paint(move |ctx| {
+        ctx.draw(&Points { coords: &p.below, color: colour(Color::Cyan) });
+        ctx.draw(&Points { coords: &p.above, color: colour(Color::Yellow) });
+        ctx.layer();
+        for (x, y, _) in &p.commands {
+            ctx.print(*x, *y, "+");
+        }
+        for (x, y, label) in &p.labels {
+            ctx.print(*x, *y, label.clone());
+        }
+        for (x, y) in &p.barycentres {
+            ctx.print(*x, *y, "o");
+        }
+    });
     frame.render_widget(c, pic_area);
 }
