@@ -62,6 +62,10 @@ pub struct ErrorFigure {
     pub max_um: f64,
     pub rms_arcsec: f64,
     pub max_arcsec: f64,
+    /// A prediction's 95 % upper bound on the RMS (0 for a measured figure); summed over
+    /// campaigns, the share of campaigns whose truth lies under it.
+    pub rms_upper_um: f64,
+    pub rms_upper_arcsec: f64,
 }
 
 impl ErrorFigure {
@@ -70,6 +74,8 @@ impl ErrorFigure {
         self.max_um += o.max_um;
         self.rms_arcsec += o.rms_arcsec;
         self.max_arcsec += o.max_arcsec;
+        self.rms_upper_um += o.rms_upper_um;
+        self.rms_upper_arcsec += o.rms_upper_arcsec;
     }
 
     fn scaled(&self, k: f64) -> ErrorFigure {
@@ -78,6 +84,8 @@ impl ErrorFigure {
             max_um: self.max_um * k,
             rms_arcsec: self.rms_arcsec * k,
             max_arcsec: self.max_arcsec * k,
+            rms_upper_um: self.rms_upper_um * k,
+            rms_upper_arcsec: self.rms_upper_arcsec * k,
         }
     }
 
@@ -88,6 +96,8 @@ impl ErrorFigure {
             max_um: p.max_um,
             rms_arcsec: p.theta_rms_arcsec,
             max_arcsec: p.theta_max_arcsec,
+            rms_upper_um: p.rms_upper95_um,
+            rms_upper_arcsec: p.theta_rms_upper95_arcsec,
         }
     }
 }
@@ -122,8 +132,15 @@ impl RegionFigures {
                 max_um: r10.max_um?,
                 rms_arcsec: r10.rms_arcsec?,
                 max_arcsec: r10.max_arcsec?,
+                ..ErrorFigure::default()
             },
-            r15: ErrorFigure { rms_um: (s2p / n).sqrt(), max_um, rms_arcsec: (s2t / n).sqrt(), max_arcsec },
+            r15: ErrorFigure {
+                rms_um: (s2p / n).sqrt(),
+                max_um,
+                rms_arcsec: (s2t / n).sqrt(),
+                max_arcsec,
+                ..ErrorFigure::default()
+            },
         })
     }
 
@@ -163,6 +180,9 @@ pub struct AccuracyRow {
     /// Campaigns where it failed, with the first error.
     pub failures: usize,
     pub first_failure: Option<String>,
+    /// Campaigns whose truth (measured frame) lies under the predicted 95 % upper bound on the
+    /// RMS: r10 position, r10 orientation, r15 position, r15 orientation.
+    pub covered: [usize; 4],
 }
 
 /// The result of a study.
@@ -260,8 +280,8 @@ pub fn accuracy_study(
     // Serial reduction in index order.
     let mut floor = RegionFigures::default();
     let mut uncal = (RegionFigures::default(), RegionFigures::default());
-    let mut acc: Vec<(RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>)> =
-        vec![Default::default(); methods.len()];
+    type Acc = (RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>, [usize; 4]);
+    let mut acc: Vec<Acc> = vec![Default::default(); methods.len()];
     let mut n_ok = 0usize;
     let mut skipped = Vec::new();
     for s in &scores {
@@ -275,6 +295,17 @@ pub fn accuracy_study(
                 for (a, r) in acc.iter_mut().zip(&s.methods) {
                     match r {
                         Ok((m, t, p)) => {
+                            for (k, (truth, bound)) in [
+                                (m.r10.rms_um, p.r10.rms_upper_um),
+                                (m.r10.rms_arcsec, p.r10.rms_upper_arcsec),
+                                (m.r15.rms_um, p.r15.rms_upper_um),
+                                (m.r15.rms_arcsec, p.r15.rms_upper_arcsec),
+                            ]
+                            .into_iter()
+                            .enumerate()
+                            {
+                                a.6[k] += usize::from(truth <= bound);
+                            }
                             a.0.add(m);
                             a.1.add(t);
                             a.2.add(p);
@@ -301,6 +332,7 @@ pub fn accuracy_study(
         campaigns: n_ok,
         failures: 0,
         first_failure: None,
+        covered: [0; 4],
     }];
     for (m, a) in methods.iter().zip(acc) {
         rows.push(AccuracyRow {
@@ -312,6 +344,7 @@ pub fn accuracy_study(
             campaigns: a.3,
             failures: a.4,
             first_failure: a.5,
+            covered: a.6,
         });
     }
     AccuracyTable {
@@ -384,6 +417,27 @@ impl fmt::Display for AccuracyTable {
                 r.true_frame.r10.rms_um,
                 r.true_frame.r10.rms_arcsec,
                 r.failures
+            )?;
+        }
+        writeln!(
+            f,
+            "95 % upper bound on the predicted RMS (mean over campaigns) and its coverage: campaigns whose truth lies under it"
+        )?;
+        for r in self.rows.iter().filter(|r| r.predicted.is_some() && r.campaigns > 0) {
+            let p = r.predicted.unwrap_or_default();
+            let c = |k: usize| format!("{}/{}", r.covered[k], r.campaigns);
+            writeln!(
+                f,
+                "{:<20} r10 <= {:.2} um ({}), <= {:.1} arcsec ({}); r15 <= {:.2} um ({}), <= {:.1} arcsec ({})",
+                r.label,
+                p.r10.rms_upper_um,
+                c(0),
+                p.r10.rms_upper_arcsec,
+                c(1),
+                p.r15.rms_upper_um,
+                c(2),
+                p.r15.rms_upper_arcsec,
+                c(3)
             )?;
         }
         let fl = &self.frame_floor;

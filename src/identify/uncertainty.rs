@@ -88,6 +88,43 @@ pub struct PredictedError {
     pub theta_max_arcsec: f64,
     /// Lattice poses used (those the identified stage can reach).
     pub poses: usize,
+    /// The 95 % upper bound on the lattice RMS of |dp| (um) and of dtheta (arcsec): for a
+    /// parameter error e ~ N(0, Sigma) the lattice mean square is e^T M e (M the mean of J^T J
+    /// over the lattice), a weighted sum of chi-square(1) variables with the eigenvalues of
+    /// L^T M L as weights (Sigma = L L^T); its 95th percentile from seeded draws of those 21.
+    /// Holds as far as Sigma is the calibration's real error (`prrcal accuracy` measures it).
+    pub rms_upper95_um: f64,
+    pub theta_rms_upper95_arcsec: f64,
+}
+
+/// The confidence of the stated upper bound on a predicted RMS.
+pub const UPPER_CONFIDENCE: f64 = 0.95;
+
+/// Draws of the 21 weighted chi-square(1) terms for the bound's percentile.
+pub const UPPER_DRAWS: usize = 4000;
+
+/// The seeded draws of z_k^2 (z standard normal, k < N_PARAMS), drawn once: every bound is
+/// the same percentile of the same draws, and costs a weighted sum per draw.
+fn chi2_draws() -> &'static [[f64; N_PARAMS]] {
+    static DRAWS: std::sync::OnceLock<Vec<[f64; N_PARAMS]>> = std::sync::OnceLock::new();
+    DRAWS.get_or_init(|| {
+        let mut rng = seeded(0x0b0d_95e5);
+        (0..UPPER_DRAWS).map(|_| std::array::from_fn(|_| normal(&mut rng).powi(2))).collect()
+    })
+}
+
+/// The `q` quantile of sum_k w_k z_k^2 (z standard normal, at most N_PARAMS weights).
+fn weighted_chi2_quantile(w: &[f64], q: f64) -> f64 {
+    let mut s: Vec<f64> = chi2_draws().iter().map(|z| w.iter().zip(z).map(|(wk, zk)| wk * zk).sum::<f64>()).collect();
+    s.sort_by(f64::total_cmp);
+    s[((q * UPPER_DRAWS as f64) as usize).min(UPPER_DRAWS - 1)]
+}
+
+/// The 95 % upper bound on sqrt(e^T M e) for e ~ N(0, L L^T).
+fn rms_upper(l: &ParamCovariance, m: &ParamCovariance) -> f64 {
+    let a = l.transpose() * m * l;
+    let w: Vec<f64> = ((a + a.transpose()) * 0.5).symmetric_eigenvalues().iter().map(|v| v.max(0.0)).collect();
+    weighted_chi2_quantile(&w, UPPER_CONFIDENCE).sqrt()
 }
 
 /// Number of parameter-error draws for the expected maximum.
@@ -108,10 +145,14 @@ pub fn predict(p: &Params, cov: &ParamCovariance, region: &Region) -> PredictedE
 pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, name: &str) -> PredictedError {
     let n = js.len().max(1) as f64;
     let (mut tr_xy, mut tr_t) = (0.0, 0.0);
+    let (mut m_xy, mut m_t) = (ParamCovariance::zeros(), ParamCovariance::zeros());
     for j in js {
         let c = j * cov * j.transpose();
         tr_xy += c[(0, 0)] + c[(1, 1)];
         tr_t += c[(2, 2)];
+        let (jx, jy, jt) = (j.row(0), j.row(1), j.row(2));
+        m_xy += (jx.transpose() * jx + jy.transpose() * jy) / n;
+        m_t += jt.transpose() * jt / n;
     }
     // Draws e = L z with cov = L L^T (symmetric square root: cov may be singular).
     let l = sqrt_psd(cov);
@@ -140,6 +181,8 @@ pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, nam
         theta_rms_arcsec: (tr_t / n).max(0.0).sqrt().to_degrees() * 3600.0,
         theta_max_arcsec: (theta_max_sum / MAX_DRAWS as f64).to_degrees() * 3600.0,
         poses: js.len(),
+        rms_upper95_um: rms_upper(&l, &m_xy) * 1e3,
+        theta_rms_upper95_arcsec: rms_upper(&l, &m_t).to_degrees() * 3600.0,
     }
 }
 
@@ -368,5 +411,38 @@ mod tests {
         let k0 = dm.exact_estimator(&[], &[], &[]);
         let c0 = dm.error_covariance(&k0, &(ParamCovariance::identity() * 0.25));
         assert!((c0[(3, 3)] - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_upper_bound_is_the_chi_square_percentile_and_holds_in_95_of_100_draws() {
+        // Equal weights: chi-square(10), 95 % = 18.307 (tables).
+        let q = weighted_chi2_quantile(&[1.0; 10], 0.95);
+        assert!((weighted_chi2_quantile(&[1.0; 21], 0.95) / 32.671 - 1.0).abs() < 0.03);
+        assert!((q / 18.307 - 1.0).abs() < 0.03, "{q}");
+        // Over draws of the parameter error from its covariance, the lattice RMS lies under
+        // the bound in about 95 % of them.
+        let p = Params::nominal();
+        let cov = ParamCovariance::from_diagonal_element(1e-6);
+        let js = region_jacobians(&p, &Region::disc_at_theta0(10.0));
+        let pred = predict_with(&js, &cov, "r10");
+        assert!(pred.rms_upper95_um > pred.rms_um && pred.theta_rms_upper95_arcsec > pred.theta_rms_arcsec);
+        let l = sqrt_psd(&cov);
+        let mut rng = seeded(77);
+        let (mut under, mut under_t, draws) = (0, 0, 1000);
+        for _ in 0..draws {
+            let e = l * ParamVector::from_fn(|_, _| normal(&mut rng));
+            let (mut s2, mut s2t) = (0.0, 0.0);
+            for j in &js {
+                let d = j * e;
+                s2 += d[0] * d[0] + d[1] * d[1];
+                s2t += d[2] * d[2];
+            }
+            let n = js.len() as f64;
+            under += usize::from((s2 / n).sqrt() * 1e3 <= pred.rms_upper95_um);
+            under_t += usize::from((s2t / n).sqrt().to_degrees() * 3600.0 <= pred.theta_rms_upper95_arcsec);
+        }
+        for u in [under, under_t] {
+            assert!((930..=970).contains(&u), "{u} of {draws} under the 95 % bound");
+        }
     }
 }

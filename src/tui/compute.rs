@@ -402,6 +402,7 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         residual_rms_um: id.residuals.after_stats.dp.rms,
         residual_rms_arcsec: id.residuals.after_stats.dtheta.rms,
         predicted_rms_um: id.predicted.first().map(|p| p.rms_um),
+        predicted_upper95: id.predicted.first().map(|p| (p.rms_upper95_um, p.theta_rms_upper95_arcsec)),
         predicted_rms_arcsec: id.predicted.first().map(|p| p.theta_rms_arcsec),
         platform_axis: id.platform_axis.describe(),
         chosen,

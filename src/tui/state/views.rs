@@ -171,6 +171,8 @@ pub struct IdentifyView {
     /// What it predicts for the calibrated stage over the plan's region: RMS |dp| (um) and
     /// dtheta (arcsec).
     pub predicted_rms_um: Option<f64>,
+    /// The prediction's 95 % upper bounds on the RMS over r10 (um, arcsec).
+    pub predicted_upper95: Option<(f64, f64)>,
     pub predicted_rms_arcsec: Option<f64>,
     /// The identified platform axis angle and its consistency, in words.
     pub platform_axis: String,

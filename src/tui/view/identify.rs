@@ -151,6 +151,9 @@ fn quality_lines<'a>(v: &'a IdentifyView, theme: &Theme, width: Width) -> Vec<Li
     if let (Some(um), Some(arcsec)) = (v.predicted_rms_um, v.predicted_rms_arcsec) {
         // The calibration's own: the verdict's predicted after of one move adds the repeatability.
         lines.push(Line::raw(format!("predicted after over r10 RMS {um:.2} um, {arcsec:.1} arcsec (calibration)")));
+        if let Some((u, a)) = v.predicted_upper95 {
+            lines.push(Line::raw(format!("  95 % upper bound on that RMS: {u:.2} um, {a:.1} arcsec")));
+        }
     }
     if width == Width::Wide {
         lines.push(Line::styled(
