@@ -140,8 +140,16 @@ fn iso_line<'a>(app: &App, theme: &Theme) -> Option<Line<'a>> {
     app.identify.view.as_ref()?;
     let plan = app.validate_results.iso_plan;
     let cost = plan.cost_words(app.session.imperfections().seconds_per_move);
+    // `i` works where the keys table offers it: on the simulated stage.
+    let runs = app.bench_kind() == crate::tui::state::BenchKind::Simulated;
     let text = if app.iso.complete() {
         format!("ISO 9283 {} done: the verdict judges on it.", plan.label())
+    } else if !runs {
+        format!(
+            "{cost} at the bench; the workbench runs it on the simulated stage only (prrcal simulate --iso9283 {} \
+             shows its stops).",
+            plan.label()
+        )
     } else if app.iso.measured() > 0 {
         format!("{cost}: {} of {} stops measured; i resumes it.", app.iso.measured(), plan.poses * plan.cycles)
     } else {
