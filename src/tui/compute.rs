@@ -402,6 +402,7 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         residual_rms_um: id.residuals.after_stats.dp.rms,
         residual_rms_arcsec: id.residuals.after_stats.dtheta.rms,
         predicted_rms_um: id.predicted.first().map(|p| p.rms_um),
+        predicted_upper95: id.predicted.first().map(|p| (p.rms_upper95_um, p.theta_rms_upper95_arcsec)),
         predicted_rms_arcsec: id.predicted.first().map(|p| p.theta_rms_arcsec),
         platform_axis: id.platform_axis.describe(),
         chosen,
@@ -414,6 +415,11 @@ fn numbered(step: &MoveStep) -> Vec<NumberedPose> {
     step.targets.iter().enumerate().filter_map(|(i, t)| Some(NumberedPose { number: i + 1, obs: t.obs? })).collect()
 }
 
+/// The action of the verdict on screen, in words (what the exported headers say first).
+pub fn verdict_action(app: &App) -> Option<String> {
+    app.verdict.as_ref().ok().map(|v| prrcal::analysis::verdict::action_words(&v.action))
+}
+
 /// The operator's verdict on the App's results (the report's judgement and wording).
 pub fn verdict(app: &App) -> Result<Verdict, NoVerdict> {
     let (grid, validation) = (numbered(&app.moves), numbered(&app.validate));
@@ -423,6 +429,7 @@ pub fn verdict(app: &App) -> Result<Verdict, NoVerdict> {
         l3_mm: app.nominal.chains[0].l3,
         grid: &grid,
         validation: &validation,
+        validation_planned: (!app.validate.targets.is_empty()).then_some(app.validate.targets.len()),
     })
 }
 
@@ -499,6 +506,9 @@ pub fn staleness(app: &App) -> Staleness {
             Some("captures or choices changed since they were written".to_string())
         } else if b.validation_seqs != validation_seqs(app) {
             Some("the validation changed since they were written".to_string())
+        } else if let Some((was, now)) = b.verdict.as_ref().zip(verdict_action(app)).filter(|(w, n)| *w != n) {
+            // An ISO 9283 test since: the headers' verdict is no longer the screen's.
+            Some(format!("their verdict \"{was}\" is now \"{now}\""))
         } else {
             None
         };

@@ -28,10 +28,25 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     }
     let iso_running = app.is_running(JobKind::IsoMoves);
     let capturing = app.is_running(JobKind::ValidationMoves) || iso_running;
+    let mut body = body;
+    let mut iso_shown = false;
     if let (Some(iso), false) = (&app.results.iso9283, iso_running) {
-        return iso_results(frame, body, iso, app.validate_results.iso_picture.as_ref(), theme);
+        // The ISO table first; the before / measured after table keeps what room is left
+        // under it (paged), when there are 5 rows for it.
+        let iso_h = iso.poses.len() as u16 + 4;
+        let rest = body.height.saturating_sub(iso_h).min(12);
+        let rest = if rest >= 5 && app.validate_results.view.is_some() { rest } else { 0 };
+        let [top, under] = Layout::vertical([Constraint::Fill(1), Constraint::Length(rest)]).areas(body);
+        iso_results(frame, top, iso, app.validate_results.iso_picture.as_ref(), theme);
+        if rest == 0 {
+            return;
+        }
+        body = under;
+        iso_shown = true;
     }
-    let (capture, results) = if body.height >= 26 {
+    let (capture, results) = if iso_shown {
+        (None, Some(body))
+    } else if body.height >= 26 {
         let [c, r] = Layout::vertical([Constraint::Length(16), Constraint::Fill(1)]).areas(body);
         (Some(c), Some(r))
     } else if capturing || app.validate_results.view.is_none() {
@@ -128,8 +143,16 @@ fn iso_line<'a>(app: &App, theme: &Theme) -> Option<Line<'a>> {
     if let Some(w) = app.tracker_cost(plan.poses * plan.cycles) {
         cost = format!("{cost}, and {w}");
     }
+    // `i` works where the keys table offers it: on the simulated stage.
+    let runs = app.bench_kind() == crate::tui::state::BenchKind::Simulated;
     let text = if app.iso.complete() {
         format!("ISO 9283 {} done: the verdict judges on it.", plan.label())
+    } else if !runs {
+        format!(
+            "{cost} at the bench; the workbench runs it on the simulated stage only (prrcal simulate --iso9283 {} \
+             shows its stops).",
+            plan.label()
+        )
     } else if app.iso.measured() > 0 {
         format!("{cost}: {} of {} stops measured; i resumes it.", app.iso.measured(), plan.poses * plan.cycles)
     } else {
@@ -144,14 +167,14 @@ fn pm(v: f64, u: f64, dec: usize) -> String {
 }
 
 fn stage_rp(r: &IsoRow) -> String {
-    if r.rp_stage_resolved { format!("{:.1}", r.rp_stage_um) } else { format!("<{:.1}", r.rp_stage_bound_um) }
+    r.stage_rp_text().replace("< ", "<")
 }
 
 /// The ISO 9283 table (per pose and overall: AP and RP, the stage's RP, the reversal) and the
 /// picture of each pose's cloud of readings.
 fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<&IsoPicture>, theme: &Theme) {
     let [table_area, pic_area] = if area.width >= 100 {
-        Layout::horizontal([Constraint::Length(54), Constraint::Fill(1)]).areas(area)
+        Layout::horizontal([Constraint::Length(60), Constraint::Fill(1)]).areas(area)
     } else {
         Layout::vertical([Constraint::Length(iso.poses.len() as u16 + 4), Constraint::Fill(1)]).areas(area)
     };
@@ -163,10 +186,11 @@ fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<
             format!("{:.1}", r.rp_um),
             stage_rp(r),
             format!("{:.0}", r.rp_arcsec),
-            match (r.reversal_um, r.reversal_tracker_um) {
+            match (r.reversal_um, r.reversal_se_um.or(r.reversal_tracker_um)) {
                 (Some(v), Some(u)) => pm(v, u, 1),
                 _ => "-".into(),
             },
+            r.reversal_arcsec.map_or("-".into(), |v| format!("{v:.0}")),
         ])
     };
     let mut rows: Vec<Row> = iso.poses.iter().map(row).collect();
@@ -179,10 +203,11 @@ fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<
         Constraint::Length(6),
         Constraint::Length(4),
         Constraint::Length(8),
+        Constraint::Length(5),
     ];
     let title = format!("ISO 9283 {} ({} parameters)", iso.plan, iso.commanded_with);
     let table = Table::new(rows, widths)
-        .header(Row::new(vec!["", "AP um", "AP \"", "RP um", "RP stg", "RP \"", "rev"]).style(theme.title))
+        .header(Row::new(vec!["", "AP um", "AP \"", "RP um", "RP stg", "RP \"", "rev um", "rev \""]).style(theme.title))
         .block(panel(&title, theme));
     frame.render_widget(table, table_area);
     let Some(p) = pic else { return };
@@ -192,24 +217,37 @@ fn iso_results(frame: &mut Frame, area: Rect, iso: &Iso9283Summary, pic: Option<
     let colour = |c: Color| if theme.colour { c } else { Color::Reset };
     let e = p.extent_mm;
     let title = format!("readings around each command ({})", p.scale_words);
-    let c = Canvas::default()
-        .block(panel(&title, theme))
-        .marker(Marker::Braille)
-        .x_bounds([-e, e])
-        .y_bounds([-e, e])
-        .paint(move |ctx| {
-            ctx.draw(&Points { coords: &p.below, color: colour(Color::Cyan) });
-            ctx.draw(&Points { coords: &p.above, color: colour(Color::Yellow) });
-            ctx.layer();
-            for (x, y, _) in &p.commands {
-                ctx.print(*x, *y, "+");
-            }
-            for (x, y, label) in &p.labels {
-                ctx.print(*x, *y, label.clone());
-            }
-            for (x, y) in &p.barycentres {
-                ctx.print(*x, *y, "o");
-            }
-        });
+    // The marks explained on the panel's last line, in the room there is; the points stay above it.
+    let legends = [
+        "+ command  o barycentre  dots: readings (cyan from below, yellow from above)",
+        "+ command  o barycentre  dots: readings from below / above",
+        "+ command  o barycentre",
+    ];
+    let block = panel(&title, theme);
+    let inner = block.inner(pic_area);
+    frame.render_widget(block, pic_area);
+    let legend = legends.into_iter().find(|l| l.chars().count() <= inner.width as usize);
+    let pic_area = match legend {
+        Some(text) if inner.height >= 4 => {
+            let [c, l] = Layout::vertical([Constraint::Fill(1), Constraint::Length(1)]).areas(inner);
+            frame.render_widget(ratatui::widgets::Paragraph::new(Line::styled(text, theme.dim)), l);
+            c
+        }
+        _ => inner,
+    };
+    let c = Canvas::default().marker(Marker::Braille).x_bounds([-e, e]).y_bounds([-e, e]).paint(move |ctx| {
+        ctx.draw(&Points { coords: &p.below, color: colour(Color::Cyan) });
+        ctx.draw(&Points { coords: &p.above, color: colour(Color::Yellow) });
+        ctx.layer();
+        for (x, y, _) in &p.commands {
+            ctx.print(*x, *y, "+");
+        }
+        for (x, y, label) in &p.labels {
+            ctx.print(*x, *y, label.clone());
+        }
+        for (x, y) in &p.barycentres {
+            ctx.print(*x, *y, "o");
+        }
+    });
     frame.render_widget(c, pic_area);
 }
