@@ -269,3 +269,38 @@ fn ctrl_c_while_the_tracker_measures_stops_the_axes_and_turns_the_motors_off() {
     assert!((2..49).contains(&kept), "{kept} captures kept");
     prrcal().arg("replay").arg(&s).arg("--check").assert().success();
 }
+
+#[test]
+fn a_check_on_the_bench_measures_over_emscon_and_leaves_the_session_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (s, plan) = bench_session(d);
+    let b = Bench::start(&[]);
+    b.run(&plan, &s).assert().success();
+    // Validation commanded with the calibration: a measured after to check against.
+    let p = d.join("p.csv");
+    prrcal().arg("replay").arg(&s).arg("--export").arg(&p).assert().success();
+    let v = d.join("v.csv");
+    prrcal().args(["plan", "--radius", "10", "--step", "5", "--params"]).arg(&p).arg("-o").arg(&v).assert().success();
+    b.run(&v, &s).args(["--phase", "validation"]).assert().success();
+    let session = prrcal::session::read_session(&s).unwrap();
+    assert!(
+        session.captures.validation.iter().all(|c| c.commanded_with.is_some()),
+        "the set each move was commanded with"
+    );
+    assert_eq!(session.results.validation.as_ref().unwrap().commanded_with, "calibrated");
+    let before = std::fs::read(&s).unwrap();
+    let out = prrcal()
+        .arg("check")
+        .arg(&s)
+        .args(["--controller", &b.controller, "--tracker", &format!("emscon:{}", b.tracker)])
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    // Sized to ten minutes with the tracker's four points a stop counted.
+    assert!(text.contains("5x7: 5 poses x 7 cycles = 35 stops") && text.contains("9 min 20 s"), "{text}");
+    assert!(text.contains("still calibrated"), "{text}");
+    assert_eq!(std::fs::read(&s).unwrap(), before, "the checked session is byte for byte as it was");
+    let check = d.join("s.check-1.ron");
+    prrcal().arg("replay").arg(&check).arg("--check").assert().success();
+}

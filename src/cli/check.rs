@@ -116,7 +116,18 @@ pub fn run(a: &CheckArgs) -> Result<()> {
     let r = recompute(&session, None)
         .with_context(|| format!("replaying {}", a.session.display()))
         .map_err(|e| BadInput(prrcal::files::chain_text(&e)))?;
-    let spm = prepare::seconds_per_move(&session);
+    // A tracker on emScon measures each stop's four points itself: its time is the stop's
+    // too (a stop is two moves, the pre-position and the pose).
+    let on_emscon = a.tracker.as_ref().map_or_else(
+        || matches!(&session.bench, Bench::Galil { emscon: Some(_), .. }),
+        |t| t.to_string_lossy().starts_with("emscon:"),
+    );
+    let tracker_s = if on_emscon {
+        prrcal::bench::emscon::seconds_per_stop(4, &prrcal::bench::emscon::EmsconSettings::default())
+    } else {
+        0.0
+    };
+    let spm = prepare::seconds_per_move(&session) + tracker_s / 2.0;
     let plan = prepare::plan(a.poses, a.cycles, spm).map_err(|e| BadInput(format!("--poses/--cycles: {e}")))?;
     let simulated = matches!(session.bench, Bench::Simulated { .. }) && a.controller.is_none();
     if !simulated && (a.elapsed_h != 0.0 || a.knock.is_some()) {

@@ -31,11 +31,16 @@ pub struct PointStats {
 /// tracker's depend on its distance and search radius.
 pub const GO_AND_FIND_S: f64 = 0.5;
 
-/// The tracker's time for `stops` stops of `points` points each, in words: go, find and
-/// measure per point (the stationary measurement's `lMeasTime`).
+/// The tracker's seconds for one stop of `points` points: go, find and measure per point (the
+/// stationary measurement's `lMeasTime`).
+pub fn seconds_per_stop(points: usize, settings: &EmsconSettings) -> f64 {
+    (GO_AND_FIND_S + settings.meas_time_ms as f64 / 1e3) * points as f64
+}
+
+/// The tracker's time for `stops` stops of `points` points each, in words.
 pub fn cost_words(stops: usize, points: usize, settings: &EmsconSettings) -> String {
     let per_point = GO_AND_FIND_S + settings.meas_time_ms as f64 / 1e3;
-    let per_stop = per_point * points as f64;
+    let per_stop = seconds_per_stop(points, settings);
     format!(
         "the emScon tracker's {points} points a stop x {per_point:.1} s (go, find, measure) = {per_stop:.0} s a stop, \
          {} over {stops} stops",
