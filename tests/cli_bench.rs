@@ -178,15 +178,8 @@ fn run_captures_every_move_over_tcp_and_the_session_calibrates_against_the_truth
     prrcal().arg("replay").arg(&s).arg("--export").arg(d.join("p.csv")).assert().success();
     // Against the hidden truth of the same stage (its measured world frame is the
     // campaign's: the same W points): as good as the in-process campaign's calibration.
-    prrcal()
-        .arg("calibrate")
-        .args(common::campaign_args(&d.join("c"), None))
-        .arg("--export")
-        .arg(d.join("inproc.csv"))
-        .assert()
-        .success();
     let (tcp_um, tcp_as) = r10(d, &d.join("p.csv"));
-    let (in_um, in_as) = r10(d, &d.join("inproc.csv"));
+    let (in_um, in_as) = common::in_process_r10(d);
     eprintln!("r10 RMS over TCP {tcp_um:.2} um {tcp_as:.1} arcsec; in process {in_um:.2} um {in_as:.1} arcsec");
     assert!(tcp_um < 2.0 * in_um + 1.0 && tcp_as < 2.0 * in_as + 10.0, "{tcp_um} {tcp_as} vs {in_um} {in_as}");
 }

@@ -132,15 +132,8 @@ fn a_calibration_over_both_links_measures_each_stop_itself_and_calibrates_agains
     );
     prrcal().arg("replay").arg(&s).arg("--check").assert().success();
     prrcal().arg("replay").arg(&s).arg("--export").arg(d.join("p.csv")).assert().success();
-    prrcal()
-        .arg("calibrate")
-        .args(common::campaign_args(&d.join("c"), None))
-        .arg("--export")
-        .arg(d.join("inproc.csv"))
-        .assert()
-        .success();
     let (um, arcsec) = r10(d, &d.join("p.csv"));
-    let (in_um, in_as) = r10(d, &d.join("inproc.csv"));
+    let (in_um, in_as) = common::in_process_r10(d);
     // The same stage read through the tracker's export file instead (its noise is the stop's,
     // whichever link reads it): the same readings, the same calibration.
     let file_session = d.join("file.ron");

@@ -5,13 +5,12 @@
 
 use super::judge::band_of;
 use super::schema::{Band, CHECK_VERSION, CheckFile};
-use crate::bench::{Bench as _, BenchError};
+use crate::bench::BenchError;
 use crate::measure::TrackerPoint;
-use crate::measure::approach::Approach;
 use crate::measure::grid_plan::GridPlan;
 use crate::measure::iso9283::IsoPlan;
 use crate::measure::labels::{PLATFORM_LABELS, WORLD_LABELS};
-use crate::model::{Joints, Pose};
+use crate::model::Pose;
 use crate::session::derive::{Recomputed, pose_sigma};
 use crate::session::schema::{Bench, Capture, ParamTable, Session};
 use crate::session::timestamp::Timestamp;
@@ -214,31 +213,7 @@ pub fn later_stage(s: &Session, elapsed_h: f64, knock: Option<&Knock>) -> Result
     knobs.check().map_err(|e| PrepareError::NotCheckable(format!("bench: Simulated(stage): {e}")))?;
     let truth = sc.truth(stream_seed(*seed, 100));
     let mut b = SimStage::new(truth, stream_seed(*seed, 101), s.tracker_sigma_um)?.with_imperfections(knobs);
-    let mut caps = s.all_captures();
-    caps.extend(s.captures.withdrawn.iter().map(|w| w.capture.clone()));
-    caps.sort_by_key(Capture::seq);
-    for c in caps {
-        // A call that failed then fails again, changing nothing: its result is not needed.
-        match c {
-            Capture::AssistJoints(j) => {
-                let _ = b.move_to(&Joints(j.q_mm), &crate::model::home());
-            }
-            Capture::AssistPoint(p) => {
-                let _ = b.measure(&p.point.label);
-            }
-            Capture::Grid(m) | Capture::Validation(m) => {
-                let q = Joints(m.commanded_mm.unwrap_or(m.q_mm));
-                let _ = b.move_to(&Approach::FromBelow.pre_position(&q), &m.target.into());
-                let _ = b.move_to(&q, &m.target.into());
-            }
-            Capture::Iso9283(m) => {
-                let q = Joints(m.q_mm);
-                let _ = b.move_to(&m.approach.pre_position(&q), &m.target.into());
-                let _ = b.move_to(&q, &m.target.into());
-            }
-            Capture::AssistAngles(_) => {}
-        }
-    }
+    crate::session::remake::remake_calls(&mut b, s);
     b.advance_s(elapsed_h * 3600.0);
     if let Some(k) = knock {
         b.knock(k);

@@ -16,6 +16,7 @@ pub mod lock;
 pub mod migrate;
 pub mod pairing_check;
 pub mod record;
+pub mod remake;
 pub mod replay;
 pub mod schema;
 #[cfg(feature = "soak")]

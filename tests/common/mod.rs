@@ -139,3 +139,11 @@ pub fn ask_controller(addr: &str, cmd: &str) -> String {
 pub fn motors_off(addr: &str) -> bool {
     ["A", "B", "C"].iter().all(|a| ask_controller(addr, &format!("MG _MO{a}")).parse::<f64>() == Ok(1.0))
 }
+
+/// True RMS over r10 (um, arcsec) of the in-process calibration of the campaign in `d/c`
+/// (`prrcal calibrate` of its files, exported to `d/inproc.csv`).
+pub fn in_process_r10(d: &Path) -> (f64, f64) {
+    let out = d.join("inproc.csv");
+    prrcal().arg("calibrate").args(campaign_args(&d.join("c"), None)).arg("--export").arg(&out).assert().success();
+    r10(d, &out)
+}

@@ -13,7 +13,6 @@ use crate::tui::state::{
     StepState, Tone, plan_fields, session_fields,
 };
 use anyhow::Context;
-use prrcal::measure::approach::Approach;
 use prrcal::measure::labels::WORLD_LABELS;
 use prrcal::measure::{GridObservation, TrackerPoint};
 use prrcal::model::{Joints, N_PARAMS, Pose, param_label};
@@ -53,45 +52,8 @@ fn restore_stage(app: &App, session: &Session) {
     if !matches!(session.bench, Bench::Simulated { .. }) {
         return;
     }
-    let mut caps = session.all_captures();
-    caps.extend(session.captures.withdrawn.iter().map(|w| w.capture.clone()));
-    caps.sort_by_key(Capture::seq);
     let mut b = bench.lock().unwrap_or_else(|p| p.into_inner());
-    for c in caps {
-        // A call that failed then fails again, changing nothing: its result is not needed.
-        match c {
-            // The stage parks at home (nominal IK) for the assistant points.
-            Capture::AssistJoints(j) => {
-                let _ = b.move_to(&Joints(j.q_mm), &prrcal::model::home());
-            }
-            Capture::AssistPoint(p) => {
-                let _ = b.measure(&p.point.label);
-            }
-            // As the worker moves: to the pre-position of the side of approach (from below for
-            // the grid and validation), then to the joints commanded, then the points.
-            Capture::Grid(m) | Capture::Validation(m) => {
-                let q = Joints(m.commanded_mm.unwrap_or(m.q_mm));
-                let _ = b.move_to(&Approach::FromBelow.pre_position(&q), &m.target.into());
-                let _ = b.move_to(&q, &m.target.into());
-                if let Measured::Points(pts) = &m.measured {
-                    for p in pts {
-                        let _ = b.measure(&p.label);
-                    }
-                }
-            }
-            Capture::Iso9283(m) => {
-                let q = Joints(m.q_mm);
-                let _ = b.move_to(&m.approach.pre_position(&q), &m.target.into());
-                let _ = b.move_to(&q, &m.target.into());
-                if let Measured::Points(pts) = &m.measured {
-                    for p in pts {
-                        let _ = b.measure(&p.label);
-                    }
-                }
-            }
-            Capture::AssistAngles(_) => {}
-        }
-    }
+    prrcal::session::remake::remake_calls(&mut **b, session);
 }
 
 /// The identification of the file's captures, now (not as a job: the validation set is
