@@ -40,6 +40,42 @@ impl Check {
     }
 }
 
+impl Calibration {
+    /// Its measured after in words.
+    pub fn after_words(&self) -> String {
+        self.after.map_or("no measured after".to_string(), |(p, t)| format!("measured after {p:.1} um, {t:.1} arcsec"))
+    }
+
+    /// Its file's name.
+    pub fn file_name(&self) -> String {
+        file_name(&self.path)
+    }
+}
+
+/// A file's name, without its folder.
+pub fn file_name(p: &std::path::Path) -> String {
+    p.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned())
+}
+
+/// One entry of a stage's history, in time order ([`History::events`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event<'a> {
+    Calibration(&'a Calibration),
+    Check(&'a Check),
+}
+
+impl History {
+    /// Every calibration and check, oldest first (a calibration before a check made at the
+    /// same millisecond).
+    pub fn events(&self) -> Vec<Event<'_>> {
+        let mut v: Vec<(i64, Event<'_>)> =
+            self.calibrations.iter().map(|c| (c.at.unix_ms, Event::Calibration(c))).collect();
+        v.extend(self.checks.iter().map(|c| (c.at().unix_ms, Event::Check(c))));
+        v.sort_by_key(|e| e.0);
+        v.into_iter().map(|e| e.1).collect()
+    }
+}
+
 /// A straight line through (t, value +- u): the value at `t0` and the rate per hour.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Trend {

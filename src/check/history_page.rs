@@ -298,46 +298,35 @@ pub fn history_html(h: &History) -> String {
     out.push_str(
         "<h2>Calibrations and checks</h2><table><tr><th>date</th><th>what</th><th>file</th><th>figures</th></tr>",
     );
-    let mut rows: Vec<(i64, String)> = Vec::new();
-    for c in &h.calibrations {
-        let after = c
-            .after
-            .map_or("no measured after".to_string(), |(p, t)| format!("measured after {p:.1} um, {t:.1} arcsec"));
-        rows.push((
-            c.at.unix_ms,
-            format!(
+    for e in h.events() {
+        let row = match e {
+            super::history::Event::Calibration(c) => format!(
                 "<tr><td>{}</td><td>calibration ({})</td><td>{}</td><td>{}; {}</td></tr>",
                 c.at,
                 esc(&c.method),
-                esc(&c.path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned())),
+                esc(&c.file_name()),
                 esc(&c.bench),
-                after
+                c.after_words()
             ),
-        ));
-    }
-    for c in &h.checks {
-        let (class, words) = c.file.result.as_ref().map_or(("cannot", "interrupted".to_string()), |r| {
-            let class = match r.verdict {
-                Verdict::StillCalibrated => "still",
-                Verdict::Recalibrate => "recal",
-                Verdict::CannotTell => "cannot",
-            };
-            (class, r.words.clone())
-        });
-        rows.push((
-            c.at().unix_ms,
-            format!(
-                "<tr><td>{}</td><td>check of {}</td><td>{}</td><td class=\"{class}\">{}</td></tr>",
-                c.at(),
-                esc(&c.file.session),
-                esc(&c.path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned())),
-                esc(&words)
-            ),
-        ));
-    }
-    rows.sort_by_key(|r| r.0);
-    for (_, r) in rows {
-        out.push_str(&r);
+            super::history::Event::Check(c) => {
+                let (class, words) = c.file.result.as_ref().map_or(("cannot", "interrupted".to_string()), |r| {
+                    let class = match r.verdict {
+                        Verdict::StillCalibrated => "still",
+                        Verdict::Recalibrate => "recal",
+                        Verdict::CannotTell => "cannot",
+                    };
+                    (class, r.words.clone())
+                });
+                format!(
+                    "<tr><td>{}</td><td>check of {}</td><td>{}</td><td class=\"{class}\">{}</td></tr>",
+                    c.at(),
+                    esc(&c.file.session),
+                    esc(&super::history::file_name(&c.path)),
+                    esc(&words)
+                )
+            }
+        };
+        out.push_str(&row);
     }
     out.push_str("</table></body></html>\n");
     out

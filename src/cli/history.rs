@@ -7,7 +7,7 @@ use super::output::write_atomic;
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::analysis::diff::significant;
-use prrcal::check::history::{History, read_folder};
+use prrcal::check::history::{Event, History, read_folder};
 use prrcal::check::history_page::history_html;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -33,29 +33,33 @@ pub fn text(h: &History, folder: &Path) -> String {
         h.calibrations.len(),
         h.checks.len()
     );
-    let name = |p: &Path| p.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    let mut rows: Vec<(i64, String)> = Vec::new();
-    for c in &h.calibrations {
-        let after = c
-            .after
-            .map_or("no measured after".to_string(), |(p, t)| format!("measured after {p:.1} um, {t:.1} arcsec"));
-        rows.push((
-            c.at.unix_ms,
-            format!("  {}  calibration  {}  {}, {}; {after}", c.at, name(&c.path), c.bench, c.method),
-        ));
-    }
-    for c in &h.checks {
-        let words = c.file.result.as_ref().map_or("interrupted (no answer)".to_string(), |r| r.words.clone());
-        let later = c.file.elapsed_h.map_or(String::new(), |e| format!(", {e} h after it"));
-        let knock = c.file.knock.map_or(String::new(), |k| format!(", knocked {}", k.label()));
-        rows.push((
-            c.at().unix_ms,
-            format!("  {}  check        {}  of {}{later}{knock}: {words}", c.at(), name(&c.path), c.file.session),
-        ));
-    }
-    rows.sort_by_key(|r| r.0);
-    for (_, r) in rows {
-        let _ = writeln!(o, "{r}");
+    let name = |p: &Path| prrcal::check::history::file_name(p);
+    for e in h.events() {
+        match e {
+            Event::Calibration(c) => {
+                let _ = writeln!(
+                    o,
+                    "  {}  calibration  {}  {}, {}; {}",
+                    c.at,
+                    c.file_name(),
+                    c.bench,
+                    c.method,
+                    c.after_words()
+                );
+            }
+            Event::Check(c) => {
+                let words = c.file.result.as_ref().map_or("interrupted (no answer)".to_string(), |r| r.words.clone());
+                let later = c.file.elapsed_h.map_or(String::new(), |e| format!(", {e} h after it"));
+                let knock = c.file.knock.map_or(String::new(), |k| format!(", knocked {}", k.label()));
+                let _ = writeln!(
+                    o,
+                    "  {}  check        {}  of {}{later}{knock}: {words}",
+                    c.at(),
+                    name(&c.path),
+                    c.file.session
+                );
+            }
+        }
     }
     for (a, b, d) in &h.changes {
         let big = significant(d, 2.0);

@@ -701,12 +701,7 @@ fn step_7_says_the_iso_tests_cost_before_it_runs_and_the_verdict_judges_on_it() 
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
     // Session, world, assistant points, plan, grid, identify, validate: Enter alone.
-    for _ in 0..40 {
-        if app.step == Step::Validate && app.validate.complete() {
-            break;
-        }
-        act(&mut app, &[Action::Confirm]);
-    }
+    to_validated(&mut app);
     assert_eq!(app.step, Step::Validate);
     let screen = |app: &App| {
         let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(120, 40)).unwrap();
@@ -748,12 +743,7 @@ fn step_7_says_the_iso_tests_cost_before_it_runs_and_the_verdict_judges_on_it() 
 fn thirty_iso_cycles_after_ten_keep_the_first_ten() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
-    for _ in 0..40 {
-        if app.step == Step::Validate && app.validate.complete() {
-            break;
-        }
-        act(&mut app, &[Action::Confirm]);
-    }
+    to_validated(&mut app);
     act(&mut app, &[Action::Iso9283]);
     assert!(app.iso.complete() && app.iso.measured() == 50, "{:?}", app.status);
     let first: Vec<_> = app.iso.targets.iter().filter_map(|t| Some((t.iso?, t.obs?))).collect();
@@ -777,12 +767,7 @@ fn a_resumed_session_keeps_its_iso_stops_and_runs_the_rest() {
     use crate::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
-    for _ in 0..40 {
-        if app.step == Step::Validate && app.validate.complete() {
-            break;
-        }
-        act(&mut app, &[Action::Confirm]);
-    }
+    to_validated(&mut app);
     // The test runs; pause it part way (the worker stops after its current stop).
     update(&mut app, Action::Iso9283);
     let job = app.pending.pop().expect("the ISO job");
@@ -852,4 +837,15 @@ fn the_plan_step_is_done_only_once_its_plan_is_accepted() {
     // Enter on "accept" takes it and moves on.
     act(&mut app, &[Action::Confirm]);
     assert_eq!((app.step, app.step_state(Step::Plan)), (Step::Moves, StepState::Done));
+}
+
+/// Enter alone from a new session until step 7's validation set is measured (session, world,
+/// assistant points, plan, grid, identify, validate).
+fn to_validated(app: &mut App) {
+    for _ in 0..40 {
+        if app.step == Step::Validate && app.validate.complete() {
+            break;
+        }
+        act(app, &[Action::Confirm]);
+    }
 }
