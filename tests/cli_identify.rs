@@ -263,3 +263,103 @@ fn accuracy_study_prints_the_table() {
         predicate::str::contains("invalid value 'magic' for '--methods").and(predicate::str::contains("fused")),
     );
 }
+
+/// The rows of `evaluate`'s in-use table for region `r10 theta0`: (approached, rms_um, rms_arcsec).
+fn in_use_r10(text: &str) -> Vec<(String, f64, f64)> {
+    text.lines()
+        .filter_map(|l| l.strip_prefix("  r10 theta0"))
+        .map(|rest| {
+            let words: Vec<&str> = rest.split_whitespace().collect();
+            let n = words.len();
+            (words[..n - 4].join(" "), words[n - 4].parse().unwrap(), words[n - 2].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn evaluate_reports_the_stage_in_use_from_its_knobs() {
+    let dir = campaign("fig4", "5");
+    let d = dir.path();
+    calibrate(d, "fused", "f.csv").assert().success();
+    let run = |stage: &Path, after: &str| {
+        stdout(
+            prrcal()
+                .arg("evaluate")
+                .arg("--params")
+                .arg(d.join("f.csv"))
+                .arg("--truth")
+                .arg(d.join("truth.csv"))
+                .args(["--step", "2"])
+                .arg("--stage")
+                .arg(stage)
+                .args(["--after-h", after]),
+        )
+    };
+    let text = run(&d.join("stage.ron"), "2");
+    let grid: Vec<&str> = text.lines().find(|l| l.starts_with("r10 theta0")).unwrap().split_whitespace().collect();
+    let (grid_um, grid_arcsec): (f64, f64) = (grid[3].parse().unwrap(), grid[5].parse().unwrap());
+    let rows = in_use_r10(&text);
+    let names: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "from below, at the grid's time",
+            "from above, at the grid's time",
+            "from below, 2 h after the grid",
+            "from above, 2 h after the grid"
+        ],
+        "{text}"
+    );
+    // From below at the grid's time is the stage truth.csv describes.
+    assert_eq!((rows[0].1, rows[0].2), (grid_um, grid_arcsec), "{text}");
+    // The default stage's 1 um reversal is mostly a rotation (about 7.4 arcsec per um) and its
+    // 1 um/h drift turns the platform further: the stage in use is off in orientation.
+    assert!((rows[1].2 - rows[0].2).abs() <= 8.0, "{text}");
+    assert!(rows[3].2 > rows[0].2 + 5.0, "{text}");
+    assert!(text.contains("each move also scatters about these"), "{text}");
+    // An ideal stage is the stage the grid saw, whichever way and whenever it is used.
+    let ideal = d.join("ideal.ron");
+    std::fs::write(
+        &ideal,
+        "(repeatability_um: 0.0, reversal_um: 0.0, counts_per_mm: 0.0, drift_um_per_h: 0.0, seconds_per_move: 5.0)",
+    )
+    .unwrap();
+    let same = in_use_r10(&run(&ideal, "2"));
+    assert!(same.iter().all(|r| (r.1, r.2) == (grid_um, grid_arcsec)), "{same:?}");
+    // A stage file of the wrong form is named, with its line.
+    let bad = d.join("bad.ron");
+    std::fs::write(&bad, "(\n  reversal_um: \"one\",\n)").unwrap();
+    prrcal()
+        .arg("evaluate")
+        .arg("--params")
+        .arg(d.join("f.csv"))
+        .arg("--truth")
+        .arg(d.join("truth.csv"))
+        .arg("--stage")
+        .arg(&bad)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("bad.ron, line 2").and(predicate::str::contains("stage.ron")));
+}
+
+#[test]
+fn accuracy_study_on_an_imperfect_stage_scores_it_in_use() {
+    let text = stdout(prrcal().args([
+        "accuracy",
+        "--campaigns",
+        "2",
+        "--scenario",
+        "fig4",
+        "--methods",
+        "fused",
+        "--step",
+        "5",
+        "--predict-step",
+        "5",
+        "--imperfect",
+    ]));
+    let line = text.lines().skip_while(|l| !l.starts_with("in use (from above, 1 h after the grid")).nth(1);
+    let line = line.unwrap_or_else(|| panic!("no in-use table in\n{text}"));
+    assert!(line.starts_with("fused") && line.matches("/2").count() == 8, "{line}");
+    prrcal().args(["accuracy", "--after-h", "2"]).assert().code(2).stderr(predicate::str::contains("--imperfect"));
+}

@@ -1,4 +1,5 @@
-//! `prrcal accuracy [--campaigns N] [--scenario fig3|fig4|fig5|all] [--methods LIST] [--plan fig7|fig7x3]`: the
+//! `prrcal accuracy [--campaigns N] [--scenario fig3|fig4|fig5|all] [--methods LIST] [--plan fig7|fig7x3]
+//! [--imperfect [--after-h H]]`: the
 //! Monte Carlo accuracy study of the identification methods on simulated campaigns.
 
 use super::error::BadInput;
@@ -7,6 +8,7 @@ use clap::Args;
 use prrcal::identify::Method;
 use prrcal::identify::{StudyOptions, accuracy_study};
 use prrcal::sim::Scenario;
+use prrcal::sim::imperfection::{Imperfections, UseCase};
 
 #[derive(Debug, Args)]
 pub struct AccuracyArgs {
@@ -31,6 +33,13 @@ pub struct AccuracyArgs {
     /// Grid plan of every campaign
     #[arg(long, value_enum, default_value_t)]
     pub plan: super::simulate::PlanArg,
+    /// Simulate the stage with the default repeatability, reversal and drift (the ideal stage
+    /// otherwise), and score it in use too: approached from above, --after-h after the grid
+    #[arg(long)]
+    pub imperfect: bool,
+    /// With --imperfect: hours after the middle of the grid the stage in use is scored at
+    #[arg(long, default_value_t = 1.0, requires = "imperfect")]
+    pub after_h: f64,
 }
 
 pub fn run(a: &AccuracyArgs) -> Result<()> {
@@ -50,7 +59,12 @@ pub fn run(a: &AccuracyArgs) -> Result<()> {
             return Err(BadInput(format!("{name} is {v}; expected at least 0.05 mm")).into());
         }
     }
+    if !(a.after_h.is_finite() && a.after_h >= 0.0) {
+        return Err(BadInput(format!("--after-h is {}; expected hours >= 0", a.after_h)).into());
+    }
     let opts = StudyOptions {
+        stage: if a.imperfect { Imperfections::default() } else { Imperfections::ideal() },
+        use_case: UseCase { from_above: true, hours_after_grid: a.after_h },
         first_seed: a.seed,
         eval_step_mm: a.step,
         predict_step_mm: a.predict_step,

@@ -201,6 +201,8 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         // The same stage in the frame of the W marks' true positions: the difference to
         // truth.csv is the floor that measuring the W points at the tracker's noise sets.
         ("truth_design_frame.csv", params_csv(&c.truth_during_grid())),
+        // The stage's non-geometric terms, for `evaluate --stage`: the truth in use.
+        ("stage.ron", stage_ron(&cfg.stage)?),
     ];
     for (name, text) in files {
         let p = out.join(name);
@@ -229,6 +231,12 @@ fn session_calibration(c: &Campaign, path: &std::path::Path) -> Result<Params> {
     let r = super::replay::recompute_session(&s, None, path)?;
     r.chosen
         .ok_or_else(|| anyhow::anyhow!("the simulated campaign gives no calibration: {}", r.results.notes.join("; ")))
+}
+
+/// The stage's knobs as RON (`evaluate --stage` reads them back).
+fn stage_ron(k: &Imperfections) -> Result<String> {
+    let text = ron::ser::to_string_pretty(k, ron::ser::PrettyConfig::default()).context("writing stage.ron")?;
+    Ok(format!("// The simulated stage's non-geometric terms (prrcal evaluate --stage reads them)\n{text}\n"))
 }
 
 /// What validation.csv's joints were commanded with, for a reader of the folder.

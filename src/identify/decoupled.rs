@@ -222,7 +222,22 @@ pub fn run(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Identi
         Solves::UntilConverged => Method::DecoupledIterated,
     };
     let f = fit(input, obs, solves)?;
-    finish(input, obs, method, f, &[])
+    let floor = match solves {
+        Solves::Once => Some(linearisation_floor(&f, obs)?),
+        Solves::UntilConverged => None,
+    };
+    finish(input, obs, method, f, &[], floor)
+}
+
+/// One solve from nominal leaves an error its noise covariance does not hold (the model is
+/// linearised once, at nominal, 0.1 deg and 0.1 mm away): the step a solve re-linearised at
+/// the estimate would take measures it (at the least-squares optimum that step is zero,
+/// whatever the noise, so what it holds is the linearisation's share alone).
+fn linearisation_floor(f: &Fit, obs: &Usable) -> Result<ParamVector, IdentifyError> {
+    let ranks = std::array::from_fn(|i| f.step.chains[i].rank);
+    let step = linear_step(&f.fitted, &obs.obs, &ranks)
+        .map_err(|source| IdentifyError::Kinematics { during: "Eq. 14 re-linearised at the estimate".into(), source })?;
+    Ok(step.delta)
 }
 
 /// The paper's literal procedure: a decoupled result with alpha and beta replaced by the
@@ -247,7 +262,7 @@ pub fn paper_replace(input: &IdentifyInput, obs: &Usable) -> Result<Identificati
         v[j] = av[j];
     }
     f.fitted = f.fitted.with_vector(&v);
-    let mut id = finish(input, obs, Method::PaperReplace, f, &angles)?;
+    let mut id = finish(input, obs, Method::PaperReplace, f, &angles, None)?;
     let after = &id.residuals.after_stats;
     id.notes.insert(
         0,
@@ -267,6 +282,7 @@ fn finish(
     method: Method,
     f: Fit,
     replaced: &[usize],
+    floor: Option<ParamVector>,
 ) -> Result<Identification, IdentifyError> {
     let sigma = input.precision;
     let kinematic_error = IdentifyError::kinematics;
@@ -292,7 +308,11 @@ fn finish(
             estimator[(j, row)] = dm.priors[row - dm.grid_rows].sigma;
         }
     }
-    let cov = dm.error_covariance(&estimator, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
+    let mut cov = dm.error_covariance(&estimator, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
+    // The linearisation's error, a bias of the size the next step shows (its second moment).
+    if let Some(d) = &floor {
+        cov += d * d.transpose();
+    }
     let predicted = input.regions.iter().map(|r| predict(&f.fitted, &cov, r)).collect();
     let gm = grid_model(&f.fitted, &obs.obs, &sigma).map_err(kinematic_error("residuals at the estimate"))?;
     let (params, cov_g) = gauge_with_covariance(&f.fitted, Some(&cov));
@@ -309,7 +329,10 @@ fn finish(
     )];
     notes.extend(ident.confirmed.iter().cloned());
     if method == Method::Decoupled {
-        notes.push("first-order model linearised once at nominal: with 0.1 deg angle errors it leaves a floor that decoupled-iterated removes".into());
+        notes.push(format!(
+            "first-order model linearised once at nominal: with 0.1 deg angle errors it leaves a floor that decoupled-iterated removes (a solve at the estimate would move it {:.2} um; the predicted error holds that)",
+            floor.as_ref().map_or(0.0, step_mm) * 1e3
+        ));
     }
     if !f.converged {
         notes.push(format!("decoupled-iterated did not converge: {}", f.stop));
@@ -421,6 +444,27 @@ mod tests {
                 assert!(rel[2] > 1e-6, "own s_i: {rel:?}");
             }
         }
+    }
+
+    #[test]
+    fn decoupled_predicts_the_floor_its_one_linearisation_leaves() {
+        // Noise-free data weighed as a 0.5 um tracker's: nearly all of decoupled's error is
+        // the one linearisation's, which a noise covariance alone does not predict. Judged
+        // against the truth on its own lattice (IK with the estimate, FK with the truth).
+        let mut c = Campaign::new(12, 0.1, 0.1).noiseless();
+        let obs = c.grid_obs();
+        let mut i = input(&obs);
+        i.precision = PoseSigma::tracker_um(0.5, 28.0);
+        i.regions = vec![crate::identify::Region { step_mm: 1.0, ..crate::identify::Region::disc_at_theta0(10.0) }];
+        let one = identify(&i, Method::Decoupled).unwrap();
+        let set = crate::sim::EvalSet::new(vec![crate::sim::evaluate::EvalRegion::disc("r10", 10.0, 1.0, THETA0_DEG)]);
+        let t = &crate::sim::evaluate(&c.truth, &one.params, &set).regions[0];
+        let (um, arcsec) = (t.rms_um.unwrap(), t.rms_arcsec.unwrap());
+        let p = &one.predicted[0];
+        assert!(um > 0.05, "a floor to predict: {um} um");
+        assert!(um <= p.rms_upper95_um && arcsec <= p.theta_rms_upper95_arcsec, "truth {um} um {arcsec}\" vs {p:?}");
+        // ... and not by predicting everything: within 3x of the truth.
+        assert!(p.rms_um < 3.0 * um, "{} um predicted, {um} um true", p.rms_um);
     }
 
     #[test]

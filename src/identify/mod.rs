@@ -26,6 +26,7 @@ mod error;
 mod exact;
 mod identifiability;
 mod identification;
+mod in_use;
 mod input;
 mod lm;
 mod method;
@@ -53,6 +54,7 @@ pub use montecarlo::{
 pub use observations::{pose_problem, reached_prepared};
 pub use prior::{AssistPrior, Correlations};
 pub use report::{identifiability_text, identification_text, validation_text};
+pub use in_use::{InUse, predict_in_use, predict_in_use_with};
 pub use uncertainty::{PredictedError, Region};
 pub use validation::{COMMAND_TOL_MM, CommandedWith, ErrorStats, Stat, Validation, validate};
 

@@ -21,7 +21,8 @@ use crate::measure::AssistParams;
 use crate::measure::assist::{AssistInput, AssistOptions, assist};
 use crate::measure::grid_plan::GridPlan;
 use crate::model::Params;
-use crate::sim::imperfection::Imperfections;
+use super::in_use::{InUse, predict_in_use};
+use crate::sim::imperfection::{Imperfections, UseCase};
 use crate::sim::{Campaign, CampaignConfig, EvalSet, Evaluation, Scenario, evaluate, simulate};
 use rayon::prelude::*;
 use std::fmt;
@@ -40,6 +41,9 @@ pub struct StudyOptions {
     /// The simulated stage's imperfections (ideal by default: the reference figures are
     /// stated for the ideal stage).
     pub stage: Imperfections,
+    /// How the calibrated stage is used, scored beside the grid's time on a stage that is
+    /// not ideal: from above, an hour after the grid by default.
+    pub use_case: UseCase,
 }
 
 impl Default for StudyOptions {
@@ -50,6 +54,7 @@ impl Default for StudyOptions {
             predict_step_mm: 1.0,
             plan: GridPlan::paper(),
             stage: Imperfections::ideal(),
+            use_case: UseCase { from_above: true, hours_after_grid: 1.0 },
         }
     }
 }
@@ -183,6 +188,38 @@ pub struct AccuracyRow {
     /// Campaigns whose truth (measured frame) lies under the predicted 95 % upper bound on the
     /// RMS: r10 position, r10 orientation, r15 position, r15 orientation.
     pub covered: [usize; 4],
+    /// On a stage that is not ideal, the stage in use (`StudyOptions::use_case`).
+    pub in_use: Option<InUseRow>,
+}
+
+/// The stage in use, averaged over campaigns: its truth (measured frame, with the scatter of
+/// one move in quadrature), the prediction with what use adds, and two coverages of the truth
+/// in use: under the in-use bound, and under the grid-time bound (what was stated before).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InUseRow {
+    pub truth: RegionFigures,
+    pub predicted: RegionFigures,
+    pub covered: [usize; 4],
+    pub covered_by_grid_bound: [usize; 4],
+}
+
+/// The four coverage tests of a truth against a prediction's bounds.
+fn under(truth: &RegionFigures, bound: &RegionFigures) -> [bool; 4] {
+    [
+        truth.r10.rms_um <= bound.r10.rms_upper_um,
+        truth.r10.rms_arcsec <= bound.r10.rms_upper_arcsec,
+        truth.r15.rms_um <= bound.r15.rms_upper_um,
+        truth.r15.rms_arcsec <= bound.r15.rms_upper_arcsec,
+    ]
+}
+
+/// One method on one campaign.
+struct MethodScore {
+    measured: RegionFigures,
+    true_frame: RegionFigures,
+    predicted: RegionFigures,
+    /// The truth in use and the in-use prediction.
+    in_use: Option<(RegionFigures, RegionFigures)>,
 }
 
 /// The result of a study.
@@ -202,8 +239,24 @@ pub struct AccuracyTable {
 struct CampaignScore {
     floor: RegionFigures,
     uncal: (RegionFigures, RegionFigures),
-    /// Per method: (measured frame, true frame, predicted) or the error.
-    methods: Vec<Result<(RegionFigures, RegionFigures, RegionFigures), String>>,
+    /// Per method, or the error.
+    methods: Vec<Result<MethodScore, String>>,
+}
+
+/// The RMS scatter one move adds over the study's regions (r15 pooled), position and
+/// orientation, in quadrature onto a truth.
+fn with_scatter(f: &RegionFigures, stage: &Imperfections, truth: &Params, set: &EvalSet) -> RegionFigures {
+    let poses = |names: &[&str]| -> Vec<crate::model::Pose> {
+        set.regions().iter().filter(|r| names.contains(&r.name.as_str())).flat_map(|r| r.targets.clone()).collect()
+    };
+    let add = |e: &ErrorFigure, s: Option<(f64, f64)>| {
+        let (um, arcsec) = s.unwrap_or_default();
+        ErrorFigure { rms_um: e.rms_um.hypot(um), rms_arcsec: e.rms_arcsec.hypot(arcsec), ..*e }
+    };
+    RegionFigures {
+        r10: add(&f.r10, stage.scatter_rms(truth, &poses(&["r10 theta0"]))),
+        r15: add(&f.r15, stage.scatter_rms(truth, &poses(&["r15 theta0", "r15 theta0-3", "r15 theta0+3"]))),
+    }
 }
 
 /// The assistant parameters a campaign's points give (as `prrcal calibrate` derives them).
@@ -257,8 +310,26 @@ fn score_campaign(
                 r.step_mm = options.predict_step_mm;
             }
             let id = identify(&input, m).map_err(|e: IdentifyError| e.to_string())?;
-            let pred = RegionFigures::predicted(&id.predicted);
-            Ok((figs(&floor_params, &id.params)?, figs(&truth, &id.params)?, pred))
+            let predicted = RegionFigures::predicted(&id.predicted);
+            let in_use = match (&id.covariance, options.stage.is_ideal()) {
+                (Some(cov), false) => {
+                    let u = options.use_case;
+                    let (joint_shift_mm, linkage_shift_mm) = u.shifts_mm(&options.stage);
+                    let joint_sd_mm = options.stage.joint_variance_mm2().sqrt();
+                    let what = InUse { joint_shift_mm, linkage_shift_mm, joint_sd_mm };
+                    let pred: Vec<_> = input.regions.iter().map(|r| predict_in_use(&id.params, cov, r, &what)).collect();
+                    let used = options.stage.in_use(&floor_params, &u);
+                    let t = with_scatter(&figs(&used, &id.params)?, &options.stage, &used, set);
+                    Some((t, RegionFigures::predicted(&pred)))
+                }
+                _ => None,
+            };
+            Ok(MethodScore {
+                measured: figs(&floor_params, &id.params)?,
+                true_frame: figs(&truth, &id.params)?,
+                predicted,
+                in_use,
+            })
         })
         .collect();
     Ok(CampaignScore { floor, uncal, methods })
@@ -280,7 +351,7 @@ pub fn accuracy_study(
     // Serial reduction in index order.
     let mut floor = RegionFigures::default();
     let mut uncal = (RegionFigures::default(), RegionFigures::default());
-    type Acc = (RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>, [usize; 4]);
+    type Acc = (RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>, [usize; 4], Option<InUseRow>);
     let mut acc: Vec<Acc> = vec![Default::default(); methods.len()];
     let mut n_ok = 0usize;
     let mut skipped = Vec::new();
@@ -294,21 +365,22 @@ pub fn accuracy_study(
                 uncal.1.add(&s.uncal.1);
                 for (a, r) in acc.iter_mut().zip(&s.methods) {
                     match r {
-                        Ok((m, t, p)) => {
-                            for (k, (truth, bound)) in [
-                                (m.r10.rms_um, p.r10.rms_upper_um),
-                                (m.r10.rms_arcsec, p.r10.rms_upper_arcsec),
-                                (m.r15.rms_um, p.r15.rms_upper_um),
-                                (m.r15.rms_arcsec, p.r15.rms_upper_arcsec),
-                            ]
-                            .into_iter()
-                            .enumerate()
-                            {
-                                a.6[k] += usize::from(truth <= bound);
+                        Ok(ms) => {
+                            for (k, ok) in under(&ms.measured, &ms.predicted).into_iter().enumerate() {
+                                a.6[k] += usize::from(ok);
                             }
-                            a.0.add(m);
-                            a.1.add(t);
-                            a.2.add(p);
+                            if let Some((t, p)) = &ms.in_use {
+                                let row = a.7.get_or_insert_with(InUseRow::default);
+                                row.truth.add(t);
+                                row.predicted.add(p);
+                                for (k, (ok, grid_ok)) in under(t, p).into_iter().zip(under(t, &ms.predicted)).enumerate() {
+                                    row.covered[k] += usize::from(ok);
+                                    row.covered_by_grid_bound[k] += usize::from(grid_ok);
+                                }
+                            }
+                            a.0.add(&ms.measured);
+                            a.1.add(&ms.true_frame);
+                            a.2.add(&ms.predicted);
                             a.3 += 1;
                         }
                         Err(e) => {
@@ -333,6 +405,7 @@ pub fn accuracy_study(
         failures: 0,
         first_failure: None,
         covered: [0; 4],
+        in_use: None,
     }];
     for (m, a) in methods.iter().zip(acc) {
         rows.push(AccuracyRow {
@@ -345,6 +418,11 @@ pub fn accuracy_study(
             failures: a.4,
             first_failure: a.5,
             covered: a.6,
+            in_use: a.7.map(|r| InUseRow {
+                truth: r.truth.scaled(inv(a.3)),
+                predicted: r.predicted.scaled(inv(a.3)),
+                ..r
+            }),
         });
     }
     AccuracyTable {
@@ -440,6 +518,7 @@ impl fmt::Display for AccuracyTable {
                 c(3)
             )?;
         }
+        self.fmt_in_use(f)?;
         let fl = &self.frame_floor;
         writeln!(
             f,
@@ -457,6 +536,57 @@ impl fmt::Display for AccuracyTable {
         }
         for s in &self.skipped_campaigns {
             writeln!(f, "skipped: {s}")?;
+        }
+        Ok(())
+    }
+}
+
+impl AccuracyTable {
+    /// The stage in use: truth, prediction, bound, and the truth's coverage by the in-use bound
+    /// and by the grid-time bound.
+    fn fmt_in_use(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let rows: Vec<(&AccuracyRow, &InUseRow)> =
+            self.rows.iter().filter_map(|r| r.in_use.as_ref().map(|u| (r, u))).collect();
+        if rows.is_empty() {
+            return Ok(());
+        }
+        let k = &self.options.stage;
+        writeln!(
+            f,
+            "in use ({}; reversal {} um, drift {} um/h, repeatability {} um): truth with one move's scatter | predicted in use | its 95 % bound (coverage) | coverage by the grid-time bound",
+            self.options.use_case.words(),
+            k.reversal_um,
+            k.drift_um_per_h,
+            k.repeatability_um
+        )?;
+        for (r, u) in rows {
+            let (t, p) = (&u.truth, &u.predicted);
+            let c = |v: &[usize; 4], i: usize| format!("{}/{}", v[i], r.campaigns);
+            writeln!(
+                f,
+                "{:<20} r10 {:.2} um {:.1}\" | {:.2} um {:.1}\" | <= {:.2} um ({}) <= {:.1}\" ({}) | {} {}; r15 {:.2} um {:.1}\" | {:.2} um {:.1}\" | <= {:.2} um ({}) <= {:.1}\" ({}) | {} {}",
+                r.label,
+                t.r10.rms_um,
+                t.r10.rms_arcsec,
+                p.r10.rms_um,
+                p.r10.rms_arcsec,
+                p.r10.rms_upper_um,
+                c(&u.covered, 0),
+                p.r10.rms_upper_arcsec,
+                c(&u.covered, 1),
+                c(&u.covered_by_grid_bound, 0),
+                c(&u.covered_by_grid_bound, 1),
+                t.r15.rms_um,
+                t.r15.rms_arcsec,
+                p.r15.rms_um,
+                p.r15.rms_arcsec,
+                p.r15.rms_upper_um,
+                c(&u.covered, 2),
+                p.r15.rms_upper_arcsec,
+                c(&u.covered, 3),
+                c(&u.covered_by_grid_bound, 2),
+                c(&u.covered_by_grid_bound, 3),
+            )?;
         }
         Ok(())
     }

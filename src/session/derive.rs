@@ -19,7 +19,7 @@ use crate::measure::tracker_csv::is_known_label;
 use crate::model::home;
 use crate::model::kinematics::Prepared;
 use crate::model::{ParamKind, ParamVector, Params, param_index};
-use crate::sim::imperfection::Imperfections;
+use crate::sim::imperfection::{Imperfections, UseCase};
 
 /// A replay's outcome: the results to store or compare, and what they were computed from.
 #[derive(Debug, Clone)]
@@ -52,6 +52,24 @@ pub fn stage_knobs(s: &Session) -> Option<Imperfections> {
 /// parameters), when the session states one.
 pub fn stage_scatter(s: &Session, nominal: &Params) -> Option<[[f64; 3]; 3]> {
     stage_knobs(s).and_then(|k| k.pose_covariance(nominal, &home()))
+}
+
+/// How long after its grid a calibration is judged in use, where the session states the
+/// stage's drift (hours).
+pub const IN_USE_AFTER_H: f64 = 1.0;
+
+/// What the calibration predicts over r10 at theta0 for the stage in use, where the session
+/// states the stage's knobs (a simulated stage): approached from above, [`IN_USE_AFTER_H`]
+/// after the grid, with one move's scatter (`identify::in_use`). `None` without knobs or
+/// without a covariance.
+pub fn predicted_in_use(s: &Session, id: &Identification) -> Option<(Imperfections, UseCase, identify::PredictedError)> {
+    let k = stage_knobs(s)?;
+    let cov = id.covariance.as_ref()?;
+    let case = UseCase { from_above: true, hours_after_grid: IN_USE_AFTER_H };
+    let (joint_shift_mm, linkage_shift_mm) = case.shifts_mm(&k);
+    let what = identify::InUse { joint_shift_mm, linkage_shift_mm, joint_sd_mm: k.joint_variance_mm2().sqrt() };
+    let region = identify::Region::disc_at_theta0(10.0);
+    Some((k, case, identify::predict_in_use(&id.params, cov, &region, &what)))
 }
 
 /// The measured pose's standard uncertainty the identification weighs by: the tracker's

@@ -157,6 +157,70 @@ impl Imperfections {
     }
 }
 
+/// How the stage is used after its calibration: from which side its targets are approached,
+/// and how long after the middle of the calibration grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UseCase {
+    pub from_above: bool,
+    pub hours_after_grid: f64,
+}
+
+impl UseCase {
+    /// The four cases `evaluate` reports: from below and from above, at the grid's time and
+    /// `hours` later.
+    pub fn four(hours: f64) -> [UseCase; 4] {
+        [(false, 0.0), (true, 0.0), (false, hours), (true, hours)]
+            .map(|(from_above, hours_after_grid)| UseCase { from_above, hours_after_grid })
+    }
+
+    /// "from above, 1 h after the grid".
+    pub fn words(&self) -> String {
+        let side = if self.from_above { "from above" } else { "from below" };
+        if self.hours_after_grid == 0.0 {
+            format!("{side}, at the grid's time")
+        } else {
+            format!("{side}, {} h after the grid", self.hours_after_grid)
+        }
+    }
+
+    /// Per-joint shift of the effective joints from the grid's (mm) and growth of every
+    /// linkage since the grid (mm) on a stage with these knobs.
+    pub fn shifts_mm(&self, k: &Imperfections) -> (f64, f64) {
+        let joint = if self.from_above { k.reversal_um * 1e-3 } else { 0.0 };
+        (joint, k.drift_um_per_h * 1e-3 * self.hours_after_grid)
+    }
+}
+
+impl Imperfections {
+    /// The true parameters of the stage in use, from the stage as the grid saw it
+    /// ([`Imperfections::approached_from_below`] of the drifted truth, or the same in a
+    /// measured frame): approached from above, every effective joint one reversal higher
+    /// (each d0 larger by it); later, every linkage grown by the drift.
+    pub fn in_use(&self, as_grid_saw: &Params, case: &UseCase) -> Params {
+        let (joint, linkage) = case.shifts_mm(self);
+        let mut p = *as_grid_saw;
+        for ch in &mut p.chains {
+            ch.d0 += joint;
+            ch.l2 += linkage;
+        }
+        p
+    }
+
+    /// The RMS over `poses` of the scatter one move adds (1 sigma, the joints' variance
+    /// through the kinematics of `p`): position (um) and orientation (arcsec).
+    pub fn scatter_rms(&self, p: &Params, poses: &[Pose]) -> Option<(f64, f64)> {
+        let (mut xy, mut t, mut n) = (0.0, 0.0, 0usize);
+        for pose in poses {
+            if let Some(c) = self.pose_covariance(p, pose) {
+                xy += c[0][0] + c[1][1];
+                t += c[2][2];
+                n += 1;
+            }
+        }
+        (n > 0).then(|| ((xy / n as f64).sqrt() * 1e3, (t / n as f64).sqrt().to_degrees() * 3600.0))
+    }
+}
+
 impl Imperfections {
     /// Variance of each effective joint about its mean (mm^2): the repeatability and the
     /// slider's place inside its count (uniform over one count: res^2 / 12).
@@ -387,6 +451,34 @@ mod tests {
                 assert!((c[a][b] - want[a][b]).abs() < 1e-6 * want[a][a].max(want[b][b]), "{a}{b}: {c:?} vs {want:?}");
             }
         }
+    }
+
+    #[test]
+    fn the_stage_in_use_is_what_the_transmission_does_from_above_and_later() {
+        // The truth in use against the transmission itself: approach a target from above
+        // an hour after a grid approached it from below; the platform's kinematics at the
+        // encoder reading with `in_use`'s parameters are those of the effective joints with
+        // the drifted truth.
+        let truth = Params::nominal();
+        let k = knobs(0.0, 2.0, 0.0, 3.0);
+        let grid_h = 0.5;
+        let as_grid_saw = k.approached_from_below(&k.drifted(&truth, grid_h));
+        let case = UseCase { from_above: true, hours_after_grid: 1.0 };
+        let used = k.in_use(&as_grid_saw, &case);
+        let mut t = Transmission::new(k, 1);
+        t.advance_s((grid_h + 1.0) * 3600.0 - 2.0 * k.seconds_per_move);
+        t.settle(&Joints([127.0; 3]));
+        let s = t.settle(&Joints([126.0; 3]));
+        let later = k.drifted(&truth, t.elapsed_h());
+        for i in 0..3 {
+            // slider = reading + d0 on both sides of the equation.
+            let via_in_use = s.reading.0[i] + used.chains[i].d0;
+            let via_stage = s.effective.0[i] + later.chains[i].d0;
+            assert!((via_in_use - via_stage).abs() < 1e-12, "joint {i}: {via_in_use} vs {via_stage}");
+            assert!((used.chains[i].l2 - later.chains[i].l2).abs() < 1e-12);
+        }
+        assert_eq!(k.in_use(&as_grid_saw, &UseCase { from_above: false, hours_after_grid: 0.0 }), as_grid_saw);
+        assert_eq!(case.words(), "from above, 1 h after the grid");
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! number on screen is computed here (or in the core it calls), never in a view.
 
 use super::state::{Advice, AdviseInput, MoveStep, PointStep, ReplayRequest, Tone};
-use super::state::{AnglePreview, IdRow, IdentifyView};
+use super::state::{AnglePreview, IdRow, IdentifyView, InUseLine};
 use super::state::{App, IsoPicture, Staleness};
 use super::state::{AssistView, HeatCell, HeatMap, ParamRow, PlanFlag, PlanTarget, PlanView, WorldView};
 use prrcal::analysis::colormap;
@@ -320,7 +320,17 @@ pub fn identify(input: &ReplayRequest) -> anyhow::Result<(IdentifyView, Results)
         let why = r.results.notes.iter().find(|n| n.starts_with("identification")).cloned();
         anyhow::bail!("{}", why.unwrap_or_else(|| "no identification could be made".into()));
     };
-    Ok((identify_view(&r, id), r.results.clone()))
+    let mut view = identify_view(&r, id);
+    view.predicted_in_use = prrcal::session::derive::predicted_in_use(&input.session, id).map(|(k, case, p)| InUseLine {
+        case: case.words(),
+        reversal_um: k.reversal_um,
+        drift_um_per_h: k.drift_um_per_h,
+        rms_um: p.rms_um,
+        rms_arcsec: p.theta_rms_arcsec,
+        upper95_um: p.rms_upper95_um,
+        upper95_arcsec: p.theta_rms_upper95_arcsec,
+    });
+    Ok((view, r.results.clone()))
 }
 
 /// Recompute the session's results (after validation captures): the stored summaries.
@@ -404,6 +414,7 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         predicted_rms_um: id.predicted.first().map(|p| p.rms_um),
         predicted_upper95: id.predicted.first().map(|p| (p.rms_upper95_um, p.theta_rms_upper95_arcsec)),
         predicted_rms_arcsec: id.predicted.first().map(|p| p.theta_rms_arcsec),
+        predicted_in_use: None,
         platform_axis: id.platform_axis.describe(),
         chosen,
         notes,

@@ -5,6 +5,19 @@ use super::status::Tone;
 use prrcal::identify::{ErrorStats, Method};
 use prrcal::model::{Joints, Params, Pose};
 
+/// What the calibration predicts for the stage in use (approached from above, later).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InUseLine {
+    /// "from above, 1 h after the grid".
+    pub case: String,
+    pub reversal_um: f64,
+    pub drift_um_per_h: f64,
+    pub rms_um: f64,
+    pub rms_arcsec: f64,
+    pub upper95_um: f64,
+    pub upper95_arcsec: f64,
+}
+
 /// Step 2: the world-frame points and their checks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorldView {
@@ -173,6 +186,8 @@ pub struct IdentifyView {
     pub predicted_rms_um: Option<f64>,
     /// The prediction's 95 % upper bounds on the RMS over r10 (um, arcsec).
     pub predicted_upper95: Option<(f64, f64)>,
+    /// The prediction for the stage in use, where the session states the stage's knobs.
+    pub predicted_in_use: Option<InUseLine>,
     pub predicted_rms_arcsec: Option<f64>,
     /// The identified platform axis angle and its consistency, in words.
     pub platform_axis: String,

@@ -155,6 +155,13 @@ fn quality_lines<'a>(v: &'a IdentifyView, theme: &Theme, width: Width) -> Vec<Li
             lines.push(Line::raw(format!("  95 % upper bound on that RMS: {u:.2} um, {a:.1} arcsec")));
         }
     }
+    if let Some(u) = &v.predicted_in_use {
+        lines.push(Line::raw(format!(
+            "predicted in use ({}; reversal {} um, drift {} um/h, one move's scatter): RMS {:.2} um, {:.1} arcsec, \
+             95 % bound {:.2} um, {:.1} arcsec",
+            u.case, u.reversal_um, u.drift_um_per_h, u.rms_um, u.rms_arcsec, u.upper95_um, u.upper95_arcsec
+        )));
+    }
     if width == Width::Wide {
         lines.push(Line::styled(
             format!("sv: {}", v.singular_values.iter().map(|s| format!("{s:.1e}")).collect::<Vec<_>>().join(" ")),
