@@ -69,7 +69,7 @@ impl Evidence {
 /// The words for the figures prrcal shows, each defined once: the workbench's `?` overlay
 /// lists them, the README defines them the same way, and every screen, report and file uses
 /// them (a test holds the README to this list).
-pub const VOCABULARY: [(&str, &str); 6] = [
+pub const VOCABULARY: [(&str, &str); 7] = [
     (
         "measured after",
         "measured - target of validation moves commanded with the calibrated (chosen) parameters: what the \
@@ -79,6 +79,12 @@ pub const VOCABULARY: [(&str, &str); 6] = [
         "predicted after",
         "what the identification's own uncertainty predicts of the calibrated stage's true error over a named \
          region (r10: the poses within 10 mm of home at theta0), before any validation; no tracker noise in it.",
+    ),
+    (
+        "predicted in use",
+        "the predicted after with what use adds, where the session knows the stage's reversal, drift and \
+         repeatability (a simulated stage): approached from above, an hour after the grid, one move's scatter \
+         included; with its 95 % upper bound.",
     ),
     (
         "model residual",
