@@ -332,7 +332,7 @@ fn item_11_one_vocabulary_defined_in_help_and_used_on_every_screen() {
     }
     assert!(screens.iter().any(|s| s.contains("plan floor") && s.contains("predicted after")));
     act(&mut app, &[Action::Help]);
-    act(&mut app, &vec![Action::Down; 22]);
+    act(&mut app, &vec![Action::Down; 26]);
     let s = screen(&app, 80, 24);
     for (word, _) in prrcal::analysis::verdict::VOCABULARY {
         assert!(s.contains(&format!("{word}: ")), "`{word}` defined in the help:\n{s}");
