@@ -69,7 +69,6 @@ pub fn run(a: &AccuracyArgs) -> Result<()> {
         eval_step_mm: a.step,
         predict_step_mm: a.predict_step,
         plan: a.plan.grid_plan(),
-        ..StudyOptions::default()
     };
     for (k, s) in scenarios.iter().enumerate() {
         if k > 0 {

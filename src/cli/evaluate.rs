@@ -8,8 +8,8 @@ use super::output::fixed;
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::export::params_file::load_params;
-use prrcal::model::Params;
 use prrcal::files::exact;
+use prrcal::model::Params;
 use prrcal::sim::evaluate::{EVAL_STEP_MM, RegionAccuracy};
 use prrcal::sim::imperfection::{Imperfections, UseCase};
 use prrcal::sim::{EvalSet, evaluate, evaluate_against_nominal};
@@ -40,8 +40,9 @@ pub struct EvaluateArgs {
 /// The stage's knobs from a stage.ron, checked.
 fn load_stage(path: &Path) -> Result<Imperfections> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let k: Imperfections = prrcal::session::codec::from_ron(path, &text)
-        .map_err(|e| BadInput(format!("{e}; expected the stage's knobs as `simulate --out` writes them (stage.ron)")))?;
+    let k: Imperfections = prrcal::session::codec::from_ron(path, &text).map_err(|e| {
+        BadInput(format!("{e}; expected the stage's knobs as `simulate --out` writes them (stage.ron)"))
+    })?;
     k.check().map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
     Ok(k)
 }
@@ -138,7 +139,8 @@ fn print_in_use(a: &EvaluateArgs, k: &Imperfections, truth: &Params, params: &Pa
     match a.format {
         Format::Csv => {
             for (u, e) in cases.iter().zip(&evals) {
-                let who = format!("in_use_{}_{}h", if u.from_above { "above" } else { "below" }, exact(u.hours_after_grid));
+                let who =
+                    format!("in_use_{}_{}h", if u.from_above { "above" } else { "below" }, exact(u.hours_after_grid));
                 for r in &e.regions {
                     let v = |v: Option<f64>| v.map(exact).unwrap_or_default();
                     println!(
@@ -186,7 +188,10 @@ fn print_in_use(a: &EvaluateArgs, k: &Imperfections, truth: &Params, params: &Pa
             let words: Vec<String> = set
                 .regions()
                 .iter()
-                .filter_map(|r| scatter(r).map(|(um, arcsec)| format!("{} {} um, {} arcsec", r.name, fixed(um, 2), fixed(arcsec, 1))))
+                .filter_map(|r| {
+                    scatter(r)
+                        .map(|(um, arcsec)| format!("{} {} um, {} arcsec", r.name, fixed(um, 2), fixed(arcsec, 1)))
+                })
                 .collect();
             if !words.is_empty() {
                 println!(

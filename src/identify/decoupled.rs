@@ -235,8 +235,10 @@ pub fn run(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Identi
 /// whatever the noise, so what it holds is the linearisation's share alone).
 fn linearisation_floor(f: &Fit, obs: &Usable) -> Result<ParamVector, IdentifyError> {
     let ranks = std::array::from_fn(|i| f.step.chains[i].rank);
-    let step = linear_step(&f.fitted, &obs.obs, &ranks)
-        .map_err(|source| IdentifyError::Kinematics { during: "Eq. 14 re-linearised at the estimate".into(), source })?;
+    let step = linear_step(&f.fitted, &obs.obs, &ranks).map_err(|source| IdentifyError::Kinematics {
+        during: "Eq. 14 re-linearised at the estimate".into(),
+        source,
+    })?;
     Ok(step.delta)
 }
 

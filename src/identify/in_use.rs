@@ -17,7 +17,9 @@
 //! scatter's; its 95 % percentile comes from seeded draws of z, as the grid-time bound's does.
 
 use super::covariance::ParamCovariance;
-use super::uncertainty::{MAX_DRAWS, PredictedError, Region, UPPER_CONFIDENCE, UPPER_DRAWS, region_jacobians, sqrt_psd};
+use super::uncertainty::{
+    MAX_DRAWS, PredictedError, Region, UPPER_CONFIDENCE, UPPER_DRAWS, region_jacobians, sqrt_psd,
+};
 use crate::model::{N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params};
 use crate::rng::{normal, seeded};
 use nalgebra::SMatrix;
@@ -75,7 +77,12 @@ pub fn predict_in_use(p: &Params, cov: &ParamCovariance, region: &Region, u: &In
 /// Same, with the region's Jacobians already computed. The RMS figures hold the scatter's
 /// mean square; the maxima are of the calibration error and the shift (a move's own scatter
 /// has no maximum worth stating).
-pub fn predict_in_use_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, name: &str, u: &InUse) -> PredictedError {
+pub fn predict_in_use_with(
+    js: &[SMatrix<f64, 3, N_PARAMS>],
+    cov: &ParamCovariance,
+    name: &str,
+    u: &InUse,
+) -> PredictedError {
     let n = js.len().max(1) as f64;
     let delta = u.shift();
     let var = u.joint_sd_mm * u.joint_sd_mm;
@@ -191,7 +198,11 @@ mod tests {
         }
         let (rms_um, rms_arcsec) = ((s2 / n).sqrt() * 1e3, (s2t / n).sqrt().to_degrees() * 3600.0);
         assert!((pred.rms_um / rms_um - 1.0).abs() < 0.01, "{} against {rms_um}", pred.rms_um);
-        assert!((pred.theta_rms_arcsec / rms_arcsec - 1.0).abs() < 0.01, "{} against {rms_arcsec}", pred.theta_rms_arcsec);
+        assert!(
+            (pred.theta_rms_arcsec / rms_arcsec - 1.0).abs() < 0.01,
+            "{} against {rms_arcsec}",
+            pred.theta_rms_arcsec
+        );
         // A shift with no spread is its own bound.
         assert!((pred.rms_upper95_um / pred.rms_um - 1.0).abs() < 1e-9);
         // About 7.4 arcsec per um of equal joint shift (the module's note), most of the 1 um.

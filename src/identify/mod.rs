@@ -45,6 +45,7 @@ pub use identifiability::{Direction, DirectionKind, Identifiability, Implausible
 pub use identification::{
     ChainSolve, DecoupledReport, HeldParam, Identification, PlatformAxis, Residuals, SolverReport,
 };
+pub use in_use::{InUse, predict_in_use, predict_in_use_with};
 pub use input::{IdentifyInput, MIN_POSES, PoseSigma, tolerance};
 pub use method::Method;
 pub use montecarlo::{
@@ -54,7 +55,6 @@ pub use montecarlo::{
 pub use observations::{pose_problem, reached_prepared};
 pub use prior::{AssistPrior, Correlations};
 pub use report::{identifiability_text, identification_text, validation_text};
-pub use in_use::{InUse, predict_in_use, predict_in_use_with};
 pub use uncertainty::{PredictedError, Region};
 pub use validation::{COMMAND_TOL_MM, CommandedWith, ErrorStats, Stat, Validation, validate};
 

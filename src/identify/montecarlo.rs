@@ -15,13 +15,13 @@
 
 use super::dispatch::identify;
 use super::error::IdentifyError;
+use super::in_use::{InUse, predict_in_use};
 use super::input::{IdentifyInput, PoseSigma};
 use super::method::Method;
 use crate::measure::AssistParams;
 use crate::measure::assist::{AssistInput, AssistOptions, assist};
 use crate::measure::grid_plan::GridPlan;
 use crate::model::Params;
-use super::in_use::{InUse, predict_in_use};
 use crate::sim::imperfection::{Imperfections, UseCase};
 use crate::sim::{Campaign, CampaignConfig, EvalSet, Evaluation, Scenario, evaluate, simulate};
 use rayon::prelude::*;
@@ -317,7 +317,8 @@ fn score_campaign(
                     let (joint_shift_mm, linkage_shift_mm) = u.shifts_mm(&options.stage);
                     let joint_sd_mm = options.stage.joint_variance_mm2().sqrt();
                     let what = InUse { joint_shift_mm, linkage_shift_mm, joint_sd_mm };
-                    let pred: Vec<_> = input.regions.iter().map(|r| predict_in_use(&id.params, cov, r, &what)).collect();
+                    let pred: Vec<_> =
+                        input.regions.iter().map(|r| predict_in_use(&id.params, cov, r, &what)).collect();
                     let used = options.stage.in_use(&floor_params, &u);
                     let t = with_scatter(&figs(&used, &id.params)?, &options.stage, &used, set);
                     Some((t, RegionFigures::predicted(&pred)))
@@ -351,7 +352,8 @@ pub fn accuracy_study(
     // Serial reduction in index order.
     let mut floor = RegionFigures::default();
     let mut uncal = (RegionFigures::default(), RegionFigures::default());
-    type Acc = (RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>, [usize; 4], Option<InUseRow>);
+    type Acc =
+        (RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>, [usize; 4], Option<InUseRow>);
     let mut acc: Vec<Acc> = vec![Default::default(); methods.len()];
     let mut n_ok = 0usize;
     let mut skipped = Vec::new();
@@ -373,7 +375,9 @@ pub fn accuracy_study(
                                 let row = a.7.get_or_insert_with(InUseRow::default);
                                 row.truth.add(t);
                                 row.predicted.add(p);
-                                for (k, (ok, grid_ok)) in under(t, p).into_iter().zip(under(t, &ms.predicted)).enumerate() {
+                                for (k, (ok, grid_ok)) in
+                                    under(t, p).into_iter().zip(under(t, &ms.predicted)).enumerate()
+                                {
                                     row.covered[k] += usize::from(ok);
                                     row.covered_by_grid_bound[k] += usize::from(grid_ok);
                                 }

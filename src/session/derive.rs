@@ -62,7 +62,10 @@ pub const IN_USE_AFTER_H: f64 = 1.0;
 /// states the stage's knobs (a simulated stage): approached from above, [`IN_USE_AFTER_H`]
 /// after the grid, with one move's scatter (`identify::in_use`). `None` without knobs or
 /// without a covariance.
-pub fn predicted_in_use(s: &Session, id: &Identification) -> Option<(Imperfections, UseCase, identify::PredictedError)> {
+pub fn predicted_in_use(
+    s: &Session,
+    id: &Identification,
+) -> Option<(Imperfections, UseCase, identify::PredictedError)> {
     let k = stage_knobs(s)?;
     let cov = id.covariance.as_ref()?;
     let case = UseCase { from_above: true, hours_after_grid: IN_USE_AFTER_H };

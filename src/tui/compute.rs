@@ -321,15 +321,16 @@ pub fn identify(input: &ReplayRequest) -> anyhow::Result<(IdentifyView, Results)
         anyhow::bail!("{}", why.unwrap_or_else(|| "no identification could be made".into()));
     };
     let mut view = identify_view(&r, id);
-    view.predicted_in_use = prrcal::session::derive::predicted_in_use(&input.session, id).map(|(k, case, p)| InUseLine {
-        case: case.words(),
-        reversal_um: k.reversal_um,
-        drift_um_per_h: k.drift_um_per_h,
-        rms_um: p.rms_um,
-        rms_arcsec: p.theta_rms_arcsec,
-        upper95_um: p.rms_upper95_um,
-        upper95_arcsec: p.theta_rms_upper95_arcsec,
-    });
+    view.predicted_in_use =
+        prrcal::session::derive::predicted_in_use(&input.session, id).map(|(k, case, p)| InUseLine {
+            case: case.words(),
+            reversal_um: k.reversal_um,
+            drift_um_per_h: k.drift_um_per_h,
+            rms_um: p.rms_um,
+            rms_arcsec: p.theta_rms_arcsec,
+            upper95_um: p.rms_upper95_um,
+            upper95_arcsec: p.theta_rms_upper95_arcsec,
+        });
     Ok((view, r.results.clone()))
 }
 
