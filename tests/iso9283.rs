@@ -14,7 +14,7 @@ use prrcal::session::derive::{Recomputed, recompute};
 use prrcal::session::record::from_campaign;
 use prrcal::sim::campaign::Campaign;
 use prrcal::sim::imperfection::Imperfections;
-use prrcal::sim::{CampaignConfig, EvalSet, Scenario, evaluate, simulate};
+use prrcal::sim::{CampaignConfig, Scenario, simulate};
 
 /// A campaign calibrated from its own grid (the session's chosen parameters, as `simulate
 /// --session` does), then validated and ISO-tested with that calibration on the same stage.
@@ -50,23 +50,6 @@ fn true_readings(c: &Campaign) -> Vec<IsoReading> {
 /// The truth's ISO figures (a tracker of no noise).
 fn truth_summary(c: &Campaign) -> Iso9283Summary {
     summarize("truth", "calibrated", &true_readings(c), &PoseSigma { xy_mm: 1e-12, theta_rad: 1e-15 }).unwrap()
-}
-
-/// The RP the knobs give at the test poses: each pose's covariance through the kinematics
-/// (true stage), pooled over the poses as the overall row pools them.
-fn simulated_rp_um(c: &Campaign, knobs: &Imperfections) -> f64 {
-    let truth = c.truth_during_grid();
-    let mut pooled = [[0.0; 2]; 2];
-    let poses: Vec<_> = c.iso.iter().filter(|r| r.stop.cycle == 0).map(|r| r.obs.target).collect();
-    for p in &poses {
-        let cov = knobs.pose_covariance(&truth, p).unwrap();
-        for a in 0..2 {
-            for b in 0..2 {
-                pooled[a][b] += cov[a][b] / poses.len() as f64;
-            }
-        }
-    }
-    rp_of_covariance(pooled) * 1e3
 }
 
 fn knobs_on(repeatability_um: f64) -> Imperfections {
@@ -259,51 +242,5 @@ fn with_every_knob_at_zero_the_campaign_is_todays_ideal_one_bit_for_bit() {
     assert_ne!(a.grid[0].measured, d.grid[0].measured);
     for v in d.grid[0].q.0 {
         assert!((v * 20_000.0 - (v * 20_000.0).round()).abs() < 1e-6, "{v} is not a count");
-    }
-}
-
-/// The closing note's numbers: for fig3/fig4/fig5 with the default knobs, the true after
-/// (r10), the tracker-floor measured after of the validation set, and the measured AP and RP
-/// at 5x10 and 5x30 with their tracker share, beside the truth's AP and the knobs' RP.
-/// `cargo test --release --test iso9283 -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn closing_numbers() {
-    println!(
-        "scenario seed | true after r10 um, arcsec | measured after um, arcsec | plan | AP um +- share | AP arcsec +- share | RP um as read | RP stage um | true AP um, arcsec | simulated RP um"
-    );
-    let knobs = Imperfections::default();
-    for seed in [1, 2] {
-        for s in Scenario::ALL {
-            for plan in [IsoPlan { poses: 5, cycles: 10, readings: 1 }, IsoPlan { poses: 5, cycles: 30, readings: 1 }] {
-                let (c, r) = calibrated(s, seed, knobs, plan);
-                let chosen = r.chosen.unwrap();
-                let e = evaluate(&c.floor_params(), &chosen, &EvalSet::standard());
-                let r10 = e.region("r10 theta0").unwrap();
-                let after = r.results.validation.as_ref().unwrap().measured_after.unwrap();
-                let iso = r.results.iso9283.as_ref().unwrap();
-                let o = &iso.overall;
-                let t = truth_summary(&c);
-                let stage = o.stage_rp_text();
-                println!(
-                    "{} {seed} | {:.2}, {:.1} | {:.2}, {:.1} | {} | {:.2} +- {:.2} | {:.1} +- {:.1} | {:.2} | {} | {:.2}, {:.1} | {:.2}",
-                    s.name(),
-                    r10.rms_um.unwrap(),
-                    r10.rms_arcsec.unwrap(),
-                    after.rms_dp_um,
-                    after.rms_dtheta_arcsec,
-                    plan.label(),
-                    o.ap_um,
-                    o.ap_tracker_um,
-                    o.ap_arcsec.abs(),
-                    o.ap_tracker_arcsec,
-                    o.rp_um,
-                    stage,
-                    t.overall.ap_um,
-                    t.overall.ap_arcsec.abs(),
-                    simulated_rp_um(&c, &knobs)
-                );
-            }
-        }
     }
 }

@@ -9,6 +9,7 @@
 //! error 22), a position error beyond `ER` (`TS` bit 6), a motor found off, and a lost or
 //! silent link are each named with the axis and the numbers.
 
+use super::galil::codes;
 use super::galil::controller::{Axes, AxisStatus, Controller};
 use super::galil::link::{Link, LinkError, LinkTimeouts};
 use crate::model::Joints;
@@ -361,13 +362,13 @@ impl HostMoves {
         let letters = self.ctl.axes.letters;
         if let Err(e) = self.ctl.all("BG") {
             // The command reference's codes for a refused BG.
-            return Err(match e.code() {
-                Some(20) => {
+            return Err(match e.code().and_then(|c| u16::try_from(c).ok()) {
+                Some(codes::BEGIN_MOTOR_OFF) => {
                     let st = self.ctl.status()?;
                     let k = (0..3).find(|&k| st[k].motor_off()).unwrap_or(0);
                     BenchFault::MotorOff { axis: letters[k], chain: chain_of(k) }
                 }
-                Some(22) => {
+                Some(codes::BEGIN_LIMIT) => {
                     let st = self.ctl.status()?;
                     self.limit_in(&st, &from, &target).unwrap_or(BenchFault::Link(e))
                 }

@@ -211,8 +211,7 @@ pub fn later_stage(s: &Session, elapsed_h: f64, knock: Option<&Knock>) -> Result
     }
     let knobs = stage.unwrap_or_else(Imperfections::ideal);
     knobs.check().map_err(|e| PrepareError::NotCheckable(format!("bench: Simulated(stage): {e}")))?;
-    let truth = sc.truth(stream_seed(*seed, 100));
-    let mut b = SimStage::new(truth, stream_seed(*seed, 101), s.tracker_sigma_um)?.with_imperfections(knobs);
+    let mut b = SimStage::of_scenario(sc, *seed, s.tracker_sigma_um)?.with_imperfections(knobs);
     crate::session::remake::remake_calls(&mut b, s);
     b.advance_s(elapsed_h * 3600.0);
     if let Some(k) = knock {

@@ -23,7 +23,6 @@ use crate::measure::world_frame::{FrameError, WorldFrame};
 use crate::measure::{GridObservation, TrackerPoint};
 use crate::model::params::wrap_pi;
 use crate::model::{Joints, Params, Pose, home, inverse};
-use crate::rng::stream_seed;
 use thiserror::Error;
 
 /// Why a campaign could not run.
@@ -274,10 +273,10 @@ pub fn measure_moves<B: Bench>(
 
 /// Simulate a whole campaign. Seeded: the same config gives the same data bit for bit.
 pub fn simulate(cfg: &CampaignConfig) -> Result<Campaign, CampaignError> {
-    let truth = cfg.scenario.truth(stream_seed(cfg.seed, 100));
-    let mut stage = SimStage::new(truth, stream_seed(cfg.seed, 101), cfg.tracker_sd_um)?
+    let mut stage = SimStage::of_scenario(cfg.scenario, cfg.seed, cfg.tracker_sd_um)?
         .with_w_axis_mm(cfg.w_axis_mm)
         .with_imperfections(cfg.stage);
+    let truth = *stage.truth();
     let nominal = Params::nominal();
 
     // Assistant measurement at home, commanded by nominal IK.

@@ -481,7 +481,7 @@ mod tests {
         assert_eq!(link.command("SH ABC").unwrap(), "");
         // `?` then TC1: the controller's own code and text, with the command.
         let e = link.command("BG ABC").unwrap_err();
-        assert_eq!(e.code(), Some(20));
+        assert_eq!(e.code(), Some(u32::from(crate::bench::galil::codes::BEGIN_MOTOR_OFF)));
         assert!(e.to_string().contains("`BG ABC`") && e.to_string().contains("Begin not valid with motor off"), "{e}");
         // No reply within the timeout: named, and the link closed (a late reply would answer
         // the next command).
@@ -506,7 +506,10 @@ mod tests {
         assert_eq!(link.revision, "DMC4040 Rev 1.2d");
         assert_eq!(link.command_handle, "IHA");
         assert_eq!(link.command("TP").unwrap(), " 2524480, 2524490, -12, 0");
-        assert_eq!(link.command("BG ABC").unwrap_err().code(), Some(20));
+        assert_eq!(
+            link.command("BG ABC").unwrap_err().code(),
+            Some(u32::from(crate::bench::galil::codes::BEGIN_MOTOR_OFF))
+        );
         assert!(link.skipped_bytes() >= 6 * 16, "{}", link.skipped_bytes());
         assert!(link.other_clients().is_empty(), "{:?}", link.other_clients());
     }

@@ -2,6 +2,7 @@
 //! framing ([`reply`]), the two-handle link with its timeouts ([`link`]) and the axes as
 //! typed commands ([`controller`]).
 
+pub mod codes;
 pub mod controller;
 pub mod link;
 pub mod reply;

@@ -161,7 +161,10 @@ mod tests {
         assert_eq!(numbers(" 12, x"), None);
         assert_eq!(
             error_code("20 Begin not valid with motor off"),
-            (Some(20), "Begin not valid with motor off".into())
+            (
+                Some(u32::from(crate::bench::galil::codes::BEGIN_MOTOR_OFF)),
+                crate::bench::galil::codes::tc_text(crate::bench::galil::codes::BEGIN_MOTOR_OFF).into()
+            )
         );
         assert_eq!(error_code("1 Unrecognized command"), (Some(1), "Unrecognized command".into()));
     }

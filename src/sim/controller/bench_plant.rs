@@ -44,8 +44,7 @@ impl BenchPlant {
     /// `simulate` does, and the encoders there (four axes; D unused at 0). With a tracker
     /// file, `assist_rounds` rounds of every assistant label are appended first.
     pub fn new(cfg: &ControllerConfig) -> Result<(BenchPlant, Vec<i64>), ControllerError> {
-        let truth = cfg.scenario.truth(stream_seed(cfg.seed, 100));
-        let mut stage = SimStage::new(truth, stream_seed(cfg.seed, 101), cfg.tracker_um)?
+        let mut stage = SimStage::of_scenario(cfg.scenario, cfg.seed, cfg.tracker_um)?
             .with_w_axis_mm(cfg.w_axis_mm)
             .with_noise_seed(stream_seed(cfg.seed, 102));
         let h = home();

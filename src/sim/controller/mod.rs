@@ -15,7 +15,7 @@
 
 pub mod axes;
 pub mod bench_plant;
-pub mod codes;
+pub use crate::bench::galil::codes;
 pub mod config;
 pub mod dmc;
 pub mod emscon;

@@ -10,7 +10,7 @@ use prrcal::bench::{Bench, GalilBench, MoveSettings, TrackerFile};
 use prrcal::export::params_file::load_params;
 use prrcal::measure::labels::{ASSIST_LABELS, WORLD_LABELS};
 use prrcal::sim::imperfection::Imperfections;
-use prrcal::sim::{Scenario, SimStage, stream_seed};
+use prrcal::sim::{Scenario, SimStage};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
@@ -18,8 +18,7 @@ use std::sync::{Arc, Mutex};
 /// `prrcal simulate` with this scenario, seed and knobs.
 fn simulated_stage(scenario: Scenario, seed: u64, tracker_um: f64, knobs: Imperfections) -> anyhow::Result<SimStage> {
     knobs.check()?;
-    let truth = scenario.truth(stream_seed(seed, 100));
-    Ok(SimStage::new(truth, stream_seed(seed, 101), tracker_um)?.with_imperfections(knobs))
+    Ok(SimStage::of_scenario(scenario, seed, tracker_um)?.with_imperfections(knobs))
 }
 
 pub fn session_step(app: &mut App, action: Action) {
