@@ -49,6 +49,10 @@ impl AssistInput {
     }
 }
 
+/// The note's words when no joints were read at the assistant pose (the command line then
+/// names its flag; the workbench says what does it there).
+pub const NO_JOINTS: &str = "no joint readings at the assistant pose: d0 not derived";
+
 /// Derive the assistant parameters from tracker readings.
 pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, AssistError> {
     let mut warnings = Vec::new();
@@ -57,7 +61,7 @@ pub fn assist(input: &AssistInput, opt: &AssistOptions) -> Result<AssistReport, 
     let layout = Layout::new(readings.sorted_labels());
     let joints = mean_joints(&input.joints);
     if joints.is_none() {
-        notes.push("no joint readings at the assistant pose: d0 not derived (give --joints)".to_string());
+        notes.push(format!("{NO_JOINTS} (give --joints)"));
     }
     let (world, world_from_w_points) = frame(&layout, &readings.means)?;
     let xy = world_xy(&world, &readings.means);

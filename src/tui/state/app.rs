@@ -381,7 +381,12 @@ impl App {
         match self.step {
             Step::Session => self.session.confirmed,
             Step::WorldFrame => self.world.complete(),
-            Step::Assist => self.assist.complete(),
+            // Every point, and the joints at the assistant pose where the bench reads them
+            // (a controller whose tracker brought the points: Enter reads its joints first).
+            Step::Assist => {
+                self.assist.complete()
+                    && (self.assist_joints.is_some() || self.bench.is_none() || self.bench_kind() != BenchKind::Galil)
+            }
             Step::Moves => self.moves.complete(),
             // Validate: measured with the chosen set (a stale one is measured again).
             Step::Validate => self.validate.complete() && self.stale.validate.is_none(),

@@ -69,13 +69,16 @@ impl SessionStep {
     }
 
     /// Show the fields the chosen bench uses (the simulated stage's scenario and knobs, a
-    /// controller's address and axes), hide the others: every shown field matters.
+    /// tracker file where one is read, a controller's address and axes), hide the others: every shown field matters.
     pub fn show_bench_fields(&mut self) {
         use session_fields::*;
         let bench = self.bench_kind();
         self.form.show_only(|label| match label {
             SCENARIO | REPEATABILITY | REVERSAL | DRIFT | PER_MOVE => bench == BenchKind::Simulated,
             CONTROLLER | AXES | EMSCON => bench == BenchKind::Galil,
+            // The simulated stage's tracker is simulated, and manual entry types its readings:
+            // only the watched file and the controller's bench read a tracker's file.
+            WATCH => matches!(bench, BenchKind::Watched | BenchKind::Galil),
             ENCODER => matches!(bench, BenchKind::Simulated | BenchKind::Galil),
             _ => true,
         });

@@ -1,6 +1,7 @@
 //! The TUI's tests: the state machine (actions in, state out) and its screens on ratatui's
 //! TestBackend. They live in the binary, beside the TUI they drive.
 
+mod agree;
 mod newcomer;
 mod offered;
 mod reopen;
@@ -10,7 +11,7 @@ mod state;
 
 /// Rows of the session form from "start" (where the cursor begins) up to "bench", with the
 /// simulated stage's fields shown (each bench shows its own fields: see `down_to`).
-pub const BENCH_UP: usize = 11;
+pub const BENCH_UP: usize = 10;
 
 /// Down the session form until the field labelled `label` (the fields shown depend on the
 /// bench chosen, so tests name the field rather than count rows).

@@ -265,6 +265,8 @@ fn item_8_numbers_carry_their_units() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = saved(dir.path());
     act(&mut app, &[Action::Confirm, Action::Confirm, Action::Confirm, Action::Confirm]);
+    // The joints close step 3's panel: on its second page at 80x24.
+    act(&mut app, &[Action::PageDown]);
     let s = screen(&app, 80, 24);
     assert!(s.contains("q1 126.224 mm, q2 126.224 mm"), "{s}");
     act(&mut app, &[Action::Confirm]);

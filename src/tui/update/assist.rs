@@ -2,7 +2,10 @@
 
 use crate::tui::compute;
 use crate::tui::state::{App, AssistView};
-use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
+use prrcal::measure::assist::{AssistInput, AssistOptions, NO_JOINTS, assist};
+use crate::tui::action::Action;
+use crate::tui::keys::key_name;
+use crate::tui::state::BenchKind;
 use prrcal::model::{Joints, Pose, home, inverse};
 
 /// Where the stage parks for the assistant points, once: at home, commanded by nominal IK
@@ -29,7 +32,13 @@ pub fn refresh_assist(app: &mut App) {
         AssistOptions { nominal: app.nominal, tracker_sd_um: app.session.tracker_um(), ..AssistOptions::default() };
     match assist(&AssistInput::from_points(&points, app.assist_joints.into_iter().collect()), &options) {
         Ok(r) => {
-            app.assist_view = Some(compute::assist_view(&r));
+            let mut view = compute::assist_view(&r);
+            // The derivation's note names the command line's flag: the workbench says what
+            // reads the joints on this bench instead.
+            if let Some(n) = view.notes.iter_mut().find(|n| n.starts_with(NO_JOINTS)) {
+                *n = no_joints_words(app);
+            }
+            app.assist_view = Some(view);
             app.assist_params = Some(r.assist);
         }
         Err(e) => {
@@ -42,5 +51,18 @@ pub fn refresh_assist(app: &mut App) {
                 notes: vec![format!("not derivable yet: {e}")],
             });
         }
+    }
+}
+
+/// What gives d0 its joints on this bench, when none were read at the assistant pose.
+fn no_joints_words(app: &App) -> String {
+    let enter = key_name(&Action::Confirm);
+    match app.bench_kind() {
+        BenchKind::Galil | BenchKind::Simulated => format!(
+            "{NO_JOINTS}: {enter} moves the stage to the assistant pose (home) and reads its joints there"
+        ),
+        BenchKind::Manual | BenchKind::Watched => format!(
+            "{NO_JOINTS}: this bench reads no joints (the simulated stage and a Galil controller do)"
+        ),
     }
 }

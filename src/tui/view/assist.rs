@@ -82,6 +82,22 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
                 }
                 lines.push(Line::raw(t));
             }
+            // Narrow: the values' uncertainties in a table of their own under the values (the
+            // panel pages to it, PgDn), in the values' units.
+            if !wide && v.rows.iter().any(|r| r.cells.iter().flatten().any(|(_, s)| s.is_some_and(f64::is_finite))) {
+                lines.push(Line::styled(format!("{:<9}{head}", "± 1 sigma"), theme.title));
+                for r in &v.rows {
+                    let mut t = format!("{:<9}", format!("{} {}", r.label, r.unit));
+                    for c in &r.cells {
+                        let cell = match c {
+                            Some((_, Some(s))) if s.is_finite() => format!("±{s:.4}"),
+                            _ => "-".into(),
+                        };
+                        t += &format!("{cell:>cw$}");
+                    }
+                    lines.push(Line::raw(t));
+                }
+            }
             if v.internal_beta_deg.iter().any(Option::is_some) {
                 let t: Vec<String> =
                     v.internal_beta_deg.iter().map(|b| b.map_or("-".into(), |b| format!("{b:.3}"))).collect();

@@ -49,7 +49,7 @@ pub fn header_lines<'a>(app: &App, theme: &Theme, width: u16) -> Vec<Line<'a>> {
         None => "",
     };
     let bench = format!(" {}{link} · ", app.bench_kind().name());
-    let candidates = [
+    let mut candidates = vec![
         vec![
             Span::styled(" prrcal ", theme.title),
             step.clone(),
@@ -61,11 +61,24 @@ pub fn header_lines<'a>(app: &App, theme: &Theme, width: u16) -> Vec<Line<'a>> {
             Span::styled(" prrcal ", theme.title),
             step.clone(),
             saved.clone(),
-            Span::styled(bench, theme.dim),
+            Span::styled(bench.clone(), theme.dim),
             Span::styled(name.clone(), theme.dim),
         ],
-        vec![Span::raw(" "), step.clone(), saved.clone(), Span::styled(format!(" {name}"), theme.dim)],
     ];
+    // A controller's link stays in the title while the bench has one: the program's name and
+    // then the file's go first.
+    if app.bench_link.is_some() {
+        candidates.push(vec![
+            Span::raw(" "),
+            step.clone(),
+            saved.clone(),
+            Span::styled(bench.clone(), theme.dim),
+            Span::styled(name.clone(), theme.dim),
+        ]);
+        let bare = bench.trim_end_matches(" · ").to_string();
+        candidates.push(vec![Span::raw(" "), step.clone(), saved.clone(), Span::styled(bare, theme.dim)]);
+    }
+    candidates.push(vec![Span::raw(" "), step.clone(), saved.clone(), Span::styled(format!(" {name}"), theme.dim)]);
     let fits = |l: &Line| l.width() <= width as usize;
     let lines: Vec<Line> = candidates.into_iter().map(Line::from).collect();
     let last = lines.last().cloned().unwrap_or_default();

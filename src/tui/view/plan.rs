@@ -1,7 +1,7 @@
 //! Step 4: the grid plan: settings, checks, and a canvas of the targets in the workspace.
 
 use super::theme::Theme;
-use super::widgets::{Cursor, boxed, details, form_lines, rows};
+use super::widgets::{Cursor, boxed, details, form_lines, text, wrapped_height};
 use crate::tui::state::{App, JobKind, PlanFlag, PlanView};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -17,10 +17,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let room = if area.width >= 90 { 30 } else { 38 };
     let canvas_w = (area.height.saturating_sub(2) * 2 + 2).min(area.width.saturating_sub(room));
     let [left, right] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(canvas_w)]).areas(area);
-    let n = app.plan.form.fields.len() as u16 + 3;
+    // Room for every field and the range or error line under the selected one, wrapped
+    // where it is longer than the panel is wide.
+    let form = form_lines(&app.plan.form, theme, Cursor::Shown);
+    let n = wrapped_height(&form, left.width.saturating_sub(2)).max(app.plan.form.fields.len() as u16 + 1) + 2;
     let [settings, summary] = Layout::vertical([Constraint::Length(n), Constraint::Fill(1)]).areas(left);
     let inner = boxed(frame, settings, "Plan", theme);
-    rows(frame, inner, form_lines(&app.plan.form, theme, Cursor::Shown), 0, "Plan", false);
+    text(frame, inner, &form, "Plan");
     let mut lines = Vec::new();
     if let Some(v) = &app.plan.view {
         lines.push(Line::raw(format!("{} targets, {} commandable", v.targets.len(), v.accepted.len())));

@@ -1,7 +1,7 @@
 //! Step 1: the session's settings.
 
 use super::theme::Theme;
-use super::widgets::{Cursor, boxed, details, form_lines, rows};
+use super::widgets::{Cursor, boxed, details, form_lines, text, wrapped_height};
 use crate::tui::action::Action;
 use crate::tui::keys::key_name;
 use crate::tui::state::{App, BenchKind};
@@ -13,12 +13,13 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     // Once started the settings are fixed: no cursor invites editing them.
     let cursor = if app.session.confirmed { Cursor::Hidden } else { Cursor::Shown };
     let form = form_lines(&app.session.form, theme, cursor);
-    // Room for every field and the range or error line under the selected one.
-    let n = app.session.form.visible().count() as u16 + 3;
+    // Room for every field and the range or error line under the selected one, wrapped
+    // where it is longer than the panel is wide.
+    let n = wrapped_height(&form, area.width.saturating_sub(2)).max(app.session.form.visible().count() as u16 + 1) + 2;
     let [top, bottom] = Layout::vertical([Constraint::Length(n), Constraint::Fill(1)]).areas(area);
     let title = if app.session.confirmed { "Session (started)" } else { "Session" };
     let inner = boxed(frame, top, title, theme);
-    rows(frame, inner, form, 0, title, false);
+    text(frame, inner, &form, title);
     let bench = match app.bench_kind() {
         BenchKind::Simulated => format!(
             "Simulated stage (seed {}): hidden manufacturing errors of the chosen paper scenario (fig3: angles \

@@ -280,7 +280,7 @@ fn glyph(fraction: f64) -> &'static str {
     RAMP[((fraction * 4.0).floor() as usize).min(4)]
 }
 
-/// A heat map: two characters per cell, with a legend of numbered ticks under it (the
+/// A heat map: two characters per cell (one where two do not fit), with a legend of numbered ticks under it (the
 /// ticks that fit whole; the unit is in the title).
 pub fn heatmap(frame: &mut Frame, area: Rect, map: &HeatMap, theme: &Theme) {
     // The longest title that fits on the border ("|dp| before ≤238 um", "before ≤238 um").
@@ -292,6 +292,8 @@ pub fn heatmap(frame: &mut Frame, area: Rect, map: &HeatMap, theme: &Theme) {
         .unwrap_or(top);
     let inner = boxed(frame, area, &title, theme);
     let [grid, legend] = Layout::vertical([Constraint::Fill(1), Constraint::Length(1)]).areas(inner);
+    // Two characters per cell where they fit (a rounder map), else one.
+    let double = map.cols * 2 <= grid.width as usize;
     let mut lines = Vec::new();
     for r in 0..map.rows {
         let mut spans = Vec::new();
@@ -299,9 +301,10 @@ pub fn heatmap(frame: &mut Frame, area: Rect, map: &HeatMap, theme: &Theme) {
             match map.cells[r * map.cols + c] {
                 Some(cell) => {
                     let g = glyph(cell.fraction);
-                    spans.push(Span::styled(format!("{g}{g}"), theme.heat(cell.rgb)));
+                    let text = if double { format!("{g}{g}") } else { g.to_string() };
+                    spans.push(Span::styled(text, theme.heat(cell.rgb)));
                 }
-                None => spans.push(Span::styled(" ·", theme.dim)),
+                None => spans.push(Span::styled(if double { " ·" } else { "·" }, theme.dim)),
             }
         }
         lines.push(Line::from(spans));
