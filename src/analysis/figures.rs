@@ -13,6 +13,7 @@ use crate::measure::approach::Approach;
 use crate::model::{N_PARAMS, PER_CHAIN, ParamKind};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::sync::OnceLock;
 use thiserror::Error;
 
@@ -234,6 +235,9 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Resu
                 .chain(clouds.iter().map(|c| c.barycentre_um.0.abs().max(c.barycentre_um.1.abs())))
                 .fold(0.0f64, f64::max);
             let half = (reach * 1.1).max(1.0);
+            // One legend for every panel, in a band of its own above them: no reading under it.
+            let (band, area) = area.split_vertically(CLOUD_LEGEND_PX);
+            cloud_legend(&band)?;
             let cols = clouds.len().min(3);
             let rows = clouds.len().div_ceil(cols);
             let panels = area.split_evenly((rows, cols));
@@ -245,8 +249,55 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Resu
     }
 }
 
+/// The height of the clouds' legend band (two rows of marks and words).
+const CLOUD_LEGEND_PX: u32 = 44;
+
+/// What each mark of the clouds is, in the legend's words.
+pub const CLOUD_MARKS: [&str; 4] = [
+    "reading approached from below",
+    "reading approached from above",
+    "barycentre of the pose, from both sides (AP: its distance from the command)",
+    "the command (the origin)",
+];
+
+/// The colours of the readings from below and from above.
+fn cloud_colours() -> (RGBColor, RGBColor) {
+    (rgb(colormap::colour_at(0.15)), rgb(colormap::colour_at(0.85)))
+}
+
+/// The clouds' legend: each mark as the panels draw it, then its words; the items laid out
+/// left to right, on a second row where the first is full.
+fn cloud_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
+    let (below, above) = cloud_colours();
+    let (w, h) = area.dim_in_pixel();
+    let style = TextStyle::from((FONT, 13).into_font()).color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+    let row_h = (h / 2) as i32;
+    let (mut x, mut y) = (12i32, row_h / 2);
+    for (k, words) in CLOUD_MARKS.iter().enumerate() {
+        let (tw, _) = area.estimate_text_size(words, &style).map_err(draw_err)?;
+        let item = 20 + tw as i32;
+        if x > 12 && x + item > w as i32 - 12 {
+            (x, y) = (12, y + row_h);
+        }
+        let c = (x + 6, y);
+        match k {
+            0 => area.draw(&Circle::new(c, 3, below.filled())),
+            1 => area.draw(&Circle::new(c, 3, above.filled())),
+            2 => area
+                .draw(&PathElement::new([(c.0 - 6, c.1), (c.0 + 6, c.1)], BLACK.stroke_width(2)))
+                .and_then(|_| area.draw(&PathElement::new([(c.0, c.1 - 6), (c.0, c.1 + 6)], BLACK.stroke_width(2)))),
+            _ => area.draw(&Circle::new(c, 5, BLACK.stroke_width(1))),
+        }
+        .map_err(draw_err)?;
+        area.draw(&Text::new(*words, (x + 16, y), style.clone())).map_err(draw_err)?;
+        x += item + 24;
+    }
+    Ok(())
+}
+
 /// One pose's readings (um about the command) on a square +-`half` um: from below blue, from
-/// above orange, the barycentre a black cross, the command at the origin.
+/// above orange, their barycentre a black cross, the command an open circle at the
+/// origin (the figure's legend, [`CLOUD_MARKS`], says so once above the panels).
 fn cloud_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Cloud, half: f64) -> Result<(), FigureError> {
     let ap = c.barycentre_um.0.hypot(c.barycentre_um.1);
     let mut chart = ChartBuilder::on(area)
@@ -268,18 +319,10 @@ fn cloud_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Cloud, hal
         .axis_desc_style((FONT, 13))
         .draw()
         .map_err(draw_err)?;
-    let (below, above) = (rgb(colormap::colour_at(0.15)), rgb(colormap::colour_at(0.85)));
-    for (side, colour, name) in [(Approach::FromBelow, below, "from below"), (Approach::FromAbove, above, "from above")]
-    {
+    let (below, above) = cloud_colours();
+    for (side, colour) in [(Approach::FromBelow, below), (Approach::FromAbove, above)] {
         let pts: Vec<(f64, f64)> = c.points_um.iter().filter(|p| p.2 == side).map(|p| (p.0, p.1)).collect();
-        if pts.is_empty() {
-            continue;
-        }
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-            .map_err(draw_err)?
-            .label(name)
-            .legend(move |(x, y)| Circle::new((x + 8, y), 3, colour.filled()));
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled()))).map_err(draw_err)?;
     }
     let (bx, by) = c.barycentre_um;
     let s = half * 0.06;
@@ -288,17 +331,8 @@ fn cloud_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Cloud, hal
             PathElement::new(vec![(bx - s, by), (bx + s, by)], BLACK.stroke_width(2)),
             PathElement::new(vec![(bx, by - s), (bx, by + s)], BLACK.stroke_width(2)),
         ])
-        .map_err(draw_err)?
-        .label("barycentre")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(2)));
-    chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 5, BLACK.stroke_width(1)))).map_err(draw_err)?;
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 12))
-        .draw()
         .map_err(draw_err)?;
+    chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 5, BLACK.stroke_width(1)))).map_err(draw_err)?;
     Ok(())
 }
 
@@ -666,6 +700,35 @@ mod tests {
         for t in tick_labels(&legend_ticks(s[0].0, s[0].1, 6)) {
             assert!(svg.contains(&format!(">\n{t}\n<")), "tick {t} of the shared scale missing");
         }
+    }
+
+    /// The y of the SVG text element that says exactly `text`.
+    fn text_y(svg: &str, text: &str) -> f64 {
+        let at = svg.find(&format!(">\n{text}\n<")).unwrap_or_else(|| panic!("no text {text:?}"));
+        let open = svg[..at].rfind("<text").expect("a text element");
+        let y = &svg[open..at][svg[open..at].find(" y=\"").expect("its y") + 4..];
+        y[..y.find('"').expect("quoted")].parse().expect("a number")
+    }
+
+    #[test]
+    fn the_clouds_legend_names_every_mark_above_the_panels() {
+        use crate::measure::approach::Approach::{FromAbove, FromBelow};
+        // Readings far out to the panels' upper corners, where a legend inside would lie.
+        let cloud = |k: usize| Cloud {
+            label: format!("P{k}"),
+            points_um: vec![(9.0, 9.0, FromBelow), (-9.0, 9.0, FromAbove), (8.0, -8.0, FromBelow)],
+            barycentre_um: (8.0 / 3.0, 10.0 / 3.0),
+        };
+        let clouds: Vec<Cloud> = (1..=5).map(cloud).collect();
+        let svg = render_svg(&Figure::Clouds { clouds: &clouds, title: "t".into() }, DEFAULT_SIZE).unwrap();
+        let legend: Vec<f64> = CLOUD_MARKS.iter().map(|m| text_y(&svg, m)).collect();
+        let top = clouds
+            .iter()
+            .map(|c| text_y(&svg, &format!("{}: 3 readings, AP {:.1} um", c.label, 10.0f64.hypot(8.0) / 3.0)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(legend.iter().all(|&y| y < top), "legend rows {legend:?} not above the first panel's caption at {top}");
+        // One legend for the figure, not one per panel.
+        assert_eq!(svg.matches(&format!(">\n{}\n<", CLOUD_MARKS[3])).count(), 1);
     }
 
     #[test]
