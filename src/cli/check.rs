@@ -213,6 +213,8 @@ pub fn run(a: &CheckArgs) -> Result<()> {
             target: stop.target.into(),
             q_mm: cap.q_read.0,
             measured: if cap.points.is_empty() { Measured::Pending } else { Measured::Points(cap.points.clone()) },
+            commanded_mm: None,
+            commanded_with: None,
         });
         // On a real bench every capture is on disk the moment it is made.
         if galil {

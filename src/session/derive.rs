@@ -414,7 +414,11 @@ fn derive_validation(
 fn derive_iso9283(s: &Session, obs: &Observations, p: &Params, results: &mut Results) {
     let Some((poses, cycles)) = obs.iso_plan else { return };
     let set: Vec<crate::measure::GridObservation> = obs.iso.iter().map(|r| r.obs).collect();
-    let with = CommandedWith::of(&Prepared::new(p), &Prepared::new(&obs.nominal), &set);
+    // The set recorded with each stop, when it is (a controller reads the joints a few
+    // counts off the command); else told from the joints.
+    let ids: Vec<Option<&str>> = s.captures.iso9283.iter().map(|c| c.commanded_with.as_deref()).collect();
+    let with = CommandedWith::of_ids(&ids, p, &obs.nominal)
+        .unwrap_or_else(|| CommandedWith::of(&Prepared::new(p), &Prepared::new(&obs.nominal), &set));
     let readings = obs.iso.iter().map(|r| r.tracker_readings).min().unwrap_or(1);
     let plan = crate::measure::iso9283::IsoPlan { poses, cycles, readings }.label();
     results.iso9283 = iso9283::summarize(&plan, with.name(), &obs.iso, &tracker_sigma(s, &obs.nominal));

@@ -254,6 +254,13 @@ pub struct IsoCapture {
     /// The joints the encoders read (mm).
     pub q_mm: [f64; 3],
     pub measured: Measured,
+    /// The joints commanded (mm), when they differ from `q_mm` (read at the bench).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commanded_mm: Option<[f64; 3]>,
+    /// The parameter set the joints were commanded with (`ParamSetId`), as for validation
+    /// moves: the test judges that set even where a controller read the joints a few counts off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commanded_with: Option<String>,
 }
 
 /// What the tracker gave at a move.
@@ -696,6 +703,8 @@ impl Session {
             target: target.into(),
             q_mm: q.0,
             measured,
+            commanded_mm: None,
+            commanded_with: None,
         });
         seq
     }

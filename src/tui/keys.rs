@@ -3,7 +3,7 @@
 
 use super::action::Action;
 pub use super::state::Mode;
-use super::state::{App, BenchKind, Phase, Step};
+use super::state::{App, Phase, Step};
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 /// Where a binding applies.
@@ -70,8 +70,9 @@ pub enum Shown {
     WithTargets,
     /// With an identification result.
     WithResult,
-    /// With an identification result, on the simulated stage (which runs the ISO 9283 test).
-    WithResultSimulated,
+    /// With an identification result, on a bench that moves the stage (the simulated stage or
+    /// a Galil controller: it runs the ISO 9283 test).
+    WithResultMoving,
     /// On the plan step with a plan (on other steps always).
     WithPlan,
     /// With rows of the tracker file offered (there before the step started).
@@ -215,7 +216,7 @@ pub static BINDINGS: &[Binding] = &[
         what: "ISO 9283 test",
         scope: Scope::Steps(&[Step::Validate]),
         in_footer: true,
-        shown: Shown::WithResultSimulated,
+        shown: Shown::WithResultMoving,
         says: Says::What,
     },
     Binding {
@@ -456,7 +457,7 @@ impl Shown {
             }
             Shown::WithTargets => !app.move_step(Phase::of_step(step)).targets.is_empty(),
             Shown::WithResult => app.identify.view.is_some(),
-            Shown::WithResultSimulated => app.identify.view.is_some() && app.bench_kind() == BenchKind::Simulated,
+            Shown::WithResultMoving => app.identify.view.is_some() && app.bench_runs_iso(),
             Shown::WithPlan => step != Step::Plan || app.plan.view.is_some(),
             Shown::WithOffered => !app.watch_offered.is_empty(),
         }

@@ -67,6 +67,8 @@ fn iso_capture(t: &MoveTarget) -> Option<IsoCapture> {
         target: c.target,
         q_mm: c.q_mm,
         measured: c.measured,
+        commanded_mm: c.commanded_mm,
+        commanded_with: c.commanded_with,
     })
 }
 

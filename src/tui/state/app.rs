@@ -235,6 +235,12 @@ impl App {
         }
     }
 
+    /// Does the bench move the stage through the ISO 9283 test's stops by itself (the
+    /// simulated stage, a connected-on-demand Galil controller)?
+    pub fn bench_runs_iso(&self) -> bool {
+        self.bench.is_some() && matches!(self.bench_kind(), BenchKind::Simulated | BenchKind::Galil)
+    }
+
     /// The chosen bench.
     pub fn bench_kind(&self) -> BenchKind {
         self.session.bench_kind()

@@ -215,3 +215,53 @@ fn on_the_galil_bench_the_title_keeps_the_link_and_step_3_names_the_key() {
     assert!(title(&s).contains("Galil controller connected"), "{s}");
     snap("galil_resumed_title_80x24", s, d);
 }
+
+/// `i` on the Galil bench: the ISO 9283 test runs through the controller as on the simulated
+/// stage, each stop approached from its side through its pre-position and paired with the
+/// tracker file's reading of it; the footer offers `i` and the table and verdict follow.
+#[test]
+fn on_the_galil_bench_i_runs_the_iso_9283_test_through_the_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ctl = controller(d);
+    let mut app = galil_app(d, &ctl);
+    act(&mut app, &[Action::Confirm, Action::TakeOffered]);
+    assert!(app.world_frame.is_some(), "{:?}", app.status);
+    // Enter alone from the assistant points on: the joints at home, the plan, the grid, the
+    // identification, the validation.
+    act(&mut app, &[Action::GoTo(Step::Assist)]);
+    let mut presses = 0;
+    while !(app.step == Step::Validate && app.validate.complete()) && presses < 20 {
+        act(&mut app, &[Action::Confirm]);
+        presses += 1;
+    }
+    assert!(app.validate.complete(), "validation measured: {:?}", app.status);
+    assert!(app.assist_joints.is_some());
+    // Offered by the key table (the footer, where it has room) and by the step's words.
+    assert!(crate::tui::keys::working_hints(&app).contains(&("i", "ISO 9283 test")));
+    let before = screen(&app, 80, 24);
+    assert!(before.contains("i runs it"), "{before}");
+    act(&mut app, &[Action::Iso9283]);
+    let stops = app.validate_results.iso_plan.poses * app.validate_results.iso_plan.cycles;
+    assert_eq!(app.iso.measured(), stops, "{:?}", app.status);
+    assert!(app.iso.targets.iter().all(|t| t.failed.is_none()));
+    // Both sides approached, each stop read at its own pose.
+    use prrcal::measure::approach::Approach;
+    for side in [Approach::FromBelow, Approach::FromAbove] {
+        assert!(app.iso.targets.iter().any(|t| t.approach == side), "{side:?}");
+    }
+    for t in &app.iso.targets {
+        let e = t.err.as_ref().expect("measured");
+        assert!(e.dp_um < 50.0, "a stop read far from its pose: {} um", e.dp_um);
+    }
+    let iso = app.results.iso9283.as_ref().expect("the session's ISO 9283 summary");
+    assert_eq!(iso.poses.len(), app.validate_results.iso_plan.poses);
+    assert_eq!(iso.commanded_with, "calibrated");
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("ISO 9283") && s.contains("verdict: "), "{s}");
+    snap("galil_iso9283_80x24", s, d);
+    // The session holds the stops as the controller's encoders read them.
+    act(&mut app, &[Action::Save]);
+    let session = prrcal::session::read_session(&d.join("s.ron")).unwrap();
+    assert_eq!(session.captures.iso9283.len(), stops);
+}

@@ -204,12 +204,13 @@ fn record_move(
     save(app);
 }
 
-/// `i` on step 7: run (or resume) the ISO 9283 test on the simulated stage.
+/// `i` on step 7: run (or resume) the ISO 9283 test on a bench that moves the stage (the
+/// simulated stage, a Galil controller: each stop approached through its pre-position).
 pub fn start_iso(app: &mut App) {
     if app.running.is_some() {
         return app.say(Tone::Warn, "a run is going: wait for it (or p to pause)");
     }
-    if app.bench.is_none() {
+    if !app.bench_runs_iso() {
         return app.say(
             Tone::Info,
             "the ISO 9283 test needs a bench that moves the stage (the simulated stage or a Galil controller); with \

@@ -336,7 +336,8 @@ fn place_iso(app: &mut App, caps: &[IsoCapture]) {
         let target: Pose = c.target.into();
         let q = Joints(c.q_mm);
         let (measured, points) = measured_pose(app, &c.measured, &target);
-        let mut t = MoveTarget::new(target, q);
+        let mut t = MoveTarget::new(target, c.commanded_mm.map_or(q, Joints));
+        t.commanded_with = c.commanded_with.clone();
         t.approach = c.approach;
         t.iso = Some((c.pose.saturating_sub(1) as usize, c.cycle.saturating_sub(1) as usize));
         t.points = points;

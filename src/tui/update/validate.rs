@@ -100,6 +100,9 @@ pub fn prepare_iso(app: &mut App) -> bool {
         }
     }
     let captured: Vec<MoveTarget> = app.iso.targets.iter().filter(|t| t.obs.is_some()).cloned().collect();
+    // Recorded with each stop, as with the validation's moves: a controller's encoders settle a
+    // few counts off the command, so the set cannot be told from the joints read.
+    let set = chosen.set_id();
     let mut targets = Vec::with_capacity(plan.poses * plan.cycles);
     for stop in plan.stops() {
         let key = Some((stop.pose, stop.cycle));
@@ -107,6 +110,7 @@ pub fn prepare_iso(app: &mut App) -> bool {
             let mut t = MoveTarget::new(poses[stop.pose], q[stop.pose]);
             t.approach = stop.approach;
             t.iso = key;
+            t.commanded_with = Some(set.clone());
             t
         });
         targets.push(t);

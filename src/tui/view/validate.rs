@@ -143,14 +143,15 @@ fn iso_line<'a>(app: &App, theme: &Theme) -> Option<Line<'a>> {
     if let Some(w) = app.tracker_cost(plan.poses * plan.cycles) {
         cost = format!("{cost}, and {w}");
     }
-    // `i` works where the keys table offers it: on the simulated stage.
-    let runs = app.bench_kind() == crate::tui::state::BenchKind::Simulated;
+    // `i` works where the keys table offers it: on a bench that moves the stage.
     let text = if app.iso.complete() {
         format!("ISO 9283 {} done: the verdict judges on it.", plan.label())
-    } else if !runs {
+    } else if !app.bench_runs_iso() {
         format!(
-            "{cost} at the bench; the workbench runs it on the simulated stage only (prrcal simulate --iso9283 {} \
-             shows its stops).",
+            "{cost} at the bench; the workbench runs it on a bench that moves the stage (the simulated stage or a \
+             Galil controller, step 1): with this one, measure its stops at the bench (prrcal simulate --iso9283 {} \
+             shows them)."
+            ,
             plan.label()
         )
     } else if app.iso.measured() > 0 {
