@@ -1,11 +1,11 @@
 //! Step 3's results: the assistant derivation (measure::assist) on every point so far, live.
 
-use crate::tui::compute;
-use crate::tui::state::{App, AssistView};
-use prrcal::measure::assist::{AssistInput, AssistOptions, NO_JOINTS, assist};
 use crate::tui::action::Action;
+use crate::tui::compute;
 use crate::tui::keys::key_name;
 use crate::tui::state::BenchKind;
+use crate::tui::state::{App, AssistView};
+use prrcal::measure::assist::{AssistInput, AssistOptions, NO_JOINTS, assist};
 use prrcal::model::{Joints, Pose, home, inverse};
 
 /// Where the stage parks for the assistant points, once: at home, commanded by nominal IK
@@ -58,11 +58,11 @@ pub fn refresh_assist(app: &mut App) {
 fn no_joints_words(app: &App) -> String {
     let enter = key_name(&Action::Confirm);
     match app.bench_kind() {
-        BenchKind::Galil | BenchKind::Simulated => format!(
-            "{NO_JOINTS}: {enter} moves the stage to the assistant pose (home) and reads its joints there"
-        ),
-        BenchKind::Manual | BenchKind::Watched => format!(
-            "{NO_JOINTS}: this bench reads no joints (the simulated stage and a Galil controller do)"
-        ),
+        BenchKind::Galil | BenchKind::Simulated => {
+            format!("{NO_JOINTS}: {enter} moves the stage to the assistant pose (home) and reads its joints there")
+        }
+        BenchKind::Manual | BenchKind::Watched => {
+            format!("{NO_JOINTS}: this bench reads no joints (the simulated stage and a Galil controller do)")
+        }
     }
 }

@@ -62,7 +62,10 @@ pub fn render(frame: &mut Frame, area: Rect, s: &MoveStep, map_word: &str, theme
     }
     // The map takes what the targets' panels leave: their tables and the progress label
     // ("240 measured, 0 skipped of 240") need 38 columns.
-    let map_w = (s.map.as_ref().map_or(0, |m| m.cols as u16 * 2) + 2).max(20).min(area.width / 2).min(area.width.saturating_sub(38));
+    let map_w = (s.map.as_ref().map_or(0, |m| m.cols as u16 * 2) + 2)
+        .max(20)
+        .min(area.width / 2)
+        .min(area.width.saturating_sub(38));
     let [left, right] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(map_w)]).areas(area);
     let current = current_lines(s, theme);
     let inner_w = left.width.saturating_sub(2);

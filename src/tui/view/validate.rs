@@ -150,8 +150,7 @@ fn iso_line<'a>(app: &App, theme: &Theme) -> Option<Line<'a>> {
         format!(
             "{cost} at the bench; the workbench runs it on a bench that moves the stage (the simulated stage or a \
              Galil controller, step 1): with this one, measure its stops at the bench (prrcal simulate --iso9283 {} \
-             shows them)."
-            ,
+             shows them).",
             plan.label()
         )
     } else if app.iso.measured() > 0 {
