@@ -256,8 +256,8 @@ const CLOUD_LEGEND_PX: u32 = 44;
 pub const CLOUD_MARKS: [&str; 4] = [
     "reading approached from below",
     "reading approached from above",
-    "barycentre of the pose, from both sides (AP: its distance from the command)",
     "the command (the origin)",
+    "barycentre of the pose, from both sides (AP: its distance from the command)",
 ];
 
 /// The colours of the readings from below and from above.
@@ -286,7 +286,7 @@ fn cloud_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> Result<(),
             2 => area
                 .draw(&PathElement::new([(c.0 - 6, c.1), (c.0 + 6, c.1)], BLACK.stroke_width(2)))
                 .and_then(|_| area.draw(&PathElement::new([(c.0, c.1 - 6), (c.0, c.1 + 6)], BLACK.stroke_width(2)))),
-            _ => area.draw(&Circle::new(c, 5, BLACK.stroke_width(1))),
+            _ => area.draw(&Circle::new(c, 5, BLACK.stroke_width(2))),
         }
         .map_err(draw_err)?;
         area.draw(&Text::new(*words, (x + 16, y), style.clone())).map_err(draw_err)?;
@@ -296,8 +296,9 @@ fn cloud_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> Result<(),
 }
 
 /// One pose's readings (um about the command) on a square +-`half` um: from below blue, from
-/// above orange, their barycentre a black cross, the command an open circle at the
-/// origin (the figure's legend, [`CLOUD_MARKS`], says so once above the panels).
+/// above orange, the command a black cross at the origin and their barycentre an open circle,
+/// as the workbench's picture marks them (the figure's legend, [`CLOUD_MARKS`], says so once
+/// above the panels).
 fn cloud_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Cloud, half: f64) -> Result<(), FigureError> {
     let ap = c.barycentre_um.0.hypot(c.barycentre_um.1);
     let mut chart = ChartBuilder::on(area)
@@ -324,15 +325,15 @@ fn cloud_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Cloud, hal
         let pts: Vec<(f64, f64)> = c.points_um.iter().filter(|p| p.2 == side).map(|p| (p.0, p.1)).collect();
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled()))).map_err(draw_err)?;
     }
-    let (bx, by) = c.barycentre_um;
+    // The marks of the workbench's picture: `+` the command, `o` the barycentre.
     let s = half * 0.06;
     chart
         .draw_series([
-            PathElement::new(vec![(bx - s, by), (bx + s, by)], BLACK.stroke_width(2)),
-            PathElement::new(vec![(bx, by - s), (bx, by + s)], BLACK.stroke_width(2)),
+            PathElement::new(vec![(-s, 0.0), (s, 0.0)], BLACK.stroke_width(2)),
+            PathElement::new(vec![(0.0, -s), (0.0, s)], BLACK.stroke_width(2)),
         ])
         .map_err(draw_err)?;
-    chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 5, BLACK.stroke_width(1)))).map_err(draw_err)?;
+    chart.draw_series(std::iter::once(Circle::new(c.barycentre_um, 5, BLACK.stroke_width(2)))).map_err(draw_err)?;
     Ok(())
 }
 

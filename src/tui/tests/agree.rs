@@ -214,6 +214,8 @@ fn on_the_galil_bench_the_title_keeps_the_link_and_step_3_names_the_key() {
     let s = screen(&app, 80, 24);
     assert!(title(&s).contains("Galil controller connected"), "{s}");
     snap("galil_resumed_title_80x24", s, d);
+    let wide = screen(&app, 120, 40);
+    assert!(title(&wide).contains("Galil controller connected"), "{wide}");
 }
 
 /// `i` on the Galil bench: the ISO 9283 test runs through the controller as on the simulated
@@ -260,6 +262,9 @@ fn on_the_galil_bench_i_runs_the_iso_9283_test_through_the_controller() {
     let s = screen(&app, 80, 24);
     assert!(s.contains("ISO 9283") && s.contains("verdict: "), "{s}");
     snap("galil_iso9283_80x24", s, d);
+    let wide = screen(&app, 120, 40);
+    assert!(title(&wide).contains("Galil controller connected") && wide.contains(" i ISO 9283 test"), "{wide}");
+    snap("galil_iso9283_120x40", wide, d);
     // The session holds the stops as the controller's encoders read them.
     act(&mut app, &[Action::Save]);
     let session = prrcal::session::read_session(&d.join("s.ron")).unwrap();
