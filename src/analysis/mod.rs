@@ -18,6 +18,7 @@ pub mod provenance;
 pub mod region;
 pub mod report;
 pub mod scenario;
+pub mod shortest;
 pub mod uncertainty;
 pub mod verdict;
 

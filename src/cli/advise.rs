@@ -70,6 +70,8 @@ pub struct AdviseArgs {
     pub out: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t)]
     pub image: ImageFormat,
+    #[command(flatten)]
+    pub shortest: super::shortest::ShortestArgs,
 }
 
 /// Candidate poses keep this distance from the reach limit (mm).
@@ -161,6 +163,9 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
         ("--tolerance-mm", a.tolerance_mm),
     ])?;
     let p = params_arg(&a.params)?;
+    if a.shortest.shortest {
+        return run_shortest(a, p);
+    }
     let plan = chosen_plan(a)?;
     let s = setting(a, p)?;
     let (base, targets) = predict(&s.p, &plan, &s.noise, &s.tol, &s.ws)?;
@@ -187,6 +192,15 @@ pub fn run(a: &AdviseArgs) -> Result<()> {
         write_maps(a, &s, &plan, &base, &method_covs, dir)?;
     }
     Ok(())
+}
+
+/// `--shortest`: the search for the shortest plan, on the stage and tracker of the other figures.
+fn run_shortest(a: &AdviseArgs, p: Params) -> Result<()> {
+    let scenario = Scenario::from_name(&a.scenario)
+        .ok_or_else(|| BadInput(format!("--scenario `{}`; expected fig3, fig4 or fig5", a.scenario)))?;
+    let s = setting(a, p)?;
+    let ctx = super::shortest::Context { scenario, seed: a.seed, tracker_um: a.tracker_um, tolerance: s.tol };
+    super::shortest::run(&a.shortest, &ctx)
 }
 
 /// The plan named by --plan, or one of the operator's own from --radius/--step/--orientations.

@@ -25,6 +25,7 @@ mod plan;
 pub(crate) mod replay;
 mod report;
 mod run;
+mod shortest;
 mod simulate;
 mod simulate_controller;
 #[cfg(feature = "soak")]

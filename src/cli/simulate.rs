@@ -65,6 +65,19 @@ pub struct SimulateArgs {
     /// Grid plan
     #[arg(long, value_enum, default_value_t)]
     pub plan: PlanArg,
+    /// A grid of your own instead of --plan: radius of the circle of targets (mm)
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// ... its lattice step (mm)
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// ... its orientations, absolute (deg), e.g. 60,57,63
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub orientations: Option<Vec<f64>>,
+    /// The validation set: the grid interleaved, every N-th point in x and y kept (1: every
+    /// point, as the workbench measures it; `advise --shortest` names the sparsest that tells)
+    #[arg(long, default_value_t = 1)]
+    pub validation_stride: usize,
     /// Rounds of assistant measurements
     #[arg(long, default_value_t = 4)]
     pub rounds: usize,
@@ -148,9 +161,12 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     if a.rounds == 0 {
         return Err(BadInput("--rounds is 0; expected at least 1".into()).into());
     }
+    if a.validation_stride == 0 {
+        return Err(BadInput("--validation-stride is 0; expected 1 (every point) or more".into()).into());
+    }
     let mut cfg = CampaignConfig::paper(a.scenario.into(), a.seed);
-    cfg.plan = a.plan.grid_plan();
-    cfg.validation = cfg.plan.interleaved();
+    cfg.plan = grid_plan(a)?;
+    cfg.validation = cfg.plan.validation(a.validation_stride);
     cfg.rounds = a.rounds;
     cfg.tracker_sd_um = a.tracker_um;
     cfg.w_axis_mm = a.w_axis_mm;
@@ -218,6 +234,24 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// The grid: --plan, or one of the operator's own from --radius/--step/--orientations.
+fn grid_plan(a: &SimulateArgs) -> Result<GridPlan> {
+    if a.radius.is_none() && a.step.is_none() && a.orientations.is_none() {
+        return Ok(a.plan.grid_plan());
+    }
+    let (r, step) = (a.radius.unwrap_or(10.0), a.step.unwrap_or(2.5));
+    for (flag, v) in [("--radius", r), ("--step", step)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(BadInput(format!("{flag} is {v}; expected a positive distance (mm)")).into());
+        }
+    }
+    let thetas = a.orientations.clone().unwrap_or_else(|| vec![prrcal::model::THETA0_DEG]);
+    if let Some(t) = thetas.iter().find(|t| !t.is_finite()) {
+        return Err(BadInput(format!("--orientations contains {t}; expected degrees")).into());
+    }
+    Ok(GridPlan::new(r, step, &thetas))
 }
 
 /// The parameters a session of this campaign would export (its chosen method, fused by

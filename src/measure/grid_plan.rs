@@ -97,6 +97,17 @@ impl GridPlan {
         p
     }
 
+    /// A sparser validation plan: the interleaved lattice (half a grid step off the grid) with
+    /// every `stride`-th point kept in x and in y, so every target stays half a step from the
+    /// grid's; `stride` 1 is [`GridPlan::interleaved`].
+    pub fn validation(&self, stride: usize) -> GridPlan {
+        let mut p = self.interleaved();
+        for l in &mut p.layers {
+            l.step_mm *= stride.max(1) as f64;
+        }
+        p
+    }
+
     /// Add a layer (an extra radius or orientation).
     pub fn push_layer(&mut self, layer: PlanLayer) {
         self.layers.push(layer);
@@ -257,6 +268,20 @@ mod tests {
         // And a plan beyond the 18 mm reach at theta0 rejects its outer ring as out of reach.
         let r = GridPlan::new(20.0, 2.5, &[60.0]).commands(&Params::nominal());
         assert!(r.rejected.iter().any(|x| x.reason.contains("out of reach")), "{:?}", r.rejected.first());
+    }
+
+    #[test]
+    fn a_strided_validation_keeps_its_targets_half_a_step_off_the_grid() {
+        let plan = GridPlan::paper();
+        assert_eq!(plan.validation(1), plan.interleaved());
+        let (all, sparse) = (plan.interleaved().targets(), plan.validation(2).targets());
+        assert!(sparse.len() < all.len() / 2 && sparse.len() >= 10, "{} of {}", sparse.len(), all.len());
+        for t in &sparse {
+            assert!(
+                all.iter().any(|a| a.minus(t).iter().all(|d| d.abs() < 1e-9)),
+                "{t} not on the interleaved lattice"
+            );
+        }
     }
 
     #[test]
