@@ -504,8 +504,11 @@ mod tests {
     #[test]
     fn the_validation_set_is_the_fewest_poses_the_floor_test_needs() {
         let n = validation_poses_needed();
-        // chi-square(11) 99 %: 24.72 <= 2.25 x 11; chi-square(10) 99 %: 23.21 > 22.5 (tables).
-        assert_eq!(n, 11);
+        let passes = |n: usize| chi2_quantile(0.99, n as f64) <= FLOOR_FACTOR * FLOOR_FACTOR * n as f64;
+        assert!(passes(n) && !passes(n - 1), "{n}");
+        // The tables: chi-square(10) 99 % = 23.21 > 22.5, chi-square(11) 99 % = 24.72 <= 24.75:
+        // 11; Wilson-Hilferty is 0.2 % high at 11 and may ask for one more.
+        assert!((11..=12).contains(&n), "{n}");
         let c = Candidate::sparsest(&GridPlan::paper(), n, IsoPlan::default(), &BenchTime::default());
         assert!(c.validation_targets >= n && c.validation_stride > 1, "{c:?}");
         let denser =
@@ -552,6 +555,24 @@ mod tests {
             assert!(!assess(&cheaper.candidate, &target, &s).meets);
         }
         assert_eq!(chosen.candidate.iso.cycles, 10);
+    }
+
+    #[test]
+    fn the_chosen_plans_truth_lies_under_its_stated_bound_in_most_campaigns() {
+        let family = Family { radii_mm: vec![10.0], steps_mm: vec![2.5, 5.0], offsets_deg: vec![vec![0.0]] };
+        let target = Target { region: Region::disc(15.0), um: 2.5, arcsec: Some(16.0) };
+        let s = Setting::default();
+        let found = search(&target, &family, &s).unwrap();
+        let chosen = found.chosen().expect("the paper's grid reaches 2.5 um over r15");
+        let t = truth_check(&chosen.candidate.grid, &target, &s, 20, 7);
+        assert!(t.failed.is_empty(), "{:?}", t.failed);
+        assert_eq!(t.rows.len(), 20);
+        // A 95 % bound: 16 or more of 20 under it unless the coverage is below about 90 %
+        // (binomial; at 95 % fewer than 16 has probability 0.3 %).
+        let (um, arcsec) = t.covered();
+        assert!(um >= 16 && arcsec >= 16, "{um}/20 in position, {arcsec}/20 in orientation: {:?}", t.rows);
+        // Different campaigns: not one truth twenty times.
+        assert!(t.rows.windows(2).any(|w| w[0].rms_um != w[1].rms_um));
     }
 
     #[test]
