@@ -482,4 +482,85 @@ mod advise {
             .code(2)
             .stderr(predicate::str::contains("--step"));
     }
+    /// The first number after `key` on `line`.
+    fn after(line: &str, key: &str) -> f64 {
+        let rest = line.split(key).nth(1).unwrap_or_else(|| panic!("no `{key}` in {line}"));
+        rest.trim_start().split(|c: char| !(c.is_ascii_digit() || c == '.')).next().unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn advise_shortest_finds_a_shorter_plan_that_meets_the_target_and_runs_to_accept() {
+        let (target_um, target_arcsec) = (2.25, 15.0);
+        let text = stdout(prrcal().args([
+            "advise",
+            "--shortest",
+            "--target-um",
+            &target_um.to_string(),
+            "--target-arcsec",
+            &target_arcsec.to_string(),
+            "--region",
+            "r15",
+            "--truth-campaigns",
+            "3",
+        ]));
+        let line = |start: &str| {
+            text.lines().find(|l| l.trim_start().starts_with(start)).unwrap_or_else(|| panic!("{start}: {text}"))
+        };
+        let block = |start: &str| -> Vec<&str> { text.lines().skip_while(|l| !l.starts_with(start)).take(5).collect() };
+        let (chosen, default) = (block("chosen:"), block("default:"));
+        let moves = |b: &[&str]| after(b[0], ":") as usize;
+        assert!(2 * moves(&chosen) <= moves(&default), "{text}");
+        // Its predicted after meets the target with its 95 % bound; the default's line is the
+        // default's, and every cheaper plan listed misses.
+        let pred = chosen.iter().find(|l| l.contains("predicted after")).unwrap();
+        // (printed to 0.01 um and 0.1 arcsec)
+        assert!(after(pred, "arcsec (95 % upper bound") <= target_arcsec + 0.05, "{pred}");
+        assert!(after(pred, "um (95 % upper bound") <= target_um + 0.005, "{pred}");
+        assert!(!pred.contains("misses"), "{pred}");
+        let misses = text.lines().skip_while(|l| !l.starts_with("the cheaper plans miss")).skip(1).take(4);
+        for l in misses.filter(|l| !l.contains("no prediction")) {
+            let (um, arcsec) = (after(l, "upper bound"), after(l, "um,"));
+            assert!(um > target_um || arcsec > target_arcsec, "{l}");
+        }
+        // The ISO test sees below one reading's floor, from both sides (an even count of cycles).
+        let iso = line("ISO 9283 ");
+        let (share, floor) = (after(iso, ") ="), after(iso, "tracker floor ("));
+        assert!(share < floor, "{iso}");
+        let cycles = after(chosen[3], "x") as usize;
+        assert!(cycles % 2 == 0 && cycles >= 2, "{}", chosen[3]);
+        // The validation set holds as many poses as the floor test needs.
+        let needed = after(line("validation: at least"), "at least") as usize;
+        assert!(after(chosen[2], "(") as usize >= needed, "{}", chosen[2]);
+        assert!(line("truth on 3 simulated campaigns").contains("r15"), "{text}");
+        // The plan runs as said, to a verdict that accepts on the ISO test from both sides.
+        let run = line("run it:").split("prrcal ").nth(1).unwrap().replace(" N ", " 1 ");
+        let dir = tempfile::tempdir().unwrap();
+        let args: Vec<String> = run
+            .split_whitespace()
+            .map(|a| if a == "S.ron" { dir.path().join("s.ron").display().to_string() } else { a.to_string() })
+            .collect();
+        let out = stdout(prrcal().args(&args));
+        let verdict = out.lines().find(|l| l.starts_with("verdict:")).unwrap_or_else(|| panic!("{out}"));
+        assert!(verdict.starts_with("verdict: accept"), "{verdict}");
+    }
+
+    #[test]
+    fn advise_shortest_refuses_what_it_cannot_search() {
+        prrcal().args(["advise", "--shortest"]).assert().code(2).stderr(predicate::str::contains("--target-um"));
+        prrcal()
+            .args(["advise", "--shortest", "--target-um", "1.5", "--region", "x15"])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("--region `x15`"));
+        prrcal()
+            .args(["advise", "--shortest", "--target-um=-1"])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("-1 um"));
+        prrcal()
+            .args(["simulate", "--scenario", "fig4", "--seed", "1", "--validation-stride", "0", "--out", "x"])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("--validation-stride"));
+    }
 }
