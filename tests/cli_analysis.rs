@@ -527,7 +527,7 @@ mod advise {
         let (share, floor) = (after(iso, ") ="), after(iso, "tracker floor ("));
         assert!(share < floor, "{iso}");
         let cycles = after(chosen[3], "x") as usize;
-        assert!(cycles % 2 == 0 && cycles >= 2, "{}", chosen[3]);
+        assert!(cycles.is_multiple_of(2) && cycles >= 2, "{}", chosen[3]);
         // The validation set holds as many poses as the floor test needs.
         let needed = after(line("validation: at least"), "at least") as usize;
         assert!(after(chosen[2], "(") as usize >= needed, "{}", chosen[2]);
