@@ -348,8 +348,12 @@ pub fn assess(candidate: &Candidate, target: &Target, s: &Setting) -> Assessed {
     Assessed { candidate: candidate.clone(), predicted, meets }
 }
 
-/// The outcome of a search: every plan of the family in order of bench time (ties: fewer
-/// moves, then the family's order), and the first that meets the target.
+/// Plans assessed together (in parallel) before the search looks for one meeting the target.
+pub const SEARCH_BATCH: usize = 16;
+
+/// The outcome of a search: the plans of the family assessed, in order of bench time (ties:
+/// fewer moves, then the family's order): every one up to the first that meets the target
+/// and the rest of its batch (all of them when none does).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Search {
     pub target: Target,
@@ -381,7 +385,16 @@ pub fn search(target: &Target, family: &Family, s: &Setting) -> Result<Search, S
     }
     // Stable: equal times keep the family's order.
     candidates.sort_by(|a, b| a.seconds.total_cmp(&b.seconds).then(a.moves.cmp(&b.moves)));
-    let assessed: Vec<Assessed> = candidates.par_iter().map(|c| assess(c, target, s)).collect();
+    // In order of bench time, a batch at a time, stopping after the batch that holds the
+    // first plan meeting the target: no longer plan can be the shortest. The batch is a fixed
+    // size (not the thread count), so the plans assessed are the same on any machine.
+    let mut assessed: Vec<Assessed> = Vec::with_capacity(candidates.len());
+    for batch in candidates.chunks(SEARCH_BATCH) {
+        assessed.extend(batch.par_iter().map(|c| assess(c, target, s)).collect::<Vec<_>>());
+        if assessed.iter().any(|a| a.meets) {
+            break;
+        }
+    }
     let chosen = assessed.iter().position(|a| a.meets);
     Ok(Search { target: target.clone(), assessed, chosen })
 }

@@ -19,7 +19,7 @@ pub struct PerfArgs {
     pub quick: bool,
     #[arg(long, value_enum, default_value_t)]
     pub format: PerfFormat,
-    /// Run only these groups (comma-separated): ik, fk, error_map, identify, montecarlo, replay, frame
+    /// Run only these groups (comma-separated): ik, fk, error_map, identify, montecarlo, shortest, replay, frame
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
 }

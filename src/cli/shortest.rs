@@ -78,10 +78,11 @@ pub fn run(a: &ShortestArgs, ctx: &Context) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     println!("shortest plan: {}", target.words());
     println!(
-        "searched {} plans (radii {:?} mm, steps {:?} mm, orientation offsets {:?} deg; validation the grid \
+        "searched {} of {} plans in order of bench time (radii {:?} mm, steps {:?} mm, orientation offsets {:?} deg; validation the grid \
          interleaved, as sparse as keeps {} poses) in {wall:.2} s, each identified ({}) on a simulated {} stage (seed {}, default imperfections, \
          tracker {} um)",
         found.assessed.len(),
+        family.plans().len(),
         family.radii_mm,
         family.steps_mm,
         family.offsets_deg,

@@ -305,6 +305,33 @@ pub fn monte_carlo(effort: Effort, method: Method, how: McIdentify) -> PerfResul
     }
 }
 
+/// Case 8: `advise --shortest`'s search, in process: every plan of the default family
+/// simulated and identified once, for the default plan's own bound over r15 +- 3 deg.
+pub fn shortest(effort: Effort) -> PerfResult {
+    use prrcal::analysis::shortest::{Family, Setting, Target, search};
+    let target = Target { region: prrcal::identify::Region::disc(15.0), um: 2.25, arcsec: Some(15.0) };
+    let (family, setting) = (Family::default(), Setting::default());
+    let plans = family.plans().len();
+    let (times, checksum) = time_runs(effort.warmup.min(1), effort.repeats.min(5), || {
+        let found = search(&target, &family, &setting).expect("the default family searches");
+        found.assessed.iter().filter_map(|a| a.predicted.as_ref()).map(|p| p.rms_upper95_um).sum::<f64>()
+            + found.chosen.unwrap_or(0) as f64
+    });
+    PerfResult {
+        name: "shortest_search",
+        what: format!(
+            "advise --shortest, 2.25 um / 15 arcsec over r15: of {plans} plans, in order of bench time, each simulated and \
+             identified (fused) up to the first that meets it"
+        ),
+        items: plans,
+        times_s: times,
+        reference_s: None,
+        target_speedup: None,
+        budget_s: None,
+        checksum,
+    }
+}
+
 /// The largest session file in `sessions/` (of the current folder, else of this source tree).
 pub fn largest_session() -> Option<PathBuf> {
     let dirs = [PathBuf::from("sessions"), Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions")];
@@ -405,7 +432,7 @@ const FRAME_NAMES: [&str; 8] = [
 ];
 
 /// The groups of cases, by the name prefix `--only` selects them with.
-pub const GROUPS: [&str; 7] = ["ik", "fk", "error_map", "identify", "montecarlo", "replay", "frame"];
+pub const GROUPS: [&str; 8] = ["ik", "fk", "error_map", "identify", "montecarlo", "shortest", "replay", "frame"];
 
 /// The cases of the selected groups (all when `only` is empty), in the order of [`GROUPS`].
 pub fn all(effort: Effort, only: &[String]) -> Vec<PerfResult> {
@@ -428,6 +455,9 @@ pub fn all(effort: Effort, only: &[String]) -> Vec<PerfResult> {
             out.push(monte_carlo(effort, Method::Nonlinear, how));
             out.push(monte_carlo(effort, Method::Fused, how));
         }
+    }
+    if want("shortest") {
+        out.push(shortest(effort));
     }
     if want("replay") {
         out.extend(replay(effort));
