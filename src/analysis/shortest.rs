@@ -122,7 +122,12 @@ impl BenchTime {
 
     /// Seconds for `stops` stops of two moves each (a pre-position and the target).
     pub fn seconds(&self, stops: usize) -> f64 {
-        stops as f64 * (2.0 * self.seconds_per_move + self.tracker_seconds_per_stop)
+        self.seconds_with_readings(stops, 1)
+    }
+
+    /// The same with `readings` tracker readings a stop: each costs the tracker's time again.
+    pub fn seconds_with_readings(&self, stops: usize, readings: usize) -> f64 {
+        stops as f64 * (2.0 * self.seconds_per_move + readings.max(1) as f64 * self.tracker_seconds_per_stop)
     }
 }
 
@@ -210,7 +215,8 @@ impl Candidate {
         let nominal = Params::nominal();
         let grid_targets = grid.commands(&nominal).accepted.len();
         let validation_targets = grid.validation(stride).commands(&nominal).accepted.len();
-        let stops = grid_targets + validation_targets + iso.poses * iso.cycles;
+        let iso_stops = iso.poses * iso.cycles;
+        let stops = grid_targets + validation_targets + iso_stops;
         Candidate {
             grid: grid.clone(),
             validation_stride: stride.max(1),
@@ -218,7 +224,8 @@ impl Candidate {
             validation_targets,
             iso,
             moves: 2 * stops,
-            seconds: bench.seconds(stops),
+            seconds: bench.seconds(grid_targets + validation_targets)
+                + bench.seconds_with_readings(iso_stops, iso.readings),
         }
     }
 
@@ -536,6 +543,12 @@ mod tests {
         assert_eq!(c.seconds, 5.0 * c.moves as f64);
         let e = BenchTime { seconds_per_move: 5.0, tracker_seconds_per_stop: 3.0 };
         assert_eq!(e.seconds(10), 130.0);
+        // Four readings a stop cost the tracker four times: fewer cycles are not free.
+        let four = IsoPlan { poses: 5, cycles: 4, readings: 4 };
+        let c4 = Candidate::new(&GridPlan::paper(), 1, four, &e);
+        let c1 = Candidate::new(&GridPlan::paper(), 1, IsoPlan { readings: 1, ..four }, &e);
+        assert_eq!(c4.moves, c1.moves);
+        assert_eq!(c4.seconds - c1.seconds, 20.0 * 3.0 * 3.0);
     }
 
     #[test]

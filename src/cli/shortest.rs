@@ -37,7 +37,8 @@ pub struct ShortestArgs {
     /// The tracker's seconds a stop beyond the move (emScon: 4 points x go, find, measure)
     #[arg(long, default_value_t = 0.0)]
     pub tracker_seconds_per_stop: f64,
-    /// Tracker readings a stop of the ISO 9283 test (more readings, fewer cycles)
+    /// Tracker readings a stop of the ISO 9283 test (more readings, fewer cycles; each reading
+    /// costs --tracker-seconds-per-stop again)
     #[arg(long, default_value_t = 1)]
     pub iso_readings: usize,
     /// Simulated campaigns to calibrate with the chosen plan and the default one, judged
@@ -173,7 +174,7 @@ fn print_plan(what: &str, a: &Assessed, bench: &BenchTime) {
         c.iso.label(),
         c.iso.poses * c.iso.cycles,
         c.iso.moves(),
-        duration_words(bench.seconds(c.iso.poses * c.iso.cycles))
+        duration_words(bench.seconds_with_readings(c.iso.poses * c.iso.cycles, c.iso.readings))
     );
     match &a.predicted {
         Some(p) => println!(
