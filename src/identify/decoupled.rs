@@ -19,7 +19,7 @@ use super::covariance::gauge_with_covariance;
 use super::error::IdentifyError;
 use super::exact::residual_report;
 use super::identifiability;
-use super::identification::{ChainSolve, DecoupledReport, Identification, SolverReport};
+use super::identification::{ChainSolve, DecoupledReport, Identification, SolverReport, SolverStop};
 use super::input::IdentifyInput;
 use super::method::Method;
 use super::observations::{Usable, grid_model, plan_model, reached_prepared};
@@ -165,7 +165,7 @@ struct Fit {
     step: LinearStep,
     iterations: usize,
     converged: bool,
-    stop: String,
+    stop: SolverStop,
 }
 
 fn fit(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Fit, IdentifyError> {
@@ -175,8 +175,7 @@ fn fit(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Fit, Ident
     let max = if iterate { MAX_ITERATIONS } else { 1 };
     let mut last = None;
     let mut converged = !iterate;
-    let mut stop =
-        if iterate { format!("iteration limit ({MAX_ITERATIONS}) reached") } else { "one linear solve".into() };
+    let mut stop = if iterate { SolverStop::IterationLimit(MAX_ITERATIONS) } else { SolverStop::OneLinearSolve };
     let mut iterations = 0;
     let mut ranks = None;
     for _ in 0..max {
@@ -196,7 +195,7 @@ fn fit(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Fit, Ident
             let kn = Prepared::new(&next);
             obs.obs.iter().any(|o| reached_prepared(&kn, o).is_err())
         } {
-            stop = "a step left the reach of the poses; stopped at the previous estimate".into();
+            stop = SolverStop::LeftReach;
             converged = false;
             last = Some((at, step, at));
             break;
@@ -206,7 +205,7 @@ fn fit(input: &IdentifyInput, obs: &Usable, solves: Solves) -> Result<Fit, Ident
         last = Some((at, step, p));
         if iterate && small {
             converged = true;
-            stop = format!("step below 1e-10 mm after {iterations} iterations");
+            stop = SolverStop::StepBelowTolerance(iterations);
             break;
         }
     }

@@ -255,7 +255,11 @@ pub fn run(input: &IdentifyInput, obs: &Usable, method: Method) -> Result<Identi
         residuals,
         identifiability: ident,
         predicted,
-        solver: SolverReport { iterations: out.iterations, converged: out.converged(), stop: out.stop.to_string() },
+        solver: SolverReport {
+            iterations: out.iterations,
+            converged: out.converged(),
+            stop: super::identification::SolverStop::Lm(out.stop),
+        },
         decoupled: None,
         skipped: Vec::new(),
         notes,

@@ -46,7 +46,33 @@ pub struct SolverReport {
     pub iterations: usize,
     pub converged: bool,
     /// What stopped it.
-    pub stop: String,
+    pub stop: SolverStop,
+}
+
+/// What stopped a solver: Levenberg-Marquardt's own reason, or the Eq. 14 iteration's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SolverStop {
+    Lm(super::lm::LmStop),
+    /// The paper's decoupled method: one linear solve, no iteration.
+    OneLinearSolve,
+    /// decoupled-iterated: the step fell below 1e-10 mm after this many solves.
+    StepBelowTolerance(usize),
+    /// decoupled-iterated: this many solves without the step falling below 1e-10 mm.
+    IterationLimit(usize),
+    /// decoupled-iterated: a step left the reach of the poses.
+    LeftReach,
+}
+
+impl std::fmt::Display for SolverStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SolverStop::Lm(s) => write!(f, "{s}"),
+            SolverStop::OneLinearSolve => write!(f, "one linear solve"),
+            SolverStop::StepBelowTolerance(n) => write!(f, "step below 1e-10 mm after {n} iterations"),
+            SolverStop::IterationLimit(n) => write!(f, "iteration limit ({n}) reached"),
+            SolverStop::LeftReach => write!(f, "a step left the reach of the poses; stopped at the previous estimate"),
+        }
+    }
 }
 
 /// The result of one identification.

@@ -43,7 +43,7 @@ pub use error::IdentifyError;
 pub use exact::marginal_sigma;
 pub use identifiability::{Direction, DirectionKind, Identifiability, Implausible};
 pub use identification::{
-    ChainSolve, DecoupledReport, HeldParam, Identification, PlatformAxis, Residuals, SolverReport,
+    ChainSolve, DecoupledReport, HeldParam, Identification, PlatformAxis, Residuals, SolverReport, SolverStop,
 };
 pub use in_use::{InUse, predict_in_use, predict_in_use_with};
 pub use input::{IdentifyInput, MIN_POSES, PoseSigma, tolerance};

@@ -296,12 +296,7 @@ fn derive_identification(
     if obs.grid.is_empty() {
         // Captured, but none can be used: say why (the first move's reason; each is a
         // `left out` note), not that there are none.
-        let why = obs
-            .skipped
-            .iter()
-            .find(|w| w.starts_with("captures.grid["))
-            .and_then(|w| w.split_once("): "))
-            .map_or("", |(_, why)| why);
+        let why = obs.skipped.iter().find(|w| w.list == "grid").map_or("", |w| w.why.as_str());
         results.notes.push(format!(
             "identification: none of the {} grid moves captured can be used: {why} (each is named in a `left out` note)",
             s.captures.grid.len()

@@ -53,7 +53,23 @@ pub struct Observations {
     pub iso_plan: Option<(usize, usize)>,
     /// Captures whose pose cannot be had (too few platform points, no template), each
     /// naming the capture and why. They stay in the session; the derivations go without them.
-    pub skipped: Vec<String>,
+    pub skipped: Vec<SkippedCapture>,
+}
+
+/// A capture the derivations go without: which list, where in it, its sequence number, why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SkippedCapture {
+    /// "grid", "validation" or "iso9283".
+    pub list: &'static str,
+    pub index: usize,
+    pub seq: u64,
+    pub why: String,
+}
+
+impl std::fmt::Display for SkippedCapture {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "captures.{}[{}] (seq {}): {}", self.list, self.index, self.seq, self.why)
+    }
 }
 
 /// Build the observations from a session's live captures.
@@ -90,7 +106,7 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
         }
     };
     let stage = Prepared::new(&nominal);
-    let poses = |list: &str, caps: &[PoseCapture], skipped: &mut Vec<String>| -> Vec<GridObservation> {
+    let poses = |list: &'static str, caps: &[PoseCapture], skipped: &mut Vec<SkippedCapture>| -> Vec<GridObservation> {
         let mut out = Vec::with_capacity(caps.len());
         for (i, m) in caps.iter().enumerate() {
             let target: Pose = m.target.into();
@@ -110,7 +126,7 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
             });
             match usable {
                 Ok(o) => out.push(o),
-                Err(why) => skipped.push(format!("captures.{list}[{i}] (seq {}): {why}", m.seq)),
+                Err(why) => skipped.push(SkippedCapture { list, index: i, seq: m.seq, why: why.to_string() }),
             }
         }
         out
@@ -121,7 +137,8 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
     for (i, m) in c.iso9283.iter().enumerate() {
         let target: Pose = m.target.into();
         if m.pose == 0 || m.cycle == 0 {
-            skipped.push(format!("captures.iso9283[{i}] (seq {}): pose and cycle are 1-based; found 0", m.seq));
+            let why = "pose and cycle are 1-based; found 0".to_string();
+            skipped.push(SkippedCapture { list: "iso9283", index: i, seq: m.seq, why });
             continue;
         }
         match fit(&m.measured, &target) {
@@ -131,7 +148,7 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
                 obs: GridObservation { target, q: Joints(m.q_mm), measured },
                 tracker_readings: readings_per_point(&m.measured),
             }),
-            Err(why) => skipped.push(format!("captures.iso9283[{i}] (seq {}): {why}", m.seq)),
+            Err(why) => skipped.push(SkippedCapture { list: "iso9283", index: i, seq: m.seq, why: why.to_string() }),
         }
     }
     let iso_plan = (!c.iso9283.is_empty()).then(|| {
@@ -330,11 +347,13 @@ mod tests {
         let obs = observations(&s).unwrap();
         assert_eq!(obs.grid.len(), c.grid.len() - 1);
         assert_eq!(obs.skipped.len(), 1);
-        assert!(obs.skipped[0].starts_with("captures.grid[5] (seq ") && obs.skipped[0].contains("at least two"));
+        let first = obs.skipped[0].to_string();
+        assert!(first.starts_with("captures.grid[5] (seq ") && first.contains("at least two"), "{first}");
+        assert_eq!((obs.skipped[0].list, obs.skipped[0].index), ("grid", 5));
         s.captures.assist_points.retain(|a| a.point.label != "C2");
         let obs = observations(&s).unwrap();
         assert!(obs.grid.is_empty() && obs.skipped.len() == c.grid.len(), "{:?}", obs.skipped);
-        assert!(obs.skipped[0].contains("P, C1 and C2"), "{}", obs.skipped[0]);
+        assert!(obs.skipped[0].why.contains("P, C1 and C2"), "{}", obs.skipped[0]);
     }
 
     #[test]
@@ -345,8 +364,8 @@ mod tests {
         let obs = observations(&s).unwrap();
         assert_eq!(obs.grid.len(), c.grid.len() - 1);
         assert!(
-            obs.skipped[0].starts_with("captures.grid[0] (seq ")
-                && obs.skipped[0].contains("out of the nominal stage's reach"),
+            obs.skipped[0].to_string().starts_with("captures.grid[0] (seq ")
+                && obs.skipped[0].why.contains("out of the nominal stage's reach"),
             "{:?}",
             obs.skipped
         );

@@ -407,7 +407,7 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         condition: ident.condition,
         singular_values: ident.singular_values.clone(),
         weak: ident.directions.iter().map(|d| d.text.clone()).collect(),
-        absurd: ident.implausible.iter().map(|d| d.text.clone()).collect(),
+        implausible: ident.implausible.iter().map(|d| d.text.clone()).collect(),
         preview,
         chi2_per_dof: id.residuals.chi2_per_dof,
         residual_rms_um: id.residuals.after_stats.dp.rms,

@@ -248,9 +248,11 @@ impl Form {
         }
     }
 
-    /// The field labelled `label`.
+    /// The field labelled `label`; a label the form does not have is an empty text field
+    /// (no value, no choice), never another field's.
     pub fn get(&self, label: &str) -> &Field {
-        self.fields.iter().find(|f| f.label == label).unwrap_or(&self.fields[0])
+        static UNKNOWN: Field = Field { label: "", kind: FieldKind::Text, text: String::new(), hidden: true };
+        self.fields.iter().find(|f| f.label == label).unwrap_or(&UNKNOWN)
     }
 
     /// Choose `value` in the choice field `label` (nothing when it is not one of its options).
@@ -275,6 +277,14 @@ impl Form {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unknown_label_is_no_field_not_the_first() {
+        let f = Form::new(vec![Field::number("radius", 10.0, "mm", 0.5, 18.0), Field::text("operator", "ann")]);
+        assert_eq!(f.get("operator").text, "ann");
+        let none = f.get("radious");
+        assert_eq!((none.text.as_str(), none.value(), none.choice_index()), ("", None, 0));
+    }
 
     #[test]
     fn numbers_are_validated_inline_and_kept_on_error() {

@@ -173,8 +173,8 @@ pub struct IdentifyView {
     pub singular_values: Vec<f64>,
     /// Weak or unobservable directions in words.
     pub weak: Vec<String>,
-    /// Physically absurd values, named.
-    pub absurd: Vec<String>,
+    /// Implausible identified values (identifiability's check), named.
+    pub implausible: Vec<String>,
     pub preview: Vec<AnglePreview>,
     /// Weighted residual sum of squares per degree of freedom (about 1 at the noise floor).
     pub chi2_per_dof: f64,
@@ -204,7 +204,7 @@ impl IdentifyView {
 
     /// Why the step says "check", each reason in full.
     pub fn check_reasons(&self) -> Vec<String> {
-        let mut out: Vec<String> = self.absurd.iter().map(|a| format!("implausible: {a}")).collect();
+        let mut out: Vec<String> = self.implausible.iter().map(|a| format!("implausible: {a}")).collect();
         for p in self.preview.iter().filter(|p| p.agree == Some(false)) {
             let (d, s1, s2) = (p.diff_deg.unwrap_or(f64::NAN), p.identified_sigma_deg, p.assist_sigma_deg);
             let comb = s1.zip(s2).map(|(a, b)| a.hypot(b));
