@@ -17,11 +17,8 @@
 //! scatter's; its 95 % percentile comes from seeded draws of z, as the grid-time bound's does.
 
 use super::covariance::ParamCovariance;
-use super::uncertainty::{
-    MAX_DRAWS, PredictedError, Region, UPPER_CONFIDENCE, UPPER_DRAWS, region_jacobians, sqrt_psd,
-};
+use super::uncertainty::{PredictedError, Region, predict_shifted, region_jacobians};
 use crate::model::{N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params};
-use crate::rng::{normal, seeded};
 use nalgebra::SMatrix;
 
 /// What use adds to a calibration's own error, per joint and per linkage.
@@ -59,100 +56,28 @@ impl InUse {
     }
 }
 
-/// The seeded standard-normal draws of the in-use bound's percentile, drawn once.
-fn normal_draws() -> &'static [ParamVector] {
-    static DRAWS: std::sync::OnceLock<Vec<ParamVector>> = std::sync::OnceLock::new();
-    DRAWS.get_or_init(|| {
-        let mut rng = seeded(0x1a05_e95e);
-        (0..UPPER_DRAWS).map(|_| ParamVector::from_fn(|_, _| normal(&mut rng))).collect()
-    })
-}
-
 /// Predict the error over `region` of a stage calibrated at `p` with covariance `cov`, in
 /// the use `u`.
 pub fn predict_in_use(p: &Params, cov: &ParamCovariance, region: &Region, u: &InUse) -> PredictedError {
     predict_in_use_with(&region_jacobians(p, region), cov, &region.name, u)
 }
 
-/// Same, with the region's Jacobians already computed. The RMS figures hold the scatter's
-/// mean square; the maxima are of the calibration error and the shift (a move's own scatter
-/// has no maximum worth stating).
+/// Same, with the region's Jacobians already computed.
 pub fn predict_in_use_with(
     js: &[SMatrix<f64, 3, N_PARAMS>],
     cov: &ParamCovariance,
     name: &str,
     u: &InUse,
 ) -> PredictedError {
-    let n = js.len().max(1) as f64;
-    let delta = u.shift();
-    let var = u.joint_sd_mm * u.joint_sd_mm;
-    let (mut m_xy, mut m_t) = (ParamCovariance::zeros(), ParamCovariance::zeros());
-    let (mut tr_xy, mut tr_t, mut scatter_xy, mut scatter_t) = (0.0, 0.0, 0.0, 0.0);
-    for j in js {
-        let c = j * cov * j.transpose();
-        tr_xy += c[(0, 0)] + c[(1, 1)];
-        tr_t += c[(2, 2)];
-        let (jx, jy, jt) = (j.row(0), j.row(1), j.row(2));
-        m_xy += (jx.transpose() * jx + jy.transpose() * jy) / n;
-        m_t += jt.transpose() * jt / n;
-        for i in 0..N_CHAINS {
-            let col = i * PER_CHAIN + ParamKind::D0.offset();
-            scatter_xy += var * (j[(0, col)].powi(2) + j[(1, col)].powi(2));
-            scatter_t += var * j[(2, col)].powi(2);
-        }
-    }
-    let (scatter_xy, scatter_t) = (scatter_xy / n, scatter_t / n);
-    let l = sqrt_psd(cov);
-    // Expected RMS and maxima from the grid-time prediction's draws, shifted.
-    let mut rng = seeded(0x005e_ed0f_e770);
-    let (mut max_sum, mut rms_sum, mut theta_max_sum) = (0.0, 0.0, 0.0);
-    for _ in 0..MAX_DRAWS {
-        let e = l * ParamVector::from_fn(|_, _| normal(&mut rng)) + delta;
-        let (mut worst, mut s2, mut worst_theta) = (0.0f64, 0.0, 0.0f64);
-        for j in js {
-            let d = j * e;
-            let dp2 = d[0] * d[0] + d[1] * d[1];
-            worst = worst.max(dp2);
-            s2 += dp2;
-            worst_theta = worst_theta.max(d[2].abs());
-        }
-        max_sum += worst.sqrt();
-        rms_sum += (s2 / n + scatter_xy).sqrt();
-        theta_max_sum += worst_theta;
-    }
-    let ms_xy = tr_xy / n + (delta.transpose() * m_xy * delta)[(0, 0)] + scatter_xy;
-    let ms_t = tr_t / n + (delta.transpose() * m_t * delta)[(0, 0)] + scatter_t;
-    PredictedError {
-        region: name.to_string(),
-        rms_um: rms_sum / MAX_DRAWS as f64 * 1e3,
-        rms_of_mean_square_um: ms_xy.max(0.0).sqrt() * 1e3,
-        max_um: max_sum / MAX_DRAWS as f64 * 1e3,
-        theta_rms_arcsec: ms_t.max(0.0).sqrt().to_degrees() * 3600.0,
-        theta_max_arcsec: (theta_max_sum / MAX_DRAWS as f64).to_degrees() * 3600.0,
-        poses: js.len(),
-        rms_upper95_um: shifted_upper(&l, &m_xy, &delta, scatter_xy) * 1e3,
-        theta_rms_upper95_arcsec: shifted_upper(&l, &m_t, &delta, scatter_t).to_degrees() * 3600.0,
-    }
-}
-
-/// The 95 % upper bound on sqrt((L z + delta)^T M (L z + delta) + scatter).
-fn shifted_upper(l: &ParamCovariance, m: &ParamCovariance, delta: &ParamVector, scatter: f64) -> f64 {
-    let mut s: Vec<f64> = normal_draws()
-        .iter()
-        .map(|z| {
-            let y = l * z + delta;
-            (y.transpose() * m * y)[(0, 0)] + scatter
-        })
-        .collect();
-    s.sort_by(f64::total_cmp);
-    s[((UPPER_CONFIDENCE * UPPER_DRAWS as f64) as usize).min(UPPER_DRAWS - 1)].max(0.0).sqrt()
+    predict_shifted(js, cov, name, &u.shift(), u.joint_sd_mm * u.joint_sd_mm)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::uncertainty::predict;
+    use crate::identify::uncertainty::{predict, sqrt_psd};
     use crate::model::{forward, inverse};
+    use crate::rng::{normal, seeded};
 
     fn region() -> Region {
         Region { step_mm: 2.5, ..Region::disc_at_theta0(10.0) }
@@ -163,16 +88,25 @@ mod tests {
     }
 
     #[test]
-    fn nothing_added_is_the_grid_time_prediction() {
+    fn the_two_ways_to_the_bound_agree() {
+        // Without a shift the bound is the chi-square percentile of the weighted sum (from the
+        // eigenvalues); with a shift of a picometre it comes from draws of the 21 normals
+        // themselves: two computations of nearly the same percentile.
         let p = Params::nominal();
-        let (a, b) = (predict(&p, &cov(), &region()), predict_in_use(&p, &cov(), &region(), &InUse::none()));
-        assert_eq!(a.rms_um, b.rms_um);
-        assert_eq!(a.max_um, b.max_um);
-        assert!((a.rms_of_mean_square_um / b.rms_of_mean_square_um - 1.0).abs() < 1e-12);
-        assert!((a.theta_rms_arcsec / b.theta_rms_arcsec - 1.0).abs() < 1e-12);
-        // The two bounds come from different draws of the same distribution.
-        assert!((a.rms_upper95_um / b.rms_upper95_um - 1.0).abs() < 0.05);
-        assert!((a.theta_rms_upper95_arcsec / b.theta_rms_upper95_arcsec - 1.0).abs() < 0.05);
+        let (a, b) = (
+            predict(&p, &cov(), &region()),
+            predict_in_use(&p, &cov(), &region(), &InUse { joint_shift_mm: 1e-9, ..InUse::none() }),
+        );
+        assert!(
+            (a.rms_upper95_um / b.rms_upper95_um - 1.0).abs() < 0.03,
+            "{} vs {}",
+            a.rms_upper95_um,
+            b.rms_upper95_um
+        );
+        assert!((a.theta_rms_upper95_arcsec / b.theta_rms_upper95_arcsec - 1.0).abs() < 0.03);
+        assert!(
+            (a.rms_um / b.rms_um - 1.0).abs() < 1e-6 && (a.theta_rms_arcsec / b.theta_rms_arcsec - 1.0).abs() < 1e-6
+        );
     }
 
     #[test]

@@ -15,7 +15,7 @@
 
 use super::covariance::ParamCovariance;
 use super::prior::AssistPrior;
-use crate::model::{N_PARAMS, ParamVector, Params, Pose, PoseModel, THETA0_DEG};
+use crate::model::{N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, PoseModel, THETA0_DEG};
 use crate::rng::{normal, seeded};
 use nalgebra::{DMatrix, SMatrix};
 
@@ -120,11 +120,35 @@ fn weighted_chi2_quantile(w: &[f64], q: f64) -> f64 {
     s[((q * UPPER_DRAWS as f64) as usize).min(UPPER_DRAWS - 1)]
 }
 
-/// The 95 % upper bound on sqrt(e^T M e) for e ~ N(0, L L^T).
-fn rms_upper(l: &ParamCovariance, m: &ParamCovariance) -> f64 {
-    let a = l.transpose() * m * l;
-    let w: Vec<f64> = ((a + a.transpose()) * 0.5).symmetric_eigenvalues().iter().map(|v| v.max(0.0)).collect();
-    weighted_chi2_quantile(&w, UPPER_CONFIDENCE).sqrt()
+/// The 95 % upper bound on sqrt((L z + delta)^T M (L z + delta) + scatter), z standard
+/// normal. Without a shift the form is a weighted sum of chi-square(1) terms (the eigenvalues
+/// of L^T M L as weights); with one, the percentile comes from seeded draws of z.
+fn rms_upper(l: &ParamCovariance, m: &ParamCovariance, delta: &ParamVector, scatter: f64) -> f64 {
+    let q = if delta.iter().all(|d| *d == 0.0) {
+        let a = l.transpose() * m * l;
+        let w: Vec<f64> = ((a + a.transpose()) * 0.5).symmetric_eigenvalues().iter().map(|v| v.max(0.0)).collect();
+        weighted_chi2_quantile(&w, UPPER_CONFIDENCE)
+    } else {
+        let mut s: Vec<f64> = normal_draws()
+            .iter()
+            .map(|z| {
+                let y = l * z + delta;
+                (y.transpose() * m * y)[(0, 0)]
+            })
+            .collect();
+        s.sort_by(f64::total_cmp);
+        s[((UPPER_CONFIDENCE * UPPER_DRAWS as f64) as usize).min(UPPER_DRAWS - 1)]
+    };
+    (q + scatter).max(0.0).sqrt()
+}
+
+/// The seeded standard-normal draws of a shifted bound's percentile, drawn once.
+fn normal_draws() -> &'static [ParamVector] {
+    static DRAWS: std::sync::OnceLock<Vec<ParamVector>> = std::sync::OnceLock::new();
+    DRAWS.get_or_init(|| {
+        let mut rng = seeded(0x1a05_e95e);
+        (0..UPPER_DRAWS).map(|_| ParamVector::from_fn(|_, _| normal(&mut rng))).collect()
+    })
 }
 
 /// Number of parameter-error draws for the expected maximum.
@@ -143,8 +167,23 @@ pub fn predict(p: &Params, cov: &ParamCovariance, region: &Region) -> PredictedE
 
 /// Same, with the Jacobians already computed.
 pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, name: &str) -> PredictedError {
+    predict_shifted(js, cov, name, &ParamVector::zeros(), 0.0)
+}
+
+/// The prediction for a calibration error e ~ N(0, Sigma) shifted by a known `delta` (the
+/// stage in use: `identify::in_use`), each move adding a scatter of variance `joint_var_mm2`
+/// per joint through J's d0 columns. The RMS figures hold the scatter's mean square; the
+/// maxima are of the calibration error and the shift (a move's own scatter has no maximum
+/// worth stating). With no shift and no scatter this is the grid-time prediction, bit for bit.
+pub fn predict_shifted(
+    js: &[SMatrix<f64, 3, N_PARAMS>],
+    cov: &ParamCovariance,
+    name: &str,
+    delta: &ParamVector,
+    joint_var_mm2: f64,
+) -> PredictedError {
     let n = js.len().max(1) as f64;
-    let (mut tr_xy, mut tr_t) = (0.0, 0.0);
+    let (mut tr_xy, mut tr_t, mut scatter_xy, mut scatter_t) = (0.0, 0.0, 0.0, 0.0);
     let (mut m_xy, mut m_t) = (ParamCovariance::zeros(), ParamCovariance::zeros());
     for j in js {
         let c = j * cov * j.transpose();
@@ -153,14 +192,20 @@ pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, nam
         let (jx, jy, jt) = (j.row(0), j.row(1), j.row(2));
         m_xy += (jx.transpose() * jx + jy.transpose() * jy) / n;
         m_t += jt.transpose() * jt / n;
+        for i in 0..N_CHAINS {
+            let col = i * PER_CHAIN + ParamKind::D0.offset();
+            scatter_xy += joint_var_mm2 * (j[(0, col)].powi(2) + j[(1, col)].powi(2));
+            scatter_t += joint_var_mm2 * j[(2, col)].powi(2);
+        }
     }
-    // Draws e = L z with cov = L L^T (symmetric square root: cov may be singular).
+    let (scatter_xy, scatter_t) = (scatter_xy / n, scatter_t / n);
+    // Draws e = L z + delta with cov = L L^T (symmetric square root: cov may be singular).
     let l = sqrt_psd(cov);
     let mut rng = seeded(0x005e_ed0f_e770);
     let (mut max_sum, mut rms_sum, mut theta_max_sum) = (0.0, 0.0, 0.0);
     for _ in 0..MAX_DRAWS {
         let z = ParamVector::from_fn(|_, _| normal(&mut rng));
-        let e = l * z;
+        let e = l * z + delta;
         let (mut worst, mut s2, mut worst_theta) = (0.0f64, 0.0, 0.0f64);
         for j in js {
             let d = j * e;
@@ -170,19 +215,21 @@ pub fn predict_with(js: &[SMatrix<f64, 3, N_PARAMS>], cov: &ParamCovariance, nam
             worst_theta = worst_theta.max(d[2].abs());
         }
         max_sum += worst.sqrt();
-        rms_sum += (s2 / n).sqrt();
+        rms_sum += (s2 / n + scatter_xy).sqrt();
         theta_max_sum += worst_theta;
     }
+    let ms_xy = tr_xy / n + (delta.transpose() * m_xy * delta)[(0, 0)] + scatter_xy;
+    let ms_t = tr_t / n + (delta.transpose() * m_t * delta)[(0, 0)] + scatter_t;
     PredictedError {
         region: name.to_string(),
         rms_um: rms_sum / MAX_DRAWS as f64 * 1e3,
-        rms_of_mean_square_um: (tr_xy / n).max(0.0).sqrt() * 1e3,
+        rms_of_mean_square_um: ms_xy.max(0.0).sqrt() * 1e3,
         max_um: max_sum / MAX_DRAWS as f64 * 1e3,
-        theta_rms_arcsec: (tr_t / n).max(0.0).sqrt().to_degrees() * 3600.0,
+        theta_rms_arcsec: ms_t.max(0.0).sqrt().to_degrees() * 3600.0,
         theta_max_arcsec: (theta_max_sum / MAX_DRAWS as f64).to_degrees() * 3600.0,
         poses: js.len(),
-        rms_upper95_um: rms_upper(&l, &m_xy) * 1e3,
-        theta_rms_upper95_arcsec: rms_upper(&l, &m_t).to_degrees() * 3600.0,
+        rms_upper95_um: rms_upper(&l, &m_xy, delta, scatter_xy) * 1e3,
+        theta_rms_upper95_arcsec: rms_upper(&l, &m_t, delta, scatter_t).to_degrees() * 3600.0,
     }
 }
 
