@@ -48,15 +48,14 @@ pub fn verdict(s: &Session) -> (Result<super::verdict::Verdict, super::verdict::
         l3_mm: l3,
         grid: &grid,
         validation: &validation,
-        // The validation set: the plan interleaved (half a step off the grid), commanded with
-        // the chosen parameters, as the workbench plans it.
-        validation_planned: s.choices.plan.as_ref().zip(s.results.chosen.as_ref()).map(|(c, p)| {
-            crate::measure::grid_plan::GridPlan::new(c.radius_mm, c.step_mm, &c.orientations_deg)
-                .interleaved()
-                .commands(&p.params())
-                .accepted
-                .len()
-        }),
+        // The validation set: the plan interleaved (half a step off the grid, thinned by its
+        // stride), commanded with the chosen parameters, as the workbench plans it.
+        validation_planned: s
+            .choices
+            .plan
+            .as_ref()
+            .zip(s.results.chosen.as_ref())
+            .map(|(c, p)| c.validation_plan().commands(&p.params()).accepted.len()),
     };
     let v = judge(&input);
     let text = outcome_wording(&v);

@@ -25,7 +25,7 @@ pub use form::{Field, FieldKind, Form, FormEvent};
 pub use identify::METHODS;
 pub use job::{AdviseInput, Job, JobKind, ReplayRequest, Running, Work};
 pub use moves::{DeviationUm, MoveStep, MoveTarget};
-pub use plan::plan_fields;
+pub use plan::{STRIDE_WORDS, plan_fields};
 pub use points::{CheckItem, PointStep};
 pub use session::{DEFAULT_ROUNDS, session_fields};
 pub use status::Tone;

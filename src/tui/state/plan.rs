@@ -7,6 +7,12 @@ use prrcal::measure::grid_plan::GridPlan;
 use prrcal::session::schema::PlanChoice;
 use std::path::PathBuf;
 
+/// The validation set's default stride: every point of the interleaved lattice.
+pub const DEFAULT_VALIDATION_STRIDE: u32 = 1;
+
+/// The validation strides offered, in words (stride = position + 1).
+pub const STRIDE_WORDS: [&str; 4] = ["every point", "every 2nd point", "every 3rd point", "every 4th point"];
+
 /// Step 4: the plan settings and the checked plan.
 #[derive(Debug, Clone)]
 pub struct PlanStep {
@@ -22,6 +28,8 @@ pub struct PlanStep {
     pub advice: Option<Vec<Advice>>,
     /// The methods the advisor compares.
     pub advice_methods: Vec<Method>,
+    /// The whole calibration's bench time with these settings, in words.
+    pub bench: Option<String>,
 }
 
 /// The labels of the plan form's fields.
@@ -29,6 +37,7 @@ pub mod plan_fields {
     pub const RADIUS: &str = "radius";
     pub const STEP: &str = "step";
     pub const THETAS: &str = "orientations";
+    pub const VALIDATION_EVERY: &str = "validate every";
     pub const ACCEPT: &str = ">>";
 }
 
@@ -38,6 +47,9 @@ impl PlanStep {
             Field::number(plan_fields::RADIUS, 10.0, "mm", 0.5, 30.0),
             Field::number(plan_fields::STEP, 2.5, "mm", 0.25, 20.0),
             Field::number_list(plan_fields::THETAS, "60", "deg", -180.0, 180.0),
+            // Every point of the interleaved lattice (1), or every second, third, fourth in x
+            // and y: the validation set's size, and so its bench time (`advise --shortest`).
+            Field::choice(plan_fields::VALIDATION_EVERY, &STRIDE_WORDS, DEFAULT_VALIDATION_STRIDE as usize - 1),
             Field::choice(plan_fields::ACCEPT, &["accept"], 0),
         ]);
         // On "accept": one Enter takes the suggested plan (Up edits it).
@@ -50,6 +62,7 @@ impl PlanStep {
             accepted: false,
             advice: None,
             advice_methods: vec![Method::Fused, Method::Combined, Method::Nonlinear, Method::Decoupled],
+            bench: None,
         }
     }
 
@@ -61,13 +74,18 @@ impl PlanStep {
             radius_mm: f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
             step_mm: f.get(plan_fields::STEP).value().unwrap_or(2.5),
             orientations_deg: f.get(plan_fields::THETAS).values(),
+            validation_stride: f.get(plan_fields::VALIDATION_EVERY).choice_index() as u32 + 1,
         }
     }
 
     /// The plan the settings describe.
     pub fn grid_plan(&self) -> GridPlan {
-        let c = self.choice();
-        GridPlan::new(c.radius_mm, c.step_mm, &c.orientations_deg)
+        self.choice().grid_plan()
+    }
+
+    /// The validation set's plan: the grid interleaved, thinned by the stride.
+    pub fn validation_plan(&self) -> GridPlan {
+        self.choice().validation_plan()
     }
 }
 

@@ -104,7 +104,8 @@ fn moves_need_a_world_frame_and_help_closes_on_any_key() {
 fn plan_fields_validate_inline_and_replan() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
-    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Up, Action::Up, Action::Confirm]);
+    // From "accept": Up past "validate every" and the orientations and step to the radius.
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Up, Action::Up, Action::Up, Action::Confirm]);
     assert!(app.editing());
     act(&mut app, &[Action::DeleteChar, Action::DeleteChar, Action::Input('x'), Action::Confirm]);
     assert!(app.plan.form.error.as_ref().unwrap().1.contains("not a number"));
@@ -156,7 +157,7 @@ fn a_resumed_session_keeps_the_grid_plan_and_checks_it() {
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
     // The plan at three orientations instead of the default one, then a capture (which saves).
-    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Confirm]);
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Up, Action::Confirm]);
     act(&mut app, &[Action::DeleteChar, Action::DeleteChar]);
     act(&mut app, &"57,60,63".chars().map(Action::Input).collect::<Vec<_>>());
     act(&mut app, &[Action::Confirm]);
@@ -330,7 +331,7 @@ fn the_plan_advisor_predicts_accuracy_off_the_ui_thread_and_goes_stale_on_change
     let (inside, ws) = (fused.inside_rms_um.unwrap(), fused.workspace_rms_um.unwrap());
     assert!(inside > 0.0 && inside < 10.0 && ws >= inside, "{fused:?}");
     // A new radius makes the figures stale.
-    act(&mut app, &vec![Action::Up; 3]);
+    act(&mut app, &vec![Action::Up; 4]);
     act(&mut app, &[Action::Confirm, Action::DeleteChar, Action::DeleteChar, Action::Input('8'), Action::Confirm]);
     assert!(app.plan.advice.is_none());
 }
@@ -508,6 +509,33 @@ fn calibrated(dir: &std::path::Path, validate: bool) -> App {
         act(&mut app, &[Action::NextStep, Action::Confirm]);
     }
     app
+}
+
+#[test]
+fn a_thinner_validation_set_is_chosen_at_step_4_saved_resumed_and_measured() {
+    use crate::tui::state::plan_fields;
+    use crate::tui::update::resume;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut app, path, config) = saved_app(dir.path());
+    // From "accept" one Up to "validate every", Right to every 2nd point.
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Right]);
+    assert_eq!(app.plan.choice().validation_stride, 2);
+    let bench = app.plan.bench.clone().unwrap();
+    assert!(bench.contains("validation 13 ") && bench.contains("224 moves, 18 min 40 s"), "{bench}");
+    // The rest as `calibrated` walks it.
+    act(&mut app, &[Action::GoTo(Step::WorldFrame), Action::Confirm, Action::NextStep, Action::Confirm]);
+    act(&mut app, &[Action::GoTo(Step::Moves), Action::Confirm, Action::NextStep, Action::Confirm]);
+    act(&mut app, &[Action::NextStep, Action::Confirm]);
+    assert_eq!(app.step, Step::Validate);
+    assert_eq!(app.validate.targets.len(), 13, "every second point of the 52 interleaved");
+    assert!(app.validate.complete(), "{:?}", app.status);
+    let on_disk = prrcal::session::read_session(&path).unwrap();
+    assert_eq!(on_disk.choices.plan.as_ref().unwrap().validation_stride, 2);
+    assert_eq!(on_disk.captures.validation.len(), 13);
+    drop(app);
+    let back = resume(&path, config).unwrap();
+    assert_eq!(back.plan.form.get(plan_fields::VALIDATION_EVERY).text, "every 2nd point");
+    assert_eq!(back.validate.targets.len(), 13);
 }
 
 #[test]

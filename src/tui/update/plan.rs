@@ -44,6 +44,35 @@ pub fn plan_step(app: &mut App, action: Action) -> After {
 pub fn refresh_plan(app: &mut App) {
     app.plan.view = Some(compute::plan_view(&app.plan.grid_plan(), &app.nominal));
     app.plan.advice = None;
+    app.plan.bench = Some(bench_words(app));
+}
+
+/// What the whole calibration costs at the bench with these settings: the grid, the
+/// validation set and the ISO 9283 test, two moves a stop (`advise --shortest`'s count).
+fn bench_words(app: &App) -> String {
+    use prrcal::analysis::shortest::{BenchTime, Candidate, validation_poses_needed};
+    let seconds_per_move = app.session.imperfections().seconds_per_move;
+    let bench = BenchTime { seconds_per_move, tracker_seconds_per_stop: 0.0 };
+    let iso = app.validate_results.iso_plan;
+    let c = Candidate::new(&app.plan.grid_plan(), app.plan.choice().validation_stride as usize, iso, &bench);
+    let few = if c.validation_targets < validation_poses_needed() {
+        format!(
+            " (fewer than {} validation poses: the verdict may not tell the stage from the tracker floor)",
+            validation_poses_needed()
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "bench: grid {} + validation {}{few} + ISO 9283 {} ({} stops) = {} moves, {} at {} s a move",
+        c.grid_targets,
+        c.validation_targets,
+        iso.label(),
+        iso.poses * iso.cycles,
+        c.moves,
+        prrcal::measure::iso9283::duration_words(c.seconds),
+        seconds_per_move
+    )
 }
 
 fn start_advisor(app: &mut App) {

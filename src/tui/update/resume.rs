@@ -9,8 +9,8 @@ use super::validate::{prepare_validation, refresh_validation};
 use crate::tui::compute;
 use crate::tui::session_file::{SessionFile, own_session, to_session};
 use crate::tui::state::{
-    App, BenchKind, CheckItem, DEFAULT_ROUNDS, DeviationUm, ExportBasis, MoveTarget, Phase, RunConfig, Stamp, Step,
-    StepState, Tone, plan_fields, session_fields,
+    App, BenchKind, CheckItem, DEFAULT_ROUNDS, DeviationUm, ExportBasis, MoveTarget, Phase, RunConfig, STRIDE_WORDS,
+    Stamp, Step, StepState, Tone, plan_fields, session_fields,
 };
 use anyhow::Context;
 use prrcal::measure::labels::WORLD_LABELS;
@@ -96,6 +96,15 @@ fn set_plan(app: &mut App, plan: &PlanChoice) -> anyhow::Result<()> {
             app.plan.form.fields.iter_mut().find(|f| f.label == label).context("the plan form has the field")?;
         field.text = field.validate(&text).map_err(|why| anyhow::anyhow!("choices.plan.{name}: {why}"))?;
     }
+    let words =
+        (plan.validation_stride as usize).checked_sub(1).and_then(|k| STRIDE_WORDS.get(k)).ok_or_else(|| {
+            anyhow::anyhow!(
+                "choices.plan.validation_stride: {}; expected 1 to {}",
+                plan.validation_stride,
+                STRIDE_WORDS.len()
+            )
+        })?;
+    app.plan.form.set_choice(plan_fields::VALIDATION_EVERY, words);
     Ok(())
 }
 

@@ -37,7 +37,7 @@ pub fn prepare_validation(app: &mut App) {
         app.validate.targets.clear();
         return app.say(Tone::Warn, "identify first (step 6): the validation set is commanded with the result");
     };
-    let plan = compute::plan_view(&app.plan.grid_plan().interleaved(), &id.chosen);
+    let plan = compute::plan_view(&app.plan.validation_plan(), &id.chosen);
     let manual_entry = app.bench_kind() == BenchKind::Manual;
     app.validate = MoveStep::commanded(&plan.commands(), id.method.name(), manual_entry);
     app.validate.commanded_params = Some(id.chosen);

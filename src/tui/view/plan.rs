@@ -27,6 +27,9 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let mut lines = Vec::new();
     if let Some(v) = &app.plan.view {
         lines.push(Line::raw(format!("{} targets, {} commandable", v.targets.len(), v.accepted.len())));
+        if let Some(b) = &app.plan.bench {
+            lines.push(Line::raw(b.clone()));
+        }
         let (unreachable, poor) = (v.n_unreachable, v.n_poorly_conditioned);
         if unreachable + poor > 0 {
             lines.push(Line::styled(
