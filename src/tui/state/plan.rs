@@ -7,8 +7,9 @@ use prrcal::measure::grid_plan::GridPlan;
 use prrcal::session::schema::PlanChoice;
 use std::path::PathBuf;
 
-/// The validation set's default stride: every point of the interleaved lattice.
-pub const DEFAULT_VALIDATION_STRIDE: u32 = 1;
+/// The validation set's default stride: every second point of the interleaved lattice (13 of
+/// the default plan's 52: the fewest that keep 12 poses, `advise --shortest`).
+pub const DEFAULT_VALIDATION_STRIDE: u32 = 2;
 
 /// The validation strides offered, in words (stride = position + 1).
 pub const STRIDE_WORDS: [&str; 4] = ["every point", "every 2nd point", "every 3rd point", "every 4th point"];

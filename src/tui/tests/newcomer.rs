@@ -151,7 +151,8 @@ fn item_4_after_a_everything_derived_from_the_old_set_is_stale() {
     assert_eq!(app.verdict.as_ref().unwrap().accuracy.evidence, prrcal::analysis::verdict::Evidence::MeasuredAfter);
     assert_eq!(
         app.withdrawn.iter().filter(|w| matches!(w.capture, prrcal::session::Capture::Validation(_))).count(),
-        52
+        app.plan.validation_plan().commands(&app.nominal).accepted.len(),
+        "every move of the old set withdrawn"
     );
 }
 

@@ -182,13 +182,13 @@ fn a_session_resumed_anywhere_measures_what_the_uninterrupted_one_measures_and_e
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("whole.ron");
     let rec = Recorder::default();
-    // Stops in step 2, mid step 3 (24 of 52), mid grid, mid validation.
-    rec.inner.lock().unwrap().at = vec![5, 12 + 1 + 24, 12 + 1 + 52 + 20, 12 + 1 + 52 + 49 + 30];
+    // Stops in step 2, mid step 3 (24 of 52), mid grid, mid validation (7 of 13).
+    rec.inner.lock().unwrap().at = vec![5, 12 + 1 + 24, 12 + 1 + 52 + 20, 12 + 1 + 52 + 49 + 7];
     let mut app =
         App::new(config(&path), Box::new(Recording(Box::new(SessionFile::create(&path).unwrap()), rec.clone())));
     finish(&mut app);
     let whole = read_session(&path).unwrap();
-    assert_eq!(whole.captures.validation.len(), 52, "{:?}", app.status);
+    assert_eq!(whole.captures.validation.len(), 13, "{:?}", app.status);
     drop(app);
     let (kept, checked, pending) = {
         let r = rec.inner.lock().unwrap();

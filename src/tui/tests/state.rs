@@ -105,7 +105,10 @@ fn plan_fields_validate_inline_and_replan() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
     // From "accept": Up past "validate every" and the orientations and step to the radius.
-    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Up, Action::Up, Action::Up, Action::Confirm]);
+    act(
+        &mut app,
+        &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Up, Action::Up, Action::Up, Action::Confirm],
+    );
     assert!(app.editing());
     act(&mut app, &[Action::DeleteChar, Action::DeleteChar, Action::Input('x'), Action::Confirm]);
     assert!(app.plan.form.error.as_ref().unwrap().1.contains("not a number"));
@@ -517,8 +520,12 @@ fn a_thinner_validation_set_is_chosen_at_step_4_saved_resumed_and_measured() {
     use crate::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();
     let (mut app, path, config) = saved_app(dir.path());
-    // From "accept" one Up to "validate every", Right to every 2nd point.
-    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Right]);
+    // From "accept" one Up to "validate every": every point first, then every 2nd (the default).
+    act(&mut app, &[Action::Confirm, Action::GoTo(Step::Plan), Action::Up, Action::Left]);
+    assert_eq!(app.plan.choice().validation_stride, 1);
+    let every = app.plan.bench.clone().unwrap();
+    assert!(every.contains("validation 52 ") && every.contains("302 moves, 25 min 10 s"), "{every}");
+    act(&mut app, &[Action::Right]);
     assert_eq!(app.plan.choice().validation_stride, 2);
     let bench = app.plan.bench.clone().unwrap();
     assert!(bench.contains("validation 13 ") && bench.contains("224 moves, 18 min 40 s"), "{bench}");

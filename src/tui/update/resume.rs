@@ -168,8 +168,11 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
             app.identify.take_assist.insert(j);
         }
     }
-    if let Some(plan) = &session.choices.plan {
-        set_plan(app, plan)?;
+    match &session.choices.plan {
+        Some(plan) => set_plan(app, plan)?,
+        // A session written by a tool without a plan step (`simulate --session`, `import`)
+        // validated on every point of the interleaved lattice.
+        None => app.plan.form.set_choice(plan_fields::VALIDATION_EVERY, STRIDE_WORDS[0]),
     }
     if !apply_session_settings(app) {
         anyhow::bail!("{}", app.status.as_ref().map(|status| status.text.clone()).unwrap_or_default());
