@@ -59,7 +59,11 @@ impl SimStage {
     /// The simulated stage of a scenario and seed: its truth drawn from the seed's truth
     /// stream, its tracker from the next (what `simulate`, the workbench, the check and the
     /// controller's emulator all build, so that one seed is one stage everywhere).
-    pub fn of_scenario(scenario: super::Scenario, seed: u64, tracker_sd_um: f64) -> Result<SimStage, BenchError> {
+    pub fn of_scenario(
+        scenario: super::scenario::Scenario,
+        seed: u64,
+        tracker_sd_um: f64,
+    ) -> Result<SimStage, BenchError> {
         SimStage::new(scenario.truth(stream_seed(seed, 100)), stream_seed(seed, 101), tracker_sd_um)
     }
 

@@ -10,11 +10,11 @@
 //! docs/galil.md, "The simulated controller".
 
 use super::axes::{Armed, Axis, accel_value};
-use super::codes::{self, DmcError};
 use super::expr::{self, ONE, Operands, Route, checked, default_format, eval, integer_report, split_top};
 use super::fault::{Fault, FaultKind};
 use super::plant::{AxisNow, Plant};
 use super::program::{Program, ProgramLimits, is_word};
+use crate::bench::galil::codes::{self, DmcError};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 

@@ -10,11 +10,11 @@
 //! the controller's limits. The controller is as an operator leaves it before `XQ`: homed
 //! (the encoders read `pos`), motors servoed. Eight axes, so programs for axes E-H run too.
 
-use super::codes::DmcError;
 use super::dmc::{Dmc, DmcConfig, Reply, Step};
 use super::expr::{ONE, to_f};
 use super::plant::{AxisNow, Plant};
 use super::program::ProgramLimits;
+use crate::bench::galil::codes::DmcError;
 use std::collections::BTreeMap;
 
 /// What a program did.

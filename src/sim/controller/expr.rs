@@ -17,7 +17,7 @@
 //!   leading zeros; the default format is a space, the sign, the integer and 4 decimals
 //!   (` 2.0000`, ` -0.4000` in the reference's MG and @FRAC examples).
 
-use super::codes::{self, DmcError};
+use crate::bench::galil::codes::{self, DmcError};
 
 /// 1.0 in the controller's fixed point.
 pub const ONE: i64 = 1 << 16;

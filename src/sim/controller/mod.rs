@@ -2,8 +2,8 @@
 //! serves its axes, so that the client code a real bench runs is exercised against it.
 //!
 //! - `dmc`: the controller (host commands, program thread 0, trippoints, automatic
-//!   subroutines, faults); `axes`: the motion model; `expr`, `program`, `codes`: the
-//!   language, program memory and error codes; `emu`: the same interpreter with an instant
+//!   subroutines, faults); `axes`: the motion model; `expr`, `program`: the
+//!   language and program memory (the error codes are the product's, `bench::galil::codes`); `emu`: the same interpreter with an instant
 //!   clock for tests of emitted programs.
 //! - `bench_plant`: the stage, servo and tracker behind it; `tracker`: how the tracker
 //!   reads (stability time, delay, spacing, dropped or repeated readings, its log of stops);
@@ -15,7 +15,6 @@
 
 pub mod axes;
 pub mod bench_plant;
-pub use crate::bench::galil::codes;
 pub mod config;
 pub mod dmc;
 pub mod emscon;

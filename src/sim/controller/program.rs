@@ -15,7 +15,7 @@
 //! `#POSERR` never load; a statement starting `'`, `NO` or `REM` runs to the end of its line
 //! (a comment may hold `;`).
 
-use super::codes::{self, DmcError};
+use crate::bench::galil::codes::{self, DmcError};
 use std::collections::HashMap;
 
 /// Program memory limits.

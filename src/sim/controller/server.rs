@@ -11,10 +11,10 @@
 //! unsolicited output cannot be written within a second is closed (as #TCPERR describes a
 //! handle that does not acknowledge: "the handle the message was sent out is closed").
 
-use super::codes::{self, DmcError};
 use super::dmc::{Dmc, Event, HandleInfo, Port, Reply};
 use super::framing::{Framer, Item};
 use super::plant::Plant;
+use crate::bench::galil::codes::{self, DmcError};
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};

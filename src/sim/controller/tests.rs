@@ -1,11 +1,11 @@
 //! The simulated controller against Galil's documents: the protocol facts one by one on the
 //! controller itself (simulated time stepped by hand), then over TCP in-process.
 
-use super::codes;
 use super::dmc::{Dmc, DmcConfig, Port, Reply};
 use super::fault::Fault;
 use super::plant::{AxisNow, Plant};
 use super::*;
+use crate::bench::galil::codes;
 use crate::sim::scenario::Scenario;
 use std::io::{Read, Write};
 use std::net::TcpStream;
