@@ -4,6 +4,7 @@
 //! uncertainties are a PgDn away, and the Galil bench is told its own keys (insta snapshots
 //! at 80x24, checked whole by the screen audit).
 
+use super::snap;
 use super::snapshots::screen;
 use crate::tui::action::Action;
 use crate::tui::run_jobs_inline;
@@ -26,21 +27,6 @@ fn config(dir: &Path) -> RunConfig {
 }
 
 /// The snapshot `name`, with the temporary folder and a controller's port filtered.
-fn snap(name: &str, text: String, dir: &Path) {
-    let mut settings = insta::Settings::clone_current();
-    settings.add_filter(&regex_escape(&dir.display().to_string()), "[TMP]");
-    settings.add_filter(r"127\.0\.0\.1:\d+", "127.0.0.1:[PORT]");
-    settings.set_snapshot_path("snapshots");
-    settings.set_prepend_module_to_snapshot(false);
-    settings.bind(|| insta::assert_snapshot!(name, text));
-}
-
-fn regex_escape(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '/' || c == '_' { c.to_string() } else { format!("\\{c}") })
-        .collect()
-}
-
 fn title(s: &str) -> &str {
     s.lines().next().unwrap_or_default()
 }

@@ -47,3 +47,20 @@ pub fn start_watched(app: &mut crate::tui::state::App, tracker: &std::path::Path
     act(app, &[Action::Confirm]);
     assert_eq!(app.step, Step::WorldFrame, "{:?}", app.status);
 }
+
+/// An insta snapshot of a screen, the temporary folder and a loopback port written the same
+/// way every run.
+pub fn snap(name: &str, text: String, dir: &std::path::Path) {
+    let mut settings = insta::Settings::clone_current();
+    settings.add_filter(&regex_escape(&dir.display().to_string()), "[TMP]");
+    settings.add_filter(r"127\.0\.0\.1:\d+", "127.0.0.1:[PORT]");
+    settings.set_snapshot_path("snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!(name, text));
+}
+
+fn regex_escape(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '/' || c == '_' { c.to_string() } else { format!("\\{c}") })
+        .collect()
+}

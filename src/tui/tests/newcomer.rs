@@ -2,6 +2,7 @@
 //! each as the screen now reads (insta snapshots at 80x24, checked whole by the screen audit)
 //! and as the behaviour that was wrong. The default seed (1) is the one `prrcal` starts with.
 
+use super::snap;
 use super::snapshots::screen;
 use crate::tui::action::Action;
 use crate::tui::run_jobs_inline;
@@ -27,20 +28,6 @@ fn saved(dir: &Path) -> App {
     let c = config(dir, 1);
     let store = SessionFile::create(&c.session_path).unwrap();
     App::new(c, Box::new(store))
-}
-
-fn snap(name: &str, text: String, dir: &Path) {
-    let mut settings = insta::Settings::clone_current();
-    settings.add_filter(&regex_escape(&dir.display().to_string()), "[TMP]");
-    settings.set_snapshot_path("snapshots");
-    settings.set_prepend_module_to_snapshot(false);
-    settings.bind(|| insta::assert_snapshot!(name, text));
-}
-
-fn regex_escape(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '/' || c == '_' { c.to_string() } else { format!("\\{c}") })
-        .collect()
 }
 
 fn repo(p: &str) -> PathBuf {

@@ -50,7 +50,7 @@ fn snap_verdict(app: &App, name: &str, dir: &std::path::Path) {
 fn snap_at(app: &App, name: &str, dir: &std::path::Path, sizes: &[(u16, u16)]) {
     let mut settings = insta::Settings::clone_current();
     let d = dir.display().to_string();
-    settings.add_filter(&regex_escape(&d), "[TMP]");
+    settings.add_filter(&super::regex_escape(&d), "[TMP]");
     settings.set_snapshot_path("snapshots");
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| {
@@ -58,12 +58,6 @@ fn snap_at(app: &App, name: &str, dir: &std::path::Path, sizes: &[(u16, u16)]) {
             insta::assert_snapshot!(format!("{name}_{w}x{h}"), screen(app, w, h));
         }
     });
-}
-
-fn regex_escape(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '/' || c == '_' { c.to_string() } else { format!("\\{c}") })
-        .collect()
 }
 
 #[test]
