@@ -281,20 +281,14 @@ fn evaluate_reports_the_stage_in_use_from_its_knobs() {
     let dir = campaign("fig4", "5");
     let d = dir.path();
     calibrate(d, "fused", "f.csv").assert().success();
-    let run = |stage: &Path, after: &str| {
-        stdout(
-            prrcal()
-                .arg("evaluate")
-                .arg("--params")
-                .arg(d.join("f.csv"))
-                .arg("--truth")
-                .arg(d.join("truth.csv"))
-                .args(["--step", "2"])
-                .arg("--stage")
-                .arg(stage)
-                .args(["--after-h", after]),
-        )
+    // `evaluate` of the fused calibration against the truth, with a stage file.
+    let evaluate = |stage: &Path| {
+        let mut c = prrcal();
+        c.arg("evaluate").arg("--params").arg(d.join("f.csv")).arg("--truth").arg(d.join("truth.csv"));
+        c.arg("--stage").arg(stage);
+        c
     };
+    let run = |stage: &Path, after: &str| stdout(evaluate(stage).args(["--step", "2", "--after-h", after]));
     let text = run(&d.join("stage.ron"), "2");
     let grid: Vec<&str> = text.lines().find(|l| l.starts_with("r10 theta0")).unwrap().split_whitespace().collect();
     let (grid_um, grid_arcsec): (f64, f64) = (grid[3].parse().unwrap(), grid[5].parse().unwrap());
@@ -329,14 +323,7 @@ fn evaluate_reports_the_stage_in_use_from_its_knobs() {
     // A stage file of the wrong form is named, with its line.
     let bad = d.join("bad.ron");
     std::fs::write(&bad, "(\n  reversal_um: \"one\",\n)").unwrap();
-    prrcal()
-        .arg("evaluate")
-        .arg("--params")
-        .arg(d.join("f.csv"))
-        .arg("--truth")
-        .arg(d.join("truth.csv"))
-        .arg("--stage")
-        .arg(&bad)
+    evaluate(&bad)
         .assert()
         .code(2)
         .stderr(predicate::str::contains("bad.ron, line 2").and(predicate::str::contains("stage.ron")));

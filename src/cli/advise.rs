@@ -30,15 +30,8 @@ pub struct AdviseArgs {
     /// The plan to judge (overridden by --radius/--step/--orientations)
     #[arg(long, value_enum, default_value_t = PlanChoice::Fig7)]
     pub plan: PlanChoice,
-    /// A plan of your own: radius of the circle of targets (mm)
-    #[arg(long)]
-    pub radius: Option<f64>,
-    /// A plan of your own: lattice step (mm)
-    #[arg(long)]
-    pub step: Option<f64>,
-    /// A plan of your own: orientations, absolute (deg), e.g. 60,57,63
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    pub orientations: Option<Vec<f64>>,
+    #[command(flatten)]
+    pub grid: super::args::OwnGrid,
     /// Tracker precision per coordinate (um)
     #[arg(long, default_value_t = 10.0)]
     pub tracker_um: f64,
@@ -205,18 +198,9 @@ fn run_shortest(a: &AdviseArgs, p: Params) -> Result<()> {
 
 /// The plan named by --plan, or one of the operator's own from --radius/--step/--orientations.
 fn chosen_plan(a: &AdviseArgs) -> Result<GridPlan> {
-    Ok(match (a.radius, a.step, &a.orientations, a.plan) {
-        (None, None, None, PlanChoice::Fig7) => GridPlan::paper(),
-        (None, None, None, PlanChoice::Fig7x3) => GridPlan::paper_three_orientations(),
-        (r, s, o, _) => {
-            let (r, s) = (r.unwrap_or(10.0), s.unwrap_or(2.5));
-            check_positive(&[("--radius", r), ("--step", s)])?;
-            let o = o.clone().unwrap_or_else(|| vec![THETA0_DEG]);
-            if let Some(t) = o.iter().find(|t| !t.is_finite()) {
-                return Err(BadInput(format!("--orientations contains {t}; expected degrees")).into());
-            }
-            GridPlan::new(r, s, &o)
-        }
+    a.grid.or(match a.plan {
+        PlanChoice::Fig7 => GridPlan::paper(),
+        PlanChoice::Fig7x3 => GridPlan::paper_three_orientations(),
     })
 }
 

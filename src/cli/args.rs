@@ -3,11 +3,42 @@
 
 use super::error::BadInput;
 use anyhow::{Context, Result};
-use clap::ValueEnum;
+use clap::{Args, ValueEnum};
 use prrcal::analysis::{MapArea, PaperScenario};
 use prrcal::export::params_file::load_params;
 use prrcal::model::{Params, THETA0_DEG};
 use std::path::PathBuf;
+
+/// A grid of the operator's own instead of a named plan (`advise`, `simulate`).
+#[derive(Debug, Clone, Args)]
+pub struct OwnGrid {
+    /// A grid of your own instead of --plan: radius of the circle of targets (mm)
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// ... its lattice step (mm)
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// ... its orientations, absolute (deg), e.g. 60,57,63
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub orientations: Option<Vec<f64>>,
+}
+
+impl OwnGrid {
+    /// `named` when none of the three is given; else the operator's grid, 10 mm, 2.5 mm and
+    /// theta0 for what is not given, each checked.
+    pub fn or(&self, named: prrcal::measure::grid_plan::GridPlan) -> Result<prrcal::measure::grid_plan::GridPlan> {
+        if self.radius.is_none() && self.step.is_none() && self.orientations.is_none() {
+            return Ok(named);
+        }
+        let r = positive("--radius", self.radius.unwrap_or(10.0))?;
+        let step = positive("--step", self.step.unwrap_or(2.5))?;
+        let thetas = self.orientations.clone().unwrap_or_else(|| vec![THETA0_DEG]);
+        if let Some(t) = thetas.iter().find(|t| !t.is_finite()) {
+            return Err(BadInput(format!("--orientations contains {t}; expected degrees")).into());
+        }
+        Ok(prrcal::measure::grid_plan::GridPlan::new(r, step, &thetas))
+    }
+}
 
 /// The parameters named on the command line, or the paper's stage.
 pub fn params_arg(path: &Option<PathBuf>) -> Result<Params> {

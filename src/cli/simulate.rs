@@ -65,15 +65,8 @@ pub struct SimulateArgs {
     /// Grid plan
     #[arg(long, value_enum, default_value_t)]
     pub plan: PlanArg,
-    /// A grid of your own instead of --plan: radius of the circle of targets (mm)
-    #[arg(long)]
-    pub radius: Option<f64>,
-    /// ... its lattice step (mm)
-    #[arg(long)]
-    pub step: Option<f64>,
-    /// ... its orientations, absolute (deg), e.g. 60,57,63
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    pub orientations: Option<Vec<f64>>,
+    #[command(flatten)]
+    pub grid: super::args::OwnGrid,
     /// The validation set: the grid interleaved, every N-th point in x and y kept (1: every
     /// point, as the workbench measures it; `advise --shortest` names the sparsest that tells)
     #[arg(long, default_value_t = 1)]
@@ -240,20 +233,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
 
 /// The grid: --plan, or one of the operator's own from --radius/--step/--orientations.
 fn grid_plan(a: &SimulateArgs) -> Result<GridPlan> {
-    if a.radius.is_none() && a.step.is_none() && a.orientations.is_none() {
-        return Ok(a.plan.grid_plan());
-    }
-    let (r, step) = (a.radius.unwrap_or(10.0), a.step.unwrap_or(2.5));
-    for (flag, v) in [("--radius", r), ("--step", step)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(BadInput(format!("{flag} is {v}; expected a positive distance (mm)")).into());
-        }
-    }
-    let thetas = a.orientations.clone().unwrap_or_else(|| vec![prrcal::model::THETA0_DEG]);
-    if let Some(t) = thetas.iter().find(|t| !t.is_finite()) {
-        return Err(BadInput(format!("--orientations contains {t}; expected degrees")).into());
-    }
-    Ok(GridPlan::new(r, step, &thetas))
+    a.grid.or(a.plan.grid_plan())
 }
 
 /// The parameters a session of this campaign would export (its chosen method, fused by
