@@ -3,8 +3,8 @@
 //! covariance-propagated prediction must describe what it reaches. These are the tests that
 //! would have caught a calibration that made the orientation worse than uncalibrated.
 
+use prrcal::analysis::montecarlo::{AccuracyRow, AccuracyTable, ErrorFigure, StudyOptions, accuracy_study};
 use prrcal::identify::Method;
-use prrcal::identify::{AccuracyRow, AccuracyTable, ErrorFigure, StudyOptions, accuracy_study};
 use prrcal::measure::grid_plan::GridPlan;
 use prrcal::sim::Scenario;
 use prrcal::sim::imperfection::Imperfections;

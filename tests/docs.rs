@@ -1,4 +1,4 @@
-//! The repository stands alone: nothing under src/, tests/, benches/, docs/ or the README points
+//! The repository stands alone: nothing under src/, crates/, tests/, benches/, docs/ or the README points
 //! outside it, comments give reasons rather than issue numbers, and every pointer into
 //! docs/model.md names a section that exists there. The corrections docs/model.md lists each
 //! name a test that exists.
@@ -23,7 +23,7 @@ fn files() -> Vec<(PathBuf, String)> {
         }
     }
     let mut paths = vec![root().join("README.md")];
-    for d in ["src", "tests", "benches", "docs"] {
+    for d in ["src", "crates", "tests", "benches", "docs"] {
         walk(&root().join(d), &mut paths);
     }
     paths.sort();

@@ -4,14 +4,14 @@
 //! the simulated repeatability, and the verdict names the repeatability as the limit without
 //! asking for a re-measurement.
 
-use prrcal::analysis::iso9283::{Iso9283Summary, IsoReading, rp_of_covariance, summarize};
+use prrcal::analysis::campaign_session::from_campaign;
 use prrcal::analysis::verdict::{Action, NumberedPose, VerdictInput, judge, wording};
 use prrcal::identify::PoseSigma;
+use prrcal::iso9283::{Iso9283Summary, IsoReading, rp_of_covariance, summarize};
 use prrcal::measure::GridObservation;
 use prrcal::measure::iso9283::IsoPlan;
 use prrcal::session::Timestamp;
 use prrcal::session::derive::{Recomputed, recompute};
-use prrcal::session::record::from_campaign;
 use prrcal::sim::campaign::Campaign;
 use prrcal::sim::imperfection::Imperfections;
 use prrcal::sim::{CampaignConfig, Scenario, simulate};

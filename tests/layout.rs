@@ -1,12 +1,24 @@
-//! The layout stays free of import circles (a core a reader can follow): no two source files of src/ reach each
-//! other through `use` or paths, a parent module file included. Test modules are left out.
+//! The layout stays free of import circles (a core a reader can follow): no two source files of the
+//! workspace reach each other through `use` or paths, a parent module file included (test modules
+//! left out); and each crate depends only on the layers its rule allows.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Module path (crate first: "lib" or "bin") of every source file outside test folders.
-fn modules(src: &Path) -> BTreeMap<Vec<String>, PathBuf> {
-    let mut out = BTreeMap::new();
+/// The workspace's library crates: folder, the name other crates use, and where its modules sit
+/// in the one namespace the binary sees (`prrcal::model`, `prrcal::bench`, ...).
+const CRATES: [(&str, &str, &[&str]); 6] = [
+    ("crates/core", "prrcal_core", &["lib"]),
+    ("crates/bench", "prrcal_bench", &["lib", "bench"]),
+    ("crates/sim", "prrcal_sim", &["lib", "sim"]),
+    ("crates/session", "prrcal_session", &["lib", "session"]),
+    ("crates/analysis", "prrcal_analysis", &["lib", "analysis"]),
+    ("crates/galil-emu", "prrcal_galil_emu", &["lib", "galil_emu"]),
+];
+
+/// Module path (first "lib" or "bin", then as the binary names it) of every source file of
+/// `src` outside test folders, with the crate root its `crate::` paths start from.
+fn modules_of(src: &Path, root: &[&str], out: &mut BTreeMap<Vec<String>, (PathBuf, Vec<String>)>) {
     let mut stack = vec![src.to_path_buf()];
     while let Some(dir) = stack.pop() {
         for e in std::fs::read_dir(&dir).unwrap() {
@@ -25,16 +37,29 @@ fn modules(src: &Path) -> BTreeMap<Vec<String>, PathBuf> {
             if parts.last().is_some_and(|l| l == "mod") || parts == ["lib"] || parts == ["main"] {
                 parts.pop();
             }
-            let krate = if rel == Path::new("main") || ["cli", "tui", "perf"].contains(&parts.first().map_or("", |s| s))
-            {
-                "bin"
-            } else {
-                "lib"
-            };
-            parts.insert(0, krate.to_string());
-            out.insert(parts, p);
+            let bin = root == ["lib"]
+                && src.ends_with("src")
+                && !src.starts_with(workspace().join("crates"))
+                && (rel == Path::new("main") || ["cli", "tui", "perf"].contains(&parts.first().map_or("", |s| s)));
+            let base: Vec<String> = if bin { vec!["bin".into()] } else { root.iter().map(|s| s.to_string()).collect() };
+            let krate = base.clone();
+            let mut module = base;
+            module.extend(parts);
+            out.insert(module, (p, krate));
         }
     }
+}
+
+fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn modules() -> BTreeMap<Vec<String>, (PathBuf, Vec<String>)> {
+    let mut out = BTreeMap::new();
+    for (dir, _, root) in CRATES {
+        modules_of(&workspace().join(dir).join("src"), root, &mut out);
+    }
+    modules_of(&workspace().join("src"), &["lib"], &mut out);
     out
 }
 
@@ -110,28 +135,57 @@ fn code_at(chars: &[char], i: usize, s: &str) -> bool {
     s.chars().enumerate().all(|(k, c)| chars.get(i + k) == Some(&c))
 }
 
+/// The file a path reaches: the longest prefix that is a module, from the crate's root, or, for
+/// the names a crate takes from the layers below (`crate::model` in the bench crate), from the
+/// one namespace.
+fn reached<'a>(
+    mods: &'a BTreeMap<Vec<String>, (PathBuf, Vec<String>)>,
+    module: &[String],
+    krate: &[String],
+    p: &[String],
+) -> Option<&'a Vec<String>> {
+    let lib = vec!["lib".to_string()];
+    let mut bases: Vec<Vec<String>> = match p[0].as_str() {
+        "crate" => vec![krate.to_vec(), lib],
+        "prrcal" => vec![lib],
+        "self" => vec![module.to_vec()],
+        "super" => vec![module[..module.len() - 1].to_vec()],
+        name => CRATES.iter().filter(|c| c.1 == name).map(|c| c.2.iter().map(|s| s.to_string()).collect()).collect(),
+    };
+    let mut rest = &p[1..];
+    while rest.first().is_some_and(|s| s == "super") {
+        bases.iter_mut().for_each(|b| {
+            b.pop();
+        });
+        rest = &rest[1..];
+    }
+    // `prrcal::check` is the analysis crate's.
+    if rest.first().is_some_and(|s| s == "check") && bases[0] == ["lib"] {
+        bases.insert(0, vec!["lib".into(), "analysis".into()]);
+    }
+    // The candidate that reaches deepest past its base wins; a tie keeps the crate's own.
+    let mut best: Option<(usize, &Vec<String>)> = None;
+    for base in bases {
+        let mut full = base.clone();
+        full.extend(rest.iter().cloned());
+        if let Some(k) = (base.len()..=full.len()).rev().find_map(|n| mods.get_key_value(&full[..n]).map(|(k, _)| k)) {
+            let depth = k.len() - base.len();
+            if best.is_none_or(|(d, _)| depth > d) {
+                best = Some((depth, k));
+            }
+        }
+    }
+    best.map(|(_, k)| k)
+}
+
 #[test]
 fn no_two_source_files_import_each_other() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mods = modules(&src);
+    let mods = modules();
     let mut edges: BTreeMap<&Vec<String>, BTreeSet<&Vec<String>>> = BTreeMap::new();
-    for (module, file) in &mods {
+    for (module, (file, krate)) in &mods {
         let code = code(file);
         for p in paths(&code) {
-            let mut base: Vec<String> = match p[0].as_str() {
-                "crate" => vec![module[0].clone()],
-                "prrcal" => vec!["lib".into()],
-                "self" => module.clone(),
-                _ => module[..module.len() - 1].to_vec(), // super
-            };
-            let mut rest = &p[1..];
-            while rest.first().is_some_and(|s| s == "super") {
-                base.pop();
-                rest = &rest[1..];
-            }
-            base.extend(rest.iter().cloned());
-            // The longest prefix that is a module is the file the path reaches.
-            if let Some(target) = (1..=base.len()).rev().find_map(|n| mods.get_key_value(&base[..n]).map(|(k, _)| k))
+            if let Some(target) = reached(&mods, module, krate, &p)
                 && target != module
             {
                 edges.entry(module).or_default().insert(target);
@@ -157,7 +211,7 @@ fn no_two_source_files_import_each_other() {
         let mut todo: Vec<&Vec<String>> = edges.get(start).map(|e| e.iter().copied().collect()).unwrap_or_default();
         while let Some(m) = todo.pop() {
             if m == start {
-                let name = |k: &Vec<String>| mods[k].strip_prefix(&src).unwrap().display().to_string();
+                let name = |k: &Vec<String>| mods[k].0.strip_prefix(workspace()).unwrap().display().to_string();
                 let reaches: Vec<String> = edges[start].iter().map(|k| name(k)).collect();
                 circles.push(format!("{} (imports {})", name(start), reaches.join(", ")));
                 break;
@@ -168,8 +222,60 @@ fn no_two_source_files_import_each_other() {
         }
     }
     assert!(circles.is_empty(), "files on an import circle:\n{}", circles.join("\n"));
-    // The check sees the imports: identify/exact.rs reaches identify/lm.rs.
-    let exact = vec!["lib".to_string(), "identify".into(), "exact".into()];
-    let lm = vec!["lib".to_string(), "identify".into(), "lm".into()];
-    assert!(edges.get(&exact).is_some_and(|e| e.contains(&lm)), "the import graph misses exact -> lm");
+    // The check sees the imports: identify/exact.rs reaches identify/lm.rs, the bench crate's
+    // moves the core's Galil export through the name it takes from below.
+    let m = |s: &[&str]| s.iter().map(|x| x.to_string()).collect::<Vec<String>>();
+    let reaches = |a: &[&str], b: &[&str]| edges.get(&m(a)).is_some_and(|e| e.contains(&m(b)));
+    assert!(reaches(&["lib", "identify", "exact"], &["lib", "identify", "lm"]), "the import graph misses exact -> lm");
+    let (moves, galil) = (["lib", "bench", "host_moves"], ["lib", "export", "galil"]);
+    assert!(reaches(&moves, &galil), "the import graph misses bench/host_moves -> export/galil");
+}
+
+/// The rule of the layers (README "Layout"): which prrcal crates each may depend on. Cargo
+/// refuses an import of a crate not declared; this refuses a declaration against the rule.
+const MAY_DEPEND_ON: [(&str, &[&str]); 7] = [
+    ("crates/core", &[]),
+    ("crates/bench", &["prrcal-core"]),
+    ("crates/sim", &["prrcal-core", "prrcal-bench"]),
+    ("crates/session", &["prrcal-core", "prrcal-bench"]),
+    ("crates/analysis", &["prrcal-core", "prrcal-bench", "prrcal-sim", "prrcal-session"]),
+    ("crates/galil-emu", &["prrcal-core", "prrcal-bench", "prrcal-sim"]),
+    (".", &["prrcal-core", "prrcal-bench", "prrcal-sim", "prrcal-session", "prrcal-analysis", "prrcal-galil-emu"]),
+];
+
+/// The prrcal crates a manifest's `[dependencies]` (not its dev-dependencies) name.
+fn prrcal_dependencies(manifest: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut section = "";
+    for line in manifest.lines().map(str::trim) {
+        if line.starts_with('[') {
+            section = line;
+        } else if section == "[dependencies]" && line.starts_with("prrcal-") {
+            out.push(line.split(['.', ' ', '=']).next().unwrap().to_string());
+        }
+    }
+    out
+}
+
+#[test]
+fn each_crate_depends_only_on_the_layers_below_it() {
+    let mut broken = Vec::new();
+    for (dir, allowed) in MAY_DEPEND_ON {
+        let manifest = std::fs::read_to_string(workspace().join(dir).join("Cargo.toml")).unwrap();
+        for dep in prrcal_dependencies(&manifest) {
+            if !allowed.contains(&dep.as_str()) {
+                broken.push(format!("{dir}/Cargo.toml depends on {dep}; its rule allows {allowed:?}"));
+            }
+        }
+    }
+    assert!(broken.is_empty(), "{}", broken.join("\n"));
+    // The reader sees declarations: the analysis crate's four, the session crate's two.
+    let deps =
+        |dir: &str| prrcal_dependencies(&std::fs::read_to_string(workspace().join(dir).join("Cargo.toml")).unwrap());
+    assert_eq!(deps("crates/analysis").len(), 4);
+    assert_eq!(deps("crates/session"), ["prrcal-core", "prrcal-bench"]);
+    assert_eq!(
+        prrcal_dependencies("[dependencies]\nprrcal-sim.workspace = true\n[dev-dependencies]\nprrcal-session = 1\n"),
+        ["prrcal-sim"]
+    );
 }

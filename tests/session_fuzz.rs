@@ -132,7 +132,7 @@ fn csv_readers_survive_arbitrary_bytes_and_mutations() {
 /// the unit check, the plan join, the replay), a bounded share in the test run: no panic, and
 /// every reader refusal names its file and a position. The long run (a million inputs, each
 /// loaded session also opened in the workbench and checked unchanged) is
-/// `cargo run --release --features soak -- soak fuzz --inputs 1000000`.
+/// `cargo run --release --features test-support -- soak fuzz --inputs 1000000`.
 #[test]
 fn every_reader_and_what_follows_it_neither_panics_nor_refuses_without_a_position() {
     let counts = prrcal::fuzz::run(24_000, 0x5eed_2022, |_, _| {});

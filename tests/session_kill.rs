@@ -74,7 +74,7 @@ fn sigkill_at_random_moments_never_loses_an_acknowledged_capture() {
 /// its saves) at random moments; after each kill the file must load, hold every acknowledged
 /// capture unchanged, pass `replay --check`, and be left byte for byte as it was by the
 /// workbench opening and quitting it. The long run (1000 kills) is
-/// `cargo run --release --features soak -- soak kill --kills 1000`.
+/// `cargo run --release --features test-support -- soak kill --kills 1000`.
 #[test]
 fn the_workbench_killed_at_random_moments_loses_nothing_and_leaves_files_that_replay() {
     let out = Command::new(env!("CARGO_BIN_EXE_prrcal"))

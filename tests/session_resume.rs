@@ -2,7 +2,7 @@
 //! through the capture API, saving after each capture, and the result holds exactly the
 //! captures of the whole run.
 
-use prrcal::session::record::from_campaign;
+use prrcal::analysis::campaign_session::from_campaign;
 use prrcal::session::{Capture, Measured, Store, Timestamp};
 use prrcal::sim::{CampaignConfig, Scenario, simulate};
 use std::path::Path;

@@ -5,8 +5,8 @@
 use super::error::BadInput;
 use anyhow::Result;
 use clap::Args;
+use prrcal::analysis::montecarlo::{StudyOptions, accuracy_study};
 use prrcal::identify::Method;
-use prrcal::identify::{StudyOptions, accuracy_study};
 use prrcal::sim::Scenario;
 use prrcal::sim::imperfection::{Imperfections, UseCase};
 

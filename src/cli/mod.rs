@@ -7,7 +7,7 @@ mod advise;
 mod args;
 mod assist;
 mod calibrate;
-#[cfg(feature = "soak")]
+#[cfg(feature = "test-support")]
 mod capture_run;
 mod check;
 mod check_replay;
@@ -28,7 +28,7 @@ mod run;
 mod shortest;
 mod simulate;
 mod simulate_controller;
-#[cfg(feature = "soak")]
+#[cfg(feature = "test-support")]
 pub(crate) mod soak;
 mod tui;
 
@@ -74,16 +74,16 @@ pub enum Command {
     /// Timings (the perf harness): median and spread of the work people wait for.
     Perf(perf::PerfArgs),
     /// A long synthetic capture run saving after every capture (for the kill test).
-    #[cfg(feature = "soak")]
+    #[cfg(feature = "test-support")]
     #[command(hide = true)]
     CaptureRun(capture_run::CaptureRunArgs),
     /// A whole simulated calibration through the workbench's state machine, acknowledging
     /// each save (for the TUI kill soak).
-    #[cfg(feature = "soak")]
+    #[cfg(feature = "test-support")]
     #[command(hide = true)]
     TuiRun(TuiRunArgs),
     /// The long runs: SIGKILLs of the workbench, every reader fuzzed (release build).
-    #[cfg(feature = "soak")]
+    #[cfg(feature = "test-support")]
     #[command(hide = true)]
     Soak(soak::SoakArgs),
     /// Which error source moves which output: GESI per parameter (paper Eq. 8, Figs. 3-5).
@@ -130,7 +130,7 @@ pub enum Command {
 }
 
 /// `prrcal tui-run SESSION [--seed N]` (hidden).
-#[cfg(feature = "soak")]
+#[cfg(feature = "test-support")]
 #[derive(Debug, clap::Args)]
 pub struct TuiRunArgs {
     /// Session file (created, or resumed when it exists)
@@ -147,11 +147,11 @@ pub fn main() -> ExitCode {
         Some(Command::Ik(a)) => kin::ik(&a),
         Some(Command::Fk(a)) => kin::fk(&a),
         Some(Command::Perf(a)) => perf::run(&a),
-        #[cfg(feature = "soak")]
+        #[cfg(feature = "test-support")]
         Some(Command::CaptureRun(a)) => capture_run::run(&a),
-        #[cfg(feature = "soak")]
+        #[cfg(feature = "test-support")]
         Some(Command::TuiRun(a)) => crate::tui::soak::run(&a.session, a.seed),
-        #[cfg(feature = "soak")]
+        #[cfg(feature = "test-support")]
         Some(Command::Soak(a)) => soak::run(&a),
         Some(Command::Gesi(a)) => gesi::run(&a),
         Some(Command::Map(a)) => map::run(&a),

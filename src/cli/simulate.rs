@@ -4,6 +4,7 @@
 use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+use prrcal::analysis::campaign_session::from_campaign;
 use prrcal::export::params_file::load_params;
 use prrcal::export::params_file::params_csv;
 use prrcal::measure::grid_csv::grid_csv;
@@ -13,7 +14,6 @@ use prrcal::measure::tracker_csv::{joints_csv, tracker_csv};
 use prrcal::model::Params;
 use prrcal::model::gauge::guide_gauge;
 use prrcal::session::Timestamp;
-use prrcal::session::record::from_campaign;
 use prrcal::sim::imperfection::{self, Imperfections};
 use prrcal::sim::{Campaign, CampaignConfig, Scenario, simulate};
 use std::path::PathBuf;

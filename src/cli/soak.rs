@@ -1,6 +1,6 @@
 //! `prrcal soak kill|fuzz` (hidden): the long runs that show nothing is lost, nothing read
 //! wrong, nothing changed on open. Only in a build with the `soak` feature; run them from a
-//! release build (`cargo run --release --features soak -- soak kill`); each stops by itself after
+//! release build (`cargo run --release --features test-support -- soak kill`); each stops by itself after
 //! its count and exits 1 when anything that must not happen happened. The test suite runs
 //! short ones.
 //!

@@ -3,9 +3,9 @@
 
 use super::{PerfResult, time_runs};
 use prrcal::analysis::maps::ErrorMap;
+use prrcal::analysis::montecarlo::{campaign_assist, campaign_precision};
 use prrcal::analysis::region::MapArea;
 use prrcal::identify::{IdentifyInput, Method, PoseSigma, identify};
-use prrcal::identify::{campaign_assist, campaign_precision};
 use prrcal::measure::AssistParams;
 use prrcal::model::kinematics::Prepared;
 use prrcal::model::{Joints, ParamKind, ParamVector, Params, Pose, THETA0_DEG, gauge};

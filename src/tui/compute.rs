@@ -12,6 +12,7 @@ use prrcal::identify::{Identification, Method};
 use prrcal::measure::assist::AssistReport;
 use prrcal::measure::grid_plan::GridPlan;
 use prrcal::measure::labels::WORLD_LABELS;
+use prrcal::measure::labels::{mean_point, platform_xy};
 use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::measure::world_frame::WorldFrame;
 use prrcal::measure::{GridObservation, TrackerPoint};
@@ -21,7 +22,6 @@ use prrcal::model::{N_PARAMS, PER_CHAIN, ParamKind, param_index, param_label};
 use prrcal::model::{Params, Pose};
 use prrcal::session::Results;
 use prrcal::session::derive::{Recomputed, recompute};
-use prrcal::sim::campaign::{mean_point, platform_xy};
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -544,7 +544,7 @@ pub fn staleness(app: &App) -> Staleness {
 /// The ISO 9283 picture: each pose's readings drawn at its command with the errors magnified
 /// so that the largest cloud spans about a fifth of the distance between the poses. `None`
 /// before a reading.
-pub fn iso_picture(iso: &MoveStep, clouds: &[prrcal::analysis::iso9283::Cloud]) -> Option<IsoPicture> {
+pub fn iso_picture(iso: &MoveStep, clouds: &[prrcal::iso9283::Cloud]) -> Option<IsoPicture> {
     use prrcal::measure::approach::Approach;
     if clouds.is_empty() {
         return None;

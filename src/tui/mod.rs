@@ -9,7 +9,7 @@ pub mod compute;
 pub mod keys;
 pub mod offer;
 pub mod session_file;
-#[cfg(feature = "soak")]
+#[cfg(feature = "test-support")]
 pub mod soak;
 pub mod state;
 pub mod tty;
@@ -71,6 +71,7 @@ where
     B::Error: Send + Sync + 'static,
 {
     let mut next_tick = Instant::now() + TICK;
+    #[cfg(feature = "test-support")]
     let mut audit = ScreenAudit::from_env();
     while !app.quit {
         if signalled() || terminal_gone() {
@@ -88,6 +89,7 @@ where
             }
             return Err(anyhow::Error::from(e).context("drawing the screen"));
         }
+        #[cfg(feature = "test-support")]
         audit.frame_drawn();
         let wait = next_tick.saturating_duration_since(Instant::now());
         let mut batch = Vec::new();
@@ -169,12 +171,15 @@ fn quit_now(app: &mut App) {
 
 /// `PRRCAL_SCREEN_AUDIT=FILE`: after every frame that differs from the last, FILE holds what
 /// each text widget was asked to show (view::audit), so that the tmux test can compare the
-/// real terminal's rows with it. Off (and free) without the variable.
+/// real terminal's rows with it. Off (and free) without the variable; test scaffolding, so
+/// not in the release build (feature `test-support`).
+#[cfg(feature = "test-support")]
 struct ScreenAudit {
     file: Option<std::path::PathBuf>,
     last: String,
 }
 
+#[cfg(feature = "test-support")]
 impl ScreenAudit {
     fn from_env() -> ScreenAudit {
         let file = std::env::var_os("PRRCAL_SCREEN_AUDIT").map(std::path::PathBuf::from);
@@ -325,6 +330,7 @@ fn small_screen<T>(
     let theme = Theme::from_env();
     catch_signals();
     let mut terminal = ratatui::try_init().context("setting up the terminal")?;
+    #[cfg(feature = "test-support")]
     let mut audit = ScreenAudit::from_env();
     let (tx, rx) = mpsc::channel();
     spawn_events(tx);
@@ -341,6 +347,7 @@ fn small_screen<T>(
             }
             break Err(anyhow::Error::from(e).context("drawing the screen"));
         }
+        #[cfg(feature = "test-support")]
         audit.frame_drawn();
         match rx.recv_timeout(TICK) {
             Ok(Input::Key(k)) => {

@@ -3,7 +3,7 @@
 use super::capture::Stamp;
 use super::form::{Field, Form};
 use super::views::{HeatMap, IsoPicture, ValidateView};
-use prrcal::analysis::iso9283::Cloud;
+use prrcal::iso9283::Cloud;
 use prrcal::measure::approach::Approach;
 use prrcal::measure::iso9283::IsoPlan;
 use prrcal::measure::{GridObservation, TrackerPoint};

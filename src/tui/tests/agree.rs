@@ -11,7 +11,7 @@ use crate::tui::run_jobs_inline;
 use crate::tui::session_file::SessionFile;
 use crate::tui::state::{App, MemoryStore, RunConfig, Step, plan_fields, session_fields};
 use crate::tui::update::{resume, update};
-use prrcal::sim::controller::{ControllerConfig, SimController};
+use prrcal::galil_emu::{ControllerConfig, SimController};
 use std::path::Path;
 use std::time::Duration;
 

@@ -106,8 +106,8 @@ fn rows_that_arrive_while_no_step_reads_the_file_wait_for_the_next_one() {
 
 #[test]
 fn on_the_galil_bench_a_target_outside_the_sliders_travel_is_refused_before_the_first_move() {
+    use prrcal::galil_emu::{ControllerConfig, SimController};
     use prrcal::sim::Scenario;
-    use prrcal::sim::controller::{ControllerConfig, SimController};
     let dir = tempfile::tempdir().unwrap();
     let tracker = dir.path().join("track.csv");
     // The emulator's tracker has measured the W and assistant points before the session.

@@ -93,7 +93,7 @@ fn a_capture_after_a_resume_keeps_what_the_file_had() {
 fn a_version_1_file_is_written_as_version_2_only_when_saved_and_keeps_its_fields() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("old.ron");
-    let v1 = include_str!("../../session/fixtures/v1.ron");
+    let v1 = include_str!("../../../crates/session/src/fixtures/v1.ron");
     std::fs::write(&path, v1).unwrap();
     assert_eq!(open_and_quit_changes(&path), None);
     assert!(!dir.path().join("old.ron.v1").exists(), "nothing migrated on open");
@@ -114,7 +114,8 @@ fn a_version_1_file_is_written_as_version_2_only_when_saved_and_keeps_its_fields
 
 #[test]
 fn a_resumed_validation_offers_the_rest_of_its_moves() {
-    use prrcal::session::record::{first_captures, from_campaign};
+    use prrcal::analysis::campaign_session::from_campaign;
+    use prrcal::session::record::first_captures;
     use prrcal::sim::{CampaignConfig, Scenario, simulate};
     // `prrcal simulate --scenario fig5 --seed 3 --session s.ron --stop-after 170`: the
     // assistant points, the grid and 20 of the 52 validation moves.

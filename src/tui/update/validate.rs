@@ -5,7 +5,7 @@ use super::effects::save;
 use crate::tui::compute;
 use crate::tui::session_file::withdrawn_move;
 use crate::tui::state::{App, BenchKind, MoveStep, MoveTarget, Phase, Tone, ValidateView};
-use prrcal::analysis::iso9283::{IsoReading, clouds};
+use prrcal::iso9283::{IsoReading, clouds};
 use prrcal::measure::iso9283::{FULL_REPORT_CYCLES, IsoPlan};
 
 /// Enter on a stale validation: its moves were commanded with another parameter set, so

@@ -5,6 +5,8 @@
 //! Recording is off (one thread-local check per widget) unless a test turns it on, or the
 //! binary runs with `PRRCAL_SCREEN_AUDIT=FILE` (the tmux test reads the file beside the real
 //! terminal's rows). This file uses only std: `tests/tui_e2e.rs` includes it for `check`.
+//! What only tests use is built only for them (feature `test-support`): the release binary
+//! keeps the one check per widget, never on.
 
 use std::cell::RefCell;
 
@@ -25,6 +27,7 @@ thread_local! {
 }
 
 /// Start recording on this thread (what was recorded before is dropped).
+#[cfg(any(test, feature = "test-support"))]
 pub fn start() {
     RECORD.with(|r| *r.borrow_mut() = Some(Vec::new()));
 }
@@ -60,11 +63,13 @@ pub fn cover(x: u16, y: u16, width: u16, height: u16) {
 }
 
 /// What was recorded since `start` (recording goes on, empty).
+#[cfg(any(test, feature = "test-support"))]
 pub fn take() -> Vec<Expect> {
     RECORD.with(|r| r.borrow_mut().as_mut().map(std::mem::take).unwrap_or_default())
 }
 
 #[cfg_attr(not(test), allow(dead_code))]
+#[cfg(any(test, feature = "test-support"))]
 fn cells(row: &str, x: u16, width: u16) -> String {
     row.chars().skip(x as usize).take(width as usize).collect()
 }
@@ -73,6 +78,7 @@ fn cells(row: &str, x: u16, width: u16) -> String {
 /// when every recorded text is shown whole. (The tests use it, and `tests/tui_e2e.rs` on the
 /// real terminal's rows.)
 #[cfg_attr(not(test), allow(dead_code))]
+#[cfg(any(test, feature = "test-support"))]
 pub fn check(rows: &[String], expects: &[Expect]) -> Vec<String> {
     let row = |y: u16| rows.get(y as usize).map_or("", String::as_str);
     let mut out = Vec::new();
@@ -102,11 +108,13 @@ pub fn check(rows: &[String], expects: &[Expect]) -> Vec<String> {
     out
 }
 
+#[cfg(any(test, feature = "test-support"))]
 fn escape(s: &str) -> String {
     s.replace('\\', "\\\\").replace('\t', "\\t").replace('\n', "\\n")
 }
 
 #[cfg_attr(not(test), allow(dead_code))]
+#[cfg(any(test, feature = "test-support"))]
 fn unescape(s: &str) -> String {
     let mut out = String::new();
     let mut it = s.chars();
@@ -126,6 +134,7 @@ fn unescape(s: &str) -> String {
 }
 
 /// One line per expectation, tab separated (the file `PRRCAL_SCREEN_AUDIT` names).
+#[cfg(any(test, feature = "test-support"))]
 pub fn encode(expects: &[Expect]) -> String {
     let mut s = String::new();
     for e in expects {
@@ -143,6 +152,7 @@ pub fn encode(expects: &[Expect]) -> String {
 /// The expectations of [`encode`]'s text (lines that do not read are skipped); read by
 /// `tests/tui_e2e.rs`.
 #[cfg_attr(not(test), allow(dead_code))]
+#[cfg(any(test, feature = "test-support"))]
 pub fn decode(text: &str) -> Vec<Expect> {
     text.lines()
         .filter_map(|l| {

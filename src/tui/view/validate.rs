@@ -5,8 +5,8 @@ use super::widgets::{boxed, heatmap, panel, table_lines, text, text_panel, wrapp
 use crate::tui::action::Action;
 use crate::tui::keys::key_name;
 use crate::tui::state::{App, IsoPicture, JobKind};
-use prrcal::analysis::iso9283::{Iso9283Summary, IsoRow};
 use prrcal::identify::ErrorStats;
+use prrcal::iso9283::{Iso9283Summary, IsoRow};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Color;
