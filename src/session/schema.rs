@@ -773,6 +773,25 @@ impl Session {
         Some(capture)
     }
 
+    /// Undo the live capture numbered `seq` (the workbench undoes any one of its captures,
+    /// not only the latest): it moves to `captures.withdrawn`, never deleted. Returns it, or
+    /// `None` when no live capture has that number.
+    pub fn withdraw(&mut self, seq: Seq, at: impl Into<Option<Timestamp>>) -> Option<Capture> {
+        fn take<T>(v: &mut Vec<T>, seq: Seq, of: impl Fn(&T) -> Seq) -> Option<T> {
+            v.iter().position(|x| of(x) == seq).map(|i| v.remove(i))
+        }
+        let c = &mut self.captures;
+        let capture = take(&mut c.assist_points, seq, |x| x.seq)
+            .map(Capture::AssistPoint)
+            .or_else(|| take(&mut c.assist_joints, seq, |x| x.seq).map(Capture::AssistJoints))
+            .or_else(|| take(&mut c.assist_angles, seq, |x| x.seq).map(Capture::AssistAngles))
+            .or_else(|| take(&mut c.grid, seq, |x| x.seq).map(Capture::Grid))
+            .or_else(|| take(&mut c.validation, seq, |x| x.seq).map(Capture::Validation))
+            .or_else(|| take(&mut c.iso9283, seq, |x| x.seq).map(Capture::Iso9283))?;
+        c.withdrawn.push(Withdrawn { at: at.into(), capture: capture.clone() });
+        Some(capture)
+    }
+
     /// Number of live captures (withdrawn ones not counted).
     pub fn capture_count(&self) -> usize {
         let c = &self.captures;
@@ -828,6 +847,19 @@ mod tests {
         assert_eq!(s.all_captures().iter().map(Capture::seq).collect::<Vec<_>>(), [1, 2]);
         // Numbers are never reused after an undo.
         assert_eq!(s.record_assist_joints(2, Joints([127.0; 3]), t(7)), 5);
+    }
+
+    #[test]
+    fn any_capture_can_be_withdrawn_by_its_number() {
+        let mut s = Session::new(StageFile::paper(), Bench::Manual, 10.0, "op", t(0));
+        let p = TrackerPoint { label: "P".into(), x_mm: 1.0, y_mm: 2.0, z_mm: 0.0 };
+        s.record_assist_point(1, p, t(1));
+        s.record_grid(home(), Joints([126.2; 3]), Measured::Pose(home().into()), t(2));
+        s.record_assist_joints(1, Joints([126.0; 3]), t(3));
+        assert_eq!(s.withdraw(1, t(4)).map(|c| c.seq()), Some(1));
+        assert_eq!(s.withdraw(1, t(5)), None, "withdrawn once");
+        assert_eq!(s.all_captures().iter().map(Capture::seq).collect::<Vec<_>>(), [2, 3]);
+        assert_eq!(s.captures.withdrawn.len(), 1);
     }
 
     #[test]

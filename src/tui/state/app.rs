@@ -21,7 +21,6 @@ use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::measure::world_frame::WorldFrame;
 use prrcal::measure::{AssistParams, TrackerPoint};
 use prrcal::model::{Joints, Params};
-use prrcal::session::schema::Withdrawn;
 use prrcal::session::{Results, Session, Timestamp};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -124,12 +123,10 @@ pub struct App {
     pub watch_offered: Vec<TrackerPoint>,
     /// A failure that ends the run (a worker panicked).
     pub fatal: Option<String>,
-    /// When the session was started.
-    pub created: Timestamp,
-    /// The sequence number the next capture gets.
-    pub next_seq: u64,
-    /// Captures the operator undid or redid: kept in the session, never deleted.
-    pub withdrawn: Vec<Withdrawn>,
+    /// The session's record: every capture, appended through `Session::record_*` as it is
+    /// made and withdrawn through `Session::withdraw` (never deleted), with the settings
+    /// and choices as written. A save writes it; a resume loads it and derives the steps.
+    pub record: Session,
     /// The derived results as the session's replay computes them (stored with the session).
     pub results: Results,
     /// The operator's verdict on those results (analysis::verdict), refreshed after every
@@ -139,13 +136,11 @@ pub struct App {
     pub stale: Staleness,
     /// The session file exists on disk (the title says "saved" only then).
     pub on_disk: bool,
-    /// The session as its file held it when resumed (`None`: a new session). Saves keep
-    /// from it what the App does not hold or did not change: its notes, the stage as written
-    /// (a design, its name), choices as written, captures the App does not show.
-    pub base: Option<Box<Session>>,
-    /// The App's own session right after the resume: a part the App still holds as then is
-    /// written as the file had it.
-    pub base_view: Option<Box<Session>>,
+    /// The settings and choices last put into the record (`session_file::settings_session`;
+    /// `None`: none yet, a new session): only what the operator changed since goes in, so
+    /// that a resumed record keeps them as its file wrote them (the stage's design and name,
+    /// `method: None`, a missing plan).
+    pub settings_seen: Option<Box<Session>>,
     /// What the session file holds now (as loaded, or as last written): a save that would
     /// write the same captures and choices is not made (opening and quitting leaves the file
     /// byte for byte as it was).
@@ -219,15 +214,18 @@ impl App {
             watch_pending: Vec::new(),
             watch_offered: Vec::new(),
             fatal: None,
-            created: Timestamp::now(),
-            next_seq: 1,
-            withdrawn: Vec::new(),
+            record: Session::new(
+                prrcal::export::params_file::StageFile::from_params("nominal", &Params::nominal()),
+                prrcal::session::Bench::Manual,
+                0.0,
+                "",
+                Timestamp::now(),
+            ),
             results: Results::default(),
             verdict: Err(NoVerdict("no identification yet".into())),
             stale: Staleness::default(),
             on_disk: false,
-            base: None,
-            base_view: None,
+            settings_seen: None,
             written: None,
             results_key: None,
             quit_armed: false,
@@ -404,11 +402,11 @@ impl App {
         }
     }
 
-    /// Number the next capture.
-    pub fn stamp(&mut self) -> Stamp {
-        let seq = self.next_seq.max(1);
-        self.next_seq = seq + 1;
-        Stamp { seq, at: Some(Timestamp::now()) }
+    /// Undo the capture an item or target holds (`stamp`): withdrawn in the record, kept.
+    pub fn withdraw(&mut self, stamp: Stamp) {
+        if stamp.seq != 0 {
+            self.record.withdraw(stamp.seq, Timestamp::now());
+        }
     }
 
     /// Set the status line.

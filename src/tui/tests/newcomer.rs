@@ -137,7 +137,12 @@ fn item_4_after_a_everything_derived_from_the_old_set_is_stale() {
     assert!(app.stale.validate.is_none(), "{:?}", app.stale);
     assert_eq!(app.verdict.as_ref().unwrap().accuracy.evidence, prrcal::analysis::verdict::Evidence::MeasuredAfter);
     assert_eq!(
-        app.withdrawn.iter().filter(|w| matches!(w.capture, prrcal::session::Capture::Validation(_))).count(),
+        app.record
+            .captures
+            .withdrawn
+            .iter()
+            .filter(|w| matches!(w.capture, prrcal::session::Capture::Validation(_)))
+            .count(),
         app.plan.validation_plan().commands(&app.nominal).accepted.len(),
         "every move of the old set withdrawn"
     );

@@ -129,6 +129,31 @@ fn plan_fields_validate_inline_and_replan() {
 }
 
 #[test]
+fn a_resumed_record_keeps_what_the_workbench_does_not_show_and_appends_new_captures() {
+    use crate::tui::update::resume;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut app, path, config) = saved_app(dir.path());
+    act(&mut app, &[Action::Confirm, Action::Confirm]);
+    drop(app);
+    // An angle round (no screen shows one) and the W points as the file wrote them.
+    let mut file = prrcal::session::read_session(&path).unwrap();
+    file.record_assist_angles(1, vec![("alpha_1_deg".into(), 0.5)], None);
+    std::fs::write(&path, prrcal::session::session_ron(&file)).unwrap();
+    let mut back = resume(&path, config).unwrap();
+    act(&mut back, &[Action::NextStep, Action::Confirm]);
+    let s = prrcal::session::read_session(&path).unwrap();
+    assert_eq!(s.captures.assist_angles, file.captures.assist_angles, "kept as the file had it");
+    let w = file.captures.assist_points.len();
+    assert_eq!(s.captures.assist_points[..w], file.captures.assist_points[..], "the file's captures untouched");
+    assert!(s.captures.assist_points.len() > w, "the new captures appended");
+    // Numbered on from the file's: each the number the workbench's checklist holds.
+    assert!(s.captures.assist_points[w..].iter().all(|c| c.seq >= file.captures.next_seq));
+    let shown: Vec<u64> = back.assist.order.iter().map(|&i| back.assist.items[i].stamp.seq).collect();
+    assert!(shown.iter().all(|q| s.captures.assist_points.iter().any(|c| c.seq == *q)));
+    assert_eq!(s.captures, back.record.captures, "the file holds the record the workbench holds");
+}
+
+#[test]
 fn every_capture_is_saved_at_once_and_a_resumed_session_has_them_all() {
     use crate::tui::update::resume;
     let dir = tempfile::tempdir().unwrap();

@@ -3,8 +3,7 @@
 
 use super::effects::save;
 use super::session::ensure_session_started;
-use crate::tui::state::{App, BenchKind, Step, Tone};
-use prrcal::session::schema::Withdrawn;
+use crate::tui::state::{App, BenchKind, Stamp, Step, Tone};
 use std::sync::atomic::Ordering;
 
 /// Enter on a capture step: a bench that moves starts its run (the simulated stage on every
@@ -63,9 +62,10 @@ pub fn no_run_going(app: &mut App, doing: &str) -> bool {
     true
 }
 
-/// Keep an undone or redone capture in the session's record, refresh what it fed, save.
-pub fn withdraw(app: &mut App, withdrawn: Option<Withdrawn>, refresh: impl FnOnce(&mut App)) {
-    app.withdrawn.extend(withdrawn);
+/// Keep an undone or redone capture (`stamp`) in the session's record as withdrawn, refresh
+/// what it fed, save.
+pub fn withdraw(app: &mut App, stamp: Stamp, refresh: impl FnOnce(&mut App)) {
+    app.withdraw(stamp);
     refresh(app);
     save(app);
 }

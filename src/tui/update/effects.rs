@@ -8,7 +8,7 @@
 //! retry) that succeeds makes everything durable again and lifts the stop.
 
 use crate::tui::action::Action;
-use crate::tui::session_file::{SessionFile, to_session};
+use crate::tui::session_file::{SessionFile, sync_settings, to_session};
 use crate::tui::state::{App, Job, JobKind, Running, SaveFailure, Tone, Work};
 use prrcal::session::Session;
 use std::path::PathBuf;
@@ -37,9 +37,10 @@ pub fn save_and_announce(app: &mut App) {
 /// until a save succeeds. `explicit`: asked for (Ctrl-S, a retry), written even when only
 /// what is derived differs from the file.
 fn try_save(app: &mut App, explicit: bool) -> bool {
-    if app.base.is_none() && !app.session.confirmed && app.written.is_none() {
+    if !app.session.confirmed && app.written.is_none() {
         return true;
     }
+    sync_settings(app);
     let session = to_session(app);
     if !explicit && app.save_failure.is_none() && app.written.as_deref() == Some(&session) {
         app.dirty = false;

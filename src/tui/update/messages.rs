@@ -23,7 +23,13 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
             record_point(app, phase, item, point);
         }
         WorkerMsg::AssistJoints { q } => {
-            app.assist_joints_stamp = app.stamp();
+            // Read again (the stage parked again): the reading it replaces is withdrawn, kept.
+            let before = std::mem::take(&mut app.assist_joints_stamp);
+            app.withdraw(before);
+            let at = Some(prrcal::session::Timestamp::now());
+            // The stage stays parked at the assistant pose for every round.
+            let seq = app.record.record_assist_joints(1, q, at);
+            app.assist_joints_stamp = Stamp { seq, at };
             app.assist_joints = Some(q);
             super::assist::refresh_assist(app);
             save(app);

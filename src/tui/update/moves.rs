@@ -7,14 +7,14 @@ use super::input::{manual_entry, move_cursor};
 use super::validate::refresh_validation;
 use crate::tui::action::Action;
 use crate::tui::compute;
-use crate::tui::session_file::withdrawn_move;
-use crate::tui::state::{App, BenchKind, DeviationUm, JobKind, MoveStep, Phase, Tone, Work};
+use crate::tui::state::{App, BenchKind, DeviationUm, JobKind, MoveStep, MoveTarget, Phase, Stamp, Tone, Work};
 use prrcal::bench::emscon::PointStats;
 use prrcal::bench::{PairingEvidence, PointModel};
 use prrcal::measure::approach::Approach;
 use prrcal::measure::platform_fit::PlatformTemplate;
 use prrcal::measure::{GridObservation, TrackerPoint};
 use prrcal::model::{Joints, Pose};
+use prrcal::session::{Measured, Session, Timestamp};
 
 pub fn move_step(app: &mut App, action: Action) {
     let phase = Phase::of_step(app.step);
@@ -90,11 +90,11 @@ fn redo_target(app: &mut App, phase: Phase) {
     let t = &mut s.targets[i];
     t.skipped = false;
     t.failed = None;
-    let withdrawn = withdrawn_move(phase, t);
     if t.obs.is_some() || t.stamp.seq != 0 {
+        let stamp = t.stamp;
         t.clear_measurement();
         s.order.retain(|&k| k != i);
-        withdraw(app, withdrawn, |app| refresh_moves(app, phase));
+        withdraw(app, stamp, |app| refresh_moves(app, phase));
     }
     app.say(Tone::Info, format!("target {} will be measured again (Enter)", i + 1));
 }
@@ -106,10 +106,10 @@ fn undo_move(app: &mut App, phase: Phase) {
     }
     let s = app.move_step_mut(phase);
     let Some(i) = s.order.pop() else { return };
-    let withdrawn = withdrawn_move(phase, &s.targets[i]);
+    let stamp = s.targets[i].stamp;
     s.targets[i].clear_measurement();
     s.cursor = i;
-    withdraw(app, withdrawn, |app| refresh_moves(app, phase));
+    withdraw(app, stamp, |app| refresh_moves(app, phase));
     app.say(Tone::Info, format!("withdrew target {}", i + 1));
 }
 
@@ -188,10 +188,12 @@ fn record_move(
     if index >= s.targets.len() || s.targets[index].obs.is_some() {
         return;
     }
-    let stamp = app.stamp();
+    let at = Some(Timestamp::now());
+    let t = s.targets[index].clone();
+    let seq = record_capture(&mut app.record, phase, &t, &obs, &points, pairing.as_deref(), &stats, at);
     let s = app.move_step_mut(phase);
     let t = &mut s.targets[index];
-    t.stamp = stamp;
+    t.stamp = Stamp { seq, at };
     t.obs = Some(obs);
     t.err = Some(DeviationUm::of(&obs));
     t.points = points;
@@ -202,6 +204,48 @@ fn record_move(
     s.cursor = s.outstanding().first().copied().unwrap_or(index);
     refresh_moves(app, phase);
     save(app);
+}
+
+/// Record a move in the session's record, under its phase: what the tracker gave (the
+/// raw points, or the pose typed), the joints as the bench read them, the command beside
+/// them where it differs, and what proves the reading is this stop's.
+#[allow(clippy::too_many_arguments)]
+fn record_capture(
+    record: &mut Session,
+    phase: Phase,
+    t: &MoveTarget,
+    obs: &GridObservation,
+    points: &[TrackerPoint],
+    pairing: Option<&PairingEvidence>,
+    stats: &[PointStats],
+    at: Option<Timestamp>,
+) -> u64 {
+    let measured =
+        if points.is_empty() { Measured::Pose(obs.measured.into()) } else { Measured::Points(points.to_vec()) };
+    let commanded_mm = (obs.q != t.q).then_some(t.q.0);
+    if phase == Phase::Iso9283 {
+        let (pose, cycle) = t.iso.unwrap_or_default();
+        let seq = record.record_iso(pose as u32 + 1, cycle as u32 + 1, t.approach, t.target, obs.q, measured, at);
+        if let Some(c) = record.captures.iso9283.last_mut() {
+            c.commanded_mm = commanded_mm;
+            c.commanded_with = t.commanded_with.clone();
+        }
+        return seq;
+    }
+    let seq = if phase == Phase::Validation {
+        record.record_validation(t.target, obs.q, measured, at)
+    } else {
+        record.record_grid(t.target, obs.q, measured, at)
+    };
+    let c = &mut record.captures;
+    let last = if phase == Phase::Validation { c.validation.last_mut() } else { c.grid.last_mut() };
+    if let Some(c) = last {
+        c.commanded_mm = commanded_mm;
+        c.commanded_with = t.commanded_with.clone();
+        c.pairing = pairing.cloned();
+        c.point_stats = stats.to_vec();
+    }
+    seq
 }
 
 /// `i` on step 7: run (or resume) the ISO 9283 test on a bench that moves the stage (the

@@ -7,9 +7,9 @@ use super::input::{manual_entry, move_cursor};
 use super::session::ensure_session_started;
 use super::{assist, world};
 use crate::tui::action::Action;
-use crate::tui::session_file::withdrawn_point;
 use crate::tui::state::{App, BenchKind, FormEvent, JobKind, Phase, Stamp, Tone, Work};
 use prrcal::measure::TrackerPoint;
+use prrcal::session::Timestamp;
 
 pub fn point_step(app: &mut App, action: Action) {
     let phase = Phase::of_step(app.step);
@@ -63,11 +63,10 @@ fn undo_point(app: &mut App, phase: Phase) {
     let Some(i) = s.order.pop() else { return };
     let item = &mut s.items[i];
     let (label, round) = (item.label.clone(), item.round);
-    let withdrawn = withdrawn_point(item);
+    let stamp = std::mem::take(&mut item.stamp);
     item.point = None;
-    item.stamp = Stamp::default();
     s.cursor = i;
-    withdraw(app, withdrawn, |app| refresh_points(app, phase));
+    withdraw(app, stamp, |app| refresh_points(app, phase));
     app.say(Tone::Info, format!("withdrew {label} (round {round})"));
 }
 
@@ -114,9 +113,11 @@ pub fn record_point(app: &mut App, phase: Phase, item: usize, point: TrackerPoin
     if item >= s.items.len() || s.items[item].point.is_some() {
         return;
     }
-    let stamp = app.stamp();
+    let round = s.items[item].round as u32;
+    let at = Some(Timestamp::now());
+    let seq = app.record.record_assist_point(round, point.clone(), at);
     let s = app.point_step_mut(phase);
-    s.items[item].stamp = stamp;
+    s.items[item].stamp = Stamp { seq, at };
     s.items[item].point = Some(point);
     s.order.push(item);
     s.cursor = s.outstanding().first().copied().unwrap_or(item);

@@ -7,7 +7,7 @@ use super::points::refresh_points;
 use super::session::apply_session_settings;
 use super::validate::{prepare_validation, refresh_validation};
 use crate::tui::compute;
-use crate::tui::session_file::{SessionFile, own_session, to_session};
+use crate::tui::session_file::{SessionFile, settings_session, to_session};
 use crate::tui::state::{
     App, BenchKind, CheckItem, DEFAULT_ROUNDS, DeviationUm, ExportBasis, MoveTarget, Phase, RunConfig, STRIDE_WORDS,
     Stamp, Step, StepState, Tone, plan_fields, session_fields,
@@ -113,7 +113,8 @@ fn set_plan(app: &mut App, plan: &PlanChoice) -> anyhow::Result<()> {
 pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
     use session_fields::*;
     app.nominal = session.stage.params(Path::new("session stage"))?;
-    app.created = session.created;
+    // The record is the file's session: new captures are appended to it, nothing rebuilt.
+    app.record = session.clone();
     // The operator's choice, or (a file without it) the rounds captured; never fewer than
     // a capture's round.
     let captured = session.captures.assist_points.iter().map(|p| p.round as usize).max();
@@ -220,10 +221,10 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
     prepare_grid_moves(app);
     place_moves(app, Phase::Grid, &session.captures.grid);
     place_iso(app, &session.captures.iso9283);
-    app.withdrawn = session.captures.withdrawn.clone();
-    app.next_seq =
-        session.captures.next_seq.max(session.all_captures().iter().map(Capture::seq).max().unwrap_or(0) + 1);
-    app.saved_seq = app.next_seq;
+    // Numbers are never reused, even where a file's `next_seq` lags its captures.
+    let next = session.captures.next_seq.max(session.all_captures().iter().map(Capture::seq).max().unwrap_or(0) + 1);
+    app.record.captures.next_seq = next;
+    app.saved_seq = next;
     app.results = session.results.clone();
     app.results_key = (!session.results.pending).then(|| results_key(session, None));
     // What commanded the moves, for the screen (the replay tells it from the joints).
@@ -258,10 +259,9 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
     app.step = opening_step(app, identified);
     app.dirty = false;
     app.on_disk = true;
-    // What the file had, kept by every save; what the App made of it, to tell a change; and
+    // The settings as the App made them of the file, to tell what the operator changes; and
     // the file as the App holds it, so that a save with nothing new writes nothing.
-    app.base = Some(Box::new(session.clone()));
-    app.base_view = Some(Box::new(own_session(app)));
+    app.settings_seen = Some(Box::new(settings_session(app)));
     app.written = Some(Box::new(to_session(app)));
     app.say(
         Tone::Good,

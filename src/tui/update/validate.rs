@@ -3,8 +3,7 @@
 
 use super::effects::save;
 use crate::tui::compute;
-use crate::tui::session_file::withdrawn_move;
-use crate::tui::state::{App, BenchKind, MoveStep, MoveTarget, Phase, Tone, ValidateView};
+use crate::tui::state::{App, BenchKind, MoveStep, MoveTarget, Tone, ValidateView};
 use prrcal::analysis::iso9283::{IsoReading, clouds};
 use prrcal::measure::iso9283::{FULL_REPORT_CYCLES, IsoPlan};
 
@@ -16,9 +15,11 @@ pub fn restart_validation(app: &mut App) -> bool {
         app.say(Tone::Warn, "identify again first (step 6): the validation is commanded with its result");
         return false;
     }
-    let withdrawn: Vec<_> = app.validate.targets.iter().filter_map(|t| withdrawn_move(Phase::Validation, t)).collect();
-    let n = withdrawn.len();
-    app.withdrawn.extend(withdrawn);
+    let stamps: Vec<_> = app.validate.targets.iter().map(|t| t.stamp).filter(|s| s.seq != 0).collect();
+    let n = stamps.len();
+    for stamp in stamps {
+        app.withdraw(stamp);
+    }
     app.validate = MoveStep::default();
     prepare_validation(app);
     refresh_validation(app);
