@@ -32,7 +32,7 @@ pub struct AccuracyArgs {
     pub predict_step: f64,
     /// Grid plan of every campaign
     #[arg(long, value_enum, default_value_t)]
-    pub plan: super::simulate::PlanArg,
+    pub plan: super::args::PlanArg,
     /// Simulate the stage with the default repeatability, reversal and drift (the ideal stage
     /// otherwise), and score it in use too: approached from above, --after-h after the grid
     #[arg(long)]

@@ -8,7 +8,7 @@ use super::args::{ImageFormat, params_arg};
 use super::error::BadInput;
 use super::output::write_figure;
 use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use prrcal::analysis::advisor::{MethodMonteCarlo, MethodPrediction, Scoring, monte_carlo_methods, predict_methods};
 use prrcal::analysis::design::{
     Design, PoseNoise, d_optimal, information, jacobian, monte_carlo, pose_noise, posterior, predicted_dp_um,
@@ -28,8 +28,8 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct AdviseArgs {
     /// The plan to judge (overridden by --radius/--step/--orientations)
-    #[arg(long, value_enum, default_value_t = PlanChoice::Fig7)]
-    pub plan: PlanChoice,
+    #[arg(long, value_enum, default_value_t)]
+    pub plan: super::args::PlanArg,
     #[command(flatten)]
     pub grid: super::args::OwnGrid,
     /// Tracker precision per coordinate (um)
@@ -73,15 +73,6 @@ const CANDIDATE_MARGIN_MM: f64 = 1.0;
 /// A method name, or `none` (no per-method figures).
 fn method_or_none(s: &str) -> Result<Option<Method>, String> {
     if s == "none" { Ok(None) } else { s.parse().map(Some) }
-}
-
-/// The plans `prrcal advise` knows by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PlanChoice {
-    /// The paper's Fig. 7: 10 mm circle, 2.5 mm step, theta0 (49 targets)
-    Fig7,
-    /// Fig. 7 at theta0 and theta0 -/+ 3 deg (147 targets)
-    Fig7x3,
 }
 
 /// What a plan predicts.
@@ -198,10 +189,7 @@ fn run_shortest(a: &AdviseArgs, p: Params) -> Result<()> {
 
 /// The plan named by --plan, or one of the operator's own from --radius/--step/--orientations.
 fn chosen_plan(a: &AdviseArgs) -> Result<GridPlan> {
-    a.grid.or(match a.plan {
-        PlanChoice::Fig7 => GridPlan::paper(),
-        PlanChoice::Fig7x3 => GridPlan::paper_three_orientations(),
-    })
+    a.grid.or(a.plan.grid_plan())
 }
 
 fn setting(a: &AdviseArgs, p: Params) -> Result<Setting> {

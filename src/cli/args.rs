@@ -6,8 +6,28 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use prrcal::analysis::{MapArea, PaperScenario};
 use prrcal::export::params_file::load_params;
+use prrcal::measure::grid_plan::GridPlan;
 use prrcal::model::{Params, THETA0_DEG};
 use std::path::PathBuf;
+
+/// The grid plans known by name (`--plan` of `advise`, `simulate`, `accuracy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum PlanArg {
+    /// the paper's Fig. 7: 10 mm circle, 2.5 mm step, theta0 (49 targets)
+    #[default]
+    Fig7,
+    /// Fig. 7 at theta0 and theta0 -/+ 3 deg (147 targets; beta and l3 observable)
+    Fig7x3,
+}
+
+impl PlanArg {
+    pub fn grid_plan(self) -> GridPlan {
+        match self {
+            PlanArg::Fig7 => GridPlan::paper(),
+            PlanArg::Fig7x3 => GridPlan::paper_three_orientations(),
+        }
+    }
+}
 
 /// A grid of the operator's own instead of a named plan (`advise`, `simulate`).
 #[derive(Debug, Clone, Args)]

@@ -38,24 +38,6 @@ impl From<ScenarioArg> for Scenario {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
-pub enum PlanArg {
-    /// the paper's Fig. 7: 10 mm circle, 2.5 mm step, theta0 (49 targets)
-    #[default]
-    Fig7,
-    /// Fig. 7 at theta0 and theta0 -/+ 3 deg (147 targets; beta and l3 observable)
-    Fig7x3,
-}
-
-impl PlanArg {
-    pub fn grid_plan(self) -> GridPlan {
-        match self {
-            PlanArg::Fig7 => GridPlan::paper(),
-            PlanArg::Fig7x3 => GridPlan::paper_three_orientations(),
-        }
-    }
-}
-
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     #[arg(long, value_enum)]
@@ -64,7 +46,7 @@ pub struct SimulateArgs {
     pub seed: u64,
     /// Grid plan
     #[arg(long, value_enum, default_value_t)]
-    pub plan: PlanArg,
+    pub plan: super::args::PlanArg,
     #[command(flatten)]
     pub grid: super::args::OwnGrid,
     /// The validation set: the grid interleaved, every N-th point in x and y kept (1: every
