@@ -1,19 +1,27 @@
 //! The tracker's export file as it grows: the tracker software appends a row per reading
 //! (any dialect `measure::tracker_csv` reads), and the bench takes the rows that came after
-//! a given moment. A moment is the number of complete lines the file had then; a line the
-//! tracker is still writing (no newline yet) waits for the next look.
+//! a given moment (the workbench, every row once it changed). A moment is the number of
+//! complete lines the file had then; a line the tracker is still writing (no newline yet)
+//! waits for the next look. The one follower of a tracker file: the Galil bench's and the
+//! workbench's watched file.
 
 use crate::files::FileError;
-use crate::measure::tracker_csv::{TrackerReading, parse_tracker_rows};
+use crate::measure::tracker_csv::{Detected, TrackerReading, parse_tracker_rows};
 use std::path::{Path, PathBuf};
 
 /// A tracker file followed from outside.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrackerFile {
     path: PathBuf,
     /// Bytes of complete lines at the last look (a file that shrinks was rewritten).
     seen_bytes: u64,
+    /// The file's whole length at the last look that read it (`None`: not read yet).
+    seen_len: Option<u64>,
 }
+
+/// Every data row of a file, each parsed on its own (a bad row does not hide the rows
+/// after it), with what was detected.
+pub type Rows = (Detected, Vec<Result<TrackerReading, FileError>>);
 
 /// The complete lines of the file now, or an empty text when it does not exist yet (the
 /// tracker has not written).
@@ -30,7 +38,7 @@ fn complete_text(path: &Path) -> Result<String, FileError> {
 
 impl TrackerFile {
     pub fn new(path: &Path) -> TrackerFile {
-        TrackerFile { path: path.to_path_buf(), seen_bytes: 0 }
+        TrackerFile { path: path.to_path_buf(), seen_bytes: 0, seen_len: None }
     }
 
     pub fn path(&self) -> &Path {
@@ -53,6 +61,30 @@ impl TrackerFile {
         }
         self.seen_bytes = text.len() as u64;
         Ok(text)
+    }
+
+    /// Every row of the file's complete lines when it changed since the last look (its
+    /// length differs), else `None` (nor when it does not exist yet: the tracker has not
+    /// written). A file that is not a regular file, or shorter than before, is an error.
+    pub fn rows_if_changed(&mut self) -> Result<Option<Rows>, FileError> {
+        let len = match std::fs::metadata(&self.path) {
+            Ok(m) if !m.is_file() => {
+                return Err(crate::files::require_regular_file(&self.path, "the tracker's export file")
+                    .err()
+                    .unwrap_or_else(|| FileError::bad(&self.path, None, None, "not a regular file")));
+            }
+            Ok(m) => m.len(),
+            Err(_) => return Ok(None),
+        };
+        if self.seen_len == Some(len) {
+            return Ok(None);
+        }
+        let text = self.text()?;
+        self.seen_len = Some(len);
+        if text.is_empty() {
+            return Ok(None);
+        }
+        parse_tracker_rows(&self.path, &text).map(Some)
     }
 
     /// The number of complete lines now: the moment to take rows after.

@@ -11,7 +11,7 @@ use prrcal::files::exact;
 use prrcal::measure::assist::GROSS_SIGMAS;
 use prrcal::measure::assist::{AssistInput, AssistOptions, AssistReport, assist};
 use prrcal::measure::tracker_csv::scale::check_scale;
-use prrcal::measure::tracker_csv::{TrackerFile, read_joints_csv, read_tracker_csv};
+use prrcal::measure::tracker_csv::{TrackerReadings, read_joints_csv, read_tracker_csv};
 use prrcal::model::{N_CHAINS, ParamKind, Params, param_index};
 use std::path::{Path, PathBuf};
 
@@ -39,7 +39,7 @@ pub struct AssistArgs {
 /// Read a tracker export of assistant points: what was detected and whether the geometry
 /// agrees with the unit, in one line on stderr (`what` names the file by its role). A scale that
 /// another unit explains is refused (exit 2), naming the unit.
-pub(super) fn read_points(path: &Path, what: &str, w_axis_mm: f64, nominal: &Params) -> Result<TrackerFile> {
+pub(super) fn read_points(path: &Path, what: &str, w_axis_mm: f64, nominal: &Params) -> Result<TrackerReadings> {
     let file = read_tracker_csv(path)?;
     let scale = check_scale(&file, path, w_axis_mm, nominal)?;
     let scale = scale.map_or_else(

@@ -1,12 +1,12 @@
 //! The watched tracker file: on each tick, rows appended since the last look become
-//! captures. The file is re-read with the core tracker reader (any dialect it knows; files
-//! are small) and only complete lines count, so a row the tracker is still writing waits for
-//! the next tick.
+//! captures. The file is followed by the bench's follower (`bench::TrackerFile`: re-read
+//! when it changed, any dialect the core reader knows, only complete lines), so a row the
+//! tracker is still writing waits for the next tick.
 
 use super::state::WatchState;
 use prrcal::measure::TrackerPoint;
 use prrcal::measure::tracker_csv::scale::check_scale;
-use prrcal::measure::tracker_csv::{TrackerFile, is_known_label, parse_tracker_rows};
+use prrcal::measure::tracker_csv::{TrackerReadings, is_known_label};
 use prrcal::model::Params;
 
 /// New complete rows since the last call, or an error naming the file, line and field.
@@ -16,44 +16,28 @@ use prrcal::model::Params;
 /// points 0.79 apart: inches) are refused, naming the unit; refused rows are not captured,
 /// and the file is not read again until it changes.
 pub fn poll(w: &mut WatchState, nominal: &Params) -> Result<Vec<TrackerPoint>, String> {
-    let len = match std::fs::metadata(&w.path) {
-        Ok(m) if !m.is_file() => {
-            return Err(prrcal::files::require_regular_file(&w.path, "the tracker's CSV file")
-                .err()
-                .map_or_else(|| format!("{}: not a regular file", w.path.display()), |e| e.to_string()));
-        }
-        Ok(m) => m.len(),
-        Err(_) => return Ok(Vec::new()),
-    };
-    if len == w.offset || w.refused_len == Some(len) {
+    let Some((detected, rows)) = w.file.rows_if_changed().map_err(|e| e.to_string())? else {
         return Ok(Vec::new());
-    }
-    let text = prrcal::files::read_text_as(&w.path, "the tracker's CSV file").map_err(|e| e.to_string())?;
-    let complete = match text.rfind('\n') {
-        Some(i) => &text[..=i],
-        None => return Ok(Vec::new()),
     };
-    let (detected, rows) = parse_tracker_rows(&w.path, complete).map_err(|e| e.to_string())?;
     let readings = rows.iter().filter_map(|r| r.as_ref().ok()).filter(|r| is_known_label(&r.point.label)).cloned();
-    let file =
-        TrackerFile { readings: readings.collect(), planar: detected.planar, detected, ..TrackerFile::default() };
-    if let Err(e) = check_scale(&file, &w.path, prrcal::measure::assist::AssistOptions::default().w_axis_mm, nominal) {
-        w.refused_len = Some(len);
+    let file = TrackerReadings {
+        readings: readings.collect(),
+        planar: detected.planar,
+        detected,
+        ..TrackerReadings::default()
+    };
+    let w_axis_mm = prrcal::measure::assist::AssistOptions::default().w_axis_mm;
+    if let Err(e) = check_scale(&file, w.path(), w_axis_mm, nominal) {
         return Err(format!("{e}; its new rows are not captured"));
     }
-    w.refused_len = None;
     let mut out = Vec::new();
     for row in rows.into_iter().skip(w.lines) {
         w.lines += 1;
         match row {
             Ok(r) => out.push(r.point),
-            Err(e) => {
-                w.offset = complete.len() as u64;
-                return Err(e.to_string());
-            }
+            Err(e) => return Err(e.to_string()),
         }
     }
-    w.offset = complete.len() as u64;
     Ok(out)
 }
 
@@ -66,7 +50,7 @@ mod tests {
     fn appended_rows_arrive_once_and_partial_lines_wait() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.csv");
-        let mut w = WatchState { path: path.clone(), offset: 0, lines: 0, columns: None, refused_len: None };
+        let mut w = WatchState::new(&path);
         assert!(poll(&mut w, &Params::nominal()).unwrap().is_empty(), "no file yet");
         let mut f = std::fs::File::create(&path).unwrap();
         write!(f, "label,x_mm,y_mm,z_mm\nW_cso,1,2,3\nW_csx,21,2").unwrap();
@@ -89,7 +73,7 @@ mod tests {
     fn inch_numbers_with_no_unit_named_are_refused_as_assist_refuses_them() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.csv");
-        let mut w = WatchState { path: path.clone(), offset: 0, lines: 0, columns: None, refused_len: None };
+        let mut w = WatchState::new(&path);
         // The W points 20 mm apart, written in inches under a header that names no unit.
         let mut f = std::fs::File::create(&path).unwrap();
         write!(f, "label,x,y,z\nW_cso,0,0,0\nW_csx,0.7874016,0,0\n").unwrap();
@@ -109,7 +93,7 @@ mod tests {
     fn a_spatialanalyzer_export_is_watched_in_mm() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("sa.txt");
-        let mut w = WatchState { path: path.clone(), offset: 0, lines: 0, columns: None, refused_len: None };
+        let mut w = WatchState::new(&path);
         let mut f = std::fs::File::create(&path).unwrap();
         write!(f, "// Units: Inches\n// Collection Group Target X Y Z\nA R1 W_cso 1 0 0\nA R1 X_L_2 0,5 1").unwrap();
         f.flush().unwrap();

@@ -18,7 +18,7 @@ pub use guides::GUIDES;
 pub use options::AssistOptions;
 pub use summary::{AssistReport, Derived, DerivedChain, LabelSummary, MissingLabel};
 
-use super::tracker_csv::{TrackerFile, TrackerReading};
+use super::tracker_csv::{TrackerReading, TrackerReadings};
 use super::{AssistParams, TrackerPoint};
 use crate::model::{Joints, N_CHAINS, ParamKind, ParamVector, param_index};
 use checks::{PlaneStats, checks};
@@ -36,7 +36,7 @@ pub struct AssistInput {
 }
 
 impl AssistInput {
-    pub fn from_file(f: &TrackerFile, joints: Vec<Joints>) -> AssistInput {
+    pub fn from_file(f: &TrackerReadings, joints: Vec<Joints>) -> AssistInput {
         AssistInput { readings: f.readings.clone(), joints }
     }
 

@@ -1,14 +1,14 @@
 //! The check that numbers with no unit named are mm, from the distances the set-up was built
 //! with (W points, linkages, platform radii).
 
-use super::TrackerFile;
+use super::TrackerReadings;
 use super::units::{Unit, UnitSource};
 use crate::files::FileError;
 use crate::model::Params;
 use std::path::Path;
 
 /// Mean reading of a label (mm), if read.
-fn mean(file: &TrackerFile, label: &str) -> Option<[f64; 3]> {
+fn mean(file: &TrackerReadings, label: &str) -> Option<[f64; 3]> {
     let pts: Vec<[f64; 3]> = file
         .readings
         .iter()
@@ -42,7 +42,7 @@ const SAME_SCALE: f64 = 0.14;
 /// what agreed, `Ok(None)` when no such pair was read or no unit explains the scale (the
 /// consistency checks then say what is wrong).
 pub fn check_scale(
-    file: &TrackerFile,
+    file: &TrackerReadings,
     path: &Path,
     w_axis_mm: f64,
     nominal: &Params,

@@ -48,16 +48,21 @@ impl RunConfig {
 /// The watched tracker file: where we are in it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WatchState {
-    pub path: PathBuf,
-    /// Bytes already read.
-    pub offset: u64,
-    /// Rows already read (1 = the header).
+    /// The file, followed as the bench follows it (read again only when it changed).
+    pub file: prrcal::bench::TrackerFile,
+    /// Data rows already read (taken, offered or refused as bad).
     pub lines: usize,
-    /// Column positions of label, x_mm, y_mm, z_mm (z optional), from the header.
-    pub columns: Option<[Option<usize>; 4]>,
-    /// The file's length when its rows were refused for their unit (not read again until
-    /// the file changes).
-    pub refused_len: Option<u64>,
+}
+
+impl WatchState {
+    /// A tracker file not read yet.
+    pub fn new(path: &std::path::Path) -> WatchState {
+        WatchState { file: prrcal::bench::TrackerFile::new(path), lines: 0 }
+    }
+
+    pub fn path(&self) -> &std::path::Path {
+        self.file.path()
+    }
 }
 
 /// The whole state of the workbench.

@@ -5,7 +5,7 @@ use crate::tui::state::{App, Tone};
 
 /// The watched file's name, for messages.
 pub fn watched_name(app: &App) -> String {
-    app.watch.as_ref().map(|w| w.path.display().to_string()).unwrap_or_else(|| "the tracker file".into())
+    app.watch.as_ref().map(|w| w.path().display().to_string()).unwrap_or_else(|| "the tracker file".into())
 }
 
 /// The rows the watched file holds already, as a step starts reading it (the session

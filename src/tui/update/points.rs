@@ -43,7 +43,7 @@ pub fn point_step(app: &mut App, action: Action) {
             app,
             |app| start_points(app, phase),
             |app| {
-                let file = app.watch.as_ref().map(|w| w.path.display().to_string()).unwrap_or_default();
+                let file = app.watch.as_ref().map(|w| w.path().display().to_string()).unwrap_or_default();
                 format!("waiting for new rows in {file}")
             },
         ),

@@ -99,7 +99,7 @@ pub fn apply_session_settings(app: &mut App) -> bool {
         BenchKind::Manual => app.bench = None,
         BenchKind::Watched => {
             app.bench = None;
-            app.watch = Some(WatchState { path: watch, offset: 0, lines: 0, columns: None, refused_len: None });
+            app.watch = Some(WatchState::new(&watch));
         }
         BenchKind::Galil => {
             // The link is tested at once: the revision string, or why not, on the screen. A
@@ -127,7 +127,7 @@ pub fn apply_session_settings(app: &mut App) -> bool {
             }
             app.bench_link = port.link();
             app.bench = Some(Arc::new(Mutex::new(Box::new(port))));
-            app.watch = Some(WatchState { path: watch, offset: 0, lines: 0, columns: None, refused_len: None });
+            app.watch = Some(WatchState::new(&watch));
         }
     }
     app.session.confirmed = true;

@@ -51,7 +51,7 @@ pub fn offered_line<'a>(app: &App, theme: &Theme) -> Option<Line<'a>> {
         return None;
     }
     let key = key_name(&Action::TakeOffered);
-    let file = app.watch.as_ref().map(|w| w.path.display().to_string()).unwrap_or_default();
+    let file = app.watch.as_ref().map(|w| w.path().display().to_string()).unwrap_or_default();
     Some(Line::styled(
         format!("{} row(s) already in {file} before this step: not taken ({key} takes them)", app.watch_offered.len()),
         theme.warn,
