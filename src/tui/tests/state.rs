@@ -140,7 +140,7 @@ fn a_resumed_record_keeps_what_the_workbench_does_not_show_and_appends_new_captu
     file.record_assist_angles(1, vec![("alpha_1_deg".into(), 0.5)], None);
     std::fs::write(&path, prrcal::session::session_ron(&file)).unwrap();
     let mut back = resume(&path, config).unwrap();
-    act(&mut back, &[Action::NextStep, Action::Confirm]);
+    act(&mut back, &[Action::GoTo(Step::Assist), Action::Confirm]);
     let s = prrcal::session::read_session(&path).unwrap();
     assert_eq!(s.captures.assist_angles, file.captures.assist_angles, "kept as the file had it");
     let w = file.captures.assist_points.len();
