@@ -17,7 +17,7 @@
 //!   that keeps that many targets is taken;
 //! - the ISO 9283 test must see below the tracker's floor of one reading: a pose's AP is
 //!   judged within `ISO_AP_FACTOR` x its tracker share, sqrt(2) sigma / sqrt(C R) for C cycles
-//!   of R readings (`analysis::iso9283`), against one reading's sqrt(2) sigma; so the fewest C
+//!   of R readings (`iso9283` (the core)), against one reading's sqrt(2) sigma; so the fewest C
 //!   with ISO_AP_FACTOR / sqrt(C R) < 1, even (as many cycles from each side: the verdict
 //!   accepts only a test from both sides).
 //!
