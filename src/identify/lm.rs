@@ -119,28 +119,24 @@ pub fn solve_lazy<E, S>(
     let mut h = jacobian(&x, &s0)?;
     let mut cost = r.norm_squared();
     let mut d = column_norms(&h);
-    let (mut mu, mut nu) = (settings.lambda0, 2.0);
-    let mut stop = LmStop::IterationLimit(settings.max_iterations);
-    let mut iterations = 0;
-    'iterate: while iterations < settings.max_iterations && !x.is_empty() {
-        if cost == 0.0 {
-            stop = LmStop::ZeroResidual;
-            break;
+    let (mut mu, mut nu, mut iterations) = (settings.lambda0, 2.0, 0);
+    let stop = 'iterate: loop {
+        if x.is_empty() {
+            break LmStop::NothingToFit;
+        } else if iterations == settings.max_iterations {
+            break LmStop::IterationLimit(iterations);
+        } else if cost == 0.0 {
+            break LmStop::ZeroResidual;
         }
         iterations += 1;
-        let Some(step) = DampedStep::new(&h, &d, &r) else {
-            stop = LmStop::SvdFailed;
-            break;
-        };
+        let Some(step) = damped_steps(&h, &d, &r) else { break LmStop::SvdFailed };
+        // Damping trials on the one decomposition until a step lowers the cost.
         loop {
-            let (y, predicted) = step.at(mu);
+            let (y, predicted) = step(mu);
             if predicted <= settings.cost_tol * cost {
-                stop = LmStop::PredictedCostChange;
-                break 'iterate;
-            }
-            if y.norm() <= settings.step_tol * (x.component_mul(&d).norm() + settings.step_tol) {
-                stop = LmStop::StepTolerance;
-                break 'iterate;
+                break 'iterate LmStop::PredictedCostChange;
+            } else if y.norm() <= settings.step_tol * (x.component_mul(&d).norm() + settings.step_tol) {
+                break 'iterate LmStop::StepTolerance;
             }
             let xn = &x + y.component_div(&d);
             let trial = residual(&xn).ok().filter(|(rn, _)| rn.iter().all(|v| v.is_finite()));
@@ -154,22 +150,17 @@ pub fn solve_lazy<E, S>(
                 (x, r, h, cost) = (xn, rn, hn, cost - gain);
                 d = d.zip_map(&column_norms(&h), f64::max);
                 if gain <= settings.cost_tol * (cost + gain) {
-                    stop = LmStop::CostChange;
-                    break 'iterate;
+                    break 'iterate LmStop::CostChange;
                 }
                 break;
             }
             mu = mu.max(f64::EPSILON) * nu; // from mu = 0 too
             nu *= 2.0;
             if !mu.is_finite() {
-                stop = LmStop::NoDescent;
-                break 'iterate;
+                break 'iterate LmStop::NoDescent;
             }
         }
-    }
-    if x.is_empty() {
-        stop = LmStop::NothingToFit;
-    }
+    };
     Ok(LmOutcome { x, r, h, cost, iterations, stop })
 }
 
@@ -180,46 +171,37 @@ pub fn column_norms(h: &DMatrix<f64>) -> DVector<f64> {
     d.map(|v| v.max(floor))
 }
 
-/// `h D^-1 = U S V^T` and `c = U^T r`: the damped step for any mu is
-/// `y = V diag(s / (s^2 + mu)) c` (y = D dx), and the linear model's cost decrease
-/// `|r|^2 - |r - h dx|^2 = sum (2 c_k s_k w_k - (s_k w_k)^2)`, w = V^T y.
-struct DampedStep {
-    s: DVector<f64>,
-    c: DVector<f64>,
-    v_t: DMatrix<f64>,
-}
-
-impl DampedStep {
-    fn new(h: &DMatrix<f64>, d: &DVector<f64>, r: &DVector<f64>) -> Option<DampedStep> {
-        let n = h.ncols();
-        let hs = DMatrix::from_fn(h.nrows(), n, |i, j| h[(i, j)] / d[j]);
-        // A tall hs = Q R: the n x n factor R has the same S and V, and U_R^T (Q^T r)[..n]
-        // is U^T r (the decomposition of a few hundred rows is a QR, not an SVD).
-        let (a, b) = if hs.nrows() > n {
-            let qr = hs.qr();
-            let mut qtr = r.clone();
-            qr.q_tr_mul(&mut qtr);
-            (qr.r(), qtr.rows(0, n).into_owned())
-        } else {
-            (hs, r.clone())
-        };
-        let svd = SVD::try_new(a, true, true, f64::EPSILON, 1000)?;
-        let (u, v_t) = (svd.u?, svd.v_t?);
-        // Singular values at the rounding of the largest carry no direction.
-        let cut = svd.singular_values.max() * n as f64 * f64::EPSILON;
-        let s = svd.singular_values.map(|s| if s > cut { s } else { 0.0 });
-        Some(DampedStep { s, c: u.tr_mul(&b), v_t })
-    }
-
-    /// The scaled step at `mu` and the cost decrease the linear model predicts for it.
-    fn at(&self, mu: f64) -> (DVector<f64>, f64) {
-        let w = DVector::from_fn(self.s.len(), |k, _| {
-            let s = self.s[k];
-            if s > 0.0 { s * self.c[k] / (s * s + mu) } else { 0.0 }
-        });
-        let predicted = (0..w.len()).map(|k| (self.s[k] * w[k]) * (2.0 * self.c[k] - self.s[k] * w[k])).sum();
-        (self.v_t.tr_mul(&w), predicted)
-    }
+/// The damped steps of one iteration. With `h D^-1 = U S V^T` and `c = U^T r`, the scaled
+/// step (y = D dx) at damping mu is `y = V diag(s / (s^2 + mu)) c`, and the linear model's
+/// cost decrease `|r|^2 - |r - h dx|^2 = sum (2 c_k s_k w_k - (s_k w_k)^2)`, w = V^T y;
+/// the returned function gives both for a mu.
+fn damped_steps(
+    h: &DMatrix<f64>,
+    d: &DVector<f64>,
+    r: &DVector<f64>,
+) -> Option<impl Fn(f64) -> (DVector<f64>, f64) + use<>> {
+    let n = h.ncols();
+    let hs = DMatrix::from_fn(h.nrows(), n, |i, j| h[(i, j)] / d[j]);
+    // A tall hs = Q R: the n x n factor R has the same S and V, and U_R^T (Q^T r)[..n]
+    // is U^T r (the decomposition of a few hundred rows is a QR, not an SVD).
+    let (a, b) = if hs.nrows() > n {
+        let qr = hs.qr();
+        let mut qtr = r.clone();
+        qr.q_tr_mul(&mut qtr);
+        (qr.r(), qtr.rows(0, n).into_owned())
+    } else {
+        (hs, r.clone())
+    };
+    let svd = SVD::try_new(a, true, true, f64::EPSILON, 1000)?;
+    // Singular values at the rounding of the largest carry no direction.
+    let cut = svd.singular_values.max() * n as f64 * f64::EPSILON;
+    let s = svd.singular_values.map(|s| if s > cut { s } else { 0.0 });
+    let (c, v_t) = (svd.u?.tr_mul(&b), svd.v_t?);
+    Some(move |mu: f64| {
+        let w = DVector::from_fn(s.len(), |k, _| if s[k] > 0.0 { s[k] * c[k] / (s[k] * s[k] + mu) } else { 0.0 });
+        let predicted = (0..w.len()).map(|k| (s[k] * w[k]) * (2.0 * c[k] - s[k] * w[k])).sum();
+        (v_t.tr_mul(&w), predicted)
+    })
 }
 
 #[cfg(test)]
