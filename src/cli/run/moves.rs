@@ -1,0 +1,321 @@
+//! The run: the session opened or continued, the bench connected, every move of the plan.
+
+use super::super::error::BadInput;
+use super::args::RunArgs;
+use super::args::RunPhase;
+use super::program::run_program;
+use super::program::stopped;
+use super::record::CommandSets;
+use super::record::evidence_words;
+use super::record::finished;
+use super::record::missing_assist;
+use super::record::record;
+use super::record::refresh_results;
+use super::record::stats_words;
+use anyhow::{Context, Result};
+use prrcal::bench::Bench as _;
+use prrcal::bench::GalilBench;
+use prrcal::bench::MoveSettings;
+use prrcal::bench::PairingRule;
+use prrcal::bench::PointModel;
+use prrcal::bench::RunEnd;
+use prrcal::bench::Stop;
+use prrcal::bench::StopEvent;
+use prrcal::bench::TrackerFile;
+use prrcal::bench::emscon::EmsconSettings;
+use prrcal::bench::emscon::EmsconTracker;
+use prrcal::bench::galil::Axes;
+use prrcal::bench::galil::LinkTimeouts;
+use prrcal::bench::galil::parse_address;
+use prrcal::bench::run_stops;
+use prrcal::export::params_file::StageFile;
+use prrcal::measure::approach::Approach;
+use prrcal::measure::grid_csv::points::check_plan;
+use prrcal::measure::grid_csv::points::read_plan_rows;
+use prrcal::model::Joints;
+use prrcal::model::Params;
+use prrcal::model::Pose;
+use prrcal::session::Bench;
+use prrcal::session::Session;
+use prrcal::session::SessionError;
+use prrcal::session::SessionLock;
+use prrcal::session::Store;
+use prrcal::session::Timestamp;
+use prrcal::session::lock::lock_path;
+use std::time::Duration;
+
+pub(super) fn same_target(a: &prrcal::session::PoseDeg, b: &Pose) -> bool {
+    let b = prrcal::session::PoseDeg::from(*b);
+    (a.x_mm - b.x_mm).abs() < 1e-9 && (a.y_mm - b.y_mm).abs() < 1e-9 && (a.theta_deg - b.theta_deg).abs() < 1e-9
+}
+
+pub fn run(a: &RunArgs) -> Result<()> {
+    let addr = parse_address(&a.controller).map_err(|e| BadInput(format!("--controller: {e}")))?;
+    let axes = Axes::parse(&a.axes)
+        .ok_or_else(|| BadInput(format!("--axes `{}`: expected three distinct letters among A-H", a.axes)))?;
+    for (name, v) in [
+        ("--counts-per-mm", a.counts_per_mm),
+        ("--speed-mm-s", a.speed_mm_s),
+        ("--accel-mm-s2", a.accel_mm_s2),
+        ("--tracker-timeout-s", a.tracker_timeout_s),
+    ] {
+        super::super::args::positive(name, v)?;
+    }
+    let rule = PairingRule {
+        timeout: Duration::from_secs_f64(a.tracker_timeout_s),
+        tolerance_mm: a.pairing_tolerance_mm,
+        ..PairingRule::default()
+    };
+    rule.check().map_err(|e| BadInput(format!("--pairing-tolerance-mm: {e}")))?;
+    let emscon =
+        match a.tracker.as_ref().and_then(|t| prrcal::bench::emscon::parse_tracker_address(&t.to_string_lossy())) {
+            Some(Ok(addr)) => Some(addr),
+            Some(Err(e)) => return Err(BadInput(format!("--tracker {e}")).into()),
+            None => None,
+        };
+    if a.program && emscon.is_some() {
+        return Err(BadInput(
+            "--program with an emScon tracker: the controller's program runs the moves, prrcal measures at each of \
+             its waits only with a tracker file; run host-driven (without --program)"
+                .into(),
+        )
+        .into());
+    }
+    if emscon.is_some() && a.emscon_meas_time_ms <= 0 {
+        return Err(
+            BadInput(format!("--emscon-meas-time-ms {}: expected a positive time", a.emscon_meas_time_ms)).into()
+        );
+    }
+    let tracker_file = if emscon.is_some() { None } else { a.tracker.clone() };
+    let rows = read_plan_rows(&a.plan)?;
+    let plan: Vec<(Pose, Joints)> = rows.iter().map(|r| (r.target, r.q)).collect();
+    let validation = a.phase == RunPhase::Validation;
+    // One prrcal per session file, as the workbench: refused at once while another holds it;
+    // held until `run` returns, whichever way.
+    let _lock = SessionLock::acquire(&a.session).map_err(|e| match e {
+        SessionError::Locked { .. } => anyhow::Error::new(BadInput(format!(
+            "{e} (its lock {} is held); nothing was sent to the controller",
+            lock_path(&a.session).display()
+        ))),
+        e => anyhow::Error::new(e),
+    })?;
+
+    // An existing session is continued; a new one is written only once the controller
+    // answers (a run that cannot start leaves nothing behind).
+    let existing = if a.session.exists() { Some(Store::open(&a.session)?) } else { None };
+    let (mut store, mut session) = match existing {
+        Some((store, session)) => (Some(store), session),
+        None => {
+            let stage = match &a.nominal {
+                Some(p) => super::super::import::stage_file(p)?,
+                None => StageFile::paper(),
+            };
+            let bench = Bench::Galil {
+                address: addr.to_string(),
+                revision: String::new(),
+                tracker_file: tracker_file.as_ref().map(|p| p.display().to_string()),
+                axes: axes.text(),
+                counts_per_mm: a.counts_per_mm,
+                rows_read: 0,
+                emscon: emscon.map(|a| a.to_string()),
+            };
+            (None, Session::new(stage, bench, a.tracker_um, "", Timestamp::now()))
+        }
+    };
+    // Every row checked before anything is sent: a slipped digit is never commanded.
+    let nominal = session.stage.params(&a.session).unwrap_or_else(|_| Params::nominal());
+    check_plan(&a.plan, &rows, &nominal).context("the plan is refused before the first move")?;
+    let captured = |s: &Session| if validation { s.captures.validation.clone() } else { s.captures.grid.clone() };
+    let todo: Vec<(usize, Pose, Joints)> = plan
+        .iter()
+        .enumerate()
+        .filter(|(_, (t, _))| !captured(&session).iter().any(|c| same_target(&c.target, t)))
+        .map(|(k, (t, q))| (k, *t, *q))
+        .collect();
+    let kind = if validation { "validation" } else { "grid" };
+    if todo.is_empty() {
+        println!(
+            "every one of the plan's {} targets is captured in {} already ({kind})",
+            plan.len(),
+            a.session.display()
+        );
+        return Ok(());
+    }
+    if todo.len() < plan.len() {
+        println!(
+            "resuming: {} of the plan's {} targets are captured already; {} to go",
+            plan.len() - todo.len(),
+            plan.len(),
+            todo.len()
+        );
+    }
+
+    if let Some(missing) = missing_assist(&session) {
+        let p = a.session.display();
+        // A new session can be started from the points; one that exists takes them in the
+        // workbench (import writes new sessions only).
+        let first = if store.is_none() {
+            format!(
+                "measure them first and start the session from them (`prrcal import --nominal N.ron --assist POINTS \
+                 --assist-joints Q.csv -o {p}`, then run into it), or capture them afterwards in the workbench"
+            )
+        } else {
+            "capture them in the workbench".to_string()
+        };
+        println!(
+            "note: {p} has no {missing}: the moves are recorded, but it cannot be calibrated until it has them; \
+             {first} (`prrcal tui {p}`, steps 2 and 3)"
+        );
+    }
+
+    // Where the model puts the platform's points: the session's stage in the world frame of
+    // its W points, on the as-built platform. Without the W points no reading can be checked
+    // against its stop, so a run that pairs readings needs them before it moves.
+    let params = session.stage.params(&a.session).unwrap_or_else(|_| Params::nominal());
+    let assist: Vec<_> = session.captures.assist_points.iter().map(|c| c.point.clone()).collect();
+    let q_assist = prrcal::session::pairing_check::assist_joints(&session);
+    let model = PointModel::from_assist(params, &assist, q_assist);
+    if a.tracker.is_some() && model.is_none() {
+        return Err(BadInput(format!(
+            "{} has no world frame (the W points W_cso, W_csx, W_csy): each tracker reading is checked against \
+             where its stop puts the platform in it, so measure the assistant points first (`prrcal import --assist \
+             FILE --session {}`), or run without --tracker to record the joints alone",
+            a.session.display(),
+            a.session.display()
+        ))
+        .into());
+    }
+
+    let settings = MoveSettings {
+        counts_per_mm: a.counts_per_mm,
+        speed_mm_s: a.speed_mm_s,
+        accel_mm_s2: a.accel_mm_s2,
+        settle_timeout: Duration::from_millis(a.settle_timeout_ms),
+        ..MoveSettings::default()
+    };
+    let timeouts = LinkTimeouts { reply: Duration::from_millis(a.reply_timeout_ms), ..LinkTimeouts::default() };
+    let mut bench = GalilBench::new(addr, axes, settings, timeouts, tracker_file.as_ref().map(|p| TrackerFile::new(p)));
+    if let Some(t) = emscon {
+        let settings = EmsconSettings { meas_time_ms: a.emscon_meas_time_ms, ..EmsconSettings::default() };
+        let mut tracker = EmsconTracker::new(t, settings);
+        let info = tracker.connect().with_context(|| format!("connecting to the tracker's emScon server at {t}"))?;
+        let text = format!("{t}: {}", info.text());
+        println!("tracker on emScon at {text}{}", if info.initialized_here { " (initialised now)" } else { "" });
+        // The bench's tracker: in a Galil session its own field; in one started otherwise (the
+        // assistant points imported) a line of its notes, for the moves of this run.
+        match &mut session.bench {
+            Bench::Galil { emscon, .. } => *emscon = Some(text),
+            _ => {
+                let line = format!(
+                    "{kind} moves measured by the tracker on emScon at {text}, moved by the controller at {addr}",
+                    kind = if validation { "validation" } else { "grid" }
+                );
+                if !session.notes.lines().any(|l| l == line) {
+                    if !session.notes.is_empty() && !session.notes.ends_with('\n') {
+                        session.notes.push('\n');
+                    }
+                    session.notes.push_str(&line);
+                }
+            }
+        }
+        bench = bench.with_emscon(tracker);
+    }
+    let moves = bench.connect().context("connecting to the controller")?;
+    println!(
+        "controller at {addr}: {} (commands on {}, messages on {}); chains 1, 2, 3 on axes {}, {} counts/mm",
+        moves.revision(),
+        moves.handles().0,
+        moves.handles().1,
+        axes.text(),
+        a.counts_per_mm
+    );
+    let revision_now = moves.revision().to_string();
+    if let Bench::Galil { revision, .. } = &mut session.bench
+        && revision.is_empty()
+    {
+        *revision = revision_now;
+    }
+    // Ctrl-C, SIGTERM and SIGHUP stop the axes (the move in progress is interrupted, the
+    // motors turned off) before the run ends; the session keeps every capture.
+    let cancel = bench.cancel_flag();
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP] {
+        signal_hook::flag::register(sig, cancel.clone()).context("installing the signal handler")?;
+    }
+    let mut store = match store.take() {
+        Some(s) => s,
+        None => {
+            refresh_results(&mut session);
+            let s = Store::create(&a.session, &session)?;
+            println!("started the session {}", a.session.display());
+            s
+        }
+    };
+    bench.set_model(model);
+    if let Some(p) = bench.pairer.as_mut() {
+        p.rule = rule;
+    }
+    // Rows already in the tracker file are not this run's readings.
+    bench.begin_step().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let total = plan.len();
+    if a.program {
+        return run_program(a, &mut bench, &todo, total, &mut store, &mut session, validation);
+    }
+    let sets = CommandSets::of_session(validation, &session, &a.session);
+    let first_k = todo[0].0;
+    let joints: Vec<Joints> = todo.iter().map(|t| t.2).collect();
+    bench.prepare(&joints).map_err(|e| stopped(&a.session, &session, validation, first_k, total, &e.to_string()))?;
+    // Every target approached from below, as calibration practice does (a reversal error
+    // then does not enter the identification).
+    let stops: Vec<(usize, Stop)> = todo.iter().map(|(k, t, q)| (*k, Stop::new(*t, *q, Approach::FromBelow))).collect();
+    let end = run_stops(
+        &mut bench,
+        &stops,
+        &mut |k, stop, cap| {
+            record(&mut store, &mut session, &sets, stop.target, stop.q, cap, &a.session)
+                .map_err(|e| format!("{e:#}"))?;
+            let settle: Vec<String> = (0..3).map(|i| format!("{:.2}", (stop.q.0[i] - cap.q_read.0[i]) * 1e3)).collect();
+            println!(
+                "move {}/{total} {}: joints read {}, settle {} um{}",
+                k + 1,
+                stop.target,
+                cap.q_read,
+                settle.join(" "),
+                match (&cap.evidence, cap.stats.is_empty()) {
+                    (Some(e), _) => evidence_words(e),
+                    (None, false) => stats_words(&cap.stats),
+                    (None, true) => " (no tracker)".to_string(),
+                }
+            );
+            Ok(())
+        },
+        &mut |ev| match ev {
+            StopEvent::Retrying { index, why } => {
+                eprintln!("move {}/{total}: {why}; approaching the target again", index + 1)
+            }
+            StopEvent::Failed { index, error } => eprintln!("move {}/{total}: {error}", index + 1),
+            StopEvent::Captured { .. } => {}
+        },
+        &|| cancel.load(std::sync::atomic::Ordering::Relaxed),
+    );
+    if let Some(t) = bench.emscon.as_ref() {
+        println!(
+            "the tracker measured {} points over emScon ({} measured again after a failure)",
+            t.measured, t.remeasured
+        );
+    }
+    match end {
+        RunEnd::Done => {
+            finished(
+                &session,
+                &a.session,
+                &format!("the plan's {total} {kind} moves are captured in {}", a.session.display()),
+            );
+            Ok(())
+        }
+        RunEnd::Cancelled { next } => {
+            let safety = bench.make_safe().map_or(String::new(), |s| format!("; {s}"));
+            Err(stopped(&a.session, &session, validation, next, total, &format!("interrupted{safety}")).into())
+        }
+        RunEnd::Stopped { index, error } => Err(stopped(&a.session, &session, validation, index, total, &error).into()),
+    }
+}
