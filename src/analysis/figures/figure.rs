@@ -3,11 +3,7 @@
 use super::super::colormap;
 use super::super::gesi::Gesi;
 use super::super::iso9283::Cloud;
-use super::super::maps::ErrorCurves;
-use super::super::maps::ErrorMap;
-use super::super::maps::MapQuantity;
-use super::super::maps::PoseDeviation;
-use super::super::maps::ScalarField;
+use super::super::maps::{ErrorCurves, ErrorMap, MapQuantity, PoseDeviation, ScalarField};
 use thiserror::Error;
 
 /// A figure could not be drawn or encoded.

@@ -1,32 +1,17 @@
 //! The panels: point clouds with their legend, heat maps with a colour bar, GESI bars, curves.
 
 use super::super::colormap;
-use super::super::colormap::legend_ticks;
-use super::super::colormap::tick_labels;
-use super::super::gesi::Gesi;
-use super::super::gesi::Output;
+use super::super::colormap::{legend_ticks, tick_labels};
+use super::super::gesi::{Gesi, Output};
 use super::super::iso9283::Cloud;
-use super::super::maps::ErrorCurves;
-use super::super::maps::MapQuantity;
-use super::super::maps::ScalarField;
-use super::canvas::FONT;
-use super::canvas::draw_err;
-use super::canvas::edges;
-use super::canvas::padded;
-use super::canvas::rgb;
-use super::figure::FigureError;
-use super::figure::Overlay;
-use super::figure::axis_decimals;
-use super::figure::tick_text;
+use super::super::maps::{ErrorCurves, MapQuantity, ScalarField};
+use super::canvas::{FONT, draw_err, edges, padded, rgb};
+use super::figure::{FigureError, Overlay, axis_decimals, tick_text};
 use crate::measure::approach::Approach;
-use crate::model::N_PARAMS;
-use crate::model::PER_CHAIN;
-use crate::model::ParamKind;
+use crate::model::{N_PARAMS, PER_CHAIN, ParamKind};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::HPos;
-use plotters::style::text_anchor::Pos;
-use plotters::style::text_anchor::VPos;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// The height of the clouds' legend band (two rows of marks and words).
 pub(super) const CLOUD_LEGEND_PX: u32 = 44;

@@ -2,21 +2,9 @@
 
 use super::super::gesi::Output;
 use super::super::maps::MapQuantity;
-use super::canvas::FONT;
-use super::canvas::draw_err;
-use super::canvas::titled;
-use super::figure::Figure;
-use super::figure::FigureError;
-use super::figure::display_field;
-use super::figure::display_label;
-use super::figure::display_value;
-use super::panels::CLOUD_LEGEND_PX;
-use super::panels::cloud_legend;
-use super::panels::cloud_panel;
-use super::panels::curve_panel;
-use super::panels::curve_values;
-use super::panels::gesi_panel;
-use super::panels::heatmap;
+use super::canvas::{FONT, draw_err, titled};
+use super::figure::{Figure, FigureError, display_field, display_label, display_value};
+use super::panels::{CLOUD_LEGEND_PX, cloud_legend, cloud_panel, curve_panel, curve_values, gesi_panel, heatmap};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::sync::OnceLock;

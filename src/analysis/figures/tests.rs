@@ -1,9 +1,6 @@
-use super::super::colormap::legend_ticks;
-use super::super::colormap::tick_labels;
+use super::super::colormap::{legend_ticks, tick_labels};
 use super::super::iso9283::Cloud;
-use super::super::maps::ErrorCurves;
-use super::super::maps::ErrorMap;
-use super::super::maps::MapQuantity;
+use super::super::maps::{ErrorCurves, ErrorMap, MapQuantity};
 use super::*;
 use crate::analysis::region::MapArea;
 use crate::analysis::scenario::PaperScenario;

@@ -1,19 +1,12 @@
 //! The report assembled from a session, section after section.
 
 use super::super::figures::FigureError;
-use super::doc::Doc;
-use super::doc::ReportFigure;
-use super::doc::html_page;
-use super::plots::iso_figure_section;
-use super::plots::maps_section;
-use super::sections::assist_section;
-use super::sections::before_after_section;
-use super::sections::bench_section;
-use super::sections::identification_section;
-use super::sections::plan_section;
-use super::sections::stage_section;
-use super::summary::summary_card;
-use super::summary::verdict;
+use super::doc::{Doc, ReportFigure, html_page};
+use super::plots::{iso_figure_section, maps_section};
+use super::sections::{
+    assist_section, before_after_section, bench_section, identification_section, plan_section, stage_section,
+};
+use super::summary::{summary_card, verdict};
 use crate::model::Params;
 use crate::session::Session;
 use crate::session::replay::observations;

@@ -1,10 +1,6 @@
 //! The report's HTML document: its builder, escaping, figures embedded, the page around it.
 
-use super::super::figures::DEFAULT_SIZE;
-use super::super::figures::Figure;
-use super::super::figures::FigureError;
-use super::super::figures::render_png;
-use super::super::figures::render_svg;
+use super::super::figures::{DEFAULT_SIZE, Figure, FigureError, render_png, render_svg};
 use std::fmt::Write;
 
 /// A figure of the report: its file stem, caption and both renderings.

@@ -1,19 +1,9 @@
 //! The report's figure sections: the error maps and the ISO 9283 figure.
 
-use super::super::figures::Figure;
-use super::super::figures::FigureError;
-use super::super::figures::display_label;
-use super::super::figures::display_value;
-use super::super::figures::shared_scale;
-use super::super::figures::tick_text;
-use super::super::maps::ErrorCurves;
-use super::super::maps::ErrorMap;
-use super::super::maps::MapQuantity;
-use super::super::maps::orientations;
+use super::super::figures::{Figure, FigureError, display_label, display_value, shared_scale, tick_text};
+use super::super::maps::{ErrorCurves, ErrorMap, MapQuantity, orientations};
 use super::super::region::MapArea;
-use super::doc::Doc;
-use super::doc::ReportFigure;
-use super::doc::fig;
+use super::doc::{Doc, ReportFigure, fig};
 use super::sections::iso_section;
 use crate::measure::GridObservation;
 use crate::model::Params;

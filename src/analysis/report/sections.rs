@@ -2,18 +2,11 @@
 
 use super::super::maps::orientations;
 use super::doc::Doc;
-use super::summary::stage_words;
-use super::summary::with_u;
+use super::summary::{stage_words, with_u};
 use crate::measure::GridObservation;
-use crate::model::N_PARAMS;
-use crate::model::PER_CHAIN;
-use crate::model::ParamKind;
-use crate::model::Params;
-use crate::model::param_label;
-use crate::session::Bench;
-use crate::session::Session;
-use crate::session::schema::ErrorSummary;
-use crate::session::schema::ParamTable;
+use crate::model::{N_PARAMS, PER_CHAIN, ParamKind, Params, param_label};
+use crate::session::schema::{ErrorSummary, ParamTable};
+use crate::session::{Bench, Session};
 use std::collections::BTreeMap;
 
 pub(super) fn param_rows(t: &ParamTable, nominal: &Params) -> Vec<Vec<String>> {

@@ -1,7 +1,6 @@
 use super::*;
-use crate::session::Session;
-use crate::session::Timestamp;
 use crate::session::record::from_campaign;
+use crate::session::{Session, Timestamp};
 use crate::sim::{CampaignConfig, Scenario, simulate};
 
 #[test]

@@ -1,11 +1,6 @@
 //! The verdict on an ISO 9283 test: each effect on the stage in use, sized and resolved or not.
 
-use super::terms::Accuracy;
-use super::terms::Action;
-use super::terms::Evidence;
-use super::terms::Floor;
-use super::terms::Limit;
-use super::terms::Verdict;
+use super::terms::{Accuracy, Action, Evidence, Floor, Limit, Verdict};
 use crate::analysis::iso9283::Iso9283Summary;
 
 /// A pose's AP is beyond what the calibration's prediction and the noise of its mean allow by

@@ -1,24 +1,11 @@
 //! The judgement: the figure judged, weighed against the floors, into an action.
 
 use super::iso::judge_iso;
-use super::suspects::assist_suspects;
-use super::suspects::far_off;
-use super::suspects::few;
-use super::suspects::grid_residuals;
-use super::suspects::orientation_layers;
-use super::suspects::platform_points;
-use super::terms::Accuracy;
-use super::terms::Action;
-use super::terms::Evidence;
-use super::terms::FLOOR_FACTOR;
-use super::terms::Floor;
-use super::terms::NoVerdict;
-use super::terms::OUTLIER_DP;
-use super::terms::OUTLIER_DTHETA;
-use super::terms::Verdict;
-use super::terms::VerdictInput;
-use super::terms::noise_floor;
-use super::terms::pose_name;
+use super::suspects::{assist_suspects, far_off, few, grid_residuals, orientation_layers, platform_points};
+use super::terms::{
+    Accuracy, Action, Evidence, FLOOR_FACTOR, Floor, NoVerdict, OUTLIER_DP, OUTLIER_DTHETA, Verdict, VerdictInput,
+    noise_floor, pose_name,
+};
 
 /// What every branch of the verdict weighs: the floors, the fit and its words, the suspects.
 pub(super) struct Weighed {

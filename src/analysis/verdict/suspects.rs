@@ -1,21 +1,12 @@
 //! What the verdict names as suspect: grid poses far off, assistant points, angles that disagree.
 
-use super::terms::Floor;
-use super::terms::NumberedPose;
-use super::terms::OUTLIER_DP;
-use super::terms::OUTLIER_DTHETA;
-use super::terms::pose_name;
+use super::terms::{Floor, NumberedPose, OUTLIER_DP, OUTLIER_DTHETA, pose_name};
 use crate::identify::reached_prepared;
 use crate::measure::labels::ASSIST_LABELS;
-use crate::model::N_CHAINS;
-use crate::model::PER_CHAIN;
-use crate::model::ParamKind;
-use crate::model::Params;
 use crate::model::kinematics::Prepared;
-use crate::model::param_index;
 use crate::model::params::wrap_pi;
-use crate::session::schema::ParamTable;
-use crate::session::schema::Results;
+use crate::model::{N_CHAINS, PER_CHAIN, ParamKind, Params, param_index};
+use crate::session::schema::{ParamTable, Results};
 
 /// The assistant points a parameter is derived from (docs/model.md#assistant-measurements).
 pub fn assist_labels_of(j: usize) -> Vec<&'static str> {

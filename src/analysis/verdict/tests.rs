@@ -4,12 +4,10 @@ use super::*;
 use crate::analysis::iso9283::Iso9283Summary;
 use crate::identify::PoseSigma;
 use crate::measure::GridObservation;
-use crate::model::ParamKind;
-use crate::model::param_index;
+use crate::model::{ParamKind, param_index};
 use crate::model::{Params, Pose, inverse};
-use crate::session::schema::ParamTable;
-use crate::session::schema::Results;
 use crate::session::schema::{ErrorSummary, IdentificationSummary, PredictedSummary, ValidationSummary};
+use crate::session::schema::{ParamTable, Results};
 
 const TRACKER_UM: f64 = 10.0;
 

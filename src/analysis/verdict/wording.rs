@@ -1,8 +1,6 @@
 //! The verdict in words: the action, the verdict, the outcome, parameter names.
 
-use super::terms::Action;
-use super::terms::NoVerdict;
-use super::terms::Verdict;
+use super::terms::{Action, NoVerdict, Verdict};
 use crate::model::param_label;
 
 /// The action in a few words.

@@ -1,7 +1,6 @@
 //! The run's arguments, phases and its stop.
 
-use clap::Args;
-use clap::ValueEnum;
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 /// The moves stopped at the bench (exit code 3).

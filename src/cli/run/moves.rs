@@ -1,47 +1,22 @@
 //! The run: the session opened or continued, the bench connected, every move of the plan.
 
 use super::super::error::BadInput;
-use super::args::RunArgs;
-use super::args::RunPhase;
-use super::program::run_program;
-use super::program::stopped;
-use super::record::CommandSets;
-use super::record::evidence_words;
-use super::record::finished;
-use super::record::missing_assist;
-use super::record::record;
-use super::record::refresh_results;
-use super::record::stats_words;
+use super::args::{RunArgs, RunPhase};
+use super::program::{run_program, stopped};
+use super::record::{CommandSets, evidence_words, finished, missing_assist, record, refresh_results, stats_words};
 use anyhow::{Context, Result};
 use prrcal::bench::Bench as _;
-use prrcal::bench::GalilBench;
-use prrcal::bench::MoveSettings;
-use prrcal::bench::PairingRule;
-use prrcal::bench::PointModel;
-use prrcal::bench::RunEnd;
-use prrcal::bench::Stop;
-use prrcal::bench::StopEvent;
-use prrcal::bench::TrackerFile;
-use prrcal::bench::emscon::EmsconSettings;
-use prrcal::bench::emscon::EmsconTracker;
-use prrcal::bench::galil::Axes;
-use prrcal::bench::galil::LinkTimeouts;
-use prrcal::bench::galil::parse_address;
-use prrcal::bench::run_stops;
+use prrcal::bench::emscon::{EmsconSettings, EmsconTracker};
+use prrcal::bench::galil::{Axes, LinkTimeouts, parse_address};
+use prrcal::bench::{
+    GalilBench, MoveSettings, PairingRule, PointModel, RunEnd, Stop, StopEvent, TrackerFile, run_stops,
+};
 use prrcal::export::params_file::StageFile;
 use prrcal::measure::approach::Approach;
-use prrcal::measure::grid_csv::points::check_plan;
-use prrcal::measure::grid_csv::points::read_plan_rows;
-use prrcal::model::Joints;
-use prrcal::model::Params;
-use prrcal::model::Pose;
-use prrcal::session::Bench;
-use prrcal::session::Session;
-use prrcal::session::SessionError;
-use prrcal::session::SessionLock;
-use prrcal::session::Store;
-use prrcal::session::Timestamp;
+use prrcal::measure::grid_csv::points::{check_plan, read_plan_rows};
+use prrcal::model::{Joints, Params, Pose};
 use prrcal::session::lock::lock_path;
+use prrcal::session::{Bench, Session, SessionError, SessionLock, Store, Timestamp};
 use std::time::Duration;
 
 pub(super) fn same_target(a: &prrcal::session::PoseDeg, b: &Pose) -> bool {

@@ -1,22 +1,14 @@
 //! The program mode: the moves commanded as one program on the controller.
 
 use super::super::error::BadInput;
-use super::args::BenchStopped;
-use super::args::RunArgs;
-use super::record::CommandSets;
-use super::record::evidence_words;
-use super::record::finished;
-use super::record::record;
+use super::args::{BenchStopped, RunArgs};
+use super::record::{CommandSets, evidence_words, finished, record};
 use anyhow::Result;
 use prrcal::bench::Bench as _;
-use prrcal::bench::GalilBench;
-use prrcal::bench::StopCapture;
+use prrcal::bench::{GalilBench, StopCapture};
 use prrcal::measure::approach::Approach;
-use prrcal::model::Joints;
-use prrcal::model::Params;
-use prrcal::model::Pose;
-use prrcal::session::Session;
-use prrcal::session::Store;
+use prrcal::model::{Joints, Params, Pose};
+use prrcal::session::{Session, Store};
 use std::time::Duration;
 
 /// Program mode: the remaining targets as a grid program the controller runs; each

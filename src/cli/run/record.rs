@@ -1,15 +1,9 @@
 //! What the run writes: each capture recorded, the results refreshed, the words of its end.
 
 use anyhow::{Context, Result};
-use prrcal::bench::PairingEvidence;
-use prrcal::bench::StopCapture;
-use prrcal::model::Joints;
-use prrcal::model::Params;
-use prrcal::model::Pose;
-use prrcal::session::Measured;
-use prrcal::session::Session;
-use prrcal::session::Store;
-use prrcal::session::Timestamp;
+use prrcal::bench::{PairingEvidence, StopCapture};
+use prrcal::model::{Joints, Params, Pose};
+use prrcal::session::{Measured, Session, Store, Timestamp};
 
 /// A capture's pairing in a few words: the file's lines and the largest distance from the
 /// model's prediction.

@@ -1,15 +1,8 @@
 //! Answers and packets: measurements, system status, packets made and decoded.
 
-use super::codes::MAX_PACKET;
-use super::codes::data_type;
-use super::codes::size;
-use super::codes::status;
+use super::codes::{MAX_PACKET, data_type, size, status};
 use super::commands::Command;
-use super::fields::WireError;
-use super::fields::Writer;
-use super::fields::f64_at;
-use super::fields::i32_at;
-use super::fields::u32_at;
+use super::fields::{WireError, Writer, f64_at, i32_at, u32_at};
 
 /// `SingleMeasResultT`, in the units and coordinate system set.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,13 +1,7 @@
 //! The commands sent to the tracker, encoded and decoded.
 
-use super::codes::command;
-use super::codes::data_type;
-use super::codes::size;
-use super::fields::WireError;
-use super::fields::Writer;
-use super::fields::f64_at;
-use super::fields::i32_at;
-use super::fields::u32_at;
+use super::codes::{command, data_type, size};
+use super::fields::{WireError, Writer, f64_at, i32_at, u32_at};
 
 /// A command prrcal sends (its `...CT` struct).
 #[derive(Debug, Clone, Copy, PartialEq)]

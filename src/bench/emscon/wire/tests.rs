@@ -1,5 +1,4 @@
-use super::fields::f64_at;
-use super::fields::u32_at;
+use super::fields::{f64_at, u32_at};
 use super::*;
 use std::mem::size_of;
 
