@@ -6,8 +6,8 @@
 use prrcal::analysis::montecarlo::{AccuracyRow, AccuracyTable, ErrorFigure, StudyOptions, accuracy_study};
 use prrcal::identify::Method;
 use prrcal::measure::grid_plan::GridPlan;
+use prrcal::model::nongeometric::Imperfections;
 use prrcal::sim::Scenario;
-use prrcal::sim::imperfection::Imperfections;
 
 const METHODS: [Method; 5] =
     [Method::Decoupled, Method::DecoupledIterated, Method::Nonlinear, Method::Combined, Method::Fused];

@@ -10,10 +10,10 @@ use prrcal::identify::PoseSigma;
 use prrcal::iso9283::{Iso9283Summary, IsoReading, rp_of_covariance, summarize};
 use prrcal::measure::GridObservation;
 use prrcal::measure::iso9283::IsoPlan;
+use prrcal::model::nongeometric::Imperfections;
 use prrcal::session::Timestamp;
 use prrcal::session::derive::{Recomputed, recompute};
 use prrcal::sim::campaign::Campaign;
-use prrcal::sim::imperfection::Imperfections;
 use prrcal::sim::{CampaignConfig, Scenario, simulate};
 
 /// A campaign calibrated from its own grid (the session's chosen parameters, as `simulate

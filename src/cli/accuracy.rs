@@ -7,8 +7,8 @@ use anyhow::Result;
 use clap::Args;
 use prrcal::analysis::montecarlo::{StudyOptions, accuracy_study};
 use prrcal::identify::Method;
+use prrcal::model::nongeometric::{Imperfections, UseCase};
 use prrcal::sim::Scenario;
-use prrcal::sim::imperfection::{Imperfections, UseCase};
 
 #[derive(Debug, Args)]
 pub struct AccuracyArgs {

@@ -158,9 +158,9 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     if !(a.repeatability_um.is_finite() && a.repeatability_um >= 0.0) {
         return Err(BadInput(format!("--repeatability-um is {}; expected a number >= 0", a.repeatability_um)).into());
     }
-    let knobs = prrcal::sim::imperfection::Imperfections {
+    let knobs = prrcal::model::nongeometric::Imperfections {
         repeatability_um: a.repeatability_um,
-        ..prrcal::sim::imperfection::Imperfections::ideal()
+        ..prrcal::model::nongeometric::Imperfections::ideal()
     };
     let tracker = PoseSigma::tracker_um(tracker_um, nominal.chains[0].l3);
     let precision =

@@ -10,8 +10,8 @@ use clap::Args;
 use prrcal::export::params_file::load_params;
 use prrcal::files::exact;
 use prrcal::model::Params;
+use prrcal::model::nongeometric::{Imperfections, UseCase};
 use prrcal::sim::evaluate::{EVAL_STEP_MM, RegionAccuracy};
-use prrcal::sim::imperfection::{Imperfections, UseCase};
 use prrcal::sim::{EvalSet, evaluate, evaluate_against_nominal};
 use std::path::{Path, PathBuf};
 

@@ -32,7 +32,7 @@ pub struct ShortestArgs {
     #[arg(long, default_value = "r15")]
     pub region: String,
     /// The bench's seconds a commanded move (the simulated stage's 5 s; a Galil program's)
-    #[arg(long, default_value_t = prrcal::sim::imperfection::DEFAULT_SECONDS_PER_MOVE)]
+    #[arg(long, default_value_t = prrcal::model::nongeometric::DEFAULT_SECONDS_PER_MOVE)]
     pub seconds_per_move: f64,
     /// The tracker's seconds a stop beyond the move (emScon: 4 points x go, find, measure)
     #[arg(long, default_value_t = 0.0)]

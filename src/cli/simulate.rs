@@ -13,8 +13,8 @@ use prrcal::measure::iso9283::IsoPlan;
 use prrcal::measure::tracker_csv::{joints_csv, tracker_csv};
 use prrcal::model::Params;
 use prrcal::model::gauge::guide_gauge;
+use prrcal::model::nongeometric::{self as imperfection, Imperfections};
 use prrcal::session::Timestamp;
-use prrcal::sim::imperfection::{self, Imperfections};
 use prrcal::sim::{Campaign, CampaignConfig, Scenario, simulate};
 use std::path::PathBuf;
 

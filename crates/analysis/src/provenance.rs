@@ -100,7 +100,10 @@ mod tests {
     use std::path::Path;
 
     fn example(name: &str) -> Session {
-        crate::session::read_session(&Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions").join(name)).unwrap()
+        crate::session::read_session(
+            &Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("sessions").join(name),
+        )
+        .unwrap()
     }
 
     #[test]

@@ -143,7 +143,7 @@ mod tests {
     use super::*;
 
     fn repo(p: &str) -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join(p)
     }
 
     #[test]

@@ -10,7 +10,6 @@
 //! stage with reversal error is calibrated and validated on one side; the ISO test alternates
 //! the sides.
 
-use super::imperfection::Imperfections;
 use super::scenario::Scenario;
 use super::stage::{SimStage, assistant_labels};
 use crate::bench::{Bench, BenchError, Stop, capture_stop};
@@ -22,6 +21,7 @@ pub use crate::measure::labels::{mean_point, platform_xy};
 use crate::measure::platform_fit::{FitError, PlatformTemplate};
 use crate::measure::world_frame::{FrameError, WorldFrame};
 use crate::measure::{GridObservation, TrackerPoint};
+use crate::model::nongeometric::Imperfections;
 use crate::model::params::wrap_pi;
 use crate::model::{Joints, Params, Pose, home, inverse};
 use thiserror::Error;

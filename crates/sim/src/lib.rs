@@ -18,6 +18,5 @@ pub mod stage;
 pub use crate::rng::stream_seed;
 pub use campaign::{Campaign, CampaignConfig, simulate};
 pub use evaluate::{Comparison, EvalSet, Evaluation, RegionAccuracy, evaluate, evaluate_against_nominal};
-pub use imperfection::Imperfections;
 pub use scenario::Scenario;
 pub use stage::SimStage;

@@ -2,8 +2,8 @@
 
 use super::bench::BenchKind;
 use super::form::{Field, Form};
+use prrcal::model::nongeometric::Imperfections;
 use prrcal::sim::Scenario;
-use prrcal::sim::imperfection::Imperfections;
 
 /// The checklists' rounds before the operator changes them.
 pub const DEFAULT_ROUNDS: usize = 4;

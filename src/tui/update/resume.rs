@@ -135,7 +135,7 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
             set_choice(app, SCENARIO, scenario);
             app.config.seed = *seed;
             // A file without imperfections was captured on the ideal stage: resume on it.
-            let k = stage.unwrap_or_else(prrcal::sim::imperfection::Imperfections::ideal);
+            let k = stage.unwrap_or_else(prrcal::model::nongeometric::Imperfections::ideal);
             set_text(app, REPEATABILITY, format!("{}", k.repeatability_um));
             set_text(app, REVERSAL, format!("{}", k.reversal_um));
             set_text(app, DRIFT, format!("{}", k.drift_um_per_h));

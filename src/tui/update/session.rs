@@ -9,7 +9,7 @@ use prrcal::bench::galil::{Axes, LinkTimeouts, parse_address};
 use prrcal::bench::{Bench, GalilBench, MoveSettings, TrackerFile};
 use prrcal::export::params_file::load_params;
 use prrcal::measure::labels::{ASSIST_LABELS, WORLD_LABELS};
-use prrcal::sim::imperfection::Imperfections;
+use prrcal::model::nongeometric::Imperfections;
 use prrcal::sim::{Scenario, SimStage};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};

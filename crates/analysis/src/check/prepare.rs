@@ -11,11 +11,11 @@ use crate::measure::grid_plan::GridPlan;
 use crate::measure::iso9283::IsoPlan;
 use crate::measure::labels::{PLATFORM_LABELS, WORLD_LABELS};
 use crate::model::Pose;
+use crate::model::nongeometric::Imperfections;
 use crate::session::derive::{Recomputed, pose_sigma};
 use crate::session::schema::{Bench, Capture, ParamTable, Session};
 use crate::session::timestamp::Timestamp;
 use crate::sim::campaign::{iso_region, mean_point};
-use crate::sim::imperfection::Imperfections;
 use crate::sim::later::Knock;
 use crate::sim::{Scenario, SimStage, stream_seed};
 use thiserror::Error;
@@ -56,7 +56,7 @@ pub fn digest(bytes: &[u8]) -> String {
 pub fn seconds_per_move(s: &Session) -> f64 {
     match &s.bench {
         Bench::Simulated { stage: Some(k), .. } => k.seconds_per_move,
-        _ => crate::sim::imperfection::DEFAULT_SECONDS_PER_MOVE,
+        _ => crate::model::nongeometric::DEFAULT_SECONDS_PER_MOVE,
     }
 }
 

@@ -18,7 +18,7 @@ use crate::measure::AssistParams;
 use crate::measure::assist::{AssistInput, AssistOptions, assist};
 use crate::measure::grid_plan::GridPlan;
 use crate::model::Params;
-use crate::sim::imperfection::{Imperfections, UseCase};
+use crate::model::nongeometric::{Imperfections, UseCase};
 use crate::sim::{Campaign, CampaignConfig, EvalSet, Evaluation, Scenario, evaluate, simulate};
 use rayon::prelude::*;
 use std::fmt;

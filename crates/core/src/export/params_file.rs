@@ -387,7 +387,7 @@ mod tests {
 
     #[test]
     fn nominal_fixture_is_the_paper_stage() {
-        let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/nominal.ron"));
+        let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/nominal.ron"));
         let p = load_params(path).unwrap();
         assert!((p.to_vector() - Params::nominal().to_vector()).amax() < 1e-12);
         let sf = parse_stage_ron(path, &read_text(path).unwrap()).unwrap();

@@ -9,12 +9,12 @@ pub(super) fn arcsec(rad: f64) -> f64 {
 /// Sums over a set of readings, grouped by side (for the per-side barycentres).
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Side {
-    n: usize,
-    sum: [f64; 3],
+    pub(super) n: usize,
+    pub(super) sum: [f64; 3],
 }
 
 impl Side {
-    fn mean(&self) -> [f64; 3] {
+    pub(super) fn mean(&self) -> [f64; 3] {
         self.sum.map(|v| v / self.n.max(1) as f64)
     }
 }
@@ -23,15 +23,15 @@ impl Side {
 /// barycentre, the 2x2 covariance and theta's sum of squares, with the degrees of freedom.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Scatter {
-    l: Vec<f64>,
-    cov_sum: [[f64; 2]; 2],
-    theta_ss: f64,
-    dof: usize,
+    pub(super) l: Vec<f64>,
+    pub(super) cov_sum: [[f64; 2]; 2],
+    pub(super) theta_ss: f64,
+    pub(super) dof: usize,
 }
 
 impl Scatter {
     /// Radial RMS of the barycentre of `n` readings with this within-side covariance (mm).
-    fn barycentre_se_mm(&self, n: f64) -> f64 {
+    pub(super) fn barycentre_se_mm(&self, n: f64) -> f64 {
         if self.dof == 0 {
             return 0.0;
         }

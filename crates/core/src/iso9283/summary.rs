@@ -1,7 +1,7 @@
 //! A test's rows from its readings: AP, RP, reversal and drift per pose, the overall row, the clouds.
 
 use super::scatter::{Scatter, arcsec, iso_rp_um, scatter, side_index};
-use super::statistics::{rp_of_covariance, rp_of_isotropic, rp_of_trace_worst_shape, stage_text, stage_variance};
+use super::statistics::{rp_of_covariance, rp_of_isotropic, rp_of_trace_worst_shape, stage_variance};
 use super::types::{Iso9283Summary, IsoReading, IsoRow};
 use crate::identify::PoseSigma;
 use crate::measure::approach::Approach;

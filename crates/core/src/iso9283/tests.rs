@@ -1,8 +1,8 @@
-use super::scatter::*;
 use super::statistics::*;
 use super::summary::*;
 use super::types::*;
 use crate::identify::PoseSigma;
+use crate::measure::GridObservation;
 use crate::measure::approach::Approach;
 use crate::model::{Joints, Pose};
 
@@ -13,12 +13,7 @@ fn reading(pose: usize, approach: Approach, dx_um: f64, dy_um: f64, dtheta_arcse
         target.y + dy_um * 1e-3,
         target.theta + (dtheta_arcsec / 3600.0).to_radians(),
     );
-    IsoReading {
-        pose,
-        approach,
-        obs: GridObservation { target, q: Joints([126.0; 3]), measured },
-        tracker_readings: 1,
-    }
+    IsoReading { pose, approach, obs: GridObservation { target, q: Joints([126.0; 3]), measured }, tracker_readings: 1 }
 }
 
 #[test]
@@ -101,13 +96,9 @@ fn chi_square_quantiles_match_the_tables() {
     // Tables (Abramowitz and Stegun 26.4; NIST/SEMATECH e-Handbook 1.3.6.7.4).
     assert!((normal_quantile(0.975) - 1.959_964).abs() < 1e-6);
     assert!((normal_quantile(0.01) + 2.326_348).abs() < 1e-6);
-    for (p, nu, want) in [
-        (0.05, 10.0, 3.940),
-        (0.95, 10.0, 18.307),
-        (0.05, 30.0, 18.493),
-        (0.95, 30.0, 43.773),
-        (0.05, 56.0, 39.801),
-    ] {
+    for (p, nu, want) in
+        [(0.05, 10.0, 3.940), (0.95, 10.0, 18.307), (0.05, 30.0, 18.493), (0.95, 30.0, 43.773), (0.05, 56.0, 39.801)]
+    {
         let got = chi2_quantile(p, nu);
         assert!((got / want - 1.0).abs() < 0.005, "chi2({p}, {nu}) = {got}, table {want}");
     }
@@ -176,9 +167,7 @@ fn the_all_row_is_no_tighter_than_its_poses_and_drift_and_reversal_are_resolved(
     let s = summarize("2x30", "calibrated", &r, &sigma).unwrap();
     let (p1, p2, o) = (&s.poses[0], &s.poses[1], &s.overall);
     assert!(p2.rp_stage_resolved && o.rp_stage_resolved, "{p2:?}");
-    assert!(
-        o.rp_stage_um >= p2.rp_stage_um && o.rp_stage_bound_um >= p1.rp_stage_bound_um.max(p2.rp_stage_bound_um)
-    );
+    assert!(o.rp_stage_um >= p2.rp_stage_um && o.rp_stage_bound_um >= p1.rp_stage_bound_um.max(p2.rp_stage_bound_um));
     assert!(p2.drift_resolved() && !p1.drift_resolved(), "{p1:?} {p2:?}");
     let (d, u) = (p2.drift_um.unwrap(), p2.drift_se_um.unwrap());
     assert!((d - 20.0).abs() < 3.0 * u, "drift {d} +- {u}");

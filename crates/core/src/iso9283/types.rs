@@ -1,6 +1,6 @@
 //! The readings of an ISO 9283 test and the figures it gives, per pose and overall.
 
-use crate::identify::PoseSigma;
+use super::statistics::stage_text;
 use crate::measure::GridObservation;
 use crate::measure::approach::Approach;
 use serde::{Deserialize, Serialize};

@@ -100,7 +100,7 @@ mod tests {
     use super::*;
 
     fn table7() -> AngleRounds {
-        let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/paper/table7_rounds.csv"));
+        let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/table7_rounds.csv"));
         read_angle_rounds(p).unwrap()
     }
 

@@ -144,6 +144,6 @@ fn mean_joints(joints: &[Joints]) -> Option<Joints> {
 /// A paper table as assistant input (tests).
 #[cfg(test)]
 fn paper_fixture(name: &str) -> AssistInput {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/paper").join(name);
+    let p = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("fixtures/paper").join(name);
     AssistInput::from_file(&super::tracker_csv::read_tracker_csv(&p).unwrap(), vec![])
 }

@@ -38,7 +38,7 @@ fn round_trip_and_joints() {
 }
 
 fn fixture(name: &str) -> (std::path::PathBuf, String) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tracker").join(name);
+    let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("tests/fixtures/tracker").join(name);
     let text = std::fs::read_to_string(&p).unwrap();
     (p, text)
 }
@@ -378,7 +378,7 @@ fn a_3d_export_without_w_points_is_refused() {
     .to_string();
     assert!(e.contains("not in the world frame") && e.contains("no W points"), "{e}");
     // A planar export (the paper's Table 5) is in the world frame already: read.
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/paper/table5.csv");
+    let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("fixtures/paper/table5.csv");
     let t5 = read_tracker_csv(&p).unwrap();
     assert!(
         crate::measure::assist::assist(
