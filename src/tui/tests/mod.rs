@@ -2,10 +2,13 @@
 //! TestBackend. They live in the binary, beside the TUI they drive.
 
 mod agree;
+mod first_use;
+mod iso;
 mod newcomer;
 mod offered;
 mod reopen;
 mod resume;
+mod saving;
 mod snapshots;
 mod state;
 

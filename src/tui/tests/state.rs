@@ -6,20 +6,20 @@ use crate::tui::update::update;
 use crate::tui::{keys, run_jobs_inline};
 use std::time::Duration;
 
-fn new_app(dir: &std::path::Path) -> App {
+pub(super) fn new_app(dir: &std::path::Path) -> App {
     let config = RunConfig { session_path: dir.join("s.ron"), move_delay: Duration::ZERO, seed: 7 };
     App::new(config, Box::new(MemoryStore::default()))
 }
 
 /// An App that saves to a real session file `s.ron` in `dir`, with the config to resume it.
-fn saved_app(dir: &std::path::Path) -> (App, std::path::PathBuf, RunConfig) {
+pub(super) fn saved_app(dir: &std::path::Path) -> (App, std::path::PathBuf, RunConfig) {
     let path = dir.join("s.ron");
     let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 7 };
     let store = crate::tui::session_file::SessionFile::create(&path).unwrap();
     (App::new(config.clone(), Box::new(store)), path, config)
 }
 
-fn act(app: &mut App, actions: &[Action]) {
+pub(super) fn act(app: &mut App, actions: &[Action]) {
     for a in actions {
         update(app, a.clone());
         run_jobs_inline(app);
@@ -364,172 +364,8 @@ fn the_plan_advisor_predicts_accuracy_off_the_ui_thread_and_goes_stale_on_change
     assert!(app.plan.advice.is_none());
 }
 
-/// A disk that can fill up: saves fail with ENOSPC while `full`, and the last session that
-/// reached it is kept.
-#[derive(Clone, Default)]
-struct Disk(std::sync::Arc<std::sync::Mutex<DiskState>>);
-
-#[derive(Default)]
-struct DiskState {
-    full: bool,
-    stored: Option<prrcal::session::Session>,
-}
-
-const DISK_PATH: &str = "/mnt/bench/s.ron";
-
-impl Disk {
-    fn set_full(&self, full: bool) {
-        self.0.lock().unwrap().full = full;
-    }
-
-    fn stored(&self) -> prrcal::session::Session {
-        self.0.lock().unwrap().stored.clone().expect("a session reached the disk")
-    }
-}
-
-impl crate::tui::state::Store for Disk {
-    fn save(&mut self, s: &prrcal::session::Session) -> anyhow::Result<()> {
-        let mut d = self.0.lock().unwrap();
-        if d.full {
-            let enospc = std::io::Error::from_raw_os_error(28);
-            return Err(prrcal::session::SessionError::io(std::path::Path::new(DISK_PATH), enospc).into());
-        }
-        d.stored = Some(s.clone());
-        Ok(())
-    }
-
-    fn path(&self) -> Option<std::path::PathBuf> {
-        Some(DISK_PATH.into())
-    }
-}
-
-fn screen(app: &App) -> String {
-    use ratatui::{Terminal, backend::TestBackend};
-    let mut t = Terminal::new(TestBackend::new(160, 48)).unwrap();
-    t.draw(|f| crate::tui::view::render(f, app, &crate::tui::view::Theme::plain())).unwrap();
-    let buf = t.backend().buffer();
-    let w = buf.area.width as usize;
-    let cells: Vec<&str> = buf.content.iter().map(|c| c.symbol()).collect();
-    cells.chunks(w).map(|row| row.concat()).collect::<Vec<_>>().join("\n")
-}
-
-#[test]
-fn a_failed_save_stops_the_captures_says_why_and_a_retry_resumes_them() {
-    let dir = tempfile::tempdir().unwrap();
-    let disk = Disk::default();
-    let config = RunConfig { session_path: dir.path().join("s.ron"), move_delay: Duration::ZERO, seed: 7 };
-    let mut app = App::new(config, Box::new(disk.clone()));
-    act(&mut app, &[Action::Confirm]);
-    assert_eq!(disk.stored().capture_count(), 0, "the session started on disk");
-    // The disk fills up during the W points: none of them reaches the file.
-    disk.set_full(true);
-    act(&mut app, &[Action::Confirm]);
-    let failure = app.save_failure.clone().expect("the failed save stops the captures");
-    assert_eq!(failure.path.as_deref(), Some(std::path::Path::new(DISK_PATH)));
-    assert_eq!(app.mode(), keys::Mode::SaveFailed);
-    let text = screen(&app);
-    assert_eq!(text.matches("os error 28").count(), 1, "the OS error once:\n{text}");
-    assert!(text.contains("No space left on device") && text.contains(DISK_PATH), "{text}");
-    assert!(text.contains("in memory only") && text.contains("retry"), "{text}");
-    // The capture keys do nothing: no capture, no job, no editing.
-    let captured = (app.world.captured(), app.assist.captured());
-    act(&mut app, &[Action::GoTo(Step::Assist), Action::Confirm, Action::Undo, Action::Pause]);
-    assert_eq!((app.world.captured(), app.assist.captured()), captured);
-    assert!(app.pending.is_empty() && app.running.is_none());
-    assert!(app.status.as_ref().unwrap().text.contains("NOT SAVED"), "{:?}", app.status);
-    // Quitting keeps the TUI open while nothing is saved.
-    act(&mut app, &[Action::Quit]);
-    assert!(!app.quit);
-    // A retry on a full disk fails again, and says so.
-    act(&mut app, &[Action::RetrySave]);
-    assert!(app.save_failure.is_some());
-    // Space freed: the retry saves everything held in memory, and captures resume.
-    disk.set_full(false);
-    act(&mut app, &[Action::RetrySave]);
-    assert!(app.save_failure.is_none() && !app.dirty);
-    assert!(app.status.as_ref().unwrap().text.contains("captures resume"), "{:?}", app.status);
-    assert_eq!(disk.stored().captures.assist_points.len(), app.world.captured());
-    assert!(!screen(&app).contains("os error"));
-    act(&mut app, &[Action::Confirm]);
-    assert_eq!(app.assist.captured(), 52, "{:?}", app.status);
-    // Nothing the screen acknowledged is missing from the stored session.
-    let stored = disk.stored();
-    assert_eq!(stored.captures.assist_points.len(), app.world.captured() + app.assist.captured());
-    assert_eq!(stored, crate::tui::session_file::to_session(&app));
-}
-
-#[test]
-fn after_a_failed_save_the_session_can_be_saved_elsewhere() {
-    let dir = tempfile::tempdir().unwrap();
-    let disk = Disk::default();
-    let config = RunConfig { session_path: dir.path().join("s.ron"), move_delay: Duration::ZERO, seed: 7 };
-    let mut app = App::new(config, Box::new(disk.clone()));
-    act(&mut app, &[Action::Confirm]);
-    disk.set_full(true);
-    act(&mut app, &[Action::Confirm]);
-    assert!(app.save_failure.is_some());
-    act(&mut app, &[Action::SaveElsewhere]);
-    assert!(app.editing(), "a path prompt");
-    assert!(screen(&app).contains("save to:"));
-    let prompt = app.save_failure.as_ref().unwrap().prompt.clone().unwrap();
-    act(&mut app, &vec![Action::DeleteChar; prompt.chars().count()]);
-    // An existing file is refused, in the prompt.
-    let taken = dir.path().join("taken.ron");
-    std::fs::write(&taken, "precious").unwrap();
-    act(&mut app, &taken.display().to_string().chars().map(Action::Input).collect::<Vec<_>>());
-    act(&mut app, &[Action::Confirm]);
-    let f = app.save_failure.as_ref().unwrap();
-    assert!(f.prompt_error.as_ref().unwrap().contains("already exists"), "{f:?}");
-    assert_eq!(std::fs::read_to_string(&taken).unwrap(), "precious");
-    act(&mut app, &vec![Action::DeleteChar; "taken.ron".len()]);
-    act(&mut app, &"elsewhere.ron".chars().map(Action::Input).collect::<Vec<_>>());
-    act(&mut app, &[Action::Confirm]);
-    assert!(app.save_failure.is_none(), "{:?}", app.save_failure);
-    let elsewhere = dir.path().join("elsewhere.ron");
-    assert_eq!(app.config.session_path, elsewhere);
-    let on_disk = prrcal::session::read_session(&elsewhere).unwrap();
-    assert_eq!(on_disk.captures.assist_points.len(), app.world.captured());
-    // Captures go on, into the new file.
-    act(&mut app, &[Action::NextStep, Action::Confirm]);
-    assert_eq!(prrcal::session::read_session(&elsewhere).unwrap().captures.assist_points.len(), 64);
-}
-
-#[test]
-fn the_rounds_chosen_are_in_the_file_before_the_first_round_completes() {
-    use crate::tui::state::session_fields;
-    use crate::tui::update::resume;
-    let dir = tempfile::tempdir().unwrap();
-    let (mut app, path, config) = saved_app(dir.path());
-    // Manual bench (one key per point), 4 rounds.
-    act(&mut app, &vec![Action::Up; super::BENCH_UP]);
-    act(&mut app, &[Action::Right]);
-    super::down_to(&mut app, session_fields::ROUNDS);
-    assert_eq!(app.session.form.fields[app.session.form.cursor].label, session_fields::ROUNDS);
-    act(&mut app, &[Action::Confirm, Action::DeleteChar, Action::Input('4'), Action::Confirm]);
-    act(&mut app, &[Action::Down, Action::Down, Action::Confirm]);
-    assert_eq!(app.step, Step::WorldFrame, "{:?}", app.status);
-    assert_eq!(prrcal::session::read_session(&path).unwrap().choices.rounds, Some(4), "saved at the start");
-    // Seven W points (two rounds and one point), then the process dies.
-    for k in 0..7 {
-        for v in [k as f64, 0.5, 0.0] {
-            act(&mut app, &[Action::Confirm]);
-            act(&mut app, &v.to_string().chars().map(Action::Input).collect::<Vec<_>>());
-            act(&mut app, &[Action::Confirm]);
-        }
-    }
-    assert_eq!(app.world.captured(), 7);
-    drop(app);
-    let back = resume(&path, config).unwrap();
-    assert_eq!(back.session.form.get(session_fields::ROUNDS).value(), Some(4.0));
-    assert_eq!(back.world.items.len(), 12, "4 rounds of 3 W points");
-    assert_eq!(back.world.captured(), 7);
-    assert_ne!(back.step_state(Step::WorldFrame), StepState::Done);
-    assert_eq!(back.step_state(Step::Assist), StepState::ToDo);
-    assert_eq!(back.step, Step::WorldFrame);
-}
-
 /// A whole calibration through Identify (and optionally Validate), by the actions the keys give.
-fn calibrated(dir: &std::path::Path, validate: bool) -> App {
+pub(super) fn calibrated(dir: &std::path::Path, validate: bool) -> App {
     let mut app = new_app(dir);
     act(&mut app, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm]);
     act(&mut app, &[Action::GoTo(Step::Moves), Action::Confirm, Action::NextStep, Action::Confirm]);
@@ -650,242 +486,6 @@ fn the_verdict_is_there_after_identify_and_after_validation() {
 }
 
 #[test]
-fn plain_prrcal_offers_the_unfinished_sessions_newest_first() {
-    use crate::tui::offer::{Choice, ResumeOffer, unfinished_sessions};
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    // An older session with grid moves, a newer one with points only, a finished one
-    // (its parameters exported beside it) and a parameter file: only the first two are offered.
-    let (mut a, pa, _) = saved_app(d);
-    act(&mut a, &[Action::Confirm, Action::Confirm, Action::NextStep, Action::Confirm]);
-    act(&mut a, &[Action::GoTo(Step::Moves), Action::Confirm]);
-    drop(a);
-    let older = d.join("older.ron");
-    std::fs::rename(&pa, &older).unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(20));
-    let (mut b, pb, _) = saved_app(d);
-    act(&mut b, &[Action::Confirm, Action::Confirm]);
-    drop(b);
-    let newer = d.join("newer.ron");
-    std::fs::rename(&pb, &newer).unwrap();
-    // An example session exported (its chosen parameters beside it) is finished; one whose
-    // parameter file holds other parameters (an earlier export) is not.
-    let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/fig4-seed1.ron");
-    let chosen = prrcal::session::read_session(&example).unwrap().results.chosen.unwrap().params();
-    for (name, params) in [("done", chosen), ("earlier", prrcal::model::Params::nominal())] {
-        std::fs::copy(&example, d.join(format!("{name}.ron"))).unwrap();
-        prrcal::export::params_file::save_params(&d.join(format!("{name}.params.csv")), "p", &params).unwrap();
-    }
-    std::fs::write(d.join("x.params.ron"), "(name: \"p\")").unwrap();
-    let found = unfinished_sessions(d);
-    let names: Vec<String> = found.iter().map(|s| s.path.file_name().unwrap().to_string_lossy().into_owned()).collect();
-    assert_eq!(names, ["earlier.ron", "newer.ron", "older.ron"], "the finished one is not offered: {found:?}");
-    assert_eq!(found[0].step, "8 Save & export (to do)", "validated; its parameter file is of another set");
-    assert_eq!(found[2].step, "6 Identify (to do)", "every grid move is measured");
-    assert!(found[2].counts.contains("49 grid"), "{}", found[2].counts);
-    assert_eq!(found[1].step, "3 Assistant points (to do)", "its world frame is complete");
-    assert!(found[1].counts.starts_with("12 W, 0 assistant points"), "{}", found[1].counts);
-    let found: Vec<_> = found.into_iter().skip(1).collect();
-    let mut offer = ResumeOffer::new(found);
-    assert_eq!(offer.key(&Action::Confirm), Some(Choice::Resume(newer.clone())), "Enter resumes the newest");
-    offer.key(&Action::Down);
-    assert_eq!(offer.key(&Action::Confirm), Some(Choice::Resume(older)));
-    offer.key(&Action::Down);
-    offer.key(&Action::Down);
-    assert_eq!(offer.key(&Action::Confirm), Some(Choice::New), "the last row starts a new session");
-    assert_eq!(offer.key(&Action::Quit), Some(Choice::Quit));
-}
-
-/// A first-time operator must get from a fresh start to an exported result with the defaults
-/// in under 60 keystrokes, through the key table (every key a real press).
-#[test]
-fn a_default_calibration_takes_under_60_keystrokes() {
-    use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
-    let dir = tempfile::tempdir().unwrap();
-    let (mut app, path, _) = saved_app(dir.path());
-    let press = |app: &mut App, code: KeyCode| {
-        if let Some(a) = keys::dispatch(app.mode(), &KeyEvent::new(code, KeyModifiers::NONE)) {
-            update(app, a);
-            run_jobs_inline(app);
-        }
-    };
-    // Enter alone, as the footer offers it: each step does its work, then the next Enter
-    // accepts it and moves on (step 4's suggested plan is accepted with one Enter).
-    let mut presses = 0usize;
-    let mut steps = Vec::new();
-    while !path.with_file_name("s.params.csv").exists() && presses < 100 {
-        press(&mut app, KeyCode::Enter);
-        presses += 1;
-        steps.push(app.step);
-    }
-    assert!(steps.contains(&Step::Plan) && steps.contains(&Step::Identify), "{steps:?}");
-    assert!(app.world.complete() && app.assist.complete() && app.moves.complete() && app.validate.complete());
-    assert!(app.verdict.is_ok(), "{:?}", app.verdict);
-    assert!(path.with_file_name("s.params.csv").exists(), "{:?}", app.export.error);
-    eprintln!("keystrokes from a fresh start to an exported result: {presses}");
-    assert!(presses < 60, "{presses} keystrokes");
-}
-
-/// Assistant points that fail a check far beyond tracker noise (the paper's printed C3: the
-/// CLI refuses them) are shown apart from the warnings, in the bad tone, and the step asks
-/// for attention.
-#[test]
-fn assistant_failures_beyond_noise_are_shown_apart_from_warnings() {
-    use prrcal::measure::assist::{AssistInput, AssistOptions, assist};
-    use prrcal::measure::tracker_csv::read_tracker_csv;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/paper/table5_printed_c3.csv");
-    let file = read_tracker_csv(&path).unwrap();
-    let report = assist(&AssistInput::from_file(&file, vec![]), &AssistOptions::default()).unwrap();
-    let view = crate::tui::compute::assist_view(&report);
-    assert!(view.failures.iter().any(|f| f.contains("B3-C3")), "{:?}", view.failures);
-    assert!(view.failures.iter().all(|f| !view.warnings.contains(f)), "{:?}", view.warnings);
-    let dir = tempfile::tempdir().unwrap();
-    let mut app = new_app(dir.path());
-    app.step = Step::Assist;
-    app.assist_view = Some(view);
-    let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(160, 48)).unwrap();
-    t.draw(|f| crate::tui::view::render(f, &app, &crate::tui::view::Theme::plain())).unwrap();
-    let screen = t.backend().to_string();
-    assert!(screen.contains("!! beyond noise, re-measure: "), "{screen}");
-    // The clean points of Table 5 show none.
-    let clean =
-        read_tracker_csv(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/paper/table5.csv")).unwrap();
-    let report = assist(&AssistInput::from_file(&clean, vec![]), &AssistOptions::default()).unwrap();
-    assert!(crate::tui::compute::assist_view(&report).failures.is_empty());
-}
-
-#[test]
-fn step_7_says_the_iso_tests_cost_before_it_runs_and_the_verdict_judges_on_it() {
-    use crate::tui::view::{self, Theme};
-    use prrcal::analysis::verdict::Evidence;
-    let dir = tempfile::tempdir().unwrap();
-    let mut app = new_app(dir.path());
-    // Session, world, assistant points, plan, grid, identify, validate: Enter alone.
-    to_validated(&mut app);
-    assert_eq!(app.step, Step::Validate);
-    let screen = |app: &App| {
-        let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(120, 40)).unwrap();
-        t.draw(|f| view::render(f, app, &Theme::plain())).unwrap();
-        t.backend().to_string().replace("\"\n\"", " ").split_whitespace().collect::<Vec<_>>().join(" ")
-    };
-    // Poses x cycles x seconds per move, before the test starts.
-    let before = screen(&app);
-    // (The line wraps at 120 columns: its two halves.)
-    assert!(
-        before
-            .contains("ISO 9283 5x10: 5 poses x 10 cycles = 50 stops, 100 moves (a pre-position and the pose) x 5 s ="),
-        "{before}"
-    );
-    assert!(before.contains("8 min 20 s at the bench; i runs it"), "{before}");
-    assert!(app.results.iso9283.is_none());
-    act(&mut app, &[Action::IsoCycles]);
-    assert_eq!(app.validate_results.iso_plan.cycles, 30);
-    assert!(screen(&app).contains("5 poses x 30 cycles = 150 stops"), "the cost follows the plan");
-    act(&mut app, &[Action::IsoCycles, Action::Iso9283]);
-    assert!(app.iso.complete(), "{:?}", app.status);
-    let iso = app.results.iso9283.as_ref().expect("the session's ISO figures");
-    assert_eq!((iso.plan.as_str(), iso.commanded_with.as_str(), iso.poses.len()), ("5x10", "calibrated", 5));
-    let v = app.verdict.as_ref().unwrap();
-    assert_eq!(v.accuracy.evidence, Evidence::Iso9283, "{v:?}");
-    let after = screen(&app);
-    assert!(
-        after.contains("ISO 9283 5x10 (calibrated parameters)") && after.contains("AP um") && after.contains("RP um"),
-        "{after}"
-    );
-    // In the file, and the same figures from a replay of it.
-    let s = crate::tui::session_file::to_session(&app);
-    assert_eq!(s.captures.iso9283.len(), 50);
-    let r = prrcal::session::derive::recompute(&s, None).unwrap();
-    assert_eq!(r.results.iso9283.as_ref(), Some(iso));
-}
-
-#[test]
-fn thirty_iso_cycles_after_ten_keep_the_first_ten() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut app = new_app(dir.path());
-    to_validated(&mut app);
-    act(&mut app, &[Action::Iso9283]);
-    assert!(app.iso.complete() && app.iso.measured() == 50, "{:?}", app.status);
-    let first: Vec<_> = app.iso.targets.iter().filter_map(|t| Some((t.iso?, t.obs?))).collect();
-    // c goes on to the standard's 30 cycles; the 50 stops measured stay, i runs the other 100.
-    act(&mut app, &[Action::IsoCycles]);
-    assert_eq!((app.validate_results.iso_plan.cycles, app.iso.measured(), app.iso.targets.len()), (30, 50, 150));
-    act(&mut app, &[Action::Iso9283]);
-    assert!(app.iso.complete() && app.iso.measured() == 150, "{:?}", app.status);
-    for (key, obs) in &first {
-        let t = app.iso.targets.iter().find(|t| t.iso == Some(*key)).unwrap();
-        assert_eq!(t.obs.as_ref(), Some(obs), "stop {key:?} kept as measured");
-    }
-    assert_eq!(app.results.iso9283.as_ref().unwrap().plan, "5x30");
-    // Fixed at 30.
-    act(&mut app, &[Action::IsoCycles]);
-    assert_eq!(app.validate_results.iso_plan.cycles, 30);
-}
-
-#[test]
-fn a_resumed_session_keeps_its_iso_stops_and_runs_the_rest() {
-    use crate::tui::update::resume;
-    let dir = tempfile::tempdir().unwrap();
-    let (mut app, path, config) = saved_app(dir.path());
-    to_validated(&mut app);
-    // The test runs; pause it part way (the worker stops after its current stop).
-    update(&mut app, Action::Iso9283);
-    let job = app.pending.pop().expect("the ISO job");
-    let cancel = job.cancel.clone();
-    let mut moved = 0;
-    crate::tui::worker::execute(job, Duration::ZERO, &mut |m| {
-        if matches!(m, crate::tui::worker::WorkerMsg::Moved { .. }) {
-            moved += 1;
-            if moved == 7 {
-                cancel.store(true, std::sync::atomic::Ordering::Relaxed);
-            }
-        }
-        update(&mut app, Action::Worker(m));
-    });
-    run_jobs_inline(&mut app);
-    let done = app.iso.measured();
-    assert_eq!(done, 7, "paused after 7 stops");
-    drop(app);
-    let mut back = resume(&path, config).unwrap();
-    run_jobs_inline(&mut back);
-    assert_eq!(back.iso.measured(), done, "the captured stops are back");
-    assert!(back.iso.targets.iter().all(|t| t.iso.is_some()));
-    back.step = Step::Validate;
-    act(&mut back, &[Action::Iso9283]);
-    assert!(back.iso.complete(), "{:?}", back.status);
-    let s = crate::tui::session_file::to_session(&back);
-    assert_eq!(s.captures.iso9283.len(), 50);
-    let mut stops: Vec<(u32, u32)> = s.captures.iso9283.iter().map(|c| (c.pose, c.cycle)).collect();
-    stops.sort_unstable();
-    stops.dedup();
-    assert_eq!(stops.len(), 50, "every stop once");
-    assert_eq!(back.results.iso9283.as_ref().map(|i| i.poses.len()), Some(5));
-}
-
-#[test]
-fn an_iso_test_after_the_export_marks_the_files_stale_for_their_verdict() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut app = calibrated(dir.path(), true);
-    act(&mut app, &[Action::GoTo(Step::Export), Action::Confirm]);
-    assert!(app.stale.export.is_none(), "{:?}", app.stale);
-    let header = std::fs::read_to_string(app.config.beside_session("params.csv")).unwrap();
-    assert!(header.contains("# verdict: run ISO 9283 from both sides"), "{header}");
-    // The ISO test changes the verdict the files' headers say: step 8 says so.
-    act(&mut app, &[Action::GoTo(Step::Validate), Action::Iso9283]);
-    assert!(app.iso.complete(), "{:?}", app.status);
-    let now = crate::tui::compute::verdict_action(&app).unwrap();
-    assert_ne!(now, "run ISO 9283 from both sides (step 7, i)");
-    let why = app.stale.export.clone().expect("the files' verdict is no longer the screen's");
-    assert!(why.contains("their verdict \"run ISO 9283 from both sides (step 7, i)\" is now"), "{why}");
-    assert_eq!(app.step_state(Step::Export), StepState::NeedsAttention);
-    // Written again, they agree with the screen.
-    act(&mut app, &[Action::GoTo(Step::Export), Action::Confirm]);
-    assert!(app.stale.export.is_none(), "{:?}", app.stale);
-    let header = std::fs::read_to_string(app.config.beside_session("params.csv")).unwrap();
-    assert!(header.contains(&format!("# verdict: {now}: ")), "{header}");
-}
-
-#[test]
 fn the_plan_step_is_done_only_once_its_plan_is_accepted() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = new_app(dir.path());
@@ -901,11 +501,22 @@ fn the_plan_step_is_done_only_once_its_plan_is_accepted() {
 
 /// Enter alone from a new session until step 7's validation set is measured (session, world,
 /// assistant points, plan, grid, identify, validate).
-fn to_validated(app: &mut App) {
+pub(super) fn to_validated(app: &mut App) {
     for _ in 0..40 {
         if app.step == Step::Validate && app.validate.complete() {
             break;
         }
         act(app, &[Action::Confirm]);
     }
+}
+
+/// The screen as text at 80x24.
+pub(super) fn screen(app: &App) -> String {
+    use ratatui::{Terminal, backend::TestBackend};
+    let mut t = Terminal::new(TestBackend::new(160, 48)).unwrap();
+    t.draw(|f| crate::tui::view::render(f, app, &crate::tui::view::Theme::plain())).unwrap();
+    let buf = t.backend().buffer();
+    let w = buf.area.width as usize;
+    let cells: Vec<&str> = buf.content.iter().map(|c| c.symbol()).collect();
+    cells.chunks(w).map(|row| row.concat()).collect::<Vec<_>>().join("\n")
 }
