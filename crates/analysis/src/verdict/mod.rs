@@ -11,7 +11,7 @@
 //! tracker's noise together).
 //!
 //! When the session holds an ISO 9283 test commanded with the calibrated parameters, the
-//! verdict judges on it (`analysis::iso9283`): the mean of C readings per pose sees below the
+//! verdict judges on it (the core's `iso9283`): the mean of C readings per pose sees below the
 //! tracker's floor of one reading, and the spread of the readings is the stage's own
 //! repeatability (plus the tracker's), which no re-measurement and no calibration removes.
 //!

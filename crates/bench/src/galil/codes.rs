@@ -1,7 +1,7 @@
 //! The controller's error codes (`TC`) and the error a refused command or program line
 //! carries. Texts verbatim from the Galil DMC-41x3 command reference, TC entry ("TC Error
 //! Code List"), which lists the codes of the DMC4000 firmware; only the codes prrcal reads or
-//! its controller emulator (`sim::controller`) can raise are listed here, one list for both.
+//! its controller emulator (`prrcal-galil-emu`) can raise are listed here, one list for both.
 
 use thiserror::Error;
 
