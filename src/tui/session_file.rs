@@ -2,7 +2,7 @@
 //! its captures are recorded in, and each save writes it whole, atomically. Resuming, the
 //! way back, is `update::resume`.
 
-use super::state::{App, BenchKind, Store, session_fields};
+use super::state::{App, BenchKind, Store};
 use prrcal::export::params_file::StageFile;
 use prrcal::model::param_label;
 use prrcal::session::derive::results_key;
@@ -11,32 +11,24 @@ use std::path::{Path, PathBuf};
 
 /// The session file's bench description of the App's settings.
 fn bench_of(app: &App) -> Bench {
-    let f = &app.session.form;
-    match app.bench_kind() {
-        BenchKind::Simulated => {
-            let knobs = app.session.imperfections();
-            Bench::Simulated {
-                scenario: f.get(session_fields::SCENARIO).text.clone(),
-                seed: app.config.seed,
-                stage: (!knobs.is_ideal()).then_some(knobs),
-            }
-        }
-        BenchKind::Manual => Bench::Manual,
-        BenchKind::Watched => Bench::TrackerFile {
-            path: f.get(session_fields::WATCH).text.clone(),
-            rows_read: app.watch.as_ref().map_or(0, |w| w.lines as u64),
+    let s = &app.session.settings;
+    let rows_read = app.watch.as_ref().map_or(0, |w| w.lines as u64);
+    match s.bench {
+        BenchKind::Simulated => Bench::Simulated {
+            scenario: s.scenario.name().to_string(),
+            seed: app.config.seed,
+            stage: (!s.imperfections.is_ideal()).then_some(s.imperfections),
         },
+        BenchKind::Manual => Bench::Manual,
+        BenchKind::Watched => Bench::TrackerFile { path: s.tracker_file.display().to_string(), rows_read },
         BenchKind::Galil => Bench::Galil {
-            address: app.session.controller(),
+            address: s.controller.clone(),
             revision: app.bench_link.as_ref().map(|l| l.text.clone()).unwrap_or_default(),
-            tracker_file: Some(f.get(session_fields::WATCH).text.clone()),
-            axes: app.session.axes(),
-            counts_per_mm: app.session.counts_per_mm(),
-            rows_read: app.watch.as_ref().map_or(0, |w| w.lines as u64),
-            emscon: app.tracker_info.clone().or_else(|| {
-                let t = app.session.emscon();
-                (!t.is_empty()).then_some(t)
-            }),
+            tracker_file: Some(s.tracker_file.display().to_string()),
+            axes: s.axes.clone(),
+            counts_per_mm: s.controller_counts_per_mm(),
+            rows_read,
+            emscon: app.tracker_info.clone().or_else(|| (!s.emscon.is_empty()).then(|| s.emscon.clone())),
         },
     }
 }
@@ -48,7 +40,7 @@ pub fn settings_session(app: &App) -> Session {
         StageFile::from_params("nominal", &app.nominal),
         bench_of(app),
         app.session.tracker_um(),
-        &app.session.form.get(session_fields::OPERATOR).text,
+        &app.session.settings.operator,
         app.record.created,
     );
     s.choices.method = Some(app.identify.method);

@@ -173,7 +173,7 @@ pub struct Staleness {
 impl App {
     /// What an emScon tracker adds to a run of `stops` stops, when the bench has one.
     pub fn tracker_cost(&self, stops: usize) -> Option<String> {
-        (self.bench_kind() == BenchKind::Galil && !self.session.emscon().is_empty())
+        (self.bench_kind() == BenchKind::Galil && !self.session.settings.emscon.is_empty())
             .then(|| prrcal::bench::emscon::cost_words(stops, 4, &prrcal::bench::emscon::EmsconSettings::default()))
     }
 

@@ -76,6 +76,17 @@ impl Field {
         }
     }
 
+    /// Check a number for this field (a value from a file, not typed): Ok(it) when the field
+    /// would accept it typed, or what was expected.
+    pub fn check_number(&self, v: f64) -> Result<f64, String> {
+        match self.kind {
+            FieldKind::Number { min, max, unit } | FieldKind::NumberList { min, max, unit } => {
+                number_in(&format!("{v}"), min, max, unit)
+            }
+            _ => Err(format!("`{}` is not a number field", self.label)),
+        }
+    }
+
     /// The committed number (numbers only).
     pub fn value(&self) -> Option<f64> {
         parse_finite(&self.text).ok()

@@ -17,7 +17,10 @@ pub const STRIDE_WORDS: [&str; 4] = ["every point", "every 2nd point", "every 3r
 /// Step 4: the plan settings and the checked plan.
 #[derive(Debug, Clone)]
 pub struct PlanStep {
+    /// The plan settings' editor; `choice` holds what it says.
     pub form: Form,
+    /// The settings as values (read from the form after each key on it, or a resumed file's).
+    choice: PlanChoice,
     pub view: Option<PlanView>,
     /// Where the joint-command table was written.
     pub exported: Option<PathBuf>,
@@ -56,6 +59,7 @@ impl PlanStep {
         // On "accept": one Enter takes the suggested plan (Up edits it).
         form.cursor = form.fields.len() - 1;
         PlanStep {
+            choice: read_choice(&form),
             form,
             view: None,
             exported: None,
@@ -70,13 +74,26 @@ impl PlanStep {
     /// The settings as the session saves them (`choices.plan`); the session save, the plan,
     /// the validation set and the export all read them here.
     pub fn choice(&self) -> PlanChoice {
-        let f = &self.form;
-        PlanChoice {
-            radius_mm: f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
-            step_mm: f.get(plan_fields::STEP).value().unwrap_or(2.5),
-            orientations_deg: f.get(plan_fields::THETAS).values(),
-            validation_stride: f.get(plan_fields::VALIDATION_EVERY).choice_index() as u32 + 1,
+        self.choice.clone()
+    }
+
+    /// Read the form into the settings (after each key on it).
+    pub fn read_form(&mut self) {
+        self.choice = read_choice(&self.form);
+    }
+
+    /// Take these settings (checked by the caller against the form's ranges) and show them
+    /// in the form, as if typed.
+    pub fn show(&mut self, plan: PlanChoice) {
+        let f = &mut self.form;
+        let list: Vec<String> = plan.orientations_deg.iter().map(|x| format!("{x}")).collect();
+        f.set_text(plan_fields::RADIUS, format!("{}", plan.radius_mm));
+        f.set_text(plan_fields::STEP, format!("{}", plan.step_mm));
+        f.set_text(plan_fields::THETAS, list.join(","));
+        if let Some(words) = (plan.validation_stride as usize).checked_sub(1).and_then(|k| STRIDE_WORDS.get(k)) {
+            f.set_choice(plan_fields::VALIDATION_EVERY, words);
         }
+        self.choice = plan;
     }
 
     /// The plan the settings describe.
@@ -87,6 +104,16 @@ impl PlanStep {
     /// The validation set's plan: the grid interleaved, thinned by the stride.
     pub fn validation_plan(&self) -> GridPlan {
         self.choice().validation_plan()
+    }
+}
+
+/// The plan settings a form holds (a default where a number field is empty).
+fn read_choice(f: &Form) -> PlanChoice {
+    PlanChoice {
+        radius_mm: f.get(plan_fields::RADIUS).value().unwrap_or(10.0),
+        step_mm: f.get(plan_fields::STEP).value().unwrap_or(2.5),
+        orientations_deg: f.get(plan_fields::THETAS).values(),
+        validation_stride: f.get(plan_fields::VALIDATION_EVERY).choice_index() as u32 + 1,
     }
 }
 

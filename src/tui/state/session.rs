@@ -2,6 +2,7 @@
 
 use super::bench::BenchKind;
 use super::form::{Field, Form};
+use super::settings::Settings;
 use prrcal::model::nongeometric::Imperfections;
 use prrcal::sim::Scenario;
 
@@ -14,6 +15,8 @@ pub struct SessionStep {
     pub form: Form,
     /// Confirmed: the bench is built and captures may start.
     pub confirmed: bool,
+    /// The settings the form holds (read after each key on it) or a resumed file gave.
+    pub settings: Settings,
 }
 
 /// The labels of the session form's fields.
@@ -63,7 +66,8 @@ impl SessionStep {
             Field::choice(START, &["start the session"], 0),
         ]);
         form.cursor = form.fields.len() - 1;
-        let mut step = SessionStep { form, confirmed: false };
+        let settings = Settings::read(&form);
+        let mut step = SessionStep { form, confirmed: false, settings };
         step.show_bench_fields();
         step
     }
@@ -72,7 +76,8 @@ impl SessionStep {
     /// tracker file where one is read, a controller's address and axes), hide the others: every shown field matters.
     pub fn show_bench_fields(&mut self) {
         use session_fields::*;
-        let bench = self.bench_kind();
+        // The form's own choice: the fields follow it as the operator cycles it.
+        let bench = BenchKind::ALL[self.form.get(BENCH).choice_index()];
         self.form.show_only(|label| match label {
             SCENARIO | REPEATABILITY | REVERSAL | DRIFT | PER_MOVE => bench == BenchKind::Simulated,
             CONTROLLER | AXES | EMSCON => bench == BenchKind::Galil,
@@ -84,60 +89,42 @@ impl SessionStep {
         });
     }
 
+    /// Read the form into the settings (after each key on it, and before the session starts).
+    pub fn read_form(&mut self) {
+        self.settings = Settings::read(&self.form);
+        self.show_bench_fields();
+    }
+
+    /// Take these settings and show them in the form (a resumed file's, a command line's).
+    pub fn show(&mut self, settings: Settings) {
+        settings.show_in(&mut self.form);
+        self.settings = settings;
+        self.show_bench_fields();
+    }
+
     /// The chosen bench.
     pub fn bench_kind(&self) -> BenchKind {
-        BenchKind::ALL[self.form.get(session_fields::BENCH).choice_index()]
+        self.settings.bench
     }
 
     /// The paper scenario the simulated stage follows.
     pub fn scenario(&self) -> Scenario {
-        Scenario::ALL[self.form.get(session_fields::SCENARIO).choice_index()]
+        self.settings.scenario
     }
 
     /// The measurement rounds of the W and assistant points.
     pub fn rounds(&self) -> usize {
-        self.form.get(session_fields::ROUNDS).value().unwrap_or(DEFAULT_ROUNDS as f64).round().max(1.0) as usize
+        self.settings.rounds
     }
 
-    /// The controller's address as typed (`HOST[:PORT]`).
-    pub fn controller(&self) -> String {
-        self.form.get(session_fields::CONTROLLER).text.trim().to_string()
-    }
-
-    /// The tracker's emScon server as typed (`HOST[:PORT]`, `emscon:` optional); empty: none.
-    pub fn emscon(&self) -> String {
-        let t = self.form.get(session_fields::EMSCON).text.trim();
-        t.strip_prefix("emscon:").unwrap_or(t).to_string()
-    }
-
-    /// The axis letters of chains 1, 2, 3 as typed.
-    pub fn axes(&self) -> String {
-        self.form.get(session_fields::AXES).text.trim().to_ascii_uppercase()
-    }
-
-    /// The encoders' counts per mm (a controller's scale; 0, the simulated stage's exact
-    /// encoder, is no scale for one).
-    pub fn counts_per_mm(&self) -> f64 {
-        self.form.get(session_fields::ENCODER).value().filter(|v| *v > 0.0).unwrap_or(20_000.0)
-    }
-
-    /// The simulated stage's imperfections as set (the defaults where a field is empty).
+    /// The simulated stage's imperfections as set.
     pub fn imperfections(&self) -> Imperfections {
-        use session_fields::*;
-        let d = Imperfections::default();
-        let v = |label: &str, default: f64| self.form.get(label).value().unwrap_or(default);
-        Imperfections {
-            repeatability_um: v(REPEATABILITY, d.repeatability_um),
-            reversal_um: v(REVERSAL, d.reversal_um),
-            drift_um_per_h: v(DRIFT, d.drift_um_per_h),
-            counts_per_mm: v(ENCODER, d.counts_per_mm),
-            seconds_per_move: v(PER_MOVE, d.seconds_per_move),
-        }
+        self.settings.imperfections
     }
 
     /// The tracker's precision (um).
     pub fn tracker_um(&self) -> f64 {
-        self.form.get(session_fields::TRACKER).value().unwrap_or(10.0)
+        self.settings.tracker_um
     }
 }
 

@@ -98,7 +98,7 @@ fn export_all(app: &mut App) {
         None => vec![format!("joints of the calibrated parameters ({})", id.method)],
     };
     // The session's axes (step 1), as the bench drives them: not always A, B, C.
-    let axes = app.session.axes();
+    let axes = app.session.settings.axes.clone();
     if prrcal::bench::galil::Axes::parse(&axes).is_none() {
         app.export.error = Some(format!(
             "Galil program: the session's axes `{axes}` are not three distinct letters among A-H (step 1)"

@@ -24,6 +24,7 @@ pub fn plan_step(app: &mut App, action: Action) -> After {
         Action::Advise => start_advisor(app),
         other => {
             let event = form_key(&mut app.plan.form, &other);
+            app.plan.read_form();
             if event == Some(FormEvent::Activated) {
                 app.plan.accepted = true;
                 return After::NextStep;

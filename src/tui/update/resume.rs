@@ -9,8 +9,8 @@ use super::validate::{prepare_validation, refresh_validation};
 use crate::tui::compute;
 use crate::tui::session_file::{SessionFile, settings_session, to_session};
 use crate::tui::state::{
-    App, BenchKind, CheckItem, DEFAULT_ROUNDS, DeviationUm, ExportBasis, MoveTarget, Phase, RunConfig, STRIDE_WORDS,
-    Stamp, Step, StepState, Tone, plan_fields, session_fields,
+    App, CheckItem, DeviationUm, ExportBasis, MoveTarget, Phase, RunConfig, STRIDE_WORDS, Settings, Stamp, Step,
+    StepState, Tone, plan_fields,
 };
 use anyhow::Context;
 use prrcal::measure::labels::WORLD_LABELS;
@@ -73,94 +73,43 @@ fn identify_now(app: &mut App, session: &Session) {
     }
 }
 
-fn set_choice(app: &mut App, label: &str, value: &str) {
-    app.session.form.set_choice(label, value);
-    app.session.show_bench_fields();
-}
-
-fn set_text(app: &mut App, label: &str, value: String) {
-    app.session.form.set_text(label, value);
-}
-
-/// The plan step's settings from the session into its form, each checked as the form checks
-/// a typed value.
-fn set_plan(app: &mut App, plan: &PlanChoice) -> anyhow::Result<()> {
-    let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",");
-    let values = [
-        (plan_fields::RADIUS, "radius_mm", format!("{}", plan.radius_mm)),
-        (plan_fields::STEP, "step_mm", format!("{}", plan.step_mm)),
-        (plan_fields::THETAS, "orientations_deg", list(&plan.orientations_deg)),
-    ];
-    for (label, name, text) in values {
-        let field =
-            app.plan.form.fields.iter_mut().find(|f| f.label == label).context("the plan form has the field")?;
-        field.text = field.validate(&text).map_err(|why| anyhow::anyhow!("choices.plan.{name}: {why}"))?;
+/// The plan step's settings from the session, each checked as the form checks a typed
+/// value (an error names the file's field).
+fn plan_of(app: &App, plan: &PlanChoice) -> anyhow::Result<PlanChoice> {
+    let form = &app.plan.form;
+    let check = |label: &str, name: &str, v: f64| {
+        form.get(label).check_number(v).map_err(|why| anyhow::anyhow!("choices.plan.{name}: {why}"))
+    };
+    check(plan_fields::RADIUS, "radius_mm", plan.radius_mm)?;
+    check(plan_fields::STEP, "step_mm", plan.step_mm)?;
+    if plan.orientations_deg.is_empty() {
+        anyhow::bail!("choices.plan.orientations_deg: empty; expected at least one number");
     }
-    let words =
-        (plan.validation_stride as usize).checked_sub(1).and_then(|k| STRIDE_WORDS.get(k)).ok_or_else(|| {
-            anyhow::anyhow!(
-                "choices.plan.validation_stride: {}; expected 1 to {}",
-                plan.validation_stride,
-                STRIDE_WORDS.len()
-            )
-        })?;
-    app.plan.form.set_choice(plan_fields::VALIDATION_EVERY, words);
-    Ok(())
+    for &theta in &plan.orientations_deg {
+        check(plan_fields::THETAS, "orientations_deg", theta)?;
+    }
+    if !(1..=STRIDE_WORDS.len()).contains(&(plan.validation_stride as usize)) {
+        anyhow::bail!(
+            "choices.plan.validation_stride: {}; expected 1 to {}",
+            plan.validation_stride,
+            STRIDE_WORDS.len()
+        );
+    }
+    Ok(plan.clone())
 }
 
 /// Fill a fresh App from a session: settings, then captures in order, then everything
 /// derived from them.
 pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
-    use session_fields::*;
     app.nominal = session.stage.params(Path::new("session stage"))?;
     // The record is the file's session: new captures are appended to it, nothing rebuilt.
     app.record = session.clone();
-    // The operator's choice, or (a file without it) the rounds captured; never fewer than
-    // a capture's round.
-    let captured = session.captures.assist_points.iter().map(|p| p.round as usize).max();
-    let rounds = match session.choices.rounds {
-        Some(r) => {
-            let field = app.session.form.get(ROUNDS);
-            field.validate(&r.to_string()).map_err(|why| anyhow::anyhow!("choices.rounds: {why}"))?;
-            (r as usize).max(captured.unwrap_or(0))
-        }
-        None => captured.unwrap_or(DEFAULT_ROUNDS).max(1),
-    };
-    set_text(app, TRACKER, format!("{}", session.tracker_sigma_um));
-    set_text(app, OPERATOR, session.operator.clone());
-    set_text(app, ROUNDS, format!("{rounds}"));
-    match &session.bench {
-        Bench::Simulated { scenario, seed, stage } => {
-            set_choice(app, BENCH, BenchKind::Simulated.name());
-            set_choice(app, SCENARIO, scenario);
-            app.config.seed = *seed;
-            // A file without imperfections was captured on the ideal stage: resume on it.
-            let k = stage.unwrap_or_else(prrcal::model::nongeometric::Imperfections::ideal);
-            set_text(app, REPEATABILITY, format!("{}", k.repeatability_um));
-            set_text(app, REVERSAL, format!("{}", k.reversal_um));
-            set_text(app, DRIFT, format!("{}", k.drift_um_per_h));
-            set_text(app, ENCODER, format!("{}", k.counts_per_mm));
-            set_text(app, PER_MOVE, format!("{}", k.seconds_per_move));
-        }
-        Bench::Manual | Bench::Imported { .. } => set_choice(app, BENCH, BenchKind::Manual.name()),
-        Bench::TrackerFile { path, .. } => {
-            set_choice(app, BENCH, BenchKind::Watched.name());
-            set_text(app, WATCH, path.clone());
-        }
-        Bench::Galil { address, tracker_file, axes, counts_per_mm, emscon, .. } => {
-            set_choice(app, BENCH, BenchKind::Galil.name());
-            set_text(app, CONTROLLER, address.clone());
-            // Stored as `ADDR: what the server said`; the address is what the form takes.
-            if let Some(t) = emscon {
-                set_text(app, EMSCON, t.split(": ").next().unwrap_or(t).to_string());
-            }
-            set_text(app, AXES, axes.clone());
-            set_text(app, ENCODER, format!("{counts_per_mm}"));
-            if let Some(t) = tracker_file {
-                set_text(app, WATCH, t.clone());
-            }
-        }
+    let settings = Settings::of_session(session, &app.session.settings, &app.session.form)
+        .map_err(|why| anyhow::anyhow!("{why}"))?;
+    if let Bench::Simulated { seed, .. } = &session.bench {
+        app.config.seed = *seed;
     }
+    app.session.show(settings);
     if let Some(m) = session.choices.method {
         app.identify.method = m;
     }
@@ -169,12 +118,13 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
             app.identify.take_assist.insert(j);
         }
     }
-    match &session.choices.plan {
-        Some(plan) => set_plan(app, plan)?,
+    let plan = match &session.choices.plan {
+        Some(plan) => plan_of(app, plan)?,
         // A session written by a tool without a plan step (`simulate --session`, `import`)
         // validated on every point of the interleaved lattice.
-        None => app.plan.form.set_choice(plan_fields::VALIDATION_EVERY, STRIDE_WORDS[0]),
-    }
+        None => PlanChoice { validation_stride: 1, ..app.plan.choice() },
+    };
+    app.plan.show(plan);
     if !apply_session_settings(app) {
         anyhow::bail!("{}", app.status.as_ref().map(|status| status.text.clone()).unwrap_or_default());
     }

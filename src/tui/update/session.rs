@@ -11,7 +11,7 @@ use prrcal::export::params_file::load_params;
 use prrcal::measure::labels::{ASSIST_LABELS, WORLD_LABELS};
 use prrcal::model::nongeometric::Imperfections;
 use prrcal::sim::{Scenario, SimStage};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 
 /// The simulated stage of a session: the same truth, tracker and imperfections as
@@ -29,7 +29,7 @@ pub fn session_step(app: &mut App, action: Action) {
         return;
     }
     let event = form_key(&mut app.session.form, &action);
-    app.session.show_bench_fields();
+    app.session.read_form();
     if event == Some(FormEvent::Activated) {
         let on_start = app.session.form.fields[app.session.form.cursor].label == session_fields::START;
         if on_start {
@@ -41,6 +41,7 @@ pub fn session_step(app: &mut App, action: Action) {
 /// Build the bench from the settings, save, and move on to the world frame. A controller
 /// that does not answer keeps the session unstarted (its settings can still be corrected).
 fn start_session(app: &mut App) {
+    app.session.read_form();
     let applied = apply_session_settings(app);
     if applied && app.bench_kind() == BenchKind::Galil && !app.bench_link.as_ref().is_some_and(|l| l.connected) {
         app.session.confirmed = false;
@@ -67,11 +68,9 @@ fn start_session(app: &mut App) {
 /// Build the bench and checklists from the settings (no save: resuming uses it before the
 /// captures are back). False, with the reason on the status line, when a setting is bad.
 pub fn apply_session_settings(app: &mut App) -> bool {
-    use session_fields::*;
-    let f = &app.session.form;
-    let stage = f.get(STAGE).text.clone();
-    if !stage.starts_with('(') && !stage.is_empty() {
-        match load_params(Path::new(&stage)) {
+    let settings = app.session.settings.clone();
+    if let Some(stage) = &settings.stage_file {
+        match load_params(stage) {
             Ok(p) => app.nominal = p,
             Err(e) => {
                 app.say(Tone::Bad, format!("stage file: {e}"));
@@ -79,16 +78,14 @@ pub fn apply_session_settings(app: &mut App) -> bool {
             }
         }
     }
-    let rounds = app.session.rounds();
-    let watch = PathBuf::from(&f.get(WATCH).text);
+    let (rounds, watch) = (settings.rounds, settings.tracker_file.clone());
     if app.world.captured() == 0 && app.assist.captured() == 0 {
         app.world = PointStep::new(&WORLD_LABELS, rounds);
         app.assist = PointStep::new(&ASSIST_LABELS, rounds);
     }
     match app.bench_kind() {
         BenchKind::Simulated => {
-            let knobs = app.session.imperfections();
-            match simulated_stage(app.session.scenario(), app.config.seed, app.session.tracker_um(), knobs) {
+            match simulated_stage(settings.scenario, app.config.seed, settings.tracker_um, settings.imperfections) {
                 Ok(s) => app.bench = Some(Arc::new(Mutex::new(Box::new(s)))),
                 Err(e) => {
                     app.say(Tone::Bad, format!("simulated stage: {}", prrcal::files::chain_text(&e)));
@@ -138,31 +135,31 @@ pub fn apply_session_settings(app: &mut App) -> bool {
 /// A new session's bench set to the Galil controller at `addr` (with its tracker file), as
 /// `prrcal tui --controller ADDR --tracker FILE` asks: step 1 shows the choice, Enter starts.
 pub fn choose_galil(app: &mut App, addr: &str, tracker: Option<&Path>, emscon: Option<&str>) {
-    use crate::tui::state::session_fields::{BENCH, CONTROLLER, EMSCON, WATCH};
-    let f = &mut app.session.form;
-    f.set_choice(BENCH, BenchKind::Galil.name());
-    f.set_text(CONTROLLER, addr.to_string());
+    let mut s = app.session.settings.clone();
+    s.bench = BenchKind::Galil;
+    s.controller = addr.trim().to_string();
     if let Some(t) = tracker {
-        f.set_text(WATCH, t.display().to_string());
+        s.tracker_file = t.to_path_buf();
     }
     if let Some(e) = emscon {
-        f.set_text(EMSCON, e.to_string());
+        let e = e.trim();
+        s.emscon = e.strip_prefix("emscon:").unwrap_or(e).to_string();
     }
-    app.session.show_bench_fields();
+    app.session.show(s);
 }
 
 /// The Galil controller of the session's settings, connected.
 fn galil_port(app: &App, tracker: &Path) -> anyhow::Result<GalilBench> {
-    let addr = parse_address(&app.session.controller())?;
-    let axes = Axes::parse(&app.session.axes())
-        .ok_or_else(|| anyhow::anyhow!("axes `{}`: expected three distinct letters among A-H", app.session.axes()))?;
-    let settings = MoveSettings { counts_per_mm: app.session.counts_per_mm(), ..MoveSettings::default() };
+    let s = &app.session.settings;
+    let addr = parse_address(&s.controller)?;
+    let axes = Axes::parse(&s.axes)
+        .ok_or_else(|| anyhow::anyhow!("axes `{}`: expected three distinct letters among A-H", s.axes))?;
+    let settings = MoveSettings { counts_per_mm: s.controller_counts_per_mm(), ..MoveSettings::default() };
     let bench = GalilBench::new(addr, axes, settings, LinkTimeouts::default(), Some(TrackerFile::new(tracker)));
-    let emscon = app.session.emscon();
-    if emscon.is_empty() {
+    if s.emscon.is_empty() {
         return Ok(bench);
     }
-    let at = prrcal::bench::emscon::parse_tracker_address(&format!("emscon:{emscon}"))
+    let at = prrcal::bench::emscon::parse_tracker_address(&format!("emscon:{}", s.emscon))
         .expect("an emscon: address")
         .map_err(|e| anyhow::anyhow!("emScon tracker {e}"))?;
     Ok(bench.with_emscon(prrcal::bench::emscon::EmsconTracker::new(at, Default::default())))
