@@ -103,7 +103,8 @@ fn a_resumed_file_with_a_setting_the_form_refuses_names_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let (s, path) = unusual_session(dir.path());
     let config = RunConfig { session_path: path.clone(), move_delay: Duration::ZERO, seed: 1 };
-    let cases: [(&str, fn(&mut prrcal::session::Session)); 3] = [
+    type Spoil = fn(&mut prrcal::session::Session);
+    let cases: [(&str, Spoil); 3] = [
         // An unknown scenario was once resumed on the first one, another stage.
         ("bench.scenario: `fig9`; expected one of fig3, fig4, fig5", |s| {
             if let prrcal::session::Bench::Simulated { scenario, .. } = &mut s.bench {
