@@ -18,10 +18,10 @@ use prrcal::bench::{
     Bench as _, GalilBench, MoveSettings, PointModel, RunEnd, Stop, StopEvent, TrackerFile, run_stops,
 };
 use prrcal::check::prepare::{self, last_capture_at};
-use prrcal::check::schema::{check_ron, is_check_text};
+use prrcal::check::schema::{CheckFile, CheckResult, check_ron, is_check_text};
 use prrcal::check::{Verdict, judge};
-use prrcal::measure::iso9283::duration_words;
-use prrcal::model::{Joints, inverse};
+use prrcal::measure::iso9283::{IsoPlan, duration_words};
+use prrcal::model::{Joints, Params, inverse};
 use prrcal::session::derive::recompute;
 use prrcal::session::lock::lock_path;
 use prrcal::session::schema::IsoCapture;
@@ -93,18 +93,7 @@ enum CheckBench {
 }
 
 pub fn run(a: &CheckArgs) -> Result<()> {
-    let bytes = prrcal::files::read_bytes(&a.session, "a session file (RON)")?;
-    let text = String::from_utf8(bytes.clone())
-        .map_err(|e| BadInput(format!("{}: not UTF-8 text ({e})", a.session.display())))?;
-    if is_check_text(&text) {
-        return Err(BadInput(format!(
-            "{} is a check file, not a session; `prrcal replay {} --check` judges it again",
-            a.session.display(),
-            a.session.display()
-        ))
-        .into());
-    }
-    let session = parse_session(&a.session, &text)?;
+    let (bytes, session) = read_session(a)?;
     // Not while a workbench or a run has the session open (they may be changing it).
     let _lock = SessionLock::acquire(&a.session).map_err(|e| match e {
         SessionError::Locked { .. } => anyhow::Error::new(BadInput(format!(
@@ -116,19 +105,7 @@ pub fn run(a: &CheckArgs) -> Result<()> {
     let r = recompute(&session, None)
         .with_context(|| format!("replaying {}", a.session.display()))
         .map_err(|e| BadInput(prrcal::files::chain_text(&e)))?;
-    // A tracker on emScon measures each stop's four points itself: its time is the stop's
-    // too (a stop is two moves, the pre-position and the pose).
-    let on_emscon = a.tracker.as_ref().map_or_else(
-        || matches!(&session.bench, Bench::Galil { emscon: Some(_), .. }),
-        |t| t.to_string_lossy().starts_with("emscon:"),
-    );
-    let tracker_s = if on_emscon {
-        prrcal::bench::emscon::seconds_per_stop(4, &prrcal::bench::emscon::EmsconSettings::default())
-    } else {
-        0.0
-    };
-    let spm = prepare::seconds_per_move(&session) + tracker_s / 2.0;
-    let plan = prepare::plan(a.poses, a.cycles, spm).map_err(|e| BadInput(format!("--poses/--cycles: {e}")))?;
+    let (plan, spm) = check_plan(a, &session)?;
     let simulated = matches!(session.bench, Bench::Simulated { .. }) && a.controller.is_none();
     if !simulated && (a.elapsed_h != 0.0 || a.knock.is_some()) {
         return Err(BadInput("--elapsed-h and --knock are for the simulated bench".into()).into());
@@ -169,30 +146,101 @@ pub fn run(a: &CheckArgs) -> Result<()> {
         plan.poses,
         plan.cost_words(spm).replacen("ISO 9283 ", "", 1)
     );
-    let mut bench = if simulated {
-        let stage = prepare::later_stage(&session, a.elapsed_h, a.knock.as_ref())
-            .map_err(|e| BadInput(format!("{}: {e}", a.session.display())))?;
-        if a.elapsed_h > 0.0 || a.knock.is_some() {
-            let when = if a.elapsed_h > 0.0 {
-                format!("{} after", duration_words(a.elapsed_h * 3600.0))
-            } else {
-                "right after".to_string()
-            };
-            println!(
-                "the simulated stage {when} the session{}",
-                a.knock.map_or(String::new(), |k| format!(", knocked ({})", k.label()))
-            );
-        }
-        CheckBench::Simulated(Box::new(stage))
-    } else {
-        CheckBench::Galil(Box::new(galil_bench(a, &session, &chosen)?))
-    };
+    let mut bench = check_bench(a, &session, &chosen, simulated)?;
     let stops: Vec<(usize, Stop)> = plan
         .stops()
         .into_iter()
         .enumerate()
         .map(|(k, s)| (k, Stop { readings: plan.readings, ..Stop::new(poses[s.pose], q[s.pose], s.approach) }))
         .collect();
+    let at = (!matches!(bench, CheckBench::Galil(_))).then_some(created);
+    measure(&mut bench, &plan, &stops, &mut file, &out, at)?;
+    let result = judge(&file).map_err(|e| anyhow::anyhow!("judging the check: {e}"))?;
+    file.result = Some(result.clone());
+    prrcal::files::write_atomic(&out, check_ron(&file).as_bytes())?;
+    // The session is never written: proven, not assumed.
+    let after = prrcal::files::read_bytes(&a.session, "a session file (RON)")?;
+    say_result(a, &result, &plan);
+    println!(
+        "wrote {} ({} stops); {} is {}; `prrcal replay {} --check` judges the check again",
+        out.display(),
+        file.captures.len(),
+        a.session.display(),
+        if after == bytes { "unchanged" } else { "CHANGED by someone else meanwhile" },
+        out.display()
+    );
+    Ok(())
+}
+
+/// The session's bytes (to prove them unchanged after) and the session; a check file given
+/// in its place is refused, saying what judges it.
+fn read_session(a: &CheckArgs) -> Result<(Vec<u8>, Session)> {
+    let bytes = prrcal::files::read_bytes(&a.session, "a session file (RON)")?;
+    let text = String::from_utf8(bytes.clone())
+        .map_err(|e| BadInput(format!("{}: not UTF-8 text ({e})", a.session.display())))?;
+    if is_check_text(&text) {
+        return Err(BadInput(format!(
+            "{} is a check file, not a session; `prrcal replay {} --check` judges it again",
+            a.session.display(),
+            a.session.display()
+        ))
+        .into());
+    }
+    let session = parse_session(&a.session, &text)?;
+    Ok((bytes, session))
+}
+
+/// The check's poses and cycles, and the bench's time per move they were sized with.
+fn check_plan(a: &CheckArgs, session: &Session) -> Result<(IsoPlan, f64)> {
+    // A tracker on emScon measures each stop's four points itself: its time is the stop's
+    // too (a stop is two moves, the pre-position and the pose).
+    let on_emscon = a.tracker.as_ref().map_or_else(
+        || matches!(&session.bench, Bench::Galil { emscon: Some(_), .. }),
+        |t| t.to_string_lossy().starts_with("emscon:"),
+    );
+    let tracker_s = if on_emscon {
+        prrcal::bench::emscon::seconds_per_stop(4, &prrcal::bench::emscon::EmsconSettings::default())
+    } else {
+        0.0
+    };
+    let spm = prepare::seconds_per_move(session) + tracker_s / 2.0;
+    let plan = prepare::plan(a.poses, a.cycles, spm).map_err(|e| BadInput(format!("--poses/--cycles: {e}")))?;
+    Ok((plan, spm))
+}
+
+/// The bench the check measures on: the simulated stage (later, knocked, when asked), or
+/// the controller.
+fn check_bench(a: &CheckArgs, session: &Session, chosen: &Params, simulated: bool) -> Result<CheckBench> {
+    if !simulated {
+        return Ok(CheckBench::Galil(Box::new(galil_bench(a, session, chosen)?)));
+    }
+    let stage = prepare::later_stage(session, a.elapsed_h, a.knock.as_ref())
+        .map_err(|e| BadInput(format!("{}: {e}", a.session.display())))?;
+    if a.elapsed_h > 0.0 || a.knock.is_some() {
+        let when = if a.elapsed_h > 0.0 {
+            format!("{} after", duration_words(a.elapsed_h * 3600.0))
+        } else {
+            "right after".to_string()
+        };
+        println!(
+            "the simulated stage {when} the session{}",
+            a.knock.map_or(String::new(), |k| format!(", knocked ({})", k.label()))
+        );
+    }
+    Ok(CheckBench::Simulated(Box::new(stage)))
+}
+
+/// Every stop measured through the one capture driver, each into the check file (on a real
+/// bench, on disk the moment it is made; `at`: the simulated stage's clock, else now). A
+/// bench that stops leaves the stops captured in the file, with no answer.
+fn measure(
+    bench: &mut CheckBench,
+    plan: &IsoPlan,
+    stops: &[(usize, Stop)],
+    file: &mut CheckFile,
+    out: &Path,
+    at: Option<Timestamp>,
+) -> Result<()> {
     let iso_stops = plan.stops();
     let galil = matches!(bench, CheckBench::Galil(_));
     let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -206,7 +254,7 @@ pub fn run(a: &CheckArgs) -> Result<()> {
         let s = iso_stops[k];
         file.captures.push(IsoCapture {
             seq: k as u64 + 1,
-            at: Some(if simulated { created } else { Timestamp::now() }),
+            at: Some(at.unwrap_or_else(Timestamp::now)),
             pose: s.pose as u32 + 1,
             cycle: s.cycle as u32 + 1,
             approach: s.approach,
@@ -216,9 +264,8 @@ pub fn run(a: &CheckArgs) -> Result<()> {
             commanded_mm: None,
             commanded_with: None,
         });
-        // On a real bench every capture is on disk the moment it is made.
         if galil {
-            prrcal::files::write_atomic(&out, check_ron(&file).as_bytes()).map_err(|e| e.to_string())?;
+            prrcal::files::write_atomic(out, check_ron(file).as_bytes()).map_err(|e| e.to_string())?;
         }
         Ok(())
     };
@@ -230,49 +277,39 @@ pub fn run(a: &CheckArgs) -> Result<()> {
         StopEvent::Captured { .. } => {}
     };
     let cancelled = || cancel.load(std::sync::atomic::Ordering::Relaxed);
-    let end = match &mut bench {
-        CheckBench::Simulated(b) => run_stops(b.as_mut(), &stops, &mut record, &mut events, &cancelled),
+    let end = match bench {
+        CheckBench::Simulated(b) => run_stops(b.as_mut(), stops, &mut record, &mut events, &cancelled),
         CheckBench::Galil(b) => {
             b.set_cancel(cancel.clone());
             // The controller checks its encoders' span, servos the axes and sets the speeds.
             let joints: Vec<Joints> = stops.iter().map(|(_, s)| s.q).collect();
             b.prepare(&joints).map_err(|e| BenchStopped(format!("before the first stop: {e}")))?;
-            run_stops(b.as_mut(), &stops, &mut record, &mut events, &cancelled)
+            run_stops(b.as_mut(), stops, &mut record, &mut events, &cancelled)
         }
     };
-    match end {
-        RunEnd::Done => {}
+    let (index, why) = match end {
+        RunEnd::Done => return Ok(()),
         RunEnd::Cancelled { next } => {
-            let safety = match &mut bench {
+            let safety = match bench {
                 CheckBench::Galil(b) => b.make_safe().map_or(String::new(), |s| format!("; {s}")),
                 CheckBench::Simulated(_) => String::new(),
             };
-            prrcal::files::write_atomic(&out, check_ron(&file).as_bytes())?;
-            return Err(BenchStopped(format!(
-                "stop {} of {total}: interrupted{safety}; the {} stops captured are in {} (no answer)",
-                next + 1,
-                file.captures.len(),
-                out.display()
-            ))
-            .into());
+            (next, format!("interrupted{safety}"))
         }
-        RunEnd::Stopped { index, error } => {
-            prrcal::files::write_atomic(&out, check_ron(&file).as_bytes())?;
-            return Err(BenchStopped(format!(
-                "stop {} of {total}: {error}; the {} stops captured are in {} (no answer)",
-                index + 1,
-                file.captures.len(),
-                out.display()
-            ))
-            .into());
-        }
-    }
-    let result = judge(&file).map_err(|e| anyhow::anyhow!("judging the check: {e}"))?;
-    file.result = Some(result.clone());
-    prrcal::files::write_atomic(&out, check_ron(&file).as_bytes())?;
-    // The session is never written: proven, not assumed.
-    let after = prrcal::files::read_bytes(&a.session, "a session file (RON)")?;
-    let unchanged = after == bytes;
+        RunEnd::Stopped { index, error } => (index, error),
+    };
+    prrcal::files::write_atomic(out, check_ron(file).as_bytes())?;
+    Err(BenchStopped(format!(
+        "stop {} of {total}: {why}; the {} stops captured are in {} (no answer)",
+        index + 1,
+        file.captures.len(),
+        out.display()
+    ))
+    .into())
+}
+
+/// The answer, its reasons, and what would tell when it cannot.
+fn say_result(a: &CheckArgs, result: &CheckResult, plan: &IsoPlan) {
     println!("{}", result.words);
     for line in &result.reasons {
         println!("  {line}");
@@ -287,20 +324,11 @@ pub fn run(a: &CheckArgs) -> Result<()> {
     {
         println!("  `prrcal check {} --cycles {}` would tell", a.session.display(), plan.cycles + m);
     }
-    println!(
-        "wrote {} ({} stops); {} is {}; `prrcal replay {} --check` judges the check again",
-        out.display(),
-        file.captures.len(),
-        a.session.display(),
-        if unchanged { "unchanged" } else { "CHANGED by someone else meanwhile" },
-        out.display()
-    );
-    Ok(())
 }
 
 /// A Galil controller as the bench, as `prrcal run` drives it: the session's address,
 /// tracker file, axes and encoder scale unless given.
-fn galil_bench(a: &CheckArgs, s: &Session, chosen: &prrcal::model::Params) -> Result<GalilBench> {
+fn galil_bench(a: &CheckArgs, s: &Session, chosen: &Params) -> Result<GalilBench> {
     let (address, tracker, axes, cpm) = match &s.bench {
         Bench::Galil { address, tracker_file, axes, counts_per_mm, emscon, .. } => {
             // A tracker on emScon is kept as `ADDR: what its server said`.
