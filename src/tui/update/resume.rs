@@ -104,68 +104,8 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
     app.nominal = session.stage.params(Path::new("session stage"))?;
     // The record is the file's session: new captures are appended to it, nothing rebuilt.
     app.record = session.clone();
-    let settings = Settings::of_session(session, &app.session.settings, &app.session.form)
-        .map_err(|why| anyhow::anyhow!("{why}"))?;
-    if let Bench::Simulated { seed, .. } = &session.bench {
-        app.config.seed = *seed;
-    }
-    app.session.show(settings);
-    if let Some(m) = session.choices.method {
-        app.identify.method = m;
-    }
-    for label in &session.choices.assist_params {
-        if let Some(j) = (0..N_PARAMS).find(|&j| param_label(j) == *label) {
-            app.identify.take_assist.insert(j);
-        }
-    }
-    let plan = match &session.choices.plan {
-        Some(plan) => plan_of(app, plan)?,
-        // A session written by a tool without a plan step (`simulate --session`, `import`)
-        // validated on every point of the interleaved lattice.
-        None => PlanChoice { validation_stride: 1, ..app.plan.choice() },
-    };
-    app.plan.show(plan);
-    if !apply_session_settings(app) {
-        anyhow::bail!("{}", app.status.as_ref().map(|status| status.text.clone()).unwrap_or_default());
-    }
-    // The watched file is read on from the row the session stopped at: its rows before were
-    // captured (or set aside) already; rows written since are offered, below.
-    if let (Bench::TrackerFile { rows_read, .. } | Bench::Galil { rows_read, .. }, Some(w)) =
-        (&session.bench, app.watch.as_mut())
-    {
-        w.lines = *rows_read as usize;
-    }
-    // Assistant and W points, into their checklists by label and round (an unexpected
-    // label gets its own row: nothing in the file is dropped).
-    for c in &session.captures.assist_points {
-        let step = if WORLD_LABELS.contains(&c.point.label.as_str()) { &mut app.world } else { &mut app.assist };
-        let r = c.round as usize;
-        let i = match step.items.iter().position(|it| it.label == c.point.label && it.round == r && it.point.is_none())
-        {
-            Some(i) => i,
-            None => {
-                step.items.push(CheckItem {
-                    label: c.point.label.clone(),
-                    round: r,
-                    point: None,
-                    stamp: Stamp::default(),
-                });
-                step.items.len() - 1
-            }
-        };
-        step.items[i].point = Some(c.point.clone());
-        step.items[i].stamp = Stamp { seq: c.seq, at: c.at };
-        step.order.push(i);
-    }
-    for step in [&mut app.world, &mut app.assist] {
-        step.cursor = step.outstanding().first().copied().unwrap_or(0);
-    }
-    if let Some(j) = session.captures.assist_joints.first() {
-        app.assist_joints = Some(Joints(j.q_mm));
-        app.assist_joints_stamp = Stamp { seq: j.seq, at: j.at };
-    }
-    refresh_points(app, Phase::Assist);
-    refresh_assist(app);
+    take_settings(app, session)?;
+    place_points(app, session);
     restore_stage(app, session);
     // Grid moves onto the plan's targets (a capture at a target the plan lacks is added).
     prepare_grid_moves(app);
@@ -229,6 +169,78 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
         app.say(Tone::Warn, words);
     }
     Ok(())
+}
+
+/// The file's settings and choices, as values (each checked as the form checks one typed),
+/// shown in the forms; the bench built from them.
+fn take_settings(app: &mut App, session: &Session) -> anyhow::Result<()> {
+    let settings = Settings::of_session(session, &app.session.settings, &app.session.form)
+        .map_err(|why| anyhow::anyhow!("{why}"))?;
+    if let Bench::Simulated { seed, .. } = &session.bench {
+        app.config.seed = *seed;
+    }
+    app.session.show(settings);
+    if let Some(m) = session.choices.method {
+        app.identify.method = m;
+    }
+    for label in &session.choices.assist_params {
+        if let Some(j) = (0..N_PARAMS).find(|&j| param_label(j) == *label) {
+            app.identify.take_assist.insert(j);
+        }
+    }
+    let plan = match &session.choices.plan {
+        Some(plan) => plan_of(app, plan)?,
+        // A session written by a tool without a plan step (`simulate --session`, `import`)
+        // validated on every point of the interleaved lattice.
+        None => PlanChoice { validation_stride: 1, ..app.plan.choice() },
+    };
+    app.plan.show(plan);
+    if !apply_session_settings(app) {
+        anyhow::bail!("{}", app.status.as_ref().map(|status| status.text.clone()).unwrap_or_default());
+    }
+    // The watched file is read on from the row the session stopped at: its rows before were
+    // captured (or set aside) already; rows written since are offered, below.
+    if let (Bench::TrackerFile { rows_read, .. } | Bench::Galil { rows_read, .. }, Some(w)) =
+        (&session.bench, app.watch.as_mut())
+    {
+        w.lines = *rows_read as usize;
+    }
+    Ok(())
+}
+
+/// The W and assistant points and the assistant joints, into their checklists.
+fn place_points(app: &mut App, session: &Session) {
+    // Assistant and W points, into their checklists by label and round (an unexpected
+    // label gets its own row: nothing in the file is dropped).
+    for c in &session.captures.assist_points {
+        let step = if WORLD_LABELS.contains(&c.point.label.as_str()) { &mut app.world } else { &mut app.assist };
+        let r = c.round as usize;
+        let i = match step.items.iter().position(|it| it.label == c.point.label && it.round == r && it.point.is_none())
+        {
+            Some(i) => i,
+            None => {
+                step.items.push(CheckItem {
+                    label: c.point.label.clone(),
+                    round: r,
+                    point: None,
+                    stamp: Stamp::default(),
+                });
+                step.items.len() - 1
+            }
+        };
+        step.items[i].point = Some(c.point.clone());
+        step.items[i].stamp = Stamp { seq: c.seq, at: c.at };
+        step.order.push(i);
+    }
+    for step in [&mut app.world, &mut app.assist] {
+        step.cursor = step.outstanding().first().copied().unwrap_or(0);
+    }
+    if let Some(j) = session.captures.assist_joints.first() {
+        app.assist_joints = Some(Joints(j.q_mm));
+        app.assist_joints_stamp = Stamp { seq: j.seq, at: j.at };
+    }
+    refresh_points(app, Phase::Assist);
+    refresh_assist(app);
 }
 
 /// Where a session opens: the first step not done (the identification counts as done when
