@@ -33,6 +33,16 @@ pub fn text(h: &History, folder: &Path) -> String {
         h.calibrations.len(),
         h.checks.len()
     );
+    events_text(&mut o, h);
+    changes_text(&mut o, h);
+    drift_text(&mut o, h);
+    shift_text(&mut o, h);
+    next_check_text(&mut o, h);
+    o
+}
+
+/// Each calibration and check, a line each, in time order.
+fn events_text(o: &mut String, h: &History) {
     let name = |p: &Path| prrcal::check::history::file_name(p);
     for e in h.events() {
         match e {
@@ -61,6 +71,11 @@ pub fn text(h: &History, folder: &Path) -> String {
             }
         }
     }
+}
+
+/// The parameters' changes between consecutive calibrations, in units of their uncertainty.
+fn changes_text(o: &mut String, h: &History) {
+    let name = |p: &Path| prrcal::check::history::file_name(p);
     for (a, b, d) in &h.changes {
         let big = significant(d, 2.0);
         let mut by_z: Vec<_> = d.iter().filter(|p| p.z().is_some()).collect();
@@ -79,6 +94,10 @@ pub fn text(h: &History, folder: &Path) -> String {
             show.join(", ")
         );
     }
+}
+
+/// The parameters' drift rates, the clearest first (or why none is estimated).
+fn drift_text(o: &mut String, h: &History) {
     if h.drifts.is_empty() {
         let n = h.calibrations.iter().filter(|c| c.params.is_some()).count();
         let _ = writeln!(
@@ -104,6 +123,10 @@ pub fn text(h: &History, folder: &Path) -> String {
         let _ =
             writeln!(o, "  parameter drift over {} calibrations, the clearest: {}", d[0].trend.points, show.join("; "));
     }
+}
+
+/// The shift since the calibration, as a trend over the checks.
+fn shift_text(o: &mut String, h: &History) {
     for (t, unit) in [(&h.shift_trend, "um"), (&h.shift_trend_arcsec, "arcsec")] {
         match t {
             Some(t) => {
@@ -123,6 +146,10 @@ pub fn text(h: &History, folder: &Path) -> String {
             None => {}
         }
     }
+}
+
+/// When the next check is due, and why.
+fn next_check_text(o: &mut String, h: &History) {
     match &h.next_check {
         Some((at, why)) => {
             let _ = writeln!(o, "  next check: {at} ({why})");
@@ -134,7 +161,6 @@ pub fn text(h: &History, folder: &Path) -> String {
             let _ = writeln!(o, "  next check: none made yet (`prrcal check SESSION.ron`)");
         }
     }
-    o
 }
 
 pub fn run(a: &HistoryArgs) -> Result<()> {

@@ -16,7 +16,7 @@ use prrcal::export::galil::{
     DEFAULT_MC_TIMEOUT_MS, DMC40X0_ARRAY_ELEMENTS, GalilOptions, TrackerWait, galil_files, write_galil,
 };
 use prrcal::export::joints_table::joints_table_csv;
-use prrcal::measure::grid_plan::GridPlan;
+use prrcal::measure::grid_plan::{GridPlan, RejectedTarget};
 use prrcal::model::workspace::DEFAULT_MAX_COND;
 use std::path::PathBuf;
 
@@ -86,28 +86,8 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let mut plan = GridPlan::new(a.radius, a.step, &a.orientations);
     plan.max_cond = a.max_cond;
     let report = plan.commands(&params);
-    // Every rejected target with its reason; many alike (a parameter file that reaches
-    // nothing) in one line with their count.
+    say_rejected(&report.rejected);
     let with = a.params.as_ref().map(|p| format!(" with the parameters of {}", p.display())).unwrap_or_default();
-    let shape = |r: &str| r.chars().filter(|c| !c.is_ascii_digit() && *c != '.' && *c != '-').collect::<String>();
-    let mut shown: Vec<(String, Vec<usize>)> = Vec::new();
-    for r in &report.rejected {
-        let key = shape(&r.reason);
-        match shown.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, v)) if v.len() >= 2 => v.push(r.index),
-            Some((_, v)) => {
-                v.push(r.index);
-                eprintln!("rejected target {} {}: {}", r.index + 1, r.target, r.reason);
-            }
-            None => {
-                shown.push((key, vec![r.index]));
-                eprintln!("rejected target {} {}: {}", r.index + 1, r.target, r.reason);
-            }
-        }
-    }
-    for (_, v) in shown.iter().filter(|(_, v)| v.len() > 2) {
-        eprintln!("rejected {} more target(s) for the same reason as target {}", v.len() - 2, v[0] + 1);
-    }
     if report.accepted.is_empty() {
         return Err(BadInput(format!(
             "none of the {} targets can be commanded{with} (see the reasons above)",
@@ -129,31 +109,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         )),
         None => None,
     };
-    let galil = a.galil.as_ref().map(|g| {
-        let wait = match (a.wait_input, a.wait_host) {
-            (Some(input), _) => TrackerWait::Input { input, trigger: a.trigger_output },
-            (None, true) => TrackerWait::Host,
-            (None, false) => TrackerWait::Fixed,
-        };
-        let opt = GalilOptions {
-            counts_per_mm: a.counts_per_mm,
-            axes: a.axes.clone(),
-            settle_ms: a.settle_ms,
-            wait,
-            array_elements: a.array_elements,
-            mc_timeout_ms: a.mc_timeout_ms,
-            about: vec![format!(
-                "plan: r {} mm, step {} mm, theta {:?} deg, joints of {}",
-                a.radius,
-                a.step,
-                a.orientations,
-                a.params.as_ref().map_or("the nominal parameters".to_string(), |p| p.display().to_string())
-            )],
-            ik: ik.as_ref().map(|(_, routines)| routines.clone()),
-            ..Default::default()
-        };
-        (g, opt)
-    });
+    let galil = a.galil.as_ref().map(|g| (g, galil_options(a, ik.as_ref().map(|(_, routines)| routines.clone()))));
     if let Some((_, opt)) = &galil {
         // A refusal (range, array memory) is the operator's to fix: exit 2 with the reason.
         galil_files(&report.accepted, opt).map_err(|e| BadInput(e.to_string()))?;
@@ -180,4 +136,55 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// Every rejected target with its reason; many alike (a parameter file that reaches
+/// nothing) in one line with their count.
+fn say_rejected(rejected: &[RejectedTarget]) {
+    let shape = |r: &str| r.chars().filter(|c| !c.is_ascii_digit() && *c != '.' && *c != '-').collect::<String>();
+    let mut shown: Vec<(String, Vec<usize>)> = Vec::new();
+    for r in rejected {
+        let key = shape(&r.reason);
+        match shown.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) if v.len() >= 2 => v.push(r.index),
+            Some((_, v)) => {
+                v.push(r.index);
+                eprintln!("rejected target {} {}: {}", r.index + 1, r.target, r.reason);
+            }
+            None => {
+                shown.push((key, vec![r.index]));
+                eprintln!("rejected target {} {}: {}", r.index + 1, r.target, r.reason);
+            }
+        }
+    }
+    for (_, v) in shown.iter().filter(|(_, v)| v.len() > 2) {
+        eprintln!("rejected {} more target(s) for the same reason as target {}", v.len() - 2, v[0] + 1);
+    }
+}
+
+/// The Galil program's options from the command line (`ik`: the calibrated IK routines it
+/// carries, when asked).
+fn galil_options(a: &PlanArgs, ik: Option<String>) -> GalilOptions {
+    let wait = match (a.wait_input, a.wait_host) {
+        (Some(input), _) => TrackerWait::Input { input, trigger: a.trigger_output },
+        (None, true) => TrackerWait::Host,
+        (None, false) => TrackerWait::Fixed,
+    };
+    GalilOptions {
+        counts_per_mm: a.counts_per_mm,
+        axes: a.axes.clone(),
+        settle_ms: a.settle_ms,
+        wait,
+        array_elements: a.array_elements,
+        mc_timeout_ms: a.mc_timeout_ms,
+        about: vec![format!(
+            "plan: r {} mm, step {} mm, theta {:?} deg, joints of {}",
+            a.radius,
+            a.step,
+            a.orientations,
+            a.params.as_ref().map_or("the nominal parameters".to_string(), |p| p.display().to_string())
+        )],
+        ik,
+        ..Default::default()
+    }
 }
