@@ -4,12 +4,12 @@ use super::theme::Theme;
 use super::widgets::{boxed, heatmap, panel, table_lines, text, text_panel, wrapped_height};
 use crate::tui::action::Action;
 use crate::tui::keys::key_name;
-use crate::tui::state::{App, IsoPicture, JobKind};
+use crate::tui::state::{App, IsoPicture, JobKind, ValidateView};
 use prrcal::identify::ErrorStats;
 use prrcal::iso9283::{Iso9283Summary, IsoRow};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::style::Color;
+use ratatui::style::{Color, Style};
 use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::canvas::{Canvas, Points};
@@ -74,6 +74,18 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     } else {
         Layout::horizontal([Constraint::Fill(1), Constraint::Length(0)]).areas(results)
     };
+    // The moves measured with an earlier parameter set are not the current set's measured after.
+    let after_name = if app.stale.validate.is_some() { "measured, old set" } else { "measured after" };
+    let lines = table_lines(before_after_rows(v, after_name, theme), &[15, 14]);
+    super::widgets::details(frame, stats, "Before (grid) / measured after", &lines, app.details_scroll, theme);
+    if plots.width > 0 {
+        before_after_plots(frame, plots, v, wide, theme);
+    }
+}
+
+/// The before / measured after table's rows: the grid's uncalibrated figures beside the
+/// validation set's measured ones, and the plan's floor and prediction, dimmed.
+fn before_after_rows(v: &ValidateView, after_name: &str, theme: &Theme) -> Vec<(Vec<String>, Style)> {
     let cell = |s: Option<&ErrorStats>, f: &dyn Fn(&ErrorStats) -> f64, dec: usize| {
         s.map_or("-".to_string(), |s| format!("{:.dec$}", f(s)))
     };
@@ -83,8 +95,6 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     let pair = |a: &dyn Fn(&ErrorStats) -> f64, b: &dyn Fn(&ErrorStats) -> f64, s: Option<&ErrorStats>| {
         s.map_or("-".to_string(), |s| format!("{:.2} / {:.2}", a(s), b(s)))
     };
-    // The moves measured with an earlier parameter set are not the current set's measured after.
-    let after_name = if app.stale.validate.is_some() { "measured, old set" } else { "measured after" };
     let mut table = vec![
         (vec!["".into(), "before".into(), after_name.into()], theme.title),
         (vec!["poses".into(), v.before.map_or("-".into(), |b| b.n.to_string()), v.after.n.to_string()], theme.text),
@@ -107,30 +117,32 @@ pub fn render(frame: &mut Frame, area: Rect, app: &App, theme: &Theme) {
     if let (Some(u), Some(a)) = (v.predicted_rms_um, v.predicted_rms_arcsec) {
         table.push((vec!["predicted after".into(), "".into(), format!("{u:.2} um, {a:.1} arcsec")], theme.dim));
     }
-    let lines = table_lines(table, &[15, 14]);
-    super::widgets::details(frame, stats, "Before (grid) / measured after", &lines, app.details_scroll, theme);
-    if plots.width > 0 {
-        let [maps, curves] = if wide {
-            Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(plots)
-        } else {
-            Layout::horizontal([Constraint::Fill(1), Constraint::Length(0)]).areas(plots)
-        };
-        let [m1, m2] = Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(maps);
-        if let Some(mb) = &v.map_before {
-            heatmap(frame, m1, mb, theme);
-        }
-        heatmap(frame, m2, &v.map_after, theme);
-        if !wide {
-            return;
-        }
-        let [c1, c2] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(curves);
-        for (area, title, bars, style) in [
-            (c1, "|dp| along the grid, before", &v.curve_before_bars, theme.warn),
-            (c2, "|dp| along the grid, after", &v.curve_after_bars, theme.good),
-        ] {
-            let inner = boxed(frame, area, title, theme);
-            frame.render_widget(Sparkline::default().data(bars).max(v.curve_max).style(style), inner);
-        }
+    table
+}
+
+/// The error maps before and after (one colour scale), and on a wide screen |dp| along the
+/// grid before and after.
+fn before_after_plots(frame: &mut Frame, plots: Rect, v: &ValidateView, wide: bool, theme: &Theme) {
+    let [maps, curves] = if wide {
+        Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(plots)
+    } else {
+        Layout::horizontal([Constraint::Fill(1), Constraint::Length(0)]).areas(plots)
+    };
+    let [m1, m2] = Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(maps);
+    if let Some(mb) = &v.map_before {
+        heatmap(frame, m1, mb, theme);
+    }
+    heatmap(frame, m2, &v.map_after, theme);
+    if !wide {
+        return;
+    }
+    let [c1, c2] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(curves);
+    for (area, title, bars, style) in [
+        (c1, "|dp| along the grid, before", &v.curve_before_bars, theme.warn),
+        (c2, "|dp| along the grid, after", &v.curve_after_bars, theme.good),
+    ] {
+        let inner = boxed(frame, area, title, theme);
+        frame.render_widget(Sparkline::default().data(bars).max(v.curve_max).style(style), inner);
     }
 }
 
