@@ -77,6 +77,43 @@ pub fn run(a: &ShortestArgs, ctx: &Context) -> Result<()> {
     let t0 = Instant::now();
     let found = search(&target, &family, &s).map_err(|e| BadInput(e.to_string()))?;
     let wall = t0.elapsed().as_secs_f64();
+    say_method(&target, &family, &found, &s, wall);
+    let default = assess(&default_plan(&s.bench), &target, &s);
+    match found.chosen() {
+        Some(c) => print_plan("chosen", c, &s.bench),
+        None => println!("chosen: none of the family reaches the target (the best is listed below)"),
+    }
+    if let Some(c) = found.chosen() {
+        let c = &c.candidate;
+        let l = &c.grid.layers[0];
+        let t: Vec<String> = c.grid.layers.iter().map(|l| format!("{}", l.theta_deg)).collect();
+        println!(
+            "  run it: prrcal simulate --scenario {} --seed N --radius {} --step {} --orientations {} \
+             --validation-stride {} --session S.ron --iso9283 {}",
+            s.scenario.name(),
+            l.radius_mm,
+            l.step_mm,
+            t.join(","),
+            c.validation_stride,
+            c.iso.label()
+        );
+    }
+    print_plan("default", &default, &s.bench);
+    print_misses(&found);
+    if a.truth_campaigns > 0 {
+        let mut rows = Vec::new();
+        if let Some(c) = found.chosen() {
+            rows.push(("chosen", truth_check(&c.candidate.grid, &target, &s, a.truth_campaigns, s.seed)));
+        }
+        rows.push(("default", truth_check(&default.candidate.grid, &target, &s, a.truth_campaigns, s.seed)));
+        print_truth(&target, a.truth_campaigns, &rows);
+    }
+    Ok(())
+}
+
+/// How the search was made (the family, the method, the simulated stage), and the two
+/// floors it sizes the ISO 9283 cycles and the validation set by.
+fn say_method(target: &Target, family: &Family, found: &Search, s: &Setting, wall: f64) {
     println!("shortest plan: {}", target.words());
     println!(
         "searched {} of {} plans in order of bench time (radii {:?} mm, steps {:?} mm, orientation offsets {:?} deg; validation the grid \
@@ -112,37 +149,6 @@ pub fn run(a: &ShortestArgs, ctx: &Context) -> Result<()> {
         validation_poses_needed(),
         100.0 * (1.0 - VALIDATION_FALSE_ALARM)
     );
-    let default = assess(&default_plan(&s.bench), &target, &s);
-    match found.chosen() {
-        Some(c) => print_plan("chosen", c, &s.bench),
-        None => println!("chosen: none of the family reaches the target (the best is listed below)"),
-    }
-    if let Some(c) = found.chosen() {
-        let c = &c.candidate;
-        let l = &c.grid.layers[0];
-        let t: Vec<String> = c.grid.layers.iter().map(|l| format!("{}", l.theta_deg)).collect();
-        println!(
-            "  run it: prrcal simulate --scenario {} --seed N --radius {} --step {} --orientations {} \
-             --validation-stride {} --session S.ron --iso9283 {}",
-            s.scenario.name(),
-            l.radius_mm,
-            l.step_mm,
-            t.join(","),
-            c.validation_stride,
-            c.iso.label()
-        );
-    }
-    print_plan("default", &default, &s.bench);
-    print_misses(&found);
-    if a.truth_campaigns > 0 {
-        let mut rows = Vec::new();
-        if let Some(c) = found.chosen() {
-            rows.push(("chosen", truth_check(&c.candidate.grid, &target, &s, a.truth_campaigns, s.seed)));
-        }
-        rows.push(("default", truth_check(&default.candidate.grid, &target, &s, a.truth_campaigns, s.seed)));
-        print_truth(&target, a.truth_campaigns, &rows);
-    }
-    Ok(())
 }
 
 fn cost_words(c: &Candidate, bench: &BenchTime) -> String {

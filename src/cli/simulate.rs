@@ -127,6 +127,19 @@ impl SimulateArgs {
 }
 
 pub fn run(a: &SimulateArgs) -> Result<()> {
+    check_flags(a)?;
+    let mut cfg = campaign_config(a)?;
+    let mut c = simulate(&cfg).context("simulating the campaign")?;
+    let mut commanded_with = a.validate_with.as_ref().map(|p| format!("the calibrated parameters of {}", p.display()));
+    if let Some(path) = &a.session {
+        c = into_session(a, &mut cfg, c, path, &mut commanded_with)?;
+    }
+    let Some(out) = &a.out else { return Ok(()) };
+    write_data_set(a, &cfg, &c, out, commanded_with.as_deref())
+}
+
+/// The flags no campaign can be simulated with, refused naming the flag.
+fn check_flags(a: &SimulateArgs) -> Result<()> {
     if !(a.tracker_um.is_finite() && a.tracker_um >= 0.0) {
         return Err(BadInput(format!("--tracker-um is {}; expected a number >= 0", a.tracker_um)).into());
     }
@@ -139,6 +152,12 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     if a.validation_stride == 0 {
         return Err(BadInput("--validation-stride is 0; expected 1 (every point) or more".into()).into());
     }
+    Ok(())
+}
+
+/// The campaign the flags describe: the paper's, with the operator's plan, rounds, tracker
+/// and stage.
+fn campaign_config(a: &SimulateArgs) -> Result<CampaignConfig> {
     let mut cfg = CampaignConfig::paper(a.scenario.into(), a.seed);
     cfg.plan = grid_plan(a)?;
     cfg.validation = cfg.plan.validation(a.validation_stride);
@@ -150,26 +169,45 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         let params = load_params(p).with_context(|| format!("reading --validate-with {}", p.display()))?;
         cfg.validate_with = Some(params);
     }
-    let mut c = simulate(&cfg).context("simulating the campaign")?;
-    let mut commanded_with = a.validate_with.as_ref().map(|p| format!("the calibrated parameters of {}", p.display()));
-    if let Some(path) = &a.session {
-        if let Some(plan) = &a.iso9283 {
-            // Said before the test runs, as the workbench says it before step 7's test.
-            eprintln!("{} at the bench", plan.cost_words(cfg.stage.seconds_per_move));
-            cfg.iso9283 = Some(*plan);
-        }
-        if cfg.validate_with.is_none() {
-            // The session's validation moves (and ISO 9283 test) are commanded with its own
-            // calibration (from its assistant points and grid moves), as the TUI's step 7 does.
-            cfg.validate_with = Some(session_calibration(&c, path)?);
-            c = simulate(&cfg).context("simulating the campaign's validation moves")?;
-            commanded_with = Some(format!("the calibration of session {}", path.display()));
-        } else if cfg.iso9283.is_some() {
-            c = simulate(&cfg).context("simulating the campaign's ISO 9283 test")?;
-        }
-        super::import::write_campaign_session(&c, path, a.stop_after)?;
+    Ok(cfg)
+}
+
+/// The campaign as a session file at `path`: its validation moves (and ISO 9283 test)
+/// commanded with the session's own calibration unless --validate-with gives one, as the
+/// workbench's step 7 does (the campaign simulated again for them).
+fn into_session(
+    a: &SimulateArgs,
+    cfg: &mut CampaignConfig,
+    mut c: Campaign,
+    path: &std::path::Path,
+    commanded_with: &mut Option<String>,
+) -> Result<Campaign> {
+    if let Some(plan) = &a.iso9283 {
+        // Said before the test runs, as the workbench says it before step 7's test.
+        eprintln!("{} at the bench", plan.cost_words(cfg.stage.seconds_per_move));
+        cfg.iso9283 = Some(*plan);
     }
-    let Some(out) = &a.out else { return Ok(()) };
+    if cfg.validate_with.is_none() {
+        // The session's validation moves (and ISO 9283 test) are commanded with its own
+        // calibration (from its assistant points and grid moves), as the TUI's step 7 does.
+        cfg.validate_with = Some(session_calibration(&c, path)?);
+        c = simulate(cfg).context("simulating the campaign's validation moves")?;
+        *commanded_with = Some(format!("the calibration of session {}", path.display()));
+    } else if cfg.iso9283.is_some() {
+        c = simulate(cfg).context("simulating the campaign's ISO 9283 test")?;
+    }
+    super::import::write_campaign_session(&c, path, a.stop_after)?;
+    Ok(c)
+}
+
+/// The campaign's data set as the files a bench would give (and the truth beside them).
+fn write_data_set(
+    a: &SimulateArgs,
+    cfg: &CampaignConfig,
+    c: &Campaign,
+    out: &std::path::Path,
+    commanded_with: Option<&str>,
+) -> Result<()> {
     if commanded_with.is_none() {
         eprintln!(
             "note: validation.csv is commanded with the NOMINAL parameters: it has no measured after. Calibrate, then \
@@ -182,7 +220,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         ("assistant_joints.csv", joints_csv(&[c.assistant_joints])),
         ("grid.csv", grid_csv(&c.grid)),
         ("validation.csv", grid_csv(&c.validation)),
-        ("validation_commanded_with.txt", validation_note(commanded_with.as_deref())),
+        ("validation_commanded_with.txt", validation_note(commanded_with)),
         // The gauges of docs/model.md#gauges include the frames: poses and points are expressed in the world
         // frame built from the measured W points (and the platform frame of the measured
         // template). The truth in those frames is what a calibration from this data set is
