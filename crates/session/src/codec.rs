@@ -97,65 +97,21 @@ pub fn session_ron(s: &Session) -> String {
     format!("// prrcal calibration session, schema version {VERSION}: see docs/session.md.\n{body}\n")
 }
 
+/// A field that is wrong: its path in the file and what is wrong with it.
+type Bad = (String, String);
+
 /// Values the schema's types cannot rule out: non-finite numbers, repeated or unnumbered
 /// captures. Returns the field path and what is wrong.
-pub fn validate(s: &Session) -> Result<(), (String, String)> {
-    let finite = |field: String, v: f64| -> Result<(), (String, String)> {
-        if v.is_finite() { Ok(()) } else { Err((field, format!("{v} is not a finite number"))) }
-    };
+pub fn validate(s: &Session) -> Result<(), Bad> {
     if !(s.tracker_sigma_um.is_finite() && s.tracker_sigma_um > 0.0) {
         return Err(("tracker_sigma_um".into(), format!("{}; expected a positive number of um", s.tracker_sigma_um)));
     }
     s.stage.params(Path::new("")).map_err(|e| ("stage".to_string(), e.to_string()))?;
     let c = &s.captures;
-    let mut seen = HashSet::new();
-    let mut seq = |field: &str, n: u64| -> Result<(), (String, String)> {
-        if n == 0 || n >= c.next_seq {
-            return Err((format!("{field}.seq"), format!("{n}; expected 1 to {} (below next_seq)", c.next_seq - 1)));
-        }
-        if !seen.insert(n) {
-            return Err((format!("{field}.seq"), format!("{n} is used by another capture")));
-        }
-        Ok(())
-    };
-    let point = |field: &str, p: &crate::measure::TrackerPoint| -> Result<(), (String, String)> {
-        if p.label.trim().is_empty() {
-            return Err((format!("{field}.label"), "empty; expected a point label".into()));
-        }
-        finite(format!("{field}.x_mm"), p.x_mm)?;
-        finite(format!("{field}.y_mm"), p.y_mm)?;
-        finite(format!("{field}.z_mm"), p.z_mm)
-    };
-    let pose_capture = |field: &str, m: &PoseCapture| -> Result<(), (String, String)> {
-        for (k, v) in [("x_mm", m.target.x_mm), ("y_mm", m.target.y_mm), ("theta_deg", m.target.theta_deg)] {
-            finite(format!("{field}.target.{k}"), v)?;
-        }
-        for (k, v) in m.q_mm.iter().enumerate() {
-            finite(format!("{field}.q_mm[{k}]"), *v)?;
-        }
-        match &m.measured {
-            Measured::Pose(p) => {
-                for (k, v) in [("x_mm", p.x_mm), ("y_mm", p.y_mm), ("theta_deg", p.theta_deg)] {
-                    finite(format!("{field}.measured.{k}"), v)?;
-                }
-            }
-            Measured::Points(pts) => {
-                for (k, p) in pts.iter().enumerate() {
-                    point(&format!("{field}.measured[{k}]"), p)?;
-                }
-            }
-            Measured::Pending => {}
-        }
-        if let Some(c) = &m.commanded_mm {
-            for (k, v) in c.iter().enumerate() {
-                finite(format!("{field}.commanded_mm[{k}]"), *v)?;
-            }
-        }
-        Ok(())
-    };
+    let mut seqs = Seqs { next_seq: c.next_seq, seen: HashSet::new() };
     for (i, a) in c.assist_points.iter().enumerate() {
         let f = format!("captures.assist_points[{i}]");
-        seq(&f, a.seq)?;
+        seqs.take(&f, a.seq)?;
         if a.round == 0 {
             return Err((format!("{f}.round"), "0; rounds are numbered from 1".into()));
         }
@@ -163,14 +119,14 @@ pub fn validate(s: &Session) -> Result<(), (String, String)> {
     }
     for (i, a) in c.assist_joints.iter().enumerate() {
         let f = format!("captures.assist_joints[{i}]");
-        seq(&f, a.seq)?;
+        seqs.take(&f, a.seq)?;
         for (k, v) in a.q_mm.iter().enumerate() {
             finite(format!("{f}.q_mm[{k}]"), *v)?;
         }
     }
     for (i, a) in c.assist_angles.iter().enumerate() {
         let f = format!("captures.assist_angles[{i}]");
-        seq(&f, a.seq)?;
+        seqs.take(&f, a.seq)?;
         for (k, (name, v)) in a.values_deg.iter().enumerate() {
             if name.trim().is_empty() {
                 return Err((format!("{f}.values_deg[{k}]"), "empty name; expected e.g. alpha_1_deg".into()));
@@ -181,12 +137,74 @@ pub fn validate(s: &Session) -> Result<(), (String, String)> {
     for (name, list) in [("grid", &c.grid), ("validation", &c.validation)] {
         for (i, m) in list.iter().enumerate() {
             let f = format!("captures.{name}[{i}]");
-            seq(&f, m.seq)?;
+            seqs.take(&f, m.seq)?;
             pose_capture(&f, m)?;
         }
     }
     for (i, w) in c.withdrawn.iter().enumerate() {
-        seq(&format!("captures.withdrawn[{i}]"), w.capture.seq())?;
+        seqs.take(&format!("captures.withdrawn[{i}]"), w.capture.seq())?;
+    }
+    Ok(())
+}
+
+/// The capture numbers seen so far: each is 1 to `next_seq - 1` and used once.
+struct Seqs {
+    next_seq: u64,
+    seen: HashSet<u64>,
+}
+
+impl Seqs {
+    fn take(&mut self, field: &str, n: u64) -> Result<(), Bad> {
+        if n == 0 || n >= self.next_seq {
+            return Err((format!("{field}.seq"), format!("{n}; expected 1 to {} (below next_seq)", self.next_seq - 1)));
+        }
+        if !self.seen.insert(n) {
+            return Err((format!("{field}.seq"), format!("{n} is used by another capture")));
+        }
+        Ok(())
+    }
+}
+
+fn finite(field: String, v: f64) -> Result<(), Bad> {
+    if v.is_finite() { Ok(()) } else { Err((field, format!("{v} is not a finite number"))) }
+}
+
+/// A tracker reading: a label and three finite coordinates.
+fn point(field: &str, p: &crate::measure::TrackerPoint) -> Result<(), Bad> {
+    if p.label.trim().is_empty() {
+        return Err((format!("{field}.label"), "empty; expected a point label".into()));
+    }
+    finite(format!("{field}.x_mm"), p.x_mm)?;
+    finite(format!("{field}.y_mm"), p.y_mm)?;
+    finite(format!("{field}.z_mm"), p.z_mm)
+}
+
+/// A grid or validation move: its target, joints, what was measured and what commanded it,
+/// every number finite.
+fn pose_capture(field: &str, m: &PoseCapture) -> Result<(), Bad> {
+    for (k, v) in [("x_mm", m.target.x_mm), ("y_mm", m.target.y_mm), ("theta_deg", m.target.theta_deg)] {
+        finite(format!("{field}.target.{k}"), v)?;
+    }
+    for (k, v) in m.q_mm.iter().enumerate() {
+        finite(format!("{field}.q_mm[{k}]"), *v)?;
+    }
+    match &m.measured {
+        Measured::Pose(p) => {
+            for (k, v) in [("x_mm", p.x_mm), ("y_mm", p.y_mm), ("theta_deg", p.theta_deg)] {
+                finite(format!("{field}.measured.{k}"), v)?;
+            }
+        }
+        Measured::Points(pts) => {
+            for (k, p) in pts.iter().enumerate() {
+                point(&format!("{field}.measured[{k}]"), p)?;
+            }
+        }
+        Measured::Pending => {}
+    }
+    if let Some(c) = &m.commanded_mm {
+        for (k, v) in c.iter().enumerate() {
+            finite(format!("{field}.commanded_mm[{k}]"), *v)?;
+        }
     }
     Ok(())
 }

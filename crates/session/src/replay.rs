@@ -5,7 +5,7 @@
 //! fitted to the as-built platform template (P, C1..C3 of the assistant points) in the world
 //! frame of the W points (docs/model.md#measured-poses), exactly as the simulated bench does.
 
-use super::schema::{Measured, PoseCapture, Results, Session};
+use super::schema::{IsoCapture, Measured, PoseCapture, Results, Session};
 use crate::files::FileError;
 use crate::identify::pose_problem;
 use crate::iso9283::IsoReading;
@@ -91,72 +91,17 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
         None
     };
     let mut skipped = Vec::new();
-    let fit = |m: &Measured, target: &Pose| -> Result<Pose, String> {
-        match m {
-            Measured::Pose(p) => Ok((*p).into()),
-            Measured::Points(pts) => match &template {
-                None => Err("measured as platform points, which need the assistant points P, C1 and C2 \
-                             (not captured)"
-                    .to_string()),
-                Some(tpl) => tpl.fit_near(platform_xy(pts, &world), target.theta).map_err(|e| e.to_string()),
-            },
-            Measured::Pending => Err("no tracker reading yet (the move's joints were read at the bench, no reading \
-                                      paired with it)"
-                .to_string()),
-        }
-    };
-    let stage = Prepared::new(&nominal);
-    let poses = |list: &'static str, caps: &[PoseCapture], skipped: &mut Vec<SkippedCapture>| -> Vec<GridObservation> {
-        let mut out = Vec::with_capacity(caps.len());
-        for (i, m) in caps.iter().enumerate() {
-            let target: Pose = m.target.into();
-            // A move the nominal stage cannot make as recorded (a target out of its reach, as a
-            // theta of 600 deg is; joints its forward kinematics cannot follow) is left out and
-            // named, as a move without a pose is: never a refusal of the whole session.
-            let usable = fit(&m.measured, &target).and_then(|measured| {
-                let o = GridObservation { target, q: Joints(m.q_mm), measured };
-                match pose_problem(&stage, &o).or_else(|| {
-                    crate::model::inverse(&nominal, &target)
-                        .err()
-                        .map(|e| format!("the target is out of the nominal stage's reach: {e}"))
-                }) {
-                    Some(why) => Err(why),
-                    None => Ok(o),
-                }
-            });
-            match usable {
-                Ok(o) => out.push(o),
-                Err(why) => skipped.push(SkippedCapture { list, index: i, seq: m.seq, why: why.to_string() }),
-            }
-        }
-        out
-    };
-    let grid = poses("grid", &c.grid, &mut skipped);
-    let validation = poses("validation", &c.validation, &mut skipped);
-    let mut iso = Vec::with_capacity(c.iso9283.len());
-    for (i, m) in c.iso9283.iter().enumerate() {
-        let target: Pose = m.target.into();
-        if m.pose == 0 || m.cycle == 0 {
-            let why = "pose and cycle are 1-based; found 0".to_string();
-            skipped.push(SkippedCapture { list: "iso9283", index: i, seq: m.seq, why });
-            continue;
-        }
-        match fit(&m.measured, &target) {
-            Ok(measured) => iso.push(IsoReading {
-                pose: m.pose as usize - 1,
-                approach: m.approach,
-                obs: GridObservation { target, q: Joints(m.q_mm), measured },
-                tracker_readings: readings_per_point(&m.measured),
-            }),
-            Err(why) => skipped.push(SkippedCapture { list: "iso9283", index: i, seq: m.seq, why: why.to_string() }),
-        }
-    }
+    let frames = Frames { world, template, nominal, stage: Prepared::new(&nominal) };
+    let grid = frames.poses("grid", &c.grid, &mut skipped);
+    let validation = frames.poses("validation", &c.validation, &mut skipped);
+    let iso = frames.iso_readings(&c.iso9283, &mut skipped);
     let iso_plan = (!c.iso9283.is_empty()).then(|| {
         let mut p: Vec<u32> = c.iso9283.iter().map(|m| m.pose).collect();
         p.sort_unstable();
         p.dedup();
         (p.len(), c.iso9283.iter().map(|m| m.cycle as usize).max().unwrap_or(0))
     });
+    let Frames { world, template, .. } = frames;
     Ok(Observations {
         nominal,
         assist_points,
@@ -170,6 +115,91 @@ pub fn observations(s: &Session) -> Result<Observations, ReplayError> {
         iso_plan,
         skipped,
     })
+}
+
+/// What a capture's measured pose is found in: the world frame of the W points, the
+/// platform's template of the assistant points, the nominal stage the targets are checked on.
+struct Frames {
+    world: WorldFrame,
+    template: Option<PlatformTemplate>,
+    nominal: Params,
+    stage: Prepared,
+}
+
+impl Frames {
+    /// A capture's measured pose, or why it has none.
+    fn fit(&self, m: &Measured, target: &Pose) -> Result<Pose, String> {
+        match m {
+            Measured::Pose(p) => Ok((*p).into()),
+            Measured::Points(pts) => match &self.template {
+                None => Err("measured as platform points, which need the assistant points P, C1 and C2 \
+                             (not captured)"
+                    .to_string()),
+                Some(tpl) => tpl.fit_near(platform_xy(pts, &self.world), target.theta).map_err(|e| e.to_string()),
+            },
+            Measured::Pending => Err("no tracker reading yet (the move's joints were read at the bench, no reading \
+                                      paired with it)"
+                .to_string()),
+        }
+    }
+
+    /// The grid or validation moves as observations; the ones that cannot be used named in
+    /// `skipped`.
+    fn poses(
+        &self,
+        list: &'static str,
+        caps: &[PoseCapture],
+        skipped: &mut Vec<SkippedCapture>,
+    ) -> Vec<GridObservation> {
+        let mut out = Vec::with_capacity(caps.len());
+        for (i, m) in caps.iter().enumerate() {
+            let target: Pose = m.target.into();
+            // A move the nominal stage cannot make as recorded (a target out of its reach, as a
+            // theta of 600 deg is; joints its forward kinematics cannot follow) is left out and
+            // named, as a move without a pose is: never a refusal of the whole session.
+            let usable = self.fit(&m.measured, &target).and_then(|measured| {
+                let o = GridObservation { target, q: Joints(m.q_mm), measured };
+                match pose_problem(&self.stage, &o).or_else(|| {
+                    crate::model::inverse(&self.nominal, &target)
+                        .err()
+                        .map(|e| format!("the target is out of the nominal stage's reach: {e}"))
+                }) {
+                    Some(why) => Err(why),
+                    None => Ok(o),
+                }
+            });
+            match usable {
+                Ok(o) => out.push(o),
+                Err(why) => skipped.push(SkippedCapture { list, index: i, seq: m.seq, why: why.to_string() }),
+            }
+        }
+        out
+    }
+
+    /// The ISO 9283 stops as readings; the ones that cannot be used named in `skipped`.
+    fn iso_readings(&self, caps: &[IsoCapture], skipped: &mut Vec<SkippedCapture>) -> Vec<IsoReading> {
+        let mut iso = Vec::with_capacity(caps.len());
+        for (i, m) in caps.iter().enumerate() {
+            let target: Pose = m.target.into();
+            if m.pose == 0 || m.cycle == 0 {
+                let why = "pose and cycle are 1-based; found 0".to_string();
+                skipped.push(SkippedCapture { list: "iso9283", index: i, seq: m.seq, why });
+                continue;
+            }
+            match self.fit(&m.measured, &target) {
+                Ok(measured) => iso.push(IsoReading {
+                    pose: m.pose as usize - 1,
+                    approach: m.approach,
+                    obs: GridObservation { target, q: Joints(m.q_mm), measured },
+                    tracker_readings: readings_per_point(&m.measured),
+                }),
+                Err(why) => {
+                    skipped.push(SkippedCapture { list: "iso9283", index: i, seq: m.seq, why: why.to_string() })
+                }
+            }
+        }
+        iso
+    }
 }
 
 /// How many tracker readings of each platform point a measured pose is fitted from (the
