@@ -144,6 +144,27 @@ fn fuzz(inputs: u64, seed: u64, open_every: u64) -> Result<()> {
     Ok(())
 }
 
+/// What the kill soak found over its kills.
+#[derive(Default)]
+struct KillTally {
+    kills: usize,
+    during_save: usize,
+    finished: usize,
+    total_acked: usize,
+    verified: usize,
+    checked: usize,
+    lost: Vec<String>,
+    replay_failed: Vec<String>,
+    changed_on_open: Vec<String>,
+}
+
+/// The session being captured: its file and what the workbench acknowledged saving.
+struct Acked {
+    path: PathBuf,
+    count: usize,
+    digest: u64,
+}
+
 fn kill(kills: usize, max_ms: u64, seed: u64, dir: Option<&Path>) -> Result<()> {
     let tmp = tempfile::tempdir().context("a temporary folder for the sessions")?;
     let dir = dir.unwrap_or(tmp.path());
@@ -151,105 +172,132 @@ fn kill(kills: usize, max_ms: u64, seed: u64, dir: Option<&Path>) -> Result<()> 
     let bin = std::env::current_exe().context("finding this prrcal")?;
     let mut rng = prrcal::rng::seeded(seed);
     let mut session_no = 0;
-    let mut path = dir.join("s0.ron");
-    let (mut acked, mut digest) = (0usize, captures_digest(&[]));
-    let (mut done, mut during_save, mut total_acked, mut verified, mut finished) = (0, 0, 0usize, 0usize, 0);
-    let (mut lost, mut replay_failed, mut changed_on_open, mut checked) = (Vec::new(), Vec::new(), Vec::new(), 0);
+    let mut acked = Acked { path: dir.join("s0.ron"), count: 0, digest: captures_digest(&[]) };
+    let mut t = KillTally::default();
     let t0 = std::time::Instant::now();
-    while done < kills {
-        let mut child = Command::new(&bin)
-            .arg("tui-run")
-            .arg(&path)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .context("starting prrcal tui-run")?;
-        let out = child.stdout.take().context("its output")?;
-        let reader = std::thread::spawn(move || {
-            BufReader::new(out)
-                .lines()
-                .map_while(Result::ok)
-                .filter_map(|l| {
-                    let mut w = l.strip_prefix("saved ")?.split(' ');
-                    Some((w.next()?.parse::<usize>().ok()?, u64::from_str_radix(w.next()?, 16).ok()?))
-                })
-                .collect::<Vec<(usize, u64)>>()
-        });
+    while t.kills < kills {
         let wait_ms = prrcal::rng::uniform(&mut rng, 0.0, max_ms as f64);
-        std::thread::sleep(Duration::from_micros((wait_ms * 1000.0) as u64));
-        let ended = child.try_wait()?;
-        if ended.is_none() {
-            child.kill()?; // SIGKILL on Unix
-            done += 1;
-        }
-        let status = child.wait()?;
-        let acks = reader.join().map_err(|_| anyhow::anyhow!("the output reader panicked"))?;
-        if ended.is_some() && !status.success() {
-            let mut err = String::new();
-            std::io::Read::read_to_string(&mut child.stderr.take().context("its errors")?, &mut err)?;
-            anyhow::bail!("tui-run ended by itself with {status}: {err}");
-        }
+        let (ended, acks) = run_then_kill(&bin, &acked.path, Duration::from_micros((wait_ms * 1000.0) as u64))?;
+        t.kills += usize::from(!ended);
         if let Some(&(n, d)) = acks.last() {
-            if n < acked {
-                lost.push(format!("after kill {done}: {acked} acknowledged, then {n}"));
+            if n < acked.count {
+                t.lost.push(format!("after kill {}: {} acknowledged, then {n}", t.kills, acked.count));
             }
-            total_acked += n.saturating_sub(acked);
-            (acked, digest) = (n, d);
+            t.total_acked += n.saturating_sub(acked.count);
+            (acked.count, acked.digest) = (n, d);
         }
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let tmp_prefix = format!(".{name}.tmp-");
-        let mid_save =
-            std::fs::read_dir(dir)?.flatten().any(|e| e.file_name().to_string_lossy().starts_with(&tmp_prefix));
-        during_save += usize::from(mid_save && ended.is_none());
-        if !path.exists() {
-            if !acks.is_empty() {
-                lost.push(format!("after kill {done}: the file is gone after an acknowledged save"));
-            }
+        // A file not there yet: the same session is run again (its captures are not in one).
+        if !check_after_kill(&mut t, dir, &acked, ended, !acks.is_empty())? {
             continue;
         }
-        match Store::open(&path) {
-            Err(e) => lost.push(format!("after kill {done}: the file does not load: {e}")),
-            Ok((_, session)) => {
-                let held = session.all_captures();
-                if held.len() < acked || captures_digest(&held[..acked]) != digest {
-                    lost.push(format!("after kill {done}: {} held, {acked} acknowledged, or one changed", held.len()));
-                }
-                verified += acked.min(held.len());
-            }
-        }
-        checked += 1;
-        if let Some(why) = replay_check(&path) {
-            replay_failed.push(format!("after kill {done} ({}): {why}", path.display()));
-        }
-        if let Some(why) = open_and_quit_changes(&path) {
-            changed_on_open.push(format!("after kill {done} ({}): {why}", path.display()));
-        }
-        if ended.is_some() {
-            finished += 1;
+        if ended {
+            t.finished += 1;
             session_no += 1;
-            path = dir.join(format!("s{session_no}.ron"));
-            (acked, digest) = (0, captures_digest(&[]));
+            acked = Acked { path: dir.join(format!("s{session_no}.ron")), count: 0, digest: captures_digest(&[]) };
         }
     }
+    let lost = (t.lost.len(), t.replay_failed.len(), t.changed_on_open.len());
     println!(
-        "kill soak: {done} SIGKILLs ({during_save} during a save), {finished} calibrations finished, {total_acked} \
-         captures acknowledged, {verified} acknowledged captures verified on disk; after each kill, {checked} files \
-         checked: {} lost or changed captures, {} failing replay --check, {} changed by opening and quitting ({:.0} s)",
-        lost.len(),
-        replay_failed.len(),
-        changed_on_open.len(),
+        "kill soak: {} SIGKILLs ({} during a save), {} calibrations finished, {} captures acknowledged, {} \
+         acknowledged captures verified on disk; after each kill, {} files checked: {} lost or changed captures, {} \
+         failing replay --check, {} changed by opening and quitting ({:.0} s)",
+        t.kills,
+        t.during_save,
+        t.finished,
+        t.total_acked,
+        t.verified,
+        t.checked,
+        lost.0,
+        lost.1,
+        lost.2,
         t0.elapsed().as_secs_f64()
     );
-    for l in lost.iter().chain(&replay_failed).chain(&changed_on_open).take(10) {
+    for l in t.lost.iter().chain(&t.replay_failed).chain(&t.changed_on_open).take(10) {
         println!("  {l}");
     }
-    if !(lost.is_empty() && replay_failed.is_empty() && changed_on_open.is_empty()) || total_acked == 0 {
+    if lost != (0, 0, 0) || t.total_acked == 0 {
         anyhow::bail!(
-            "soak kill: {} lost, {} failing replay --check, {} changed on open, {total_acked} acknowledged",
-            lost.len(),
-            replay_failed.len(),
-            changed_on_open.len()
+            "soak kill: {} lost, {} failing replay --check, {} changed on open, {} acknowledged",
+            lost.0,
+            lost.1,
+            lost.2,
+            t.total_acked
         );
     }
     Ok(())
+}
+
+/// Run the workbench's scripted calibration on `path` and SIGKILL it after `wait` unless it
+/// ended by itself first: whether it ended, and the saves it acknowledged (captures held,
+/// their digest).
+fn run_then_kill(bin: &Path, path: &Path, wait: Duration) -> Result<(bool, Vec<(usize, u64)>)> {
+    let mut child = Command::new(bin)
+        .arg("tui-run")
+        .arg(path)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .context("starting prrcal tui-run")?;
+    let out = child.stdout.take().context("its output")?;
+    let reader = std::thread::spawn(move || {
+        BufReader::new(out)
+            .lines()
+            .map_while(Result::ok)
+            .filter_map(|l| {
+                let mut w = l.strip_prefix("saved ")?.split(' ');
+                Some((w.next()?.parse::<usize>().ok()?, u64::from_str_radix(w.next()?, 16).ok()?))
+            })
+            .collect::<Vec<(usize, u64)>>()
+    });
+    std::thread::sleep(wait);
+    let ended = child.try_wait()?;
+    if ended.is_none() {
+        child.kill()?; // SIGKILL on Unix
+    }
+    let status = child.wait()?;
+    let acks = reader.join().map_err(|_| anyhow::anyhow!("the output reader panicked"))?;
+    if ended.is_some() && !status.success() {
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().context("its errors")?, &mut err)?;
+        anyhow::bail!("tui-run ended by itself with {status}: {err}");
+    }
+    Ok((ended.is_some(), acks))
+}
+
+/// After a kill: the file holds every acknowledged capture unchanged, replays as stored,
+/// and is not changed by opening and quitting it. False when there is no file yet.
+fn check_after_kill(t: &mut KillTally, dir: &Path, acked: &Acked, ended: bool, any_acks: bool) -> Result<bool> {
+    let (path, done) = (&acked.path, t.kills);
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp_prefix = format!(".{name}.tmp-");
+    let mid_save = std::fs::read_dir(dir)?.flatten().any(|e| e.file_name().to_string_lossy().starts_with(&tmp_prefix));
+    t.during_save += usize::from(mid_save && !ended);
+    if !path.exists() {
+        if any_acks {
+            t.lost.push(format!("after kill {done}: the file is gone after an acknowledged save"));
+        }
+        return Ok(false);
+    }
+    match Store::open(path) {
+        Err(e) => t.lost.push(format!("after kill {done}: the file does not load: {e}")),
+        Ok((_, session)) => {
+            let held = session.all_captures();
+            if held.len() < acked.count || captures_digest(&held[..acked.count]) != acked.digest {
+                t.lost.push(format!(
+                    "after kill {done}: {} held, {} acknowledged, or one changed",
+                    held.len(),
+                    acked.count
+                ));
+            }
+            t.verified += acked.count.min(held.len());
+        }
+    }
+    t.checked += 1;
+    if let Some(why) = replay_check(path) {
+        t.replay_failed.push(format!("after kill {done} ({}): {why}", path.display()));
+    }
+    if let Some(why) = open_and_quit_changes(path) {
+        t.changed_on_open.push(format!("after kill {done} ({}): {why}", path.display()));
+    }
+    Ok(true)
 }
