@@ -29,7 +29,6 @@ pub use moves::{DeviationUm, MoveStep, MoveTarget};
 pub use plan::{STRIDE_WORDS, plan_fields};
 pub use points::{CheckItem, PointStep};
 pub use session::session_fields;
-pub use settings::Settings;
 pub use status::Tone;
 pub use step::{Mode, Step, StepState};
 pub use store::{MemoryStore, SaveFailure, Store};

@@ -9,8 +9,8 @@ use super::validate::{prepare_validation, refresh_validation};
 use crate::tui::compute;
 use crate::tui::session_file::{SessionFile, settings_session, to_session};
 use crate::tui::state::{
-    App, CheckItem, DeviationUm, ExportBasis, MoveTarget, Phase, RunConfig, STRIDE_WORDS, Settings, Stamp, Step,
-    StepState, Tone, plan_fields,
+    App, CheckItem, DeviationUm, ExportBasis, MoveTarget, Phase, RunConfig, STRIDE_WORDS, Stamp, Step, StepState, Tone,
+    plan_fields,
 };
 use anyhow::Context;
 use prrcal::measure::labels::WORLD_LABELS;
@@ -174,8 +174,7 @@ pub fn from_session(app: &mut App, session: &Session) -> anyhow::Result<()> {
 /// The file's settings and choices, as values (each checked as the form checks one typed),
 /// shown in the forms; the bench built from them.
 fn take_settings(app: &mut App, session: &Session) -> anyhow::Result<()> {
-    let settings = Settings::of_session(session, &app.session.settings, &app.session.form)
-        .map_err(|why| anyhow::anyhow!("{why}"))?;
+    let settings = app.session.settings_of(session).map_err(|why| anyhow::anyhow!("{why}"))?;
     if let Bench::Simulated { seed, .. } = &session.bench {
         app.config.seed = *seed;
     }
