@@ -10,9 +10,10 @@ use prrcal::analysis::provenance::params_about;
 use prrcal::export::params_file::save_params_about;
 use prrcal::files::exact;
 use prrcal::identify::Method;
+use prrcal::iso9283::Iso9283Summary;
 use prrcal::session::derive::{Recomputed, recompute};
 use prrcal::session::replay::{REL_TOL, compare};
-use prrcal::session::schema::{ErrorSummary, ParamTable, Results};
+use prrcal::session::schema::{ErrorSummary, IdentificationSummary, ParamTable, Results, ValidationSummary};
 use prrcal::session::{Session, Store, read_session};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -56,17 +57,7 @@ pub fn run(a: &ReplayArgs) -> Result<()> {
     let r = recompute_session(&session, a.method, &a.session)?;
     print!("{}", report(&a.session, &session, &r));
     if let Some(path) = &a.export {
-        let p = r.chosen.ok_or_else(|| {
-            BadInput(format!("--export: no identification to export ({})", r.results.notes.join("; ")))
-        })?;
-        let name = format!("{} ({})", a.session.display(), r.method);
-        // The file says what it is, from the session with the results just recomputed.
-        let recomputed = Session { results: r.results.clone(), ..session.clone() };
-        let date = prrcal::session::Timestamp::now().to_string();
-        let about = params_about(&recomputed, &a.session.display().to_string(), &date);
-        save_params_about(path, &name, &p, about.as_ref())
-            .with_context(|| format!("exporting to {}", path.display()))?;
-        println!("exported the chosen parameters to {}", path.display());
+        export(a, &session, &r, path)?;
     }
     if a.update {
         // Not behind the back of a workbench that has the session open.
@@ -77,57 +68,80 @@ pub fn run(a: &ReplayArgs) -> Result<()> {
         println!("stored the recomputed results in {}", a.session.display());
     }
     if a.check {
-        if session.results.pending {
-            // Saved by the workbench between a capture and its recomputation: nothing stored
-            // to compare, and nothing else may be stored beside the mark.
-            let diffs = compare(&session.results, &Results::pending());
-            if diffs.is_empty() {
-                println!(
-                    "check: the stored results are marked pending (saved before they were recomputed): nothing to \
-                     compare; `prrcal replay {} --update` stores the recomputed ones",
-                    a.session.display()
-                );
-                return Ok(());
-            }
-            anyhow::bail!(
-                "check: {} is marked `pending: true` but stores results: {}",
-                a.session.display(),
-                diffs.iter().map(|d| d.field.clone()).collect::<Vec<_>>().join(", ")
-            );
-        }
-        // Every reading paired from a tracker's file: provably its own stop's.
-        if let Some(c) = prrcal::session::pairing_check::check_pairing(&session, &a.session) {
-            if !c.problems.is_empty() {
-                anyhow::bail!(
-                    "check: the pairing of {} of its {} paired captures does not hold:\n  {}",
-                    a.session.display(),
-                    c.captures,
-                    c.problems.join("\n  ")
-                );
-            }
-            println!(
-                "check: the {} paired captures are their own stops' readings: every point within {:.1} um of where \
-                 its stop puts it, {:.1} um or more from every other stop's",
-                c.captures, c.worst_off_um, c.least_other_um
-            );
-        }
-        let diffs = compare(&session.results, &r.results);
+        check(a, &session, &r)?;
+    }
+    Ok(())
+}
+
+/// The chosen parameters to a parameter file that says what it is, from the session with
+/// the results just recomputed.
+fn export(a: &ReplayArgs, session: &Session, r: &Recomputed, path: &Path) -> Result<()> {
+    let p = r
+        .chosen
+        .ok_or_else(|| BadInput(format!("--export: no identification to export ({})", r.results.notes.join("; "))))?;
+    let name = format!("{} ({})", a.session.display(), r.method);
+    // The file says what it is, from the session with the results just recomputed.
+    let recomputed = Session { results: r.results.clone(), ..session.clone() };
+    let date = prrcal::session::Timestamp::now().to_string();
+    let about = params_about(&recomputed, &a.session.display().to_string(), &date);
+    save_params_about(path, &name, &p, about.as_ref()).with_context(|| format!("exporting to {}", path.display()))?;
+    println!("exported the chosen parameters to {}", path.display());
+    Ok(())
+}
+
+/// `--check`: the stored results are the recomputed ones, and every paired reading is its
+/// own stop's.
+fn check(a: &ReplayArgs, session: &Session, r: &Recomputed) -> Result<()> {
+    if session.results.pending {
+        // Saved by the workbench between a capture and its recomputation: nothing stored
+        // to compare, and nothing else may be stored beside the mark.
+        let diffs = compare(&session.results, &Results::pending());
         if diffs.is_empty() {
             println!(
-                "check: the stored results match the recomputed ones (tolerances: 1e-9 mm and deg, 1e-6 um and \
-                 arcsec, relative {REL_TOL:e})"
-            );
-        } else {
-            let list: Vec<String> = diffs.iter().map(|d| format!("  {d}")).collect();
-            anyhow::bail!(
-                "check: {} difference(s) between the stored and the recomputed results of {}:\n{}\n(if the \
-                 numerics changed on purpose, store the new results with `prrcal replay {} --update`)",
-                diffs.len(),
-                a.session.display(),
-                list.join("\n"),
+                "check: the stored results are marked pending (saved before they were recomputed): nothing to \
+                 compare; `prrcal replay {} --update` stores the recomputed ones",
                 a.session.display()
             );
+            return Ok(());
         }
+        anyhow::bail!(
+            "check: {} is marked `pending: true` but stores results: {}",
+            a.session.display(),
+            diffs.iter().map(|d| d.field.clone()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    // Every reading paired from a tracker's file: provably its own stop's.
+    if let Some(c) = prrcal::session::pairing_check::check_pairing(session, &a.session) {
+        if !c.problems.is_empty() {
+            anyhow::bail!(
+                "check: the pairing of {} of its {} paired captures does not hold:\n  {}",
+                a.session.display(),
+                c.captures,
+                c.problems.join("\n  ")
+            );
+        }
+        println!(
+            "check: the {} paired captures are their own stops' readings: every point within {:.1} um of where \
+             its stop puts it, {:.1} um or more from every other stop's",
+            c.captures, c.worst_off_um, c.least_other_um
+        );
+    }
+    let diffs = compare(&session.results, &r.results);
+    if diffs.is_empty() {
+        println!(
+            "check: the stored results match the recomputed ones (tolerances: 1e-9 mm and deg, 1e-6 um and \
+             arcsec, relative {REL_TOL:e})"
+        );
+    } else {
+        let list: Vec<String> = diffs.iter().map(|d| format!("  {d}")).collect();
+        anyhow::bail!(
+            "check: {} difference(s) between the stored and the recomputed results of {}:\n{}\n(if the \
+             numerics changed on purpose, store the new results with `prrcal replay {} --update`)",
+            diffs.len(),
+            a.session.display(),
+            list.join("\n"),
+            a.session.display()
+        );
     }
     Ok(())
 }
@@ -197,25 +211,7 @@ pub fn report(path: &Path, s: &Session, r: &Recomputed) -> String {
         }
     }
     if let Some(id) = &res.identification {
-        let _ =
-            writeln!(out, "identification `{}` on {} poses, chi2/dof {}:", id.method, id.poses, exact(id.chi2_per_dof));
-        params_table(&mut out, &id.params);
-        // The grid's figures: the uncalibrated stage, and the model residual (never "after").
-        out += &stats_line("before", &id.residuals_before);
-        out += &stats_line("model residual", &id.residuals_after);
-        for p in &id.predicted {
-            let _ = writeln!(
-                out,
-                "  predicted after over {} ({} poses): |dp| rms {:.3} um, max {:.3} um, dtheta rms {:.2} arcsec",
-                p.region, p.poses, p.rms_dp_um, p.max_dp_um, p.rms_dtheta_arcsec
-            );
-        }
-        for h in &id.held {
-            let _ = writeln!(out, "  held: {h}");
-        }
-        for n in &id.notes {
-            let _ = writeln!(out, "  note: {n}");
-        }
+        identification_text(&mut out, id);
     }
     if let Some(i) = &res.identifiability {
         let _ = writeln!(out, "identifiability: rank {} of {}, condition {:.3e}", i.rank, i.unknowns, i.condition);
@@ -224,50 +220,10 @@ pub fn report(path: &Path, s: &Session, r: &Recomputed) -> String {
         }
     }
     if let Some(v) = &res.validation {
-        let _ = writeln!(
-            out,
-            "validation on {} moves commanded with the {} parameters (plan floor |dp| rms {} um, dtheta rms {} arcsec):",
-            v.moves,
-            v.commanded_with,
-            opt(v.predicted_dp_rms_um, 3),
-            opt(v.predicted_dtheta_rms_arcsec, 1)
-        );
-        out += &stats_line("before (uncalibrated)", &v.before);
-        match &v.measured_after {
-            Some(a) => out += &stats_line("measured after", a),
-            None => out += "  measured after: none (moves not commanded with the calibrated parameters)\n",
-        }
-        out += &stats_line("model residual", &v.model_residual);
+        validation_text(&mut out, v);
     }
     if let Some(iso) = &res.iso9283 {
-        let _ = writeln!(
-            out,
-            "ISO 9283 {} ({} ISO stops, commanded with the {} parameters; one reading {:.2} um per axis, {:.1} arcsec):",
-            iso.plan,
-            c.iso9283.len(),
-            iso.commanded_with,
-            iso.reading_sigma_um,
-            iso.reading_sigma_arcsec
-        );
-        for r in iso.poses.iter().chain(std::iter::once(&iso.overall)) {
-            let stage = r.stage_rp_text();
-            let _ = writeln!(
-                out,
-                "  {:<4} AP {:.2} +- {:.2} um, {:.1} +- {:.1} arcsec; RP {:.2} um (stage {stage} um, {} arcsec), {:.1} arcsec; reversal {} um, {} arcsec; drift {} um, {} arcsec",
-                r.label,
-                r.ap_um,
-                r.ap_tracker_um,
-                r.ap_arcsec,
-                r.ap_tracker_arcsec,
-                r.rp_um,
-                r.stage_rp_arcsec_text(),
-                r.rp_arcsec,
-                opt(r.reversal_um, 2),
-                opt(r.reversal_arcsec, 1),
-                opt(r.drift_um, 2),
-                opt(r.drift_arcsec, 1)
-            );
-        }
+        iso_text(&mut out, iso, c.iso9283.len());
     }
     for n in &res.notes {
         let _ = writeln!(out, "note: {n}");
@@ -276,4 +232,74 @@ pub fn report(path: &Path, s: &Session, r: &Recomputed) -> String {
     let judged = Session { results: res.clone(), ..s.clone() };
     let _ = writeln!(out, "verdict: {}", prrcal::analysis::report::verdict(&judged).1);
     out
+}
+
+/// The identification: its parameters, the grid's figures before and as model residual, the
+/// predicted error over each region, what was held and noted.
+fn identification_text(out: &mut String, id: &IdentificationSummary) {
+    let _ = writeln!(out, "identification `{}` on {} poses, chi2/dof {}:", id.method, id.poses, exact(id.chi2_per_dof));
+    params_table(out, &id.params);
+    // The grid's figures: the uncalibrated stage, and the model residual (never "after").
+    *out += &stats_line("before", &id.residuals_before);
+    *out += &stats_line("model residual", &id.residuals_after);
+    for p in &id.predicted {
+        let _ = writeln!(
+            out,
+            "  predicted after over {} ({} poses): |dp| rms {:.3} um, max {:.3} um, dtheta rms {:.2} arcsec",
+            p.region, p.poses, p.rms_dp_um, p.max_dp_um, p.rms_dtheta_arcsec
+        );
+    }
+    for h in &id.held {
+        let _ = writeln!(out, "  held: {h}");
+    }
+    for n in &id.notes {
+        let _ = writeln!(out, "  note: {n}");
+    }
+}
+
+/// The validation set: before, measured after (when commanded with the calibration) and
+/// the model residual.
+fn validation_text(out: &mut String, v: &ValidationSummary) {
+    let _ = writeln!(
+        out,
+        "validation on {} moves commanded with the {} parameters (plan floor |dp| rms {} um, dtheta rms {} arcsec):",
+        v.moves,
+        v.commanded_with,
+        opt(v.predicted_dp_rms_um, 3),
+        opt(v.predicted_dtheta_rms_arcsec, 1)
+    );
+    *out += &stats_line("before (uncalibrated)", &v.before);
+    match &v.measured_after {
+        Some(a) => *out += &stats_line("measured after", a),
+        None => *out += "  measured after: none (moves not commanded with the calibrated parameters)\n",
+    }
+    *out += &stats_line("model residual", &v.model_residual);
+}
+
+/// The ISO 9283 test: each pose's and the overall AP, RP, reversal and drift.
+fn iso_text(out: &mut String, iso: &Iso9283Summary, stops: usize) {
+    let _ = writeln!(
+        out,
+        "ISO 9283 {} ({} ISO stops, commanded with the {} parameters; one reading {:.2} um per axis, {:.1} arcsec):",
+        iso.plan, stops, iso.commanded_with, iso.reading_sigma_um, iso.reading_sigma_arcsec
+    );
+    for r in iso.poses.iter().chain(std::iter::once(&iso.overall)) {
+        let stage = r.stage_rp_text();
+        let _ = writeln!(
+            out,
+            "  {:<4} AP {:.2} +- {:.2} um, {:.1} +- {:.1} arcsec; RP {:.2} um (stage {stage} um, {} arcsec), {:.1} arcsec; reversal {} um, {} arcsec; drift {} um, {} arcsec",
+            r.label,
+            r.ap_um,
+            r.ap_tracker_um,
+            r.ap_arcsec,
+            r.ap_tracker_arcsec,
+            r.rp_um,
+            r.stage_rp_arcsec_text(),
+            r.rp_arcsec,
+            opt(r.reversal_um, 2),
+            opt(r.reversal_arcsec, 1),
+            opt(r.drift_um, 2),
+            opt(r.drift_arcsec, 1)
+        );
+    }
 }
