@@ -153,6 +153,10 @@ fn mean_sq(truth: &Prepared, params: &Prepared, poses: &[Pose]) -> Option<(f64, 
         .then(|| (v.iter().map(|e| e.0 * e.0).sum::<f64>() / n, v.iter().map(|e| e.1 * e.1).sum::<f64>() / n))
 }
 
+/// One campaign's figures for one method: mean squares at the targets (|dp|), over the
+/// workspace (|dp|, dtheta), and the predicted ones; None when it did not identify.
+type Score = Option<(f64, (f64, f64), Option<(f64, f64, f64)>)>;
+
 /// `n` simulated calibrations with the plan, campaign k seeded `stream_seed(seed, k)`.
 #[allow(clippy::too_many_arguments)]
 pub fn monte_carlo_methods(
@@ -165,76 +169,77 @@ pub fn monte_carlo_methods(
     methods: &[Method],
     s: &Scoring,
 ) -> Vec<MethodMonteCarlo> {
-    // Per method: mean squares at the targets (|dp|) and over the workspace (|dp|, dtheta),
-    // and the predicted ones.
-    type Score = Option<(f64, (f64, f64), Option<(f64, f64, f64)>)>;
     let per_campaign: Vec<Vec<Score>> = (0..n)
         .into_par_iter()
         .map(|k| {
             let Ok(c) = campaign(plan, scenario, tracker_um, stream_seed(seed, k as u64)) else {
                 return vec![None; methods.len()];
             };
-            let Ok(assist) = campaign_assist(&c) else { return vec![None; methods.len()] };
-            let precision = campaign_precision(&c);
-            // The covariance describes the error against the true stage in the frames this
-            // data set measures in (the world frame of its W points, its platform template).
-            let floor = Prepared::new(&c.floor_params());
-            methods
-                .iter()
-                .map(|&m| {
-                    let mut input = IdentifyInput::new(Params::nominal(), &c.grid, Some(&assist), precision);
-                    input.tolerance = *tolerance;
-                    let id = identify(&input, m).ok()?;
-                    let est = Prepared::new(&id.params);
-                    let pred = id.covariance.as_ref().map(|cov| {
-                        let (a, _) = predicted_dp_um(&s.inside_js, cov);
-                        let (b, _) = predicted_dp_um(&s.workspace_js, cov);
-                        let t = predicted_dtheta_arcsec(&s.workspace_js, cov);
-                        (a * a, b * b, t * t)
-                    });
-                    Some((mean_sq(&floor, &est, &s.inside)?.0, mean_sq(&floor, &est, &s.workspace)?, pred))
-                })
-                .collect()
+            score_campaign(&c, tolerance, methods, s)
         })
         .collect();
     // Reduce in campaign order.
+    methods.iter().enumerate().map(|(i, &m)| reduce(m, per_campaign.iter().map(|camp| camp[i]))).collect()
+}
+
+/// Each method's figures on one simulated campaign.
+fn score_campaign(c: &crate::sim::Campaign, tolerance: &ParamVector, methods: &[Method], s: &Scoring) -> Vec<Score> {
+    let Ok(assist) = campaign_assist(c) else { return vec![None; methods.len()] };
+    let precision = campaign_precision(c);
+    // The covariance describes the error against the true stage in the frames this
+    // data set measures in (the world frame of its W points, its platform template).
+    let floor = Prepared::new(&c.floor_params());
     methods
         .iter()
-        .enumerate()
-        .map(|(i, &m)| {
-            let (mut a, mut b, mut pa, mut pb, mut ok, mut npred, mut fail) = (0.0, 0.0, 0.0, 0.0, 0usize, 0usize, 0);
-            let (mut t, mut pt) = (0.0, 0.0);
-            for camp in &per_campaign {
-                match camp[i] {
-                    Some((x, (y, theta), p)) => {
-                        a += x;
-                        b += y;
-                        t += theta;
-                        ok += 1;
-                        if let Some((u, v, w)) = p {
-                            pa += u;
-                            pb += v;
-                            pt += w;
-                            npred += 1;
-                        }
-                    }
-                    None => fail += 1,
-                }
-            }
-            let rms = |s: f64, n: usize| if n == 0 { f64::NAN } else { (s / n as f64).sqrt() };
-            MethodMonteCarlo {
-                method: m,
-                campaigns: ok,
-                failures: fail,
-                inside_rms_um: 1000.0 * rms(a, ok),
-                workspace_rms_um: 1000.0 * rms(b, ok),
-                predicted_inside_rms_um: (npred > 0).then(|| rms(pa, npred)),
-                predicted_workspace_rms_um: (npred > 0).then(|| rms(pb, npred)),
-                workspace_theta_rms_arcsec: rms(t, ok).to_degrees() * 3600.0,
-                predicted_workspace_theta_rms_arcsec: (npred > 0).then(|| rms(pt, npred)),
-            }
+        .map(|&m| {
+            let mut input = IdentifyInput::new(Params::nominal(), &c.grid, Some(&assist), precision);
+            input.tolerance = *tolerance;
+            let id = identify(&input, m).ok()?;
+            let est = Prepared::new(&id.params);
+            let pred = id.covariance.as_ref().map(|cov| {
+                let (a, _) = predicted_dp_um(&s.inside_js, cov);
+                let (b, _) = predicted_dp_um(&s.workspace_js, cov);
+                let t = predicted_dtheta_arcsec(&s.workspace_js, cov);
+                (a * a, b * b, t * t)
+            });
+            Some((mean_sq(&floor, &est, &s.inside)?.0, mean_sq(&floor, &est, &s.workspace)?, pred))
         })
         .collect()
+}
+
+/// One method's figures over the campaigns: the RMS of each, the campaigns that failed.
+fn reduce(method: Method, scores: impl Iterator<Item = Score>) -> MethodMonteCarlo {
+    let (mut a, mut b, mut pa, mut pb, mut ok, mut npred, mut fail) = (0.0, 0.0, 0.0, 0.0, 0usize, 0usize, 0);
+    let (mut t, mut pt) = (0.0, 0.0);
+    for score in scores {
+        match score {
+            Some((x, (y, theta), p)) => {
+                a += x;
+                b += y;
+                t += theta;
+                ok += 1;
+                if let Some((u, v, w)) = p {
+                    pa += u;
+                    pb += v;
+                    pt += w;
+                    npred += 1;
+                }
+            }
+            None => fail += 1,
+        }
+    }
+    let rms = |s: f64, n: usize| if n == 0 { f64::NAN } else { (s / n as f64).sqrt() };
+    MethodMonteCarlo {
+        method,
+        campaigns: ok,
+        failures: fail,
+        inside_rms_um: 1000.0 * rms(a, ok),
+        workspace_rms_um: 1000.0 * rms(b, ok),
+        predicted_inside_rms_um: (npred > 0).then(|| rms(pa, npred)),
+        predicted_workspace_rms_um: (npred > 0).then(|| rms(pb, npred)),
+        workspace_theta_rms_arcsec: rms(t, ok).to_degrees() * 3600.0,
+        predicted_workspace_theta_rms_arcsec: (npred > 0).then(|| rms(pt, npred)),
+    }
 }
 
 #[cfg(test)]
