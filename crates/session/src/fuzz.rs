@@ -173,16 +173,7 @@ pub fn read_any(kind: &str, bytes: &[u8]) -> Outcome {
     let nominal = Params::nominal();
     let refused = |e: &dyn std::fmt::Display| Outcome::Refused(e.to_string());
     match kind {
-        "session" => match parse_session(p, text) {
-            Ok(s) => {
-                // What `replay` does with it: a refusal names the capture or field.
-                if let Err(e) = crate::derive::recompute(&s, None) {
-                    return Outcome::RefusedLater(format!("f.ron: {e}"));
-                }
-                Outcome::Loaded(Some(Box::new(s)))
-            }
-            Err(e) => refused(&e),
-        },
+        "session" => read_session(p, text),
         "stage" => match parse_stage_ron(p, text).and_then(|sf| sf.params(p)) {
             Ok(_) => Outcome::Loaded(None),
             Err(e) => refused(&e),
@@ -191,25 +182,7 @@ pub fn read_any(kind: &str, bytes: &[u8]) -> Outcome {
             Ok(_) => Outcome::Loaded(None),
             Err(e) => refused(&e),
         },
-        "tracker" => match parse_tracker_csv(p, text) {
-            Ok(f) => {
-                if let Err(e) = check_scale(&f, p, 20.0, &nominal) {
-                    return refused(&e);
-                }
-                match assist(&AssistInput::from_file(&f, Vec::new()), &AssistOptions::default()) {
-                    Ok(r) => {
-                        for c in [Correlations::Kept, Correlations::Dropped] {
-                            let prior = AssistPrior::measured(&r.assist, c);
-                            assert!(prior.whitening.iter().all(|v| !v.is_nan()), "a NaN in the prior");
-                        }
-                        Outcome::Loaded(None)
-                    }
-                    // The CLI names the file before the derivation's reason.
-                    Err(e) => Outcome::RefusedLater(format!("f.csv: {e}")),
-                }
-            }
-            Err(e) => refused(&e),
-        },
+        "tracker" => read_tracker(p, text, &nominal),
         "joints" => match parse_joints_csv(p, text) {
             Ok(_) => Outcome::Loaded(None),
             Err(e) => refused(&e),
@@ -225,17 +198,7 @@ pub fn read_any(kind: &str, bytes: &[u8]) -> Outcome {
             Ok(_) => Outcome::Loaded(None),
             Err(e) => refused(&e),
         },
-        "points" => match parse_grid_points(p, text) {
-            Ok(g) => {
-                let plan = parse_plan(Path::new("plan.csv"), "target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm\n0,0,60,126,126,126\n2.5,0,60,124,128,126\n")
-                    .expect("the plan reads");
-                match join_plan(&g, p, &plan, Path::new("plan.csv")) {
-                    Ok(_) => Outcome::Loaded(None),
-                    Err(e) => refused(&e),
-                }
-            }
-            Err(e) => refused(&e),
-        },
+        "points" => read_points(p, text),
         "plan" => match parse_plan(p, text) {
             Ok(_) => Outcome::Loaded(None),
             Err(e) => refused(&e),
@@ -245,6 +208,58 @@ pub fn read_any(kind: &str, bytes: &[u8]) -> Outcome {
             Err(e) => refused(&e),
         },
         other => Outcome::Refused(format!("f: no reader of kind `{other}`")),
+    }
+}
+
+/// A session, and what `replay` does with it: a refusal names the capture or field.
+fn read_session(p: &Path, text: &str) -> Outcome {
+    match parse_session(p, text) {
+        Ok(s) => {
+            if let Err(e) = crate::derive::recompute(&s, None) {
+                return Outcome::RefusedLater(format!("f.ron: {e}"));
+            }
+            Outcome::Loaded(Some(Box::new(s)))
+        }
+        Err(e) => Outcome::Refused(e.to_string()),
+    }
+}
+
+/// A tracker file, its unit check, the assistant derivation and its prior (never a NaN).
+fn read_tracker(p: &Path, text: &str, nominal: &Params) -> Outcome {
+    let f = match parse_tracker_csv(p, text) {
+        Ok(f) => f,
+        Err(e) => return Outcome::Refused(e.to_string()),
+    };
+    if let Err(e) = check_scale(&f, p, 20.0, nominal) {
+        return Outcome::Refused(e.to_string());
+    }
+    match assist(&AssistInput::from_file(&f, Vec::new()), &AssistOptions::default()) {
+        Ok(r) => {
+            for c in [Correlations::Kept, Correlations::Dropped] {
+                let prior = AssistPrior::measured(&r.assist, c);
+                assert!(prior.whitening.iter().all(|v| !v.is_nan()), "a NaN in the prior");
+            }
+            Outcome::Loaded(None)
+        }
+        // The CLI names the file before the derivation's reason.
+        Err(e) => Outcome::RefusedLater(format!("f.csv: {e}")),
+    }
+}
+
+/// A grid points file, joined to a small plan as `import --grid-points` does.
+fn read_points(p: &Path, text: &str) -> Outcome {
+    let g = match parse_grid_points(p, text) {
+        Ok(g) => g,
+        Err(e) => return Outcome::Refused(e.to_string()),
+    };
+    let plan = parse_plan(
+        Path::new("plan.csv"),
+        "target_x_mm,target_y_mm,target_theta_deg,q1_mm,q2_mm,q3_mm\n0,0,60,126,126,126\n2.5,0,60,124,128,126\n",
+    )
+    .expect("the plan reads");
+    match join_plan(&g, p, &plan, Path::new("plan.csv")) {
+        Ok(_) => Outcome::Loaded(None),
+        Err(e) => Outcome::Refused(e.to_string()),
     }
 }
 
