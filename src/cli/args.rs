@@ -4,7 +4,7 @@
 use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use prrcal::analysis::{MapArea, PaperScenario};
+use prrcal::analysis::{MapArea, UniformErrors};
 use prrcal::export::params_file::load_params;
 use prrcal::measure::grid_plan::GridPlan;
 use prrcal::model::{Params, THETA0_DEG};
@@ -113,12 +113,12 @@ pub fn positive(flag: &str, value: f64) -> Result<f64> {
 
 /// A scenario named on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PaperScenarioArg(pub PaperScenario);
+pub struct UniformErrorsArg(pub UniformErrors);
 
-impl std::str::FromStr for PaperScenarioArg {
+impl std::str::FromStr for UniformErrorsArg {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        s.parse().map(PaperScenarioArg)
+        s.parse().map(UniformErrorsArg)
     }
 }
 

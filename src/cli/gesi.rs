@@ -1,14 +1,14 @@
 //! `prrcal gesi`: which error source moves which output (paper Eq. 8, Figs. 3-5, Table 2).
 
 use super::args::Format;
-use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
+use super::args::{ImageFormat, RegionArg, UniformErrorsArg, params_arg, region_arg};
 use super::error::BadInput;
 use super::output::write_figure;
 use anyhow::Result;
 use clap::Args;
 use prrcal::analysis::figures::{DEFAULT_SIZE, Figure};
 use prrcal::analysis::gesi::{DEFAULT_SIGNED_MIN_FRACTION, Gesi, Output, gesi_with};
-use prrcal::analysis::{ErrorScenario, PaperScenario};
+use prrcal::analysis::{ParamErrors, UniformErrors};
 use prrcal::files::exact;
 use prrcal::model::{N_PARAMS, PER_CHAIN, ParamKind, param_label};
 use std::path::PathBuf;
@@ -17,8 +17,8 @@ use std::path::PathBuf;
 pub struct GesiArgs {
     /// The paper's scenario (fig3: angles 0.1 deg, lengths 0.01 mm; fig4: 0.01, 0.01;
     /// fig5: 0.01, 0.1; fig6: alpha 0.01 deg only). Default: fig3, fig4 and fig5 in turn
-    #[arg(long, value_parser = clap::value_parser!(PaperScenarioArg))]
-    pub scenario: Option<PaperScenarioArg>,
+    #[arg(long, value_parser = clap::value_parser!(UniformErrorsArg))]
+    pub scenario: Option<UniformErrorsArg>,
     /// Every angle error (deg) of a scenario of your own (with --length-mm)
     #[arg(long, requires = "length_mm", conflicts_with = "scenario")]
     pub angle_deg: Option<f64>,
@@ -63,15 +63,15 @@ fn kind_title(k: ParamKind) -> &'static str {
 pub fn run(a: &GesiArgs) -> Result<()> {
     let p = params_arg(&a.params)?;
     let region = region_arg(a.region, a.step_mm)?;
-    let scenarios: Vec<(String, ErrorScenario)> = match (a.scenario, a.angle_deg, a.length_mm) {
-        (Some(s), _, _) => vec![(s.0.name().to_string(), s.0.scenario())],
+    let scenarios: Vec<(String, ParamErrors)> = match (a.scenario, a.angle_deg, a.length_mm) {
+        (Some(s), _, _) => vec![(s.0.name().to_string(), s.0.errors())],
         (None, Some(ang), Some(len)) => {
-            let s = ErrorScenario::uniform(ang, len).map_err(|e| BadInput(format!("--angle-deg/--length-mm: {e}")))?;
+            let s = ParamErrors::uniform(ang, len).map_err(|e| BadInput(format!("--angle-deg/--length-mm: {e}")))?;
             vec![("custom".to_string(), s)]
         }
-        _ => [PaperScenario::Fig3, PaperScenario::Fig4, PaperScenario::Fig5]
+        _ => [UniformErrors::LargeAngles, UniformErrors::Small, UniformErrors::LargeLengths]
             .iter()
-            .map(|s| (s.name().to_string(), s.scenario()))
+            .map(|s| (s.name().to_string(), s.errors()))
             .collect(),
     };
     let signed = if a.signed { SignedRatio::Shown } else { SignedRatio::Omitted };
@@ -109,12 +109,12 @@ enum SignedRatio {
     Shown,
 }
 
-fn dq_display(s: &ErrorScenario, j: usize) -> (f64, &'static str) {
+fn dq_display(s: &ParamErrors, j: usize) -> (f64, &'static str) {
     let kind = ParamKind::ALL[j % PER_CHAIN];
     (kind.to_display(s.dq[j]), kind.display_unit())
 }
 
-fn print_table(s: &ErrorScenario, g: &Gesi, signed: SignedRatio, region: &str) {
+fn print_table(s: &ParamErrors, g: &Gesi, signed: SignedRatio, region: &str) {
     println!("GESI, {} over {} ({} points)", s.name, region, g.n_points);
     println!("robust share: mean over the region of |J_ij dq_j| / sum_k |J_ik dq_k| (docs/model.md#gesi)");
     if signed == SignedRatio::Shown {
@@ -171,7 +171,7 @@ fn print_csv_header(signed: SignedRatio) {
     println!("{h}");
 }
 
-fn print_csv(key: &str, s: &ErrorScenario, g: &Gesi, signed: SignedRatio) {
+fn print_csv(key: &str, s: &ParamErrors, g: &Gesi, signed: SignedRatio) {
     for j in 0..N_PARAMS {
         let (v, unit) = dq_display(s, j);
         let mut line = format!(

@@ -1,14 +1,14 @@
 //! `prrcal map`: error distribution maps (paper Figs. 6, 8, 15) and error curves (Fig. 16),
 //! as PNG and SVG files with a CSV of the values.
 
-use super::args::{ImageFormat, PaperScenarioArg, RegionArg, params_arg, region_arg};
+use super::args::{ImageFormat, RegionArg, UniformErrorsArg, params_arg, region_arg};
 use super::error::BadInput;
 use super::output::{fixed, write_atomic, write_figure};
 use anyhow::{Context, Result};
 use clap::Args;
 use prrcal::analysis::figures::{DEFAULT_SIZE, Figure};
 use prrcal::analysis::maps::orientations;
-use prrcal::analysis::{ErrorCurves, ErrorMap, ErrorScenario, MapQuantity, PaperScenario};
+use prrcal::analysis::{ErrorCurves, ErrorMap, MapQuantity, ParamErrors, UniformErrors};
 use prrcal::files::exact;
 use prrcal::measure::GridObservation;
 use prrcal::measure::grid_csv::read_grid_csv;
@@ -21,7 +21,7 @@ pub struct MapArgs {
     /// The paper's scenario (fig6: alpha errors 0.01 deg only; fig8: angles 0.01 deg and
     /// lengths 0.01 mm; fig3, fig4, fig5 as in `prrcal gesi`). Default: fig8
     #[arg(long, conflicts_with_all = ["truth", "simulate", "grid"])]
-    pub scenario: Option<PaperScenarioArg>,
+    pub scenario: Option<UniformErrorsArg>,
     /// Measured maps and curves (Figs. 15-18) from a grid measurement file
     /// (target_x_mm,...,meas_theta_deg, as `prrcal simulate` writes)
     #[arg(long, conflicts_with_all = ["truth", "simulate"])]
@@ -132,14 +132,14 @@ pub fn run(a: &MapArgs) -> Result<()> {
         write_measured(&a.out, &c.grid, &format!("simulated {sc}, seed {seed}"), a.image)?;
     } else if let Some(tp) = &a.truth {
         let truth = params_arg(&Some(tp.clone()))?;
-        let s = ErrorScenario::between(&p, &truth).map_err(|e| BadInput(format!("{}: {e}", tp.display())))?;
+        let s = ParamErrors::between(&p, &truth).map_err(|e| BadInput(format!("{}: {e}", tp.display())))?;
         let exact_map = ErrorMap::exact(&p, &truth, &region)?;
         write_map(&a.out, "exact", &format!("Exact errors of the true stage, {where_}"), &exact_map, a.image)?;
         let lin = ErrorMap::predicted(&p, &region, &s.dq)?;
         write_map(&a.out, "predicted", &format!("First-order prediction J dq, {where_}"), &lin, a.image)?;
     } else {
-        let sc = a.scenario.map_or(PaperScenario::Fig8, |s| s.0);
-        let s = sc.scenario();
+        let sc = a.scenario.map_or(UniformErrors::SmallMapped, |s| s.0);
+        let s = sc.errors();
         let m = ErrorMap::predicted(&p, &region, &s.dq)?;
         write_map(&a.out, sc.name(), &format!("Predicted error distribution, {}, {where_}", s.name), &m, a.image)?;
     }

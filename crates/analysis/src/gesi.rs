@@ -169,20 +169,20 @@ impl Gesi {
 mod tests {
     use super::*;
     use crate::model::THETA0_DEG;
-    use crate::scenario::PaperScenario;
+    use crate::param_errors::UniformErrors;
 
     fn workspace() -> MapArea {
         // A 2 mm lattice keeps the test fast; the shares change in the third decimal only.
         MapArea::workspace_with_step(THETA0_DEG.to_radians(), 2.0).unwrap()
     }
 
-    fn of(s: PaperScenario, region: &MapArea) -> Gesi {
-        gesi(&Params::nominal(), region, &s.scenario().dq).unwrap()
+    fn of(s: UniformErrors, region: &MapArea) -> Gesi {
+        gesi(&Params::nominal(), region, &s.errors().dq).unwrap()
     }
 
     #[test]
     fn shares_sum_to_one() {
-        let g = of(PaperScenario::Fig4, &MapArea::paper_grid());
+        let g = of(UniformErrors::Small, &MapArea::paper_grid());
         assert_eq!(g.n_points, 49);
         for r in 0..3 {
             let s: f64 = g.share[r].iter().sum();
@@ -201,9 +201,9 @@ mod tests {
     #[test]
     fn main_error_sources_are_table_2s() {
         for region in [workspace(), MapArea::paper_grid()] {
-            let g3 = of(PaperScenario::Fig3, &region);
-            let g4 = of(PaperScenario::Fig4, &region);
-            let g5 = of(PaperScenario::Fig5, &region);
+            let g3 = of(UniformErrors::LargeAngles, &region);
+            let g4 = of(UniformErrors::Small, &region);
+            let g5 = of(UniformErrors::LargeLengths, &region);
             assert_eq!(g3.main_kind(), ParamKind::Alpha, "{:?}", g3.kind_ranking());
             assert_eq!(g4.main_kind(), ParamKind::Alpha, "{:?}", g4.kind_ranking());
             let main5 = g5.main_kind();
@@ -225,8 +225,8 @@ mod tests {
 
     #[test]
     fn signed_ratio_skips_cancelling_points() {
-        let g = of(PaperScenario::Fig4, &workspace());
-        let strict = gesi_with(&Params::nominal(), &workspace(), &PaperScenario::Fig4.scenario().dq, 0.5).unwrap();
+        let g = of(UniformErrors::Small, &workspace());
+        let strict = gesi_with(&Params::nominal(), &workspace(), &UniformErrors::Small.errors().dq, 0.5).unwrap();
         for r in 0..3 {
             assert!(strict.signed_skipped[r] >= g.signed_skipped[r]);
         }

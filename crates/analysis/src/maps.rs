@@ -332,16 +332,16 @@ impl ErrorCurves {
 mod tests {
     use super::*;
     use crate::model::THETA0_DEG;
-    use crate::scenario::PaperScenario;
+    use crate::param_errors::UniformErrors;
 
-    fn predicted(s: PaperScenario, region: &MapArea) -> ErrorMap {
-        ErrorMap::predicted(&Params::nominal(), region, &s.scenario().dq).unwrap()
+    fn predicted(s: UniformErrors, region: &MapArea) -> ErrorMap {
+        ErrorMap::predicted(&Params::nominal(), region, &s.errors().dq).unwrap()
     }
 
     #[test]
     fn outside_the_region_is_none_not_nan() {
         let r = MapArea::workspace_with_step(THETA0_DEG.to_radians(), 3.0).unwrap();
-        let m = predicted(PaperScenario::Fig8, &r);
+        let m = predicted(UniformErrors::SmallMapped, &r);
         assert!(m.get(0, 0).is_none());
         assert!(m.len() < m.cells.len());
         assert!(m.cells.iter().flatten().all(|e| e.is_finite()));
@@ -350,7 +350,7 @@ mod tests {
     #[test]
     fn exact_map_agrees_with_first_order_for_small_errors() {
         let p = Params::nominal();
-        let s = PaperScenario::Fig8.scenario();
+        let s = UniformErrors::SmallMapped.errors();
         let truth = p.perturbed(&s.dq);
         let r = MapArea::paper_grid();
         let lin = ErrorMap::predicted(&p, &r, &s.dq).unwrap();
@@ -402,10 +402,10 @@ mod tests {
 mod paper_figures {
     use super::*;
     use crate::model::THETA0_DEG;
-    use crate::scenario::PaperScenario;
+    use crate::param_errors::UniformErrors;
 
-    fn map(s: PaperScenario, region: &MapArea) -> ErrorMap {
-        ErrorMap::predicted(&Params::nominal(), region, &s.scenario().dq).unwrap()
+    fn map(s: UniformErrors, region: &MapArea) -> ErrorMap {
+        ErrorMap::predicted(&Params::nominal(), region, &s.errors().dq).unwrap()
     }
 
     fn regions() -> [MapArea; 2] {
@@ -414,9 +414,9 @@ mod paper_figures {
 
     /// Rotating the pose by 120 deg about the origin maps the stage onto itself (chain i
     /// onto i+1); with equal errors on every chain the error field turns with it.
-    fn rotated_error(s: PaperScenario, x: f64, y: f64) -> (PoseDeviation, PoseDeviation) {
+    fn rotated_error(s: UniformErrors, x: f64, y: f64) -> (PoseDeviation, PoseDeviation) {
         let p = Params::nominal();
-        let dq = s.scenario().dq;
+        let dq = s.errors().dq;
         let t = THETA0_DEG.to_radians();
         let (sn, cs) = (120f64).to_radians().sin_cos();
         let at = |pose: Pose| {
@@ -428,7 +428,7 @@ mod paper_figures {
     #[test]
     fn fig6_dp_is_a_pyramid_with_its_minimum_at_the_origin() {
         for r in regions() {
-            let m = map(PaperScenario::Fig6, &r);
+            let m = map(UniformErrors::AlphaOnly, &r);
             let (x, y, v) = m.argmin(MapQuantity::Dp).unwrap();
             assert_eq!((x, y), (0.0, 0.0));
             // Equal alpha errors on three chains related by a 120 deg turn cancel at the
@@ -453,12 +453,12 @@ mod paper_figures {
     #[test]
     fn fig6_dtheta_is_symmetric_with_its_minimum_at_the_origin() {
         for r in regions() {
-            let m = map(PaperScenario::Fig6, &r);
+            let m = map(UniformErrors::AlphaOnly, &r);
             let (x, y, _) = m.argmin(MapQuantity::Dtheta).unwrap();
             assert_eq!((x, y), (0.0, 0.0));
         }
         for (x, y) in [(3.0, 1.0), (-7.0, 4.5), (0.0, 9.0)] {
-            let (a, b) = rotated_error(PaperScenario::Fig6, x, y);
+            let (a, b) = rotated_error(UniformErrors::AlphaOnly, x, y);
             assert!((a.dtheta - b.dtheta).abs() < 1e-12 * (1.0 + a.dtheta.abs()));
             assert!((a.dp_mm() - b.dp_mm()).abs() < 1e-12);
         }
@@ -469,7 +469,7 @@ mod paper_figures {
     /// within 0.0025 mm (a quarter of the paper's 0.01) of the paper's, none beyond it.
     #[test]
     fn fig6_dx_dy_range_is_about_plus_minus_0_01_mm() {
-        let m = map(PaperScenario::Fig6, &MapArea::paper_grid());
+        let m = map(UniformErrors::AlphaOnly, &MapArea::paper_grid());
         for q in [MapQuantity::Dx, MapQuantity::Dy] {
             let (lo, hi) = m.range(q).unwrap();
             assert!((-0.0100..=-0.0075).contains(&lo), "{q:?} min {lo}");
@@ -481,7 +481,7 @@ mod paper_figures {
     /// exactly the common 0.01 mm shift of every A_i (the rest cancels by symmetry).
     #[test]
     fn fig8_origin_error_is_0_01_mm_in_dx_and_dy() {
-        let e = map(PaperScenario::Fig8, &MapArea::paper_grid()).at(0.0, 0.0).unwrap();
+        let e = map(UniformErrors::SmallMapped, &MapArea::paper_grid()).at(0.0, 0.0).unwrap();
         assert!((e.dx_mm - 0.01).abs() < 1e-9 && (e.dy_mm - 0.01).abs() < 1e-9, "{e:?}");
     }
 
@@ -491,7 +491,7 @@ mod paper_figures {
     /// right: both of our ends lie inside its range.
     #[test]
     fn fig8_dx_dy_range_is_about_minus_0_01_to_0_03_mm() {
-        let m = map(PaperScenario::Fig8, &MapArea::paper_grid());
+        let m = map(UniformErrors::SmallMapped, &MapArea::paper_grid());
         for q in [MapQuantity::Dx, MapQuantity::Dy] {
             let (lo, hi) = m.range(q).unwrap();
             assert!((-0.02..=0.0).contains(&lo), "{q:?} min {lo}");
@@ -505,17 +505,19 @@ mod paper_figures {
     #[test]
     fn fig8_dtheta_minimum_at_origin_dp_minimum_moved() {
         for r in regions() {
-            let m = map(PaperScenario::Fig8, &r);
+            let m = map(UniformErrors::SmallMapped, &r);
             let (x, y, _) = m.argmin(MapQuantity::Dtheta).unwrap();
             assert_eq!((x, y), (0.0, 0.0));
             let (x, y, _) = m.argmin(MapQuantity::Dp).unwrap();
             assert!(x.hypot(y) >= 2.5, "|dp| minimum at ({x}, {y})");
         }
-        let (a, b) = rotated_error(PaperScenario::Fig8, 4.0, -6.0);
+        let (a, b) = rotated_error(UniformErrors::SmallMapped, 4.0, -6.0);
         assert!((a.dtheta - b.dtheta).abs() < 1e-12);
         // Fig. 8 > Fig. 6 everywhere: more errors are introduced.
-        let (m6, m8) =
-            (map(PaperScenario::Fig6, &MapArea::paper_grid()), map(PaperScenario::Fig8, &MapArea::paper_grid()));
+        let (m6, m8) = (
+            map(UniformErrors::AlphaOnly, &MapArea::paper_grid()),
+            map(UniformErrors::SmallMapped, &MapArea::paper_grid()),
+        );
         assert!(m8.range(MapQuantity::Dtheta).unwrap().0 > m6.range(MapQuantity::Dtheta).unwrap().1);
     }
 }

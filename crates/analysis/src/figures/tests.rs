@@ -3,11 +3,11 @@ use super::super::iso9283::Cloud;
 use super::super::maps::{ErrorCurves, ErrorMap, MapQuantity};
 use super::*;
 use crate::model::Params;
+use crate::param_errors::UniformErrors;
 use crate::region::MapArea;
-use crate::scenario::PaperScenario;
 
 fn map() -> ErrorMap {
-    ErrorMap::predicted(&Params::nominal(), &MapArea::paper_grid(), &PaperScenario::Fig8.scenario().dq).unwrap()
+    ErrorMap::predicted(&Params::nominal(), &MapArea::paper_grid(), &UniformErrors::SmallMapped.errors().dq).unwrap()
 }
 
 #[test]
