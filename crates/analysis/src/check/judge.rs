@@ -14,11 +14,12 @@ use crate::files::FileError;
 use crate::identify::PoseSigma;
 use crate::iso9283::{IsoReading, IsoRow, summarize};
 use crate::measure::GridObservation;
+use crate::measure::labels::platform_xy;
 use crate::measure::platform_fit::{FitError, PlatformTemplate};
 use crate::model::{Joints, Pose};
 use crate::session::replay::readings_per_point;
 use crate::session::schema::Measured;
-use crate::sim::campaign::{CampaignError, platform_xy, world_from_points};
+use crate::sim::campaign::{CampaignError, world_from_points};
 use std::path::Path;
 use thiserror::Error;
 

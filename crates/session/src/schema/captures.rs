@@ -1,7 +1,7 @@
 //! The raw captures, the source of truth: assistant points and joints, grid, validation
 //! and ISO 9283 moves, what was withdrawn.
 
-use super::pose::*;
+use super::pose::PoseDeg;
 use crate::measure::TrackerPoint;
 use crate::measure::approach::Approach;
 use crate::timestamp::Timestamp;

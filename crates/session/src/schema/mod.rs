@@ -13,8 +13,14 @@ mod session;
 #[cfg(test)]
 mod tests;
 
-pub use captures::*;
-pub use choices::*;
-pub use pose::*;
-pub use results::*;
-pub use session::*;
+pub use captures::{
+    AssistAnglesCapture, AssistJointsCapture, AssistPointCapture, Capture, Captures, IsoCapture, Measured, PoseCapture,
+    Withdrawn,
+};
+pub use choices::{Choices, PlanChoice};
+pub use pose::{PoseDeg, exact_degrees};
+pub use results::{
+    AngleRoundStat, AssistSummary, ChainSigma, ErrorSummary, IdentifiabilitySummary, IdentificationSummary, ParamTable,
+    PredictedSummary, Results, ValidationSummary,
+};
+pub use session::{Bench, Seq, Session, VERSION};

@@ -1,9 +1,12 @@
 //! The session itself: its header, its bench, and the record a calibration appends to
 //! (`Session::record_*`, `withdraw`).
 
-use super::captures::*;
-use super::choices::*;
-use super::results::*;
+use super::captures::{
+    AssistAnglesCapture, AssistJointsCapture, AssistPointCapture, Capture, Captures, IsoCapture, Measured, PoseCapture,
+    Withdrawn,
+};
+use super::choices::Choices;
+use super::results::Results;
 use crate::export::params_file::StageFile;
 use crate::measure::TrackerPoint;
 use crate::measure::approach::Approach;
