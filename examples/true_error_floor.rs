@@ -18,7 +18,7 @@ fn study(set: &EvalSet, cfg: impl Fn(u64) -> CampaignConfig, params: impl Fn(&Ca
         let c = simulate(&cfg(seed)).unwrap();
         let e = evaluate(&c.truth, &params(&c), set);
         for (k, r) in e.regions.iter().enumerate() {
-            let v = [r.rms_um, r.max_um, r.rms_arcsec, r.max_arcsec].map(|x| x.unwrap_or(f64::NAN));
+            let v = r.figure.map_or([f64::NAN; 4], |f| [f.rms_um, f.max_um, f.rms_arcsec, f.max_arcsec]);
             for i in 0..4 {
                 sums[k][i] += v[i] / SEEDS as f64;
             }

@@ -43,22 +43,23 @@ fn check_row(t: &AccuracyTable, row: &AccuracyRow, uncal: &AccuracyRow) {
     for (region, after, before, predicted) in pairs {
         // Better than uncalibrated in both, by a margin.
         assert!(
-            after.rms_um < before.rms_um / 3.0,
+            after.figure.rms_um < before.figure.rms_um / 3.0,
             "{name} {region}: {} um vs uncalibrated {} um",
-            after.rms_um,
-            before.rms_um
+            after.figure.rms_um,
+            before.figure.rms_um
         );
         assert!(
-            after.rms_arcsec < before.rms_arcsec / 2.0,
+            after.figure.rms_arcsec < before.figure.rms_arcsec / 2.0,
             "{name} {region}: {} arcsec vs uncalibrated {} arcsec",
-            after.rms_arcsec,
-            before.rms_arcsec
+            after.figure.rms_arcsec,
+            before.figure.rms_arcsec
         );
         // Within the stated factor of its own prediction.
         let k = stated_factor(m);
-        for (what, got, want) in
-            [("position", after.rms_um, predicted.rms_um), ("orientation", after.rms_arcsec, predicted.rms_arcsec)]
-        {
+        for (what, got, want) in [
+            ("position", after.figure.rms_um, predicted.figure.rms_um),
+            ("orientation", after.figure.rms_arcsec, predicted.figure.rms_arcsec),
+        ] {
             let r = got / want;
             assert!(
                 r < k && r > 1.0 / k,
@@ -100,9 +101,10 @@ fn over_a_monte_carlo_the_exact_methods_meet_their_prediction_within_20_percent(
     for row in &t.rows[1..] {
         let p = row.predicted.unwrap();
         for (region, got, want) in [("r10", row.measured_frame.r10, p.r10), ("r15", row.measured_frame.r15, p.r15)] {
-            for (what, a, b) in
-                [("position", got.rms_um, want.rms_um), ("orientation", got.rms_arcsec, want.rms_arcsec)]
-            {
+            for (what, a, b) in [
+                ("position", got.figure.rms_um, want.figure.rms_um),
+                ("orientation", got.figure.rms_arcsec, want.figure.rms_arcsec),
+            ] {
                 assert!(
                     (a / b - 1.0).abs() < 0.2,
                     "{} {region} {what}: Monte Carlo {a:.3}, predicted {b:.3}\n{t}",
@@ -122,8 +124,8 @@ fn fused_reaches_the_reference_figures_in_every_scenario() {
         let opts = StudyOptions { first_seed: 0, eval_step_mm: 1.0, predict_step_mm: 2.0, ..StudyOptions::default() };
         let t = accuracy_study(s, 40, &[Method::Fused], &opts);
         let f = &t.rows[1].measured_frame;
-        assert!(f.r10.rms_um < 1.2 * 1.1 && f.r15.rms_um < 1.5 * 1.1, "{s}: {:?}\n{t}", f);
-        assert!(f.r10.rms_arcsec < 8.5, "{s}: {:?}\n{t}", f);
+        assert!(f.r10.figure.rms_um < 1.2 * 1.1 && f.r15.figure.rms_um < 1.5 * 1.1, "{s}: {:?}\n{t}", f);
+        assert!(f.r10.figure.rms_arcsec < 8.5, "{s}: {:?}\n{t}", f);
     }
 }
 
@@ -161,7 +163,10 @@ fn with_the_knobs_on_fused_meets_its_prediction_over_a_monte_carlo_within_20_per
     let row = &t.rows[1];
     let p = row.predicted.unwrap();
     for (region, got, want) in [("r10", row.measured_frame.r10, p.r10), ("r15", row.measured_frame.r15, p.r15)] {
-        for (what, a, b) in [("position", got.rms_um, want.rms_um), ("orientation", got.rms_arcsec, want.rms_arcsec)] {
+        for (what, a, b) in [
+            ("position", got.figure.rms_um, want.figure.rms_um),
+            ("orientation", got.figure.rms_arcsec, want.figure.rms_arcsec),
+        ] {
             assert!((a / b - 1.0).abs() < 0.2, "fused {region} {what}: Monte Carlo {a:.3}, predicted {b:.3}\n{t}");
         }
     }

@@ -66,22 +66,12 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
         .map(|r| ("calibrated", r))
         .chain(c.nominal.regions.iter().map(|r| ("nominal", r)))
         .collect();
-    let opt = |v: Option<f64>, d: usize| v.map(|x| fixed(x, d)).unwrap_or_else(|| "-".into());
     match a.format {
         Format::Csv => {
             println!("region,params,n,failed,rms_um,max_um,rms_arcsec,max_arcsec");
             for (who, r) in &both {
-                let e = |v: Option<f64>| v.map(exact).unwrap_or_default();
-                println!(
-                    "{},{who},{},{},{},{},{},{}",
-                    r.name,
-                    r.n,
-                    r.failed,
-                    e(r.rms_um),
-                    e(r.max_um),
-                    e(r.rms_arcsec),
-                    e(r.max_arcsec)
-                );
+                let [rms, max, rms_t, max_t] = numbers(r).map(|v| v.map(exact).unwrap_or_default());
+                println!("{},{who},{},{},{rms},{max},{rms_t},{max_t}", r.name, r.n, r.failed);
             }
         }
         Format::Table => {
@@ -100,18 +90,10 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
                 "max_arcsec"
             );
             for (r, n) in c.calibrated.regions.iter().zip(&c.nominal.regions) {
+                let ([r1, r2, r3, r4], [n1, n2, n3, n4]) = (cells(r), cells(n));
                 println!(
-                    "{:<14} {:>6} {:>10} {:>10} {:>11} {:>11} | {:>10} {:>10} {:>11} {:>11}",
-                    r.name,
-                    r.n,
-                    opt(r.rms_um, 2),
-                    opt(r.max_um, 2),
-                    opt(r.rms_arcsec, 1),
-                    opt(r.max_arcsec, 1),
-                    opt(n.rms_um, 2),
-                    opt(n.max_um, 2),
-                    opt(n.rms_arcsec, 1),
-                    opt(n.max_arcsec, 1)
+                    "{:<14} {:>6} {r1:>10} {r2:>10} {r3:>11} {r4:>11} | {n1:>10} {n2:>10} {n3:>11} {n4:>11}",
+                    r.name, r.n
                 );
             }
             for (who, r) in &both {
@@ -134,7 +116,6 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
 fn print_in_use(a: &EvaluateArgs, k: &Imperfections, truth: &Params, params: &Params, set: &EvalSet) {
     let cases = UseCase::four(a.after_h);
     let evals: Vec<_> = cases.iter().map(|u| evaluate(&k.in_use(truth, u), params, set)).collect();
-    let opt = |v: Option<f64>, d: usize| v.map(|x| fixed(x, d)).unwrap_or_else(|| "-".into());
     let scatter = |r: &prrcal::sim::evaluate::EvalRegion| k.scatter_rms(truth, &r.targets);
     match a.format {
         Format::Csv => {
@@ -142,17 +123,8 @@ fn print_in_use(a: &EvaluateArgs, k: &Imperfections, truth: &Params, params: &Pa
                 let who =
                     format!("in_use_{}_{}h", if u.from_above { "above" } else { "below" }, exact(u.hours_after_grid));
                 for r in &e.regions {
-                    let v = |v: Option<f64>| v.map(exact).unwrap_or_default();
-                    println!(
-                        "{},{who},{},{},{},{},{},{}",
-                        r.name,
-                        r.n,
-                        r.failed,
-                        v(r.rms_um),
-                        v(r.max_um),
-                        v(r.rms_arcsec),
-                        v(r.max_arcsec)
-                    );
+                    let [rms, max, rms_t, max_t] = numbers(r).map(|v| v.map(exact).unwrap_or_default());
+                    println!("{},{who},{},{},{rms},{max},{rms_t},{max_t}", r.name, r.n, r.failed);
                 }
             }
             for r in set.regions() {
@@ -173,16 +145,8 @@ fn print_in_use(a: &EvaluateArgs, k: &Imperfections, truth: &Params, params: &Pa
             );
             for (k_region, region) in set.regions().iter().enumerate() {
                 for (u, e) in cases.iter().zip(&evals) {
-                    let r = &e.regions[k_region];
-                    println!(
-                        "  {:<12} {:<36} {:>10} {:>10} {:>11} {:>11}",
-                        region.name,
-                        u.words(),
-                        opt(r.rms_um, 2),
-                        opt(r.max_um, 2),
-                        opt(r.rms_arcsec, 1),
-                        opt(r.max_arcsec, 1)
-                    );
+                    let [a, b, c, d] = cells(&e.regions[k_region]);
+                    println!("  {:<12} {:<36} {a:>10} {b:>10} {c:>11} {d:>11}", region.name, u.words());
                 }
             }
             let words: Vec<String> = set
@@ -201,4 +165,17 @@ fn print_in_use(a: &EvaluateArgs, k: &Imperfections, truth: &Params, params: &Pa
             }
         }
     }
+}
+
+/// A region's rms_um, max_um, rms_arcsec, max_arcsec; `None` where none of its targets could be run.
+fn numbers(r: &RegionAccuracy) -> [Option<f64>; 4] {
+    let f = r.figure;
+    [f.map(|f| f.rms_um), f.map(|f| f.max_um), f.map(|f| f.rms_arcsec), f.map(|f| f.max_arcsec)]
+}
+
+/// The same for the table: um to 2 decimals, arcsec to 1, "-" where none could be run.
+fn cells(r: &RegionAccuracy) -> [String; 4] {
+    let [a, b, c, d] = numbers(r);
+    let opt = |v: Option<f64>, d: usize| v.map(|x| fixed(x, d)).unwrap_or_else(|| "-".into());
+    [opt(a, 2), opt(b, 2), opt(c, 1), opt(d, 1)]
 }

@@ -181,9 +181,9 @@ fn print_plan(what: &str, a: &Assessed, bench: &BenchTime) {
             "  predicted after over {}: RMS {:.2} um (95 % upper bound {:.2} um), {:.1} arcsec (95 % upper bound {:.1} \
              arcsec){}",
             p.region,
-            p.rms_um,
+            p.figure.rms_um,
             p.rms_upper95_um,
-            p.theta_rms_arcsec,
+            p.figure.rms_arcsec,
             p.theta_rms_upper95_arcsec,
             if a.meets { "" } else { ": misses the target" }
         ),
@@ -222,11 +222,15 @@ fn print_truth(target: &Target, n: usize, rows: &[(&str, TruthCheck)]) {
         "plan", "RMS um", "worst um", "RMS arcsec", "worst arcsec", "under bound um", "under bound \""
     );
     for (what, t) in rows {
-        let (rms_um, max_um, rms_as, max_as) = t.summary();
+        let f = t.summary();
         let (cu, ca) = t.covered();
         let n = t.rows.len();
         println!(
-            "  {what:<8} {rms_um:>11.2} {max_um:>11.2} {rms_as:>14.1} {max_as:>14.1} {:>16} {:>16}",
+            "  {what:<8} {:>11.2} {:>11.2} {:>14.1} {:>14.1} {:>16} {:>16}",
+            f.rms_um,
+            f.max_um,
+            f.rms_arcsec,
+            f.max_arcsec,
             format!("{cu}/{n}"),
             format!("{ca}/{n}")
         );

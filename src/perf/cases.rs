@@ -274,7 +274,7 @@ pub fn monte_carlo(effort: Effort, method: Method, how: McIdentify) -> PerfResul
                     McIdentify::Whole => identify(&input, method).expect("the paper campaign identifies").params,
                 };
                 let e = evaluate(&c.floor_params(), &params, &set);
-                e.regions.iter().filter_map(|r| r.rms_um).sum::<f64>()
+                e.regions.iter().filter_map(|r| r.figure.map(|f| f.rms_um)).sum::<f64>()
             })
             .collect();
         rms.iter().sum()

@@ -22,6 +22,7 @@ use prrcal::model::{N_PARAMS, PER_CHAIN, ParamKind, param_index, param_label};
 use prrcal::model::{Params, Pose};
 use prrcal::session::Results;
 use prrcal::session::derive::{Recomputed, recompute};
+use prrcal::session::schema::IdentifiabilitySummary;
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -326,8 +327,8 @@ pub fn identify(input: &ReplayRequest) -> anyhow::Result<(IdentifyView, Results)
             case: case.words(),
             reversal_um: k.reversal_um,
             drift_um_per_h: k.drift_um_per_h,
-            rms_um: p.rms_um,
-            rms_arcsec: p.theta_rms_arcsec,
+            rms_um: p.figure.rms_um,
+            rms_arcsec: p.figure.rms_arcsec,
             upper95_um: p.rms_upper95_um,
             upper95_arcsec: p.theta_rms_upper95_arcsec,
         });
@@ -393,7 +394,8 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
             }
         })
         .collect();
-    let ident = &id.identifiability;
+    // The same numbers and words the session file stores.
+    let ident = IdentifiabilitySummary::from(&id.identifiability);
     let mut notes: Vec<(Tone, String)> =
         id.held.iter().map(|h| (Tone::Info, format!("{}: {}", h.label(), h.why))).collect();
     notes.extend(id.skipped.iter().map(|s| (Tone::Warn, s.clone())));
@@ -403,18 +405,18 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         poses: id.residuals.after.len(),
         rows,
         rank: ident.rank,
-        unknowns: ident.n_params,
+        unknowns: ident.unknowns,
         condition: ident.condition,
-        singular_values: ident.singular_values.clone(),
-        weak: ident.directions.iter().map(|d| d.text.clone()).collect(),
-        implausible: ident.implausible.iter().map(|d| d.text.clone()).collect(),
+        singular_values: ident.singular_values,
+        weak: ident.weak,
+        implausible: ident.implausible,
         preview,
         chi2_per_dof: id.residuals.chi2_per_dof,
         residual_rms_um: id.residuals.after_stats.dp.rms,
         residual_rms_arcsec: id.residuals.after_stats.dtheta.rms,
-        predicted_rms_um: id.predicted.first().map(|p| p.rms_um),
+        predicted_rms_um: id.predicted.first().map(|p| p.figure.rms_um),
         predicted_upper95: id.predicted.first().map(|p| (p.rms_upper95_um, p.theta_rms_upper95_arcsec)),
-        predicted_rms_arcsec: id.predicted.first().map(|p| p.theta_rms_arcsec),
+        predicted_rms_arcsec: id.predicted.first().map(|p| p.figure.rms_arcsec),
         predicted_in_use: None,
         platform_axis: id.platform_axis.describe(),
         chosen,

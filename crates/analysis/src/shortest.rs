@@ -27,7 +27,7 @@
 //! parallel and collected in the family's order, so the choice is bit-identical whatever the
 //! thread count.
 
-use crate::identify::{IdentifyInput, Method, PredictedError, Region, identify};
+use crate::identify::{AccuracyFigure, IdentifyInput, Method, PredictedError, Region, identify};
 use crate::iso9283::chi2_quantile;
 use crate::measure::grid_plan::GridPlan;
 use crate::measure::iso9283::{FULL_REPORT_CYCLES, IsoPlan};
@@ -417,12 +417,9 @@ pub fn default_plan(bench: &BenchTime) -> Candidate {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TruthRow {
     pub seed: u64,
-    /// True RMS and max of |dp| (um) and |dtheta| (arcsec) over the target region (0.5 mm
-    /// lattice), the true stage in the measured frames (what the prediction is of).
-    pub rms_um: f64,
-    pub max_um: f64,
-    pub rms_arcsec: f64,
-    pub max_arcsec: f64,
+    /// The true figure over the target region (0.5 mm lattice), the true stage in the
+    /// measured frames (what the prediction is of).
+    pub truth: AccuracyFigure,
     /// The calibration's own 95 % upper bounds over the region.
     pub bound_um: f64,
     pub bound_arcsec: f64,
@@ -430,10 +427,10 @@ pub struct TruthRow {
 
 impl TruthRow {
     pub fn covered_um(&self) -> bool {
-        self.rms_um <= self.bound_um
+        self.truth.rms_um <= self.bound_um
     }
     pub fn covered_arcsec(&self) -> bool {
-        self.rms_arcsec <= self.bound_arcsec
+        self.truth.rms_arcsec <= self.bound_arcsec
     }
 }
 
@@ -448,11 +445,18 @@ pub struct TruthCheck {
 
 impl TruthCheck {
     /// RMS over campaigns of each campaign's RMS (um, arcsec), and the worst campaign's max.
-    pub fn summary(&self) -> (f64, f64, f64, f64) {
+    pub fn summary(&self) -> AccuracyFigure {
         let n = self.rows.len().max(1) as f64;
-        let rms = |f: &dyn Fn(&TruthRow) -> f64| (self.rows.iter().map(|r| f(r).powi(2)).sum::<f64>() / n).sqrt();
-        let worst = |f: &dyn Fn(&TruthRow) -> f64| self.rows.iter().map(f).fold(0.0f64, f64::max);
-        (rms(&|r| r.rms_um), worst(&|r| r.max_um), rms(&|r| r.rms_arcsec), worst(&|r| r.max_arcsec))
+        let rms = |f: &dyn Fn(&AccuracyFigure) -> f64| {
+            (self.rows.iter().map(|r| f(&r.truth).powi(2)).sum::<f64>() / n).sqrt()
+        };
+        let worst = |f: &dyn Fn(&AccuracyFigure) -> f64| self.rows.iter().map(|r| f(&r.truth)).fold(0.0f64, f64::max);
+        AccuracyFigure {
+            rms_um: rms(&|t| t.rms_um),
+            max_um: worst(&|t| t.max_um),
+            rms_arcsec: rms(&|t| t.rms_arcsec),
+            max_arcsec: worst(&|t| t.max_arcsec),
+        }
     }
 
     /// Campaigns whose true RMS lies under the stated bound: position, orientation.
@@ -474,17 +478,8 @@ pub fn truth_check(grid: &GridPlan, target: &Target, s: &Setting, n: usize, seed
             let (c, id) = calibrate(s, grid, seed, vec![target.region.clone()]).map_err(|e| e.to_string())?;
             let p = id.predicted.first().ok_or_else(|| format!("campaign {seed}: no covariance"))?;
             let e = evaluate(&c.floor_params(), &id.params, &set);
-            let r = &e.regions[0];
-            let v = |x: Option<f64>| x.ok_or_else(|| format!("campaign {seed}: no pose of the region reached"));
-            Ok(TruthRow {
-                seed,
-                rms_um: v(r.rms_um)?,
-                max_um: v(r.max_um)?,
-                rms_arcsec: v(r.rms_arcsec)?,
-                max_arcsec: v(r.max_arcsec)?,
-                bound_um: p.rms_upper95_um,
-                bound_arcsec: p.theta_rms_upper95_arcsec,
-            })
+            let truth = e.regions[0].figure.ok_or_else(|| format!("campaign {seed}: no pose of the region reached"))?;
+            Ok(TruthRow { seed, truth, bound_um: p.rms_upper95_um, bound_arcsec: p.theta_rms_upper95_arcsec })
         })
         .collect();
     let (mut ok, mut failed) = (Vec::new(), Vec::new());

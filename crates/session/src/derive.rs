@@ -146,20 +146,6 @@ pub fn assist_param_indices(s: &Session) -> Result<Vec<usize>, ReplayError> {
         .collect()
 }
 
-fn stats(e: &identify::ErrorStats) -> ErrorSummary {
-    ErrorSummary {
-        moves: e.n,
-        mean_dx_um: e.dx.mean,
-        mean_dy_um: e.dy.mean,
-        rms_dx_um: e.dx.rms,
-        rms_dy_um: e.dy.rms,
-        rms_dp_um: e.dp.rms,
-        max_dp_um: e.dp.max,
-        rms_dtheta_arcsec: e.dtheta.rms,
-        max_dtheta_arcsec: e.dtheta.max,
-    }
-}
-
 /// Averages of the directly measured angles, name by name in first-seen order.
 fn angle_rounds(s: &Session) -> Vec<AngleRoundStat> {
     let mut names: Vec<&str> = Vec::new();
@@ -324,43 +310,21 @@ fn summarize_identification(
     results: &mut Results,
 ) {
     let scatter = stage_scatter(s, &obs.nominal);
-    let arcsec = crate::model::arcsec;
-    let ident = &id.identifiability;
     results.identification = Some(IdentificationSummary {
         method,
         poses: id.residuals.after.len(),
         skipped: id.skipped.clone(),
         params: ParamTable::new(&id.params, sigma),
         held: id.held.iter().map(|h| format!("{}: {}", h.label(), h.why)).collect(),
-        residuals_before: stats(&id.residuals.before_stats),
-        residuals_after: stats(&id.residuals.after_stats),
+        residuals_before: ErrorSummary::from(&id.residuals.before_stats),
+        residuals_after: ErrorSummary::from(&id.residuals.after_stats),
         chi2_per_dof: id.residuals.chi2_per_dof,
         platform_axis_arcsec: Some(crate::model::arcsec(id.platform_axis.phi_rad)),
         platform_axis_sigma_arcsec: id.platform_axis.sigma_rad.map(crate::model::arcsec),
-        predicted: id
-            .predicted
-            .iter()
-            .map(|p| PredictedSummary {
-                region: p.region.clone(),
-                poses: p.poses,
-                rms_dp_um: p.rms_um,
-                max_dp_um: p.max_um,
-                rms_dtheta_arcsec: p.theta_rms_arcsec,
-                max_dtheta_arcsec: p.theta_max_arcsec,
-                repeatability_dp_um: scatter.map(|c| (c[0][0] + c[1][1]).sqrt() * 1e3),
-                repeatability_dtheta_arcsec: scatter.map(|c| arcsec(c[2][2].sqrt())),
-            })
-            .collect(),
+        predicted: id.predicted.iter().map(|p| PredictedSummary::new(p, scatter)).collect(),
         notes: id.notes.clone(),
     });
-    results.identifiability = Some(IdentifiabilitySummary {
-        rank: ident.rank,
-        unknowns: ident.n_params,
-        condition: ident.condition,
-        singular_values: ident.singular_values.clone(),
-        weak: ident.directions.iter().map(|d| d.text.clone()).collect(),
-        implausible: ident.implausible.iter().map(|d| d.text.clone()).collect(),
-    });
+    results.identifiability = Some(IdentifiabilitySummary::from(&id.identifiability));
 }
 
 /// The chosen parameters: the identified ones with the assistant values the session chose
@@ -414,9 +378,9 @@ fn derive_validation(
             results.validation = Some(ValidationSummary {
                 moves: v.model_residual.n,
                 commanded_with: v.commanded_with.name().to_string(),
-                before: stats(&v.before),
-                measured_after: v.measured_after().map(stats),
-                model_residual: stats(&v.model_residual),
+                before: ErrorSummary::from(&v.before),
+                measured_after: v.measured_after().map(ErrorSummary::from),
+                model_residual: ErrorSummary::from(&v.model_residual),
                 predicted_dp_rms_um: v.predicted_dp_rms_um,
                 predicted_dtheta_rms_arcsec: v.predicted_dtheta_rms_arcsec,
                 skipped: v.skipped.clone(),

@@ -5,6 +5,7 @@
 //! Parallel over lattice points with rayon; results are collected in index order and
 //! reduced serially, so the numbers are bit-identical to a serial run.
 
+use crate::identify::AccuracyFigure;
 use crate::model::kinematics::{Prepared, Trig};
 use crate::model::params::wrap_pi;
 use crate::model::{Params, Pose, THETA0_DEG};
@@ -117,10 +118,8 @@ pub struct RegionAccuracy {
     /// Targets the calibrated parameters cannot command (IK out of reach) or the true
     /// stage cannot reach in its working mode; excluded from the statistics.
     pub failed: usize,
-    pub rms_um: Option<f64>,
-    pub max_um: Option<f64>,
-    pub rms_arcsec: Option<f64>,
-    pub max_arcsec: Option<f64>,
+    /// The true error over the targets run; `None` when none could be.
+    pub figure: Option<AccuracyFigure>,
 }
 
 /// Error statistics over every region of a set.
@@ -175,10 +174,12 @@ fn summarise(name: &str, errs: &[Option<(f64, f64)>]) -> RegionAccuracy {
         name: name.to_string(),
         n: errs.len(),
         failed: errs.len() - n_ok,
-        rms_um: ok.then(|| (s2p / nf).sqrt() * 1e3),
-        max_um: ok.then_some(mp * 1e3),
-        rms_arcsec: ok.then(|| arcsec((s2t / nf).sqrt())),
-        max_arcsec: ok.then_some(arcsec(mt)),
+        figure: ok.then(|| AccuracyFigure {
+            rms_um: (s2p / nf).sqrt() * 1e3,
+            max_um: mp * 1e3,
+            rms_arcsec: arcsec((s2t / nf).sqrt()),
+            max_arcsec: arcsec(mt),
+        }),
     }
 }
 
@@ -230,7 +231,8 @@ mod tests {
         let e = evaluate(&truth, &truth, &EvalSet::with_step(2.5));
         for r in &e.regions {
             assert_eq!(r.failed, 0, "{r:?}");
-            assert!(r.max_um.unwrap() < 1e-6 && r.max_arcsec.unwrap() < 1e-6, "{r:?}");
+            let f = r.figure.unwrap();
+            assert!(f.max_um < 1e-6 && f.max_arcsec < 1e-6, "{r:?}");
         }
     }
 
@@ -242,7 +244,7 @@ mod tests {
         for s in [Scenario::Fig4, Scenario::Fig3] {
             let truth = s.truth(9);
             let c = evaluate_against_nominal(&truth, &truth, &set);
-            rms.push(c.nominal.regions[0].rms_um.unwrap());
+            rms.push(c.nominal.regions[0].figure.unwrap().rms_um);
         }
         assert!(rms[1] > 3.0 * rms[0], "{rms:?}");
         // At one target the exact error agrees with J dq to first order (fig4 is small).
@@ -286,7 +288,7 @@ mod tests {
                 let fine = evaluate(&truth, &params, &EvalSet::with_step(0.5));
                 let coarse = evaluate(&truth, &params, &EvalSet::with_step(1.0));
                 for (rf, rc) in fine.regions.iter().zip(&coarse.regions) {
-                    let (f, c) = (rf.rms_um.unwrap(), rc.rms_um.unwrap());
+                    let (f, c) = (rf.figure.unwrap().rms_um, rc.figure.unwrap().rms_um);
                     assert!((c / f - 1.0).abs() < 5e-3, "{scenario:?} {}: {c} um at 1 mm, {f} um at 0.5 mm", rf.name);
                 }
             }

@@ -6,7 +6,7 @@
 
 // The layers below, by the names the code has always used (`crate::model::Params`).
 use prrcal_bench as bench;
-use prrcal_core::{files, measure, model, rng};
+use prrcal_core::{files, identify, measure, model, rng};
 
 pub mod campaign;
 pub mod evaluate;

@@ -245,7 +245,7 @@ fn a_whole_simulated_calibration_reaches_the_identification_accuracy() {
     let truth = Scenario::Fig3.truth(stream_seed(7, 100));
     let e = evaluate(&truth, &exported, &EvalSet::standard());
     let nominal = evaluate(&truth, &prrcal::model::Params::nominal(), &EvalSet::standard());
-    let (r10, r10_nominal) = (e.regions[0].rms_um.unwrap(), nominal.regions[0].rms_um.unwrap());
+    let (r10, r10_nominal) = (e.regions[0].figure.unwrap().rms_um, nominal.regions[0].figure.unwrap().rms_um);
     assert!(r10 < 5.0 && r10 * 5.0 < r10_nominal, "calibrated {e:?}\nnominal {nominal:?}");
 }
 

@@ -13,7 +13,9 @@
 //! - "true frame": the truth itself; it adds the error of building the world frame from
 //!   three noisy W points 20 mm apart, common to every method (the "frame floor" row).
 
-use crate::identify::{IdentifyError, IdentifyInput, InUse, Method, PoseSigma, identify, predict_in_use};
+use crate::identify::{
+    AccuracyFigure, IdentifyError, IdentifyInput, InUse, Method, PoseSigma, identify, predict_in_use,
+};
 use crate::measure::AssistParams;
 use crate::measure::assist::{AssistInput, AssistOptions, assist};
 use crate::measure::grid_plan::GridPlan;
@@ -55,36 +57,36 @@ impl Default for StudyOptions {
     }
 }
 
-/// Position and orientation error over one region: RMS and max of |dp| (um) and of
-/// |dtheta| (arcsec).
+/// An error figure of a study over one region (a truth or a prediction, as the row's field
+/// says), with a prediction's 95 % upper bound on the RMS (0 for a truth); summed over
+/// campaigns, the bound's field counts the share of campaigns whose truth lies under it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ErrorFigure {
-    pub rms_um: f64,
-    pub max_um: f64,
-    pub rms_arcsec: f64,
-    pub max_arcsec: f64,
-    /// A prediction's 95 % upper bound on the RMS (0 for a measured figure); summed over
-    /// campaigns, the share of campaigns whose truth lies under it.
+    pub figure: AccuracyFigure,
     pub rms_upper_um: f64,
     pub rms_upper_arcsec: f64,
 }
 
 impl ErrorFigure {
     fn add(&mut self, o: &ErrorFigure) {
-        self.rms_um += o.rms_um;
-        self.max_um += o.max_um;
-        self.rms_arcsec += o.rms_arcsec;
-        self.max_arcsec += o.max_arcsec;
+        let (f, g) = (&mut self.figure, &o.figure);
+        f.rms_um += g.rms_um;
+        f.max_um += g.max_um;
+        f.rms_arcsec += g.rms_arcsec;
+        f.max_arcsec += g.max_arcsec;
         self.rms_upper_um += o.rms_upper_um;
         self.rms_upper_arcsec += o.rms_upper_arcsec;
     }
 
     fn scaled(&self, k: f64) -> ErrorFigure {
+        let f = &self.figure;
         ErrorFigure {
-            rms_um: self.rms_um * k,
-            max_um: self.max_um * k,
-            rms_arcsec: self.rms_arcsec * k,
-            max_arcsec: self.max_arcsec * k,
+            figure: AccuracyFigure {
+                rms_um: f.rms_um * k,
+                max_um: f.max_um * k,
+                rms_arcsec: f.rms_arcsec * k,
+                max_arcsec: f.max_arcsec * k,
+            },
             rms_upper_um: self.rms_upper_um * k,
             rms_upper_arcsec: self.rms_upper_arcsec * k,
         }
@@ -92,14 +94,12 @@ impl ErrorFigure {
 
     /// A method's own prediction over one region.
     pub fn predicted(p: &crate::identify::PredictedError) -> ErrorFigure {
-        ErrorFigure {
-            rms_um: p.rms_um,
-            max_um: p.max_um,
-            rms_arcsec: p.theta_rms_arcsec,
-            max_arcsec: p.theta_max_arcsec,
-            rms_upper_um: p.rms_upper95_um,
-            rms_upper_arcsec: p.theta_rms_upper95_arcsec,
-        }
+        ErrorFigure { figure: p.figure, rms_upper_um: p.rms_upper95_um, rms_upper_arcsec: p.theta_rms_upper95_arcsec }
+    }
+
+    /// A truth over one region (no bound).
+    pub fn truth(figure: AccuracyFigure) -> ErrorFigure {
+        ErrorFigure { figure, ..ErrorFigure::default() }
     }
 }
 
@@ -114,35 +114,21 @@ impl RegionFigures {
     /// From an evaluation of `EvalSet::standard()`-like regions ("r10 theta0", "r15 theta0",
     /// "r15 theta0-3", "r15 theta0+3"): r15 pooled over its three orientations.
     pub fn from_evaluation(e: &Evaluation) -> Option<RegionFigures> {
-        let r10 = e.region("r10 theta0")?;
+        let r10 = e.region("r10 theta0")?.figure?;
         let (mut s2p, mut s2t, mut n) = (0.0, 0.0, 0usize);
         let (mut max_um, mut max_arcsec) = (0.0f64, 0.0f64);
         for name in ["r15 theta0", "r15 theta0-3", "r15 theta0+3"] {
             let r = e.region(name)?;
-            let ok = r.n - r.failed;
-            s2p += r.rms_um?.powi(2) * ok as f64;
-            s2t += r.rms_arcsec?.powi(2) * ok as f64;
+            let (f, ok) = (r.figure?, r.n - r.failed);
+            s2p += f.rms_um.powi(2) * ok as f64;
+            s2t += f.rms_arcsec.powi(2) * ok as f64;
             n += ok;
-            max_um = max_um.max(r.max_um?);
-            max_arcsec = max_arcsec.max(r.max_arcsec?);
+            max_um = max_um.max(f.max_um);
+            max_arcsec = max_arcsec.max(f.max_arcsec);
         }
         let n = n.max(1) as f64;
-        Some(RegionFigures {
-            r10: ErrorFigure {
-                rms_um: r10.rms_um?,
-                max_um: r10.max_um?,
-                rms_arcsec: r10.rms_arcsec?,
-                max_arcsec: r10.max_arcsec?,
-                ..ErrorFigure::default()
-            },
-            r15: ErrorFigure {
-                rms_um: (s2p / n).sqrt(),
-                max_um,
-                rms_arcsec: (s2t / n).sqrt(),
-                max_arcsec,
-                ..ErrorFigure::default()
-            },
-        })
+        let r15 = AccuracyFigure { rms_um: (s2p / n).sqrt(), max_um, rms_arcsec: (s2t / n).sqrt(), max_arcsec };
+        Some(RegionFigures { r10: ErrorFigure::truth(r10), r15: ErrorFigure::truth(r15) })
     }
 
     /// A method's prediction over `Region::standard()` (r10 at theta0, r15 at theta0 +- 3).
@@ -202,10 +188,10 @@ pub struct InUseRow {
 /// The four coverage tests of a truth against a prediction's bounds.
 fn under(truth: &RegionFigures, bound: &RegionFigures) -> [bool; 4] {
     [
-        truth.r10.rms_um <= bound.r10.rms_upper_um,
-        truth.r10.rms_arcsec <= bound.r10.rms_upper_arcsec,
-        truth.r15.rms_um <= bound.r15.rms_upper_um,
-        truth.r15.rms_arcsec <= bound.r15.rms_upper_arcsec,
+        truth.r10.figure.rms_um <= bound.r10.rms_upper_um,
+        truth.r10.figure.rms_arcsec <= bound.r10.rms_upper_arcsec,
+        truth.r15.figure.rms_um <= bound.r15.rms_upper_um,
+        truth.r15.figure.rms_arcsec <= bound.r15.rms_upper_arcsec,
     ]
 }
 
@@ -247,7 +233,12 @@ fn with_scatter(f: &RegionFigures, stage: &Imperfections, truth: &Params, set: &
     };
     let add = |e: &ErrorFigure, s: Option<(f64, f64)>| {
         let (um, arcsec) = s.unwrap_or_default();
-        ErrorFigure { rms_um: e.rms_um.hypot(um), rms_arcsec: e.rms_arcsec.hypot(arcsec), ..*e }
+        let f = AccuracyFigure {
+            rms_um: e.figure.rms_um.hypot(um),
+            rms_arcsec: e.figure.rms_arcsec.hypot(arcsec),
+            ..e.figure
+        };
+        ErrorFigure { figure: f, ..*e }
     };
     RegionFigures {
         r10: add(&f.r10, stage.scatter_rms(truth, &poses(&["r10 theta0"]))),
@@ -480,7 +471,7 @@ impl fmt::Display for AccuracyTable {
                 .map(|p| {
                     format!(
                         "{:>8.2} {:>8.1} {:>8.2} {:>8.1}",
-                        p.r10.rms_um, p.r10.rms_arcsec, p.r15.rms_um, p.r15.rms_arcsec
+                        p.r10.figure.rms_um, p.r10.figure.rms_arcsec, p.r15.figure.rms_um, p.r15.figure.rms_arcsec
                     )
                 })
                 .unwrap_or_else(|| format!("{:>8} {:>8} {:>8} {:>8}", "-", "-", "-", "-"));
@@ -488,12 +479,12 @@ impl fmt::Display for AccuracyTable {
                 f,
                 "{:<20} {:>8.2} {:>8.1} {:>8.2} {:>8.1} | {p} | {:>8.2} {:>8.1} | {:>4}",
                 r.label,
-                m.r10.rms_um,
-                m.r10.rms_arcsec,
-                m.r15.rms_um,
-                m.r15.rms_arcsec,
-                r.true_frame.r10.rms_um,
-                r.true_frame.r10.rms_arcsec,
+                m.r10.figure.rms_um,
+                m.r10.figure.rms_arcsec,
+                m.r15.figure.rms_um,
+                m.r15.figure.rms_arcsec,
+                r.true_frame.r10.figure.rms_um,
+                r.true_frame.r10.figure.rms_arcsec,
                 r.failures
             )?;
         }
@@ -523,7 +514,7 @@ impl fmt::Display for AccuracyTable {
         writeln!(
             f,
             "frame floor (truth vs the true stage in the measured frame): r10 {:.2} um {:.1} arcsec, r15 {:.2} um {:.1} arcsec RMS: in every 'true frame' column",
-            fl.r10.rms_um, fl.r10.rms_arcsec, fl.r15.rms_um, fl.r15.rms_arcsec
+            fl.r10.figure.rms_um, fl.r10.figure.rms_arcsec, fl.r15.figure.rms_um, fl.r15.figure.rms_arcsec
         )?;
         for r in self.rows.iter().filter(|r| r.failures > 0) {
             writeln!(
@@ -566,20 +557,20 @@ impl AccuracyTable {
                 f,
                 "{:<20} r10 {:.2} um {:.1}\" | {:.2} um {:.1}\" | <= {:.2} um ({}) <= {:.1}\" ({}) | {} {}; r15 {:.2} um {:.1}\" | {:.2} um {:.1}\" | <= {:.2} um ({}) <= {:.1}\" ({}) | {} {}",
                 r.label,
-                t.r10.rms_um,
-                t.r10.rms_arcsec,
-                p.r10.rms_um,
-                p.r10.rms_arcsec,
+                t.r10.figure.rms_um,
+                t.r10.figure.rms_arcsec,
+                p.r10.figure.rms_um,
+                p.r10.figure.rms_arcsec,
                 p.r10.rms_upper_um,
                 c(&u.covered, 0),
                 p.r10.rms_upper_arcsec,
                 c(&u.covered, 1),
                 c(&u.covered_by_grid_bound, 0),
                 c(&u.covered_by_grid_bound, 1),
-                t.r15.rms_um,
-                t.r15.rms_arcsec,
-                p.r15.rms_um,
-                p.r15.rms_arcsec,
+                t.r15.figure.rms_um,
+                t.r15.figure.rms_arcsec,
+                p.r15.figure.rms_um,
+                p.r15.figure.rms_arcsec,
                 p.r15.rms_upper_um,
                 c(&u.covered, 2),
                 p.r15.rms_upper_arcsec,

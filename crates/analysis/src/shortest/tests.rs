@@ -81,7 +81,7 @@ fn the_chosen_plans_truth_lies_under_its_stated_bound_in_most_campaigns() {
     let (um, arcsec) = t.covered();
     assert!(um >= 16 && arcsec >= 16, "{um}/20 in position, {arcsec}/20 in orientation: {:?}", t.rows);
     // Different campaigns: not one truth twenty times.
-    assert!(t.rows.windows(2).any(|w| w[0].rms_um != w[1].rms_um));
+    assert!(t.rows.windows(2).any(|w| w[0].truth.rms_um != w[1].truth.rms_um));
 }
 
 #[test]

@@ -119,10 +119,7 @@ pub(super) fn judged_accuracy(input: &VerdictInput, tracker: Floor) -> Result<(A
             evidence,
             region: "the validation set".into(),
             poses: v.moves,
-            rms_um: s.rms_dp_um,
-            max_um: s.max_dp_um,
-            rms_arcsec: s.rms_dtheta_arcsec,
-            max_arcsec: s.max_dtheta_arcsec,
+            figure: s.figure(),
             calibration_alone: None,
         };
         return Ok((acc, plan));
@@ -140,14 +137,12 @@ pub(super) fn judged_accuracy(input: &VerdictInput, tracker: Floor) -> Result<(A
         evidence: Evidence::PredictedAfter,
         region: p.region.clone(),
         poses: p.poses,
-        rms_um: p.rms_dp_um.hypot(rep_um),
-        max_um: p.max_dp_um.hypot(rep_um),
-        rms_arcsec: p.rms_dtheta_arcsec.hypot(rep_as),
-        max_arcsec: p.max_dtheta_arcsec.hypot(rep_as),
+        figure: p.figure().with_scatter(rep_um, rep_as),
         calibration_alone: (rep_um > 0.0 || rep_as > 0.0)
             .then_some(Floor { rms_um: p.rms_dp_um, rms_arcsec: p.rms_dtheta_arcsec }),
     };
-    let plan = Floor { rms_um: acc.rms_um.hypot(tracker.rms_um), rms_arcsec: acc.rms_arcsec.hypot(tracker.rms_arcsec) };
+    let f = acc.figure;
+    let plan = Floor { rms_um: f.rms_um.hypot(tracker.rms_um), rms_arcsec: f.rms_arcsec.hypot(tracker.rms_arcsec) };
     Ok((acc, Some(plan)))
 }
 
@@ -167,7 +162,8 @@ pub(super) fn on_predicted_after(w: &Weighed, accuracy: &Accuracy) -> (Action, S
         );
     }
     // The prediction is of the true error: it should stay below what the tracker sees.
-    let (pos_weak, theta_weak) = (accuracy.rms_um > w.tracker.rms_um, accuracy.rms_arcsec > w.tracker.rms_arcsec);
+    let (pos_weak, theta_weak) =
+        (accuracy.figure.rms_um > w.tracker.rms_um, accuracy.figure.rms_arcsec > w.tracker.rms_arcsec);
     if pos_weak || theta_weak {
         let what = match (pos_weak, theta_weak) {
             (true, true) => "position and orientation",
@@ -233,12 +229,12 @@ pub(super) fn on_measured_after(
     let val_errors: Vec<(String, [f64; 3])> =
         input.validation.iter().map(|p| (pose_name("validation", p), p.obs.error())).collect();
     let bad = far_off(&val_errors, &floor);
-    let pos_ok = accuracy.rms_um <= FLOOR_FACTOR * floor.rms_um;
-    let theta_ok = accuracy.rms_arcsec <= FLOOR_FACTOR * floor.rms_arcsec;
+    let pos_ok = accuracy.figure.rms_um <= FLOOR_FACTOR * floor.rms_um;
+    let theta_ok = accuracy.figure.rms_arcsec <= FLOOR_FACTOR * floor.rms_arcsec;
     let times = format!(
         "{:.1}x the floor in position, {:.1}x in orientation",
-        accuracy.rms_um / floor.rms_um,
-        accuracy.rms_arcsec / floor.rms_arcsec
+        accuracy.figure.rms_um / floor.rms_um,
+        accuracy.figure.rms_arcsec / floor.rms_arcsec
     );
     let layers = w.layers;
     if !bad.is_empty() && bad.len() <= few(val_errors.len()) {

@@ -1,6 +1,6 @@
 //! The verdict's terms: the floors, the evidence, the actions and limits, the input.
 
-use crate::identify::PoseSigma;
+use crate::identify::{AccuracyFigure, PoseSigma};
 use crate::iso9283::Iso9283Summary;
 use crate::measure::GridObservation;
 use crate::session::schema::Results;
@@ -99,10 +99,8 @@ pub struct Accuracy {
     /// Where: "r10 (...)" for a prediction, "the validation set" for measurements.
     pub region: String,
     pub poses: usize,
-    pub rms_um: f64,
-    pub max_um: f64,
-    pub rms_arcsec: f64,
-    pub max_arcsec: f64,
+    /// The figure itself; `evidence` says which kind it is.
+    pub figure: AccuracyFigure,
     /// A predicted after of one move: the calibration's own RMS, before the stage's
     /// repeatability is added (what the identification panel shows), when the two differ.
     pub calibration_alone: Option<Floor>,

@@ -180,7 +180,7 @@ fn orientation_off_with_one_layer_adds_layers_with_three_checks_the_template() {
     let r = results(&grid, Some((&val, "calibrated")));
     let v = judged(&r, &grid, &val).unwrap();
     assert_eq!(v.action, Action::AddOrientationLayers, "{}", wording(&v));
-    assert!(v.accuracy.rms_um <= FLOOR_FACTOR * 7.2, "position is fine: {}", v.accuracy.rms_um);
+    assert!(v.accuracy.figure.rms_um <= FLOOR_FACTOR * 7.2, "position is fine: {}", v.accuracy.figure.rms_um);
     let grid3 = poses(&[57.0, 60.0, 63.0], &noise(4.0, 20.0));
     let r = results(&grid3, Some((&val, "calibrated")));
     let v = judged(&r, &grid3, &val).unwrap();

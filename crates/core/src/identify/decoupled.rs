@@ -471,7 +471,7 @@ mod tests {
         assert!(um > 0.05, "a floor to predict: {um} um");
         assert!(um <= p.rms_upper95_um && arcsec <= p.theta_rms_upper95_arcsec, "truth {um} um {arcsec}\" vs {p:?}");
         // ... and not by predicting everything: within 3x of the truth.
-        assert!(p.rms_um < 3.0 * um, "{} um predicted, {um} um true", p.rms_um);
+        assert!(p.figure.rms_um < 3.0 * um, "{} um predicted, {um} um true", p.figure.rms_um);
     }
 
     #[test]

@@ -410,13 +410,13 @@ mod tests {
         let (before, before_theta) = c.true_max_errors(&crate::model::Params::nominal(), 10.0, &[57.0, 60.0, 63.0]);
         let (after, after_theta) = c.true_max_errors(&id.params, 10.0, &[57.0, 60.0, 63.0]);
         // orientation too: below the uncalibrated stage's and at the prediction's scale
-        let predicted_theta_rad = (id.predicted[0].theta_rms_arcsec / 3600.0).to_radians();
+        let predicted_theta_rad = (id.predicted[0].figure.rms_arcsec / 3600.0).to_radians();
         assert!(after_theta < before_theta / 5.0, "theta after {after_theta} rad, before {before_theta} rad");
         assert!(
             after_theta < 5.0 * predicted_theta_rad,
             "theta max {after_theta} rad, predicted rms {predicted_theta_rad}"
         );
-        let predicted_max_mm = id.predicted[0].max_um * 1e-3;
+        let predicted_max_mm = id.predicted[0].figure.max_um * 1e-3;
         assert!(before > 0.05, "uncalibrated {before}");
         assert!(
             after < 3.0 * predicted_max_mm && after < 0.006,

@@ -105,7 +105,8 @@ mod tests {
         );
         assert!((a.theta_rms_upper95_arcsec / b.theta_rms_upper95_arcsec - 1.0).abs() < 0.03);
         assert!(
-            (a.rms_um / b.rms_um - 1.0).abs() < 1e-6 && (a.theta_rms_arcsec / b.theta_rms_arcsec - 1.0).abs() < 1e-6
+            (a.figure.rms_um / b.figure.rms_um - 1.0).abs() < 1e-6
+                && (a.figure.rms_arcsec / b.figure.rms_arcsec - 1.0).abs() < 1e-6
         );
     }
 
@@ -131,14 +132,14 @@ mod tests {
             n += 1.0;
         }
         let (rms_um, rms_arcsec) = ((s2 / n).sqrt() * 1e3, (s2t / n).sqrt().to_degrees() * 3600.0);
-        assert!((pred.rms_um / rms_um - 1.0).abs() < 0.01, "{} against {rms_um}", pred.rms_um);
+        assert!((pred.figure.rms_um / rms_um - 1.0).abs() < 0.01, "{} against {rms_um}", pred.figure.rms_um);
         assert!(
-            (pred.theta_rms_arcsec / rms_arcsec - 1.0).abs() < 0.01,
+            (pred.figure.rms_arcsec / rms_arcsec - 1.0).abs() < 0.01,
             "{} against {rms_arcsec}",
-            pred.theta_rms_arcsec
+            pred.figure.rms_arcsec
         );
         // A shift with no spread is its own bound.
-        assert!((pred.rms_upper95_um / pred.rms_um - 1.0).abs() < 1e-9);
+        assert!((pred.rms_upper95_um / pred.figure.rms_um - 1.0).abs() < 1e-9);
         // About 7.4 arcsec per um of equal joint shift (the module's note), most of the 1 um.
         assert!(rms_arcsec > 5.0, "{rms_arcsec}");
     }

@@ -19,6 +19,7 @@
 //!   priors weighted by their uncertainty.
 
 // The modules are private: what outside code uses is re-exported below, one path each.
+mod accuracy;
 mod covariance;
 mod decoupled;
 mod dispatch;
@@ -36,6 +37,7 @@ mod report;
 mod uncertainty;
 mod validation;
 
+pub use accuracy::AccuracyFigure;
 pub use covariance::{ParamCovariance, gauge_with_covariance};
 pub use dispatch::identify;
 pub use error::IdentifyError;

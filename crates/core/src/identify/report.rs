@@ -102,7 +102,7 @@ pub fn identification_text(id: &Identification, nominal: &Params) -> String {
             let _ = writeln!(
                 s,
                 "  {:<24} |dp| rms {:>8.2} um, max {:>8.2} um, dtheta rms {:>7.1} arcsec ({} poses)",
-                p.region, p.rms_um, p.max_um, p.theta_rms_arcsec, p.poses
+                p.region, p.figure.rms_um, p.figure.max_um, p.figure.rms_arcsec, p.poses
             );
         }
     }

@@ -13,6 +13,7 @@
 //! expected RMS of |dp| = sqrt(mean over the lattice of trace(J_xy Sigma J_xy^T)), and the
 //! expected maximum by drawing parameter errors from N(0, Sigma) (seeded, reproducible).
 
+use super::accuracy::AccuracyFigure;
 use super::covariance::ParamCovariance;
 use super::prior::AssistPrior;
 use crate::model::{N_CHAINS, N_PARAMS, PER_CHAIN, ParamKind, ParamVector, Params, Pose, PoseModel, THETA0_DEG};
@@ -70,22 +71,18 @@ impl Region {
     }
 }
 
-/// What a method expects its calibrated stage to do over one region.
+/// What a method expects its calibrated stage to do over one region: the predicted after.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PredictedError {
     pub region: String,
-    /// Expected RMS of |dp| over the lattice (um): the mean, over draws of the parameter
-    /// error from N(0, Sigma), of the lattice RMS (what a Monte Carlo over campaigns averages).
-    pub rms_um: f64,
+    /// The expected figure. RMS of |dp|: the mean, over draws of the parameter error from
+    /// N(0, Sigma), of the lattice RMS (what a Monte Carlo over campaigns averages); largest
+    /// |dp| and |dtheta|: from the same draws; RMS of dtheta: sqrt(mean trace of the theta
+    /// row's covariance).
+    pub figure: AccuracyFigure,
     /// sqrt(mean trace(J_xy Sigma J_xy^T)) (um): root of the expected mean square (Jensen:
-    /// at least `rms_um`).
+    /// at least `figure.rms_um`).
     pub rms_of_mean_square_um: f64,
-    /// Expected largest |dp| over the lattice (um), from draws of the parameter error.
-    pub max_um: f64,
-    /// Expected RMS of dtheta (arcsec): sqrt(mean trace of the theta row's covariance).
-    pub theta_rms_arcsec: f64,
-    /// Expected largest |dtheta| over the lattice (arcsec), from the same draws as `max_um`.
-    pub theta_max_arcsec: f64,
     /// Lattice poses used (those the identified stage can reach).
     pub poses: usize,
     /// The 95 % upper bound on the lattice RMS of |dp| (um) and of dtheta (arcsec): for a
@@ -222,11 +219,13 @@ pub fn predict_shifted(
     let ms_t = tr_t / n + (delta.transpose() * m_t * delta)[(0, 0)] + scatter_t;
     PredictedError {
         region: name.to_string(),
-        rms_um: rms_sum / MAX_DRAWS as f64 * 1e3,
+        figure: AccuracyFigure {
+            rms_um: rms_sum / MAX_DRAWS as f64 * 1e3,
+            max_um: max_sum / MAX_DRAWS as f64 * 1e3,
+            rms_arcsec: ms_t.max(0.0).sqrt().to_degrees() * 3600.0,
+            max_arcsec: (theta_max_sum / MAX_DRAWS as f64).to_degrees() * 3600.0,
+        },
         rms_of_mean_square_um: ms_xy.max(0.0).sqrt() * 1e3,
-        max_um: max_sum / MAX_DRAWS as f64 * 1e3,
-        theta_rms_arcsec: ms_t.max(0.0).sqrt().to_degrees() * 3600.0,
-        theta_max_arcsec: (theta_max_sum / MAX_DRAWS as f64).to_degrees() * 3600.0,
         poses: js.len(),
         rms_upper95_um: rms_upper(&l, &m_xy, delta, scatter_xy) * 1e3,
         theta_rms_upper95_arcsec: rms_upper(&l, &m_t, delta, scatter_t).to_degrees() * 3600.0,
@@ -396,10 +395,10 @@ mod tests {
         assert!((got.rms_of_mean_square_um - want).abs() < 1e-9 * want, "{} vs {want}", got.rms_of_mean_square_um);
         // one error direction: the lattice RMS is |z| times `want`, E|z| = sqrt(2/pi)
         let e_abs = (2.0 / std::f64::consts::PI).sqrt();
-        assert!((got.rms_um / (want * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.rms_um, want * e_abs);
+        assert!((got.figure.rms_um / (want * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.figure.rms_um, want * e_abs);
         // the mean of the largest |dp| of a 1-D Gaussian error: E|z| max_j |J_j| s
         let jmax = js.iter().map(|j| j[(0, 4)].hypot(j[(1, 4)])).fold(0.0, f64::max) * s * 1e3;
-        assert!((got.max_um / (jmax * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.max_um, jmax * e_abs);
+        assert!((got.figure.max_um / (jmax * e_abs) - 1.0).abs() < 0.15, "{} vs {}", got.figure.max_um, jmax * e_abs);
     }
 
     #[test]
@@ -472,7 +471,7 @@ mod tests {
         let cov = ParamCovariance::from_diagonal_element(1e-6);
         let js = region_jacobians(&p, &Region::disc_at_theta0(10.0));
         let pred = predict_with(&js, &cov, "r10");
-        assert!(pred.rms_upper95_um > pred.rms_um && pred.theta_rms_upper95_arcsec > pred.theta_rms_arcsec);
+        assert!(pred.rms_upper95_um > pred.figure.rms_um && pred.theta_rms_upper95_arcsec > pred.figure.rms_arcsec);
         let l = sqrt_psd(&cov);
         let mut rng = seeded(77);
         let (mut under, mut under_t, draws) = (0, 0, 1000);

@@ -10,6 +10,7 @@
 //! "Before" is measured - FK(nominal, q): the error of the uncalibrated stage at the
 //! same moves (for nominally commanded moves it is measured - target).
 
+use super::accuracy::AccuracyFigure;
 use super::covariance::ParamCovariance;
 use super::error::IdentifyError;
 use super::input::PoseSigma;
@@ -133,6 +134,17 @@ impl ErrorStats {
             dy: Stat::of(&col(&|d| d[1] * 1e3)),
             dp: Stat::of(&col(&|d| d[0].hypot(d[1]) * 1e3)),
             dtheta: Stat::of(&col(&|d| d[2].to_degrees() * 3600.0)),
+        }
+    }
+
+    /// The accuracy figure of these moves (|dp| and dtheta); its kind (before, measured
+    /// after, model residual) is the field that holds these statistics.
+    pub fn figure(&self) -> AccuracyFigure {
+        AccuracyFigure {
+            rms_um: self.dp.rms,
+            max_um: self.dp.max,
+            rms_arcsec: self.dtheta.rms,
+            max_arcsec: self.dtheta.max,
         }
     }
 }

@@ -1,9 +1,9 @@
 //! The derived results `prrcal replay` recomputes from the captures.
 
 use crate::export::params_file::ChainFile;
-use crate::identify::Method;
+use crate::identify::{AccuracyFigure, ErrorStats, Identifiability, Method, PredictedError};
 use crate::iso9283::Iso9283Summary;
-use crate::model::{ParamKind, Params};
+use crate::model::{ParamKind, Params, arcsec};
 use serde::{Deserialize, Serialize};
 
 /// One chain's standard uncertainties; `None` where not determined.
@@ -191,6 +191,34 @@ pub struct PredictedSummary {
     pub repeatability_dtheta_arcsec: Option<f64>,
 }
 
+impl PredictedSummary {
+    /// The stored form of a prediction, with the stage's scatter of one move (its pose
+    /// covariance, mm and rad) where the session states one.
+    pub fn new(p: &PredictedError, scatter: Option<[[f64; 3]; 3]>) -> PredictedSummary {
+        let f = p.figure;
+        PredictedSummary {
+            region: p.region.clone(),
+            poses: p.poses,
+            rms_dp_um: f.rms_um,
+            max_dp_um: f.max_um,
+            rms_dtheta_arcsec: f.rms_arcsec,
+            max_dtheta_arcsec: f.max_arcsec,
+            repeatability_dp_um: scatter.map(|c| (c[0][0] + c[1][1]).sqrt() * 1e3),
+            repeatability_dtheta_arcsec: scatter.map(|c| arcsec(c[2][2].sqrt())),
+        }
+    }
+
+    /// The predicted after of the calibration alone (without the stage's scatter).
+    pub fn figure(&self) -> AccuracyFigure {
+        AccuracyFigure {
+            rms_um: self.rms_dp_um,
+            max_um: self.max_dp_um,
+            rms_arcsec: self.rms_dtheta_arcsec,
+            max_arcsec: self.max_dtheta_arcsec,
+        }
+    }
+}
+
 /// Identifiability in numbers and words.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -207,6 +235,20 @@ pub struct IdentifiabilitySummary {
     pub implausible: Vec<String>,
 }
 
+impl From<&Identifiability> for IdentifiabilitySummary {
+    /// The identifiability in numbers and in the words the workbench and the file show.
+    fn from(i: &Identifiability) -> IdentifiabilitySummary {
+        IdentifiabilitySummary {
+            rank: i.rank,
+            unknowns: i.n_params,
+            condition: i.condition,
+            singular_values: i.singular_values.clone(),
+            weak: i.directions.iter().map(|d| d.text.clone()).collect(),
+            implausible: i.implausible.iter().map(|d| d.text.clone()).collect(),
+        }
+    }
+}
+
 /// The stored summary of a set of moves' deviations (the statistics of `identify::ErrorStats`,
 /// in the file's units).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -221,6 +263,34 @@ pub struct ErrorSummary {
     pub max_dp_um: f64,
     pub rms_dtheta_arcsec: f64,
     pub max_dtheta_arcsec: f64,
+}
+
+impl From<&ErrorStats> for ErrorSummary {
+    fn from(e: &ErrorStats) -> ErrorSummary {
+        ErrorSummary {
+            moves: e.n,
+            mean_dx_um: e.dx.mean,
+            mean_dy_um: e.dy.mean,
+            rms_dx_um: e.dx.rms,
+            rms_dy_um: e.dy.rms,
+            rms_dp_um: e.dp.rms,
+            max_dp_um: e.dp.max,
+            rms_dtheta_arcsec: e.dtheta.rms,
+            max_dtheta_arcsec: e.dtheta.max,
+        }
+    }
+}
+
+impl ErrorSummary {
+    /// The accuracy figure of these moves; its kind is the field that holds the summary.
+    pub fn figure(&self) -> AccuracyFigure {
+        AccuracyFigure {
+            rms_um: self.rms_dp_um,
+            max_um: self.max_dp_um,
+            rms_arcsec: self.rms_dtheta_arcsec,
+            max_arcsec: self.max_dtheta_arcsec,
+        }
+    }
 }
 
 /// Validation figures (identify::validation): before, measured after and model residual.
