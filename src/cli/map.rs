@@ -18,8 +18,9 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct MapArgs {
-    /// The paper's scenario (fig6: alpha errors 0.01 deg only; fig8: angles 0.01 deg and
-    /// lengths 0.01 mm; fig3, fig4, fig5 as in `prrcal gesi`). Default: fig8
+    /// The paper's uniform errors, every angle error the same and every length error the same
+    /// (fig6: alpha errors 0.01 deg only; fig8: angles 0.01 deg and lengths 0.01 mm; fig3,
+    /// fig4, fig5 as in `prrcal gesi`). Default: fig8
     #[arg(long, conflicts_with_all = ["truth", "simulate", "grid"])]
     pub scenario: Option<UniformErrorsArg>,
     /// Measured maps and curves (Figs. 15-18) from a grid measurement file
@@ -37,7 +38,8 @@ pub struct MapArgs {
     /// Fig. 7 plan commanded by nominal IK on a stage with hidden errors (--sim-scenario)
     #[arg(long)]
     pub simulate: Option<u64>,
-    /// Error magnitudes of the simulated stage (fig3, fig4, fig5)
+    /// The simulated stage's hidden errors: one seeded draw of normal errors of the sizes of the
+    /// paper's Figs. 3, 4, 5 (fig3, fig4, fig5; not --scenario's uniform errors)
     #[arg(long, default_value = "fig4", requires = "simulate")]
     pub sim_scenario: String,
     /// Over what: the paper's Fig. 7 grid (default) or the reachable workspace at theta0
