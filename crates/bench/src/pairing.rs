@@ -36,11 +36,14 @@ use crate::measure::TrackerPoint;
 use crate::measure::approach::PRE_POSITION_SEPARATION_MM;
 use crate::measure::labels::PLATFORM_LABELS;
 use crate::measure::platform_fit::PlatformTemplate;
+use crate::measure::tracker_csv::TrackerReading;
 use crate::measure::world_frame::WorldFrame;
 use crate::model::{Joints, Params, Pose, forward_robust};
-use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 use thiserror::Error;
+
+mod evidence;
+pub use evidence::{Dropped, Paired, PairingEvidence, StopRole, describe_dropped};
 
 /// The tolerances of the pairing.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,75 +196,6 @@ pub struct StopMade {
     pub near: Pose,
 }
 
-/// The role of a candidate stop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum StopRole {
-    PreviousTarget,
-    PrePosition,
-    Target,
-}
-
-/// Why a row was not taken for the target.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum Dropped {
-    /// A reading of another stop (the pre-position, or the previous target).
-    OtherStop(StopRole),
-    /// Within the tolerance of two stops.
-    Ambiguous,
-    /// Farther than the tolerance from every candidate (mm from the nearest).
-    Far(f64),
-    /// Arrived while the stage still moved.
-    WhileMoving,
-    /// The same reading written again.
-    Repeat,
-    /// A second reading of a label already taken.
-    Surplus,
-}
-
-impl std::fmt::Display for Dropped {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Dropped::OtherStop(StopRole::PrePosition) => write!(f, "the pre-position's"),
-            Dropped::OtherStop(StopRole::PreviousTarget) => write!(f, "the previous move's"),
-            Dropped::OtherStop(StopRole::Target) => write!(f, "this target's"),
-            Dropped::Ambiguous => write!(f, "fits two stops"),
-            Dropped::Far(mm) => write!(f, "{mm:.3} mm from every stop"),
-            Dropped::WhileMoving => write!(f, "read while the stage moved"),
-            Dropped::Repeat => write!(f, "written twice"),
-            Dropped::Surplus => write!(f, "a second reading"),
-        }
-    }
-}
-
-/// What proves a capture's points are its stop's: per point (P, C1, C2, C3) the file's line,
-/// its distance from where the target puts it and the nearest other candidate's distance.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PairingEvidence {
-    /// The joints read at the pre-position and, when it was a candidate, at the previous
-    /// move's target (mm).
-    pub pre_mm: [f64; 3],
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub previous_mm: Option<[f64; 3]>,
-    /// The correction added to every prediction (the previous capture's residual, um in the
-    /// world plane, per point), when one stood.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub correction_um: Option<[[f64; 2]; 4]>,
-    pub lines: [usize; 4],
-    pub off_um: [f64; 4],
-    /// Distance to the nearest other candidate stop's prediction (um); infinite as 1e9.
-    pub other_um: [f64; 4],
-    pub tolerance_um: f64,
-    /// Rows not taken, with their line and why.
-    pub dropped: Vec<(usize, String, Dropped)>,
-}
-
-/// The reading paired with a move.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Paired {
-    pub points: Vec<TrackerPoint>,
-    pub evidence: PairingEvidence,
-}
-
 /// A correction of the predictions: the residual of the last capture, at its joints.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Correction {
@@ -343,80 +277,22 @@ impl Pairer {
         let tol = self.rule.tolerance_mm;
         let previous = self.previous;
         let correction = self.correction_at(&target.q);
-        let mut cands: Vec<(StopRole, PlatformXy)> = Vec::with_capacity(3);
-        if let Some(prev) = self.previous {
-            cands.push((StopRole::PreviousTarget, self.predict(&model, &prev)?));
-        }
-        cands.push((StopRole::PrePosition, self.predict(&model, pre)?));
-        let want = self.predict(&model, target)?;
-        cands.push((StopRole::Target, want));
+        let cands = self.candidates(&model, pre, target)?;
         let start = Instant::now();
         let name = self.file.path().display().to_string();
-        let mut set: [Option<(TrackerPoint, usize, f64, f64)>; 4] = Default::default();
-        let mut dropped: Vec<(usize, String, Dropped)> = Vec::new();
-        let mut fence = false;
-        let mut looked = self.from_line;
+        let mut g = Gathered {
+            cands,
+            tol,
+            moving_line,
+            set: Default::default(),
+            dropped: Vec::new(),
+            fence: false,
+            looked: self.from_line,
+        };
         loop {
-            for r in self.file.rows_after(looked)? {
-                looked = looked.max(r.line);
-                let Some(k) = PLATFORM_LABELS.iter().position(|l| *l == r.point.label) else { continue };
-                let key = (r.point.label.clone(), [r.point.x_mm, r.point.y_mm, r.point.z_mm].map(f64::to_bits));
-                if self.seen.contains(&key) {
-                    dropped.push((r.line, r.point.label.clone(), Dropped::Repeat));
-                    continue;
-                }
-                self.seen.push(key);
-                let xy = model.world_xy(&r.point);
-                let d: Vec<(StopRole, f64)> =
-                    cands.iter().filter_map(|(role, p)| p[k].map(|p| (*role, dist(xy, p)))).collect();
-                let within: Vec<StopRole> = d.iter().filter(|(_, v)| *v <= tol).map(|(r, _)| *r).collect();
-                let role = match within.as_slice() {
-                    [] => {
-                        let near = d.iter().map(|(_, v)| *v).fold(f64::INFINITY, f64::min);
-                        dropped.push((r.line, r.point.label.clone(), Dropped::Far(near)));
-                        continue;
-                    }
-                    [one] => *one,
-                    [StopRole::PreviousTarget, StopRole::Target] if fence => StopRole::Target,
-                    _ => {
-                        dropped.push((r.line, r.point.label.clone(), Dropped::Ambiguous));
-                        continue;
-                    }
-                };
-                if role != StopRole::PreviousTarget {
-                    fence = true;
-                }
-                if role != StopRole::Target {
-                    dropped.push((r.line, r.point.label.clone(), Dropped::OtherStop(role)));
-                    continue;
-                }
-                if moving_line.is_some_and(|m| r.line <= m) {
-                    dropped.push((r.line, r.point.label.clone(), Dropped::WhileMoving));
-                    continue;
-                }
-                if set[k].is_some() {
-                    dropped.push((r.line, r.point.label.clone(), Dropped::Surplus));
-                    continue;
-                }
-                let off = d.iter().find(|(r, _)| *r == StopRole::Target).map_or(0.0, |x| x.1);
-                let other = d.iter().filter(|(r, _)| *r != StopRole::Target).map(|x| x.1).fold(1e6, f64::min);
-                set[k] = Some((r.point.clone(), r.line, off, other));
-                if set.iter().all(Option::is_some) {
-                    break;
-                }
-            }
-            if set.iter().all(Option::is_some) {
-                let got: Vec<(TrackerPoint, usize, f64, f64)> = set.into_iter().flatten().collect();
-                self.from_line = got.iter().map(|g| g.1).max().unwrap_or(looked);
-                let mut residual = [[0.0; 2]; 4];
-                for (k, g) in got.iter().enumerate() {
-                    if let Some(p) = model.predict(&target.q, &target.near)?[k] {
-                        let xy = model.world_xy(&g.0);
-                        residual[k] = [xy[0] - p[0], xy[1] - p[1]];
-                    }
-                }
-                self.correction = Some(Correction { q: target.q, residual });
-                self.previous = Some(*target);
+            self.gather(&model, &mut g)?;
+            if g.complete() {
+                let got = self.accept(&model, target, g.set, g.looked)?;
                 let evidence = PairingEvidence {
                     pre_mm: pre.q.0,
                     previous_mm: previous.map(|p| p.q.0),
@@ -425,23 +301,149 @@ impl Pairer {
                     off_um: std::array::from_fn(|k| got[k].2 * 1e3),
                     other_um: std::array::from_fn(|k| got[k].3 * 1e3),
                     tolerance_um: tol * 1e3,
-                    dropped,
+                    dropped: g.dropped,
                 };
                 return Ok(Paired { points: got.into_iter().map(|g| g.0).collect(), evidence });
             }
             if start.elapsed() > self.rule.timeout || cancelled() {
                 // What came is looked at; the next attempt starts after it.
-                self.from_line = looked;
-                let missing: Vec<&str> = (0..4).filter(|&k| set[k].is_none()).map(|k| PLATFORM_LABELS[k]).collect();
+                self.from_line = g.looked;
+                let missing: Vec<&str> = (0..4).filter(|&k| g.set[k].is_none()).map(|k| PLATFORM_LABELS[k]).collect();
                 return Err(PairingError::Missing {
                     file: name,
                     missing: missing.join(", "),
                     waited_s: start.elapsed().as_secs_f64(),
-                    dropped: describe_dropped(&dropped),
+                    dropped: describe_dropped(&g.dropped),
                 });
             }
             std::thread::sleep(self.rule.poll);
         }
+    }
+
+    /// Where each candidate stop puts the platform's points: the previous move's target (if
+    /// any), the pre-position, the target.
+    fn candidates(&self, model: &PointModel, pre: &StopMade, target: &StopMade) -> Result<Candidates, PairingError> {
+        let mut cands: Candidates = Vec::with_capacity(3);
+        if let Some(prev) = self.previous {
+            cands.push((StopRole::PreviousTarget, self.predict(model, &prev)?));
+        }
+        cands.push((StopRole::PrePosition, self.predict(model, pre)?));
+        cands.push((StopRole::Target, self.predict(model, target)?));
+        Ok(cands)
+    }
+
+    /// One look at the file: every new platform row attributed (or dropped, with why), until
+    /// each point has its target row.
+    fn gather(&mut self, model: &PointModel, g: &mut Gathered) -> Result<(), PairingError> {
+        for r in self.file.rows_after(g.looked)? {
+            g.looked = g.looked.max(r.line);
+            let Some(k) = PLATFORM_LABELS.iter().position(|l| *l == r.point.label) else { continue };
+            let key = (r.point.label.clone(), [r.point.x_mm, r.point.y_mm, r.point.z_mm].map(f64::to_bits));
+            if self.seen.contains(&key) {
+                g.dropped.push((r.line, r.point.label.clone(), Dropped::Repeat));
+                continue;
+            }
+            self.seen.push(key);
+            let xy = model.world_xy(&r.point);
+            g.attribute(k, &r, xy);
+            if g.complete() {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// The capture is made: the next step starts after its last row, and its residual at
+    /// the target corrects the next predictions. Returns each point's row, line and
+    /// distances.
+    fn accept(
+        &mut self,
+        model: &PointModel,
+        target: &StopMade,
+        set: [Option<Taken>; 4],
+        looked: usize,
+    ) -> Result<Vec<Taken>, PairingError> {
+        let got: Vec<Taken> = set.into_iter().flatten().collect();
+        self.from_line = got.iter().map(|g| g.1).max().unwrap_or(looked);
+        let mut residual = [[0.0; 2]; 4];
+        for (k, g) in got.iter().enumerate() {
+            if let Some(p) = model.predict(&target.q, &target.near)?[k] {
+                let xy = model.world_xy(&g.0);
+                residual[k] = [xy[0] - p[0], xy[1] - p[1]];
+            }
+        }
+        self.correction = Some(Correction { q: target.q, residual });
+        self.previous = Some(*target);
+        Ok(got)
+    }
+}
+
+/// A platform point's row taken for the target: the row, its line, its distance from the
+/// target's prediction and from the nearest other stop's (mm).
+type Taken = (TrackerPoint, usize, f64, f64);
+
+/// Where each candidate stop puts the platform's points.
+type Candidates = Vec<(StopRole, PlatformXy)>;
+
+/// One pairing: the rule it reads the file by, and what it has read so far.
+struct Gathered {
+    cands: Candidates,
+    tol: f64,
+    /// The file's lines when the stage was last seen moving.
+    moving_line: Option<usize>,
+    /// Per platform point (P, C1, C2, C3), its target row.
+    set: [Option<Taken>; 4],
+    dropped: Vec<(usize, String, Dropped)>,
+    /// A row of this move's own stops came: a later row near both the previous target and
+    /// this one is this one's.
+    fence: bool,
+    /// The file's rows up to this line were looked at.
+    looked: usize,
+}
+
+impl Gathered {
+    fn complete(&self) -> bool {
+        self.set.iter().all(Option::is_some)
+    }
+
+    /// Attribute the row `r` of point `k`, at `xy` in the world plane, to one candidate
+    /// stop: taken when it is the target's and arrived after the stage stopped, else
+    /// dropped with the reason.
+    fn attribute(&mut self, k: usize, r: &TrackerReading, xy: [f64; 2]) {
+        let d: Vec<(StopRole, f64)> =
+            self.cands.iter().filter_map(|(role, p)| p[k].map(|p| (*role, dist(xy, p)))).collect();
+        let within: Vec<StopRole> = d.iter().filter(|(_, v)| *v <= self.tol).map(|(r, _)| *r).collect();
+        let role = match within.as_slice() {
+            [] => {
+                let near = d.iter().map(|(_, v)| *v).fold(f64::INFINITY, f64::min);
+                self.dropped.push((r.line, r.point.label.clone(), Dropped::Far(near)));
+                return;
+            }
+            [one] => *one,
+            [StopRole::PreviousTarget, StopRole::Target] if self.fence => StopRole::Target,
+            _ => {
+                self.dropped.push((r.line, r.point.label.clone(), Dropped::Ambiguous));
+                return;
+            }
+        };
+        if role != StopRole::PreviousTarget {
+            self.fence = true;
+        }
+        if role != StopRole::Target {
+            self.dropped.push((r.line, r.point.label.clone(), Dropped::OtherStop(role)));
+            return;
+        }
+        if self.moving_line.is_some_and(|m| r.line <= m) {
+            self.dropped.push((r.line, r.point.label.clone(), Dropped::WhileMoving));
+            return;
+        }
+        if self.set[k].is_some() {
+            self.dropped.push((r.line, r.point.label.clone(), Dropped::Surplus));
+            return;
+        }
+        let off = d.iter().find(|(r, _)| *r == StopRole::Target).map_or(0.0, |x| x.1);
+        let other = d.iter().filter(|(r, _)| *r != StopRole::Target).map(|x| x.1).fold(1e6, f64::min);
+        self.set[k] = Some((r.point.clone(), r.line, off, other));
     }
 }
 
@@ -529,16 +531,6 @@ pub fn verify(model: &PointModel, captures: &[(String, StoredPairing)]) -> Pairi
         }
     }
     out
-}
-
-/// The rows not taken, in words (`; not taken: P (line 12, the pre-position's), ...`).
-pub fn describe_dropped(dropped: &[(usize, String, Dropped)]) -> String {
-    if dropped.is_empty() {
-        return String::new();
-    }
-    let list: Vec<String> = dropped.iter().take(12).map(|(n, l, why)| format!("{l} (line {n}, {why})")).collect();
-    let more = if dropped.len() > 12 { format!(" and {} more", dropped.len() - 12) } else { String::new() };
-    format!("; not taken: {}{more}", list.join(", "))
 }
 
 #[cfg(test)]

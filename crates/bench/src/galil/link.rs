@@ -20,7 +20,7 @@
 use super::reply::{OtherHandle, Reply, complete_reply, error_code, message_lines, other_handles};
 use std::io::{ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
@@ -181,69 +181,142 @@ fn exchange(
     }
 }
 
+/// The command handle while the link is set up: bytes read ahead of a reply, and the
+/// unsolicited bytes read on it (CF still naming it), skipped.
+struct Setup {
+    cmd: TcpStream,
+    buf: Vec<u8>,
+    skipped: Vec<u8>,
+    timeout: Duration,
+}
+
+impl Setup {
+    /// The data of `command`'s reply (`refused` when it is refused).
+    fn answer(&mut self, command: &[u8], shown: &str, refused: &str) -> Result<String, LinkError> {
+        Ok(match exchange(&mut self.cmd, &mut self.buf, &mut self.skipped, command, shown, self.timeout)? {
+            Reply::Done(d) => d,
+            Reply::Refused => refused.to_string(),
+        })
+    }
+
+    /// A setting that must take; its `:` may come after unsolicited bytes, skipped by their
+    /// top bit.
+    fn set(&mut self, c: &str) -> Result<(), LinkError> {
+        let bytes = format!("{c}\r");
+        match exchange(&mut self.cmd, &mut self.buf, &mut self.skipped, bytes.as_bytes(), c, self.timeout)? {
+            Reply::Done(_) => Ok(()),
+            Reply::Refused => {
+                // TC1 says why, as for any refused command.
+                let tc1 = exchange(&mut self.cmd, &mut self.buf, &mut self.skipped, b"TC1\r", "TC1", self.timeout);
+                let (code, text) = match tc1 {
+                    Ok(Reply::Done(d)) => error_code(&d),
+                    _ => (None, "(TC1 gave no reason)".into()),
+                };
+                Err(LinkError::Refused { command: c.into(), code: code.unwrap_or(0), text })
+            }
+        }
+    }
+}
+
+/// Ask the message handle which handle it is (`WH`); what else it reads goes to `early`.
+fn ask_message_handle(
+    msg: &mut TcpStream,
+    mbuf: &mut Vec<u8>,
+    early: &mut Vec<u8>,
+    addr: &SocketAddr,
+    timeout: Duration,
+) -> Result<String, LinkError> {
+    // A controller has 8 handles; a connection beyond them is closed at once (TH entry:
+    // with none AVAILABLE "the controller will be unable to create or accept more
+    // Ethernet connections").
+    let full = |e: LinkError| match e {
+        LinkError::Lost { .. } => LinkError::Connect {
+            addr: addr.to_string(),
+            detail: "the controller closed the connection at once: its 8 Ethernet handles are all in use \
+                     (other clients; TH lists them)"
+                .into(),
+        },
+        e => e,
+    };
+    Ok(match exchange(msg, mbuf, early, b"WH\r", "WH (message handle)", timeout).map_err(full)? {
+        Reply::Done(d) => d.trim().to_string(),
+        Reply::Refused => String::new(),
+    })
+}
+
+/// The message handle's reader thread: `read` (bytes read on it during the setup) and then
+/// every line it brings, sent on the returned channel; the stream returned is a clone of
+/// `msg`, kept to close it.
+fn spawn_message_reader(
+    msg: TcpStream,
+    read: Vec<u8>,
+    addr: &SocketAddr,
+) -> Result<(Receiver<Result<String, String>>, TcpStream), LinkError> {
+    let (tx, rx) = channel();
+    let message_stream =
+        msg.try_clone().map_err(|e| LinkError::Connect { addr: addr.to_string(), detail: e.to_string() })?;
+    std::thread::Builder::new()
+        .name("galil-messages".into())
+        .spawn(move || read_messages(msg, &read, &tx))
+        .map_err(|e| LinkError::Connect { addr: addr.to_string(), detail: e.to_string() })?;
+    Ok((rx, message_stream))
+}
+
+/// Send the lines of `read`, then of every byte `msg` brings, until the stream ends or
+/// nobody listens.
+fn read_messages(mut msg: TcpStream, read: &[u8], tx: &Sender<Result<String, String>>) {
+    let mut pending = Vec::new();
+    let mut first = message_lines(&mut pending, read);
+    for l in first.drain(..) {
+        if tx.send(Ok(l)).is_err() {
+            return;
+        }
+    }
+    let _ = msg.set_read_timeout(None);
+    let mut chunk = [0u8; 4096];
+    loop {
+        match msg.read(&mut chunk) {
+            Ok(0) => {
+                let _ = tx.send(Err("the controller closed the message handle".into()));
+                return;
+            }
+            Ok(n) => {
+                for l in message_lines(&mut pending, &chunk[..n]) {
+                    if tx.send(Ok(l)).is_err() {
+                        return;
+                    }
+                }
+            }
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(e) => {
+                let _ = tx.send(Err(e.to_string()));
+                return;
+            }
+        }
+    }
+}
+
 impl Link {
     /// Connect both handles and set the message routing before anything else is asked.
     pub fn connect(addr: SocketAddr, timeouts: LinkTimeouts) -> Result<Link, LinkError> {
-        let mut cmd = open(&addr, &timeouts)?;
-        let mut buf = Vec::new();
-        // Unsolicited bytes read on the command handle (CF still naming it): skipped.
-        let mut skipped = Vec::new();
+        let cmd = open(&addr, &timeouts)?;
         let mut msg = open(&addr, &timeouts)?;
         let mut mbuf = Vec::new();
         let mut early = Vec::new();
-        // A controller has 8 handles; a connection beyond them is closed at once (TH entry:
-        // with none AVAILABLE "the controller will be unable to create or accept more
-        // Ethernet connections").
-        let full = |e: LinkError| match e {
-            LinkError::Lost { .. } => LinkError::Connect {
-                addr: addr.to_string(),
-                detail: "the controller closed the connection at once: its 8 Ethernet handles are all in use \
-                         (other clients; TH lists them)"
-                    .into(),
-            },
-            e => e,
-        };
-        let message_handle =
-            match exchange(&mut msg, &mut mbuf, &mut early, b"WH\r", "WH (message handle)", timeouts.reply)
-                .map_err(full)?
-            {
-                Reply::Done(d) => d.trim().to_string(),
-                Reply::Refused => String::new(),
-            };
+        let message_handle = ask_message_handle(&mut msg, &mut mbuf, &mut early, &addr, timeouts.reply)?;
         let letter = handle_letter(&message_handle).ok_or_else(|| LinkError::Unexpected {
             command: "WH (message handle)".into(),
             data: message_handle.clone(),
             expected: "IHA .. IHH (an Ethernet handle)".into(),
         })?;
-        // Routing first (CF entry: one handle for both kinds of traffic is "NOT recommended");
-        // its `:` may come after unsolicited bytes, skipped by their top bit.
-        let mut setup = |c: &str| -> Result<(), LinkError> {
-            let bytes = format!("{c}\r");
-            match exchange(&mut cmd, &mut buf, &mut skipped, bytes.as_bytes(), c, timeouts.reply)? {
-                Reply::Done(_) => Ok(()),
-                Reply::Refused => {
-                    // TC1 says why, as for any refused command.
-                    let tc1 = exchange(&mut cmd, &mut buf, &mut skipped, b"TC1\r", "TC1", timeouts.reply);
-                    let (code, text) = match tc1 {
-                        Ok(Reply::Done(d)) => error_code(&d),
-                        _ => (None, "(TC1 gave no reason)".into()),
-                    };
-                    Err(LinkError::Refused { command: c.into(), code: code.unwrap_or(0), text })
-                }
-            }
-        };
-        setup(&format!("CF {letter}"))?;
-        setup("CW 1")?;
+        let mut setup = Setup { cmd, buf: Vec::new(), skipped: Vec::new(), timeout: timeouts.reply };
+        // Routing first (CF entry: one handle for both kinds of traffic is "NOT recommended").
+        setup.set(&format!("CF {letter}"))?;
+        setup.set("CW 1")?;
         // ^R^V: "Do not use ^ symbols to send ^R^V command. ^ symbols denote using the control
         // (Ctrl) key" (command reference, ^R^V).
-        let revision = match exchange(&mut cmd, &mut buf, &mut skipped, b"\x12\x16\r", "^R^V", timeouts.reply)? {
-            Reply::Done(d) => d.trim().to_string(),
-            Reply::Refused => String::from("(no revision string)"),
-        };
-        let command_handle = match exchange(&mut cmd, &mut buf, &mut skipped, b"WH\r", "WH", timeouts.reply)? {
-            Reply::Done(d) => d.trim().to_string(),
-            Reply::Refused => String::new(),
-        };
+        let revision = setup.answer(b"\x12\x16\r", "^R^V", "(no revision string)")?.trim().to_string();
+        let command_handle = setup.answer(b"WH\r", "WH", "")?.trim().to_string();
         // A command handle that does not name itself is out of step: plain unsolicited text
         // (another client's CW 2) reached it before the routing took effect.
         if handle_letter(&command_handle).is_none() {
@@ -255,56 +328,16 @@ impl Link {
                     .into(),
             });
         }
-        let th = match exchange(&mut cmd, &mut buf, &mut skipped, b"TH\r", "TH", timeouts.reply)? {
-            Reply::Done(d) => d,
-            Reply::Refused => String::new(),
-        };
+        let th = setup.answer(b"TH\r", "TH", "")?;
         mbuf.extend(early);
-        let (tx, rx) = channel();
-        let message_stream =
-            msg.try_clone().map_err(|e| LinkError::Connect { addr: addr.to_string(), detail: e.to_string() })?;
-        std::thread::Builder::new()
-            .name("galil-messages".into())
-            .spawn(move || {
-                let mut pending = Vec::new();
-                let mut first = message_lines(&mut pending, &mbuf);
-                for l in first.drain(..) {
-                    if tx.send(Ok(l)).is_err() {
-                        return;
-                    }
-                }
-                let _ = msg.set_read_timeout(None);
-                let mut chunk = [0u8; 4096];
-                loop {
-                    match msg.read(&mut chunk) {
-                        Ok(0) => {
-                            let _ = tx.send(Err("the controller closed the message handle".into()));
-                            return;
-                        }
-                        Ok(n) => {
-                            for l in message_lines(&mut pending, &chunk[..n]) {
-                                if tx.send(Ok(l)).is_err() {
-                                    return;
-                                }
-                            }
-                        }
-                        Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                        Err(e) => {
-                            let _ = tx.send(Err(e.to_string()));
-                            return;
-                        }
-                    }
-                }
-            })
-            .map_err(|e| LinkError::Connect { addr: addr.to_string(), detail: e.to_string() })?;
-        let ours = [command_handle.as_str(), message_handle.as_str()];
-        let others = other_handles(&th, &ours);
+        let (messages, message_stream) = spawn_message_reader(msg, mbuf, &addr)?;
+        let others = other_handles(&th, &[command_handle.as_str(), message_handle.as_str()]);
         Ok(Link {
             addr,
-            cmd,
-            buf,
-            skipped: skipped.len(),
-            messages: rx,
+            cmd: setup.cmd,
+            buf: setup.buf,
+            skipped: setup.skipped.len(),
+            messages,
             message_stream,
             timeouts,
             revision,
