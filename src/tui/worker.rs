@@ -6,11 +6,12 @@ use super::compute;
 use super::state::{Advice, BenchLink, IdentifyView, Job, JobKind, Phase, SharedBench, Work};
 use prrcal::bench::{Bench, PairingEvidence, RunEnd, Stop, StopEvent, run_stops};
 use prrcal::measure::TrackerPoint;
-use prrcal::model::Joints;
+use prrcal::measure::approach::Approach;
+use prrcal::model::{Joints, Pose};
 use prrcal::session::Results;
 use prrcal::session::derive::results_key;
-use std::sync::MutexGuard;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, MutexGuard};
 use std::time::Duration;
 
 /// What a job reports.
@@ -72,87 +73,10 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
     };
     match job.work {
         Work::Points { ref bench, phase, ref items, park } => {
-            if let Some((q, pose)) = park {
-                wait();
-                let mut b = lock(bench);
-                let r = b.move_to(&q, &pose);
-                let link = b.link();
-                drop(b);
-                if let Some(l) = link {
-                    send(WorkerMsg::Link(l));
-                }
-                match r {
-                    Ok(q) => send(WorkerMsg::AssistJoints { q }),
-                    Err(e) => send(WorkerMsg::Failed { phase, item: usize::MAX, error: format!("{e:#}") }),
-                }
-            }
-            for (item, label) in items {
-                if cancelled() {
-                    break;
-                }
-                wait();
-                match lock(bench).measure(label) {
-                    Ok(point) => send(WorkerMsg::Point { phase, item: *item, point }),
-                    Err(e) => send(WorkerMsg::Failed { phase, item: *item, error: format!("{label}: {e:#}") }),
-                }
-            }
+            measure_points(bench, phase, items, park, &wait, &cancelled, send);
         }
         Work::Moves { ref bench, phase, ref items } => {
-            // The one capture driver: each target approached through its pre-position, the
-            // platform read there, a reading that does not come asked for once more.
-            let mut b = lock(bench);
-            let stops: Vec<(usize, Stop)> =
-                items.iter().map(|(index, target, q, approach)| (*index, Stop::new(*target, *q, *approach))).collect();
-            let joints: Vec<Joints> = items.iter().flat_map(|(_, _, q, a)| [a.pre_position(q), *q]).collect();
-            // Quitting the workbench interrupts the move in progress and leaves the axes safe.
-            b.set_cancel(job.cancel.clone());
-            let prepared = b.begin_step().and_then(|_| b.prepare(&joints));
-            if let Some(l) = b.link() {
-                send(WorkerMsg::Link(l));
-            }
-            match prepared {
-                Err(e) => {
-                    let item = items.first().map_or(usize::MAX, |i| i.0);
-                    send(WorkerMsg::Failed { phase, item, error: e.to_string() });
-                    stopped = b.stops_on_failure() || e.stops_the_run();
-                }
-                Ok(()) => {
-                    let end = run_stops(
-                        &mut **b,
-                        &stops,
-                        &mut |_, _, _| {
-                            // The simulated stage's visible delay, per move.
-                            wait();
-                            Ok(())
-                        },
-                        &mut |e| match e {
-                            StopEvent::Captured { index, capture } => {
-                                let capture = *capture;
-                                send(WorkerMsg::Moved {
-                                    phase,
-                                    index,
-                                    q: capture.q_read,
-                                    points: capture.points,
-                                    pairing: capture.evidence.map(Box::new),
-                                    stats: capture.stats,
-                                })
-                            }
-                            StopEvent::Retrying { index, why } => {
-                                send(WorkerMsg::Note(format!("target {}: {why}; approaching it again", index + 1)))
-                            }
-                            StopEvent::Failed { index, error } => {
-                                send(WorkerMsg::Failed { phase, item: index, error: error.to_string() })
-                            }
-                        },
-                        &cancelled,
-                    );
-                    // A controller's fault left the motors off: no next target.
-                    stopped = matches!(end, RunEnd::Stopped { .. });
-                    if let Some(l) = b.link() {
-                        send(WorkerMsg::Link(l));
-                    }
-                }
-            }
+            stopped = make_moves(bench, phase, items, &job.cancel, &wait, &cancelled, send);
         }
         Work::Identify(ref input) => {
             let key = results_key(&input.session, Some(input.method));
@@ -169,6 +93,109 @@ pub fn execute(job: Job, delay: Duration, send: &mut dyn FnMut(WorkerMsg)) {
         }
     }
     send(WorkerMsg::Finished { kind: job.kind, cancelled: cancelled(), stopped });
+}
+
+/// Measure labelled points (checklist item, label), after parking at `park` (the assistant
+/// pose, whose joint readings are reported) when given.
+fn measure_points(
+    bench: &SharedBench,
+    phase: Phase,
+    items: &[(usize, String)],
+    park: Option<(Joints, Pose)>,
+    wait: &dyn Fn(),
+    cancelled: &dyn Fn() -> bool,
+    send: &mut dyn FnMut(WorkerMsg),
+) {
+    if let Some((q, pose)) = park {
+        wait();
+        let mut b = lock(bench);
+        let r = b.move_to(&q, &pose);
+        let link = b.link();
+        drop(b);
+        if let Some(l) = link {
+            send(WorkerMsg::Link(l));
+        }
+        match r {
+            Ok(q) => send(WorkerMsg::AssistJoints { q }),
+            Err(e) => send(WorkerMsg::Failed { phase, item: usize::MAX, error: format!("{e:#}") }),
+        }
+    }
+    for (item, label) in items {
+        if cancelled() {
+            break;
+        }
+        wait();
+        match lock(bench).measure(label) {
+            Ok(point) => send(WorkerMsg::Point { phase, item: *item, point }),
+            Err(e) => send(WorkerMsg::Failed { phase, item: *item, error: format!("{label}: {e:#}") }),
+        }
+    }
+}
+
+/// The one capture driver over the targets: each approached through its pre-position, the
+/// platform read there, a reading that does not come asked for once more. True when a
+/// failure stopped the run.
+fn make_moves(
+    bench: &SharedBench,
+    phase: Phase,
+    items: &[(usize, Pose, Joints, Approach)],
+    cancel: &Arc<AtomicBool>,
+    wait: &dyn Fn(),
+    cancelled: &dyn Fn() -> bool,
+    send: &mut dyn FnMut(WorkerMsg),
+) -> bool {
+    let mut b = lock(bench);
+    let stops: Vec<(usize, Stop)> =
+        items.iter().map(|(index, target, q, approach)| (*index, Stop::new(*target, *q, *approach))).collect();
+    let joints: Vec<Joints> = items.iter().flat_map(|(_, _, q, a)| [a.pre_position(q), *q]).collect();
+    // Quitting the workbench interrupts the move in progress and leaves the axes safe.
+    b.set_cancel(cancel.clone());
+    let prepared = b.begin_step().and_then(|_| b.prepare(&joints));
+    if let Some(l) = b.link() {
+        send(WorkerMsg::Link(l));
+    }
+    if let Err(e) = prepared {
+        let item = items.first().map_or(usize::MAX, |i| i.0);
+        send(WorkerMsg::Failed { phase, item, error: e.to_string() });
+        return b.stops_on_failure() || e.stops_the_run();
+    }
+    let end = run_stops(
+        &mut **b,
+        &stops,
+        &mut |_, _, _| {
+            // The simulated stage's visible delay, per move.
+            wait();
+            Ok(())
+        },
+        &mut |e| send(stop_message(phase, e)),
+        cancelled,
+    );
+    if let Some(l) = b.link() {
+        send(WorkerMsg::Link(l));
+    }
+    // A controller's fault left the motors off: no next target.
+    matches!(end, RunEnd::Stopped { .. })
+}
+
+/// The driver's event as the workbench's message.
+fn stop_message(phase: Phase, e: StopEvent) -> WorkerMsg {
+    match e {
+        StopEvent::Captured { index, capture } => {
+            let capture = *capture;
+            WorkerMsg::Moved {
+                phase,
+                index,
+                q: capture.q_read,
+                points: capture.points,
+                pairing: capture.evidence.map(Box::new),
+                stats: capture.stats,
+            }
+        }
+        StopEvent::Retrying { index, why } => {
+            WorkerMsg::Note(format!("target {}: {why}; approaching it again", index + 1))
+        }
+        StopEvent::Failed { index, error } => WorkerMsg::Failed { phase, item: index, error: error.to_string() },
+    }
 }
 
 /// Run a job on its own thread; its messages (and a panic, caught) go to `send`.

@@ -6,10 +6,12 @@ use super::moves::{fail_target, on_moved};
 use super::offered;
 use super::points::record_point;
 use super::validate::refresh_validation;
-use crate::tui::state::{App, BenchKind, CheckItem, JobKind, Phase, Stamp, Step, Tone, Work};
+use crate::tui::state::{App, BenchKind, CheckItem, IdentifyView, JobKind, Phase, Stamp, Step, Tone, Work};
 use crate::tui::worker::WorkerMsg;
 use prrcal::measure::TrackerPoint;
 use prrcal::measure::labels::{PLATFORM_LABELS, WORLD_LABELS};
+use prrcal::model::Joints;
+use prrcal::session::Results;
 
 pub fn on_worker(app: &mut App, msg: WorkerMsg) {
     let progress = |app: &mut App| {
@@ -22,18 +24,7 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
             progress(app);
             record_point(app, phase, item, point);
         }
-        WorkerMsg::AssistJoints { q } => {
-            // Read again (the stage parked again): the reading it replaces is withdrawn, kept.
-            let before = std::mem::take(&mut app.assist_joints_stamp);
-            app.withdraw(before);
-            let at = Some(prrcal::session::Timestamp::now());
-            // The stage stays parked at the assistant pose for every round.
-            let seq = app.record.record_assist_joints(1, q, at);
-            app.assist_joints_stamp = Stamp { seq, at };
-            app.assist_joints = Some(q);
-            super::assist::refresh_assist(app);
-            save(app);
-        }
+        WorkerMsg::AssistJoints { q } => on_assist_joints(app, q),
         WorkerMsg::Moved { phase, index, q, points, pairing, stats } => {
             progress(app);
             on_moved(app, phase, index, q, points, pairing, stats);
@@ -49,21 +40,7 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
             }
         }
         WorkerMsg::Identified(r) => match r {
-            Ok(v) => {
-                let (v, results, key) = *v;
-                app.identify.view = Some(v);
-                app.identify.view_inputs = app.identify.queued_inputs;
-                app.results = results;
-                app.results_key = Some(key);
-                app.identify.error = None;
-                // The validation table names the prediction of the result it now shows.
-                refresh_validation(app);
-                save(app);
-                // A new result invalidates a validation commanded with the old one.
-                if app.validate.measured() == 0 {
-                    app.validate.targets.clear();
-                }
-            }
+            Ok(v) => on_identified(app, *v),
             Err(e) => app.identify.error = Some(e),
         },
         WorkerMsg::Advised(r) => match r {
@@ -80,33 +57,66 @@ pub fn on_worker(app: &mut App, msg: WorkerMsg) {
             }
             Err(e) => app.say(Tone::Bad, format!("recomputing the results: {e}")),
         },
-        WorkerMsg::Finished { stopped: true, .. } => {
-            // The fault is on the status line and on its target; Enter resumes there.
-            app.running = None;
-            app.paused = false;
-        }
-        WorkerMsg::Finished { kind, cancelled: false, .. } => {
-            let quiet = app.running.take().is_some_and(|r| r.quiet);
-            app.paused = false;
-            if !quiet {
-                app.say(Tone::Good, format!("done {}", kind.name()));
-            }
-            if matches!(kind, JobKind::ValidationMoves | JobKind::IsoMoves) && app.identify.view.is_some() {
-                // The session's validation summary, as replay computes it.
-                let input = replay_request(app);
-                push_job(app, JobKind::Recompute, 1, Work::Recompute(input));
-            }
-        }
-        WorkerMsg::Finished { kind, cancelled: true, .. } => {
-            app.running = None;
-            app.say(Tone::Info, format!("paused {} (p: resume)", kind.name()));
-        }
+        WorkerMsg::Finished { kind, cancelled, stopped } => on_finished(app, kind, cancelled, stopped),
         WorkerMsg::Panicked { kind, message } => {
             app.running = None;
             app.fatal = Some(format!("the worker {} panicked: {message}", kind.name()));
             save(app);
             app.quit = true;
         }
+    }
+}
+
+/// The joint readings at the assistant pose.
+fn on_assist_joints(app: &mut App, q: Joints) {
+    // Read again (the stage parked again): the reading it replaces is withdrawn, kept.
+    let before = std::mem::take(&mut app.assist_joints_stamp);
+    app.withdraw(before);
+    let at = Some(prrcal::session::Timestamp::now());
+    // The stage stays parked at the assistant pose for every round.
+    let seq = app.record.record_assist_joints(1, q, at);
+    app.assist_joints_stamp = Stamp { seq, at };
+    app.assist_joints = Some(q);
+    super::assist::refresh_assist(app);
+    save(app);
+}
+
+/// An identification's view and the session's results, with the digest they were computed for.
+fn on_identified(app: &mut App, (v, results, key): (IdentifyView, Results, u64)) {
+    app.identify.view = Some(v);
+    app.identify.view_inputs = app.identify.queued_inputs;
+    app.results = results;
+    app.results_key = Some(key);
+    app.identify.error = None;
+    // The validation table names the prediction of the result it now shows.
+    refresh_validation(app);
+    save(app);
+    // A new result invalidates a validation commanded with the old one.
+    if app.validate.measured() == 0 {
+        app.validate.targets.clear();
+    }
+}
+
+/// A job ended: stopped by a failure, done, or paused by the operator.
+fn on_finished(app: &mut App, kind: JobKind, cancelled: bool, stopped: bool) {
+    if stopped {
+        // The fault is on the status line and on its target; Enter resumes there.
+        app.running = None;
+        app.paused = false;
+    } else if !cancelled {
+        let quiet = app.running.take().is_some_and(|r| r.quiet);
+        app.paused = false;
+        if !quiet {
+            app.say(Tone::Good, format!("done {}", kind.name()));
+        }
+        if matches!(kind, JobKind::ValidationMoves | JobKind::IsoMoves) && app.identify.view.is_some() {
+            // The session's validation summary, as replay computes it.
+            let input = replay_request(app);
+            push_job(app, JobKind::Recompute, 1, Work::Recompute(input));
+        }
+    } else {
+        app.running = None;
+        app.say(Tone::Info, format!("paused {} (p: resume)", kind.name()));
     }
 }
 

@@ -2,8 +2,9 @@
 //! with the band and the checks, the main parameters over the calibrations, and the table of
 //! every calibration and check; self-contained HTML with inline SVG.
 
-use super::history::{Figure, History};
+use super::history::{Figure, History, Trend};
 use super::schema::Verdict;
+use crate::session::timestamp::Timestamp;
 use std::fmt::Write as _;
 
 fn esc(s: &str) -> String {
@@ -26,8 +27,46 @@ struct Plot<'a> {
     marker: Option<(f64, String)>,
 }
 
+/// Where a plot draws: the picture's size and margins (px) and the ranges of its axes.
+#[derive(Clone, Copy)]
+struct Frame {
+    w: f64,
+    h: f64,
+    l: f64,
+    r: f64,
+    t: f64,
+    b: f64,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+impl Frame {
+    fn px(&self, x: f64) -> f64 {
+        let Frame { w, l, r, x0, x1, .. } = *self;
+        l + (x - x0) / (x1 - x0) * (w - l - r)
+    }
+
+    fn py(&self, y: f64) -> f64 {
+        let Frame { h, t, b, y0, y1, .. } = *self;
+        h - b - (y - y0) / (y1 - y0) * (h - t - b)
+    }
+}
+
 impl Plot<'_> {
     fn svg(&self) -> String {
+        let f = self.frame();
+        let mut s = String::new();
+        self.axes(&f, &mut s);
+        self.guides(&f, &mut s);
+        self.points(&f, &mut s);
+        s.push_str("</svg>");
+        s
+    }
+
+    /// The ranges that hold every point with its error bar, every line and the marker, padded.
+    fn frame(&self) -> Frame {
         let (w, h, l, r, t, b) = (900.0, 360.0, 70.0, 20.0, 30.0, 50.0);
         let xs = self
             .series
@@ -54,9 +93,13 @@ impl Plot<'_> {
         x1 += pad;
         y1 += 0.08 * (y1 - y0);
         y0 -= 0.02 * (y1 - y0);
-        let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
-        let py = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
-        let mut s = String::new();
+        Frame { w, h, l, r, t, b, x0, x1, y0, y1 }
+    }
+
+    /// The picture's opening, its title, the axes with their ticks, grid lines and labels.
+    fn axes(&self, f: &Frame, s: &mut String) {
+        let Frame { w, h, l, r, t, b, x0, x1, y0, y1 } = *f;
+        let (px, py) = (|x| f.px(x), |y| f.py(y));
         let _ = write!(
             s,
             r##"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12"><rect width="{w}" height="{h}" fill="white"/><text x="{l}" y="18" font-size="14" font-weight="bold">{}</text>"##,
@@ -93,6 +136,13 @@ impl Plot<'_> {
             (t + h - b) / 2.0,
             esc(self.y_label)
         );
+    }
+
+    /// The horizontal lines (the band's edges), the vertical ones (the calibrations), the
+    /// trend line and the marker (the next check).
+    fn guides(&self, f: &Frame, s: &mut String) {
+        let Frame { w, h, l, r, t, b, .. } = *f;
+        let (px, py) = (|x| f.px(x), |y| f.py(y));
         for (y, label, colour) in &self.hlines {
             let _ = write!(
                 s,
@@ -139,6 +189,12 @@ impl Plot<'_> {
                 esc(label)
             );
         }
+    }
+
+    /// Each series' points with their error bars, and its name in the legend.
+    fn points(&self, f: &Frame, s: &mut String) {
+        let Frame { l, t, .. } = *f;
+        let (px, py) = (|x| f.px(x), |y| f.py(y));
         for (k, (name, colour, pts)) in self.series.iter().enumerate() {
             for (x, y, u) in pts {
                 let _ = write!(
@@ -162,16 +218,13 @@ impl Plot<'_> {
                 esc(name)
             );
         }
-        s.push_str("</svg>");
-        s
     }
 }
 
 /// The history page of one stage.
 pub fn history_html(h: &History) -> String {
     let t0 = h.calibrations.first().map(|c| c.at).or_else(|| h.checks.first().map(|c| c.at()));
-    let hours =
-        |t: crate::session::timestamp::Timestamp| t0.map_or(0.0, |t0| (t.unix_ms - t0.unix_ms) as f64 / 3_600_000.0);
+    let hours = |t: Timestamp| t0.map_or(0.0, |t0| (t.unix_ms - t0.unix_ms) as f64 / 3_600_000.0);
     let mut out = String::new();
     let _ = write!(
         out,
@@ -183,65 +236,79 @@ pub fn history_html(h: &History) -> String {
     );
     // The shift over time, with the band of the latest calibration checked.
     for (figure, trend) in [(Figure::Position, h.shift_trend), (Figure::Orientation, h.shift_trend_arcsec)] {
-        let unit = figure.unit();
-        let mut series: Vec<Series> = Vec::new();
-        for (name, colour, v) in [
-            ("still calibrated", "#2a7d2a", Verdict::StillCalibrated),
-            ("recalibrate", "#b00000", Verdict::Recalibrate),
-            ("cannot tell", "#d08000", Verdict::CannotTell),
-        ] {
-            let pts: Vec<(f64, f64, f64)> = h
-                .checks
-                .iter()
-                .filter_map(|c| {
-                    let r = c.file.result.as_ref()?;
-                    let (s, u) = figure.shift(r);
-                    (r.verdict == v).then_some((hours(c.at()), s, u))
-                })
-                .collect();
-            if !pts.is_empty() {
-                series.push((name, colour, pts));
-            }
-        }
-        let mut hlines = Vec::new();
-        if let Some(last) = h.checks.last() {
-            let (outer, inner) = (figure.outer(&last.file), figure.inner(&last.file));
-            hlines.push((outer, format!("outer edge {outer:.1} {unit} (measured after + 2u)"), "#2a7d2a"));
-            hlines.push((inner, format!("inner edge {inner:.1} {unit} (predicted after)"), "#b00000"));
-        }
-        let vlines: Vec<(f64, String)> = h
-            .calibrations
-            .iter()
-            .map(|c| (hours(c.at), c.path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned())))
-            .collect();
-        let cal_of_latest = h.checks.last().map(|c| hours(c.file.session_created));
-        let line = trend.zip(cal_of_latest).map(|(t, c0)| {
-            let end = h.checks.last().map_or(c0 + t.span_h, |c| hours(c.at())).max(c0 + t.span_h);
-            (c0, t.at_t0, end, t.at_t0 + t.rate_per_h * (end - c0))
-        });
-        let marker = h.next_check.as_ref().map(|(at, _)| (hours(*at), "next check".to_string()));
-        let title = format!(
-            "Shift since the calibration: {} (RMS over the test poses), the band and the checks",
-            figure.name()
-        );
-        let y_label = format!("shift ({unit})");
-        let plot = Plot { title: &title, x_label: "hours", y_label: &y_label, series, hlines, vlines, line, marker };
-        out.push_str(&plot.svg());
-        if let Some(t) = &trend {
-            let _ = write!(
-                out,
-                "<p>{} shift trend over {} points: {:+.3} {unit}/h &plusmn; {:.3}.</p>",
-                figure.name(),
-                t.points,
-                t.rate_per_h,
-                t.rate_u_per_h
-            );
-        }
+        shift_plot(&mut out, h, figure, trend, &hours);
     }
     if let Some((at, why)) = &h.next_check {
         let _ = write!(out, "<p><b>Next check:</b> {} ({})</p>", at, esc(why));
     }
-    // The main parameters over the calibrations: the three that drift most clearly.
+    drift_section(&mut out, h, &hours);
+    events_table(&mut out, h);
+    out.push_str("</table></body></html>\n");
+    out
+}
+
+/// Hours since the page's first calibration (or check).
+type Hours<'a> = &'a dyn Fn(Timestamp) -> f64;
+
+/// The shift of `figure` at every check, coloured by its verdict, with the band of the
+/// latest calibration checked, the calibrations, the trend and the next check.
+fn shift_plot(out: &mut String, h: &History, figure: Figure, trend: Option<Trend>, hours: Hours) {
+    let unit = figure.unit();
+    let mut series: Vec<Series> = Vec::new();
+    for (name, colour, v) in [
+        ("still calibrated", "#2a7d2a", Verdict::StillCalibrated),
+        ("recalibrate", "#b00000", Verdict::Recalibrate),
+        ("cannot tell", "#d08000", Verdict::CannotTell),
+    ] {
+        let pts: Vec<(f64, f64, f64)> = h
+            .checks
+            .iter()
+            .filter_map(|c| {
+                let r = c.file.result.as_ref()?;
+                let (s, u) = figure.shift(r);
+                (r.verdict == v).then_some((hours(c.at()), s, u))
+            })
+            .collect();
+        if !pts.is_empty() {
+            series.push((name, colour, pts));
+        }
+    }
+    let mut hlines = Vec::new();
+    if let Some(last) = h.checks.last() {
+        let (outer, inner) = (figure.outer(&last.file), figure.inner(&last.file));
+        hlines.push((outer, format!("outer edge {outer:.1} {unit} (measured after + 2u)"), "#2a7d2a"));
+        hlines.push((inner, format!("inner edge {inner:.1} {unit} (predicted after)"), "#b00000"));
+    }
+    let vlines: Vec<(f64, String)> = h
+        .calibrations
+        .iter()
+        .map(|c| (hours(c.at), c.path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned())))
+        .collect();
+    let cal_of_latest = h.checks.last().map(|c| hours(c.file.session_created));
+    let line = trend.zip(cal_of_latest).map(|(t, c0)| {
+        let end = h.checks.last().map_or(c0 + t.span_h, |c| hours(c.at())).max(c0 + t.span_h);
+        (c0, t.at_t0, end, t.at_t0 + t.rate_per_h * (end - c0))
+    });
+    let marker = h.next_check.as_ref().map(|(at, _)| (hours(*at), "next check".to_string()));
+    let title =
+        format!("Shift since the calibration: {} (RMS over the test poses), the band and the checks", figure.name());
+    let y_label = format!("shift ({unit})");
+    let plot = Plot { title: &title, x_label: "hours", y_label: &y_label, series, hlines, vlines, line, marker };
+    out.push_str(&plot.svg());
+    if let Some(t) = &trend {
+        let _ = write!(
+            out,
+            "<p>{} shift trend over {} points: {:+.3} {unit}/h &plusmn; {:.3}.</p>",
+            figure.name(),
+            t.points,
+            t.rate_per_h,
+            t.rate_u_per_h
+        );
+    }
+}
+
+/// The main parameters over the calibrations: the three that drift most clearly.
+fn drift_section(out: &mut String, h: &History, hours: Hours) {
     let mut drifts = h.drifts.clone();
     drifts.sort_by(|a, b| {
         let z = |d: &super::history::ParamDrift| (d.trend.rate_per_h / d.trend.rate_u_per_h).abs();
@@ -295,6 +362,10 @@ pub fn history_html(h: &History) -> String {
         }
         out.push_str("</table>");
     }
+}
+
+/// Every calibration and check, one row each.
+fn events_table(out: &mut String, h: &History) {
     out.push_str(
         "<h2>Calibrations and checks</h2><table><tr><th>date</th><th>what</th><th>file</th><th>figures</th></tr>",
     );
@@ -328,6 +399,4 @@ pub fn history_html(h: &History) -> String {
         };
         out.push_str(&row);
     }
-    out.push_str("</table></body></html>\n");
-    out
 }
