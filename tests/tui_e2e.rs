@@ -7,9 +7,18 @@
 //! FAILS saying so: a drive of the real terminal that did not run must not pass.
 
 mod common;
+// The tmux driver and the processes beside the pane (a crate root finds its modules beside
+// it, hence the paths into the folder named after it).
+#[path = "tui_e2e/driver.rs"]
+mod driver;
+#[path = "tui_e2e/process.rs"]
+mod process;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use driver::{OwnServer, Tmux, ensure_tmux, prrcal, terminal_after};
+use process::{
+    ask, exit_status, galil_and_emscon, galil_controller, gone_within, prrcal_pid, run, signal, start_with_pid,
+};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// The screen audit's records and their check (the binary writes the records of each frame
@@ -17,151 +26,6 @@ use std::time::{Duration, Instant};
 #[allow(dead_code)]
 #[path = "../src/tui/view/audit.rs"]
 mod audit;
-
-fn have_tmux() -> bool {
-    Command::new("tmux").arg("-V").output().is_ok_and(|o| o.status.success())
-}
-
-fn ensure_tmux() -> bool {
-    if have_tmux() {
-        return true;
-    }
-    let _ = Command::new("apt-get").args(["install", "-y", "tmux"]).output();
-    have_tmux()
-}
-
-struct Tmux {
-    name: String,
-}
-
-impl Tmux {
-    fn start(dir: &Path, cmd: &str, w: u16, h: u16) -> Tmux {
-        Tmux::start_with(dir, cmd, w, h, &[])
-    }
-
-    fn start_with(dir: &Path, cmd: &str, w: u16, h: u16, env: &[(&str, &str)]) -> Tmux {
-        // A new name per session: a killed session's server may still be shutting down
-        // when the next one starts, and a reused name would race with it.
-        static STARTED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let k = STARTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let name = format!("prrcal-e2e-{}-{k}", std::process::id());
-        let vars: String = env.iter().map(|(k, v)| format!("{k}='{v}' ")).collect();
-        let full = format!("cd '{}' && {vars}{cmd}; echo prrcal-exited-$?; sleep 600", dir.display());
-        let mut last = String::new();
-        // On a loaded machine tmux's server start can fail transiently: try a few times.
-        for attempt in 0..5 {
-            let out = Command::new("tmux")
-                .args(["new-session", "-d", "-s", &name, "-x", &w.to_string(), "-y", &h.to_string(), &full])
-                .env("NO_COLOR", "1")
-                .output()
-                .expect("tmux runs");
-            if out.status.success() {
-                return Tmux { name };
-            }
-            last = format!("attempt {}: {}", attempt + 1, String::from_utf8_lossy(&out.stderr));
-            std::thread::sleep(Duration::from_millis(300));
-        }
-        panic!("tmux new-session failed five times; last: {last}");
-    }
-
-    fn screen(&self) -> String {
-        let out = Command::new("tmux").args(["capture-pane", "-p", "-t", &self.name]).output().expect("capture-pane");
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    }
-
-    fn keys(&self, keys: &[&str]) {
-        for k in keys {
-            let ok = Command::new("tmux").args(["send-keys", "-t", &self.name, k]).status().expect("send-keys");
-            assert!(ok.success());
-        }
-    }
-
-    /// Poll the screen until it shows `text` (never a blind sleep).
-    fn wait_for(&self, text: &str, timeout: Duration) -> String {
-        let t0 = Instant::now();
-        loop {
-            let s = self.screen();
-            if s.contains(text) {
-                return s;
-            }
-            assert!(t0.elapsed() < timeout, "waited {timeout:?} for `{text}`; the screen shows:\n{s}");
-            std::thread::sleep(Duration::from_millis(50));
-        }
-    }
-}
-
-impl Tmux {
-    /// Poll until the screen is the same twice, 250 ms apart, with no job running (the
-    /// sidebar says "running:" while one is).
-    fn settle(&self, timeout: Duration) -> String {
-        let t0 = Instant::now();
-        let mut last = self.screen();
-        loop {
-            std::thread::sleep(Duration::from_millis(250));
-            let now = self.screen();
-            if now == last && !now.contains("running:") {
-                return now;
-            }
-            assert!(t0.elapsed() < timeout, "the screen did not settle in {timeout:?}:\n{now}");
-            last = now;
-        }
-    }
-
-    /// Poll until the screen is not `before` (a key took effect), at most `timeout`.
-    fn changed_from(&self, before: &str, timeout: Duration) -> bool {
-        let t0 = Instant::now();
-        while t0.elapsed() < timeout {
-            if self.screen() != before {
-                return true;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        false
-    }
-
-    /// The settled screen has no cut line: each row the binary recorded (audit) is whole on
-    /// the real terminal. Retried while the screen and the records are mid-frame.
-    fn assert_whole(&self, audit_file: &Path, what: &str) {
-        let t0 = Instant::now();
-        loop {
-            let before = self.settle(Duration::from_secs(120));
-            let records = audit::decode(&std::fs::read_to_string(audit_file).unwrap_or_default());
-            let after = self.screen();
-            let rows: Vec<String> = after.lines().map(str::to_string).collect();
-            let cuts = audit::check(&rows, &records);
-            if before == after && !records.is_empty() && cuts.is_empty() {
-                return;
-            }
-            assert!(t0.elapsed() < Duration::from_secs(20), "{what}: cut lines {cuts:#?}\n{after}");
-            std::thread::sleep(Duration::from_millis(300));
-        }
-    }
-
-    /// Poll until the screen no longer shows `text`.
-    fn wait_gone(&self, text: &str, timeout: Duration) {
-        let t0 = Instant::now();
-        while self.screen().contains(text) {
-            assert!(t0.elapsed() < timeout, "waited {timeout:?} for `{text}` to go");
-            std::thread::sleep(Duration::from_millis(50));
-        }
-    }
-}
-
-impl Drop for Tmux {
-    fn drop(&mut self) {
-        let _ = Command::new("tmux").args(["kill-session", "-t", &self.name]).status();
-    }
-}
-
-fn prrcal() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_prrcal"))
-}
-
-fn run(dir: &Path, args: &[&str]) -> (bool, String) {
-    let out = Command::new(prrcal()).current_dir(dir).args(args).output().expect("prrcal runs");
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    (out.status.success(), text)
-}
 
 /// `calibrate` of the campaign `simulate --out sim` wrote in `dir`, exported to headless.csv.
 fn calibrate_headless(dir: &Path) -> (bool, String) {
@@ -553,76 +417,6 @@ fn walk_to_export(t: &Tmux, d: &Path, seen: &mut dyn FnMut(&str)) -> (usize, Str
     (presses, s)
 }
 
-/// `prrcal simulate-controller` with its emScon tracker in `d` (the tracker file `track.csv`
-/// with 4 assistant rounds), killed when dropped; the controller's and the tracker's addresses.
-fn galil_and_emscon(d: &Path, stage: &[&str]) -> (Kill, String, String) {
-    use std::io::BufRead;
-    let mut ctl = Command::new(prrcal())
-        .args(["simulate-controller", "--listen", "127.0.0.1:0", "--assist-rounds", "4", "--max-runtime-s", "600"])
-        .args(["--emscon-listen", "127.0.0.1:0"])
-        .args(stage)
-        .arg("--tracker-out")
-        .arg(d.join("track.csv"))
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("simulate-controller starts");
-    let mut out = std::io::BufReader::new(ctl.stdout.take().unwrap());
-    let mut line = String::new();
-    out.read_line(&mut line).unwrap();
-    let addr = line.trim().strip_prefix("listening on ").expect("the port").to_string();
-    line.clear();
-    out.read_line(&mut line).unwrap();
-    let emscon = line.trim().strip_prefix("emscon listening on ").expect("the emScon port").to_string();
-    (Kill(ctl), addr, emscon)
-}
-
-/// `prrcal simulate-controller` in `d` (its tracker file `track.csv` with 4 assistant rounds,
-/// its log `log.csv`), killed when dropped; and its address.
-fn galil_controller(d: &Path, stage: &[&str], tracker: &[&str]) -> (Kill, String) {
-    use std::io::BufRead;
-    let mut ctl = Command::new(prrcal())
-        .args(["simulate-controller", "--listen", "127.0.0.1:0", "--assist-rounds", "4", "--max-runtime-s", "600"])
-        .args(stage)
-        .args(tracker)
-        .arg("--tracker-log")
-        .arg(d.join("log.csv"))
-        .arg("--tracker-out")
-        .arg(d.join("track.csv"))
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("simulate-controller starts");
-    let mut line = String::new();
-    std::io::BufReader::new(ctl.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let addr = line.trim().strip_prefix("listening on ").expect("the port").to_string();
-    (Kill(ctl), addr)
-}
-
-struct Kill(std::process::Child);
-
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// One command to the controller at `addr` on a handle of its own; the reply's data.
-fn ask(addr: &str, cmd: &str) -> String {
-    use std::io::{Read, Write};
-    let mut s = std::net::TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-    s.write_all(format!("{cmd}\r").as_bytes()).unwrap();
-    let mut buf = Vec::new();
-    let mut b = [0u8; 1];
-    while s.read(&mut b).unwrap_or(0) == 1 {
-        buf.push(b[0]);
-        if buf == b":" || buf == b"?" || buf.ends_with(b"\r\n:") {
-            break;
-        }
-    }
-    String::from_utf8_lossy(&buf).trim_end_matches(':').trim().to_string()
-}
-
 /// `q` in the workbench while the Galil bench moves the stage: the move is interrupted, the
 /// axes stopped and their motors turned off before prrcal exits; the session keeps its
 /// captures.
@@ -674,30 +468,6 @@ fn quitting_the_workbench_mid_move_leaves_the_galil_axes_stopped_and_off() {
     assert!(ok, "replay --check:\n{out}");
 }
 
-/// The pane's state after prrcal ended: the shell prints whether the terminal is in
-/// canonical (cooked) mode, and tmux whether the pane is still on the alternate screen.
-fn terminal_after(t: &Tmux) -> (bool, String) {
-    let out = Command::new("tmux").args(["display", "-p", "-t", &t.name, "#{alternate_on}"]).output().unwrap();
-    let alternate = String::from_utf8_lossy(&out.stdout).trim() == "1";
-    (alternate, t.screen())
-}
-
-/// prrcal in a pane, its process id written to `pid` (`exec` keeps it), the terminal's mode
-/// said after it ends.
-fn start_with_pid(dir: &Path, args: &str) -> Tmux {
-    let cmd = format!(
-        "sh -c 'echo $$ > pid; exec {} {args}'; echo sig-exit-$?; stty -a | tr ' ' '\\n' | grep -x -e icanon -e -icanon | sed 's/^/mode-/'",
-        prrcal().display()
-    );
-    Tmux::start(dir, &cmd, 100, 30)
-}
-
-fn signal(dir: &Path, sig: &str) {
-    let pid = std::fs::read_to_string(dir.join("pid")).unwrap();
-    let ok = Command::new("kill").args([sig, pid.trim()]).status().unwrap();
-    assert!(ok.success(), "kill {sig} {pid}");
-}
-
 #[test]
 fn sigterm_and_sighup_end_the_workbench_as_q_does() {
     assert!(ensure_tmux(), "tui_e2e needs tmux");
@@ -738,111 +508,6 @@ fn a_mistyped_name_is_asked_about_and_q_writes_nothing() {
     let left: Vec<String> =
         std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(left.is_empty(), "nothing written: {left:?}");
-}
-
-/// A tmux server of its own (`-L`): the test kills it whole, as an SSH drop or `tmux
-/// kill-server` takes the terminal away, without touching any other tmux server.
-struct OwnServer {
-    socket: String,
-}
-
-impl OwnServer {
-    fn start(dir: &Path, args: &str) -> OwnServer {
-        static STARTED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let k = STARTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let socket = format!("prrcal-gone-{}-{k}", std::process::id());
-        // The shell ignores SIGHUP, waits for prrcal and writes its exit status to `rc`.
-        let cmd = format!(
-            "cd '{}' && sh -c 'trap \"\" HUP; echo $$ > shpid; {} {args}; echo $? > rc'",
-            dir.display(),
-            prrcal().display()
-        );
-        let ok = Command::new("tmux")
-            .args(["-L", &socket, "new-session", "-d", "-s", "s", "-x", "100", "-y", "30", &cmd])
-            .env("NO_COLOR", "1")
-            .status()
-            .expect("tmux runs");
-        assert!(ok.success(), "tmux -L {socket} new-session");
-        OwnServer { socket }
-    }
-
-    fn screen(&self) -> String {
-        let out = Command::new("tmux").args(["-L", &self.socket, "capture-pane", "-p", "-t", "s"]).output().unwrap();
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    }
-
-    fn wait_for(&self, text: &str, timeout: Duration) {
-        let t0 = Instant::now();
-        while !self.screen().contains(text) {
-            assert!(t0.elapsed() < timeout, "waited {timeout:?} for `{text}`:\n{}", self.screen());
-            std::thread::sleep(Duration::from_millis(50));
-        }
-    }
-
-    fn keys(&self, k: &str) {
-        assert!(Command::new("tmux").args(["-L", &self.socket, "send-keys", "-t", "s", k]).status().unwrap().success());
-    }
-
-    fn kill(&self) {
-        let _ =
-            Command::new("tmux").args(["-L", &self.socket, "kill-server"]).stderr(std::process::Stdio::null()).status();
-    }
-}
-
-impl Drop for OwnServer {
-    fn drop(&mut self) {
-        self.kill();
-    }
-}
-
-/// prrcal's process id: the one child of the shell whose id is in `shpid`.
-fn prrcal_pid(dir: &Path) -> String {
-    let t0 = Instant::now();
-    loop {
-        if let Ok(sh) = std::fs::read_to_string(dir.join("shpid")) {
-            let sh = sh.trim();
-            let children = std::fs::read_to_string(format!("/proc/{sh}/task/{sh}/children")).unwrap_or_default();
-            if let Some(pid) = children.split_whitespace().next() {
-                return pid.to_string();
-            }
-        }
-        assert!(t0.elapsed() < Duration::from_secs(30), "prrcal's process was not found");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// The exit status prrcal ended with (the shell writes it), waited for a little.
-fn exit_status(dir: &Path) -> String {
-    let t0 = Instant::now();
-    while t0.elapsed() < Duration::from_secs(5) {
-        if let Ok(rc) = std::fs::read_to_string(dir.join("rc"))
-            && !rc.trim().is_empty()
-        {
-            return rc.trim().to_string();
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    "(none: the shell wrote no status)".into()
-}
-
-/// The process is gone: no /proc entry, or a zombie nobody has reaped yet (it has ended).
-fn process_gone(pid: &str) -> bool {
-    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
-        Err(_) => true,
-        Ok(stat) => stat.rsplit_once(')').is_some_and(|(_, rest)| rest.trim_start().starts_with('Z')),
-    }
-}
-
-/// Wait until the process is gone; how long it took, or None after `timeout`.
-fn gone_within(pid: &str, timeout: Duration) -> Option<Duration> {
-    let t0 = Instant::now();
-    while t0.elapsed() < timeout {
-        if process_gone(pid) {
-            return Some(t0.elapsed());
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    None
 }
 
 #[test]
