@@ -2,6 +2,7 @@
 //! [--imperfect [--after-h H]]`: the
 //! Monte Carlo accuracy study of the identification methods on simulated campaigns.
 
+use super::args::MethodArg;
 use super::error::BadInput;
 use anyhow::Result;
 use clap::Args;
@@ -19,7 +20,7 @@ pub struct AccuracyArgs {
     #[arg(long, default_value = "all")]
     pub scenario: String,
     /// Comma-separated method names; default: every method
-    #[arg(long, value_enum, value_delimiter = ',')]
+    #[arg(long, value_parser = MethodArg::parser(), value_delimiter = ',')]
     pub methods: Option<Vec<Method>>,
     /// Seed of the first campaign (campaign k uses seed + k)
     #[arg(long, default_value_t = 0)]

@@ -3,9 +3,11 @@
 
 use super::error::BadInput;
 use anyhow::{Context, Result};
+use clap::builder::{EnumValueParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 use prrcal::analysis::{MapArea, PaperScenario};
 use prrcal::export::params_file::load_params;
+use prrcal::identify::Method;
 use prrcal::measure::grid_plan::GridPlan;
 use prrcal::model::{Params, THETA0_DEG};
 use std::path::PathBuf;
@@ -26,6 +28,45 @@ impl PlanArg {
             PlanArg::Fig7 => GridPlan::paper(),
             PlanArg::Fig7x3 => GridPlan::paper_three_orientations(),
         }
+    }
+}
+
+/// The identification methods as `--method` and `--methods` spell them (kebab case), with
+/// their help; each is the core's [`Method`] of the same name (the core knows no command line).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "kebab-case")]
+pub enum MethodArg {
+    /// The paper's Eq. 14: per chain, first-order, SVD pseudo-inverse.
+    Decoupled,
+    /// Eq. 14 re-linearised at the estimate until it converges.
+    DecoupledIterated,
+    /// Output-error least squares on the exact forward kinematics, identifiable parameters only.
+    Nonlinear,
+    /// alpha, beta from the assistant measurements; the rest re-identified with them fixed.
+    Combined,
+    /// The paper's literal procedure: alpha, beta of a decoupled result replaced (reproduction).
+    PaperReplace,
+    /// Exact model over all 21 with the assistant values as priors.
+    Fused,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::Decoupled => Method::Decoupled,
+            MethodArg::DecoupledIterated => Method::DecoupledIterated,
+            MethodArg::Nonlinear => Method::Nonlinear,
+            MethodArg::Combined => Method::Combined,
+            MethodArg::PaperReplace => Method::PaperReplace,
+            MethodArg::Fused => Method::Fused,
+        }
+    }
+}
+
+impl MethodArg {
+    /// The parser of a [`Method`] argument: [`MethodArg`]'s names and help, the value converted.
+    pub fn parser() -> impl TypedValueParser<Value = Method> {
+        EnumValueParser::<MethodArg>::new().map(Method::from)
     }
 }
 
@@ -161,4 +202,20 @@ pub enum ImageFormat {
     Both,
     Png,
     Svg,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_arg_spells_every_method_as_the_core_names_it() {
+        let args = MethodArg::value_variants();
+        assert_eq!(args.len(), Method::ALL.len());
+        for (a, m) in args.iter().zip(Method::ALL) {
+            assert_eq!(Method::from(*a), m);
+            assert_eq!(a.to_possible_value().unwrap().get_name(), m.name());
+            assert_eq!(MethodArg::from_str(m.name(), false), Ok(*a));
+        }
+    }
 }

@@ -2,7 +2,7 @@
 //! [--validation V.csv] [--method NAME] --export OUT.csv|OUT.ron`: identify the parameters
 //! and print the identification, identifiability and validation reports.
 
-use super::args::{CampaignFiles, positive};
+use super::args::{CampaignFiles, MethodArg, positive};
 use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -25,7 +25,7 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub grid: PathBuf,
     /// decoupled, decoupled-iterated, nonlinear, combined, paper-replace or fused
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_parser = MethodArg::parser(), default_value_t)]
     pub method: Method,
     /// Where to write the identified parameters (.csv or .ron)
     #[arg(long)]

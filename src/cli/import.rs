@@ -7,7 +7,7 @@
 //! derived results are computed and stored. The files carry no capture times, so the
 //! captures have none (`at: None`).
 
-use super::args::CampaignFiles;
+use super::args::{CampaignFiles, MethodArg};
 use super::replay::{recompute_session, report};
 use anyhow::{Context, Result};
 use clap::Args;
@@ -67,7 +67,7 @@ pub struct ImportArgs {
     #[arg(long, default_value = "")]
     pub operator: String,
     /// Identification method to record as the session's choice
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = MethodArg::parser())]
     pub method: Option<Method>,
     /// Parameters that take their assistant values, e.g. alpha_1,alpha_2,alpha_3
     #[arg(long, value_delimiter = ',')]

@@ -3,6 +3,7 @@
 //! with the stored results at the tolerances of `session::replay::abs_tolerance` and exits
 //! 1 listing each difference; `--update` stores the recomputed results in the session.
 
+use super::args::MethodArg;
 use super::error::BadInput;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -22,7 +23,7 @@ pub struct ReplayArgs {
     /// Session file
     pub session: PathBuf,
     /// Identification method instead of the session's choice
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = MethodArg::parser())]
     pub method: Option<Method>,
     /// Compare with the stored results; exit 1 listing each difference
     #[arg(long)]

@@ -362,8 +362,9 @@ impl CsvTable {
     }
 }
 
-/// [`error_chain_text`] of an `anyhow` error (its contexts and causes).
-pub fn chain_text(e: &anyhow::Error) -> String {
+/// [`error_chain_text`] of any error that shows itself as one, as an `anyhow::Error` of the
+/// binary does with its contexts and causes (taken by `AsRef`, so the core needs no `anyhow`).
+pub fn chain_text(e: &impl AsRef<dyn std::error::Error + 'static>) -> String {
     error_chain_text(e.as_ref())
 }
 

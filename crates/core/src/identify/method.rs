@@ -1,16 +1,16 @@
 //! The identification methods, by name (`--method`, the session's choice).
 //!
-//! One type from the command line to the solver: clap parses it (`ValueEnum`, names in
-//! kebab case), sessions store it as its name in a string (`method: Some("fused")`, the form
-//! files have always had), and the TUI carries it as chosen.
+//! One type from the command line to the solver: the binary's `--method` parses into it (by
+//! the names of [`Method::name`]; the core knows no command line), sessions store it as its
+//! name in a string (`method: Some("fused")`, the form files have always had), and the TUI
+//! carries it as chosen.
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 use std::str::FromStr;
 
 /// An identification method, selectable by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, clap::ValueEnum)]
-#[value(rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Method {
     /// The paper's Eq. 14: per chain, first-order, SVD pseudo-inverse.
     Decoupled,
@@ -111,17 +111,14 @@ impl FromStr for Method {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::ValueEnum;
 
     #[test]
-    fn clap_and_serde_use_the_same_names() {
+    fn names_and_serde_agree() {
         for m in Method::ALL {
-            assert_eq!(<Method as ValueEnum>::from_str(m.name(), false), Ok(m));
-            assert_eq!(m.to_possible_value().unwrap().get_name(), m.name());
+            assert_eq!(m.name().parse::<Method>(), Ok(m));
             assert_eq!(ron::to_string(&m).unwrap(), format!("\"{}\"", m.name()));
             assert_eq!(ron::from_str::<Method>(&format!("\"{}\"", m.name())).unwrap(), m);
         }
-        assert_eq!(Method::value_variants(), Method::ALL.as_slice());
         let e = ron::from_str::<Method>("\"pseudo\"").unwrap_err().to_string();
         assert!(e.contains("unknown method `pseudo`") && e.contains("fused"), "{e}");
     }
