@@ -13,7 +13,7 @@ use std::io::{ErrorKind, Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -320,6 +320,19 @@ fn serve(
     }
 }
 
+/// Packets to send, each after a real-time delay (ms).
+type Packets = Vec<(u64, Vec<u8>)>;
+
+/// The command's answer `ES_RS_AllOK` with `body`, sent at once.
+fn ok(code: u32, body: &[u8]) -> Packets {
+    vec![(0, wire::answer(code, status::ALL_OK, body))]
+}
+
+/// The command's answer with the status `st` and no body, sent at once.
+fn fail(code: u32, st: u32) -> Packets {
+    vec![(0, wire::answer(code, st, &[]))]
+}
+
 /// The packets that answer `cmd` (each after a real-time delay); `None`: the connection drops.
 fn answer(
     cmd: Command,
@@ -327,184 +340,243 @@ fn answer(
     field: &dyn Reflectors,
     state: &Mutex<TrackerState>,
     measurements: &AtomicUsize,
-) -> Option<Vec<(u64, Vec<u8>)>> {
-    let ok = |body: &[u8]| vec![(0, wire::answer(cmd.code(), status::ALL_OK, body))];
-    let fail = |st: u32| vec![(0, wire::answer(cmd.code(), st, &[]))];
+) -> Option<Packets> {
+    let code = cmd.code();
     let mut s = lock(state);
     let needs_init =
         matches!(cmd, Command::GoPosition { .. } | Command::FindReflector { .. } | Command::StartMeasurement);
     if needs_init && !s.initialized {
-        return Some(fail(status::TRACKER_NOT_INITIALIZED));
+        return Some(fail(code, status::TRACKER_NOT_INITIALIZED));
     }
     Some(match cmd {
-        Command::GetSystemStatus => {
-            let st = SystemStatus {
-                last_result_status: status::ALL_OK,
-                tracker_processor_status: if s.initialized { wire::value::TPS_INITIALIZED } else { 4 },
-                laser_status: 3,
-                adm_status: 2,
-                es_version: [3, 6, 0],
-                weather_monitor_status: 2,
-                flags: 0,
-                tracker_serial_number: 390_117,
-            };
-            ok(&st.encode_body())
-        }
-        Command::GetSystemSoftwareVersion => ok(&wire::utf16_field("3.6.0 prrcal simulated AT901")),
+        Command::GetSystemStatus => ok(code, &system_status(&s).encode_body()),
+        Command::GetSystemSoftwareVersion => ok(code, &wire::utf16_field("3.6.0 prrcal simulated AT901")),
         Command::Initialize => {
             drop(s);
-            wait(field, 2000.0);
-            lock(state).initialized = true;
-            // Ready, told as the server tells a status change, before the answer.
-            let mut v = vec![(0, wire::status_change_packet(27))];
-            v.extend(ok(&[]));
-            v
+            initialize(code, field, state)
         }
-        Command::SetUnits(u) => {
-            let length = match u[0] {
-                0 => 1000.0,
-                1 => 1.0,
-                2 => 1e-3,
-                5 => 25.4,
-                _ => return Some(fail(status::NOT_IMPLEMENTED)),
-            };
-            if u[2] != wire::value::TU_CELSIUS || u[3] != wire::value::PU_MBAR {
-                return Some(fail(status::NOT_IMPLEMENTED));
-            }
-            s.length_mm = length;
-            s.units = u;
-            let mut v = vec![(0, wire::status_change_packet(6))];
-            v.extend(ok(&[]));
-            v
-        }
-        Command::StopMeasurement => ok(&[]),
+        Command::SetUnits(u) => set_units(code, &mut s, u),
+        Command::StopMeasurement => ok(code, &[]),
+        Command::SetStatisticMode { .. }
+        | Command::SetMeasurementMode(_)
+        | Command::SetCoordinateSystemType(_)
+        | Command::SetStationaryModeParams { .. }
+        | Command::SetSearchParams { .. } => set_mode(cmd, &mut s),
+        Command::GoPosition { xyz, .. } => go_position(code, s, xyz, cfg, field),
+        Command::FindReflector { .. } => find_reflector(code, s, cfg, field, state),
+        Command::StartMeasurement => return start_measurement(code, s, cfg, field, measurements),
+    })
+}
+
+/// `ES_C_GetSystemStatus`'s answer: initialised or not, the rest of a ready AT901.
+fn system_status(s: &TrackerState) -> SystemStatus {
+    SystemStatus {
+        last_result_status: status::ALL_OK,
+        tracker_processor_status: if s.initialized { wire::value::TPS_INITIALIZED } else { 4 },
+        laser_status: 3,
+        adm_status: 2,
+        es_version: [3, 6, 0],
+        weather_monitor_status: 2,
+        flags: 0,
+        tracker_serial_number: 390_117,
+    }
+}
+
+/// `ES_C_Initialize`: the tracker's own time to initialise, then ready.
+fn initialize(code: u32, field: &dyn Reflectors, state: &Mutex<TrackerState>) -> Packets {
+    wait(field, 2000.0);
+    lock(state).initialized = true;
+    // Ready, told as the server tells a status change, before the answer.
+    let mut v = vec![(0, wire::status_change_packet(27))];
+    v.extend(ok(code, &[]));
+    v
+}
+
+/// `ES_C_SetUnits`: the length units simulated (metre, millimetre, micrometre, inch), Celsius
+/// and millibar only.
+fn set_units(code: u32, s: &mut TrackerState, u: [u32; 5]) -> Packets {
+    let length = match u[0] {
+        0 => 1000.0,
+        1 => 1.0,
+        2 => 1e-3,
+        5 => 25.4,
+        _ => return fail(code, status::NOT_IMPLEMENTED),
+    };
+    if u[2] != wire::value::TU_CELSIUS || u[3] != wire::value::PU_MBAR {
+        return fail(code, status::NOT_IMPLEMENTED);
+    }
+    s.length_mm = length;
+    s.units = u;
+    let mut v = vec![(0, wire::status_change_packet(6))];
+    v.extend(ok(code, &[]));
+    v
+}
+
+/// The settings of a measurement: statistic mode, measurement mode, coordinate system,
+/// stationary time, search parameters (only what is simulated is accepted).
+fn set_mode(cmd: Command, s: &mut TrackerState) -> Packets {
+    let code = cmd.code();
+    match cmd {
         Command::SetStatisticMode { stationary, .. } => {
             // Only the standard statistics (SingleMeasResultT) are simulated.
             if stationary != wire::value::SM_STANDARD {
-                return Some(fail(status::NOT_IMPLEMENTED));
+                return fail(code, status::NOT_IMPLEMENTED);
             }
-            ok(&[])
+            ok(code, &[])
         }
         Command::SetMeasurementMode(m) => {
             s.mode = m;
-            ok(&[])
+            ok(code, &[])
         }
         Command::SetCoordinateSystemType(c) => {
             if c != wire::value::CS_RHR {
-                return Some(fail(status::NOT_IMPLEMENTED));
+                return fail(code, status::NOT_IMPLEMENTED);
             }
             s.coord = c;
-            ok(&[])
+            ok(code, &[])
         }
         Command::SetStationaryModeParams { meas_time_ms, .. } => {
             if meas_time_ms <= 0 {
-                return Some(fail(status::WRONG_PARAMETER));
+                return fail(code, status::WRONG_PARAMETER);
             }
             s.meas_time_ms = meas_time_ms as f64;
-            ok(&[])
+            ok(code, &[])
         }
         Command::SetSearchParams { radius, timeout_ms } => {
             if !(radius.is_finite() && radius > 0.0) || timeout_ms <= 0 {
-                return Some(fail(status::WRONG_PARAMETER));
+                return fail(code, status::WRONG_PARAMETER);
             }
             s.search_radius_mm = radius * s.length_mm;
-            ok(&[])
+            ok(code, &[])
         }
-        Command::GoPosition { xyz, .. } => {
-            s.aimed_mm = Some(xyz.map(|v| v * s.length_mm));
-            s.locked = None;
-            drop(s);
-            wait(field, cfg.slew_ms);
-            // Busy while slewing, ready after: status changes between the answers.
-            vec![
-                (0, wire::status_change_packet(26)),
-                (0, wire::answer(cmd.code(), status::ALL_OK, &[])),
-                (0, wire::status_change_packet(27)),
-            ]
+        _ => fail(code, status::NOT_IMPLEMENTED),
+    }
+}
+
+/// `ES_C_GoPosition`: the beam pointed at `xyz` (the length unit set), the lock lost, the
+/// slew's time waited.
+fn go_position(
+    code: u32,
+    mut s: MutexGuard<'_, TrackerState>,
+    xyz: [f64; 3],
+    cfg: &EmsconConfig,
+    field: &dyn Reflectors,
+) -> Packets {
+    s.aimed_mm = Some(xyz.map(|v| v * s.length_mm));
+    s.locked = None;
+    drop(s);
+    wait(field, cfg.slew_ms);
+    // Busy while slewing, ready after: status changes between the answers.
+    vec![
+        (0, wire::status_change_packet(26)),
+        (0, wire::answer(code, status::ALL_OK, &[])),
+        (0, wire::status_change_packet(27)),
+    ]
+}
+
+/// `ES_C_FindReflector`: after the search's time, the nest nearest the aim within the
+/// search radius locked.
+fn find_reflector(
+    code: u32,
+    s: MutexGuard<'_, TrackerState>,
+    cfg: &EmsconConfig,
+    field: &dyn Reflectors,
+    state: &Mutex<TrackerState>,
+) -> Packets {
+    let Some(aim) = s.aimed_mm else { return fail(code, status::WRONG_PARAMETER) };
+    let radius = s.search_radius_mm;
+    drop(s);
+    wait(field, cfg.search_ms);
+    let d = |p: &[f64; 3]| ((p[0] - aim[0]).powi(2) + (p[1] - aim[1]).powi(2) + (p[2] - aim[2]).powi(2)).sqrt();
+    let nearest = field
+        .nests()
+        .into_iter()
+        .map(|(l, p)| (d(&p), l))
+        .filter(|(d, _)| *d <= radius)
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match nearest {
+        Some((_, label)) => {
+            lock(state).locked = Some(label);
+            ok(code, &[])
         }
-        Command::FindReflector { .. } => {
-            let Some(aim) = s.aimed_mm else { return Some(fail(status::WRONG_PARAMETER)) };
-            let radius = s.search_radius_mm;
-            drop(s);
-            wait(field, cfg.search_ms);
-            let d = |p: &[f64; 3]| ((p[0] - aim[0]).powi(2) + (p[1] - aim[1]).powi(2) + (p[2] - aim[2]).powi(2)).sqrt();
-            let nearest = field
-                .nests()
-                .into_iter()
-                .map(|(l, p)| (d(&p), l))
-                .filter(|(d, _)| *d <= radius)
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            match nearest {
-                Some((_, label)) => {
-                    lock(state).locked = Some(label);
-                    ok(&[])
-                }
-                None => fail(status::UNKNOWN),
-            }
-        }
-        Command::StartMeasurement => {
-            s.measurements += 1;
-            let n = s.measurements;
-            measurements.store(n, Ordering::Relaxed);
-            if s.mode != wire::value::MM_STATIONARY {
-                return Some(fail(status::NOT_IMPLEMENTED));
-            }
-            let fault = cfg.faults.iter().find(|f| f.at == n).map(|f| f.kind);
-            if fault == Some(EmsconFaultKind::Busy) {
-                return Some(fail(status::SERVER_BUSY));
-            }
-            let Some(label) = s.locked.clone() else { return Some(fail(status::NO_STATIONARY_RESULT)) };
-            let (length_mm, meas_ms) = (s.length_mm, s.meas_time_ms);
-            drop(s);
-            let answered = (0, wire::answer(cmd.code(), status::ALL_OK, &[]));
-            match fault {
-                Some(EmsconFaultKind::Drop) => return None,
-                Some(EmsconFaultKind::Beam) => {
-                    wait(field, meas_ms);
-                    return Some(vec![answered, (0, wire::error_packet(cmd.code(), status::NO_STATIONARY_RESULT))]);
-                }
-                Some(EmsconFaultKind::BeamErrorFirst) => {
-                    wait(field, meas_ms);
-                    let late = (cfg.slew_ms / field.time_scale().max(1e-6)).round() as u64 / 2;
-                    return Some(vec![
-                        (0, wire::error_packet(cmd.code(), status::NO_STATIONARY_RESULT)),
-                        (late.max(1), wire::answer(cmd.code(), status::ALL_OK, &[])),
-                    ]);
-                }
-                _ => {}
-            }
+        None => fail(code, status::UNKNOWN),
+    }
+}
+
+/// `ES_C_StartMeasurement`: counted, then the reflector locked read after the measurement's
+/// time, or the fault asked for at this measurement; `None`: the connection drops.
+fn start_measurement(
+    code: u32,
+    mut s: MutexGuard<'_, TrackerState>,
+    cfg: &EmsconConfig,
+    field: &dyn Reflectors,
+    measurements: &AtomicUsize,
+) -> Option<Packets> {
+    s.measurements += 1;
+    let n = s.measurements;
+    measurements.store(n, Ordering::Relaxed);
+    if s.mode != wire::value::MM_STATIONARY {
+        return Some(fail(code, status::NOT_IMPLEMENTED));
+    }
+    let fault = cfg.faults.iter().find(|f| f.at == n).map(|f| f.kind);
+    if fault == Some(EmsconFaultKind::Busy) {
+        return Some(fail(code, status::SERVER_BUSY));
+    }
+    let Some(label) = s.locked.clone() else { return Some(fail(code, status::NO_STATIONARY_RESULT)) };
+    let (length_mm, meas_ms) = (s.length_mm, s.meas_time_ms);
+    drop(s);
+    let answered = (0, wire::answer(code, status::ALL_OK, &[]));
+    match fault {
+        Some(EmsconFaultKind::Drop) => return None,
+        Some(EmsconFaultKind::Beam) => {
             wait(field, meas_ms);
-            let Some((xyz, sd)) = field.read(&label) else { return Some(fail(status::NO_STATIONARY_RESULT)) };
-            let hours = field.now_ms() / 3.6e6;
-            let m = SingleMeas {
-                status: status::ALL_OK,
-                meas_mode: wire::value::MM_STATIONARY,
-                is_try_mode: false,
-                val: xyz.map(|v| v / length_mm),
-                std: [sd / length_mm; 3],
-                std_total: 3f64.sqrt() * sd / length_mm,
-                pointing_error: [0.0; 3],
-                apriori_std: [sd / length_mm; 3],
-                apriori_std_total: 3f64.sqrt() * sd / length_mm,
-                temperature: cfg.temperature_c + cfg.temperature_k_per_h * hours,
-                pressure: 1013.2,
-                humidity: 45.0,
-            };
-            let mut bytes = m.encode();
-            let mut delay = 0;
-            match fault {
-                Some(EmsconFaultKind::Malformed) => {
-                    bytes.truncate(bytes.len() - 4);
-                    let n = bytes.len() as u32;
-                    bytes[..4].copy_from_slice(&n.to_le_bytes());
-                }
-                Some(EmsconFaultKind::Slow) => delay = cfg.slow_ms,
-                _ => {}
-            }
-            // The result before the answer: the header allows either order.
-            vec![(delay, bytes), answered]
+            return Some(vec![answered, (0, wire::error_packet(code, status::NO_STATIONARY_RESULT))]);
         }
-    })
+        Some(EmsconFaultKind::BeamErrorFirst) => {
+            wait(field, meas_ms);
+            let late = (cfg.slew_ms / field.time_scale().max(1e-6)).round() as u64 / 2;
+            return Some(vec![
+                (0, wire::error_packet(code, status::NO_STATIONARY_RESULT)),
+                (late.max(1), wire::answer(code, status::ALL_OK, &[])),
+            ]);
+        }
+        _ => {}
+    }
+    wait(field, meas_ms);
+    let Some((xyz, sd)) = field.read(&label) else { return Some(fail(code, status::NO_STATIONARY_RESULT)) };
+    let mut bytes = single_meas(cfg, field, xyz, sd, length_mm).encode();
+    let mut delay = 0;
+    match fault {
+        Some(EmsconFaultKind::Malformed) => {
+            bytes.truncate(bytes.len() - 4);
+            let n = bytes.len() as u32;
+            bytes[..4].copy_from_slice(&n.to_le_bytes());
+        }
+        Some(EmsconFaultKind::Slow) => delay = cfg.slow_ms,
+        _ => {}
+    }
+    // The result before the answer: the header allows either order.
+    Some(vec![(delay, bytes), answered])
+}
+
+/// A stationary measurement's result: the reading `xyz` (mm) and its noise `sd` (mm) in the
+/// length unit set, the air as simulated now.
+fn single_meas(cfg: &EmsconConfig, field: &dyn Reflectors, xyz: [f64; 3], sd: f64, length_mm: f64) -> SingleMeas {
+    let hours = field.now_ms() / 3.6e6;
+    SingleMeas {
+        status: status::ALL_OK,
+        meas_mode: wire::value::MM_STATIONARY,
+        is_try_mode: false,
+        val: xyz.map(|v| v / length_mm),
+        std: [sd / length_mm; 3],
+        std_total: 3f64.sqrt() * sd / length_mm,
+        pointing_error: [0.0; 3],
+        apriori_std: [sd / length_mm; 3],
+        apriori_std_total: 3f64.sqrt() * sd / length_mm,
+        temperature: cfg.temperature_c + cfg.temperature_k_per_h * hours,
+        pressure: 1013.2,
+        humidity: 45.0,
+    }
 }
 
 #[cfg(test)]
