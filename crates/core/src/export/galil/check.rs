@@ -60,19 +60,37 @@ fn without_strings(line: &str) -> Option<String> {
 
 /// Every rule the text breaks, one message each naming the line (empty: the program is fine).
 pub fn check_program(text: &str) -> Vec<String> {
-    let mut bad = Vec::new();
     let lines: Vec<&str> = text.lines().collect();
+    let mut scan = Scan::default();
     if lines.len() > DMC40X0_PROGRAM_LINES {
-        bad.push(format!("{} lines: the program memory holds {DMC40X0_PROGRAM_LINES}", lines.len()));
+        scan.bad.push(format!("{} lines: the program memory holds {DMC40X0_PROGRAM_LINES}", lines.len()));
     }
-    let mut labels: HashMap<String, usize> = HashMap::new();
-    let mut jumps: Vec<(usize, String)> = Vec::new();
-    let mut depth_if = 0i64;
-    let (mut arrays, mut elements) = (0usize, 0usize);
-    let mut handler_of_line: Vec<Option<String>> = Vec::new();
-    let mut current: Option<String> = None;
     for (i, raw) in lines.iter().enumerate() {
-        let n = i + 1;
+        scan.line(i + 1, raw);
+    }
+    scan.finish(&lines)
+}
+
+/// The line-by-line pass over a program: the problems found so far, the labels (name, line),
+/// the jumps (line, target), the `IF` depth, the arrays dimensioned and their elements, and
+/// the routine each line is under.
+#[derive(Default)]
+struct Scan {
+    bad: Vec<String>,
+    labels: HashMap<String, usize>,
+    jumps: Vec<(usize, String)>,
+    depth_if: i64,
+    arrays: usize,
+    elements: usize,
+    handler_of_line: Vec<Option<String>>,
+    current: Option<String>,
+}
+
+impl Scan {
+    /// Line `n`: its length, `;`, `NO`; a comment passed over, a label taken, a statement
+    /// checked.
+    fn line(&mut self, n: usize, raw: &str) {
+        let bad = &mut self.bad;
         let line = raw.trim_end_matches('\r');
         if line.chars().count() > DMC_LINE_CHARS {
             bad.push(format!("line {n}: {} characters, more than {DMC_LINE_CHARS}", line.chars().count()));
@@ -85,105 +103,127 @@ pub fn check_program(text: &str) -> Vec<String> {
             bad.push(format!("line {n}: `NO` comment; use REM"));
         }
         if t.starts_with("REM") || t.starts_with('\'') {
-            handler_of_line.push(current.clone());
-            continue;
+            self.handler_of_line.push(self.current.clone());
+            return;
         }
         if let Some(name) = t.strip_prefix('#') {
-            if !is_name(name, MAX_LABEL) {
-                bad.push(format!(
-                    "line {n}: label `#{name}`: expected 1-{MAX_LABEL} letters or digits, a letter first"
-                ));
-            }
-            if let Some(first) = labels.insert(name.to_string(), n) {
-                bad.push(format!("line {n}: label #{name} defined again (first on line {first})"));
-            }
-            current = Some(name.to_string());
-            handler_of_line.push(current.clone());
-            continue;
+            self.label(n, name);
+            return;
         }
-        handler_of_line.push(current.clone());
+        self.handler_of_line.push(self.current.clone());
         let Some(code) = without_strings(t) else {
-            bad.push(format!("line {n}: a string is not closed"));
-            continue;
+            self.bad.push(format!("line {n}: a string is not closed"));
+            return;
         };
+        self.statement(n, &code);
+    }
+
+    /// The label `#name` on line `n`: its form, defined once; the routine of the lines after.
+    fn label(&mut self, n: usize, name: &str) {
+        if !is_name(name, MAX_LABEL) {
+            self.bad
+                .push(format!("line {n}: label `#{name}`: expected 1-{MAX_LABEL} letters or digits, a letter first"));
+        }
+        if let Some(first) = self.labels.insert(name.to_string(), n) {
+            self.bad.push(format!("line {n}: label #{name} defined again (first on line {first})"));
+        }
+        self.current = Some(name.to_string());
+        self.handler_of_line.push(self.current.clone());
+    }
+
+    /// The statement of line `n` (strings blanked): case, jumps, `IF`/`ENDIF`, `DM`, the name
+    /// assigned, its literals.
+    fn statement(&mut self, n: usize, code: &str) {
         if code.chars().any(|c| c.is_ascii_lowercase()) {
-            bad.push(format!("line {n}: lower case outside a string"));
+            self.bad.push(format!("line {n}: lower case outside a string"));
         }
         for op in ["JP", "JS"] {
             if let Some(rest) = code.strip_prefix(op) {
                 let target = rest.trim_start().strip_prefix('#').unwrap_or("");
                 let name: String = target.chars().take_while(|c| c.is_ascii_alphanumeric()).collect();
-                jumps.push((n, name));
+                self.jumps.push((n, name));
             }
         }
         if code == "IF" || code.starts_with("IF ") || code.starts_with("IF(") {
-            depth_if += 1;
+            self.depth_if += 1;
         }
         if code == "ENDIF" {
-            depth_if -= 1;
-            if depth_if < 0 {
-                bad.push(format!("line {n}: ENDIF without IF"));
+            self.depth_if -= 1;
+            if self.depth_if < 0 {
+                self.bad.push(format!("line {n}: ENDIF without IF"));
             }
         }
         if let Some(rest) = code.strip_prefix("DM ") {
-            for a in rest.split(',') {
-                let a = a.trim();
-                let (name, size) = match a.split_once('[') {
-                    Some((nm, s)) => (nm, s.trim_end_matches(']').trim().parse::<usize>().ok()),
-                    None => (a, None),
-                };
-                if !is_name(name, MAX_NAME) {
-                    bad.push(format!("line {n}: array name `{name}`: at most {MAX_NAME} characters, a letter first"));
-                }
-                match size {
-                    Some(s) => {
-                        arrays += 1;
-                        elements += s;
-                    }
-                    None => bad.push(format!("line {n}: array `{a}` without a size")),
-                }
-            }
+            self.dimensions(n, rest);
         }
         // Assignments `NAME=` and `NAME[..]=` at the start of the statement.
         let head: String = code.chars().take_while(|c| c.is_ascii_alphanumeric()).collect();
         let after = &code[head.len()..];
         if !head.is_empty() && (after.starts_with('=') || after.starts_with('[')) && !is_name(&head, MAX_NAME) {
-            bad.push(format!("line {n}: name `{head}`: at most {MAX_NAME} characters, a letter first"));
+            self.bad.push(format!("line {n}: name `{head}`: at most {MAX_NAME} characters, a letter first"));
         }
-        bad.extend(literal_problems(&code).into_iter().map(|m| format!("line {n}: {m}")));
+        self.bad.extend(literal_problems(code).into_iter().map(|m| format!("line {n}: {m}")));
     }
-    let jumps_to: HashSet<String> = jumps.iter().map(|(_, t)| t.clone()).collect();
-    for (n, target) in jumps {
-        if !labels.contains_key(&target) {
-            bad.push(format!("line {n}: jump to #{target}, which is not defined"));
-        }
-    }
-    if depth_if > 0 {
-        bad.push(format!("{depth_if} IF without ENDIF"));
-    }
-    if arrays > DMC40X0_ARRAYS || elements > DMC40X0_ARRAY_ELEMENTS {
-        bad.push(format!(
-            "{arrays} arrays of {elements} elements: a DMC-40x0 holds {DMC40X0_ARRAYS} arrays, \
-             {DMC40X0_ARRAY_ELEMENTS} elements"
-        ));
-    }
-    let moves = lines.iter().any(|l| l.trim().starts_with("BG "));
-    let stmts = statements(&lines, &handler_of_line);
-    bad.extend(axis_list_problems(&stmts));
-    bad.extend(dm_without_da(&stmts));
-    bad.extend(edge_problems(&stmts));
-    if moves {
-        bad.extend(handler_problems(&stmts));
-        bad.extend(trippoint_problems(&stmts));
-        bad.extend(entry_problems(&stmts, &labels, &jumps_to));
-        // The log of the moves, not the report of an error handler.
-        let logs =
-            stmts.iter().any(|s| !s.in_handler() && s.code.starts_with("MG ") && s.code.matches("_TP").count() >= 3);
-        if !logs {
-            bad.push("no MG of the three encoders (_TP) after the moves".into());
+
+    /// The arrays of the `DM` on line `n` (`rest`, after `DM `): each name and size, counted.
+    fn dimensions(&mut self, n: usize, rest: &str) {
+        for a in rest.split(',') {
+            let a = a.trim();
+            let (name, size) = match a.split_once('[') {
+                Some((nm, s)) => (nm, s.trim_end_matches(']').trim().parse::<usize>().ok()),
+                None => (a, None),
+            };
+            if !is_name(name, MAX_NAME) {
+                self.bad.push(format!("line {n}: array name `{name}`: at most {MAX_NAME} characters, a letter first"));
+            }
+            match size {
+                Some(s) => {
+                    self.arrays += 1;
+                    self.elements += s;
+                }
+                None => self.bad.push(format!("line {n}: array `{a}` without a size")),
+            }
         }
     }
-    bad
+
+    /// After the last line: the jumps' targets, `IF` balance, the arrays' memory, then the
+    /// rules of the whole program (and of a program that moves). Every problem, in order.
+    fn finish(self, lines: &[&str]) -> Vec<String> {
+        let Scan { mut bad, labels, jumps, depth_if, arrays, elements, handler_of_line, .. } = self;
+        let jumps_to: HashSet<String> = jumps.iter().map(|(_, t)| t.clone()).collect();
+        for (n, target) in jumps {
+            if !labels.contains_key(&target) {
+                bad.push(format!("line {n}: jump to #{target}, which is not defined"));
+            }
+        }
+        if depth_if > 0 {
+            bad.push(format!("{depth_if} IF without ENDIF"));
+        }
+        if arrays > DMC40X0_ARRAYS || elements > DMC40X0_ARRAY_ELEMENTS {
+            bad.push(format!(
+                "{arrays} arrays of {elements} elements: a DMC-40x0 holds {DMC40X0_ARRAYS} arrays, \
+                 {DMC40X0_ARRAY_ELEMENTS} elements"
+            ));
+        }
+        let moves = lines.iter().any(|l| l.trim().starts_with("BG "));
+        let stmts = statements(lines, &handler_of_line);
+        bad.extend(axis_list_problems(&stmts));
+        bad.extend(dm_without_da(&stmts));
+        bad.extend(edge_problems(&stmts));
+        if moves {
+            bad.extend(handler_problems(&stmts));
+            bad.extend(trippoint_problems(&stmts));
+            bad.extend(entry_problems(&stmts, &labels, &jumps_to));
+            // The log of the moves, not the report of an error handler.
+            let logs = stmts
+                .iter()
+                .any(|s| !s.in_handler() && s.code.starts_with("MG ") && s.code.matches("_TP").count() >= 3);
+            if !logs {
+                bad.push("no MG of the three encoders (_TP) after the moves".into());
+            }
+        }
+        bad
+    }
 }
 
 /// Numeric literals of a statement (strings removed) that the controller cannot hold.

@@ -20,7 +20,7 @@
 //! `C_i - A_i` along and across guide i; `q_i = s_i - d0_i`.
 
 use super::{GalilError, check};
-use crate::model::params::Params;
+use crate::model::params::{Chain, Params};
 
 /// Widest rotation from theta0 the series covers (deg).
 pub const IK_MAX_DT_DEG: f64 = 6.0;
@@ -87,80 +87,93 @@ pub fn ik_routines(p: &Params, theta0_deg: f64, counts_per_mm: f64, axes: &str) 
     if ax.len() != 3 {
         return Err(GalilError::BadAxes(axes.into()));
     }
-    let mut s = String::new();
-    let mut l = |t: String| {
-        s.push_str(&t);
-        s.push('\n');
-    };
-    l("REM prrcal calibrated inverse kinematics for a DMC-40x0".into());
-    l("REM #IKQ in: IKX IKY (mm), IKT (deg) of the platform pose".into());
-    l(format!("REM out: IKQ1 IKQ2 IKQ3 joint targets in counts ({counts_per_mm} counts/mm)"));
-    l(format!("REM IKERR 0 ok, 1 IKT beyond {theta0_deg} +-{IK_MAX_DT_DEG} deg, 2 out of reach"));
-    l("REM q = s - d0 (s slider coordinate from A_i, d0 encoder zero offset)".into());
-    l("REM fixed point: 10 um units, Taylor series in dt, no @SIN/@COS".into());
-    l("#IKQ".into());
-    l("IKERR=0".into());
-    l(format!("IKDT=IKT{}", minus(theta0_deg)));
-    l(format!("JP #IKFAR,@ABS[IKDT]>{IK_MAX_DT_DEG}"));
-    // R = dt in 1e-4 rad; RR = R^2.
-    l(format!("IKR=(IKDT*{})/10000", lit(std::f64::consts::PI / 180.0 * 1e8)));
-    l("IKRR=IKR*IKR".into());
-    l("IKT3=(IKR*IKRR)/600000000".into());
-    l("IKT5=(IKT3*IKRR)/2000000000".into());
-    // sin(dt) x 1e4 and (1 - cos dt) x 1e4.
-    l("IKSN=IKR-IKT3+IKT5".into());
-    l("IKCQ=IKRR/20000".into());
-    l("IKCM=IKCQ-((IKCQ*IKCQ)/60000)".into());
-    l(format!("IKXU=IKX*{U_PER_MM}"));
-    l(format!("IKYU=IKY*{U_PER_MM}"));
+    let mut l = ikq_start(theta0_deg, counts_per_mm);
     for (i, ch) in p.chains.iter().enumerate() {
-        let (sa, ca) = ch.alpha.sin_cos();
-        let (a_along, a_across) = (ch.xa * ca + ch.ya * sa, -ch.xa * sa + ch.ya * ca);
-        let g = ch.beta - ch.alpha + theta0_deg.to_radians();
-        let (lc, ls) = (ch.l3 * g.cos() * U_PER_MM, ch.l3 * g.sin() * U_PER_MM);
-        let l2 = ch.l2 * U_PER_MM;
-        let per_u = counts_per_mm / U_PER_MM;
-        let d0c = ch.d0 * counts_per_mm;
-        let root = if ch.mode.root_sign() < 0.0 { "-" } else { "+" };
-        l(format!("REM chain {}", i + 1));
-        l(format!("IKA={}", lin(&[("IKXU", ca * 1e4), ("IKYU", sa * 1e4)])));
-        l(format!("IKA=(IKA/10000){}", minus(a_along * U_PER_MM)));
-        l(format!("IKB={}", lin(&[("IKCM", lc), ("IKSN", ls)])));
-        l(format!("IKC=IKA{}+(IKB/10000)", minus(lc)));
-        l(format!("IKA={}", lin(&[("IKYU", ca * 1e4), ("IKXU", -sa * 1e4)])));
-        l(format!("IKA=(IKA/10000){}", minus(a_across * U_PER_MM)));
-        l(format!("IKB={}", lin(&[("IKCM", ls), ("IKSN", -lc)])));
-        l(format!("IKV=IKA{}+(IKB/10000)", minus(ls)));
-        l(format!("IKD=({}-IKV)*({}+IKV)", lit(l2), lit(l2)));
-        l("JP #IKBAD,IKD<0".into());
-        l(format!("IKQ{}=((IKC{root}@SQR[IKD])*{}){}", i + 1, lit(per_u), minus(d0c)));
+        l.extend(chain_lines(i, ch, theta0_deg, counts_per_mm));
     }
-    l("EN".into());
-    l("#IKFAR".into());
-    l("IKERR=1".into());
-    l("EN".into());
-    l("#IKBAD".into());
-    l("IKERR=2".into());
-    l("EN".into());
-    l("REM #CALMOVE: a calibrated move to IKX IKY IKT (set them, XQ #CALMOVE)".into());
-    l("#CALMOVE".into());
-    l("TNUM=0".into());
-    l(format!("{}=0", super::handlers::STOP_FLAG));
-    l("JS #IKQ".into());
-    l("JP #CALNO,IKERR<>0".into());
-    for a in &ax {
-        l(format!("TW{a}={}", super::DEFAULT_MC_TIMEOUT_MS));
+    l.extend(["EN", "#IKFAR", "IKERR=1", "EN", "#IKBAD", "IKERR=2", "EN"].map(String::from));
+    l.extend(calmove(axes, &ax));
+    Ok(l.iter().map(|t| format!("{t}\n")).collect())
+}
+
+/// The routines' `REM` header and the start of `#IKQ`: the rotation from theta0 checked,
+/// its series (sin and 1 - cos, x 1e4), the pose in internal units.
+fn ikq_start(theta0_deg: f64, counts_per_mm: f64) -> Vec<String> {
+    let mut l: Vec<String> = [
+        "REM prrcal calibrated inverse kinematics for a DMC-40x0",
+        "REM #IKQ in: IKX IKY (mm), IKT (deg) of the platform pose",
+    ]
+    .map(String::from)
+    .to_vec();
+    l.push(format!("REM out: IKQ1 IKQ2 IKQ3 joint targets in counts ({counts_per_mm} counts/mm)"));
+    l.push(format!("REM IKERR 0 ok, 1 IKT beyond {theta0_deg} +-{IK_MAX_DT_DEG} deg, 2 out of reach"));
+    l.push("REM q = s - d0 (s slider coordinate from A_i, d0 encoder zero offset)".into());
+    l.push("REM fixed point: 10 um units, Taylor series in dt, no @SIN/@COS".into());
+    l.push("#IKQ".into());
+    l.push("IKERR=0".into());
+    l.push(format!("IKDT=IKT{}", minus(theta0_deg)));
+    l.push(format!("JP #IKFAR,@ABS[IKDT]>{IK_MAX_DT_DEG}"));
+    // R = dt in 1e-4 rad; RR = R^2.
+    l.push(format!("IKR=(IKDT*{})/10000", lit(std::f64::consts::PI / 180.0 * 1e8)));
+    l.push("IKRR=IKR*IKR".into());
+    l.push("IKT3=(IKR*IKRR)/600000000".into());
+    l.push("IKT5=(IKT3*IKRR)/2000000000".into());
+    // sin(dt) x 1e4 and (1 - cos dt) x 1e4.
+    l.push("IKSN=IKR-IKT3+IKT5".into());
+    l.push("IKCQ=IKRR/20000".into());
+    l.push("IKCM=IKCQ-((IKCQ*IKCQ)/60000)".into());
+    l.push(format!("IKXU=IKX*{U_PER_MM}"));
+    l.push(format!("IKYU=IKY*{U_PER_MM}"));
+    l
+}
+
+/// Chain `i`'s joint target `IKQ<i+1>`: the vertex C_i - A_i along (c) and across (v) the
+/// guide, `s = c -+ sqrt(l2^2 - v^2)`, out of reach (`#IKBAD`) when the root is imaginary.
+fn chain_lines(i: usize, ch: &Chain, theta0_deg: f64, counts_per_mm: f64) -> Vec<String> {
+    let (sa, ca) = ch.alpha.sin_cos();
+    let (a_along, a_across) = (ch.xa * ca + ch.ya * sa, -ch.xa * sa + ch.ya * ca);
+    let g = ch.beta - ch.alpha + theta0_deg.to_radians();
+    let (lc, ls) = (ch.l3 * g.cos() * U_PER_MM, ch.l3 * g.sin() * U_PER_MM);
+    let l2 = ch.l2 * U_PER_MM;
+    let per_u = counts_per_mm / U_PER_MM;
+    let d0c = ch.d0 * counts_per_mm;
+    let root = if ch.mode.root_sign() < 0.0 { "-" } else { "+" };
+    vec![
+        format!("REM chain {}", i + 1),
+        format!("IKA={}", lin(&[("IKXU", ca * 1e4), ("IKYU", sa * 1e4)])),
+        format!("IKA=(IKA/10000){}", minus(a_along * U_PER_MM)),
+        format!("IKB={}", lin(&[("IKCM", lc), ("IKSN", ls)])),
+        format!("IKC=IKA{}+(IKB/10000)", minus(lc)),
+        format!("IKA={}", lin(&[("IKYU", ca * 1e4), ("IKXU", -sa * 1e4)])),
+        format!("IKA=(IKA/10000){}", minus(a_across * U_PER_MM)),
+        format!("IKB={}", lin(&[("IKCM", ls), ("IKSN", -lc)])),
+        format!("IKV=IKA{}+(IKB/10000)", minus(ls)),
+        format!("IKD=({}-IKV)*({}+IKV)", lit(l2), lit(l2)),
+        "JP #IKBAD,IKD<0".into(),
+        format!("IKQ{}=((IKC{root}@SQR[IKD])*{}){}", i + 1, lit(per_u), minus(d0c)),
+    ]
+}
+
+/// `#CALMOVE`: `#IKQ` at the pose set, then a move of the axes `axes` (letters `ax`) there,
+/// its encoders reported; `#CALNO` reports an IK error instead.
+fn calmove(axes: &str, ax: &[char]) -> Vec<String> {
+    let mut l: Vec<String> =
+        ["REM #CALMOVE: a calibrated move to IKX IKY IKT (set them, XQ #CALMOVE)", "#CALMOVE", "TNUM=0"]
+            .map(String::from)
+            .to_vec();
+    l.push(format!("{}=0", super::handlers::STOP_FLAG));
+    l.push("JS #IKQ".into());
+    l.push("JP #CALNO,IKERR<>0".into());
+    for a in ax {
+        l.push(format!("TW{a}={}", super::DEFAULT_MC_TIMEOUT_MS));
     }
     for (k, a) in ax.iter().enumerate() {
-        l(format!("PA{a}=@RND[IKQ{}]", k + 1));
+        l.push(format!("PA{a}=@RND[IKQ{}]", k + 1));
     }
-    l(format!("BG {axes}"));
-    l(format!("MC {axes}"));
-    l(super::handlers::stop_check());
-    l(format!("MG \"PRR MOVED \",_TP{}{{F10.0}},\" \",_TP{}{{F10.0}},\" \",_TP{}{{F10.0}}", ax[0], ax[1], ax[2]));
-    l("EN".into());
-    l("#CALNO".into());
-    l("MG \"PRR ERR IK \",IKERR{F1.0}".into());
-    l("EN".into());
-    Ok(s)
+    l.push(format!("BG {axes}"));
+    l.push(format!("MC {axes}"));
+    l.push(super::handlers::stop_check());
+    l.push(format!("MG \"PRR MOVED \",_TP{}{{F10.0}},\" \",_TP{}{{F10.0}},\" \",_TP{}{{F10.0}}", ax[0], ax[1], ax[2]));
+    l.extend(["EN", "#CALNO", "MG \"PRR ERR IK \",IKERR{F1.0}", "EN"].map(String::from));
+    l
 }

@@ -28,19 +28,42 @@ pub fn galil_program(moves: &[PlannedMove], opt: &GalilOptions) -> Result<String
     let c = target_counts(moves, opt)?;
     let n = c.len();
     let ax: Vec<char> = opt.axes.chars().collect();
-    let axes = &opt.axes;
-    let cpm = opt.counts_per_mm;
-    // Homing check: every encoder within the plan's span plus a margin before anything
-    // moves (an axis that was not homed reads near 0, far from the ~126 mm of the stage).
+    let span = homing_span(&c, opt.counts_per_mm);
+    let mut l = header(n, &moves[0], opt, &ax);
+    l.extend(dims_routine(n));
+    l.extend(grid_start(n, &span, opt, &ax));
+    l.extend(target_loop(n, opt, &ax));
+    l.extend(refusals());
+    if let Some(ik) = &opt.ik {
+        l.extend(ik.lines().map(str::to_string));
+    }
+    l.extend(handler_lines(&ax));
+    let s = l.join("\n") + "\n";
+    let problems = super::check::check_program(&s);
+    if !problems.is_empty() {
+        return Err(GalilError::Rules(problems.join("; ")));
+    }
+    Ok(s)
+}
+
+/// The homing check's window per chain (counts): every encoder within the plan's span plus a
+/// margin before anything moves (an axis that was not homed reads near 0, far from the
+/// ~126 mm of the stage).
+fn homing_span(c: &[[i64; 3]], cpm: f64) -> Vec<(i64, i64)> {
     let margin = (10.0 * cpm).round() as i64;
-    let span: Vec<(i64, i64)> = (0..3)
+    (0..3)
         .map(|k| {
             let lo = c.iter().map(|r| r[k]).min().unwrap_or(0);
             let hi = c.iter().map(|r| r[k]).max().unwrap_or(0);
             (lo - margin, hi + margin)
         })
-        .collect();
-    let first = &moves[0];
+        .collect()
+}
+
+/// The program's `REM` header: what it is, how to home and run it, its arrays, messages,
+/// log, timeouts, approach, faults and tracker wait (`first` the plan's first move).
+fn header(n: usize, first: &PlannedMove, opt: &GalilOptions, ax: &[char]) -> Vec<String> {
+    let cpm = opt.counts_per_mm;
     let mut l: Vec<String> = Vec::new();
     let mut rem = |t: String| l.push(format!("REM {t}"));
     rem(format!("prrcal grid program for a DMC-40x0: {n} targets"));
@@ -85,96 +108,109 @@ pub fn galil_program(moves: &[PlannedMove], opt: &GalilOptions) -> Result<String
         }
         TrackerWait::Host => rem("tracker: prints PRR WAIT n, waits for the host's HOSTGO=1".into()),
     }
-    let mut l2 = |t: String| l.push(t);
-    l2("#DIMS".into());
-    l2("TNUM=0".into());
-    l2("DA *[0]".into());
-    l2(format!("DM {}", TARGET_ARRAYS.map(|a| format!("{a}[{}]", n + 1)).join(",")));
-    l2("EN".into());
-    l2("#GRID".into());
-    l2("TNUM=0".into());
-    l2(format!("{}=0", super::handlers::STOP_FLAG));
-    l2(format!("JP #NODATA,(QA[{n}]<>{n})|(QB[{n}]<>{n})|(QC[{n}]<>{n})"));
+    l
+}
+
+/// `#DIMS`: every array freed, the three target arrays of `n` targets (and the count)
+/// dimensioned.
+fn dims_routine(n: usize) -> Vec<String> {
+    vec![
+        "#DIMS".into(),
+        "TNUM=0".into(),
+        "DA *[0]".into(),
+        format!("DM {}", TARGET_ARRAYS.map(|a| format!("{a}[{}]", n + 1)).join(",")),
+        "EN".into(),
+    ]
+}
+
+/// The start of `#GRID`: the arrays' count and the homing checked (`span` per chain), the
+/// axes servoed, their speed, acceleration, deceleration and `MC` timeout set, the begin
+/// logged.
+fn grid_start(n: usize, span: &[(i64, i64)], opt: &GalilOptions, ax: &[char]) -> Vec<String> {
+    let cpm = opt.counts_per_mm;
+    let mut l = vec!["#GRID".to_string(), "TNUM=0".into(), format!("{}=0", super::handlers::STOP_FLAG)];
+    l.push(format!("JP #NODATA,(QA[{n}]<>{n})|(QB[{n}]<>{n})|(QC[{n}]<>{n})"));
     for (k, a) in ax.iter().enumerate() {
-        l2(format!("JP #NOHOME,(_TP{a}<{})|(_TP{a}>{})", span[k].0, span[k].1));
+        l.push(format!("JP #NOHOME,(_TP{a}<{})|(_TP{a}>{})", span[k].0, span[k].1));
     }
-    l2(format!("SH {axes}"));
+    l.push(format!("SH {}", opt.axes));
     let per_axis = |cmd: &str, v: f64| ax.iter().map(|a| format!("{cmd}{a}={}", v.round())).collect::<Vec<_>>();
-    for line in per_axis("SP", opt.speed_mm_s * cpm)
-        .into_iter()
-        .chain(per_axis("AC", opt.accel_mm_s2 * cpm))
-        .chain(per_axis("DC", opt.accel_mm_s2 * cpm))
-        .chain(per_axis("TW", opt.mc_timeout_ms as f64))
-    {
-        l2(line);
-    }
-    l2(format!("MG \"PRR BEGIN {n}\""));
-    l2("TIDX=0".into());
-    l2("#LOOP".into());
-    l2("TNUM=TIDX+1".into());
-    l2(stop_check());
+    l.extend(
+        per_axis("SP", opt.speed_mm_s * cpm)
+            .into_iter()
+            .chain(per_axis("AC", opt.accel_mm_s2 * cpm))
+            .chain(per_axis("DC", opt.accel_mm_s2 * cpm))
+            .chain(per_axis("TW", opt.mc_timeout_ms as f64)),
+    );
+    l.push(format!("MG \"PRR BEGIN {n}\""));
+    l
+}
+
+/// The loop over the `n` targets: each approached from below, settled, logged and waited
+/// at for the tracker; the end logged.
+fn target_loop(n: usize, opt: &GalilOptions, ax: &[char]) -> Vec<String> {
+    let (axes, cpm) = (&opt.axes, opt.counts_per_mm);
+    let mut l = vec!["TIDX=0".to_string(), "#LOOP".into(), "TNUM=TIDX+1".into(), stop_check()];
     // Every target approached from below: each joint first to its pre-position, as
     // calibration practice approaches from one side (a reversal error then does not enter
     // the identification).
     for (k, a) in ax.iter().enumerate() {
         let short = (APPROACH_MM[k] * cpm).round() as i64;
-        l2(format!("PA{a}={}[TIDX]-{short}", TARGET_ARRAYS[k]));
+        l.push(format!("PA{a}={}[TIDX]-{short}", TARGET_ARRAYS[k]));
     }
-    l2(format!("BG {axes}"));
-    l2(format!("MC {axes}"));
-    l2(stop_check());
+    l.extend([format!("BG {axes}"), format!("MC {axes}"), stop_check()]);
     for (k, a) in ax.iter().enumerate() {
-        l2(format!("PA{a}={}[TIDX]", TARGET_ARRAYS[k]));
+        l.push(format!("PA{a}={}[TIDX]", TARGET_ARRAYS[k]));
     }
-    l2(format!("BG {axes}"));
-    l2(format!("MC {axes}"));
-    l2(stop_check());
-    l2(format!("WT {}", opt.settle_ms));
-    l2(stop_check());
-    l2(log_mg("PRR T ", &ax));
-    match opt.wait {
+    l.extend([format!("BG {axes}"), format!("MC {axes}"), stop_check()]);
+    l.extend([format!("WT {}", opt.settle_ms), stop_check(), log_mg("PRR T ", ax)]);
+    l.extend(tracker_wait(opt.wait));
+    l.extend(["TIDX=TIDX+1".to_string(), format!("JP #LOOP,TIDX<{n}"), format!("MG \"PRR END {n}\""), "EN".into()]);
+    l
+}
+
+/// What the loop does at a settled target for the tracker: nothing more (a fixed wait), an
+/// edge of the done input (the trigger output high meanwhile), or the host's `HOSTGO`.
+fn tracker_wait(wait: TrackerWait) -> Vec<String> {
+    let mut l = Vec::new();
+    match wait {
         TrackerWait::Fixed => {}
         TrackerWait::Input { input, trigger } => {
             // A level wait passes at once on a done-signal still high from the last
             // target: wait for it to drop first, then for it to rise.
-            l2(format!("AI -{input}"));
+            l.push(format!("AI -{input}"));
             if let Some(o) = trigger {
-                l2(format!("SB {o}"));
+                l.push(format!("SB {o}"));
             }
-            l2(format!("AI {input}"));
+            l.push(format!("AI {input}"));
             if let Some(o) = trigger {
-                l2(format!("CB {o}"));
+                l.push(format!("CB {o}"));
             }
-            l2(stop_check());
+            l.push(stop_check());
         }
         TrackerWait::Host => {
-            l2("HOSTGO=0".into());
-            l2("MG \"PRR WAIT \",TNUM{F5.0}".into());
-            l2("#WAITH".into());
-            l2(stop_check());
-            l2("JP #WAITH,HOSTGO=0".into());
+            l.push("HOSTGO=0".into());
+            l.push("MG \"PRR WAIT \",TNUM{F5.0}".into());
+            l.push("#WAITH".into());
+            l.push(stop_check());
+            l.push("JP #WAITH,HOSTGO=0".into());
         }
     }
-    l2("TIDX=TIDX+1".into());
-    l2(format!("JP #LOOP,TIDX<{n}"));
-    l2(format!("MG \"PRR END {n}\""));
-    l2("EN".into());
-    l2("#NODATA".into());
-    l2("MG \"PRR ERR NODATA: XQ #DIMS, download the arrays, XQ #GRID\"".into());
-    l2("EN".into());
-    l2("#NOHOME".into());
-    l2("MG \"PRR ERR NOHOME: an encoder is outside the plan, home first\"".into());
-    l2("EN".into());
-    if let Some(ik) = &opt.ik {
-        l.extend(ik.lines().map(str::to_string));
-    }
-    l.extend(handler_lines(&ax));
-    let s = l.join("\n") + "\n";
-    let problems = super::check::check_program(&s);
-    if !problems.is_empty() {
-        return Err(GalilError::Rules(problems.join("; ")));
-    }
-    Ok(s)
+    l
+}
+
+/// The routines `#GRID` jumps to before anything moves: no arrays downloaded, not homed.
+fn refusals() -> Vec<String> {
+    [
+        "#NODATA",
+        "MG \"PRR ERR NODATA: XQ #DIMS, download the arrays, XQ #GRID\"",
+        "EN",
+        "#NOHOME",
+        "MG \"PRR ERR NOHOME: an encoder is outside the plan, home first\"",
+        "EN",
+    ]
+    .map(String::from)
+    .to_vec()
 }
 
 /// The `MG` line of the encoder log: `PREFIX n a b c` (target number, encoders in counts).
