@@ -251,31 +251,42 @@ pub fn history(stage_id: String, calibrations: Vec<Calibration>, checks: Vec<Che
             Some((w[0], w[1], compare(&a.0, &a.1, &b.0, &b.1)))
         })
         .collect();
+    let drifts = drifts(&calibrations, &with);
+    let ([shift_trend, shift_trend_arcsec], next_check) = shift_since_calibration(&checks);
+    History { stage_id, calibrations, checks, changes, drifts, shift_trend, shift_trend_arcsec, next_check }
+}
+
+/// Each parameter's drift over the calibrations `with` parameters (indices, in time order):
+/// none with fewer than three or a span below [`MIN_SPAN_H`].
+fn drifts(calibrations: &[Calibration], with: &[usize]) -> Vec<ParamDrift> {
     let span_h = match (with.first(), with.last()) {
         (Some(&a), Some(&b)) => hours(calibrations[a].at, calibrations[b].at),
         _ => 0.0,
     };
-    let drifts = if with.len() >= 3 && span_h >= MIN_SPAN_H {
-        let t0 = calibrations[with[0]].at;
-        (0..N_PARAMS)
-            .filter_map(|j| {
-                let pts: Vec<(f64, f64, f64)> = with
-                    .iter()
-                    .filter_map(|&i| {
-                        let (p, s) = calibrations[i].params.as_ref()?;
-                        let k = ParamKind::ALL[j % PER_CHAIN];
-                        let g = crate::model::gauge::guide_gauge(p).to_vector();
-                        Some((hours(t0, calibrations[i].at), k.to_display(g[j]), k.to_display(s[j])))
-                    })
-                    .collect();
-                trend(&pts).map(|trend| ParamDrift { index: j, trend })
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    // The shift since the latest calibration that has checks: the calibration itself (no
-    // shift, within its predicted after) and each of its checks; position and orientation.
+    if !(with.len() >= 3 && span_h >= MIN_SPAN_H) {
+        return Vec::new();
+    }
+    let t0 = calibrations[with[0]].at;
+    (0..N_PARAMS)
+        .filter_map(|j| {
+            let pts: Vec<(f64, f64, f64)> = with
+                .iter()
+                .filter_map(|&i| {
+                    let (p, s) = calibrations[i].params.as_ref()?;
+                    let k = ParamKind::ALL[j % PER_CHAIN];
+                    let g = crate::model::gauge::guide_gauge(p).to_vector();
+                    Some((hours(t0, calibrations[i].at), k.to_display(g[j]), k.to_display(s[j])))
+                })
+                .collect();
+            trend(&pts).map(|trend| ParamDrift { index: j, trend })
+        })
+        .collect()
+}
+
+/// The shift since the latest calibration that has checks: the calibration itself (no
+/// shift, within its predicted after) and each of its checks; the trends of position and
+/// orientation, and the earlier of the two figures' next checks due.
+fn shift_since_calibration(checks: &[Check]) -> ([Option<Trend>; 2], Option<(Timestamp, String)>) {
     let latest = checks.last().map(|c| c.file.session.clone());
     let of_latest: Vec<&Check> = checks.iter().filter(|c| Some(&c.file.session) == latest.as_ref()).collect();
     let mut shift_trends = [None, None];
@@ -289,47 +300,52 @@ pub fn history(stage_id: String, calibrations: Vec<Calibration>, checks: Vec<Che
                 Some((hours(t_cal, c.at()), v, u.max(1e-3)))
             }));
             shift_trends[f] = trend(&pts);
-            let edge = figure.outer(&last.file);
-            let due = match (shift_trends[f], last.file.result.as_ref()) {
-                (_, Some(r)) if r.verdict == Verdict::Recalibrate => {
-                    Some((last.at(), "now: the last check says recalibrate".to_string()))
-                }
-                (Some(t), _) if t.rate_per_h + 2.0 * t.rate_u_per_h > 0.0 => {
-                    // The earliest the trend may reach the edge: its rate plus twice its
-                    // uncertainty.
-                    let fast = t.rate_per_h + 2.0 * t.rate_u_per_h;
-                    let h = ((edge - t.at_t0) / fast).max(hours(t_cal, last.at()));
-                    Some((
-                        t_cal.plus_ms((h * 3_600_000.0).round() as i64),
-                        format!(
-                            "when the {} shift's trend ({:+.3} {unit}/h +- {:.3}, at its fastest {fast:+.3}) would \
-                             reach the band's outer edge {edge:.1} {unit}: {h:.0} h after the calibration",
-                            figure.name(),
-                            t.rate_per_h,
-                            t.rate_u_per_h,
-                            unit = figure.unit()
-                        ),
-                    ))
-                }
-                (Some(_), _) => None,
-                (None, _) => {
-                    // No trend yet: again after as long as the last check was after its calibration.
-                    let h = hours(t_cal, last.at()).max(1.0);
-                    Some((
-                        last.at().plus_ms((h * 3_600_000.0).round() as i64),
-                        format!("no trend yet (fewer than three points): again after {h:.0} h, as the last check was"),
-                    ))
-                }
-            };
-            if let Some(d) = due
+            if let Some(d) = due(figure, shift_trends[f], last, t_cal)
                 && next_check.as_ref().is_none_or(|n| d.0 < n.0)
             {
                 next_check = Some(d);
             }
         }
     }
-    let [shift_trend, shift_trend_arcsec] = shift_trends;
-    History { stage_id, calibrations, checks, changes, drifts, shift_trend, shift_trend_arcsec, next_check }
+    (shift_trends, next_check)
+}
+
+/// When `figure` calls for the next check, and why: now after a recalibrate, when its trend
+/// (from the calibration at `t_cal`) may reach the band's outer edge, or, with no trend yet,
+/// again after as long as the `last` check was; `None`: a trend that does not grow.
+fn due(figure: Figure, trend: Option<Trend>, last: &Check, t_cal: Timestamp) -> Option<(Timestamp, String)> {
+    let edge = figure.outer(&last.file);
+    match (trend, last.file.result.as_ref()) {
+        (_, Some(r)) if r.verdict == Verdict::Recalibrate => {
+            Some((last.at(), "now: the last check says recalibrate".to_string()))
+        }
+        (Some(t), _) if t.rate_per_h + 2.0 * t.rate_u_per_h > 0.0 => {
+            // The earliest the trend may reach the edge: its rate plus twice its
+            // uncertainty.
+            let fast = t.rate_per_h + 2.0 * t.rate_u_per_h;
+            let h = ((edge - t.at_t0) / fast).max(hours(t_cal, last.at()));
+            Some((
+                t_cal.plus_ms((h * 3_600_000.0).round() as i64),
+                format!(
+                    "when the {} shift's trend ({:+.3} {unit}/h +- {:.3}, at its fastest {fast:+.3}) would \
+                     reach the band's outer edge {edge:.1} {unit}: {h:.0} h after the calibration",
+                    figure.name(),
+                    t.rate_per_h,
+                    t.rate_u_per_h,
+                    unit = figure.unit()
+                ),
+            ))
+        }
+        (Some(_), _) => None,
+        (None, _) => {
+            // No trend yet: again after as long as the last check was after its calibration.
+            let h = hours(t_cal, last.at()).max(1.0);
+            Some((
+                last.at().plus_ms((h * 3_600_000.0).round() as i64),
+                format!("no trend yet (fewer than three points): again after {h:.0} h, as the last check was"),
+            ))
+        }
+    }
 }
 
 /// The two figures of a check.

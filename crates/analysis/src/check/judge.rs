@@ -9,10 +9,10 @@
 //! the same result, bit for bit.
 
 use super::attribute::points_at;
-use super::schema::{Band, CheckFile, CheckResult, Verdict};
+use super::schema::{Band, CheckFile, CheckResult, PointsAt, Verdict};
 use crate::files::FileError;
 use crate::identify::PoseSigma;
-use crate::iso9283::{IsoReading, IsoRow, summarize};
+use crate::iso9283::{Iso9283Summary, IsoReading, IsoRow, summarize};
 use crate::measure::GridObservation;
 use crate::measure::platform_fit::{FitError, PlatformTemplate};
 use crate::model::{Joints, Pose};
@@ -141,111 +141,43 @@ pub fn judge(file: &CheckFile) -> Result<CheckResult, CheckError> {
     }
     let sigma = PoseSigma::tracker_um(file.tracker_sigma_um, nominal.chains[0].l3);
     let iso = summarize(&file.plan.label(), "checked set", &readings, &sigma).ok_or(CheckError::NoStops)?;
-    // A pose's barycentre: its standard uncertainty per axis from the readings' own scatter,
-    // never below the tracker's share (a few cycles' scatter can look small by chance).
-    let u_xy = |r: &IsoRow| r.ap_se_um.max(r.ap_tracker_um) / std::f64::consts::SQRT_2;
-    let u_th = |r: &IsoRow| r.ap_se_arcsec.max(r.ap_tracker_arcsec);
     let b = &file.band;
-    let pos = Figure {
-        poses: iso.poses.iter().map(|r| (r.ap_um.powi(2), u_xy(r).powi(2))).collect(),
-        dims: 2.0,
-        inner: b.predicted_um,
-        outer: b.band_um,
-    };
-    let ori = Figure {
-        poses: iso.poses.iter().map(|r| (r.ap_arcsec.powi(2), u_th(r).powi(2))).collect(),
-        dims: 1.0,
-        inner: b.predicted_arcsec,
-        outer: b.band_arcsec,
-    };
+    let (pos, ori) = figures(&iso, b);
     let cycles = iso.poses.iter().map(|r| r.readings).min().unwrap_or(0);
     let (vp, vo) = (pos.verdict_at(1.0), ori.verdict_at(1.0));
-    let mut verdict = if vp == Verdict::Recalibrate || vo == Verdict::Recalibrate {
-        Verdict::Recalibrate
-    } else if vp == Verdict::StillCalibrated && vo == Verdict::StillCalibrated {
-        Verdict::StillCalibrated
-    } else {
-        Verdict::CannotTell
-    };
+    let mut verdict = both(vp, vo);
     let (sp, up) = pos.shift();
     let (so, uo) = ori.shift();
-    let line = |what: &str, shift: f64, u: f64, unit: &str, f: &Figure, stage: f64, stage_u: f64, v: Verdict| {
-        let rel = match v {
-            Verdict::StillCalibrated => format!("within the band's outer edge {:.1} {unit}", f.outer),
-            Verdict::Recalibrate => format!("beyond the calibration's predicted after {:.1} {unit}", f.inner),
-            Verdict::CannotTell => {
-                format!("between the band's edges {:.1} and {:.1} {unit}, inside the guard band", f.inner, f.outer)
-            }
-        };
-        format!(
-            "{what}: shift {shift:.1} {unit} RMS over the {} poses, u {u:.1} {unit}: {rel} (predicted after {:.1} \
-             {unit}; measured after, the readings' noise taken out, {stage:.1} {unit} +- {stage_u:.1})",
-            iso.poses.len(),
-            f.inner
-        )
-    };
+    let poses = iso.poses.len();
     let mut reasons = vec![
-        line("position", sp, up, "um", &pos, b.stage_um, b.stage_u_um, vp),
-        line("orientation", so, uo, "arcsec", &ori, b.stage_arcsec, b.stage_u_arcsec, vo),
+        figure_line("position", (sp, up), "um", &pos, (b.stage_um, b.stage_u_um), vp, poses),
+        figure_line("orientation", (so, uo), "arcsec", &ori, (b.stage_arcsec, b.stage_u_arcsec), vo, poses),
     ];
-    // Repeatability: worse than the calibration's own test only when proven so.
-    let n = cycles.max(2) as f64;
-    let rp_u = |rp: f64| rp / (2.0 * (n - 1.0)).sqrt();
-    if let Some(rp_cal) = b.rp_um {
-        let rp = iso.overall.rp_um;
-        let worse = rp - GUARD * rp_u(rp) > rp_cal + GUARD * rp_u(rp_cal);
-        reasons.push(format!(
-            "repeatability: RP {rp:.1} um against the calibration's test {rp_cal:.1} um{}",
-            if worse { ": worse beyond both uncertainties" } else { "" }
-        ));
+    if let Some((line, worse)) = repeatability(b, &iso, cycles) {
+        reasons.push(line);
         if worse {
             verdict = Verdict::Recalibrate;
         }
     }
-    let more_cycles = if verdict == Verdict::CannotTell {
-        let tell: Vec<Option<usize>> = [(&pos, vp), (&ori, vo)]
-            .iter()
-            .filter(|(_, v)| *v == Verdict::CannotTell)
-            .map(|(f, _)| f.cycles_to_tell(cycles))
-            .collect();
-        tell.iter().copied().collect::<Option<Vec<usize>>>().and_then(|v| v.into_iter().max()).map(|c| c - cycles)
-    } else {
-        None
-    };
+    let more_cycles =
+        if verdict == Verdict::CannotTell { more_cycles_to_tell(&[(&pos, vp), (&ori, vo)], cycles) } else { None };
     let attributed =
         if verdict == Verdict::Recalibrate { points_at(&file.params.params(), &iso, u_xy, u_th) } else { None };
-    let shape = format!("{} poses x {cycles} cycles", iso.poses.len());
+    let shape = format!("{poses} poses x {cycles} cycles");
     let words = match verdict {
         Verdict::StillCalibrated => format!(
             "still calibrated: shift {sp:.1} um, {so:.1} arcsec ({shape}), within the calibration's measured after \
              and its uncertainty ({:.1} um, {:.1} arcsec) by more than twice the check's uncertainty",
             pos.outer, ori.outer
         ),
-        Verdict::Recalibrate => {
-            let which = attributed.as_ref().map_or(String::new(), |p| {
-                let chain = if p.chain == 0 { "every chain".to_string() } else { format!("chain {}", p.chain) };
-                let alike = if p.alike.is_empty() {
-                    String::new()
-                } else {
-                    format!("; as well explained by {}, which these poses cannot tell from it", p.alike.join(", "))
-                };
-                format!(
-                    "; it points at {chain}'s {} ({} {:+.1} {} +- {:.1}, explaining {:.0} % of it{alike})",
-                    p.kind,
-                    p.param,
-                    p.change,
-                    p.unit,
-                    p.change_u,
-                    100.0 * p.explained
-                )
-            });
-            format!(
-                "recalibrate: the stage has shifted by {sp:.1} um, {so:.1} arcsec ({shape}), beyond the \
-                 calibration's predicted after ({:.1} um, {:.1} arcsec) by more than twice the check's \
-                 uncertainty{which}",
-                pos.inner, ori.inner
-            )
-        }
+        Verdict::Recalibrate => format!(
+            "recalibrate: the stage has shifted by {sp:.1} um, {so:.1} arcsec ({shape}), beyond the \
+             calibration's predicted after ({:.1} um, {:.1} arcsec) by more than twice the check's \
+             uncertainty{}",
+            pos.inner,
+            ori.inner,
+            attributed.as_ref().map_or(String::new(), attribution_words)
+        ),
         Verdict::CannotTell => format!(
             "cannot tell: shift {sp:.1} um +- {up:.1}, {so:.1} arcsec +- {uo:.1} ({shape}) lies within twice the \
              check's uncertainty of the band ({:.1} to {:.1} um, {:.1} to {:.1} arcsec); {}",
@@ -253,12 +185,7 @@ pub fn judge(file: &CheckFile) -> Result<CheckResult, CheckError> {
             pos.outer,
             ori.inner,
             ori.outer,
-            match more_cycles {
-                Some(m) => {
-                    format!("about {m} more cycle{} would tell ({} in all)", if m == 1 { "" } else { "s" }, cycles + m)
-                }
-                None => format!("no number of cycles up to {MOST_CYCLES} would: the stage sits on the band's edge"),
-            }
+            more_cycles_words(more_cycles, cycles)
         ),
     };
     Ok(CheckResult {
@@ -273,6 +200,125 @@ pub fn judge(file: &CheckFile) -> Result<CheckResult, CheckError> {
         more_cycles,
         points_at: attributed,
     })
+}
+
+/// A pose's barycentre position: its standard uncertainty per axis (um) from the readings'
+/// own scatter, never below the tracker's share (a few cycles' scatter can look small by
+/// chance).
+fn u_xy(r: &IsoRow) -> f64 {
+    r.ap_se_um.max(r.ap_tracker_um) / std::f64::consts::SQRT_2
+}
+
+/// A pose's barycentre orientation: its standard uncertainty (arcsec), as [`u_xy`].
+fn u_th(r: &IsoRow) -> f64 {
+    r.ap_se_arcsec.max(r.ap_tracker_arcsec)
+}
+
+/// The check's two figures, position and orientation, against the band `b`.
+fn figures(iso: &Iso9283Summary, b: &Band) -> (Figure, Figure) {
+    let pos = Figure {
+        poses: iso.poses.iter().map(|r| (r.ap_um.powi(2), u_xy(r).powi(2))).collect(),
+        dims: 2.0,
+        inner: b.predicted_um,
+        outer: b.band_um,
+    };
+    let ori = Figure {
+        poses: iso.poses.iter().map(|r| (r.ap_arcsec.powi(2), u_th(r).powi(2))).collect(),
+        dims: 1.0,
+        inner: b.predicted_arcsec,
+        outer: b.band_arcsec,
+    };
+    (pos, ori)
+}
+
+/// The verdict of position and orientation together: either beyond is beyond, both within
+/// is within, else cannot tell.
+fn both(vp: Verdict, vo: Verdict) -> Verdict {
+    if vp == Verdict::Recalibrate || vo == Verdict::Recalibrate {
+        Verdict::Recalibrate
+    } else if vp == Verdict::StillCalibrated && vo == Verdict::StillCalibrated {
+        Verdict::StillCalibrated
+    } else {
+        Verdict::CannotTell
+    }
+}
+
+/// A figure's reason line: its shift and uncertainty (`shift`), where it lies against the
+/// band `f` (verdict `v`), the band's predicted after and the stage's measured after
+/// (`stage`, with its uncertainty), over `poses` poses.
+fn figure_line(
+    what: &str,
+    (shift, u): (f64, f64),
+    unit: &str,
+    f: &Figure,
+    (stage, stage_u): (f64, f64),
+    v: Verdict,
+    poses: usize,
+) -> String {
+    let rel = match v {
+        Verdict::StillCalibrated => format!("within the band's outer edge {:.1} {unit}", f.outer),
+        Verdict::Recalibrate => format!("beyond the calibration's predicted after {:.1} {unit}", f.inner),
+        Verdict::CannotTell => {
+            format!("between the band's edges {:.1} and {:.1} {unit}, inside the guard band", f.inner, f.outer)
+        }
+    };
+    format!(
+        "{what}: shift {shift:.1} {unit} RMS over the {poses} poses, u {u:.1} {unit}: {rel} (predicted after {:.1} \
+         {unit}; measured after, the readings' noise taken out, {stage:.1} {unit} +- {stage_u:.1})",
+        f.inner
+    )
+}
+
+/// Repeatability against the calibration's own test, when the band has one: its reason line,
+/// and whether it is worse (only when proven so, beyond both uncertainties).
+fn repeatability(b: &Band, iso: &Iso9283Summary, cycles: usize) -> Option<(String, bool)> {
+    let n = cycles.max(2) as f64;
+    let rp_u = |rp: f64| rp / (2.0 * (n - 1.0)).sqrt();
+    let rp_cal = b.rp_um?;
+    let rp = iso.overall.rp_um;
+    let worse = rp - GUARD * rp_u(rp) > rp_cal + GUARD * rp_u(rp_cal);
+    let line = format!(
+        "repeatability: RP {rp:.1} um against the calibration's test {rp_cal:.1} um{}",
+        if worse { ": worse beyond both uncertainties" } else { "" }
+    );
+    Some((line, worse))
+}
+
+/// More cycles (beyond `cycles`) that would tell every figure that cannot tell yet; `None`:
+/// no number up to [`MOST_CYCLES`] would.
+fn more_cycles_to_tell(figures: &[(&Figure, Verdict)], cycles: usize) -> Option<usize> {
+    let tell: Vec<Option<usize>> =
+        figures.iter().filter(|(_, v)| *v == Verdict::CannotTell).map(|(f, _)| f.cycles_to_tell(cycles)).collect();
+    tell.iter().copied().collect::<Option<Vec<usize>>>().and_then(|v| v.into_iter().max()).map(|c| c - cycles)
+}
+
+/// What the shift points at, as the words of a recalibrate verdict go on: the chain, the
+/// parameter, its change and how much it explains, and what explains it as well.
+fn attribution_words(p: &PointsAt) -> String {
+    let chain = if p.chain == 0 { "every chain".to_string() } else { format!("chain {}", p.chain) };
+    let alike = if p.alike.is_empty() {
+        String::new()
+    } else {
+        format!("; as well explained by {}, which these poses cannot tell from it", p.alike.join(", "))
+    };
+    format!(
+        "; it points at {chain}'s {} ({} {:+.1} {} +- {:.1}, explaining {:.0} % of it{alike})",
+        p.kind,
+        p.param,
+        p.change,
+        p.unit,
+        p.change_u,
+        100.0 * p.explained
+    )
+}
+
+/// How many more cycles would tell (`more`, beyond `cycles`), in the words of a cannot-tell
+/// verdict.
+fn more_cycles_words(more: Option<usize>, cycles: usize) -> String {
+    match more {
+        Some(m) => format!("about {m} more cycle{} would tell ({} in all)", if m == 1 { "" } else { "s" }, cycles + m),
+        None => format!("no number of cycles up to {MOST_CYCLES} would: the stage sits on the band's edge"),
+    }
 }
 
 /// The band of a calibration: its predicted after (um, arcsec) and its measured after (RMS
