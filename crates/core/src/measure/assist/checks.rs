@@ -44,67 +44,117 @@ pub(super) fn checks(
     sd_mm: f64,
 ) -> Vec<Finding> {
     let mut warnings = Findings(Vec::new());
-    // A distance between two points, a difference of two such, one coordinate.
-    let (sd_dist, sd_diff) = (std::f64::consts::SQRT_2 * sd_mm, 2.0 * sd_mm);
     if let [Some(o), Some(x), Some(y)] = layout.w.map(|s| s.map(|s| means[s])) {
-        for (name, p) in [("W_csx", x), ("W_csy", y)] {
-            let dist = dist3(o, p);
-            if (dist - opt.w_axis_mm).abs() > opt.w_tol_mm {
-                warnings.push(
-                    format!("W_cso-{name} = {dist:.3} mm, expected {:.3} +- {:.3} mm", opt.w_axis_mm, opt.w_tol_mm),
-                    dist - opt.w_axis_mm,
-                    opt.w_tol_mm,
-                    sd_dist,
-                );
-            }
-        }
-        let (a, b) = ([x[0] - o[0], x[1] - o[1], x[2] - o[2]], [y[0] - o[0], y[1] - o[1], y[2] - o[2]]);
-        let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let na = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-        let nb = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
-        if na > 0.0 && nb > 0.0 {
-            let ang = (dot / (na * nb)).clamp(-1.0, 1.0).acos().to_degrees();
-            if (ang - 90.0).abs() > opt.w_orth_tol_deg {
-                // Each axis's direction from two points: sd sqrt(2) / length (rad).
-                let sigma_deg = (sd_dist * (1.0 / (na * na) + 1.0 / (nb * nb)).sqrt()).to_degrees();
-                warnings.push(
-                    format!("angle W_csx-W_cso-W_csy = {ang:.3} deg, expected 90 +- {:.3} deg", opt.w_orth_tol_deg),
-                    ang - 90.0,
-                    opt.w_orth_tol_deg,
-                    sigma_deg,
-                );
-            }
+        w_points(&mut warnings, o, x, y, opt, sd_mm);
+    }
+    for (i, guide) in guides[..N_CHAINS].iter().enumerate() {
+        lengths(&mut warnings, i, derived, opt, sd_mm);
+        if let Some(g) = guide {
+            straight_guide(&mut warnings, i, g, layout, xy, opt, sd_mm);
         }
     }
-    for i in 0..N_CHAINS {
-        let ch = &opt.nominal.chains[i];
-        let n = i + 1;
-        let (l2, l3) = (derived.chains[i].l2, derived.chains[i].l3);
-        for (v, nom, what, check) in [
-            (l2, ch.l2, format!("linkage B{n}-C{n}"), format!("B{n} and C{n}")),
-            (l3, ch.l3, format!("platform radius P-C{n}"), format!("P and C{n}")),
-        ] {
-            if let Some(text) = length_warning(v, nom, opt, &what, &check) {
-                warnings.push(text, v.unwrap_or(nom) - nom, opt.length_tol_mm, sd_dist);
-            }
-        }
-        if let Some(g) = &guides[i]
-            && g.resid > opt.line_tol_mm
-        {
+    triangle(&mut warnings, labels, opt, sd_mm);
+    for l in labels {
+        if l.world[2].abs() > opt.plane_tol_mm {
             warnings.push(
                 format!(
-                    "guide {}: {} is {:.3} mm off the fitted line (tolerance {:.3} mm)",
-                    GUIDES[i],
-                    worst_point(layout, xy, i, g),
-                    g.resid,
-                    opt.line_tol_mm
+                    "{} is {:.3} mm out of the world plane (tolerance {:.3} mm)",
+                    l.label, l.world[2], opt.plane_tol_mm
                 ),
-                g.resid,
-                opt.line_tol_mm,
+                l.world[2],
+                opt.plane_tol_mm,
                 sd_mm,
             );
         }
     }
+    warnings.0
+}
+
+/// The noise of a distance between two points, with `sd_mm` per coordinate.
+fn sd_distance(sd_mm: f64) -> f64 {
+    std::f64::consts::SQRT_2 * sd_mm
+}
+
+/// The W points (`o` W_cso, `x` W_csx, `y` W_csy, tracker frame): both axes as long as the
+/// design, and at right angles.
+fn w_points(warnings: &mut Findings, o: [f64; 3], x: [f64; 3], y: [f64; 3], opt: &AssistOptions, sd_mm: f64) {
+    let sd_dist = sd_distance(sd_mm);
+    for (name, p) in [("W_csx", x), ("W_csy", y)] {
+        let dist = dist3(o, p);
+        if (dist - opt.w_axis_mm).abs() > opt.w_tol_mm {
+            warnings.push(
+                format!("W_cso-{name} = {dist:.3} mm, expected {:.3} +- {:.3} mm", opt.w_axis_mm, opt.w_tol_mm),
+                dist - opt.w_axis_mm,
+                opt.w_tol_mm,
+                sd_dist,
+            );
+        }
+    }
+    let (a, b) = ([x[0] - o[0], x[1] - o[1], x[2] - o[2]], [y[0] - o[0], y[1] - o[1], y[2] - o[2]]);
+    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let na = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let nb = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+    if na > 0.0 && nb > 0.0 {
+        let ang = (dot / (na * nb)).clamp(-1.0, 1.0).acos().to_degrees();
+        if (ang - 90.0).abs() > opt.w_orth_tol_deg {
+            // Each axis's direction from two points: sd sqrt(2) / length (rad).
+            let sigma_deg = (sd_dist * (1.0 / (na * na) + 1.0 / (nb * nb)).sqrt()).to_degrees();
+            warnings.push(
+                format!("angle W_csx-W_cso-W_csy = {ang:.3} deg, expected 90 +- {:.3} deg", opt.w_orth_tol_deg),
+                ang - 90.0,
+                opt.w_orth_tol_deg,
+                sigma_deg,
+            );
+        }
+    }
+}
+
+/// Chain `i`'s linkage and platform radius against the design.
+fn lengths(warnings: &mut Findings, i: usize, derived: &Derived, opt: &AssistOptions, sd_mm: f64) {
+    let ch = &opt.nominal.chains[i];
+    let n = i + 1;
+    let (l2, l3) = (derived.chains[i].l2, derived.chains[i].l3);
+    for (v, nom, what, check) in [
+        (l2, ch.l2, format!("linkage B{n}-C{n}"), format!("B{n} and C{n}")),
+        (l3, ch.l3, format!("platform radius P-C{n}"), format!("P and C{n}")),
+    ] {
+        if let Some(text) = length_warning(v, nom, opt, &what, &check) {
+            warnings.push(text, v.unwrap_or(nom) - nom, opt.length_tol_mm, sd_distance(sd_mm));
+        }
+    }
+}
+
+/// Guide `i`'s points on its fitted line `g` (`xy`: world frame, by slot), naming the
+/// worst.
+fn straight_guide(
+    warnings: &mut Findings,
+    i: usize,
+    g: &Guide,
+    layout: &Layout,
+    xy: &[[f64; 2]],
+    opt: &AssistOptions,
+    sd_mm: f64,
+) {
+    if g.resid > opt.line_tol_mm {
+        warnings.push(
+            format!(
+                "guide {}: {} is {:.3} mm off the fitted line (tolerance {:.3} mm)",
+                GUIDES[i],
+                worst_point(layout, xy, i, g),
+                g.resid,
+                opt.line_tol_mm
+            ),
+            g.resid,
+            opt.line_tol_mm,
+            sd_mm,
+        );
+    }
+}
+
+/// The platform's C1, C2, C3 (world frame): an equilateral triangle, its sides alike.
+fn triangle(warnings: &mut Findings, labels: &[LabelSummary], opt: &AssistOptions, sd_mm: f64) {
+    // A difference of two distances.
+    let sd_diff = 2.0 * sd_mm;
     let c: Vec<Option<[f64; 3]>> = ["C1", "C2", "C3"].iter().map(|l| labels_world(labels, l)).collect();
     if let (Some(a), Some(b), Some(e)) = (c[0], c[1], c[2]) {
         let s = [dist2(a, b), dist2(b, e), dist2(e, a)];
@@ -125,20 +175,6 @@ pub(super) fn checks(
             );
         }
     }
-    for l in labels {
-        if l.world[2].abs() > opt.plane_tol_mm {
-            warnings.push(
-                format!(
-                    "{} is {:.3} mm out of the world plane (tolerance {:.3} mm)",
-                    l.label, l.world[2], opt.plane_tol_mm
-                ),
-                l.world[2],
-                opt.plane_tol_mm,
-                sd_mm,
-            );
-        }
-    }
-    warnings.0
 }
 
 /// A derived length (`what`) farther from its nominal than the tolerance, naming the points
