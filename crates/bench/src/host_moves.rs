@@ -358,7 +358,18 @@ impl HostMoves {
             Some(c) => c,
             None => self.ctl.positions()?,
         };
-        self.ctl.per_axis("PA", target)?;
+        self.begin(&from, &target)?;
+        self.await_profile_end(&from, &target, polled)?;
+        self.await_in_position(&from, &target, polled)?;
+        let read = self.ctl.positions()?;
+        self.last = Some(read);
+        Ok(Moved { commanded_counts: target, read_counts: read, read: self.mm(read) })
+    }
+
+    /// The absolute move from `from` to `target` (counts) commanded (`PAm=`) and begun
+    /// (`BG`); a refused `BG` named by its code (a motor off, a limit).
+    fn begin(&mut self, from: &[i64; 3], target: &[i64; 3]) -> Result<(), BenchFault> {
+        self.ctl.per_axis("PA", *target)?;
         let letters = self.ctl.axes.letters;
         if let Err(e) = self.ctl.all("BG") {
             // The command reference's codes for a refused BG.
@@ -370,17 +381,30 @@ impl HostMoves {
                 }
                 Some(codes::BEGIN_LIMIT) => {
                     let st = self.ctl.status()?;
-                    self.limit_in(&st, &from, &target).unwrap_or(BenchFault::Link(e))
+                    self.limit_in(&st, from, target).unwrap_or(BenchFault::Link(e))
                 }
                 _ => BenchFault::Link(e),
             });
         }
+        Ok(())
+    }
+
+    /// Poll the status until no axis is in motion (the profile has ended), a fault shows, the
+    /// operator interrupts (`polled(moving)` false), or the profile takes three times its
+    /// time and 2 s more.
+    fn await_profile_end(
+        &mut self,
+        from: &[i64; 3],
+        target: &[i64; 3],
+        polled: &mut dyn FnMut(bool) -> bool,
+    ) -> Result<(), BenchFault> {
+        let letters = self.ctl.axes.letters;
         let distance = (0..3).map(|k| (target[k] - from[k]).abs()).max().unwrap_or(0) as f64;
         let profile_limit = self.profile_time(distance).mul_f64(3.0) + Duration::from_secs(2);
         let start = Instant::now();
         loop {
             let st = self.ctl.status()?;
-            if let Some(f) = self.fault_in(&st, &from, &target) {
+            if let Some(f) = self.fault_in(&st, from, target) {
                 return Err(f);
             }
             let moving = st.iter().any(|s| s.moving());
@@ -388,11 +412,11 @@ impl HostMoves {
                 return Err(BenchFault::Interrupted);
             }
             if !moving {
-                break;
+                return Ok(());
             }
             if start.elapsed() > profile_limit {
                 let k = (0..3).find(|&k| st[k].moving()).unwrap_or(0);
-                let now = self.ctl.positions().unwrap_or(from);
+                let now = self.ctl.positions().unwrap_or(*from);
                 return Err(BenchFault::NoMotionComplete {
                     axis: letters[k],
                     chain: chain_of(k),
@@ -403,8 +427,17 @@ impl HostMoves {
             }
             std::thread::sleep(self.settings.poll);
         }
-        // In position ([`in_position`]): what MC waits for in a program, as a host can
-        // see it, and the encoders still (two polls alike).
+    }
+
+    /// In position ([`in_position`]): what MC waits for in a program, as a host can see it,
+    /// and the encoders still (two polls alike); a stall once the settle timeout has passed.
+    fn await_in_position(
+        &mut self,
+        from: &[i64; 3],
+        target: &[i64; 3],
+        polled: &mut dyn FnMut(bool) -> bool,
+    ) -> Result<(), BenchFault> {
+        let letters = self.ctl.axes.letters;
         let settled = Instant::now();
         let dir: [i64; 3] = std::array::from_fn(|k| (target[k] - from[k]).signum());
         let band = self.settings.in_position_counts;
@@ -413,7 +446,7 @@ impl HostMoves {
             let te = self.ctl.errors()?;
             let open: Vec<usize> = (0..3).filter(|&k| !in_position(te[k], dir[k], band)).collect();
             if open.is_empty() && previous == Some(te) {
-                break;
+                return Ok(());
             }
             if !polled(false) {
                 return Err(BenchFault::Interrupted);
@@ -421,7 +454,7 @@ impl HostMoves {
             previous = Some(te);
             let worst = open.iter().copied().max_by_key(|&k| te[k].abs()).unwrap_or(0);
             let st = self.ctl.status()?;
-            if let Some(f) = self.fault_in(&st, &from, &target) {
+            if let Some(f) = self.fault_in(&st, from, target) {
                 return Err(f);
             }
             if settled.elapsed() > self.settings.settle_timeout {
@@ -435,9 +468,6 @@ impl HostMoves {
             }
             std::thread::sleep(self.settings.poll);
         }
-        let read = self.ctl.positions()?;
-        self.last = Some(read);
-        Ok(Moved { commanded_counts: target, read_counts: read, read: self.mm(read) })
     }
 
     /// How long `ST` may take to bring the chains' axes to rest: for each axis its speed over
@@ -539,53 +569,4 @@ impl HostMoves {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn reaching_or_passing_the_target_is_in_position() {
-        // Forward move (dir +1): TE = commanded - read; an overshoot reads TE < 0.
-        assert!(in_position(-500, 1, 20), "a 500-count overshoot has passed the target");
-        assert!(in_position(500, -1, 20), "so has one of a reverse move");
-        assert!(in_position(0, 1, 20) && in_position(12, 1, 20), "at it, or standing within the band short");
-        assert!(!in_position(1_000, 1, 20), "1,000 counts short has not reached it");
-        assert!(!in_position(-1_000, -1, 20), "nor has a reverse move 1,000 counts short");
-        assert!(in_position(-15, 0, 20) && !in_position(-25, 0, 20), "an axis that does not move: the band");
-    }
-
-    #[test]
-    fn a_homed_stage_parked_away_from_a_small_plan_is_not_refused() {
-        let p = crate::model::Params::nominal();
-        let span = reachable_joint_span(&p);
-        let home = crate::model::inverse(&p, &crate::model::home()).unwrap();
-        // A 1 mm plan about home; the stage parked 30 mm (joint) away, inside its reach.
-        let plan = [home, Joints(home.0.map(|v| v + 1.0))];
-        let parked = Joints(home.0.map(|v| v + 30.0));
-        for k in 0..3 {
-            assert!(span[k].0 < home.0[k] && parked.0[k] < span[k].1, "joint {k}: {span:?}");
-        }
-        let letters = ['A', 'B', 'C'];
-        assert_eq!(homed(letters, &parked, &plan, 10.0, &|| span), Ok(()));
-        // Never homed: the encoders read near 0, far outside what the stage reaches.
-        let e = homed(letters, &Joints([0.02, home.0[1], home.0[2]]), &plan, 10.0, &|| span).unwrap_err();
-        assert!(matches!(e, BenchFault::NotHomed { axis: 'A', chain: 1, .. }), "{e}");
-        assert!(e.to_string().contains("reads 0.020 mm") && e.to_string().contains("workspace"), "{e}");
-    }
-
-    #[test]
-    fn a_limit_counts_only_in_its_own_axis_direction_of_motion() {
-        let letters = ['A', 'B', 'C'];
-        let clear = AxisStatus(0b0000_1111);
-        let forward_active = AxisStatus(0b0000_0111);
-        let st = [clear, forward_active, clear];
-        let from = [100, 200, 300];
-        // B does not move (A and C do): its active forward limit is no fault.
-        assert_eq!(limit_toward(letters, &st, &from, &[150, 200, 250]), None);
-        // B moving away from it (reverse): no fault either.
-        assert_eq!(limit_toward(letters, &st, &from, &[150, 150, 250]), None);
-        // B moving toward it: named.
-        let f = limit_toward(letters, &st, &from, &[100, 250, 300]).unwrap();
-        assert_eq!(f, BenchFault::Limit { axis: 'B', chain: 2, side: "forward" });
-        assert_eq!(f.to_string(), "limit switch: the forward limit of axis B (chain 2) is active");
-    }
-}
+mod tests;
