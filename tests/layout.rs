@@ -1,6 +1,7 @@
 //! The layout stays free of import circles (a core a reader can follow): no two source files of the
 //! workspace reach each other through `use` or paths, a parent module file included (test modules
-//! left out); and each crate depends only on the layers its rule allows.
+//! left out); each crate depends only on the layers its rule allows; and the rooms stay small
+//! (no source file over 600 lines, no function of the product over 80 but those named with why).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -278,4 +279,99 @@ fn each_crate_depends_only_on_the_layers_below_it() {
         prrcal_dependencies("[dependencies]\nprrcal-sim.workspace = true\n[dev-dependencies]\nprrcal-session = 1\n"),
         ["prrcal-sim"]
     );
+}
+
+/// Functions a reader reads as a table or a script, not holds: named, with why they may be long.
+const LONG_ON_PURPOSE: [(&str, &str); 1] = [(
+    "crates/analysis/src/montecarlo/mod.rs::fmt",
+    "the accuracy study's table, written line by line: its header, a row per method, its notes",
+)];
+
+/// The most lines a function of the product may have (a reader holds it whole).
+const MAX_FUNCTION_LINES: usize = 80;
+
+/// The most lines a source file may have (one concept a file).
+const MAX_FILE_LINES: usize = 600;
+
+/// Every function of `code` that runs over `max` lines: (name, first line, lines). A function
+/// starts at a `fn` line and ends at the `}` at its indentation.
+fn long_functions(code: &str, max: usize) -> Vec<(String, usize, usize)> {
+    let lines: Vec<&str> = code.lines().collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < lines.len() {
+        let l = lines[i];
+        let t = l.trim_start();
+        let indent = &l[..l.len() - t.len()];
+        let after_vis = t.strip_prefix("pub(crate) ").or(t.strip_prefix("pub(super) ")).or(t.strip_prefix("pub "));
+        let after_vis = after_vis.unwrap_or(t);
+        let after_const = after_vis.strip_prefix("const ").unwrap_or(after_vis);
+        let Some(rest) = after_const.strip_prefix("fn ") else {
+            i += 1;
+            continue;
+        };
+        if t.ends_with(';') || t.ends_with('}') {
+            i += 1;
+            continue;
+        }
+        let name: String = rest.chars().take_while(|c| is_ident(*c)).collect();
+        let close = format!("{indent}}}");
+        let end = (i..lines.len()).find(|&j| lines[j] == close).unwrap_or(lines.len() - 1);
+        if end - i + 1 > max {
+            out.push((name, i + 1, end - i + 1));
+        }
+        i = end + 1;
+    }
+    out
+}
+
+#[test]
+fn the_rooms_are_small_every_file_and_function() {
+    let mut long_files = Vec::new();
+    let mut long_fns = Vec::new();
+    let mut allowed_seen = BTreeSet::new();
+    for (path, _) in modules().into_values() {
+        let rel = path.strip_prefix(workspace()).unwrap().display().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let n = text.lines().count();
+        if n > MAX_FILE_LINES {
+            long_files.push(format!("{rel}: {n} lines"));
+        }
+        // A test module's functions are scripts of a test, not rooms of the product.
+        if path.file_name().is_some_and(|f| f == "tests.rs") {
+            continue;
+        }
+        for (name, line, n) in long_functions(&code(&path), MAX_FUNCTION_LINES) {
+            let key = format!("{rel}::{name}");
+            if LONG_ON_PURPOSE.iter().any(|(k, _)| *k == key) {
+                allowed_seen.insert(key);
+                continue;
+            }
+            long_fns.push(format!("{rel}:{line} fn {name}: {n} lines"));
+        }
+    }
+    assert!(long_files.is_empty(), "files over {MAX_FILE_LINES} lines:\n{}", long_files.join("\n"));
+    assert!(
+        long_fns.is_empty(),
+        "functions over {MAX_FUNCTION_LINES} lines (split them into named pieces, or name them in LONG_ON_PURPOSE \
+         with why):\n{}",
+        long_fns.join("\n")
+    );
+    // A name kept after its function was split or renamed would let the next one through.
+    let stale: Vec<&str> = LONG_ON_PURPOSE.iter().map(|(k, _)| *k).filter(|k| !allowed_seen.contains(*k)).collect();
+    assert!(stale.is_empty(), "LONG_ON_PURPOSE names functions that are short now or gone: {stale:?}");
+}
+
+#[test]
+fn long_functions_are_found_by_their_closing_brace() {
+    let body = |n: usize| (0..n).map(|k| format!("    let x{k} = {k};\n")).collect::<String>();
+    let code = format!(
+        "fn short() {{\n{}}}\n\npub(crate) fn long(a: u8) -> u8 {{\n{}    a\n}}\nimpl X {{\n    pub fn inner() {{\n{}    }}\n}}\nfn one() {{ }}\n",
+        body(3),
+        body(80),
+        body(81)
+    );
+    let found = long_functions(&code, 80);
+    let names: Vec<(&str, usize)> = found.iter().map(|(n, _, len)| (n.as_str(), *len)).collect();
+    assert_eq!(names, [("long", 83), ("inner", 83)]);
 }

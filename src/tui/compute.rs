@@ -373,27 +373,7 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
             }
         })
         .collect();
-    let preview = (0..3)
-        .flat_map(|c| [ParamKind::Alpha, ParamKind::Beta].map(|k| param_index(c, k)))
-        .map(|j| {
-            let row = &rows[j];
-            let diff = row.assist.map(|a| wrap_pi((row.identified - a).to_radians()).to_degrees());
-            let combined = match (row.sigma, row.assist_sigma) {
-                (Some(s1), Some(s2)) => Some(s1.hypot(s2)),
-                _ => None,
-            };
-            AnglePreview {
-                label: row.label.clone(),
-                identified_deg: row.identified,
-                identified_sigma_deg: row.sigma,
-                assist_deg: row.assist,
-                assist_sigma_deg: row.assist_sigma,
-                diff_deg: diff,
-                // Two combined standard uncertainties: about 95 % for normal errors.
-                agree: diff.zip(combined).map(|(d, s)| d.abs() <= 2.0 * s),
-            }
-        })
-        .collect();
+    let preview = angle_preview(&rows);
     // The same numbers and words the session file stores.
     let ident = IdentifiabilitySummary::from(&id.identifiability);
     let mut notes: Vec<(Tone, String)> =
@@ -422,6 +402,32 @@ fn identify_view(r: &Recomputed, id: &Identification) -> IdentifyView {
         chosen,
         notes,
     }
+}
+
+/// The identified angles beside the assistant's (Table 7's comparison): each alpha and beta,
+/// their difference, and whether they agree within two combined standard uncertainties.
+fn angle_preview(rows: &[IdRow]) -> Vec<AnglePreview> {
+    (0..3)
+        .flat_map(|c| [ParamKind::Alpha, ParamKind::Beta].map(|k| param_index(c, k)))
+        .map(|j| {
+            let row = &rows[j];
+            let diff = row.assist.map(|a| wrap_pi((row.identified - a).to_radians()).to_degrees());
+            let combined = match (row.sigma, row.assist_sigma) {
+                (Some(s1), Some(s2)) => Some(s1.hypot(s2)),
+                _ => None,
+            };
+            AnglePreview {
+                label: row.label.clone(),
+                identified_deg: row.identified,
+                identified_sigma_deg: row.sigma,
+                assist_deg: row.assist,
+                assist_sigma_deg: row.assist_sigma,
+                diff_deg: diff,
+                // Two combined standard uncertainties: about 95 % for normal errors.
+                agree: diff.zip(combined).map(|(d, s)| d.abs() <= 2.0 * s),
+            }
+        })
+        .collect()
 }
 
 /// The poses of a move step numbered as the screen numbers them (target index + 1).

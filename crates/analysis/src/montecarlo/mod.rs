@@ -339,8 +339,6 @@ pub fn accuracy_study(
     // Serial reduction in index order.
     let mut floor = RegionFigures::default();
     let mut uncal = (RegionFigures::default(), RegionFigures::default());
-    type Acc =
-        (RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>, [usize; 4], Option<InUseRow>);
     let mut acc: Vec<Acc> = vec![Default::default(); methods.len()];
     let mut n_ok = 0usize;
     let mut skipped = Vec::new();
@@ -353,34 +351,7 @@ pub fn accuracy_study(
                 uncal.0.add(&s.uncal.0);
                 uncal.1.add(&s.uncal.1);
                 for (a, r) in acc.iter_mut().zip(&s.methods) {
-                    match r {
-                        Ok(ms) => {
-                            for (k, ok) in under(&ms.measured, &ms.predicted).into_iter().enumerate() {
-                                a.6[k] += usize::from(ok);
-                            }
-                            if let Some((t, p)) = &ms.in_use {
-                                let row = a.7.get_or_insert_with(InUseRow::default);
-                                row.truth.add(t);
-                                row.predicted.add(p);
-                                for (k, (ok, grid_ok)) in
-                                    under(t, p).into_iter().zip(under(t, &ms.predicted)).enumerate()
-                                {
-                                    row.covered[k] += usize::from(ok);
-                                    row.covered_by_grid_bound[k] += usize::from(grid_ok);
-                                }
-                            }
-                            a.0.add(&ms.measured);
-                            a.1.add(&ms.true_frame);
-                            a.2.add(&ms.predicted);
-                            a.3 += 1;
-                        }
-                        Err(e) => {
-                            a.4 += 1;
-                            if a.5.is_none() {
-                                a.5 = Some(e.clone());
-                            }
-                        }
-                    }
+                    add_method(a, r);
                 }
             }
         }
@@ -423,6 +394,40 @@ pub fn accuracy_study(
         rows,
         frame_floor: floor.scaled(inv(n_ok)),
         skipped_campaigns: skipped,
+    }
+}
+
+/// One method's sums over the campaigns: measured-frame, true-frame and predicted figures,
+/// campaigns calibrated and failed, the first failure, the coverage counts, and the in-use row.
+type Acc = (RegionFigures, RegionFigures, RegionFigures, usize, usize, Option<String>, [usize; 4], Option<InUseRow>);
+
+/// Add one campaign's result of a method to its sums.
+fn add_method(a: &mut Acc, r: &Result<MethodScore, String>) {
+    match r {
+        Ok(ms) => {
+            for (k, ok) in under(&ms.measured, &ms.predicted).into_iter().enumerate() {
+                a.6[k] += usize::from(ok);
+            }
+            if let Some((t, p)) = &ms.in_use {
+                let row = a.7.get_or_insert_with(InUseRow::default);
+                row.truth.add(t);
+                row.predicted.add(p);
+                for (k, (ok, grid_ok)) in under(t, p).into_iter().zip(under(t, &ms.predicted)).enumerate() {
+                    row.covered[k] += usize::from(ok);
+                    row.covered_by_grid_bound[k] += usize::from(grid_ok);
+                }
+            }
+            a.0.add(&ms.measured);
+            a.1.add(&ms.true_frame);
+            a.2.add(&ms.predicted);
+            a.3 += 1;
+        }
+        Err(e) => {
+            a.4 += 1;
+            if a.5.is_none() {
+                a.5 = Some(e.clone());
+            }
+        }
     }
 }
 

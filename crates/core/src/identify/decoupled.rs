@@ -15,7 +15,7 @@
 //! (angles times 100 mm). This is Gauss-Newton on the three loop-closure equations, and it
 //! removes the floor the first-order model leaves at 0.1 deg angle errors.
 
-use super::covariance::gauge_with_covariance;
+use super::covariance::{ParamCovariance, gauge_with_covariance};
 use super::error::IdentifyError;
 use super::exact::residual_report;
 use super::identifiability;
@@ -277,18 +277,18 @@ pub fn paper_replace(input: &IdentifyInput, obs: &Usable) -> Result<Identificati
     Ok(id)
 }
 
-fn finish(
+/// The estimate's covariance: K = map * diag(sigma) on the grid rows (the data are weighted
+/// by 1/sigma), replaced rows taking the assistant value as it is; with the linearisation's
+/// floor as a bias of its size when given.
+fn covariance(
     input: &IdentifyInput,
     obs: &Usable,
-    method: Method,
-    f: Fit,
+    f: &Fit,
     replaced: &[usize],
-    floor: Option<ParamVector>,
-) -> Result<Identification, IdentifyError> {
+    floor: Option<&ParamVector>,
+) -> Result<ParamCovariance, IdentifyError> {
     let sigma = input.precision;
     let kinematic_error = IdentifyError::kinematics;
-    // Covariance: K = map * diag(sigma) on the grid rows (the data are weighted by 1/sigma),
-    // replaced rows take the assistant value as it is.
     let gm_at = grid_model(&f.at, &obs.obs, &sigma).map_err(kinematic_error("linearising at the estimate"))?;
     let replaced_prior = input
         .assist
@@ -311,9 +311,23 @@ fn finish(
     }
     let mut cov = dm.error_covariance(&estimator, &super::uncertainty::gauge_prior(&input.nominal, &input.tolerance));
     // The linearisation's error, a bias of the size the next step shows (its second moment).
-    if let Some(d) = &floor {
+    if let Some(d) = floor {
         cov += d * d.transpose();
     }
+    Ok(cov)
+}
+
+fn finish(
+    input: &IdentifyInput,
+    obs: &Usable,
+    method: Method,
+    f: Fit,
+    replaced: &[usize],
+    floor: Option<ParamVector>,
+) -> Result<Identification, IdentifyError> {
+    let sigma = input.precision;
+    let kinematic_error = IdentifyError::kinematics;
+    let cov = covariance(input, obs, &f, replaced, floor.as_ref())?;
     let predicted = input.regions.iter().map(|r| predict(&f.fitted, &cov, r)).collect();
     let gm = grid_model(&f.fitted, &obs.obs, &sigma).map_err(kinematic_error("residuals at the estimate"))?;
     let (params, cov_g) = gauge_with_covariance(&f.fitted, Some(&cov));

@@ -26,21 +26,9 @@ fn stats_line(name: &str, s: &ErrorStats) -> String {
     )
 }
 
-/// The identification: method, parameters (nominal, identified, change, sigma), what was
-/// held and why, solver, residuals before/after, predicted error, notes.
-pub fn identification_text(id: &Identification, nominal: &Params) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "identification: {} ({})", id.method, id.method.description());
-    if id.method == Method::PaperReplace {
-        let _ = writeln!(s, "*** labelled reproduction of the paper's procedure: not a recommended calibration ***");
-    }
-    let _ = writeln!(
-        s,
-        "solver: {} iteration(s), {}{}",
-        id.solver.iterations,
-        if id.solver.converged { "converged" } else { "NOT converged" },
-        format_args!(" ({})", id.solver.stop)
-    );
+/// The 21 parameters: nominal, identified, change and sigma in display units, and where
+/// each came from (fitted, or held and why).
+fn params_table(s: &mut String, id: &Identification, nominal: &Params) {
     let _ = writeln!(s, "parameters in the guide gauge (A_i on guide intersections; beta as fitted):");
     let _ = writeln!(
         s,
@@ -70,6 +58,24 @@ pub fn identification_text(id: &Identification, nominal: &Params) -> String {
             source
         );
     }
+}
+
+/// The identification: method, parameters (nominal, identified, change, sigma), what was
+/// held and why, solver, residuals before/after, predicted error, notes.
+pub fn identification_text(id: &Identification, nominal: &Params) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "identification: {} ({})", id.method, id.method.description());
+    if id.method == Method::PaperReplace {
+        let _ = writeln!(s, "*** labelled reproduction of the paper's procedure: not a recommended calibration ***");
+    }
+    let _ = writeln!(
+        s,
+        "solver: {} iteration(s), {}{}",
+        id.solver.iterations,
+        if id.solver.converged { "converged" } else { "NOT converged" },
+        format_args!(" ({})", id.solver.stop)
+    );
+    params_table(&mut s, id, nominal);
     if !id.held.is_empty() {
         let _ = writeln!(s, "held parameters:");
         for h in &id.held {
